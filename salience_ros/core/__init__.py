@@ -1,0 +1,1 @@
+"""Pure numpy/OpenCV algorithms: preprocessing, regions and masks, SeqSLAM, evaluation. No ROS."""

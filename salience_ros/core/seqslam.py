@@ -1,0 +1,373 @@
+"""Online SeqSLAM: masked image differences, contrast enhancement, causal sequence search.
+
+Units and directions used throughout:
+
+* A *difference* is the masked mean absolute difference between two processed
+  frames, in patch standard deviations (a processed grey level is 1/32 of one).
+  0 means identical; lower is more similar.
+* An *enhanced difference* is a difference after local contrast enhancement
+  over neighbouring templates: its deviation from the local mean in local
+  standard deviations. Negative means more similar than the neighbourhood.
+* The *match score* is the distinctiveness margin: the mean enhanced
+  difference along the best sequence outside a window around the best match,
+  minus that along the best sequence. It is >= 0; **higher is better** (more
+  distinct). A match is accepted when its score reaches a threshold.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .preprocess import QUANTISATION_SCALE
+from .regions import RegionGrid, uniform_mask, validate_mask
+
+
+@dataclass(frozen=True)
+class SeqSLAMOptions:
+    """Parameters of the online matcher.
+
+    ``ds``: sequence length in query frames (the current frame and ds - 1 before).
+    ``vmin``, ``vmax``: range of route speed ratios searched, in templates per
+    query frame (1 = both traverses sampled at the same spacing).
+    ``contrast_window``: templates in the local contrast enhancement window
+    (centred; 0 disables enhancement).
+    ``contrast_std_floor``: lower bound of the local standard deviation, as a
+    fraction of the median local standard deviation of the column, so stretches
+    of near-identical templates (a stop at a station) cannot dominate.
+    ``exclusion_radius``: templates either side of the best match left out when
+    finding the best sequence elsewhere for the score.
+    ``offsets``: horizontal shifts in pixels at which the query is compared
+    (eq. 1: the minimum over them); (0,) for a forward camera, (0, width // 2)
+    for a panorama seen in both directions.
+    ``novelty_threshold``: with template learning, a frame becomes a new template
+    only when its difference to every template exceeds this (patch std units).
+    """
+
+    ds: int = 20
+    vmin: float = 0.8
+    vmax: float = 1.25
+    contrast_window: int = 10
+    contrast_std_floor: float = 0.1
+    exclusion_radius: int = 10
+    offsets: tuple[int, ...] = (0,)
+    novelty_threshold: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.ds < 1:
+            raise ValueError(f"ds must be >= 1 frame, got {self.ds}")
+        if not (0 < self.vmin <= self.vmax) or not np.isfinite(self.vmax):
+            raise ValueError(f"need 0 < vmin <= vmax, got vmin={self.vmin}, vmax={self.vmax}")
+        if self.contrast_window < 0:
+            raise ValueError(f"contrast_window must be >= 0 templates, got {self.contrast_window}")
+        if not (0 <= self.contrast_std_floor < np.inf):
+            raise ValueError(f"contrast_std_floor must be finite and >= 0, got {self.contrast_std_floor}")
+        if self.exclusion_radius < 0:
+            raise ValueError(f"exclusion_radius must be >= 0 templates, got {self.exclusion_radius}")
+        if len(self.offsets) == 0:
+            raise ValueError("offsets needs at least one horizontal shift (use (0,))")
+        if not (0 <= self.novelty_threshold < np.inf):
+            raise ValueError(f"novelty_threshold must be finite and >= 0, got {self.novelty_threshold}")
+
+
+@dataclass(frozen=True)
+class Match:
+    """The best sequence ending at one query frame.
+
+    ``query_index``: 0-based index of the query frame. ``template_index``: the
+    template the best sequence ends at. ``score``: distinctiveness margin
+    (enhanced-difference units, >= 0, higher is better). ``sequence_difference``:
+    mean enhanced difference along the best sequence (lower is better).
+    ``velocity``: its slope in templates per frame. ``frames``: query frames in it.
+    """
+
+    query_index: int
+    template_index: int
+    score: float
+    sequence_difference: float
+    velocity: float
+    frames: int
+
+
+def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float) -> np.ndarray:
+    """Local contrast enhancement of one difference column (over templates).
+
+    Each entry becomes ``(d - mean) / max(std, std_floor * median_std)`` where mean
+    and std are taken over the ``window`` templates centred on it (clipped at the
+    ends). Missing entries (NaN) stay NaN and do not count. Returns ``float32``.
+    """
+    column = np.asarray(column, dtype=np.float64)
+    if column.ndim != 1:
+        raise ValueError(f"column must be 1-D, got shape {column.shape}")
+    if window < 0 or std_floor < 0:
+        raise ValueError("window and std_floor must be >= 0")
+    if window == 0 or column.size == 0:
+        return column.astype(np.float32)
+    valid = np.isfinite(column)
+    values = np.where(valid, column, 0.0)
+    n = column.size
+    half = window // 2
+    low = np.clip(np.arange(n) - half, 0, n)
+    high = np.clip(np.arange(n) + (window - half), 0, n)
+    c0 = np.concatenate(([0.0], np.cumsum(valid)))
+    c1 = np.concatenate(([0.0], np.cumsum(values)))
+    c2 = np.concatenate(([0.0], np.cumsum(values * values)))
+    count = np.maximum(c0[high] - c0[low], 1.0)
+    mean = (c1[high] - c1[low]) / count
+    std = np.sqrt(np.maximum((c2[high] - c2[low]) / count - mean * mean, 0.0))
+    typical = np.median(std[valid]) if np.any(valid) else 0.0
+    floor = max(std_floor * typical, 1e-9)
+    enhanced = (column - mean) / np.maximum(std, floor)
+    return enhanced.astype(np.float32)
+
+
+def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarray]:
+    """Template offsets back in time of every distinct straight path over ``frames`` frames.
+
+    Returns one int array per path slope: entry ``t`` (0 = oldest frame) is how
+    many templates before the path's end template the path is at frame ``t``.
+    Slopes are all integer total displacements from ``round(vmin*(frames-1))``
+    to ``round(vmax*(frames-1))``, so the search is exhaustive at one-template
+    resolution.
+    """
+    if frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    span = frames - 1
+    if span == 0:
+        return [np.zeros(1, dtype=np.int64)]
+    lo = max(int(round(vmin * span)), 0)
+    hi = max(int(round(vmax * span)), lo)
+    back = np.arange(span, -1, -1, dtype=np.float64)
+    return [np.rint(back * total / span).astype(np.int64) for total in range(lo, hi + 1)]
+
+
+def sequence_scores(enhanced: np.ndarray, *, vmin: float, vmax: float) -> tuple[np.ndarray, np.ndarray]:
+    """Best straight-path mean enhanced difference ending at each template.
+
+    ``enhanced``: (templates, frames) matrix, last column the current frame,
+    NaN where a template did not exist yet. A path entry outside the matrix or
+    NaN contributes 0 (no evidence either way). Returns the per-template best
+    mean (lower is better) and the slope (templates per frame) achieving it.
+    """
+    templates, frames = enhanced.shape
+    values = np.where(np.isfinite(enhanced), enhanced, 0.0).astype(np.float32)
+    best = np.full(templates, np.inf, dtype=np.float32)
+    best_velocity = np.zeros(templates, dtype=np.float32)
+    for offsets in velocity_offsets(frames, vmin=vmin, vmax=vmax):
+        total = np.zeros(templates, dtype=np.float32)
+        for t, back in enumerate(offsets):
+            if back == 0:
+                total += values[:, t]
+            elif back < templates:
+                total[back:] += values[:templates - back, t]
+        total /= frames
+        better = total < best
+        best[better] = total[better]
+        best_velocity[better] = offsets[0] / max(frames - 1, 1)
+    return best, best_velocity
+
+
+def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, float]:
+    """Best template and its margin over the best outside ``exclusion_radius`` of it.
+
+    The margin (>= 0, higher is better) is infinite when no template lies outside.
+    """
+    best = int(np.argmin(scores))
+    outside = np.concatenate((scores[:max(best - exclusion_radius, 0)], scores[best + exclusion_radius + 1:]))
+    if outside.size == 0:
+        return best, float("inf")
+    return best, float(np.min(outside) - scores[best])
+
+
+@dataclass
+class _WindowFrame:
+    region_sums: np.ndarray   # (offsets, templates, regions) uint32 absolute-difference sums
+    difference: np.ndarray    # (templates,) float32 masked mean absolute difference
+    enhanced: np.ndarray      # (templates,) float32
+
+
+class SeqSLAMMatcher:
+    """Template store and online sequence matcher over a region grid.
+
+    Frames are processed ``uint8`` images of the grid's size (see
+    :func:`salience_ros.core.preprocess.preprocess`). Templates are stored once
+    as bytes with their pixels grouped by region, so each query costs one pass
+    over the store plus O(templates x ds) for the sequence search.
+    """
+
+    def __init__(self, grid: RegionGrid, *, options: SeqSLAMOptions = SeqSLAMOptions(), mask=None) -> None:
+        self.grid = grid
+        self.options = options
+        for shift in options.offsets:
+            if not 0 <= int(shift) < grid.width:
+                raise ValueError(f"offset {shift} px is outside 0..{grid.width - 1}")
+        order = np.argsort(grid.labels.ravel(), kind="stable")
+        self._pixel_order = order
+        counts = grid.pixel_counts
+        self._region_starts = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
+        self._pixel_counts = counts.astype(np.float64)
+        self._templates = np.empty((0, grid.height * grid.width), dtype=np.uint8)
+        self._count = 0
+        self._mask = uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
+        self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
+        self._queries = 0
+
+    # -- templates -------------------------------------------------------
+    @property
+    def template_count(self) -> int:
+        """Number of stored templates."""
+        return self._count
+
+    @property
+    def mask(self) -> np.ndarray:
+        """Current region weights (``float32``, row-major)."""
+        return self._mask.copy()
+
+    @property
+    def queries(self) -> int:
+        """Query frames matched so far."""
+        return self._queries
+
+    def templates(self) -> np.ndarray:
+        """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
+        flat = np.empty_like(self._templates[:self._count])
+        flat[:, self._pixel_order] = self._templates[:self._count]
+        return flat.reshape(self._count, self.grid.height, self.grid.width)
+
+    @property
+    def last_difference(self) -> np.ndarray | None:
+        """Difference column of the latest matched frame (patch-std units, lower is more similar)."""
+        return self._window[-1].difference if self._window else None
+
+    def _check_frame(self, frame) -> np.ndarray:
+        frame = np.asarray(frame)
+        if frame.dtype != np.uint8:
+            raise ValueError(f"frame must be a processed uint8 image, got dtype {frame.dtype}")
+        if frame.shape != (self.grid.height, self.grid.width):
+            raise ValueError(
+                f"frame shape {frame.shape} does not match the grid's {(self.grid.height, self.grid.width)}")
+        return frame
+
+    def _ordered(self, frame: np.ndarray, shift: int = 0) -> np.ndarray:
+        if shift:
+            frame = np.roll(frame, -shift, axis=1)
+        return frame.ravel()[self._pixel_order]
+
+    def add_template(self, frame) -> int:
+        """Store ``frame`` as a new template; return its index."""
+        frame = self._check_frame(frame)
+        if self._count == self._templates.shape[0]:
+            grown = np.empty((max(16, 2 * self._count), self._templates.shape[1]), dtype=np.uint8)
+            grown[:self._count] = self._templates[:self._count]
+            self._templates = grown
+        self._templates[self._count] = self._ordered(frame)
+        self._count += 1
+        return self._count - 1
+
+    def learn_template(self, frame) -> tuple[int, bool]:
+        """Template learning (paper, stage 1): store ``frame`` only if it is novel.
+
+        Returns ``(index, created)``: the new template, or the nearest existing one
+        when its unmasked difference is within ``options.novelty_threshold``.
+        """
+        frame = self._check_frame(frame)
+        if self._count and self.options.novelty_threshold > 0:
+            sums = self._region_sums(frame, self._count)[0]
+            column = sums.sum(axis=1) / (self._pixel_counts.sum() * QUANTISATION_SCALE)
+            nearest = int(np.argmin(column))
+            if column[nearest] <= self.options.novelty_threshold:
+                return nearest, False
+        return self.add_template(frame), True
+
+    def load_templates(self, frames: np.ndarray) -> None:
+        """Replace the store with ``frames`` ((count, height, width) ``uint8``) and reset the window."""
+        frames = np.asarray(frames)
+        if frames.ndim != 3 or frames.shape[1:] != (self.grid.height, self.grid.width) or frames.dtype != np.uint8:
+            raise ValueError(
+                f"templates must be (count, {self.grid.height}, {self.grid.width}) uint8, "
+                f"got {frames.shape} {frames.dtype}")
+        flat = frames.reshape(frames.shape[0], -1)
+        self._templates = np.ascontiguousarray(flat[:, self._pixel_order])
+        self._count = frames.shape[0]
+        self.reset_sequence()
+
+    def reset_sequence(self) -> None:
+        """Forget the query frames of the current sequence window."""
+        self._window.clear()
+
+    # -- differences -----------------------------------------------------
+    def _region_sums(self, frame: np.ndarray, count: int) -> np.ndarray:
+        stored = self._templates[:count]
+        out = np.empty((len(self.options.offsets), count, self.grid.size), dtype=np.uint32)
+        for k, shift in enumerate(self.options.offsets):
+            query = self._ordered(frame, int(shift))
+            absolute = np.maximum(stored, query) - np.minimum(stored, query)
+            out[k] = np.add.reduceat(absolute, self._region_starts, axis=1, dtype=np.uint32)
+        return out
+
+    def _column(self, region_sums: np.ndarray) -> np.ndarray:
+        weights = self._mask.astype(np.float64)
+        scale = float(weights @ self._pixel_counts) * QUANTISATION_SCALE
+        per_offset = region_sums.astype(np.float32) @ (weights / scale).astype(np.float32)
+        return per_offset.min(axis=0)
+
+    def difference_column(self, frame, *, templates: int | None = None) -> np.ndarray:
+        """Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
+
+        Patch-std units, ``float32`` (templates,), lower is more similar; the
+        minimum over ``options.offsets`` (eq. 1-2) under the current mask.
+        """
+        frame = self._check_frame(frame)
+        count = self._count if templates is None else min(int(templates), self._count)
+        return self._column(self._region_sums(frame, count))
+
+    def _enhance(self, column: np.ndarray) -> np.ndarray:
+        return enhance_contrast(column, window=self.options.contrast_window,
+                                std_floor=self.options.contrast_std_floor)
+
+    # -- matching --------------------------------------------------------
+    def set_mask(self, mask) -> None:
+        """Validate and apply a new region mask; frames in the sequence window are re-scored.
+
+        Raises ValueError (and keeps the old mask) when the mask is invalid.
+        """
+        self._mask = validate_mask(mask, regions=self.grid.size)
+        for record in self._window:
+            record.difference = self._column(record.region_sums)
+            record.enhanced = self._enhance(record.difference)
+
+    def match(self, frame, *, exclude_recent: int = 0) -> Match | None:
+        """Match one query frame; the decision uses it and the ds - 1 frames before.
+
+        ``exclude_recent``: the most recent templates not to compare against
+        (loop closure in map mode). Returns None when no template is available.
+        """
+        frame = self._check_frame(frame)
+        if exclude_recent < 0:
+            raise ValueError(f"exclude_recent must be >= 0, got {exclude_recent}")
+        count = self._count - exclude_recent
+        query_index = self._queries
+        self._queries += 1
+        if count <= 0:
+            self.reset_sequence()
+            return None
+        sums = self._region_sums(frame, count)
+        difference = self._column(sums)
+        self._window.append(_WindowFrame(sums, difference, self._enhance(difference)))
+        matrix = np.full((count, len(self._window)), np.nan, dtype=np.float32)
+        for t, record in enumerate(self._window):
+            rows = min(record.enhanced.size, count)
+            matrix[:rows, t] = record.enhanced[:rows]
+        scores, velocities = sequence_scores(matrix, vmin=self.options.vmin, vmax=self.options.vmax)
+        best, margin = distinctiveness(scores, exclusion_radius=self.options.exclusion_radius)
+        return Match(query_index=query_index, template_index=best, score=margin,
+                     sequence_difference=float(scores[best]), velocity=float(velocities[best]),
+                     frames=len(self._window))
+
+    def with_options(self, **changes) -> "SeqSLAMMatcher":
+        """A new matcher with changed options, the same templates and mask, and an empty window."""
+        other = SeqSLAMMatcher(self.grid, options=replace(self.options, **changes), mask=self._mask)
+        other._templates = self._templates[:self._count].copy()
+        other._count = self._count
+        return other

@@ -1,0 +1,62 @@
+"""Figures a person looks at: PR curves, difference matrices, region masks (matplotlib, headless)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .core.evaluation import PrecisionRecall  # noqa: E402
+
+
+def plot_pr_curves(curves: dict[str, PrecisionRecall], path, *, title: str) -> Path:
+    """Write precision against recall for each named curve as a PNG."""
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
+    for name, curve in curves.items():
+        ax.plot(np.r_[0.0, curve.recall], np.r_[1.0, curve.precision], label=name, linewidth=1.6)
+    ax.set_xlabel("recall")
+    ax.set_ylabel("precision")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.set_title(title)
+    ax.legend(loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_difference_matrix(matrix: np.ndarray, path, *, matches=None, accepted=None, title: str,
+                           max_side: int = 1200) -> Path:
+    """Write a (templates x queries) difference matrix as a PNG, darker = more similar.
+
+    ``matches``: the matched template of each query, drawn as dots (green where
+    ``accepted``, red elsewhere). Large matrices are block-averaged to ``max_side``.
+    """
+    matrix = np.asarray(matrix, dtype=np.float32)
+    step_t = max(1, -(-matrix.shape[0] // max_side))
+    step_q = max(1, -(-matrix.shape[1] // max_side))
+    rows, cols = matrix.shape[0] // step_t, matrix.shape[1] // step_q
+    small = matrix[:rows * step_t, :cols * step_q].reshape(rows, step_t, cols, step_q).mean(axis=(1, 3))
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=130)
+    low, high = np.nanpercentile(small, [1, 99])
+    image = ax.imshow(small, cmap="magma", vmin=low, vmax=high, aspect="auto", interpolation="nearest",
+                      extent=(0, matrix.shape[1], matrix.shape[0], 0))
+    fig.colorbar(image, ax=ax, label="masked mean |difference| (patch std)")
+    if matches is not None:
+        queries = np.arange(len(matches))
+        accepted = np.zeros(len(matches), bool) if accepted is None else np.asarray(accepted, bool)
+        ax.scatter(queries[~accepted], np.asarray(matches)[~accepted], s=1, c="tab:red", label="rejected")
+        ax.scatter(queries[accepted], np.asarray(matches)[accepted], s=1, c="lime", label="accepted")
+        ax.legend(loc="upper left", markerscale=6, fontsize=8)
+    ax.set_xlabel("query frame")
+    ax.set_ylabel("template")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)

@@ -1,0 +1,29 @@
+"""Synthetic data shared by the core tests (pure numpy, seeded)."""
+from __future__ import annotations
+
+import numpy as np
+
+from salience_ros.core.preprocess import PreprocessOptions, preprocess
+
+
+def place_images(places: int, *, seed: int, height: int = 32, width: int = 64) -> np.ndarray:
+    """Smooth random greyscale views of ``places`` distinct places, uint8 (places, h, w)."""
+    rng = np.random.default_rng(seed)
+    coarse = rng.random((places, height // 4, width // 4))
+    fine = np.repeat(np.repeat(coarse, 4, axis=1), 4, axis=2)
+    return (fine * 200 + 20).astype(np.uint8)
+
+
+def revisit(images: np.ndarray, *, seed: int, noise: float = 20.0, gain: float = 0.8,
+            noisy_rows: slice | None = None) -> np.ndarray:
+    """The same places seen again: darker, noisier; ``noisy_rows`` replaced by unrelated texture."""
+    rng = np.random.default_rng(seed)
+    seen = images.astype(np.float64) * gain + rng.normal(0.0, noise, images.shape)
+    if noisy_rows is not None:
+        seen[:, noisy_rows, :] = rng.random(seen[:, noisy_rows, :].shape) * 220
+    return np.clip(seen, 0, 255).astype(np.uint8)
+
+
+def processed(images: np.ndarray, *, patch_side: int = 8) -> np.ndarray:
+    options = PreprocessOptions(width=images.shape[2], height=images.shape[1], patch_side=patch_side)
+    return np.stack([preprocess(image, options=options) for image in images])

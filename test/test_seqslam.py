@@ -1,0 +1,148 @@
+import numpy as np
+import pytest
+
+from helpers import place_images, processed, revisit
+from salience_ros.core.regions import RegionGrid
+from salience_ros.core.seqslam import (SeqSLAMMatcher, SeqSLAMOptions, distinctiveness, enhance_contrast,
+                                       sequence_scores, velocity_offsets)
+
+GRID = RegionGrid(32, 64)
+
+
+def _matcher(templates, **options):
+    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(**options))
+    matcher.load_templates(templates)
+    return matcher
+
+
+def test_difference_column_is_masked_mean_absolute_difference():
+    rng = np.random.default_rng(3)
+    templates = rng.integers(0, 256, (5, 32, 64), dtype=np.uint8)
+    query = rng.integers(0, 256, (32, 64), dtype=np.uint8)
+    mask = rng.random(18) + 0.1
+    matcher = _matcher(templates)
+    matcher.set_mask(mask)
+    weights = GRID.expand(mask)
+    naive = [(np.abs(t.astype(float) - query) * weights).sum() / weights.sum() / 32.0 for t in templates]
+    assert np.allclose(matcher.difference_column(query), naive, rtol=1e-5)
+    assert np.allclose(matcher.templates(), templates)
+
+
+def test_offsets_take_the_minimum_over_horizontal_shifts():
+    rng = np.random.default_rng(4)
+    template = rng.integers(0, 256, (1, 32, 64), dtype=np.uint8)
+    turned = np.roll(template[0], 32, axis=1)  # the same place seen facing the other way
+    forward = _matcher(template)
+    both = _matcher(template, offsets=(0, 32))
+    assert forward.difference_column(turned)[0] > 1.0
+    assert both.difference_column(turned)[0] == 0.0
+
+
+def test_contrast_enhancement_floors_flat_stretches():
+    column = np.r_[np.full(20, 5.0), np.linspace(0, 10, 30)]
+    enhanced = enhance_contrast(column, window=10, std_floor=0.1)
+    assert np.all(np.isfinite(enhanced))
+    assert np.abs(enhanced[:15]).max() < 1e-3
+    with_nan = enhance_contrast(np.r_[column, np.nan], window=10, std_floor=0.1)
+    assert np.isnan(with_nan[-1]) and np.allclose(with_nan[:-1], enhanced, atol=1e-5)
+
+
+def test_velocity_offsets_are_exhaustive_integer_slopes():
+    paths = velocity_offsets(11, vmin=0.8, vmax=1.2)
+    assert [p[0] for p in paths] == [8, 9, 10, 11, 12]
+    assert all(p[-1] == 0 for p in paths)
+    assert velocity_offsets(1, vmin=0.8, vmax=1.2)[0].tolist() == [0]
+
+
+def test_sequence_scores_find_the_diagonal():
+    rng = np.random.default_rng(5)
+    enhanced = rng.normal(0, 1, (60, 10)).astype(np.float32)
+    for t in range(10):
+        enhanced[30 - 9 + t, t] = -5.0  # a path at speed 1 ending at template 30
+    scores, velocity = sequence_scores(enhanced, vmin=0.8, vmax=1.25)
+    best, margin = distinctiveness(scores, exclusion_radius=5)
+    assert best == 30 and velocity[30] == pytest.approx(1.0) and margin > 2.0
+
+
+def test_synthetic_route_with_known_offset_is_recovered():
+    places = place_images(220, seed=7)
+    templates = processed(places[:200])
+    queries = processed(revisit(places[20:220], seed=8))[:180]  # query k is template k + 20
+    matcher = _matcher(templates, ds=10)
+    matches = [matcher.match(q) for q in queries]
+    found = np.array([m.template_index for m in matches])
+    expected = np.arange(180) + 20
+    assert np.mean(found[10:] == expected[10:]) > 0.97
+    assert [m.query_index for m in matches[:3]] == [0, 1, 2]
+    assert matches[-1].frames == 10
+
+
+def test_zeroing_the_informative_region_hurts():
+    places = place_images(150, seed=11)
+    noisy_rows = slice(11, 32)  # only the top third is the same on the revisit
+    templates = processed(places)
+    queries = processed(revisit(places, seed=12, noisy_rows=noisy_rows))
+    informative = np.r_[np.ones(6), np.zeros(12)]
+    blind = np.r_[np.zeros(6), np.ones(12)]
+
+    def recall(mask):
+        matcher = _matcher(templates, ds=5)
+        matcher.set_mask(mask)
+        found = np.array([matcher.match(q).template_index for q in queries])
+        return np.mean(np.abs(found - np.arange(150)) <= 1)
+
+    assert recall(informative) > 0.9
+    assert recall(blind) < 0.3
+
+
+def test_mask_change_rescores_the_window_and_bad_masks_keep_the_old():
+    places = place_images(80, seed=21)
+    templates = processed(places)
+    queries = processed(revisit(places, seed=22))
+    matcher = _matcher(templates, ds=5)
+    for q in queries[:10]:
+        matcher.match(q)
+    before = matcher.mask
+    with pytest.raises(ValueError, match="all zero"):
+        matcher.set_mask(np.zeros(18))
+    assert np.array_equal(matcher.mask, before)
+    new_mask = np.r_[np.zeros(17), 1.0]
+    matcher.set_mask(new_mask)
+    fresh = _matcher(templates, ds=5)
+    fresh.set_mask(new_mask)
+    for q in queries[:10]:
+        fresh.match(q)
+    a, b = matcher.match(queries[10]), fresh.match(queries[10])
+    assert (a.template_index, a.score) == (b.template_index, pytest.approx(b.score, rel=1e-5))
+
+
+def test_template_learning_skips_repeated_frames():
+    places = processed(place_images(10, seed=31))
+    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(novelty_threshold=0.3))
+    created = [matcher.learn_template(f)[1] for f in np.repeat(places, 3, axis=0)]
+    assert matcher.template_count == 10
+    assert created == [True, False, False] * 10
+
+
+def test_map_mode_excludes_recent_templates():
+    frames = processed(place_images(30, seed=41))
+    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(ds=3))
+    assert matcher.match(frames[0], exclude_recent=5) is None
+    for f in frames[:20]:
+        matcher.add_template(f)
+    match = matcher.match(frames[19], exclude_recent=5)
+    assert match.template_index < 15
+
+
+@pytest.mark.parametrize("bad", [np.zeros((32, 64), np.float32), np.zeros((16, 48), np.uint8)])
+def test_matcher_rejects_wrong_frames(bad):
+    matcher = _matcher(np.zeros((3, 32, 64), np.uint8))
+    with pytest.raises(ValueError):
+        matcher.match(bad)
+
+
+@pytest.mark.parametrize("options", [dict(ds=0), dict(vmin=2.0, vmax=1.0), dict(offsets=()),
+                                     dict(contrast_window=-1)])
+def test_options_validate(options):
+    with pytest.raises(ValueError):
+        SeqSLAMOptions(**options)
