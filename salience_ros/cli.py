@@ -10,7 +10,18 @@ import numpy as np
 from . import settings
 from .core.regions import RegionGrid, validate_mask
 
-SHARED_NORDLAND = Path(__file__).resolve().parents[2] / "shared" / "data" / "nordland"
+
+
+def _default_nordland() -> Path:
+    """``../shared/data/nordland`` beside the working directory (the project root), else beside the source."""
+    for root in (Path.cwd(), Path(__file__).resolve().parents[1]):
+        candidate = root.parent / "shared" / "data" / "nordland"
+        if candidate.is_dir():
+            return candidate
+    return Path.cwd().parent / "shared" / "data" / "nordland"
+
+
+SHARED_NORDLAND = _default_nordland()
 
 
 def _floats(text: str) -> list[float]:

@@ -18,10 +18,14 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from .preprocess import QUANTISATION_SCALE
 from .regions import RegionGrid, uniform_mask, validate_mask
+
+#: Templates compared per block, so a block's absolute differences stay in cache.
+_CHUNK_TEMPLATES = 1024
 
 
 @dataclass(frozen=True)
@@ -182,7 +186,7 @@ def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, 
 
 @dataclass
 class _WindowFrame:
-    region_sums: np.ndarray   # (offsets, templates, regions) uint32 absolute-difference sums
+    region_sums: np.ndarray   # (offsets, templates, regions) int32 absolute-difference sums
     difference: np.ndarray    # (templates,) float32 masked mean absolute difference
     enhanced: np.ndarray      # (templates,) float32
 
@@ -193,7 +197,8 @@ class SeqSLAMMatcher:
     Frames are processed ``uint8`` images of the grid's size (see
     :func:`salience_ros.core.preprocess.preprocess`). Templates are stored once
     as bytes with their pixels grouped by region, so each query costs one pass
-    over the store plus O(templates x ds) for the sequence search.
+    over the store (OpenCV SIMD absolute difference and row sums, block by
+    block) plus O(templates x ds) for the sequence search.
     """
 
     def __init__(self, grid: RegionGrid, *, options: SeqSLAMOptions = SeqSLAMOptions(), mask=None) -> None:
@@ -202,12 +207,22 @@ class SeqSLAMMatcher:
         for shift in options.offsets:
             if not 0 <= int(shift) < grid.width:
                 raise ValueError(f"offset {shift} px is outside 0..{grid.width - 1}")
-        order = np.argsort(grid.labels.ravel(), kind="stable")
-        self._pixel_order = order
+        labels = grid.labels.ravel()
         counts = grid.pixel_counts
-        self._region_starts = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
+        self._slot_width = int(counts.max())
+        pixels = labels.size
+        # Each region owns slot_width consecutive bytes of a stored template; unused slots hold 0
+        # in templates and queries alike, so they add nothing to a region's absolute difference.
+        layout = np.full(grid.size * self._slot_width, pixels, dtype=np.intp)
+        self._slot_of_pixel = np.empty(pixels, dtype=np.intp)
+        for region in range(grid.size):
+            members = np.flatnonzero(labels == region)
+            slots = region * self._slot_width + np.arange(members.size)
+            layout[slots] = members
+            self._slot_of_pixel[members] = slots
+        self._layout = layout
         self._pixel_counts = counts.astype(np.float64)
-        self._templates = np.empty((0, grid.height * grid.width), dtype=np.uint8)
+        self._templates = np.empty((0, layout.size), dtype=np.uint8)
         self._count = 0
         self._mask = uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
         self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
@@ -231,8 +246,7 @@ class SeqSLAMMatcher:
 
     def templates(self) -> np.ndarray:
         """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
-        flat = np.empty_like(self._templates[:self._count])
-        flat[:, self._pixel_order] = self._templates[:self._count]
+        flat = self._templates[:self._count][:, self._slot_of_pixel]
         return flat.reshape(self._count, self.grid.height, self.grid.width)
 
     @property
@@ -252,7 +266,7 @@ class SeqSLAMMatcher:
     def _ordered(self, frame: np.ndarray, shift: int = 0) -> np.ndarray:
         if shift:
             frame = np.roll(frame, -shift, axis=1)
-        return frame.ravel()[self._pixel_order]
+        return np.append(frame.ravel(), np.uint8(0))[self._layout]
 
     def add_template(self, frame) -> int:
         """Store ``frame`` as a new template; return its index."""
@@ -287,8 +301,9 @@ class SeqSLAMMatcher:
             raise ValueError(
                 f"templates must be (count, {self.grid.height}, {self.grid.width}) uint8, "
                 f"got {frames.shape} {frames.dtype}")
-        flat = frames.reshape(frames.shape[0], -1)
-        self._templates = np.ascontiguousarray(flat[:, self._pixel_order])
+        flat = np.concatenate((frames.reshape(frames.shape[0], -1),
+                               np.zeros((frames.shape[0], 1), dtype=np.uint8)), axis=1)
+        self._templates = np.ascontiguousarray(flat[:, self._layout])
         self._count = frames.shape[0]
         self.reset_sequence()
 
@@ -298,12 +313,19 @@ class SeqSLAMMatcher:
 
     # -- differences -----------------------------------------------------
     def _region_sums(self, frame: np.ndarray, count: int) -> np.ndarray:
+        """Sum of absolute differences per region: (offsets, count, regions) int32 grey levels."""
         stored = self._templates[:count]
-        out = np.empty((len(self.options.offsets), count, self.grid.size), dtype=np.uint32)
+        regions, width = self.grid.size, self._slot_width
+        out = np.empty((len(self.options.offsets), count, regions), dtype=np.int32)
+        chunk = min(_CHUNK_TEMPLATES, max(count, 1))
         for k, shift in enumerate(self.options.offsets):
-            query = self._ordered(frame, int(shift))
-            absolute = np.maximum(stored, query) - np.minimum(stored, query)
-            out[k] = np.add.reduceat(absolute, self._region_starts, axis=1, dtype=np.uint32)
+            tiled = np.tile(self._ordered(frame, int(shift)), (chunk, 1))
+            for start in range(0, count, chunk):
+                stop = min(start + chunk, count)
+                absolute = cv2.absdiff(stored[start:stop], tiled[:stop - start])
+                sums = cv2.reduce(absolute.reshape((stop - start) * regions, width), 1, cv2.REDUCE_SUM,
+                                  dtype=cv2.CV_32S)
+                out[k, start:stop] = sums.reshape(stop - start, regions)
         return out
 
     def _column(self, region_sums: np.ndarray) -> np.ndarray:

@@ -1,0 +1,31 @@
+"""The foundation's acceptance figures on real data (skips without ../shared)."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
+
+pytestmark = pytest.mark.skipif(not (NORDLAND / "summer").is_dir() or not (NORDLAND / "winter").is_dir(),
+                                reason=f"Nordland frames not found at {NORDLAND} (../shared is absent)")
+
+
+def test_summer_to_winter_recall_at_full_precision_beats_the_floor(tmp_path):
+    figures = tmp_path / "figures.json"
+    result = subprocess.run(
+        [sys.executable, "-m", "salience_ros.cli", "evaluate", "--reference", str(NORDLAND / "summer"),
+         "--query", str(NORDLAND / "winter"), "--tolerance", "2", "--quiet", "--out", str(tmp_path / "out"),
+         "--json", str(figures)],
+        cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    document = json.loads(figures.read_text())
+    assert document["frames"] == 2400 and document["tolerance"] == 2
+    # Issue floor 0.55; the 2013 OpenSeqSLAM defaults reach 0.477 on these frames.
+    assert document["recall_at_100p"] >= 0.55
+    assert document["auc"] > 0.572 and document["recall_at_1"] > 0.583
+    for name in ("pr_curve.png", "matches.csv", "difference_matrix.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 1000
+    assert "recall@100%P" in result.stdout
