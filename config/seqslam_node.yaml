@@ -21,3 +21,4 @@ seqslam_node:
     mask: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
     mask_file: ""                # .npy or .yaml region weights; overrides mask when set
     map_path: ""                 # .npz template map: loaded at start, saved on request and at shutdown
+    map_load_failure: refuse     # map_path exists but is unreadable: refuse (exit with the reason) or empty

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -123,7 +124,66 @@ def _rescore(ev, tolerance: int):
                       precision_recall(ev.scores, correct, positives=positives), ev.ms_per_frame, None)
 
 
-def cmd_demo(args) -> int:
+def _bundled_bag() -> Path:
+    """The bundled demo bag: the source tree's bags/demo_route, else the installed share/ copy."""
+    source = Path(__file__).resolve().parents[1] / "bags" / "demo_route"
+    if source.is_dir():
+        return source
+    return settings.config_dir().parent / "bags" / "demo_route"
+
+
+def cmd_run(args) -> int:
+    from .commands.run_graph import RunError, run_graph
+    from .plots import plot_pr_curves
+
+    bag = Path(args.bag) if args.bag else _bundled_bag()
+    out = Path(args.out) if args.out else Path("out") / time.strftime("run-%Y%m%d-%H%M%S")
+    try:
+        result = run_graph(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
+                           reference_frames=args.reference_frames, params_files=[Path(p) for p in args.params_file],
+                           rate=args.rate, out_dir=out, tolerance_m=args.tolerance_m, overrides=args.param,
+                           progress=not args.quiet)
+    except RunError as error:
+        print(f"salience-ros run: error: {error}", file=sys.stderr)
+        return 1
+    lost = result.queries - result.received
+    print(f"\n{result.received}/{result.queries} query frames answered over DDS ({lost} lost), "
+          f"{result.accepted} accepted matches; recorded to {result.output_bag}")
+    if result.summary is None:
+        print("no ground truth in the bag: no evaluation")
+        return 0 if lost == 0 else 1
+    s = result.summary
+    header = f"{'bag':<28} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9} {'tolerance':>10} {'queries':>8}"
+    print(header + "\n" + "-" * len(header))
+    print(f"{bag.name:<28} {s.recall_at_100p:>12.3f} {s.auc:>7.3f} {s.recall_at_1:>9.3f} "
+          f"{result.tolerance_m:>8.1f} m {result.queries:>8d}")
+    figure = plot_pr_curves({bag.name: result.curve}, out / "pr_curve.png",
+                            title=f"{bag.name} over DDS (tolerance {result.tolerance_m:g} m)")
+    print(f"wrote {figure}")
+    return 0 if lost == 0 else 1
+
+
+def cmd_replay(args) -> int:
+    from .nodes.replay_node import replay_main
+    return replay_main(args.replay_arguments)
+
+
+def cmd_make_demo_bag(args) -> int:
+    from .demo.bag import make_demo_bag
+    path = make_demo_bag(Path(args.out), seed=args.seed, frames_per_traverse=args.frames, overwrite=args.overwrite)
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_bag_from_images(args) -> int:
+    from .demo.bag import bag_from_images
+    path = bag_from_images(Path(args.folder), Path(args.out), rate_hz=args.rate, ground_truth=args.ground_truth,
+                           storage=args.storage, overwrite=args.overwrite)
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_nordland(args) -> int:
     nordland = Path(args.nordland)
     if not (nordland / "summer").is_dir() or not (nordland / "winter").is_dir():
         print(f"demo: no Nordland frames at {nordland} (expected summer/ and winter/); "
@@ -164,13 +224,67 @@ def build_parser() -> argparse.ArgumentParser:
     _add_matcher_arguments(evaluate)
     evaluate.set_defaults(handler=cmd_evaluate)
 
-    demo = commands.add_parser("demo", help="the main job: evaluate Nordland summer<->winter both ways",
-                               description="Evaluate both directions on the Nordland frames and write the "
-                                           "figures under --out.")
-    demo.add_argument("--nordland", default=str(SHARED_NORDLAND), metavar="DIR",
-                      help=f"folder with summer/ and winter/ (default {SHARED_NORDLAND})")
-    demo.add_argument("--out", default="out/demo", metavar="DIR", help="output folder (default out/demo)")
-    demo.set_defaults(handler=cmd_demo)
+    run = commands.add_parser(
+        "run", help="replay a bag through the camera and SeqSLAM nodes over DDS, record and score",
+        description="Start the SeqSLAM and camera nodes as separate processes (use_sim_time, the project's "
+                    "localhost Fast DDS profile), replay the bag(s) with /clock, record /place_match and "
+                    "/place_match/candidates to an mcap bag under --out and, when the bag carries ground "
+                    "truth (/ground_truth/pose), print recall at 100%% precision, AUC and recall@1.")
+    run.add_argument("--bag", metavar="BAG", help="bag to replay (default: the bundled bags/demo_route)")
+    run.add_argument("--reference-bag", metavar="BAG", help="replay this first; its frames become the templates")
+    run.add_argument("--reference-frames", type=int, metavar="N",
+                     help="the first N frames are the reference pass (default: from the demo bag's metadata)")
+    run.add_argument("--params-file", action="append", default=[], metavar="YAML",
+                     help="extra ROS 2 parameter file(s) given to every node")
+    run.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
+                     help="a seqslam_node parameter override, e.g. -p ds:=10")
+    run.add_argument("--rate", type=float, default=5.0, help="replay speed factor (default 5: 50 frames/s)")
+    run.add_argument("--tolerance-m", type=float, default=5.0, metavar="M",
+                     help="a match within this many metres of the query's position is correct (default 5)")
+    run.add_argument("--out", metavar="DIR", help="output folder (default out/run-<date>-<time>)")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.set_defaults(handler=cmd_run)
+
+    replay = commands.add_parser("replay", help="play a rosbag2 bag (mcap or db3) as recorded, with /clock",
+                                 description="Run the replay node; see 'salience-ros replay BAG --help'.",
+                                 add_help=False)
+    replay.add_argument("replay_arguments", nargs=argparse.REMAINDER, help="BAG [--rate R] [--topics ...] ...")
+    replay.set_defaults(handler=cmd_replay)
+
+    demo_bag = commands.add_parser("make-demo-bag", help="generate the synthetic two-traverse route bag",
+                                   description="Write the bundled demo bag (bit for bit reproducible).")
+    demo_bag.add_argument("--out", default="bags/demo_route", metavar="DIR", help="bag folder (default bags/demo_route)")
+    demo_bag.add_argument("--seed", type=int, default=3, help="world seed (default 3, the bundled bag)")
+    demo_bag.add_argument("--frames", type=int, default=300, help="frames per traverse (default 300)")
+    demo_bag.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    demo_bag.set_defaults(handler=cmd_make_demo_bag)
+
+    from_images = commands.add_parser("bag-from-images", help="turn an image folder into a rosbag2 bag",
+                                      description="Images in file-name order become /camera/image_raw at --rate; "
+                                                  "/ground_truth/pose carries x = frame index unless a CSV "
+                                                  "(index,x,y) gives positions in metres.")
+    from_images.add_argument("folder", metavar="DIR")
+    from_images.add_argument("--out", required=True, metavar="BAG")
+    from_images.add_argument("--rate", type=float, default=10.0, metavar="HZ", help="frames per second (default 10)")
+    from_images.add_argument("--ground-truth", metavar="CSV", help="positions per frame: index,x,y")
+    from_images.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
+    from_images.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    from_images.set_defaults(handler=cmd_bag_from_images)
+
+    demo = commands.add_parser("demo", help="the main job: the bundled bag through the node graph over DDS",
+                               description="Same as 'salience-ros run' on the bundled bags/demo_route: replay, "
+                                           "camera and SeqSLAM nodes as separate processes; prints progress and "
+                                           "the evaluation, writes the recorded bag and a PR curve.")
+    demo.add_argument("--out", metavar="DIR", help="output folder (default out/run-<date>-<time>)")
+    demo.set_defaults(handler=lambda a: main(["run"] + (["--out", a.out] if a.out else [])))
+
+    nordland = commands.add_parser("nordland", help="evaluate Nordland summer<->winter both ways",
+                                   description="Evaluate both directions on the Nordland frames and write the "
+                                               "figures under --out.")
+    nordland.add_argument("--nordland", default=str(SHARED_NORDLAND), metavar="DIR",
+                          help=f"folder with summer/ and winter/ (default {SHARED_NORDLAND})")
+    nordland.add_argument("--out", default="out/nordland", metavar="DIR", help="output folder (default out/nordland)")
+    nordland.set_defaults(handler=cmd_nordland)
     return parser
 
 
@@ -182,6 +296,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as error:
         print(f"salience-ros {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"salience-ros {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -12,8 +12,10 @@ def test_greyscale_accepts_grey_and_colour_uint8_uint16():
     rgba16 = np.zeros((4, 6, 4), np.uint16)
     rgba16[..., 0] = 65535
     assert np.allclose(to_greyscale(grey8), 1.0)
-    assert np.allclose(to_greyscale(rgb8), 0.587, atol=1e-6)
-    assert np.allclose(to_greyscale(rgba16), 0.299, atol=1e-6)
+    assert np.allclose(to_greyscale(rgb8), 0.587, atol=1 / 255)
+    assert np.allclose(to_greyscale(rgba16), 0.299, atol=1 / 65535)
+    equal = np.repeat(np.arange(256, dtype=np.uint8).reshape(16, 16)[..., None], 3, axis=2)
+    assert np.array_equal(to_greyscale(equal), to_greyscale(equal[..., 0]))
     assert to_greyscale(grey8[..., None]).shape == (4, 6)
 
 

@@ -22,7 +22,8 @@ def to_greyscale(image: np.ndarray) -> np.ndarray:
     """Return ``image`` as a 2-D ``float32`` greyscale array with values in 0..1.
 
     Accepts ``uint8`` or ``uint16`` arrays shaped (H, W), (H, W, 1), (H, W, 3)
-    (RGB channel order) or (H, W, 4) (RGBA; alpha is ignored).
+    (RGB channel order) or (H, W, 4) (RGBA; alpha is ignored). Colour is
+    weighted 0.299 R + 0.587 G + 0.114 B, rounded to the input's integer levels.
     """
     image = np.asarray(image)
     if image.dtype == np.uint8:
@@ -36,8 +37,9 @@ def to_greyscale(image: np.ndarray) -> np.ndarray:
     if image.ndim == 2:
         grey = image.astype(np.float32)
     elif image.ndim == 3 and image.shape[2] in (3, 4):
-        rgb = image[:, :, :3].astype(np.float32)
-        grey = rgb @ np.array([0.299, 0.587, 0.114], dtype=np.float32)
+        # OpenCV's fixed-point BT.601 weights: exact for grey stored as equal channels.
+        code = cv2.COLOR_RGB2GRAY if image.shape[2] == 3 else cv2.COLOR_RGBA2GRAY
+        grey = cv2.cvtColor(np.ascontiguousarray(image), code).astype(np.float32)
     else:
         raise ValueError(f"image must be (H, W), (H, W, 1), (H, W, 3) or (H, W, 4), got shape {image.shape}")
     if grey.shape[0] == 0 or grey.shape[1] == 0:

@@ -1,0 +1,146 @@
+"""Keep DDS traffic on this machine.
+
+Every process of this project that talks ROS should run with the environment
+returned by :func:`localhost_environment` (child processes) or after
+:func:`apply_localhost_environment` (the current process, *before*
+``rclpy.init``).  Both select:
+
+* ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp``
+* ``FASTRTPS_DEFAULT_PROFILES_FILE=<abs path of config/fastdds_localhost.xml>``:
+  no builtin transports, shared memory with a 32 MiB segment, UDPv4 on
+  127.0.0.1 only, unicast discovery to 127.0.0.1 (see the XML for details).
+* ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` so that rmw honours the XML
+  profile instead of replacing its transports (``LOCALHOST`` would do that,
+  and its default 512 KiB shared-memory segment drops ~60 % of 640x480 rgb8
+  frames at best effort).
+* ``ROS_DOMAIN_ID`` as given (0..101).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+PACKAGE_NAME = 'salience_ros'
+PROFILE_FILENAME = 'fastdds_localhost.xml'
+RMW_IMPLEMENTATION = 'rmw_fastrtps_cpp'
+DOMAIN_ID_MIN = 0
+DOMAIN_ID_MAX = 101
+
+#: Variables that, if inherited, could undo the localhost setup; removed.
+_CONFLICTING = (
+    'ROS_LOCALHOST_ONLY',          # deprecated in Jazzy, overrides the range
+    'ROS_STATIC_PEERS',            # would add non-local peers
+    'FASTDDS_DEFAULT_PROFILES_FILE',  # Fast DDS 3 name; avoid two profiles
+    'RMW_FASTRTPS_USE_QOS_FROM_XML',
+    'FASTDDS_BUILTIN_TRANSPORTS',
+)
+
+
+def profile_path() -> Path:
+    """Return the absolute path of ``fastdds_localhost.xml``.
+
+    Looks first in the installed share directory
+    (``<share>/salience_ros/config/``) via ``ament_index_python``, then in
+    the source tree (``<repo>/config/``).
+
+    :raises FileNotFoundError: if neither exists.
+    """
+    candidates: list[Path] = []
+    try:
+        from ament_index_python.packages import (
+            PackageNotFoundError,
+            get_package_share_directory,
+        )
+        try:
+            share = Path(get_package_share_directory(PACKAGE_NAME))
+            candidates.append(share / 'config' / PROFILE_FILENAME)
+        except (PackageNotFoundError, ValueError, LookupError, OSError):
+            pass
+    except ImportError:  # pragma: no cover - ament_index_python is a dependency
+        pass
+    candidates.append(Path(__file__).resolve().parents[1] / 'config' / PROFILE_FILENAME)
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate.resolve()
+    raise FileNotFoundError(
+        f'Fast DDS profile {PROFILE_FILENAME} not found; looked in: '
+        + ', '.join(str(c) for c in candidates))
+
+
+def validate_domain_id(domain_id: int) -> int:
+    """Return ``domain_id`` as int if it is an integer in 0..101.
+
+    :raises ValueError: with the reason otherwise.
+    """
+    if isinstance(domain_id, bool) or not isinstance(domain_id, int):
+        try:
+            as_int = int(str(domain_id).strip())
+        except ValueError:
+            raise ValueError(
+                f'ROS domain id must be an integer in {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX}, '
+                f'got {domain_id!r}') from None
+        domain_id = as_int
+    if not DOMAIN_ID_MIN <= domain_id <= DOMAIN_ID_MAX:
+        raise ValueError(
+            f'ROS domain id must be in {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX} '
+            f'(the range Fast DDS maps to valid UDP ports on Linux), got {domain_id}')
+    return domain_id
+
+
+def localhost_environment(domain_id: int,
+                          base: Mapping[str, str] | None = None) -> dict[str, str]:
+    """Return a copy of an environment set up for machine-local DDS.
+
+    :param domain_id: ROS domain id, 0..101.
+    :param base: environment to copy (default ``os.environ``); not modified.
+    :returns: a new ``dict`` suitable for ``subprocess.Popen(env=...)`` with
+        ``ROS_DOMAIN_ID``, ``FASTRTPS_DEFAULT_PROFILES_FILE`` (absolute path),
+        ``RMW_IMPLEMENTATION=rmw_fastrtps_cpp`` and
+        ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` set, and variables
+        that would widen discovery (``ROS_LOCALHOST_ONLY``,
+        ``ROS_STATIC_PEERS``, ...) removed.
+    :raises ValueError: if ``domain_id`` is not in 0..101.
+    """
+    domain_id = validate_domain_id(domain_id)
+    env = {str(k): str(v) for k, v in (os.environ if base is None else base).items()}
+    for name in _CONFLICTING:
+        env.pop(name, None)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile_path())
+    env['RMW_IMPLEMENTATION'] = RMW_IMPLEMENTATION
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT'
+    return env
+
+
+def apply_localhost_environment(domain_id: int) -> dict[str, str | None]:
+    """Set up ``os.environ`` of this process for machine-local DDS.
+
+    Must be called before ``rclpy.init`` (the rmw reads the variables when the
+    context / participant is created).
+
+    :param domain_id: ROS domain id, 0..101.
+    :returns: the previous values of the changed variables (``None``-valued
+        entries were unset), usable with :func:`restore_environment`.
+    :raises ValueError: if ``domain_id`` is not in 0..101.
+    """
+    new = localhost_environment(domain_id)
+    previous: dict[str, str | None] = {}
+    for name in (*_CONFLICTING, 'ROS_DOMAIN_ID', 'FASTRTPS_DEFAULT_PROFILES_FILE',
+                 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        previous[name] = os.environ.get(name)
+        if name in new:
+            os.environ[name] = new[name]
+        else:
+            os.environ.pop(name, None)
+    return previous
+
+
+def restore_environment(previous: Mapping[str, str | None]) -> None:
+    """Undo :func:`apply_localhost_environment` given its return value."""
+    for name, value in previous.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value

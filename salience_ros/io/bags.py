@@ -1,0 +1,360 @@
+"""Read and write rosbag2 bags (``.mcap`` and sqlite3 ``.db3``) as raw CDR bytes.
+
+Built on :mod:`rosbags` (``rosbags.rosbag2.Reader`` / ``Writer``); messages are
+never deserialized: what is yielded is exactly the serialized CDR payload that
+was recorded, ready for ``publisher.publish(raw_bytes)``.
+
+All times are integer **nanoseconds**: ``timestamp_ns`` is the rosbag2 record
+(receive) time, nanoseconds since the Unix epoch; durations and offsets are
+nanosecond counts.
+
+Accepted bag paths:
+
+* a rosbag2 directory with ``metadata.yaml`` (single file or split into
+  several ``*_N.mcap`` / ``*_N.db3`` files; message- or file-compressed with
+  zstd), or
+* a single ``.mcap`` or ``.db3`` storage file.
+
+Every failure is reported as :class:`BagError`, whose message is one line
+naming the bag and the cause.
+"""
+
+from __future__ import annotations
+
+import heapq
+import re
+from collections.abc import Iterable, Iterator
+from contextlib import suppress
+from pathlib import Path
+from typing import Any, NamedTuple
+
+__all__ = [
+    'BagError',
+    'BagMessage',
+    'BagReader',
+    'TopicInfo',
+    'open_bag',
+    'write_bag',
+]
+
+
+class BagError(ValueError):
+    """A bag cannot be opened, read or written.
+
+    ``str(err)`` is a single line: ``bag '<path>': <cause>``.
+    """
+
+    def __init__(self, bag: str | Path, cause: str) -> None:
+        self.bag = str(bag)
+        self.cause = ' '.join(str(cause).split())  # one line
+        super().__init__(f'bag {self.bag!r}: {self.cause}')
+
+
+class TopicInfo(NamedTuple):
+    """Per-topic summary: message type (``pkg/msg/Name``) and message count."""
+
+    msgtype: str
+    count: int
+
+
+class BagMessage(NamedTuple):
+    """One recorded message.
+
+    :ivar topic: topic name as recorded.
+    :ivar msgtype: ``pkg/msg/Name``.
+    :ivar timestamp_ns: record time, ns since the Unix epoch.
+    :ivar rawdata: serialized CDR payload (with its 4-byte encapsulation header).
+    """
+
+    topic: str
+    msgtype: str
+    timestamp_ns: int
+    rawdata: bytes
+
+
+_STORAGE_BY_SUFFIX = {'.mcap': 'mcap', '.db3': 'sqlite3'}
+
+
+def _describe(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    # rosbags messages end with a full stop; keep ours uniform
+    return text.rstrip('.')
+
+
+def _classify_open_error(exc: BaseException) -> str:
+    text = _describe(exc)
+    found = re.search(r"Serialization format \{?([^}]*)\}? is not supported", text)
+    if found:
+        fmt = found.group(1).replace("'", '')
+        return f'unsupported serialization format {fmt} (only cdr can be replayed)'
+    if 'Storage plugin' in text:
+        return f'unsupported storage: {text}'
+    if 'not supported' in text or 'missing' in text or 'metadata' in text:
+        return text
+    return f'unreadable storage: {text}'
+
+
+class BagReader:
+    """Reader of one rosbag2 bag, yielding raw serialized messages.
+
+    Use as a context manager (or call :meth:`close`)::
+
+        with BagReader('run1') as bag:
+            print(bag.storage, bag.message_count, bag.duration_ns)
+            for topic, msgtype, t_ns, raw in bag.messages(['/camera/image_raw']):
+                ...
+
+    :param path: bag directory (with ``metadata.yaml``) or ``.mcap``/``.db3`` file.
+    :raises BagError: missing path or ``metadata.yaml``, unsupported storage,
+        version, compression or serialization format, unreadable storage.
+
+    Attributes (valid while open):
+
+    * ``path``: :class:`~pathlib.Path` of the bag.
+    * ``storage``: ``'mcap'`` or ``'sqlite3'``.
+    * ``topics``: ``{topic: TopicInfo(msgtype, count)}`` (counts from the
+      bag's metadata / index).
+    * ``message_count``: total message count from the metadata.
+    * ``start_ns``: timestamp of the first message (ns since epoch; 0 if empty):
+      the earliest of the storage files' own index and ``metadata.yaml``'s
+      ``starting_time`` (each alone is wrong in some real bags).
+    * ``end_ns``: timestamp of the last message (0 if empty), from the storage
+      files' index.
+    * ``duration_ns``: ``end_ns - start_ns`` (ns; 0 if empty or one message).
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._reader: Any = None
+        self._open()
+
+    # -- opening -------------------------------------------------------------
+    def _fail(self, cause: str) -> BagError:
+        return BagError(self.path, cause)
+
+    def _open(self) -> None:
+        from rosbags.rosbag2 import Reader
+
+        path = self.path
+        if not path.exists():
+            raise self._fail('no such file or directory')
+        if path.is_dir():
+            if not (path / 'metadata.yaml').is_file():
+                raise self._fail(
+                    'missing metadata.yaml (not a rosbag2 directory, or it needs '
+                    "'ros2 bag reindex'); a single .mcap/.db3 file can be opened directly")
+        elif path.suffix not in _STORAGE_BY_SUFFIX:
+            raise self._fail(
+                f'unsupported storage file type {path.suffix or "(no suffix)"!r}; '
+                'expected a bag directory, .mcap or .db3')
+        try:
+            reader = Reader(path)
+            reader.open()
+        except PermissionError as exc:
+            raise self._fail(f'permission denied: {exc.filename or exc}') from None
+        except Exception as exc:  # rosbags, apsw, yaml, zstd and OS errors
+            raise self._fail(_classify_open_error(exc)) from None
+        self._reader = reader
+        try:
+            self._inspect()
+        except BaseException:
+            self.close()
+            raise
+
+    def _inspect(self) -> None:
+        reader = self._reader
+        inner = reader.storage
+        if hasattr(inner, 'storages'):  # directory with metadata.yaml
+            subs = list(inner.storages)
+        else:
+            subs = [inner]
+        names = {'McapReader': 'mcap', 'Sqlite3Reader': 'sqlite3'}
+        kinds = {names.get(type(s).__name__, type(s).__name__) for s in subs}
+        if not kinds:
+            kinds = {_STORAGE_BY_SUFFIX.get(self.path.suffix, 'unknown')}
+        self.storage = sorted(kinds)[0]
+        self._subs = subs
+        self._decompress = reader.compression_mode == 'message'
+
+        formats = {
+            getattr(c.ext, 'serialization_format', 'cdr')
+            for s in subs for c in s.connections
+        } | {getattr(c.ext, 'serialization_format', 'cdr') for c in reader.connections}
+        if formats - {'cdr'}:
+            raise self._fail(
+                f'unsupported serialization format {", ".join(sorted(formats - {"cdr"}))} '
+                '(only cdr can be replayed)')
+
+        topics: dict[str, TopicInfo] = {}
+        for name, info in reader.topics.items():
+            if info.msgtype is None:
+                types = sorted({c.msgtype for c in info.connections})
+                raise self._fail(f'topic {name} has several types: {", ".join(types)}')
+            topics[name] = TopicInfo(info.msgtype, int(info.msgcount))
+        self.topics: dict[str, TopicInfo] = dict(sorted(topics.items()))
+        self.message_count: int = int(reader.message_count)
+        # Real bags disagree: a metadata.yaml may carry a stale starting_time and
+        # duration, and an MCAP summary written by old rosbag2 misses a first
+        # message stamped 0.  Use the storage files' own index (end exclusive),
+        # with the start widened to metadata.yaml's starting_time if earlier.
+        spans = [(int(s.metadata.start_time), int(s.metadata.end_time))
+                 for s in subs if getattr(s, 'metadata', None) and s.metadata.message_count]
+        if not spans and self.message_count:
+            spans = [(int(reader.start_time), int(reader.end_time))]
+        if spans:
+            self.start_ns: int = min(a for a, _ in spans)
+            if self.message_count and reader.storage is not subs[0]:
+                self.start_ns = min(self.start_ns, int(reader.start_time))
+            self.end_ns: int = max(self.start_ns, max(b for _, b in spans) - 1)
+        else:
+            self.start_ns = 0
+            self.end_ns = 0
+        self.duration_ns: int = self.end_ns - self.start_ns
+
+    # -- reading -------------------------------------------------------------
+    def messages(self, topics: Iterable[str] | None = None,
+                 start_offset_ns: int = 0) -> Iterator[BagMessage]:
+        """Yield ``(topic, msgtype, timestamp_ns, rawdata)`` in timestamp order.
+
+        Split bags are merged by timestamp across their files (ties keep file
+        order).  Messages are matched to topics by name and type only, so a
+        ``metadata.yaml`` whose QoS text differs from the storage's (common in
+        bags from older ROS releases) still yields every message.
+
+        :param topics: topic names to read; ``None`` or empty means all.
+        :param start_offset_ns: skip messages earlier than
+            ``start_ns + start_offset_ns`` (ns, >= 0).
+        :raises BagError: unknown topic, negative offset, closed bag, or a
+            storage error while reading.
+        """
+        if self._reader is None:
+            raise self._fail('bag is closed')
+        if start_offset_ns < 0:
+            raise self._fail(f'start offset must be >= 0 ns, got {start_offset_ns}')
+        wanted: set[str] | None = None
+        if topics:
+            wanted = set(topics)
+            unknown = sorted(wanted - set(self.topics))
+            if unknown:
+                raise self._fail(
+                    f'topic(s) not in bag: {", ".join(unknown)} '
+                    f'(bag has: {", ".join(self.topics) or "none"})')
+        start = self.start_ns + int(start_offset_ns) if start_offset_ns else None
+        return self._iterate(wanted, start)
+
+    def _iter_storage(self, sub: Any, wanted: set[str] | None,
+                      start: int | None) -> Iterator[BagMessage]:
+        conns = [c for c in sub.connections
+                 if c.topic in self.topics and (wanted is None or c.topic in wanted)]
+        if not conns:
+            return
+        decompress = None
+        if self._decompress:
+            import sys
+            if sys.version_info >= (3, 14):  # pragma: no cover
+                from compression import zstd
+            else:
+                from backports import zstd
+            decompress = zstd.decompress
+        for conn, timestamp, data in sub.messages(conns, start, None):
+            raw = decompress(data) if decompress else data
+            yield BagMessage(conn.topic, conn.msgtype, int(timestamp), bytes(raw))
+
+    def _iterate(self, wanted: set[str] | None, start: int | None) -> Iterator[BagMessage]:
+        streams = [self._iter_storage(s, wanted, start) for s in self._subs]
+        merged = streams[0] if len(streams) == 1 else heapq.merge(
+            *streams, key=lambda m: m.timestamp_ns)
+        try:
+            yield from merged
+        except BagError:
+            raise
+        except Exception as exc:
+            raise self._fail(f'error while reading messages: {_describe(exc)}') from None
+
+    # -- lifetime ------------------------------------------------------------
+    def close(self) -> None:
+        """Close the underlying storage files (idempotent)."""
+        reader, self._reader = self._reader, None
+        if reader is not None:
+            with suppress(Exception):
+                reader.close()
+
+    def __enter__(self) -> BagReader:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        if self._reader is None:
+            return f'BagReader({str(self.path)!r}, closed)'
+        return (f'BagReader({str(self.path)!r}, storage={self.storage}, '
+                f'messages={self.message_count}, duration_ns={self.duration_ns})')
+
+
+def open_bag(path: str | Path) -> BagReader:
+    """Open a bag for reading; the result is also a context manager.
+
+    :param path: bag directory (with ``metadata.yaml``) or ``.mcap``/``.db3`` file.
+    :raises BagError: see :class:`BagReader`.
+    """
+    return BagReader(path)
+
+
+def _default_typestore() -> Any:
+    from rosbags.typesys import Stores, get_typestore
+
+    for name in ('ROS2_JAZZY', 'ROS2_HUMBLE', 'LATEST'):
+        store = getattr(Stores, name, None)
+        if store is not None:
+            return get_typestore(store)
+    raise RuntimeError('rosbags has no ROS 2 typestore')  # pragma: no cover
+
+
+def write_bag(path: str | Path,
+              messages: Iterable[tuple[str, str, int, bytes]],
+              *,
+              storage: str = 'mcap',
+              typestore: Any = None,
+              version: int = 9) -> Path:
+    """Write raw serialized messages to a new rosbag2 bag directory.
+
+    :param path: bag directory to create (must not exist).
+    :param messages: ``(topic, msgtype, timestamp_ns, rawdata)`` tuples;
+        ``timestamp_ns`` in ns since the epoch, ``rawdata`` serialized CDR
+        (e.g. from ``typestore.serialize_cdr(msg, msgtype)``).  Written as
+        given; pass them in timestamp order.
+    :param storage: ``'mcap'`` (default) or ``'sqlite3'`` (``.db3``).
+    :param typestore: rosbags typestore used for the message definitions
+        stored in the bag (default: ROS 2 Jazzy types).
+    :param version: rosbag2 metadata version, 8 or 9.
+    :returns: the bag directory path.
+    :raises BagError: path exists, unknown storage or message type, write error.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    path = Path(path)
+    plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3,
+               'db3': StoragePlugin.SQLITE3}
+    if storage not in plugins:
+        raise BagError(path, f'unsupported storage {storage!r} (use mcap or sqlite3)')
+    if path.exists():
+        raise BagError(path, 'already exists, not overwriting')
+    store = typestore if typestore is not None else _default_typestore()
+    try:
+        with Writer(path, version=version, storage_plugin=plugins[storage]) as writer:
+            conns: dict[tuple[str, str], Any] = {}
+            for topic, msgtype, timestamp_ns, rawdata in messages:
+                key = (topic, msgtype)
+                conn = conns.get(key)
+                if conn is None:
+                    if msgtype not in store.types:
+                        raise BagError(path, f'message type {msgtype} unknown to the typestore')
+                    conn = writer.add_connection(topic, msgtype, typestore=store)
+                    conns[key] = conn
+                writer.write(conn, int(timestamp_ns), rawdata)
+    except BagError:
+        raise
+    except Exception as exc:
+        raise BagError(path, f'cannot write bag: {_describe(exc)}') from None
+    return path

@@ -1,0 +1,60 @@
+"""SeqSLAM template maps on disk (``.npz``, no pickle), saved atomically."""
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .files import write_atomically
+
+FORMAT_VERSION = 1
+
+
+class MapError(ValueError):
+    """A map file that cannot be read or does not hold a valid map (the message names the file)."""
+
+
+@dataclass(frozen=True)
+class TemplateMap:
+    """Templates ((count, height, width) uint8 processed frames), their grid and their stamps (ns)."""
+
+    templates: np.ndarray
+    rows: int
+    cols: int
+    stamps_ns: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.templates.ndim != 3 or self.templates.dtype != np.uint8:
+            raise MapError(f"templates must be (count, height, width) uint8, got {self.templates.shape} "
+                           f"{self.templates.dtype}")
+        if self.stamps_ns.shape != (self.templates.shape[0],):
+            raise MapError(f"{self.stamps_ns.size} stamps for {self.templates.shape[0]} templates")
+
+
+def save_map(path, template_map: TemplateMap) -> Path:
+    """Write ``template_map`` to ``path`` atomically (temporary file, fsync, rename)."""
+    def write(handle) -> None:
+        np.savez(handle, version=np.int64(FORMAT_VERSION), templates=template_map.templates,
+                 grid=np.array([template_map.rows, template_map.cols], dtype=np.int64),
+                 stamps_ns=template_map.stamps_ns.astype(np.int64))
+    return write_atomically(path, write)
+
+
+def load_map(path) -> TemplateMap:
+    """Read a map written by :func:`save_map`; raise MapError with the reason otherwise."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            version = int(archive["version"])
+            if version != FORMAT_VERSION:
+                raise MapError(f"map format version {version}, expected {FORMAT_VERSION}")
+            rows, cols = (int(v) for v in archive["grid"])
+            return TemplateMap(archive["templates"], rows, cols, archive["stamps_ns"])
+    except MapError as error:
+        raise MapError(f"{path}: {error}") from None
+    except FileNotFoundError as error:
+        raise MapError(f"{path}: no such map file") from error
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as error:
+        raise MapError(f"{path}: not a readable map file ({type(error).__name__}: {error})") from error

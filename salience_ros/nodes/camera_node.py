@@ -1,0 +1,129 @@
+"""Camera node: camera images in, processed SeqSLAM frames (mono8) out on /salience/frame."""
+from __future__ import annotations
+
+import sys
+from collections import Counter
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import CompressedImage, Image
+
+from ..core.preprocess import PreprocessOptions, preprocess
+from ..io.image_messages import DEFAULT_MAX_PIXELS, ImageMessageError, compressed_to_array, image_to_array, \
+    mono8_message
+from ..settings import default_parameters, roi_from
+from .common import ValidatedParameters, descriptor, final_log, run
+
+NAME = "camera_node"
+
+
+def _specification() -> dict:
+    d = default_parameters(NAME)
+    return {
+        "input_topic": (d["input_topic"], descriptor("camera topic to subscribe", read_only=True)),
+        "input_type": (d["input_type"], descriptor(
+            "image: sensor_msgs/Image; compressed: sensor_msgs/CompressedImage (jpeg/png)", read_only=True,
+            constraints="image or compressed")),
+        "output_topic": (d["output_topic"], descriptor("processed frame topic (mono8)", read_only=True)),
+        "input_depth": (int(d.get("input_depth", 10)), descriptor(
+            "queue depth of the sensor-data (best effort) subscription", read_only=True, integer=(1, 10000))),
+        "frame_width": (int(d["frame_width"]), descriptor("processed frame width in pixels", integer=(4, 1024))),
+        "frame_height": (int(d["frame_height"]), descriptor("processed frame height in pixels", integer=(2, 1024))),
+        "patch_side": (int(d["patch_side"]), descriptor(
+            "patch normalisation side in processed pixels; 0 = off", integer=(0, 256))),
+        "roi": ([int(v) for v in d["roi"]], descriptor(
+            "crop [x, y, width, height] in input pixels before resizing; width or height 0 = no crop",
+            constraints="4 integers >= 0")),
+        "max_pixels": (int(d.get("max_pixels", DEFAULT_MAX_PIXELS)), descriptor(
+            "input images larger than this many pixels are refused", integer=(1, 2 ** 31 - 1))),
+    }
+
+
+class CameraNode(Node):
+    """Preprocess every camera image with the core and publish it with the input's header."""
+
+    def __init__(self) -> None:
+        super().__init__(NAME)
+        self.rejected: Counter[str] = Counter()
+        self.published = 0
+        self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
+        values = self._parameter_guard.declare(_specification())
+        self._options = self._options_from(values)
+        self._max_pixels = values["max_pixels"]
+        self._input_type = values["input_type"]
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=values["input_depth"],
+                         reliability=qos_profile_sensor_data.reliability,
+                         durability=qos_profile_sensor_data.durability)
+        self._publisher = self.create_publisher(
+            Image, values["output_topic"],
+            QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        message_type = CompressedImage if self._input_type == "compressed" else Image
+        self._subscription = self.create_subscription(message_type, values["input_topic"], self._on_image, qos)
+        self.get_logger().info(
+            f"ready: {values['input_topic']} ({message_type.__name__}) -> {values['output_topic']} "
+            f"{self._options.width}x{self._options.height}, patch {self._options.patch_side}, "
+            f"roi {self._options.roi}")
+
+    @staticmethod
+    def _options_from(values: dict) -> PreprocessOptions:
+        return PreprocessOptions(width=int(values["frame_width"]), height=int(values["frame_height"]),
+                                 patch_side=int(values["patch_side"]), roi=roi_from(values["roi"]))
+
+    def _current(self) -> dict:
+        names = ("frame_width", "frame_height", "patch_side", "roi")
+        return {n: self.get_parameter(n).value for n in names if self.has_parameter(n)}
+
+    def _validate(self, changes: dict) -> str | None:
+        if "input_type" in changes and changes["input_type"] not in ("image", "compressed"):
+            return f"input_type must be 'image' or 'compressed', got {changes['input_type']!r}"
+        if "roi" in changes:
+            roi = list(changes["roi"])
+            if len(roi) != 4 or any(int(v) < 0 for v in roi):
+                return f"roi must be 4 integers >= 0 [x, y, width, height], got {roi}"
+        merged = self._current() | {k: v for k, v in changes.items()
+                                    if k in ("frame_width", "frame_height", "patch_side", "roi")}
+        if len(merged) == 4:
+            self._options_from(merged)  # raises ValueError with the reason
+        return None
+
+    def _apply(self, changes: dict) -> None:
+        if {"frame_width", "frame_height", "patch_side", "roi"} & set(changes):
+            self._options = self._options_from(self._current())
+            self.get_logger().info(f"preprocessing now {self._options}")
+        if "max_pixels" in changes:
+            self._max_pixels = int(changes["max_pixels"])
+
+    def _on_image(self, message) -> None:
+        try:
+            if self._input_type == "compressed":
+                image = compressed_to_array(message, max_pixels=self._max_pixels)
+            else:
+                image = image_to_array(message, max_pixels=self._max_pixels)
+            frame = preprocess(image, options=self._options)
+        except (ImageMessageError, ValueError) as error:
+            self._reject(str(error), message)
+            return
+        self._publisher.publish(mono8_message(Image, frame, header=message.header))
+        self.published += 1
+
+    def _reject(self, reason: str, message) -> None:
+        kind = reason.split(":")[0][:60]
+        self.rejected[kind] += 1
+        stamp = message.header.stamp
+        self.get_logger().warning(
+            f"skipped image {stamp.sec}.{stamp.nanosec:09d} ({self.rejected[kind]} so far of this kind): {reason}",
+            throttle_duration_sec=5.0)
+
+    def destroy_node(self) -> None:
+        total = sum(self.rejected.values())
+        final_log(self, "info", f"published {self.published} frames, skipped {total} bad images"
+                  + (f" ({dict(self.rejected)})" if total else ""))
+        super().destroy_node()
+
+
+def main(argv=None) -> int:
+    return run(CameraNode, argv, name=NAME)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,290 @@
+"""SeqSLAM node: processed frames in, matched template indices out on /place_match.
+
+Output contract (geometry_msgs/msg/PointStamped, one message per query frame):
+
+* ``header``: the query frame's header (stamp and frame_id as the camera gave them);
+* ``point.x``: matched template index (0-based, order the templates were stored);
+* ``point.y``: match score, the distinctiveness margin (>= 0, higher is better);
+* ``point.z``: query frame index (0-based, counting the frames this node matched).
+
+``/place_match`` carries the accepted matches (score >= ``match_threshold``),
+``/place_match/candidates`` every query frame's best candidate, accepted or not.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float32MultiArray, MultiArrayDimension
+from std_srvs.srv import Trigger
+
+from ..core.regions import RegionGrid, validate_mask
+from ..core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
+from ..io.image_messages import ImageMessageError, image_to_array
+from ..io.maps import MapError, TemplateMap, load_map, save_map
+from ..settings import SettingsError, default_parameters, mask_from_file, offsets_px
+from .common import ValidatedParameters, descriptor, final_log, run
+
+NAME = "seqslam_node"
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Parameters that may change while the node runs; the rest are fixed at start.
+LIVE = ("mask", "mask_file", "match_threshold", "exclude_recent")
+
+
+def _specification() -> dict:
+    d = default_parameters(NAME)
+
+    def fixed(text, **kw):
+        return descriptor(text, read_only=True, **kw)
+    return {
+        "frame_topic": (d["frame_topic"], fixed("processed frames (mono8) to match")),
+        "mode": (d["mode"], fixed("localise: match against the map; map: match earlier frames, then store",
+                                  constraints="localise or map")),
+        "reference_frames": (int(d["reference_frames"]), fixed(
+            "localise: the first N frames become templates before matching starts", integer=(0, 2 ** 31 - 1))),
+        "exclude_recent": (int(d["exclude_recent"]), descriptor(
+            "map mode: the most recent templates (frames) never matched", integer=(0, 2 ** 31 - 1))),
+        "ds": (int(d["ds"]), fixed("sequence length in frames", integer=(1, 1000))),
+        "vmin": (float(d["vmin"]), fixed("slowest speed ratio searched (templates per frame)", floating=(0.01, 100))),
+        "vmax": (float(d["vmax"]), fixed("fastest speed ratio searched (templates per frame)", floating=(0.01, 100))),
+        "contrast_window": (int(d["contrast_window"]), fixed(
+            "local contrast enhancement window in templates (0 = off)", integer=(0, 100000))),
+        "contrast_std_floor": (float(d["contrast_std_floor"]), fixed(
+            "local std floor as a fraction of the column's median local std", floating=(0, 100))),
+        "exclusion_radius": (int(d["exclusion_radius"]), fixed(
+            "templates either side of the best skipped when finding the runner-up", integer=(0, 100000))),
+        "offsets_deg": ([float(v) for v in d["offsets_deg"]], fixed(
+            "horizontal comparison offsets in degrees of a panorama; [0.0] for a forward camera")),
+        "match_threshold": (float(d["match_threshold"]), descriptor(
+            "accept a match when its score (margin, higher is better) is at least this", floating=(0, 1e9))),
+        "template_learning": (bool(d["template_learning"]), fixed(
+            "store a frame as a template only if none is within novelty_threshold")),
+        "novelty_threshold": (float(d["novelty_threshold"]), fixed(
+            "template learning threshold: mean |difference| in patch std units", floating=(0, 100))),
+        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=(1, 64))),
+        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=(1, 64))),
+        "mask": ([float(v) for v in d["mask"]], descriptor(
+            "region weights, row-major, mask_rows x mask_cols doubles",
+            constraints="finite, >= 0, not all zero, length mask_rows*mask_cols (write floats: 1.0 not 1)")),
+        "mask_file": (str(d["mask_file"]), descriptor("region weights from .npy/.yaml; overrides mask when set")),
+        "map_path": (str(d["map_path"]), fixed("template map (.npz): loaded at start, saved on ~/save_map and "
+                                               "at shutdown; empty = none")),
+        "map_load_failure": (str(d.get("map_load_failure", "refuse")), fixed(
+            "a map_path that exists but cannot be read: refuse (exit with the reason) or empty (start a new map)",
+            constraints="refuse or empty")),
+    }
+
+
+class SeqSLAMNode(Node):
+    """Online SeqSLAM over the frames of ``frame_topic``; see the module doc for the output contract."""
+
+    def __init__(self) -> None:
+        super().__init__(NAME)
+        self._matcher: SeqSLAMMatcher | None = None
+        self._stamps: list[int] = []
+        self._frames = 0
+        self._queries = 0
+        self._accepted = 0
+        self._skipped = 0
+        self._match_seconds = 0.0
+        self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
+        values = self._parameter_guard.declare(_specification())
+        self._settings = values
+        self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"] * values["mask_cols"])
+        self._match_publisher = self.create_publisher(PointStamped, "/place_match", RELIABLE)
+        self._candidate_publisher = self.create_publisher(PointStamped, "/place_match/candidates", RELIABLE)
+        self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/mask", LATCHED)
+        self._load_map(values["map_path"], values["map_load_failure"])
+        self._publish_mask()
+        self.create_service(Trigger, "~/save_map", self._on_save_map)
+        self.create_subscription(Image, values["frame_topic"], self._on_frame, RELIABLE)
+        self.create_timer(10.0, self._log_statistics)
+        self.get_logger().info(
+            f"ready: {values['frame_topic']} -> /place_match, mode {values['mode']}, ds {values['ds']}, "
+            f"{self.template_count} templates, reference_frames {values['reference_frames']}, "
+            f"mask {values['mask_rows']}x{values['mask_cols']}")
+
+    # -- parameters ------------------------------------------------------
+    def _value(self, name: str, changes: dict):
+        if name in changes:
+            return changes[name]
+        return self.get_parameter(name).value if self.has_parameter(name) else None
+
+    @staticmethod
+    def _mask_from(mask, mask_file: str, regions: int) -> np.ndarray:
+        weights = mask_from_file(mask_file) if mask_file else mask
+        return validate_mask(weights, regions=regions)
+
+    def _validate(self, changes: dict) -> str | None:
+        if "mode" in changes and changes["mode"] not in ("localise", "map"):
+            return f"mode must be 'localise' or 'map', got {changes['mode']!r}"
+        if "map_load_failure" in changes and changes["map_load_failure"] not in ("refuse", "empty"):
+            return f"map_load_failure must be 'refuse' or 'empty', got {changes['map_load_failure']!r}"
+        vmin, vmax = self._value("vmin", changes), self._value("vmax", changes)
+        if vmin is not None and vmax is not None and vmin > vmax:
+            return f"vmin {vmin} must not exceed vmax {vmax}"
+        rows, cols = self._value("mask_rows", changes), self._value("mask_cols", changes)
+        if rows is None or cols is None:
+            return None
+        if "mask" in changes or ("mask_file" in changes and changes["mask_file"]):
+            try:
+                self._mask_from(changes.get("mask", self._value("mask", changes)),
+                                changes.get("mask_file", "") if "mask_file" in changes else "", rows * cols)
+            except (ValueError, SettingsError) as error:
+                return f"mask rejected, old mask kept: {error}"
+        return None
+
+    def _apply(self, changes: dict) -> None:
+        if "mask" in changes or "mask_file" in changes:
+            regions = self._settings["mask_rows"] * self._settings["mask_cols"]
+            mask_file = self.get_parameter("mask_file").value
+            source = "mask" if "mask" in changes else "mask_file"
+            self._mask = self._mask_from(self.get_parameter("mask").value,
+                                         mask_file if source == "mask_file" else "", regions)
+            if self._matcher is not None:
+                self._matcher.set_mask(self._mask)
+            self._publish_mask()
+            self.get_logger().info(f"mask updated from {source}: {np.round(self._mask, 3).tolist()}")
+        for name in ("match_threshold", "exclude_recent"):
+            if name in changes:
+                self._settings[name] = changes[name]
+
+    # -- map -------------------------------------------------------------
+    @property
+    def template_count(self) -> int:
+        return 0 if self._matcher is None else self._matcher.template_count
+
+    def _make_matcher(self, height: int, width: int) -> SeqSLAMMatcher:
+        v = self._settings
+        grid = RegionGrid(height, width, rows=v["mask_rows"], cols=v["mask_cols"])
+        options = SeqSLAMOptions(
+            ds=v["ds"], vmin=v["vmin"], vmax=v["vmax"], contrast_window=v["contrast_window"],
+            contrast_std_floor=v["contrast_std_floor"], exclusion_radius=v["exclusion_radius"],
+            offsets=offsets_px(v["offsets_deg"], width=width),
+            novelty_threshold=v["novelty_threshold"] if v["template_learning"] else 0.0)
+        return SeqSLAMMatcher(grid, options=options, mask=self._mask)
+
+    def _load_map(self, path: str, on_failure: str) -> None:
+        if not path:
+            return
+        try:
+            loaded = load_map(path)
+        except MapError as error:
+            if "no such map file" in str(error):
+                self.get_logger().info(f"no map at {path} yet: starting an empty one")
+                return
+            if on_failure == "refuse":
+                raise ValueError(f"{error} (set map_load_failure:=empty to start a new map instead)") from None
+            self.get_logger().error(f"{error}; map_load_failure is 'empty': starting a new map")
+            return
+        if (loaded.rows, loaded.cols) != (self._settings["mask_rows"], self._settings["mask_cols"]):
+            self.get_logger().warning(f"map {path} was made with a {loaded.rows}x{loaded.cols} grid; "
+                                      f"using this node's {self._settings['mask_rows']}x{self._settings['mask_cols']}")
+        self._matcher = self._make_matcher(*loaded.templates.shape[1:])
+        self._matcher.load_templates(loaded.templates)
+        self._stamps = loaded.stamps_ns.tolist()
+        self.get_logger().info(f"loaded {loaded.templates.shape[0]} templates from {path}")
+
+    def save(self) -> str:
+        path = self._settings["map_path"]
+        if not path:
+            raise ValueError("map_path is empty: nowhere to save")
+        if self._matcher is None:
+            raise ValueError("no frames seen yet: nothing to save")
+        save_map(path, TemplateMap(self._matcher.templates(), self._settings["mask_rows"], self._settings["mask_cols"],
+                                   np.asarray(self._stamps, dtype=np.int64)))
+        return f"saved {self._matcher.template_count} templates to {path}"
+
+    def _on_save_map(self, request, response):
+        try:
+            response.message = self.save()
+            response.success = True
+            self.get_logger().info(response.message)
+        except (ValueError, OSError) as error:
+            response.success, response.message = False, f"map not saved: {error}"
+            self.get_logger().error(response.message)
+        return response
+
+    # -- frames ----------------------------------------------------------
+    def _publish_mask(self) -> None:
+        rows, cols = self._settings["mask_rows"], self._settings["mask_cols"]
+        message = Float32MultiArray()
+        message.layout.dim = [MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
+                              MultiArrayDimension(label="cols", size=cols, stride=cols)]
+        message.data = self._mask.astype(np.float32).tolist()
+        self._mask_publisher.publish(message)
+
+    def _on_frame(self, message: Image) -> None:
+        try:
+            if message.encoding != "mono8":
+                raise ImageMessageError(f"expected a mono8 processed frame, got {message.encoding!r}")
+            frame = np.ascontiguousarray(image_to_array(message))
+            if self._matcher is None:
+                self._matcher = self._make_matcher(*frame.shape)
+            grid = self._matcher.grid
+            if frame.shape != (grid.height, grid.width):
+                raise ImageMessageError(f"frame is {frame.shape[1]}x{frame.shape[0]}, the map's are "
+                                        f"{grid.width}x{grid.height}")
+        except (ImageMessageError, ValueError) as error:
+            self._skipped += 1
+            self.get_logger().warning(f"skipped frame ({self._skipped} so far): {error}", throttle_duration_sec=5.0)
+            return
+        stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        self._frames += 1
+        if self._settings["mode"] == "localise" and self._frames <= self._settings["reference_frames"]:
+            self._store(frame, stamp)
+            return
+        start = time.perf_counter()
+        exclude = self._settings["exclude_recent"] if self._settings["mode"] == "map" else 0
+        match = self._matcher.match(frame, exclude_recent=exclude)
+        self._match_seconds += time.perf_counter() - start
+        query_index = self._queries
+        self._queries += 1
+        if match is not None:
+            result = PointStamped()
+            result.header = message.header
+            result.point.x = float(match.template_index)
+            result.point.y = float(match.score)
+            result.point.z = float(query_index)
+            self._candidate_publisher.publish(result)
+            if match.score >= self._settings["match_threshold"]:
+                self._accepted += 1
+                self._match_publisher.publish(result)
+        if self._settings["mode"] == "map":
+            self._store(frame, stamp)
+
+    def _store(self, frame: np.ndarray, stamp: int) -> None:
+        index, created = self._matcher.learn_template(frame)
+        if created:
+            self._stamps.append(stamp)
+
+    def _log_statistics(self) -> None:
+        ms = 1000.0 * self._match_seconds / max(self._queries, 1)
+        self.get_logger().info(f"statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} "
+                               f"frames, {self.template_count} templates, {self._queries} queries, {self._accepted} "
+                               f"accepted, {self._skipped} skipped, {ms:.2f} ms/query")
+
+    def destroy_node(self) -> None:
+        if self._settings.get("map_path") and self._matcher is not None:
+            try:
+                final_log(self, "info", self.save())
+            except (ValueError, OSError) as error:
+                final_log(self, "error", f"map not saved at shutdown: {error}")
+        if self.context.ok():
+            self._log_statistics()
+        super().destroy_node()
+
+
+def main(argv=None) -> int:
+    return run(SeqSLAMNode, argv, name=NAME)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,199 @@
+"""The node graph over DDS: real node processes, this test process as camera and observer.
+
+Every process runs with its own ROS_DOMAIN_ID and the project's localhost Fast DDS profile
+(FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) from conftest.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import pytest
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from rcl_interfaces.srv import SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
+from std_msgs.msg import Float32MultiArray, Header
+
+from helpers import place_images, processed, revisit
+from salience_ros.core.regions import RegionGrid
+from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
+from salience_ros.io.image_messages import mono8_message
+
+RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PLACES = 40
+DS = 5
+
+
+class Probe:
+    """This process's node: publishes frames, records what the graph sends back."""
+
+    def __init__(self, context, frame_topic: str):
+        self.node = Node("probe", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.frames = self.node.create_publisher(Image, frame_topic, RELIABLE)
+        self.candidates: list[PointStamped] = []
+        self.masks: list[list[float]] = []
+        self.node.create_subscription(PointStamped, "/place_match/candidates", self.candidates.append, RELIABLE)
+        self.node.create_subscription(Float32MultiArray, "/salience/mask", lambda m: self.masks.append(list(m.data)),
+                                      LATCHED)
+
+    def spin_until(self, condition, timeout: float = 20.0) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    def wait_connected(self, topic_subscribers: int = 1) -> None:
+        assert self.spin_until(lambda: self.frames.get_subscription_count() >= topic_subscribers
+                               and self.node.count_publishers("/place_match/candidates") >= 1)
+
+    def send(self, images, *, first_stamp: int, encoding: str = "mono8") -> list[Header]:
+        headers = []
+        for k, image in enumerate(images):
+            header = Header(frame_id="cam_test", stamp=Time(sec=1000 + first_stamp + k, nanosec=12345))
+            message = mono8_message(Image, image, header=header)
+            if encoding == "rgb8":
+                rgb = np.repeat(image[:, :, None], 3, axis=2)
+                message.encoding, message.step, message.data = "rgb8", rgb.shape[1] * 3, rgb.tobytes()
+            self.frames.publish(message)
+            headers.append(header)
+            self.executor.spin_once(timeout_sec=0.005)
+        return headers
+
+    def call(self, service_type, name: str, request):
+        client = self.node.create_client(service_type, name)
+        assert client.wait_for_service(timeout_sec=10.0), f"{name} not available"
+        future = client.call_async(request)
+        assert self.spin_until(future.done, 10.0), f"{name} did not answer"
+        return future.result()
+
+    def set_parameter(self, node_name: str, parameter: Parameter):
+        request = SetParameters.Request(parameters=[parameter.to_parameter_msg()])
+        return self.call(SetParameters, f"/{node_name}/set_parameters", request).results[0]
+
+
+def _seqslam(processes, ros_env, *extra):
+    return processes.start(
+        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args",
+         "--params-file", "config/seqslam_node.yaml", "-p", f"reference_frames:={PLACES}", "-p", f"ds:={DS}",
+         *extra], env=ros_env, ready="ready:", timeout=60, name="seqslam")
+
+
+def _route():
+    places = place_images(PLACES, seed=61)
+    noisy = slice(11, 32)
+    return processed(places), processed(revisit(places, seed=62, noisy_rows=noisy))
+
+
+def test_frames_in_matches_out_with_the_query_stamps(rclpy_context, ros_env, processes):
+    camera = processes.start(
+        [sys.executable, "-m", "salience_ros.nodes.camera_node", "--ros-args", "--params-file",
+         "config/camera_node.yaml", "-p", "input_depth:=200"], env=ros_env, ready="ready:", timeout=60, name="camera")
+    _seqslam(processes, ros_env)
+    probe = Probe(rclpy_context, "/camera/image_raw")
+    probe.wait_connected()
+    places = place_images(PLACES, seed=63, height=128, width=256)
+    probe.send(places, first_stamp=0)
+    query_headers = probe.send(revisit(places, seed=64), first_stamp=PLACES)
+    assert probe.spin_until(lambda: len(probe.candidates) == PLACES, 30.0), camera.output
+    stamps = [(c.header.stamp.sec, c.header.stamp.nanosec) for c in probe.candidates]
+    assert stamps == [(h.stamp.sec, h.stamp.nanosec) for h in query_headers]
+    assert {c.header.frame_id for c in probe.candidates} == {"cam_test"}
+    assert [int(c.point.z) for c in probe.candidates] == list(range(PLACES))
+    found = np.array([int(c.point.x) for c in probe.candidates])
+    assert np.mean(found == np.arange(PLACES)) > 0.9
+
+
+def _expected_after_mask_change(templates, queries, before, after, change_at):
+    matcher = SeqSLAMMatcher(RegionGrid(32, 64), options=SeqSLAMOptions(ds=DS), mask=before)
+    matcher.load_templates(templates)
+    results = []
+    for k, q in enumerate(queries):
+        if k == change_at:
+            matcher.set_mask(after)
+        results.append(matcher.match(q))
+    return results
+
+
+def test_mask_change_over_set_parameters_takes_effect_on_the_next_frame(rclpy_context, ros_env, processes):
+    _seqslam(processes, ros_env)
+    probe = Probe(rclpy_context, "/salience/frame")
+    probe.wait_connected()
+    templates, queries = _route()
+    assert probe.spin_until(lambda: probe.masks and probe.masks[-1] == [1.0] * 18)
+    probe.send(templates, first_stamp=0)
+    probe.send(queries[:10], first_stamp=100)
+    assert probe.spin_until(lambda: len(probe.candidates) == 10)
+
+    top_row = [1.0] * 6 + [0.0] * 12
+    result = probe.set_parameter("seqslam_node", Parameter("mask", Parameter.Type.DOUBLE_ARRAY, top_row))
+    assert result.successful, result.reason
+    assert probe.spin_until(lambda: probe.masks[-1] == top_row)
+    probe.send(queries[10:], first_stamp=110)
+    assert probe.spin_until(lambda: len(probe.candidates) == PLACES)
+
+    expected = _expected_after_mask_change(templates, queries, np.ones(18), np.array(top_row), 10)
+    got = [(int(c.point.x), c.point.y) for c in probe.candidates]
+    assert [g[0] for g in got] == [e.template_index for e in expected]
+    assert np.allclose([g[1] for g in got], [e.score for e in expected], rtol=1e-4)
+    # the informative-row mask matters: it finds more places than uniform did on these frames
+    assert sum(g[0] == k for k, g in enumerate(got[10:], 10)) > sum(g[0] == k for k, g in enumerate(got[:10]))
+
+
+@pytest.mark.parametrize("bad, reason", [
+    (Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [1.0] * 17), "17 weights, expected 18"),
+    (Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [1.0] * 17 + [float("nan")]), "NaN"),
+    (Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [0.0] * 18), "all zero"),
+    (Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [1.0] * 17 + [-1.0]), ">= 0"),
+    (Parameter("mask", Parameter.Type.INTEGER_ARRAY, [1] * 18), "type"),
+])
+def test_bad_mask_is_rejected_with_its_reason_and_the_old_mask_stays(rclpy_context, ros_env, processes, bad, reason):
+    _seqslam(processes, ros_env)
+    probe = Probe(rclpy_context, "/salience/frame")
+    probe.wait_connected()
+    templates, queries = _route()
+    probe.send(templates, first_stamp=0)
+    probe.send(queries[:10], first_stamp=100)
+    assert probe.spin_until(lambda: len(probe.candidates) == 10)
+    result = probe.set_parameter("seqslam_node", bad)
+    assert not result.successful
+    assert reason in result.reason
+    probe.send(queries[10:20], first_stamp=110)
+    assert probe.spin_until(lambda: len(probe.candidates) == 20)
+    expected = _expected_after_mask_change(templates, queries[:20], np.ones(18), np.ones(18), 10)
+    assert [int(c.point.x) for c in probe.candidates] == [e.template_index for e in expected]
+    assert probe.masks[-1] == [1.0] * 18 and len(probe.masks) == 1
+
+
+def test_bad_start_up_mask_is_refused_with_the_reason(ros_env, processes):
+    node = processes.start(
+        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "-p", "mask:=[1.0, 2.0]"],
+        env=ros_env, name="seqslam")
+    assert node.wait(timeout=60) == 2
+    assert "mask has 2 weights, expected 18" in node.output
+
+
+def test_use_sim_time_follows_clock(rclpy_context, ros_env, processes):
+    seqslam = _seqslam(processes, ros_env, "-p", "use_sim_time:=true")
+    probe = Probe(rclpy_context, "/salience/frame")
+    clock = probe.node.create_publisher(Clock, "/clock", 10)
+    assert probe.spin_until(lambda: clock.get_subscription_count() >= 1)
+    time.sleep(1.0)
+    assert "statistics at t=" not in seqslam.output  # wall time would not matter; sim time is 0 and still
+    for tenth in range(1, 260):  # 25.9 s of simulated time in about 1.3 s of wall time
+        clock.publish(Clock(clock=Time(sec=5000 + tenth // 10, nanosec=(tenth % 10) * 100_000_000)))
+        probe.executor.spin_once(timeout_sec=0.005)
+    # the 10 s statistics timer runs on /clock: it fires as simulated time passes 5010 s and 5020 s
+    seqslam.wait_for_line(r"statistics at t=501[0-9]\.", timeout=10)
+    seqslam.wait_for_line(r"statistics at t=502[0-9]\.", timeout=10)

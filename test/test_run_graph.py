@@ -1,0 +1,66 @@
+"""`salience-ros run`: the whole graph on real bags, as separate processes over DDS.
+
+Child processes get the project's localhost Fast DDS profile (FASTRTPS_DEFAULT_PROFILES_FILE,
+ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via ``ros_env``.
+"""
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.typesys import Stores, get_typestore
+
+from salience_ros.io.bags import open_bag
+
+ROOT = Path(__file__).resolve().parents[1]
+NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
+
+
+def _run(arguments, env, timeout=600):
+    return subprocess.run([sys.executable, "-m", "salience_ros.cli", *arguments], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_bundled_bag_through_the_graph(tmp_path, ros_env):
+    result = _run(["run", "--out", str(tmp_path / "out"), "--rate", "10", "--quiet"], ros_env)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "300/300 query frames answered over DDS (0 lost)" in result.stdout
+    assert "recall@100%P" in result.stdout
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with open_bag(tmp_path / "out" / "place_match") as bag:
+        assert bag.topics["/place_match/candidates"].count == 300
+        candidates = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
+        accepted = bag.topics["/place_match"].count if "/place_match" in bag.topics else 0
+    assert [int(c.point.z) for c in candidates] == list(range(300))
+    assert all(c.point.y >= 0 for c in candidates) and 0 < accepted < 300
+    assert (tmp_path / "out" / "pr_curve.png").stat().st_size > 1000
+    recall_at_1 = float(result.stdout.split("demo_route")[1].split()[2])
+    assert recall_at_1 > 0.5
+
+
+@pytest.mark.skipif(not (NORDLAND / "summer").is_dir(), reason=f"Nordland frames not found at {NORDLAND}")
+def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
+    for season in ("summer", "winter"):
+        made = _run(["bag-from-images", str(NORDLAND / season), "--out", str(tmp_path / season)], ros_env)
+        assert made.returncode == 0, made.stderr
+    offline = _run(["evaluate", "--reference", str(NORDLAND / "summer"), "--query", str(NORDLAND / "winter"),
+                    "--quiet", "--out", str(tmp_path / "offline")], ros_env)
+    assert offline.returncode == 0, offline.stderr
+    graph = _run(["run", "--reference-bag", str(tmp_path / "summer"), "--bag", str(tmp_path / "winter"),
+                  "--rate", "10", "--tolerance-m", "2", "--quiet", "--out", str(tmp_path / "graph")], ros_env)
+    assert graph.returncode == 0, graph.stdout + graph.stderr
+    assert "2400/2400 query frames answered over DDS (0 lost)" in graph.stdout
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with open_bag(tmp_path / "graph" / "place_match") as bag:
+        live = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
+    rows = list(csv.DictReader(open(tmp_path / "offline" / "matches.csv")))
+    assert [int(c.point.z) for c in live] == list(range(2400))
+    assert [int(c.point.x) for c in live] == [int(r["template"]) for r in rows]
+    live_scores = np.array([c.point.y for c in live])
+    offline_scores = np.array([float(r["score"]) for r in rows])
+    differ = np.flatnonzero(~np.isclose(live_scores, offline_scores, rtol=1e-4, atol=1e-5))
+    assert differ.size == 0, (differ[:10], live_scores[differ[:10]], offline_scores[differ[:10]])
