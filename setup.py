@@ -37,6 +37,9 @@ setup(
     entry_points={
         "console_scripts": [
             "salience-ros = salience_ros.cli:main",
+            "camera_node = salience_ros.nodes.camera_node:main",
+            "seqslam_node = salience_ros.nodes.seqslam_node:main",
+            "replay_node = salience_ros.nodes.replay_node:main",
         ],
     },
 )

@@ -163,11 +163,6 @@ def cmd_run(args) -> int:
     return 0 if lost == 0 else 1
 
 
-def cmd_replay(args) -> int:
-    from .nodes.replay_node import replay_main
-    return replay_main(args.replay_arguments)
-
-
 def cmd_make_demo_bag(args) -> int:
     from .demo.bag import make_demo_bag
     path = make_demo_bag(Path(args.out), seed=args.seed, frames_per_traverse=args.frames, overwrite=args.overwrite)
@@ -249,7 +244,6 @@ def build_parser() -> argparse.ArgumentParser:
                                  description="Run the replay node; see 'salience-ros replay BAG --help'.",
                                  add_help=False)
     replay.add_argument("replay_arguments", nargs=argparse.REMAINDER, help="BAG [--rate R] [--topics ...] ...")
-    replay.set_defaults(handler=cmd_replay)
 
     demo_bag = commands.add_parser("make-demo-bag", help="generate the synthetic two-traverse route bag",
                                    description="Write the bundled demo bag (bit for bit reproducible).")
@@ -289,6 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["replay"]:  # the replay node parses its own options (and --help)
+        from .nodes.replay_node import replay_main
+        return replay_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -6,6 +6,7 @@ graph use one source of defaults.
 """
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,9 @@ def config_dir() -> Path:
     """The package's config folder: the source tree's, else the installed share/ copy."""
     if CONFIG_DIR.is_dir():
         return CONFIG_DIR
+    installed = Path(sys.prefix) / "share" / "salience_ros" / "config"
+    if installed.is_dir():
+        return installed
     try:
         from ament_index_python.packages import get_package_share_directory
         return Path(get_package_share_directory("salience_ros")) / "config"

@@ -20,6 +20,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32MultiArray, Header
+from std_srvs.srv import Trigger
 
 from helpers import place_images, processed, revisit
 from salience_ros.core.regions import RegionGrid
@@ -197,3 +198,61 @@ def test_use_sim_time_follows_clock(rclpy_context, ros_env, processes):
     # the 10 s statistics timer runs on /clock: it fires as simulated time passes 5010 s and 5020 s
     seqslam.wait_for_line(r"statistics at t=501[0-9]\.", timeout=10)
     seqslam.wait_for_line(r"statistics at t=502[0-9]\.", timeout=10)
+
+
+def test_map_mode_closes_the_loop(rclpy_context, ros_env, processes):
+    processes.start(
+        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "--params-file",
+         "config/seqslam_node.yaml", "-p", "mode:=map", "-p", "exclude_recent:=10", "-p", f"ds:={DS}"],
+        env=ros_env, ready="ready:", timeout=60, name="seqslam")
+    probe = Probe(rclpy_context, "/salience/frame")
+    probe.wait_connected()
+    templates, _ = _route()
+    second_loop = processed(revisit(place_images(PLACES, seed=61), seed=65))
+    probe.send(templates, first_stamp=0)
+    probe.send(second_loop, first_stamp=PLACES)
+    # the first frames have no template older than exclude_recent: no candidate for them
+    assert probe.spin_until(lambda: len(probe.candidates) == 2 * PLACES - 11)
+    revisits = [c for c in probe.candidates if int(c.point.z) >= PLACES]
+    found = np.array([int(c.point.x) for c in revisits])
+    assert np.mean(found[DS:] == np.arange(DS, PLACES)) > 0.9
+    assert all(int(c.point.x) <= int(c.point.z) - 10 for c in probe.candidates)
+
+
+def test_map_is_saved_and_a_restarted_node_resumes_on_it(rclpy_context, ros_env, processes, tmp_path):
+    map_path = tmp_path / "map.npz"
+    first = _seqslam(processes, ros_env, "-p", f"map_path:={map_path}")
+    probe = Probe(rclpy_context, "/salience/frame")
+    probe.wait_connected()
+    templates, queries = _route()
+    probe.send(templates, first_stamp=0)
+    deadline = time.monotonic() + 10
+    while True:  # until the node has stored all 40 frames
+        response = probe.call(Trigger, "/seqslam_node/save_map", Trigger.Request())
+        if "saved 40 templates" in response.message or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    assert response.success and "saved 40 templates" in response.message, response.message
+    assert first.stop() == 0
+    assert "saved 40 templates" in first.output  # and again at shutdown
+    second = _seqslam(processes, ros_env, "-p", f"map_path:={map_path}", "-p", "reference_frames:=0")
+    assert "loaded 40 templates" in second.output
+    probe.candidates.clear()
+    probe.wait_connected()
+    probe.send(queries, first_stamp=100)
+    assert probe.spin_until(lambda: len(probe.candidates) == PLACES)
+    expected = _expected_after_mask_change(templates, queries, np.ones(18), np.ones(18), 0)
+    assert [int(c.point.x) for c in probe.candidates] == [e.template_index for e in expected]
+
+
+def test_corrupt_map_is_refused_with_the_reason_or_replaced_on_request(ros_env, processes, tmp_path):
+    map_path = tmp_path / "map.npz"
+    map_path.write_bytes(b"PK\x03\x04 this is not a map")
+    refused = processes.start([sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args",
+                               "-p", f"map_path:={map_path}"], env=ros_env, name="refuse")
+    assert refused.wait(timeout=60) == 2
+    assert "not a readable map file" in refused.output and "map_load_failure:=empty" in refused.output
+    started = processes.start([sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args",
+                               "-p", f"map_path:={map_path}", "-p", "map_load_failure:=empty"],
+                              env=ros_env, ready="ready:", timeout=60, name="empty")
+    assert "starting a new map" in started.output
