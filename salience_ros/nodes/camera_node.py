@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from collections import Counter
 
 from rclpy.node import Node
@@ -15,6 +16,8 @@ from ..settings import default_parameters, roi_from
 from .common import ValidatedParameters, descriptor, final_log, run
 
 NAME = "camera_node"
+#: A kind of bad image is logged at most once per this many seconds (the first one always).
+LOG_INTERVAL_S = 5.0
 
 
 def _specification() -> dict:
@@ -45,6 +48,7 @@ class CameraNode(Node):
     def __init__(self) -> None:
         super().__init__(NAME)
         self.rejected: Counter[str] = Counter()
+        self._last_warning: dict[str, float] = {}
         self.published = 0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
         values = self._parameter_guard.declare(_specification())
@@ -107,12 +111,14 @@ class CameraNode(Node):
         self.published += 1
 
     def _reject(self, reason: str, message) -> None:
-        kind = reason.split(":")[0][:60]
+        kind = " ".join(word for word in reason.split()[:3] if not any(c.isdigit() for c in word))
         self.rejected[kind] += 1
-        stamp = message.header.stamp
-        self.get_logger().warning(
-            f"skipped image {stamp.sec}.{stamp.nanosec:09d} ({self.rejected[kind]} so far of this kind): {reason}",
-            throttle_duration_sec=5.0)
+        now = time.monotonic()
+        if now - self._last_warning.get(kind, -LOG_INTERVAL_S) >= LOG_INTERVAL_S:
+            self._last_warning[kind] = now
+            stamp = message.header.stamp
+            self.get_logger().warning(f"skipped image {stamp.sec}.{stamp.nanosec:09d} ({self.rejected[kind]} "
+                                      f"so far like it): {reason}")
 
     def destroy_node(self) -> None:
         total = sum(self.rejected.values())
