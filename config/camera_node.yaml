@@ -8,5 +8,5 @@ camera_node:
     frame_height: 32
     patch_side: 8                # patch normalisation side in processed pixels (0 = off)
     roi: [0, 0, 0, 0]            # crop [x, y, width, height] in input pixels before resizing; width 0 = no crop
-    input_depth: 10              # sensor-data (best effort) subscription queue depth
+    input_depth: 100             # sensor-data (best effort) subscription queue depth
     max_pixels: 67108864         # refuse input images above this many pixels (8192 x 8192)

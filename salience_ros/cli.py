@@ -142,7 +142,7 @@ def cmd_run(args) -> int:
         result = run_graph(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
                            reference_frames=args.reference_frames, params_files=[Path(p) for p in args.params_file],
                            rate=args.rate, out_dir=out, tolerance_m=args.tolerance_m, overrides=args.param,
-                           progress=not args.quiet)
+                           learn_period=args.learn, progress=not args.quiet)
     except RunError as error:
         print(f"salience-ros run: error: {error}", file=sys.stderr)
         return 1
@@ -175,6 +175,25 @@ def cmd_bag_from_images(args) -> int:
     path = bag_from_images(Path(args.folder), Path(args.out), rate_hz=args.rate, ground_truth=args.ground_truth,
                            storage=args.storage, overwrite=args.overwrite)
     print(f"wrote {path}")
+    return 0
+
+
+def cmd_experiment(args) -> int:
+    from .commands.experiment import format_table, run_experiment
+
+    out = Path(args.out) if args.out else Path("out") / time.strftime("experiment-%Y%m%d-%H%M%S")
+    document = run_experiment(args.reference, args.query, train_fraction=args.train_fraction,
+                              tolerance=args.tolerance, seed=args.seed, epochs=args.epochs, out_dir=out,
+                              json_path=args.json, progress=not args.quiet)
+    print(format_table(document))
+    print(f"wrote {out}/ (experiment.png, salience.png, mask.npy, experiment.json)"
+          + (f" and {args.json}" if args.json else ""))
+    return 0
+
+
+def cmd_bag_info(args) -> int:
+    from .commands.bag_info import bag_info, format_bag_info
+    print(format_bag_info(bag_info(args.bag)))
     return 0
 
 
@@ -236,6 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--rate", type=float, default=5.0, help="replay speed factor (default 5: 50 frames/s)")
     run.add_argument("--tolerance-m", type=float, default=5.0, metavar="M",
                      help="a match within this many metres of the query's position is correct (default 5)")
+    run.add_argument("--learn", type=float, default=0.0, metavar="SECONDS",
+                     help="also run the UCS learner node, pushing its mask to seqslam_node every SECONDS "
+                          "of bag time (default 0: no learner)")
     run.add_argument("--out", metavar="DIR", help="output folder (default out/run-<date>-<time>)")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
     run.set_defaults(handler=cmd_run)
@@ -264,6 +286,31 @@ def build_parser() -> argparse.ArgumentParser:
     from_images.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     from_images.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     from_images.set_defaults(handler=cmd_bag_from_images)
+
+    experiment = commands.add_parser(
+        "experiment", help="the paper's experiment: learn the mask with UCS, compare the six masks",
+        description="Learn region salience with UCS on the first --train-fraction of the route (reference "
+                    "images as templates, query images with ground truth: same index = same place within "
+                    "--tolerance frames), then evaluate the paper's six masks (Table 1) on the rest of the "
+                    "route with the online matcher, and print recall at 100%% precision and AUC (Table 2).")
+    experiment.add_argument("--reference", required=True, metavar="DIR")
+    experiment.add_argument("--query", required=True, metavar="DIR")
+    experiment.add_argument("--train-fraction", type=float, default=0.5, metavar="F",
+                            help="share of the route (from its start) to learn on; the rest is held out (default 0.5)")
+    experiment.add_argument("--tolerance", type=int, default=2, metavar="FRAMES", help="default 2")
+    experiment.add_argument("--epochs", type=int, default=2, help="passes over the training frames (default 2)")
+    experiment.add_argument("--seed", type=int, default=0)
+    experiment.add_argument("--out", metavar="DIR", help="output folder (default out/experiment-<date>-<time>)")
+    experiment.add_argument("--json", metavar="PATH", help="write the table and learned mask as JSON")
+    experiment.add_argument("--quiet", action="store_true", help="no progress bars")
+    experiment.set_defaults(handler=cmd_experiment)
+
+    bag = commands.add_parser("bag", help="bag tools: 'bag info BAG'", description="Bag tools.")
+    bag_commands = bag.add_subparsers(dest="bag_command", metavar="TOOL", required=True)
+    info = bag_commands.add_parser("info", help="topics, types, counts, duration and storage of a bag",
+                                   description="Print what a rosbag2 bag (mcap or sqlite3) holds.")
+    info.add_argument("bag", metavar="BAG", help="bag folder, or a .mcap/.db3 file")
+    info.set_defaults(handler=cmd_bag_info)
 
     demo = commands.add_parser("demo", help="the main job: the bundled bag through the node graph over DDS",
                                description="Same as 'salience-ros run' on the bundled bags/demo_route: replay, "

@@ -76,3 +76,10 @@ def test_shipped_config_equals_core_defaults():
     seqslam = settings.seqslam_options(settings.default_parameters("seqslam_node"), width=camera.width)
     assert seqslam == SeqSLAMOptions()
     assert np.allclose(settings.default_parameters("seqslam_node")["mask"], 1.0)
+
+
+def test_bag_info_prints_topics_counts_and_storage(capsys):
+    assert main(["bag", "info", str(ROOT / "bags" / "demo_route")]) == 0
+    printed = capsys.readouterr().out
+    assert "mcap" in printed and "/camera/image_raw" in printed and "600" in printed
+    assert main(["bag", "info", str(ROOT / "no_such_bag")]) == 2

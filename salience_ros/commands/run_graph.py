@@ -59,6 +59,8 @@ class GraphResult:
     curve: object | None
     output_bag: Path
     tolerance_m: float
+    frames: int = 0
+    replay_seconds: float = 0.0
 
 
 def image_count(bag) -> int:
@@ -84,14 +86,17 @@ def _domain_id() -> int:
 
 
 def _echo(name: str, line: str) -> None:
-    if "[WARN]" in line or "[ERROR]" in line or "ready:" in line or "done:" in line or "Traceback" in line:
+    if any(key in line for key in ("[WARN]", "[ERROR]", "ready:", "done:", "Traceback", "mask pushed", "mask push")):
         print(f"  [{name}] {line}", file=sys.stderr, flush=True)
 
 
 def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | None, params_files: list[Path],
               rate: float, out_dir: Path, tolerance_m: float, overrides: list[str] = (),
-              progress: bool = True) -> GraphResult:
-    """Run the three nodes over DDS on ``bag`` (after ``reference_bag``), record and evaluate."""
+              learn_period: float = 0.0, progress: bool = True) -> GraphResult:
+    """Run the nodes over DDS on ``bag`` (after ``reference_bag``), record and evaluate.
+
+    ``learn_period`` > 0 also starts the learner node, pushing its mask every that many seconds.
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -151,6 +156,11 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
             "salience_ros.nodes.camera_node", "--params-file", str(config / "camera_node.yaml"), *params,
             "-p", "use_sim_time:=true"), env=env, echo=_echo)
         nodes.append(camera)
+        if learn_period > 0:
+            nodes.append(NodeProcess("learner", python_module(
+                "salience_ros.nodes.learner_node", "--params-file", str(config / "learner_node.yaml"), *params,
+                "-p", f"reference_frames:={reference_frames}", "-p", f"match_tolerance_m:={float(tolerance_m)}",
+                "-p", f"update_period:={float(learn_period)}", "-p", "use_sim_time:=true"), env=env, echo=_echo))
         for node in nodes:
             if not node.wait_for(r"ready:", timeout=60.0):
                 raise RunError(f"{node.name} node did not start:\n{node.tail()}")
@@ -158,6 +168,7 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
         while recorder.count_publishers("/place_match/candidates") == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
 
+        replay_start = time.monotonic()
         for path in bags:
             replay = NodeProcess("replay", python_module(
                 "salience_ros.nodes.replay_node", "-p", f"bag_path:={path}", "-p", f"rate:={float(rate)}",
@@ -167,6 +178,7 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
             if replay.process.returncode != 0:
                 raise RunError(f"replay of {path} failed (exit {replay.process.returncode}):\n{replay.tail()}")
         _drain(recording, queries)
+        replay_seconds = time.monotonic() - replay_start
     finally:
         for node in reversed(nodes):
             if node.running():
@@ -176,7 +188,9 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
         rclpy.try_shutdown(context=context)
 
     write_bag(output_bag, sorted(recording.messages, key=lambda m: m[2]))
-    return _evaluate(recording, bags, reference_frames, queries, output_bag, tolerance_m)
+    result = _evaluate(recording, bags, reference_frames, queries, output_bag, tolerance_m)
+    result.frames, result.replay_seconds = total_images, replay_seconds
+    return result
 
 
 def _follow(replay: NodeProcess, recording: Recording, queries: int, *, label: str, progress: bool) -> None:

@@ -344,6 +344,20 @@ class SeqSLAMMatcher:
         count = self._count if templates is None else min(int(templates), self._count)
         return self._column(self._region_sums(frame, count))
 
+    def region_differences(self, frame, *, templates: int | None = None, per_offset: bool = False) -> np.ndarray:
+        """Unmasked mean absolute difference of ``frame`` to each template, region by region.
+
+        Patch-std units, ``float32`` (templates, regions), lower is more similar,
+        at the first of ``options.offsets`` (0 px by default); with
+        ``per_offset`` an (offsets, templates, regions) array for every offset
+        instead (no minimum is taken). The current mask is not applied.
+        """
+        frame = self._check_frame(frame)
+        count = self._count if templates is None else min(int(templates), self._count)
+        sums = self._region_sums(frame, count)
+        scaled = sums.astype(np.float32) / (self._pixel_counts * QUANTISATION_SCALE).astype(np.float32)
+        return scaled if per_offset else scaled[0]
+
     def _enhance(self, column: np.ndarray) -> np.ndarray:
         return enhance_contrast(column, window=self.options.contrast_window,
                                 std_floor=self.options.contrast_std_floor)

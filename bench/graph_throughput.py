@@ -1,0 +1,131 @@
+"""Throughput and latency of the node graph over DDS (separate processes, localhost Fast DDS profile).
+
+A. Nordland as two bags (2400 + 2400 frames, 64x32): replay -> camera -> seqslam at rising
+   replay rates; for each, frames per second through the graph, the real-time factor against the
+   10 Hz source and the frames lost. The fastest rate with nothing lost is what the graph keeps up with.
+B. 640x480 rgb8 camera frames published by this process at 30 Hz (header stamp = wall clock at
+   publication) into camera -> seqslam: frames lost, and latency from publication to the frame's
+   /place_match/candidates message (median, p95).
+
+    scripts/venv-run python bench/graph_throughput.py [--rates 10 20 40 80] [--frames-640 900]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from salience_ros.commands.run_graph import run_graph  # noqa: E402
+from salience_ros.dds import apply_localhost_environment, localhost_environment  # noqa: E402
+from salience_ros.processes import NodeProcess, child_environment, python_module  # noqa: E402
+
+NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
+
+
+def nordland_rates(rates: list[float], work: Path) -> None:
+    from salience_ros.demo.bag import bag_from_images
+    if not (NORDLAND / "summer").is_dir():
+        print(f"A. skipped: no Nordland frames at {NORDLAND}")
+        return
+    bags = {season: bag_from_images(NORDLAND / season, work / season) for season in ("summer", "winter")}
+    print("A. Nordland bags (2400 reference + 2400 query frames, 10 Hz source) through replay -> camera -> seqslam")
+    print(f"{'replay rate':>11} {'replay s':>9} {'frames/s':>9} {'real-time x':>12} {'lost':>6}")
+    for rate in rates:
+        result = run_graph(bag=bags["winter"], reference_bag=bags["summer"], reference_frames=None, params_files=[],
+                           rate=rate, out_dir=work / f"rate{rate:g}", tolerance_m=2.0, progress=False)
+        lost = result.queries - result.received
+        per_second = result.frames / result.replay_seconds
+        print(f"{rate:>10g}x {result.replay_seconds:>9.1f} {per_second:>9.0f} {per_second / 10.0:>11.1f}x "
+              f"{lost:>6d}", flush=True)
+
+
+def camera_640(frames: int, hz: float) -> None:
+    import rclpy
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import PointStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import Image
+
+    domain = int(os.environ.get("ROS_DOMAIN_ID", os.getpid() % 90 + 1))
+    env = child_environment(localhost_environment(domain))
+    apply_localhost_environment(domain)
+    reference = min(100, frames // 3)
+    nodes = [NodeProcess("seqslam", python_module("salience_ros.nodes.seqslam_node", "--params-file",
+                                                  str(ROOT / "config" / "seqslam_node.yaml"), "-p",
+                                                  f"reference_frames:={reference}"), env=env),
+             NodeProcess("camera", python_module("salience_ros.nodes.camera_node", "--params-file",
+                                                 str(ROOT / "config" / "camera_node.yaml"), "-p",
+                                                 "input_depth:=30"), env=env)]
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    latencies: list[float] = []
+    try:
+        for node in nodes:
+            assert node.wait_for("ready:", timeout=60), node.tail()
+        probe = Node("bench_640", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(probe)
+        publisher = probe.create_publisher(Image, "/camera/image_raw", QoSProfile(depth=30, reliability=ReliabilityPolicy.RELIABLE))
+
+        def received(message: PointStamped) -> None:
+            sent = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+            latencies.append(time.time() - sent)
+        probe.create_subscription(PointStamped, "/place_match/candidates", received,
+                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        deadline = time.monotonic() + 30
+        while (publisher.get_subscription_count() < 1 or probe.count_publishers("/place_match/candidates") < 1) \
+                and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        rng = np.random.default_rng(0)
+        scenes = rng.integers(0, 256, (reference, 480, 640, 3), dtype=np.uint8)
+        message = Image(height=480, width=640, encoding="rgb8", step=640 * 3)
+        start = time.monotonic()
+        for k in range(frames):
+            target = start + k / hz
+            while (now := time.monotonic()) < target:
+                executor.spin_once(timeout_sec=min(target - now, 0.005))
+            message.data = scenes[k % reference].tobytes()
+            wall = time.time()
+            message.header.stamp = Time(sec=int(wall), nanosec=int((wall % 1) * 1e9))
+            publisher.publish(message)
+        end = time.monotonic() + 10
+        while len(latencies) < frames - reference and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        elapsed = time.monotonic() - start
+    finally:
+        for node in reversed(nodes):
+            node.stop()
+        rclpy.try_shutdown(context=context)
+    queries = frames - reference
+    ms = sorted(1000.0 * v for v in latencies)
+    print(f"\nB. 640x480 rgb8 at {hz:g} Hz: {frames} frames ({reference} reference) in {elapsed:.1f} s")
+    print(f"{'queries':>8} {'answered':>9} {'lost':>5} {'latency median ms':>18} {'p95 ms':>8}")
+    p95 = ms[int(0.95 * (len(ms) - 1))] if ms else float("nan")
+    print(f"{queries:>8} {len(ms):>9} {queries - len(ms):>5} {statistics.median(ms) if ms else float('nan'):>18.1f} "
+          f"{p95:>8.1f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rates", type=float, nargs="+", default=[10.0, 20.0, 40.0])
+    parser.add_argument("--frames-640", type=int, default=900, help="640x480 frames to publish (default 900 = 30 s)")
+    parser.add_argument("--hz", type=float, default=30.0)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as work:
+        nordland_rates(args.rates, Path(work))
+    camera_640(args.frames_640, args.hz)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,236 @@
+"""The paper's region-salience learner (section 3.3, Algorithm 1) on the UCS machinery.
+
+A classifier's condition is a binary mask over the grid's regions (1 = the
+region is used); there is a single class. It reuses
+:class:`~salience_ros.core.ucs.ClassifierPopulation` unchanged for accuracy
+(eq. 3), shared fitness (eq. 4-6), the correct-set size estimate, the GA
+(tournament, crossover, mutation = flipping a region in or out), subsumption
+(a classifier using a subset of another's regions is the more general one) and
+deletion. Only matching and covering are specific:
+
+*Matching.* For a training frame, ``D[t, r]`` is its mean absolute difference
+to template ``t`` over region ``r`` (patch-std units, see
+:meth:`SeqSLAMMatcher.region_differences`). A classifier using regions ``S``
+compares the frame with each template by the pixel-weighted mean of ``D`` over
+``S`` and picks its best (lowest) template. It *matches* (joins [M]) when that
+best difference is at most ``threshold`` times its mean difference over all
+templates, i.e. when its best template stands out from the rest. The threshold
+is relative because the absolute level of differences depends on the dataset,
+the season change and on which regions are used (sky and snow are flat after
+patch normalisation, texture is not): an absolute value in patch-std units that
+lets some masks match every frame would let others match none. The ratio to the
+frame's own mean is unit-free and asks the same question of every mask: "is the
+best template distinctly better than a typical one?". (``threshold_mode =
+"absolute"`` keeps the paper's fixed value in patch-std units.) [C] = the
+classifiers of [M] whose best template is a correct one (within the ground
+truth tolerance): Algorithm 1, lines 3-16. All of [M] for one frame is
+evaluated in one matrix product ``D_weighted @ conditions.T``.
+
+*Covering.* When [M] has fewer than ``min_match_set`` classifiers, up to
+``cover_candidates`` random masks (each region used with probability 1 - P#)
+are scored on the frame at once; the first that matches with a correct
+template is added (it joins [M] and [C], as UCS covering adds a classifier of
+the true class); failing that, the first that matches (joins [M] only); failing
+that, the first candidate is added without joining [M].
+
+*Salience.* :meth:`SalienceLearner.region_weights`: for each region, the sum
+over the macro-classifiers that use it of fitness x accuracy (fitness is the
+shared fitness, which already grows with numerosity, eq. 5), counting only
+classifiers with experience >= ``weight_min_experience``; normalised to a
+maximum of 1. A region is salient when accurate, fit rules keep it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .regions import RegionGrid
+from .ucs import ACC, EXP, FIT, ClassifierPopulation, UCSParameters, pack_bits, unpack_bits
+
+__all__ = ["SalienceParameters", "SalienceLearner"]
+
+
+def _default_ucs() -> UCSParameters:
+    # N = 400: the conditions are only 18 bits; each frame costs templates x N work.
+    # P# = 0.5: covering masks use half the regions on average, so single regions
+    # and small sets are tried as well as large ones.
+    return UCSParameters(population_size=400, p_hash=0.5)
+
+
+@dataclass(frozen=True)
+class SalienceParameters:
+    """Options of the salience learner.
+
+    ``ucs``: the shared UCS parameters (N = 400, P# = 0.5; the rest the
+    literature defaults of :class:`UCSParameters`).
+    ``threshold``: with ``threshold_mode`` "relative" (default) a classifier
+    matches a frame when its best template's difference is <= threshold x its
+    mean difference over all templates (unit-free, 0..1); with "absolute" when
+    the best difference is <= threshold patch standard deviations.
+    ``min_match_set``: cover while [M] has fewer classifiers (Algorithm 1, MIN_SIZE).
+    ``cover_candidates``: random masks scored per covering.
+    ``weight_min_experience``: classifiers younger than this do not count in the weights.
+    """
+
+    ucs: UCSParameters = field(default_factory=_default_ucs)
+    threshold: float = 3.0
+    threshold_mode: str = "zscore"
+    min_match_set: int = 10
+    cover_candidates: int = 16
+    weight_min_experience: int = 5
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.ucs, UCSParameters):
+            raise ValueError(f"ucs must be UCSParameters, got {type(self.ucs).__name__}")
+        if self.threshold_mode not in ("zscore", "relative", "absolute"):
+            raise ValueError(f"threshold_mode must be 'zscore', 'relative' or 'absolute', got {self.threshold_mode!r}")
+        if not 0.0 < self.threshold < np.inf:
+            raise ValueError(f"threshold must be finite and > 0, got {self.threshold}")
+        if int(self.min_match_set) != self.min_match_set or self.min_match_set < 1:
+            raise ValueError(f"min_match_set must be an integer >= 1, got {self.min_match_set}")
+        if int(self.cover_candidates) != self.cover_candidates or self.cover_candidates < 1:
+            raise ValueError(f"cover_candidates must be an integer >= 1, got {self.cover_candidates}")
+        if self.weight_min_experience < 0:
+            raise ValueError(f"weight_min_experience must be >= 0, got {self.weight_min_experience}")
+
+
+class SalienceLearner(ClassifierPopulation):
+    """Learns which regions of ``grid`` recognise places (see the module docstring)."""
+
+    def __init__(self, grid: RegionGrid, *, parameters: SalienceParameters = SalienceParameters(), seed=0) -> None:
+        if not isinstance(grid, RegionGrid):
+            raise ValueError(f"grid must be a RegionGrid, got {type(grid).__name__}")
+        if not isinstance(parameters, SalienceParameters):
+            raise ValueError(f"parameters must be SalienceParameters, got {type(parameters).__name__}")
+        super().__init__(grid.size, 1, parameters=parameters.ucs, seed=seed)
+        self.grid = grid
+        self.salience_parameters = parameters
+        self._counts = grid.pixel_counts.astype(np.float32)
+        self._zero = np.zeros(self._words, dtype=np.uint64)
+        self._frames_matched = 0
+
+    # -- per-frame evaluation ----------------------------------------------------
+    def _check(self, region_differences, correct_templates) -> tuple[np.ndarray, np.ndarray]:
+        D = np.asarray(region_differences, dtype=np.float32)
+        if D.ndim != 2 or D.shape[1] != self.grid.size or D.shape[0] < 1:
+            raise ValueError(f"region_differences must be (templates, {self.grid.size}), got shape {D.shape}")
+        if not np.all(np.isfinite(D)) or np.any(D < 0):
+            raise ValueError("region_differences must be finite and >= 0")
+        correct = np.asarray(correct_templates)
+        if correct.shape != (D.shape[0],) or correct.dtype != bool:
+            raise ValueError(f"correct_templates must be ({D.shape[0]},) bool, got {correct.shape} {correct.dtype}")
+        return D, correct
+
+    def _frame_terms(self, D: np.ndarray) -> tuple:
+        weighted = D * self._counts                       # pixel-weighted per-region sums
+        mean = weighted.mean(axis=0)
+        centred = weighted - mean
+        covariance = (centred.T @ centred) / weighted.shape[0]
+        return weighted, mean, covariance
+
+    def _evaluate(self, terms: tuple, conditions: np.ndarray, correct: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(matches, correct) flags of each row of ``conditions`` (bool (n, regions)) for one frame."""
+        weighted, mean, covariance = terms
+        p = self.salience_parameters
+        cond = conditions.astype(np.float32)
+        pixels = cond @ self._counts
+        sums = weighted @ cond.T                       # (templates, n) pixel-weighted difference sums
+        best = np.argmin(sums, axis=0)
+        best_sum = sums[best, np.arange(cond.shape[0])]
+        mean_sum = cond @ mean
+        if p.threshold_mode == "zscore":
+            std_sum = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", cond, covariance, cond), 1e-12))
+            matches = (mean_sum - best_sum) >= p.threshold * std_sum
+        elif p.threshold_mode == "relative":
+            matches = best_sum <= p.threshold * mean_sum
+        else:
+            matches = best_sum <= p.threshold * pixels
+        matches &= pixels > 0
+        return matches, correct[best]
+
+    def train(self, region_differences, correct_templates) -> None:
+        """One UCS iteration on a training frame.
+
+        ``region_differences``: (templates, regions) mean absolute differences of
+        the frame to each template (patch-std units). ``correct_templates``:
+        (templates,) bool, True for the templates of the frame's true place.
+        """
+        D, correct = self._check(region_differences, correct_templates)
+        terms = self._frame_terms(D)
+        n = self._size
+        conditions = unpack_bits(self._care[:n], self.n_bits)
+        matches, right = self._evaluate(terms, conditions, correct)
+        match = np.flatnonzero(matches)
+        in_correct = right[match]
+        if match.size < self.salience_parameters.min_match_set:
+            row, joined, was_right = self._cover(terms, correct)
+            if joined:
+                match = np.append(match, row)
+                in_correct = np.append(in_correct, was_right)
+        if match.size:
+            self._frames_matched += 1
+            self._learn(match, in_correct, self._zero)
+        else:
+            self._iterations += 1
+            self._delete_excess()
+
+    def _cover(self, terms, correct) -> tuple[int, bool, bool]:
+        k = int(self.salience_parameters.cover_candidates)
+        candidates = self._rng.random((k, self.n_bits)) >= self.parameters.p_hash
+        empty = ~candidates.any(axis=1)
+        candidates[empty, self._rng.integers(0, self.n_bits, size=int(empty.sum()))] = True
+        matches, right = self._evaluate(terms, candidates, correct)
+        good = matches & right
+        pick = int(np.argmax(good)) if good.any() else int(np.argmax(matches)) if matches.any() else 0
+        care = pack_bits(candidates[pick], self._words)
+        row = self._add(care, self._zero.copy(), 0, self.parameters.initial_fitness)
+        return row, bool(matches[pick]), bool(right[pick] and matches[pick])
+
+    def _current_correct_rows(self, x_packed: np.ndarray) -> np.ndarray:
+        # Rows moved by correct-set subsumption: no GA this iteration (the set was just merged).
+        return np.zeros(0, dtype=np.intp)
+
+    def _repair_children(self, care: np.ndarray, value: np.ndarray) -> None:
+        value[:] = 0
+        for k in range(care.shape[0]):
+            if not care[k].any():
+                care[k] = pack_bits(np.arange(self.n_bits) == self._rng.integers(self.n_bits), self._words)
+
+    # -- results ---------------------------------------------------------------
+    @property
+    def frames_matched(self) -> int:
+        """Training frames on which [M] was not empty."""
+        return self._frames_matched
+
+    def region_weights(self) -> np.ndarray:
+        """One non-negative weight per region (float32, max 1); uniform ones before any learning."""
+        n = self._size
+        s = self._stats[:n]
+        keep = s[:, EXP] >= self.salience_parameters.weight_min_experience
+        score = (s[:, FIT] * s[:, ACC])[keep]
+        conditions = unpack_bits(self._care[:n], self.n_bits)[keep].astype(np.float64)
+        weights = score @ conditions if keep.any() else np.zeros(self.n_bits)
+        if not np.any(weights > 0):
+            return np.ones(self.n_bits, dtype=np.float32)
+        return (weights / weights.max()).astype(np.float32)
+
+    def state(self) -> dict:
+        """Population, counters, grid and generator state as numpy arrays (np.savez-safe)."""
+        document = self._core_state()
+        document["grid"] = np.array([self.grid.height, self.grid.width, self.grid.rows, self.grid.cols],
+                                    dtype=np.int64)
+        document["frames_matched"] = np.int64(self._frames_matched)
+        return document
+
+    @classmethod
+    def from_state(cls, state, *, parameters: SalienceParameters = SalienceParameters()) -> "SalienceLearner":
+        """Rebuild a learner saved with :meth:`state` (same ``parameters`` as when saved)."""
+        try:
+            height, width, rows, cols = (int(v) for v in np.asarray(state["grid"]))
+        except (KeyError, ValueError, TypeError) as error:
+            raise ValueError(f"not a salience learner state: {error}") from error
+        learner = cls(RegionGrid(height, width, rows=rows, cols=cols), parameters=parameters)
+        learner._load_core_state(state)
+        learner._frames_matched = int(state["frames_matched"])
+        return learner

@@ -1,0 +1,38 @@
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import NavSatFix
+
+from salience_ros.io.positions import LocalProjection, PositionBuffer, position_of
+
+
+def test_buffer_pairs_the_nearest_stamp_within_tolerance_out_of_order():
+    buffer = PositionBuffer(tolerance_ns=50, capacity=3)
+    for stamp, x in ((300, 3.0), (100, 1.0), (200, 2.0)):
+        buffer.add(stamp, (x, 0.0, 0.0))
+    assert buffer.lookup(190)[0] == 2.0 and buffer.lookup(260)[0] == 3.0
+    assert buffer.lookup(420) is None and buffer.newest == 300
+    buffer.add(400, (4.0, 0.0, 0.0))  # capacity 3: the oldest stamp (100) goes
+    assert buffer.lookup(100) is None and buffer.lookup(399)[0] == 4.0
+
+
+def test_positions_of_each_ground_truth_type_in_metres():
+    projection = LocalProjection()
+    pose = PoseStamped()
+    pose.pose.position.x, pose.pose.position.y = 1.5, -2.0
+    odometry = Odometry()
+    odometry.pose.pose.position.x = 7.0
+    assert position_of(pose, projection)[:2] == (1.5, -2.0)
+    assert position_of(odometry, projection)[0] == 7.0
+    origin = NavSatFix(latitude=60.0, longitude=10.0, altitude=5.0)
+    north = NavSatFix(latitude=60.001, longitude=10.0, altitude=5.0)
+    east = NavSatFix(latitude=60.0, longitude=10.002, altitude=5.0)
+    assert position_of(origin, projection)[:2] == (0.0, 0.0)
+    assert position_of(north, projection)[1] == pytest.approx(111.19, abs=0.05)
+    assert position_of(east, projection)[0] == pytest.approx(2 * 111.19 * math.cos(math.radians(60)), abs=0.05)
+    with pytest.raises(ValueError, match="not finite"):
+        position_of(NavSatFix(latitude=float("nan"), longitude=0.0), projection)
+    assert np.isfinite(position_of(NavSatFix(latitude=60.0, longitude=10.0, altitude=float("nan")), projection)[2])

@@ -1,0 +1,121 @@
+"""The region-salience learner: synthetic frames with one informative row, saving, the Nordland experiment."""
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import place_images, processed, revisit
+from salience_ros.commands.experiment import format_table, learn_salience, run_experiment
+from salience_ros.core.regions import RegionGrid, paper_mask, validate_mask
+from salience_ros.core.salience import SalienceLearner, SalienceParameters
+from salience_ros.core.seqslam import SeqSLAMMatcher
+
+GRID = RegionGrid(32, 64)
+NORDLAND = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nordland"
+
+
+def _middle_row_informative(places=80, noise=70.0):
+    """Reference views and revisits whose top and bottom region rows show unrelated texture."""
+    images = place_images(places, seed=1)
+    seen = revisit(images, seed=2, noise=noise, noisy_rows=slice(0, 11))           # grid rows: 0-10, 11-20, 21-31
+    seen = revisit(seen, seed=3, noise=0.0, gain=1.0, noisy_rows=slice(21, 32))
+    return processed(images), processed(seen)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_learner_ranks_the_informative_row_highest(seed):
+    templates, queries = _middle_row_informative()
+    learner = learn_salience(templates, queries, grid=GRID, tolerance=0, epochs=25, seed=seed)
+    weights = learner.region_weights().reshape(3, 6)
+    assert np.all(weights >= 0) and weights.max() == pytest.approx(1.0)
+    assert np.unravel_index(np.argmax(weights), weights.shape)[0] == 1          # top region in the middle row
+    others = np.r_[weights[0], weights[2]]
+    assert weights[1].mean() > 1.5 * others.mean()
+    validate_mask(weights, regions=18)
+    assert learner.iterations == 25 * 80
+
+
+def test_region_differences_are_per_region_means_in_patch_std_units():
+    rng = np.random.default_rng(0)
+    templates = rng.integers(0, 256, (4, 32, 64), dtype=np.uint8)
+    frame = rng.integers(0, 256, (32, 64), dtype=np.uint8)
+    matcher = SeqSLAMMatcher(GRID)
+    matcher.load_templates(templates)
+    D = matcher.region_differences(frame)
+    assert D.shape == (4, 18) and D.dtype == np.float32
+    labels = GRID.labels
+    for t in range(4):
+        diff = np.abs(templates[t].astype(float) - frame) / 32.0
+        expected = [diff[labels == r].mean() for r in range(18)]
+        assert np.allclose(D[t], expected, rtol=1e-5)
+    # Pixel-weighted mean over all regions = the uniform-mask difference column.
+    counts = GRID.pixel_counts
+    assert np.allclose(D @ counts / counts.sum(), matcher.difference_column(frame), rtol=1e-5)
+
+
+def test_matching_voting_and_covering_on_one_frame():
+    learner = SalienceLearner(GRID, parameters=SalienceParameters(min_match_set=1), seed=0)
+    D = np.ones((50, 18), dtype=np.float32)
+    D[7] = 0.1                                     # template 7 is far better than the rest in every region
+    correct = np.zeros(50, dtype=bool)
+    correct[7] = True
+    learner.train(D, correct)
+    pop = learner.population
+    assert learner.macro_classifiers == 1 and pop.care[0].any()
+    assert pop.experience[0] == 1 and pop.correct[0] == 1          # covered, matched and right
+    learner.train(D, ~correct)                                          # same frame, template 7 now wrong
+    pop = learner.population
+    assert pop.experience[0] == 2 and pop.correct[0] == 1 and pop.accuracy[0] == 0.5
+
+
+def test_invalid_training_input_is_refused():
+    learner = SalienceLearner(GRID)
+    with pytest.raises(ValueError, match="region_differences"):
+        learner.train(np.ones((5, 17)), np.ones(5, bool))
+    with pytest.raises(ValueError, match="correct_templates"):
+        learner.train(np.ones((5, 18)), np.ones(4, bool))
+    with pytest.raises(ValueError, match="finite"):
+        learner.train(np.full((5, 18), np.nan), np.ones(5, bool))
+    with pytest.raises(ValueError, match="threshold_mode"):
+        SalienceParameters(threshold_mode="median")
+
+
+def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
+    assert np.array_equal(SalienceLearner(GRID).region_weights(), np.ones(18, np.float32))
+    templates, queries = _middle_row_informative(places=40)
+    learner = learn_salience(templates, queries, grid=GRID, tolerance=0, epochs=3, seed=4)
+    buffer = io.BytesIO()
+    np.savez(buffer, **learner.state())
+    buffer.seek(0)
+    with np.load(buffer, allow_pickle=False) as saved:
+        restored = SalienceLearner.from_state(dict(saved))
+    assert np.array_equal(restored.region_weights(), learner.region_weights())
+    assert restored.iterations == learner.iterations and restored.grid == learner.grid
+    matcher = SeqSLAMMatcher(GRID)
+    matcher.load_templates(templates)
+    for i in range(5):   # training continues identically (same generator state)
+        D, correct = matcher.region_differences(queries[i]), np.arange(40) == i
+        learner.train(D, correct)
+        restored.train(D, correct)
+    assert np.array_equal(restored.population.fitness, learner.population.fitness)
+
+
+@pytest.mark.skipif(not (NORDLAND / "summer").is_dir() or not (NORDLAND / "winter").is_dir(),
+                    reason=f"Nordland frames not found at {NORDLAND} (../shared is absent)")
+def test_nordland_top_region_beats_worst_and_ucs_mask_beats_uniform(tmp_path):
+    document = run_experiment(NORDLAND / "summer", NORDLAND / "winter", train_fraction=0.5, tolerance=2,
+                              seed=0, epochs=2, out_dir=tmp_path)
+    top, worst = document["top_region"], document["worst_region"]
+    # Paper (Eynsham): 43% vs 2.5% recall at 100% precision, a factor of 17.
+    assert top["recall_at_100p"] >= 0.15 and top["recall_at_100p"] >= 10 * worst["recall_at_100p"]
+    assert top["auc"] >= 10 * worst["auc"]
+    assert document["ucs"]["recall_at_100p"] >= document["uniform"]["recall_at_100p"] - 0.02
+    assert document["ucs"]["auc"] >= document["uniform"]["auc"] - 0.01
+    assert document["training_seconds"] < 60
+    saved = json.loads((tmp_path / "experiment.json").read_text())
+    assert len(saved["mask"]) == 18 and set(paper_mask("ucs", saved["mask"])) != {1.0}
+    for name in ("experiment.png", "salience.png"):
+        assert (tmp_path / name).stat().st_size > 5000
+    assert "top_region" in format_table(document)
