@@ -40,6 +40,7 @@ setup(
             "camera_node = salience_ros.nodes.camera_node:main",
             "seqslam_node = salience_ros.nodes.seqslam_node:main",
             "replay_node = salience_ros.nodes.replay_node:main",
+            "learner_node = salience_ros.nodes.learner_node:main",
         ],
     },
 )
