@@ -146,30 +146,41 @@ def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarra
     return [np.rint(back * total / span).astype(np.int64) for total in range(lo, hi + 1)]
 
 
-def sequence_scores(enhanced: np.ndarray, *, vmin: float, vmax: float) -> tuple[np.ndarray, np.ndarray]:
-    """Best straight-path mean enhanced difference ending at each template.
+def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float,
+                vmax: float) -> tuple[np.ndarray, np.ndarray]:
+    """Best straight-path mean enhanced difference ending at each of ``templates`` templates.
 
-    ``enhanced``: (templates, frames) matrix, last column the current frame,
-    NaN where a template did not exist yet. A path entry outside the matrix or
-    NaN contributes 0 (no evidence either way). Returns the per-template best
-    mean (lower is better) and the slope (templates per frame) achieving it.
+    ``columns``: the enhanced difference columns of the sequence, oldest first, the
+    last one the current frame; a column shorter than ``templates`` lacks the newest
+    templates. A path entry outside a column contributes 0 (no evidence either way).
+    Returns the per-template best mean (lower is better) and the slope (templates per
+    frame) achieving it. Each column is read contiguously once per slope.
     """
-    templates, frames = enhanced.shape
-    values = np.where(np.isfinite(enhanced), enhanced, 0.0).astype(np.float32)
+    frames = len(columns)
     best = np.full(templates, np.inf, dtype=np.float32)
     best_velocity = np.zeros(templates, dtype=np.float32)
+    total = np.empty(templates, dtype=np.float32)
     for offsets in velocity_offsets(frames, vmin=vmin, vmax=vmax):
-        total = np.zeros(templates, dtype=np.float32)
-        for t, back in enumerate(offsets):
-            if back == 0:
-                total += values[:, t]
-            elif back < templates:
-                total[back:] += values[:templates - back, t]
+        total.fill(0.0)
+        for column, back in zip(columns, offsets):
+            n = min(column.size, templates - int(back))
+            if n > 0:
+                target = total[back:back + n]
+                np.add(target, column[:n], out=target)
         total /= frames
         better = total < best
         best[better] = total[better]
         best_velocity[better] = offsets[0] / max(frames - 1, 1)
     return best, best_velocity
+
+
+def sequence_scores(enhanced: np.ndarray, *, vmin: float, vmax: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`path_scores` of a (templates, frames) matrix, last column the current frame, NaN = missing."""
+    enhanced = np.asarray(enhanced, dtype=np.float32)
+    if enhanced.ndim != 2:
+        raise ValueError(f"enhanced must be (templates, frames), got shape {enhanced.shape}")
+    columns = [np.ascontiguousarray(np.where(np.isfinite(c), c, 0.0)) for c in enhanced.T]
+    return path_scores(columns, enhanced.shape[0], vmin=vmin, vmax=vmax)
 
 
 def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, float]:
@@ -391,11 +402,8 @@ class SeqSLAMMatcher:
         sums = self._region_sums(frame, count)
         difference = self._column(sums)
         self._window.append(_WindowFrame(sums, difference, self._enhance(difference)))
-        matrix = np.full((count, len(self._window)), np.nan, dtype=np.float32)
-        for t, record in enumerate(self._window):
-            rows = min(record.enhanced.size, count)
-            matrix[:rows, t] = record.enhanced[:rows]
-        scores, velocities = sequence_scores(matrix, vmin=self.options.vmin, vmax=self.options.vmax)
+        scores, velocities = path_scores([record.enhanced for record in self._window], count,
+                                         vmin=self.options.vmin, vmax=self.options.vmax)
         best, margin = distinctiveness(scores, exclusion_radius=self.options.exclusion_radius)
         return Match(query_index=query_index, template_index=best, score=margin,
                      sequence_difference=float(scores[best]), velocity=float(velocities[best]),
