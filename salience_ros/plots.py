@@ -12,9 +12,8 @@ import numpy as np  # noqa: E402
 from .core.evaluation import PrecisionRecall  # noqa: E402
 
 
-def plot_pr_curves(curves: dict[str, PrecisionRecall], path, *, title: str) -> Path:
-    """Write precision against recall for each named curve as a PNG."""
-    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
+def draw_pr_curves(ax, curves: dict[str, PrecisionRecall], *, title: str, fontsize: float | None = None) -> None:
+    """Precision against recall of each named curve on ``ax`` (starting at recall 0, precision 1)."""
     for name, curve in curves.items():
         ax.plot(np.r_[0.0, curve.recall], np.r_[1.0, curve.precision], label=name, linewidth=1.6)
     ax.set_xlabel("recall")
@@ -22,8 +21,14 @@ def plot_pr_curves(curves: dict[str, PrecisionRecall], path, *, title: str) -> P
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
-    ax.set_title(title)
-    ax.legend(loc="lower left")
+    ax.set_title(title, fontsize=fontsize)
+    ax.legend(loc="lower left", fontsize=fontsize and fontsize - 2)
+
+
+def plot_pr_curves(curves: dict[str, PrecisionRecall], path, *, title: str) -> Path:
+    """Write precision against recall for each named curve as a PNG."""
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
+    draw_pr_curves(ax, curves, title=title)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -11,6 +11,7 @@ import numpy as np  # noqa: E402
 
 from .core.evaluation import PrecisionRecall  # noqa: E402
 from .core.regions import RegionGrid, validate_mask  # noqa: E402
+from .plots import draw_pr_curves  # noqa: E402
 
 
 def plot_salience(weights, grid: RegionGrid, frame_image, path, *, title: str = "learned region salience") -> Path:
@@ -49,16 +50,7 @@ def plot_experiment(curves: dict[str, PrecisionRecall], masks: dict[str, np.ndar
     names = list(masks)
     fig = plt.figure(figsize=(12, 5.5), dpi=120)
     outer = fig.add_gridspec(1, 2, width_ratios=(1.3, 1.0))
-    ax = fig.add_subplot(outer[0])
-    for name, curve in curves.items():
-        ax.plot(np.r_[0.0, curve.recall], np.r_[1.0, curve.precision], label=name, linewidth=1.5)
-    ax.set_xlabel("recall")
-    ax.set_ylabel("precision")
-    ax.set_xlim(0, 1)
-    ax.set_ylim(0, 1.02)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
-    ax.set_title(title, fontsize=10)
+    draw_pr_curves(fig.add_subplot(outer[0]), curves, title=title, fontsize=10)
     cells = outer[1].subgridspec(-(-len(names) // 2), 2)
     for k, name in enumerate(names):
         cell = fig.add_subplot(cells[k // 2, k % 2])
