@@ -12,10 +12,14 @@ import argparse
 import statistics
 import time
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
-from salience_ros.core.regions import RegionGrid
-from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
+from salience_ros.core.regions import RegionGrid  # noqa: E402
+from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions  # noqa: E402
 
 
 def naive_difference(templates: np.ndarray, query: np.ndarray, weights: np.ndarray) -> np.ndarray:

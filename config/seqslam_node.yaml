@@ -13,6 +13,8 @@ seqslam_node:
     contrast_std_floor: 0.1      # local std floor, fraction of the column's median local std
     exclusion_radius: 10         # templates either side of the best match skipped for the runner-up
     offsets_deg: [0.0]           # horizontal comparison offsets; [0.0, 180.0] for panoramas
+    search_radius: 0             # > 0: when localised, search only this many templates either side of the prediction
+    track_threshold: 0.3         # a match scoring at least this keeps the robot localised (local search)
     match_threshold: 0.3         # accept a match when its score (distinctiveness margin) >= this
     template_learning: false     # true: store a frame only if no template is within novelty_threshold
     novelty_threshold: 0.3       # patch std units (mean |difference|) for template learning

@@ -47,6 +47,8 @@ def _add_matcher_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--size", type=_size, metavar="WxH", help="processed frame size in pixels, e.g. 48x16")
     group.add_argument("--patch-side", type=int, metavar="PX", help="patch normalisation side (0 = off)")
     group.add_argument("--ds", type=int, metavar="FRAMES", help="sequence length in frames")
+    group.add_argument("--search-radius", type=int, metavar="TEMPLATES",
+                       help="local search around the predicted place while localised (0 = always full)")
     group.add_argument("--mask", type=_floats, metavar="W,W,...",
                        help="region weights, row-major (rows x cols numbers)")
     group.add_argument("--mask-file", metavar="PATH", help="region weights from .npy or .yaml")
@@ -65,6 +67,8 @@ def _parameters(args) -> tuple[dict, dict]:
         camera["patch_side"] = args.patch_side
     if args.ds is not None:
         seqslam["ds"] = args.ds
+    if args.search_radius is not None:
+        seqslam["search_radius"] = args.search_radius
     if args.grid:
         seqslam["mask_cols"], seqslam["mask_rows"] = args.grid
         seqslam["mask"] = [1.0] * (args.grid[0] * args.grid[1])

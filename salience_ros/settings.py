@@ -88,6 +88,8 @@ def seqslam_options(parameters: dict, *, width: int) -> SeqSLAMOptions:
         exclusion_radius=int(parameters["exclusion_radius"]),
         offsets=offsets_px(parameters["offsets_deg"], width=width),
         novelty_threshold=float(parameters["novelty_threshold"]) if parameters.get("template_learning") else 0.0,
+        search_radius=int(parameters.get("search_radius", 0)),
+        track_threshold=float(parameters.get("track_threshold", 0.3)),
     )
 
 

@@ -146,3 +146,22 @@ def test_matcher_rejects_wrong_frames(bad):
 def test_options_validate(options):
     with pytest.raises(ValueError):
         SeqSLAMOptions(**options)
+
+
+def test_local_search_tracks_the_route_and_relocalises_after_a_jump():
+    places = place_images(400, seed=91)
+    templates = processed(places)
+    route = np.r_[np.arange(0, 150), np.arange(300, 400)]  # the query route jumps ahead at frame 150
+    queries = processed(revisit(places[route], seed=92))
+    full = _matcher(templates, ds=10)
+    local = _matcher(templates, ds=10, search_radius=30)
+    a = np.array([full.match(q).template_index for q in queries])
+    b = []
+    for q in queries:
+        b.append(local.match(q).template_index)
+        assert local.last_difference.shape == (400,)
+    b = np.array(b)
+    assert local.localised
+    assert np.mean(a == route) > 0.9 and np.mean(b == route) > 0.9
+    assert np.all(b[170:] == route[170:])  # found again after the jump, by the full search it fell back to
+    assert np.mean(a[10:150] == b[10:150]) > 0.95

@@ -47,6 +47,10 @@ class SeqSLAMOptions:
     for a panorama seen in both directions.
     ``novelty_threshold``: with template learning, a frame becomes a new template
     only when its difference to every template exceeds this (patch std units).
+    ``search_radius``: when > 0 and the robot is localised (the last match scored
+    at least ``track_threshold``), only templates within this many of the
+    predicted place are compared and searched; otherwise (and after a weaker
+    match: lost) the whole store. 0 always searches everything.
     """
 
     ds: int = 20
@@ -57,6 +61,8 @@ class SeqSLAMOptions:
     exclusion_radius: int = 10
     offsets: tuple[int, ...] = (0,)
     novelty_threshold: float = 0.0
+    search_radius: int = 0
+    track_threshold: float = 0.3
 
     def __post_init__(self) -> None:
         if self.ds < 1:
@@ -73,6 +79,10 @@ class SeqSLAMOptions:
             raise ValueError("offsets needs at least one horizontal shift (use (0,))")
         if not (0 <= self.novelty_threshold < np.inf):
             raise ValueError(f"novelty_threshold must be finite and >= 0, got {self.novelty_threshold}")
+        if self.search_radius < 0:
+            raise ValueError(f"search_radius must be >= 0 templates (0 = full search), got {self.search_radius}")
+        if not (0 <= self.track_threshold < np.inf):
+            raise ValueError(f"track_threshold must be finite and >= 0, got {self.track_threshold}")
 
 
 @dataclass(frozen=True)
@@ -146,27 +156,35 @@ def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarra
     return [np.rint(back * total / span).astype(np.int64) for total in range(lo, hi + 1)]
 
 
-def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float,
-                vmax: float) -> tuple[np.ndarray, np.ndarray]:
-    """Best straight-path mean enhanced difference ending at each of ``templates`` templates.
+def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax: float,
+                starts: list[int] | None = None, end_range: tuple[int, int] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Best straight-path mean enhanced difference ending at each template.
 
     ``columns``: the enhanced difference columns of the sequence, oldest first, the
-    last one the current frame; a column shorter than ``templates`` lacks the newest
-    templates. A path entry outside a column contributes 0 (no evidence either way).
-    Returns the per-template best mean (lower is better) and the slope (templates per
-    frame) achieving it. Each column is read contiguously once per slope.
+    last one the current frame; column ``t`` holds templates ``starts[t]`` onwards
+    (default 0) and may be shorter than ``templates``. A path entry outside a
+    column contributes 0 (no evidence either way). ``end_range`` = (lo, hi):
+    score only paths ending at templates lo..hi-1 (default all ``templates``).
+    Returns the best mean of each end template in the range (lower is better)
+    and the slope (templates per frame) achieving it. Each column is read
+    contiguously once per slope.
     """
     frames = len(columns)
-    best = np.full(templates, np.inf, dtype=np.float32)
-    best_velocity = np.zeros(templates, dtype=np.float32)
-    total = np.empty(templates, dtype=np.float32)
+    starts = [0] * frames if starts is None else starts
+    lo, hi = (0, templates) if end_range is None else end_range
+    best = np.full(hi - lo, np.inf, dtype=np.float32)
+    best_velocity = np.zeros(hi - lo, dtype=np.float32)
+    total = np.empty(hi - lo, dtype=np.float32)
     for offsets in velocity_offsets(frames, vmin=vmin, vmax=vmax):
         total.fill(0.0)
-        for column, back in zip(columns, offsets):
-            n = min(column.size, templates - int(back))
-            if n > 0:
-                target = total[back:back + n]
-                np.add(target, column[:n], out=target)
+        for column, start, back in zip(columns, starts, offsets):
+            back = int(back)
+            first = max(lo - back, start)
+            last = min(hi - back, start + column.size)
+            if last > first:
+                target = total[first + back - lo:last + back - lo]
+                np.add(target, column[first - start:last - start], out=target)
         total /= frames
         better = total < best
         best[better] = total[better]
@@ -197,6 +215,8 @@ def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, 
 
 @dataclass
 class _WindowFrame:
+    start: int                # first template compared (0 unless the search was local)
+    templates: int            # templates the frame was matched against
     region_sums: np.ndarray   # (offsets, templates, regions) int32 absolute-difference sums
     difference: np.ndarray    # (templates,) float32 masked mean absolute difference
     enhanced: np.ndarray      # (templates,) float32
@@ -238,6 +258,7 @@ class SeqSLAMMatcher:
         self._mask = uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
         self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
         self._queries = 0
+        self._predicted: int | None = None  # where the next frame's match should end, when localised
 
     # -- templates -------------------------------------------------------
     @property
@@ -262,8 +283,18 @@ class SeqSLAMMatcher:
 
     @property
     def last_difference(self) -> np.ndarray | None:
-        """Difference column of the latest matched frame (patch-std units, lower is more similar)."""
-        return self._window[-1].difference if self._window else None
+        """Difference column of the latest matched frame (patch-std units, lower is more similar).
+
+        NaN for templates a local search did not compare.
+        """
+        if not self._window:
+            return None
+        record = self._window[-1]
+        if record.start == 0 and record.difference.size == record.templates:
+            return record.difference
+        column = np.full(record.templates, np.nan, dtype=np.float32)
+        column[record.start:record.start + record.difference.size] = record.difference
+        return column
 
     def _check_frame(self, frame) -> np.ndarray:
         frame = np.asarray(frame)
@@ -319,13 +350,23 @@ class SeqSLAMMatcher:
         self.reset_sequence()
 
     def reset_sequence(self) -> None:
-        """Forget the query frames of the current sequence window."""
+        """Forget the query frames of the current sequence window (and where the robot was)."""
         self._window.clear()
+        self._predicted = None
+
+    @property
+    def localised(self) -> bool:
+        """True when the next frame will be searched near the predicted place only."""
+        return self.options.search_radius > 0 and self._predicted is not None
 
     # -- differences -----------------------------------------------------
-    def _region_sums(self, frame: np.ndarray, count: int) -> np.ndarray:
-        """Sum of absolute differences per region: (offsets, count, regions) int32 grey levels."""
-        stored = self._templates[:count]
+    def _region_sums(self, frame: np.ndarray, count: int, start: int = 0) -> np.ndarray:
+        """Sum of absolute differences per region to templates start..count-1.
+
+        (offsets, count - start, regions) int32, in grey levels.
+        """
+        stored = self._templates[start:count]
+        count -= start
         regions, width = self.grid.size, self._slot_width
         out = np.empty((len(self.options.offsets), count, regions), dtype=np.int32)
         chunk = min(_CHUNK_TEMPLATES, max(count, 1))
@@ -399,13 +440,21 @@ class SeqSLAMMatcher:
         if count <= 0:
             self.reset_sequence()
             return None
-        sums = self._region_sums(frame, count)
+        lo, hi = 0, count
+        if self.localised:
+            radius = self.options.search_radius
+            lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
+        sums = self._region_sums(frame, hi, lo)
         difference = self._column(sums)
-        self._window.append(_WindowFrame(sums, difference, self._enhance(difference)))
-        scores, velocities = path_scores([record.enhanced for record in self._window], count,
-                                         vmin=self.options.vmin, vmax=self.options.vmax)
+        self._window.append(_WindowFrame(lo, count, sums, difference, self._enhance(difference)))
+        scores, velocities = path_scores([r.enhanced for r in self._window], count, vmin=self.options.vmin,
+                                         vmax=self.options.vmax, starts=[r.start for r in self._window],
+                                         end_range=(lo, hi))
         best, margin = distinctiveness(scores, exclusion_radius=self.options.exclusion_radius)
-        return Match(query_index=query_index, template_index=best, score=margin,
+        if self.options.search_radius > 0:
+            tracked = margin >= self.options.track_threshold
+            self._predicted = lo + best + max(int(round(float(velocities[best]))), 1) if tracked else None
+        return Match(query_index=query_index, template_index=lo + best, score=margin,
                      sequence_difference=float(scores[best]), velocity=float(velocities[best]),
                      frames=len(self._window))
 

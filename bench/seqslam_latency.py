@@ -1,0 +1,103 @@
+"""Per-frame latency of the online SeqSLAM matcher against the memory-bandwidth bound and naive numpy.
+
+For each frame size and template count: the matcher's per-frame latency (median, p95 over
+--frames query frames, with a non-uniform mask) and, measured in the same run on the same
+store, (a) the naive numpy masked SAD of eq. 2 (float conversion, per-pixel weights) and
+(b) the bandwidth bound, the time to stream the stored template bytes once
+(np.bitwise_xor.reduce over them viewed as 64-bit words). At the largest count it also runs
+the localised search (``search_radius``) that follows the robot along the route.
+Prints latency / bound and naive / ours; lower and higher are better respectively.
+
+    scripts/venv-run python bench/seqslam_latency.py [--templates 1000 10000 100000 1000000]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
+from salience_ros.core.regions import RegionGrid  # noqa: E402
+from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions  # noqa: E402
+
+
+def naive_difference(templates: np.ndarray, query: np.ndarray, weights: np.ndarray, *, chunk: int = 20000):
+    out = np.empty(templates.shape[0], dtype=np.float32)
+    for start in range(0, templates.shape[0], chunk):
+        block = templates[start:start + chunk].astype(np.float32)
+        out[start:start + chunk] = (np.abs(block - query.astype(np.float32)) * weights).sum(axis=(1, 2))
+    return out / weights.sum() / 32.0
+
+
+def stream_bound_ms(store: np.ndarray, repeats: int = 7) -> float:
+    words = store.reshape(-1).view(np.uint64)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        np.bitwise_xor.reduce(words)
+        times.append(time.perf_counter() - start)
+    return 1000.0 * float(np.median(times))
+
+
+def route_queries(templates: np.ndarray, frames: int, *, first: int, rng) -> np.ndarray:
+    """A revisit of templates first.. first+frames-1: the same places with sensor noise."""
+    clean = templates[first:first + frames].astype(np.int16)
+    noisy = clean + rng.integers(-20, 21, clean.shape, dtype=np.int16)
+    return np.clip(noisy, 0, 255).astype(np.uint8)
+
+
+def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, warm: int = 25) -> tuple[float, float, float]:
+    times = []
+    found = []
+    for k, query in enumerate(queries):
+        start = time.perf_counter()
+        match = matcher.match(query)
+        elapsed = time.perf_counter() - start
+        if k >= warm:
+            times.append(1000.0 * elapsed)
+        found.append(match.template_index)
+    return float(np.median(times)), float(np.percentile(times, 95)), float(np.mean(np.diff(found) == 1))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--templates", type=int, nargs="+", default=[1000, 10000, 100000, 1000000])
+    parser.add_argument("--sizes", nargs="+", default=["48x16", "64x32"])
+    parser.add_argument("--frames", type=int, default=225, help="query frames per row (the first 25 warm up)")
+    parser.add_argument("--search-radius", type=int, default=200, help="localised search radius at the largest count")
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    print(f"{'size':>6} {'templates':>9} {'search':>7} {'median ms':>10} {'p95 ms':>8} {'bound ms':>9} "
+          f"{'median/bound':>13} {'naive ms':>9} {'naive/ours':>11} {'tracked':>8}")
+    for size in args.sizes:
+        width, height = (int(v) for v in size.split("x"))
+        grid = RegionGrid(height, width)
+        mask = np.linspace(0.2, 1.0, grid.size).astype(np.float32)
+        weights = grid.expand(mask)
+        for count in args.templates:
+            templates = rng.integers(0, 256, (count, height, width), dtype=np.uint8)
+            queries = route_queries(templates, args.frames, first=count // 3, rng=rng)
+            matcher = SeqSLAMMatcher(grid, options=SeqSLAMOptions(), mask=mask)
+            matcher.load_templates(templates)
+            bound = stream_bound_ms(matcher._templates[:count])
+            naive_frames = 3 if count >= 100000 else 10
+            start = time.perf_counter()
+            for query in queries[:naive_frames]:
+                naive_difference(templates, query, weights)
+            naive = 1000.0 * (time.perf_counter() - start) / naive_frames
+            runs = [("full", matcher)]
+            if count == max(args.templates):
+                runs.append(("local", matcher.with_options(search_radius=args.search_radius)))
+            for search, run in runs:
+                median, p95, tracked = latency(run, queries)
+                print(f"{size:>6} {count:>9} {search:>7} {median:>10.2f} {p95:>8.2f} {bound:>9.2f} "
+                      f"{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f}", flush=True)
+            del templates, matcher, runs
+
+
+if __name__ == "__main__":
+    main()
