@@ -176,6 +176,7 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
     best = np.full(hi - lo, np.inf, dtype=np.float32)
     best_velocity = np.zeros(hi - lo, dtype=np.float32)
     total = np.empty(hi - lo, dtype=np.float32)
+    better = np.empty(hi - lo, dtype=bool)
     for offsets in velocity_offsets(frames, vmin=vmin, vmax=vmax):
         total.fill(0.0)
         for column, start, back in zip(columns, starts, offsets):
@@ -184,11 +185,11 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
             last = min(hi - back, start + column.size)
             if last > first:
                 target = total[first + back - lo:last + back - lo]
-                np.add(target, column[first - start:last - start], out=target)
-        total /= frames
-        better = total < best
-        best[better] = total[better]
-        best_velocity[better] = offsets[0] / max(frames - 1, 1)
+                cv2.add(target, column[first - start:last - start], dst=target)  # SIMD, threaded
+        np.less(total, best, out=better)
+        np.copyto(best, total, where=better)
+        np.copyto(best_velocity, np.float32(offsets[0] / max(frames - 1, 1)), where=better)
+    best /= frames
     return best, best_velocity
 
 
