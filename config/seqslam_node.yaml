@@ -24,3 +24,4 @@ seqslam_node:
     mask_file: ""                # .npy or .yaml region weights; overrides mask when set
     map_path: ""                 # .npz template map: loaded at start, saved on request and at shutdown
     map_load_failure: refuse     # map_path exists but is unreadable: refuse (exit with the reason) or empty
+    map_save_period: 0.0         # s between saves of a changed map to map_path (0 = only on request and at shutdown)

@@ -13,7 +13,14 @@ Accepted bag paths:
 * a rosbag2 directory with ``metadata.yaml`` (single file or split into
   several ``*_N.mcap`` / ``*_N.db3`` files; message- or file-compressed with
   zstd), or
-* a single ``.mcap`` or ``.db3`` storage file.
+* a single ``.mcap`` or ``.db3`` storage file, or
+* with ``reindex=True``: a directory *without* ``metadata.yaml`` holding one
+  storage file or the parts ``<name>_0``, ``<name>_1``, ... of one split bag
+  (what ``ros2 bag reindex`` would index).  Their storage files carry
+  everything replay needs (topics, types, serialization format, QoS, the
+  messages): they are read directly, parts merged by timestamp.  A directory
+  with storage files of different names or of both storages is refused (they
+  are separate bags: open each file).
 
 Every failure is reported as :class:`BagError`, whose message is one line
 naming the bag and the cause.
@@ -87,6 +94,9 @@ def _classify_open_error(exc: BaseException) -> str:
     if found:
         fmt = found.group(1).replace("'", '')
         return f'unsupported serialization format {fmt} (only cdr can be replayed)'
+    if 'File end magic is invalid' in text or 'Invalid MCAP footer' in text:
+        return ('unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. a recording '
+                "that was cut short); 'mcap recover' can salvage its complete chunks")
     if 'Storage plugin' in text:
         return f'unsupported storage: {text}'
     if 'not supported' in text or 'missing' in text or 'metadata' in text:
@@ -123,9 +133,12 @@ class BagReader:
     * ``duration_ns``: ``end_ns - start_ns`` (ns; 0 if empty or one message).
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, reindex: bool = False) -> None:
         self.path = Path(path)
         self._reader: Any = None
+        self._reindex = reindex
+        #: storage files read directly because ``metadata.yaml`` is missing (else empty)
+        self.reindexed_files: list[Path] = []
         self._open()
 
     # -- opening -------------------------------------------------------------
@@ -140,6 +153,9 @@ class BagReader:
             raise self._fail('no such file or directory')
         if path.is_dir():
             if not (path / 'metadata.yaml').is_file():
+                if self._reindex:
+                    self._open_without_metadata()
+                    return
                 raise self._fail(
                     'missing metadata.yaml (not a rosbag2 directory, or it needs '
                     "'ros2 bag reindex'); a single .mcap/.db3 file can be opened directly")
@@ -155,10 +171,72 @@ class BagReader:
         except Exception as exc:  # rosbags, apsw, yaml, zstd and OS errors
             raise self._fail(_classify_open_error(exc)) from None
         self._reader = reader
+        self._inspect_or_fail()
+
+    def _inspect_or_fail(self) -> None:
         try:
             self._inspect()
+        except BagError:
+            self.close()
+            raise
+        except Exception as exc:  # e.g. a damaged metadata.yaml with a null message count
+            self.close()
+            raise self._fail(f'invalid bag metadata or index: {_describe(exc)}') from None
         except BaseException:
             self.close()
+            raise
+
+    def _split_parts(self) -> list[Path]:
+        """The storage files of a metadata-less directory, in split order, or BagError."""
+        files = sorted(p for p in self.path.iterdir()
+                       if p.is_file() and p.suffix in _STORAGE_BY_SUFFIX)
+        if not files:
+            raise self._fail('missing metadata.yaml and no .mcap/.db3 storage file in the '
+                             'directory (not a rosbag2 bag)')
+        suffixes = sorted({p.suffix for p in files})
+        if len(suffixes) > 1:
+            raise self._fail(
+                f'missing metadata.yaml and the directory holds both {" and ".join(suffixes)} '
+                f'files ({", ".join(p.name for p in files)}): separate bags, not one; '
+                'open each storage file directly')
+        if len(files) == 1:
+            return files
+        parts = [re.fullmatch(r'(.*)_(\d+)', p.stem) for p in files]
+        prefixes = {m.group(1) if m else p.stem for m, p in zip(parts, files)}
+        if not all(parts) or len(prefixes) > 1:
+            raise self._fail(
+                f'missing metadata.yaml and its {len(files)} storage files '
+                f'({", ".join(p.name for p in files)}) are not the parts <name>_N of one '
+                'split bag: separate bags; open each storage file directly')
+        indices = [int(m.group(2)) for m in parts if m]
+        if len(set(indices)) != len(indices):
+            raise self._fail('missing metadata.yaml and split part numbers repeat: '
+                             f'{", ".join(p.name for p in files)}')
+        return [p for _, p in sorted(zip(indices, files))]
+
+    def _open_without_metadata(self) -> None:
+        from rosbags.rosbag2 import Reader
+
+        parts = self._split_parts()
+        readers = []
+        try:
+            for part in parts:
+                try:
+                    reader = Reader(part)
+                    reader.open()
+                except PermissionError:
+                    raise self._fail(f'{part.name}: permission denied') from None
+                except Exception as exc:
+                    raise self._fail(f'{part.name}: {_classify_open_error(exc)}') from None
+                readers.append(reader)
+            self._reader = _PartSet(readers)
+            self.reindexed_files = parts
+            self._inspect_or_fail()
+        except BaseException:
+            for reader in readers:
+                with suppress(Exception):
+                    reader.close()
+            self._reader = None
             raise
 
     def _inspect(self) -> None:
@@ -292,13 +370,54 @@ class BagReader:
                 f'messages={self.message_count}, duration_ns={self.duration_ns})')
 
 
-def open_bag(path: str | Path) -> BagReader:
+class _Topic(NamedTuple):
+    msgtype: str | None
+    msgcount: int
+    connections: list
+
+
+class _PartSet:
+    """The parts of a metadata-less split bag, shaped like a rosbags ``Reader``."""
+
+    compression_mode = None
+
+    def __init__(self, readers: list) -> None:
+        self._readers = readers
+        self.storage = self  # ``storages`` below, like rosbags' directory reader
+        self.storages = [r.storage for r in readers]
+        self.connections = [c for r in readers for c in r.connections]
+        self.message_count = sum(int(r.message_count) for r in readers)
+        counted = [r for r in readers if r.message_count]
+        self.start_time = min((int(r.start_time) for r in counted), default=0)
+        self.end_time = max((int(r.end_time) for r in counted), default=0)
+
+    @property
+    def topics(self) -> dict[str, _Topic]:
+        merged: dict[str, list] = {}
+        for conn in self.connections:
+            merged.setdefault(conn.topic, []).append(conn)
+        result = {}
+        for topic, conns in merged.items():
+            types = {c.msgtype for c in conns}
+            result[topic] = _Topic(types.pop() if len(types) == 1 else None,
+                                   sum(int(c.msgcount) for c in conns), conns)
+        return result
+
+    def close(self) -> None:
+        for reader in self._readers:
+            with suppress(Exception):
+                reader.close()
+
+
+def open_bag(path: str | Path, *, reindex: bool = False) -> BagReader:
     """Open a bag for reading; the result is also a context manager.
 
     :param path: bag directory (with ``metadata.yaml``) or ``.mcap``/``.db3`` file.
+    :param reindex: also read a directory without ``metadata.yaml`` from its
+        storage files (one file, or the parts of one split bag).
     :raises BagError: see :class:`BagReader`.
     """
-    return BagReader(path)
+    return BagReader(path, reindex=reindex)
 
 
 def _default_typestore() -> Any:

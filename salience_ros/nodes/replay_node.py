@@ -13,7 +13,9 @@ or through the CLI-style entry :func:`replay_main` (``salience-ros replay BAG ..
 Parameters (all read-only once the node runs):
 
 ``bag_path`` (string)
-    bag directory with metadata.yaml, or a single .mcap/.db3 file.
+    bag directory with metadata.yaml, or a single .mcap/.db3 file, or a
+    directory without metadata.yaml holding one storage file or the parts
+    ``<name>_N`` of one split bag (read directly, as ``ros2 bag reindex`` would).
 ``rate`` (double > 0, default 1.0)
     playback speed factor; 1.0 keeps the recorded inter-message timing.
 ``topics`` (string array, default empty = all topics)
@@ -32,7 +34,9 @@ Parameters (all read-only once the node runs):
 
 Timing: message *i* is published at ``t0 + (stamp_i - stamp_0) / rate`` on a
 monotonic clock (absolute deadlines, so lateness never accumulates).
-Exit codes: 0 done (or interrupted), 2 bad parameters / unreadable bag.
+Exit codes: 0 done (or interrupted), 2 bad parameters / unreadable bag.  A bag that
+becomes unreadable part-way (damaged chunk or page) is a partial replay: every message
+before the damage is published and acknowledged, then one error line and exit 2.
 """
 
 from __future__ import annotations
@@ -238,8 +242,12 @@ class ReplayNode(Node):
         self.remaps: dict[str, str] = parse_remaps(list(values['remap'] or []))
 
     def _open_bag(self) -> None:
-        self._bag = BagReader(self.bag_path)
+        self._bag = BagReader(self.bag_path, reindex=True)
         bag = self._bag
+        if bag.reindexed_files:
+            self.get_logger().warning(
+                f'{self.bag_path} has no metadata.yaml: reading its storage files directly as '
+                f'one bag ({", ".join(p.name for p in bag.reindexed_files)})')
         self.get_logger().info(
             f'opened bag {self.bag_path} ({bag.storage}): {bag.message_count} messages, '
             f'{len(bag.topics)} topics, {bag.duration_ns / 1e9:.3f} s')
@@ -298,8 +306,8 @@ class ReplayNode(Node):
             note = f' -> {pub.topic_name}' if pub.topic_name != _qualify(topic) else ''
             self.get_logger().info(f'publishing {topic}{note} [{msgtype}]')
         if self.selected_topics and not self._publishers_by_topic:
-            raise ReplayError(f'none of the topics can be published (types missing): '
-                              f'{", ".join(skipped)}')
+            raise ReplayError(f'bag {self.bag_path!r}: none of its topics can be published here '
+                              f'(message types not installed): {", ".join(skipped)}')
         self._clock_pub = None
         if self.publish_clock:
             from rosgraph_msgs.msg import Clock
@@ -378,6 +386,12 @@ class ReplayNode(Node):
             self._play_iterations(counts)
         except (KeyboardInterrupt, ExternalShutdownException):
             interrupted = True  # SIGINT: summary below, then main() shuts down
+        except BagError:
+            # a damaged bag: what was published so far is delivered (acked), then the error
+            # line and exit 2 (main); a clean partial replay, never a traceback
+            self._finish(counts, self._done, time.monotonic() - started, False,
+                         word='stopped by a read error after')
+            raise
         except Exception:
             if self.context.ok() and not self._stop.is_set():
                 raise
@@ -436,7 +450,7 @@ class ReplayNode(Node):
             f'real-time factor {rtf:.2f}')
 
     def _finish(self, counts: Counter[str], done: int, elapsed: float,
-                interrupted: bool) -> None:
+                interrupted: bool, word: str | None = None) -> None:
         if not interrupted:
             # let reliable subscribers receive everything before the publishers go away
             for pub in self._publishers_by_topic.values():
@@ -445,7 +459,7 @@ class ReplayNode(Node):
                 except Exception:  # context shut down by a signal meanwhile
                     break
         per_topic = ', '.join(f'{t}: {counts.get(t, 0)}' for t in self.output_topics.values())
-        word = 'interrupted' if interrupted else 'done'
+        word = word or ('interrupted' if interrupted else 'done')
         # after a signal the context is gone; a child logger avoids the rosout publisher
         logger = (self.get_logger() if self.context.ok()
                   else rclpy.logging.get_logger(f'{self.get_name()}.shutdown'))

@@ -9,9 +9,25 @@ Output contract (geometry_msgs/msg/PointStamped, one message per query frame):
 
 ``/place_match`` carries the accepted matches (score >= ``match_threshold``),
 ``/place_match/candidates`` every query frame's best candidate, accepted or not.
+
+Input that is not a frame of this node's map is skipped, counted and logged with its reason
+(at most every 5 s per kind): an encoding other than mono8 (a float ``32FC1``/``64FC1`` frame,
+the only kind that can hold NaN, is reported with its count of NaN/inf values), a size other
+than the map's, a malformed message.
+
+Stamps: frames are matched in arrival order, which is the sequence SeqSLAM searches; the stamp
+is only carried through to the output header.  A frame whose stamp is equal to (duplicate) or
+older than (out of order) the previous frame's is still matched, stored and answered like any
+other (one candidate per query frame, nothing lost), and counted and logged as a warning (at
+most every 5 s per kind), e.g. when a bag is looped or two sources publish on the topic.
+
+Persistence: with ``map_path`` the templates are saved atomically on ``~/save_map``, at
+shutdown and, with ``map_save_period`` > 0, every that many seconds when they changed, so a
+SIGKILL loses at most the last period's templates.
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -34,6 +50,8 @@ NAME = "seqslam_node"
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
+LOG_INTERVAL_S = 5.0
 #: Parameters that may change while the node runs; the rest are fixed at start.
 LIVE = ("mask", "mask_file", "match_threshold", "exclude_recent")
 
@@ -79,6 +97,10 @@ def _specification() -> dict:
         "map_load_failure": (str(d.get("map_load_failure", "refuse")), fixed(
             "a map_path that exists but cannot be read: refuse (exit with the reason) or empty (start a new map)",
             constraints="refuse or empty")),
+        "map_save_period": (float(d.get("map_save_period", 0.0)), fixed(
+            "seconds between saves of the map to map_path while it changes (0 = only on ~/save_map and at "
+            "shutdown); after a SIGKILL only what was saved survives", floating=(0.0, 86400.0),
+            constraints="needs map_path when > 0")),
     }
 
 
@@ -93,6 +115,11 @@ class SeqSLAMNode(Node):
         self._queries = 0
         self._accepted = 0
         self._skipped = 0
+        self._skipped_kinds: dict[str, int] = {}
+        self._last_warning: dict[str, float] = {}
+        self._last_stamp: int | None = None
+        self._stamp_warnings = {"duplicate": 0, "out of order": 0}
+        self._saved_count = -1
         self._match_seconds = 0.0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
         values = self._parameter_guard.declare(_specification())
@@ -106,6 +133,8 @@ class SeqSLAMNode(Node):
         self.create_service(Trigger, "~/save_map", self._on_save_map)
         self.create_subscription(Image, values["frame_topic"], self._on_frame, RELIABLE)
         self.create_timer(10.0, self._log_statistics)
+        if values["map_save_period"] > 0:
+            self.create_timer(values["map_save_period"], self._periodic_save)
         self.get_logger().info(
             f"ready: {values['frame_topic']} -> /place_match, mode {values['mode']}, ds {values['ds']}, "
             f"{self.template_count} templates, reference_frames {values['reference_frames']}, "
@@ -127,6 +156,12 @@ class SeqSLAMNode(Node):
             return f"mode must be 'localise' or 'map', got {changes['mode']!r}"
         if "map_load_failure" in changes and changes["map_load_failure"] not in ("refuse", "empty"):
             return f"map_load_failure must be 'refuse' or 'empty', got {changes['map_load_failure']!r}"
+        if "map_save_period" in changes:
+            period = changes["map_save_period"]
+            if not math.isfinite(period) or period < 0:
+                return f"map_save_period must be a finite number of seconds >= 0, got {period}"
+            if period > 0 and not self._value("map_path", changes):
+                return "map_save_period > 0 needs a map_path to save to"
         vmin, vmax = self._value("vmin", changes), self._value("vmax", changes)
         if vmin is not None and vmax is not None and vmin > vmax:
             return f"vmin {vmin} must not exceed vmax {vmax}"
@@ -190,6 +225,7 @@ class SeqSLAMNode(Node):
         self._matcher = self._make_matcher(*loaded.templates.shape[1:])
         self._matcher.load_templates(loaded.templates)
         self._stamps = loaded.stamps_ns.tolist()
+        self._saved_count = loaded.templates.shape[0]
         self.get_logger().info(f"loaded {loaded.templates.shape[0]} templates from {path}")
 
     def save(self) -> str:
@@ -198,9 +234,19 @@ class SeqSLAMNode(Node):
             raise ValueError("map_path is empty: nowhere to save")
         if self._matcher is None:
             raise ValueError("no frames seen yet: nothing to save")
+        count = self._matcher.template_count
         save_map(path, TemplateMap(self._matcher.templates(), self._settings["mask_rows"], self._settings["mask_cols"],
                                    np.asarray(self._stamps, dtype=np.int64)))
-        return f"saved {self._matcher.template_count} templates to {path}"
+        self._saved_count = count
+        return f"saved {count} templates to {path}"
+
+    def _periodic_save(self) -> None:
+        if self._matcher is None or self._matcher.template_count == self._saved_count:
+            return  # nothing new since the last save
+        try:
+            self.get_logger().info(f"{self.save()} (periodic)")
+        except (ValueError, OSError) as error:
+            self.get_logger().error(f"periodic map save failed: {error}", throttle_duration_sec=LOG_INTERVAL_S)
 
     def _on_save_map(self, request, response):
         try:
@@ -221,10 +267,30 @@ class SeqSLAMNode(Node):
         message.data = self._mask.astype(np.float32).tolist()
         self._mask_publisher.publish(message)
 
+    def _warn(self, kind: str, text: str) -> None:
+        """Log ``text`` at most every LOG_INTERVAL_S per ``kind`` (the first one always)."""
+        now = time.monotonic()
+        if now - self._last_warning.get(kind, -LOG_INTERVAL_S) >= LOG_INTERVAL_S:
+            self._last_warning[kind] = now
+            self.get_logger().warning(text)
+
+    @staticmethod
+    def _not_mono8(message: Image) -> str:
+        encoding = message.encoding
+        float_types = {"32FC1": np.float32, "64FC1": np.float64}
+        if encoding.upper() in float_types:
+            dtype = np.dtype(float_types[encoding.upper()]).newbyteorder(">" if message.is_bigendian else "<")
+            data = bytes(message.data)
+            values = np.frombuffer(data[:len(data) - len(data) % dtype.itemsize], dtype=dtype)
+            bad = int(np.count_nonzero(~np.isfinite(values)))
+            return (f"{encoding} frame with {bad} NaN/inf of {values.size} values: expected a mono8 processed "
+                    "frame (the camera node's output)")
+        return f"expected a mono8 processed frame, got {encoding!r}"
+
     def _on_frame(self, message: Image) -> None:
         try:
             if message.encoding != "mono8":
-                raise ImageMessageError(f"expected a mono8 processed frame, got {message.encoding!r}")
+                raise ImageMessageError(self._not_mono8(message))
             frame = np.ascontiguousarray(image_to_array(message))
             if self._matcher is None:
                 self._matcher = self._make_matcher(*frame.shape)
@@ -234,9 +300,18 @@ class SeqSLAMNode(Node):
                                         f"{grid.width}x{grid.height}")
         except (ImageMessageError, ValueError) as error:
             self._skipped += 1
-            self.get_logger().warning(f"skipped frame ({self._skipped} so far): {error}", throttle_duration_sec=5.0)
+            kind = " ".join(word for word in str(error).split()[:3] if not any(c.isdigit() for c in word))
+            self._skipped_kinds[kind] = self._skipped_kinds.get(kind, 0) + 1
+            self._warn(kind, f"skipped frame ({self._skipped} so far, {self._skipped_kinds[kind]} like it): {error}")
             return
         stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        if self._last_stamp is not None and stamp <= self._last_stamp:
+            kind = "duplicate" if stamp == self._last_stamp else "out of order"
+            self._stamp_warnings[kind] += 1
+            self._warn(kind, f"frame stamp {stamp / 1e9:.9f} is {'equal to' if kind == 'duplicate' else 'older than'}"
+                             f" the previous {self._last_stamp / 1e9:.9f} ({kind}, {self._stamp_warnings[kind]} so "
+                             "far): matched in arrival order")
+        self._last_stamp = stamp
         self._frames += 1
         if self._settings["mode"] == "localise" and self._frames <= self._settings["reference_frames"]:
             self._store(frame, stamp)
@@ -266,10 +341,14 @@ class SeqSLAMNode(Node):
             self._stamps.append(stamp)
 
     def _log_statistics(self) -> None:
+        final_log(self, "info", self._statistics())
+
+    def _statistics(self) -> str:
         ms = 1000.0 * self._match_seconds / max(self._queries, 1)
-        self.get_logger().info(f"statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} "
-                               f"frames, {self.template_count} templates, {self._queries} queries, {self._accepted} "
-                               f"accepted, {self._skipped} skipped, {ms:.2f} ms/query")
+        return (f"statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} "
+                f"frames, {self.template_count} templates, {self._queries} queries, {self._accepted} "
+                f"accepted, {self._skipped} skipped, {self._stamp_warnings['duplicate']} duplicate and "
+                f"{self._stamp_warnings['out of order']} out-of-order stamps, {ms:.2f} ms/query")
 
     def destroy_node(self) -> None:
         if self._settings.get("map_path") and self._matcher is not None:
@@ -277,8 +356,7 @@ class SeqSLAMNode(Node):
                 final_log(self, "info", self.save())
             except (ValueError, OSError) as error:
                 final_log(self, "error", f"map not saved at shutdown: {error}")
-        if self.context.ok():
-            self._log_statistics()
+        self._log_statistics()  # also after SIGINT (then to stderr)
         super().destroy_node()
 
 
