@@ -40,10 +40,10 @@ from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
 from ..core.regions import RegionGrid, validate_mask
-from ..core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
+from ..core.seqslam import SeqSLAMMatcher
 from ..io.image_messages import ImageMessageError, image_to_array
 from ..io.maps import MapError, TemplateMap, load_map, save_map
-from ..settings import SettingsError, default_parameters, mask_from_file, offsets_px
+from ..settings import SettingsError, default_parameters, mask_from_file, seqslam_options
 from .common import ValidatedParameters, descriptor, final_log, run
 
 NAME = "seqslam_node"
@@ -86,6 +86,11 @@ def _specification() -> dict:
             "store a frame as a template only if none is within novelty_threshold")),
         "novelty_threshold": (float(d["novelty_threshold"]), fixed(
             "template learning threshold: mean |difference| in patch std units", floating=(0, 100))),
+        "search_radius": (int(d["search_radius"]), fixed(
+            "while localised, compare only this many templates either side of the predicted place (0 = always "
+            "the whole map)", integer=(0, 2 ** 31 - 1))),
+        "track_threshold": (float(d["track_threshold"]), fixed(
+            "a match scoring at least this keeps the robot localised for the local search", floating=(0, 1e9))),
         "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=(1, 64))),
         "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=(1, 64))),
         "mask": ([float(v) for v in d["mask"]], descriptor(
@@ -199,12 +204,7 @@ class SeqSLAMNode(Node):
     def _make_matcher(self, height: int, width: int) -> SeqSLAMMatcher:
         v = self._settings
         grid = RegionGrid(height, width, rows=v["mask_rows"], cols=v["mask_cols"])
-        options = SeqSLAMOptions(
-            ds=v["ds"], vmin=v["vmin"], vmax=v["vmax"], contrast_window=v["contrast_window"],
-            contrast_std_floor=v["contrast_std_floor"], exclusion_radius=v["exclusion_radius"],
-            offsets=offsets_px(v["offsets_deg"], width=width),
-            novelty_threshold=v["novelty_threshold"] if v["template_learning"] else 0.0)
-        return SeqSLAMMatcher(grid, options=options, mask=self._mask)
+        return SeqSLAMMatcher(grid, options=seqslam_options(v, width=width), mask=self._mask)
 
     def _load_map(self, path: str, on_failure: str) -> None:
         if not path:
