@@ -224,6 +224,10 @@ def test_malformed_bag_replayed_into_camera_nodes(name, tmp_path, rclpy_context,
     probe = Probe(rclpy_context)
     raw_frames = probe.record(Image, "/salience/frame")
     compressed_frames = probe.record(Image, "/salience/frame_compressed")
+    # the replay waits for the cameras' subscriptions, not for ours to the cameras: match those first
+    assert probe.spin_until(lambda: probe.node.count_publishers("/salience/frame") >= 1
+                            and probe.node.count_publishers("/salience/frame_compressed") >= 1, 20)
+    probe.spin_until(lambda: False, 0.5)  # let the cameras' side of the match settle too
     replay = processes.start(
         [sys.executable, "-m", "salience_ros.nodes.replay_node", str(bag), "--no-clock", "--wait-for-subscribers",
          "20", "--remap", "/test/sensor_msgs/image:=/camera/image_raw",

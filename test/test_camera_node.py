@@ -51,6 +51,7 @@ class Camera:
     def send(self, messages):
         assert self.spin_until(lambda: self.input.get_subscription_count() >= 1
                                and self.node.count_publishers("/salience/frame") >= 1)
+        self.spin_until(lambda: False, 0.3)  # the far side of each match settles too
         for k, message in enumerate(messages):
             message.header = Header(frame_id="cam", stamp=Time(sec=k, nanosec=7))
             self.input.publish(message)

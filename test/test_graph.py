@@ -58,6 +58,7 @@ class Probe:
     def wait_connected(self, topic_subscribers: int = 1) -> None:
         assert self.spin_until(lambda: self.frames.get_subscription_count() >= topic_subscribers
                                and self.node.count_publishers("/place_match/candidates") >= 1)
+        self.spin_until(lambda: False, 0.3)  # the far side of each match settles too
 
     def send(self, images, *, first_stamp: int, encoding: str = "mono8") -> list[Header]:
         headers = []
