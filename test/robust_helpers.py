@@ -73,3 +73,47 @@ def wait_for_restarted_node(spin_until, node, old: set[bytes], *, subscriptions_
     assert spin_until(fresh, timeout), "restarted node not discovered"
     deadline = time.monotonic() + 0.5
     spin_until(lambda: time.monotonic() > deadline, 1.0)
+
+
+RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Probe:
+    """This test process's node: publishers, recorders, service calls, spinning until a condition holds."""
+
+    def __init__(self, context, name: str = "probe") -> None:
+        self.node = Node(name, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.received: dict[str, list] = {}
+
+    def record(self, message_type, topic: str) -> list:
+        self.received[topic] = []
+        self.node.create_subscription(message_type, topic, self.received[topic].append, RELIABLE)
+        return self.received[topic]
+
+    def spin_until(self, condition, timeout: float = 20.0) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if condition():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return bool(condition())
+
+    def connected(self, publisher, output: str) -> None:
+        """Wait until ``publisher`` has a subscriber and ``output`` a publisher, then let both sides settle."""
+        assert self.spin_until(lambda: publisher.get_subscription_count() >= 1
+                               and self.node.count_publishers(output) >= 1, 30.0)
+        self.spin_until(lambda: False, 0.3)
+
+    def publish_all(self, publisher, messages) -> None:
+        for message in messages:
+            publisher.publish(message)
+            self.executor.spin_once(timeout_sec=0.004)
+
+    def call(self, service_type, name: str, request):
+        client = self.node.create_client(service_type, name)
+        assert client.wait_for_service(timeout_sec=10.0), f"{name} not available"
+        future = client.call_async(request)
+        assert self.spin_until(future.done, 10.0), f"{name} did not answer"
+        return future.result()

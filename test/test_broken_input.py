@@ -46,6 +46,7 @@ from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 
 from helpers import place_images, processed, revisit
+from robust_helpers import Probe
 from salience_ros.core.preprocess import PreprocessOptions, preprocess
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
@@ -58,45 +59,6 @@ RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 PLACES = 30
 DS = 5
 T0 = 1_700_000_000_000_000_000
-
-
-class Probe:
-    """This process's node: publishers and recorders for one test."""
-
-    def __init__(self, context) -> None:
-        self.node = Node("broken_input_probe", context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-        self.received: dict[str, list] = {}
-
-    def record(self, message_type, topic: str) -> list:
-        self.received[topic] = []
-        self.node.create_subscription(message_type, topic, self.received[topic].append, RELIABLE)
-        return self.received[topic]
-
-    def spin_until(self, condition, timeout: float = 20.0) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if condition():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return bool(condition())
-
-    def connected(self, publisher, output: str) -> None:
-        assert self.spin_until(lambda: publisher.get_subscription_count() >= 1
-                               and self.node.count_publishers(output) >= 1, 30.0)
-
-    def publish_all(self, publisher, messages) -> None:
-        for message in messages:
-            publisher.publish(message)
-            self.executor.spin_once(timeout_sec=0.004)
-
-    def call(self, service_type, name: str, request):
-        client = self.node.create_client(service_type, name)
-        assert client.wait_for_service(timeout_sec=10.0), f"{name} not available"
-        future = client.call_async(request)
-        assert self.spin_until(future.done, 10.0), f"{name} did not answer"
-        return future.result()
 
 
 def _stamp(k: int) -> Time:

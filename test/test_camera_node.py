@@ -6,17 +6,15 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and their own ROS_DOMAIN_ID via co
 from __future__ import annotations
 
 import sys
-import time
 
 import cv2
 import numpy as np
 from builtin_interfaces.msg import Time
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 
+from robust_helpers import Probe
 from salience_ros.core.preprocess import PreprocessOptions, preprocess
 from salience_ros.io.image_messages import image_to_array
 
@@ -33,29 +31,19 @@ def _raw(image: np.ndarray, encoding: str, *, pad: int = 0, big_endian: bool = F
     return message
 
 
-class Camera:
-    def __init__(self, context, message_type):
-        self.node = Node("camera_probe", context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
-        self.input = self.node.create_publisher(message_type, "/camera/image_raw", RELIABLE)
-        self.frames: list[Image] = []
-        self.node.create_subscription(Image, "/salience/frame", self.frames.append, RELIABLE)
+class Camera(Probe):
+    """Publishes camera messages of ``message_type``; records the processed frames."""
 
-    def spin_until(self, condition, timeout=20.0):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not condition():
-            self.executor.spin_once(timeout_sec=0.02)
-        return condition()
+    def __init__(self, context, message_type):
+        super().__init__(context, "camera_probe")
+        self.input = self.node.create_publisher(message_type, "/camera/image_raw", RELIABLE)
+        self.frames = self.record(Image, "/salience/frame")
 
     def send(self, messages):
-        assert self.spin_until(lambda: self.input.get_subscription_count() >= 1
-                               and self.node.count_publishers("/salience/frame") >= 1)
-        self.spin_until(lambda: False, 0.3)  # the far side of each match settles too
+        self.connected(self.input, "/salience/frame")
         for k, message in enumerate(messages):
             message.header = Header(frame_id="cam", stamp=Time(sec=k, nanosec=7))
-            self.input.publish(message)
-            self.executor.spin_once(timeout_sec=0.01)
+        self.publish_all(self.input, messages)
 
 
 def _start(processes, ros_env, *extra):

@@ -13,8 +13,6 @@ import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.srv import SetParameters
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -23,6 +21,7 @@ from std_msgs.msg import Float32MultiArray, Header
 from std_srvs.srv import Trigger
 
 from helpers import place_images, processed, revisit
+from robust_helpers import Probe
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from salience_ros.io.image_messages import mono8_message
@@ -33,52 +32,25 @@ PLACES = 40
 DS = 5
 
 
-class Probe:
-    """This process's node: publishes frames, records what the graph sends back."""
+class GraphProbe(Probe):
+    """Publishes frames on ``frame_topic``; records candidates and the published mask."""
 
     def __init__(self, context, frame_topic: str):
-        self.node = Node("probe", context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
+        super().__init__(context)
         self.frames = self.node.create_publisher(Image, frame_topic, RELIABLE)
-        self.candidates: list[PointStamped] = []
+        self.candidates = self.record(PointStamped, "/place_match/candidates")
         self.masks: list[list[float]] = []
-        self.node.create_subscription(PointStamped, "/place_match/candidates", self.candidates.append, RELIABLE)
         self.node.create_subscription(Float32MultiArray, "/salience/mask", lambda m: self.masks.append(list(m.data)),
                                       LATCHED)
 
-    def spin_until(self, condition, timeout: float = 20.0) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if condition():
-                return True
-            self.executor.spin_once(timeout_sec=0.02)
-        return condition()
+    def wait_connected(self) -> None:
+        self.connected(self.frames, "/place_match/candidates")
 
-    def wait_connected(self, topic_subscribers: int = 1) -> None:
-        assert self.spin_until(lambda: self.frames.get_subscription_count() >= topic_subscribers
-                               and self.node.count_publishers("/place_match/candidates") >= 1)
-        self.spin_until(lambda: False, 0.3)  # the far side of each match settles too
-
-    def send(self, images, *, first_stamp: int, encoding: str = "mono8") -> list[Header]:
-        headers = []
-        for k, image in enumerate(images):
-            header = Header(frame_id="cam_test", stamp=Time(sec=1000 + first_stamp + k, nanosec=12345))
-            message = mono8_message(Image, image, header=header)
-            if encoding == "rgb8":
-                rgb = np.repeat(image[:, :, None], 3, axis=2)
-                message.encoding, message.step, message.data = "rgb8", rgb.shape[1] * 3, rgb.tobytes()
-            self.frames.publish(message)
-            headers.append(header)
-            self.executor.spin_once(timeout_sec=0.005)
+    def send(self, images, *, first_stamp: int) -> list[Header]:
+        headers = [Header(frame_id="cam_test", stamp=Time(sec=1000 + first_stamp + k, nanosec=12345))
+                   for k in range(len(images))]
+        self.publish_all(self.frames, [mono8_message(Image, image, header=h) for image, h in zip(images, headers)])
         return headers
-
-    def call(self, service_type, name: str, request):
-        client = self.node.create_client(service_type, name)
-        assert client.wait_for_service(timeout_sec=10.0), f"{name} not available"
-        future = client.call_async(request)
-        assert self.spin_until(future.done, 10.0), f"{name} did not answer"
-        return future.result()
 
     def set_parameter(self, node_name: str, parameter: Parameter):
         request = SetParameters.Request(parameters=[parameter.to_parameter_msg()])
@@ -103,7 +75,7 @@ def test_frames_in_matches_out_with_the_query_stamps(rclpy_context, ros_env, pro
         [sys.executable, "-m", "salience_ros.nodes.camera_node", "--ros-args", "--params-file",
          "config/camera_node.yaml", "-p", "input_depth:=200"], env=ros_env, ready="ready:", timeout=60, name="camera")
     _seqslam(processes, ros_env)
-    probe = Probe(rclpy_context, "/camera/image_raw")
+    probe = GraphProbe(rclpy_context, "/camera/image_raw")
     probe.wait_connected()
     places = place_images(PLACES, seed=63, height=128, width=256)
     probe.send(places, first_stamp=0)
@@ -130,7 +102,7 @@ def _expected_after_mask_change(templates, queries, before, after, change_at):
 
 def test_mask_change_over_set_parameters_takes_effect_on_the_next_frame(rclpy_context, ros_env, processes):
     _seqslam(processes, ros_env)
-    probe = Probe(rclpy_context, "/salience/frame")
+    probe = GraphProbe(rclpy_context, "/salience/frame")
     probe.wait_connected()
     templates, queries = _route()
     assert probe.spin_until(lambda: probe.masks and probe.masks[-1] == [1.0] * 18)
@@ -162,7 +134,7 @@ def test_mask_change_over_set_parameters_takes_effect_on_the_next_frame(rclpy_co
 ])
 def test_bad_mask_is_rejected_with_its_reason_and_the_old_mask_stays(rclpy_context, ros_env, processes, bad, reason):
     _seqslam(processes, ros_env)
-    probe = Probe(rclpy_context, "/salience/frame")
+    probe = GraphProbe(rclpy_context, "/salience/frame")
     probe.wait_connected()
     templates, queries = _route()
     probe.send(templates, first_stamp=0)
@@ -188,7 +160,7 @@ def test_bad_start_up_mask_is_refused_with_the_reason(ros_env, processes):
 
 def test_use_sim_time_follows_clock(rclpy_context, ros_env, processes):
     seqslam = _seqslam(processes, ros_env, "-p", "use_sim_time:=true")
-    probe = Probe(rclpy_context, "/salience/frame")
+    probe = GraphProbe(rclpy_context, "/salience/frame")
     clock = probe.node.create_publisher(Clock, "/clock", 10)
     assert probe.spin_until(lambda: clock.get_subscription_count() >= 1)
     time.sleep(1.0)
@@ -206,7 +178,7 @@ def test_map_mode_closes_the_loop(rclpy_context, ros_env, processes):
         [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "--params-file",
          "config/seqslam_node.yaml", "-p", "mode:=map", "-p", "exclude_recent:=10", "-p", f"ds:={DS}"],
         env=ros_env, ready="ready:", timeout=60, name="seqslam")
-    probe = Probe(rclpy_context, "/salience/frame")
+    probe = GraphProbe(rclpy_context, "/salience/frame")
     probe.wait_connected()
     templates, _ = _route()
     second_loop = processed(revisit(place_images(PLACES, seed=61), seed=65))
@@ -223,7 +195,7 @@ def test_map_mode_closes_the_loop(rclpy_context, ros_env, processes):
 def test_map_is_saved_and_a_restarted_node_resumes_on_it(rclpy_context, ros_env, processes, tmp_path):
     map_path = tmp_path / "map.npz"
     first = _seqslam(processes, ros_env, "-p", f"map_path:={map_path}")
-    probe = Probe(rclpy_context, "/salience/frame")
+    probe = GraphProbe(rclpy_context, "/salience/frame")
     probe.wait_connected()
     templates, queries = _route()
     probe.send(templates, first_stamp=0)
