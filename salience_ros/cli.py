@@ -6,7 +6,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 from . import settings
 from .core.regions import RegionGrid, validate_mask
@@ -104,7 +103,7 @@ def cmd_evaluate(args) -> int:
                      tolerance=args.tolerance[0], keep_matrix=args.out is not None, progress=not args.quiet)
     rows = [(f"tolerance {first.tolerance}", first)]
     for tolerance in args.tolerance[1:]:
-        rows.append((f"tolerance {tolerance}", _rescore(first, tolerance)))
+        rows.append((f"tolerance {tolerance}", first.at_tolerance(tolerance)))
     print(f"reference {args.reference} ({len(templates)} templates) -> query {args.query} "
           f"({len(queries)} frames); {pre.width}x{pre.height}, patch {pre.patch_side}, ds {options.ds}")
     print(format_table(rows))
@@ -115,17 +114,6 @@ def cmd_evaluate(args) -> int:
         write_json(first, args.json, by_tolerance=[ev.figures() for _, ev in rows])
         print(f"wrote {args.json}")
     return 0
-
-
-def _rescore(ev, tolerance: int):
-    from .commands.evaluate import Evaluation
-    from .core.evaluation import Summary, correct_by_index, precision_recall
-
-    correct = correct_by_index(ev.matches, ev.truth, tolerance=tolerance)
-    positives = max(int(np.sum(ev.truth >= 0)), 1)
-    return Evaluation(ev.matches, ev.scores, ev.truth, correct, tolerance,
-                      Summary.of(ev.scores, correct, positives=positives),
-                      precision_recall(ev.scores, correct, positives=positives), ev.ms_per_frame, None)
 
 
 def _bundled_bag() -> Path:

@@ -36,6 +36,21 @@ class Evaluation:
     ms_per_frame: float
     difference_matrix: np.ndarray | None
 
+    @classmethod
+    def scored(cls, matches, scores, truth, *, tolerance: int, ms_per_frame: float,
+               difference_matrix: np.ndarray | None = None) -> "Evaluation":
+        """Score candidate ``matches`` against ``truth`` at ``tolerance`` frames."""
+        correct = correct_by_index(matches, truth, tolerance=tolerance)
+        positives = max(int(np.sum(truth >= 0)), 1)
+        curve = precision_recall(scores, correct, positives=positives)
+        return cls(matches, scores, truth, correct, tolerance, Summary.from_curve(curve, correct, positives=positives),
+                   curve, ms_per_frame, difference_matrix)
+
+    def at_tolerance(self, tolerance: int) -> "Evaluation":
+        """The same matches scored at another tolerance (no difference matrix)."""
+        return Evaluation.scored(self.matches, self.scores, self.truth, tolerance=tolerance,
+                                 ms_per_frame=self.ms_per_frame)
+
     def figures(self) -> dict:
         """The headline figures as plain numbers (the ``--json`` document)."""
         return {"recall_at_100p": self.summary.recall_at_100p, "auc": self.summary.auc,
@@ -84,11 +99,7 @@ def evaluate(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, op
     truth = np.arange(len(queries)) if truth is None else np.asarray(truth, dtype=np.int64)
     matches, scores, ms, matrix = run_matcher(templates, queries, grid=grid, options=options, mask=mask,
                                               keep_matrix=keep_matrix, progress=progress)
-    correct = correct_by_index(matches, truth, tolerance=tolerance)
-    positives = max(int(np.sum(truth >= 0)), 1)
-    return Evaluation(matches, scores, truth, correct, tolerance,
-                      Summary.of(scores, correct, positives=positives),
-                      precision_recall(scores, correct, positives=positives), ms, matrix)
+    return Evaluation.scored(matches, scores, truth, tolerance=tolerance, ms_per_frame=ms, difference_matrix=matrix)
 
 
 def format_table(rows: list[tuple[str, Evaluation]]) -> str:

@@ -257,7 +257,7 @@ def _evaluate(recording, bags, reference_frames, queries, output_bag, tolerance_
         query_xy[where >= 0] = query_positions[where[where >= 0]]
         correct = correct_by_distance(matched_xy[:, :2], query_xy[:, :2], tolerance_m=tolerance_m)
         positives = max(int(count_positives(reference[:, :2], query_positions[:, :2], tolerance_m=tolerance_m)), 1)
-        summary = Summary.of(scores, correct, positives=positives)
         curve = precision_recall(scores, correct, positives=positives)
+        summary = Summary.from_curve(curve, correct, positives=positives)
     return GraphResult(queries, matches.size, accepted, matches, scores, stamps, summary, curve, output_bag,
                        tolerance_m)

@@ -119,6 +119,10 @@ class Summary:
 
     @classmethod
     def of(cls, scores, correct, *, positives: int | None = None) -> "Summary":
-        curve = precision_recall(scores, correct, positives=positives)
+        return cls.from_curve(precision_recall(scores, correct, positives=positives), correct, positives=positives)
+
+    @classmethod
+    def from_curve(cls, curve: PrecisionRecall, correct, *, positives: int | None = None) -> "Summary":
+        """The figures of an already computed ``curve`` (of the same ``correct`` and ``positives``)."""
         return cls(recall_at_full_precision(curve), pr_auc(curve),
                    recall_at_1(correct, positives=positives), int(np.asarray(correct).size))
