@@ -2,7 +2,7 @@
 import os
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = "salience_ros"
 
@@ -28,8 +28,13 @@ setup(
         *tree("bags"),
         *tree("launch"),
     ],
+    # Fused SeqSLAM kernels (C, loaded with ctypes); optional: without a compiler the
+    # numpy/OpenCV path computes the same values, slower.
+    ext_modules=[Extension("salience_ros.core._kernels", ["salience_ros/core/_kernels.c"],
+                           define_macros=[("SALIENCE_PYTHON_MODULE", "1")],
+                           extra_compile_args=["-O3", "-ffp-contract=off"], optional=True)],
     install_requires=["setuptools"],
-    zip_safe=True,
+    zip_safe=False,
     maintainer="salience_ros developers",
     maintainer_email="dev@salience-ros.invalid",
     description="Online SeqSLAM place recognition with UCS-learned image-region salience.",

@@ -5,8 +5,10 @@ For each frame size and template count: the matcher's per-frame latency (median,
 store, (a) the naive numpy masked SAD of eq. 2 (float conversion, per-pixel weights) and
 (b) the bandwidth bound, the time to stream the stored template bytes once
 (np.bitwise_xor.reduce over them viewed as 64-bit words). At the largest count it also runs
-the localised search (``search_radius``) that follows the robot along the route.
-Prints latency / bound and naive / ours; lower and higher are better respectively.
+the localised search (``search_radius``) that follows the robot along the route, and at
+--opencv-at templates the matcher without its C kernels (the numpy/OpenCV path). Prints
+latency / bound (lower is better), naive / ours (higher is better), the stored bytes per
+pixel and the cost of a mask change against the median frame.
 
     scripts/venv-run python bench/seqslam_latency.py [--templates 1000 10000 100000 1000000]
 """
@@ -21,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
+from salience_ros.core import kernels  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions  # noqa: E402
 
@@ -69,10 +72,11 @@ def main() -> None:
     parser.add_argument("--sizes", nargs="+", default=["48x16", "64x32"])
     parser.add_argument("--frames", type=int, default=225, help="query frames per row (the first 25 warm up)")
     parser.add_argument("--search-radius", type=int, default=200, help="localised search radius at the largest count")
+    parser.add_argument("--opencv-at", type=int, default=100000, help="also time the numpy/OpenCV path at this count")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     print(f"{'size':>6} {'templates':>9} {'search':>7} {'median ms':>10} {'p95 ms':>8} {'bound ms':>9} "
-          f"{'median/bound':>13} {'naive ms':>9} {'naive/ours':>11} {'tracked':>8}")
+          f"{'median/bound':>13} {'naive ms':>9} {'naive/ours':>11} {'tracked':>8} {'B/px':>5} {'mask/frame':>11}")
     for size in args.sizes:
         width, height = (int(v) for v in size.split("x"))
         grid = RegionGrid(height, width)
@@ -89,13 +93,28 @@ def main() -> None:
             for query in queries[:naive_frames]:
                 naive_difference(templates, query, weights)
             naive = 1000.0 * (time.perf_counter() - start) / naive_frames
-            runs = [("full", matcher)]
+            runs = [("full", matcher, True)]
+            if count == args.opencv_at and kernels.available():
+                runs.append(("opencv", matcher, False))
             if count == max(args.templates):
-                runs.append(("local", matcher.with_options(search_radius=args.search_radius)))
-            for search, run in runs:
-                median, p95, tracked = latency(run, queries)
+                runs.append(("local", matcher.with_options(search_radius=args.search_radius), True))
+            per_pixel = matcher.stored_bytes / (count * height * width)
+            for search, run, fast in runs:
+                run.reset_sequence()
+                if fast:
+                    median, p95, tracked = latency(run, queries)
+                else:
+                    with kernels.disabled():
+                        median, p95, tracked = latency(run, queries)
+                changes = []
+                for k in range(11):
+                    start = time.perf_counter()
+                    run.set_mask(mask if k % 2 else mask[::-1])
+                    changes.append(1000.0 * (time.perf_counter() - start))
+                run.set_mask(mask)
                 print(f"{size:>6} {count:>9} {search:>7} {median:>10.2f} {p95:>8.2f} {bound:>9.2f} "
-                      f"{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f}", flush=True)
+                      f"{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f} "
+                      f"{per_pixel:>5.2f} {np.median(changes) / median:>10.4f}x", flush=True)
             del templates, matcher, runs
 
 

@@ -95,7 +95,7 @@ def test_zeroing_the_informative_region_hurts():
     assert recall(blind) < 0.3
 
 
-def test_mask_change_rescores_the_window_and_bad_masks_keep_the_old():
+def test_mask_change_applies_from_the_next_frame_and_bad_masks_keep_the_old():
     places = place_images(80, seed=21)
     templates = processed(places)
     queries = processed(revisit(places, seed=22))
@@ -112,7 +112,16 @@ def test_mask_change_rescores_the_window_and_bad_masks_keep_the_old():
     fresh.set_mask(new_mask)
     for q in queries[:10]:
         fresh.match(q)
-    a, b = matcher.match(queries[10]), fresh.match(queries[10])
+    first = matcher.match(queries[10])
+    assert np.allclose(matcher.last_difference, fresh.difference_column(queries[10]))
+    old = _matcher(templates, ds=5)
+    for q in queries[:11]:
+        old.match(q)
+    assert not np.allclose(matcher.last_difference, old.last_difference)  # the new mask is in use
+    for q in queries[11:15]:  # the old frames leave the ds = 5 window
+        matcher.match(q), fresh.match(q)
+    a, b = matcher.match(queries[15]), fresh.match(queries[15])
+    assert first.frames == 5
     assert (a.template_index, a.score) == (b.template_index, pytest.approx(b.score, rel=1e-5))
 
 

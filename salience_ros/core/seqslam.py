@@ -21,10 +21,11 @@ from dataclasses import dataclass, replace
 import cv2
 import numpy as np
 
+from . import kernels
 from .preprocess import QUANTISATION_SCALE
 from .regions import RegionGrid, uniform_mask, validate_mask
 
-#: Templates compared per block, so a block's absolute differences stay in cache.
+#: Templates compared per block by the numpy/OpenCV path, so a block stays in cache.
 _CHUNK_TEMPLATES = 1024
 
 
@@ -104,13 +105,28 @@ class Match:
     frames: int
 
 
+#: Templates over which the contrast floor's median is taken at most (a stride beyond).
+_MEDIAN_SAMPLE = 4096
+
+
+def _median_stride(templates: int) -> int:
+    return max(1, -(-int(templates) // _MEDIAN_SAMPLE))
+
+
 def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float) -> np.ndarray:
     """Local contrast enhancement of one difference column (over templates).
 
     Each entry becomes ``(d - mean) / max(std, std_floor * median_std)`` where mean
     and std are taken over the ``window`` templates centred on it (clipped at the
-    ends). Missing entries (NaN) stay NaN and do not count. Returns ``float32``.
+    ends) and ``median_std`` is the median std over all templates (over every k-th
+    of a column longer than 4096, k = ceil(length / 4096)). Missing entries (NaN)
+    stay NaN and do not count. Returns ``float32``.
     """
+    stride = _median_stride(np.size(column))
+    if (kernels.available() and isinstance(column, np.ndarray) and column.dtype == np.float32
+            and column.ndim == 1 and window > 0 and std_floor >= 0 and column.size):
+        return kernels.enhance(np.ascontiguousarray(column), window=window, std_floor=std_floor,
+                               median_stride=stride)
     column = np.asarray(column, dtype=np.float64)
     if column.ndim != 1:
         raise ValueError(f"column must be 1-D, got shape {column.shape}")
@@ -130,7 +146,8 @@ def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float) -> np
     count = np.maximum(c0[high] - c0[low], 1.0)
     mean = (c1[high] - c1[low]) / count
     std = np.sqrt(np.maximum((c2[high] - c2[low]) / count - mean * mean, 0.0))
-    typical = np.median(std[valid]) if np.any(valid) else 0.0
+    sampled = std[::stride][valid[::stride]]
+    typical = np.median(sampled) if sampled.size else 0.0
     floor = max(std_floor * typical, 1e-9)
     enhanced = (column - mean) / np.maximum(std, floor)
     return enhanced.astype(np.float32)
@@ -156,6 +173,16 @@ def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarra
     return [np.rint(back * total / span).astype(np.int64) for total in range(lo, hi + 1)]
 
 
+_offset_tables: dict[tuple[int, float, float], np.ndarray] = {}
+
+
+def _offset_table(frames: int, vmin: float, vmax: float) -> np.ndarray:
+    key = (frames, vmin, vmax)
+    if key not in _offset_tables:
+        _offset_tables[key] = np.ascontiguousarray(np.stack(velocity_offsets(frames, vmin=vmin, vmax=vmax)))
+    return _offset_tables[key]
+
+
 def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax: float,
                 starts: list[int] | None = None, end_range: tuple[int, int] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -173,6 +200,8 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
     frames = len(columns)
     starts = [0] * frames if starts is None else starts
     lo, hi = (0, templates) if end_range is None else end_range
+    if kernels.available() and all(c.dtype == np.float32 and c.flags.c_contiguous for c in columns):
+        return kernels.path_scores(columns, starts, _offset_table(frames, vmin, vmax), lo, hi)
     best = np.full(hi - lo, np.inf, dtype=np.float32)
     best_velocity = np.zeros(hi - lo, dtype=np.float32)
     total = np.empty(hi - lo, dtype=np.float32)
@@ -208,17 +237,17 @@ def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, 
     The margin (>= 0, higher is better) is infinite when no template lies outside.
     """
     best = int(np.argmin(scores))
-    outside = np.concatenate((scores[:max(best - exclusion_radius, 0)], scores[best + exclusion_radius + 1:]))
-    if outside.size == 0:
+    before, after = scores[:max(best - exclusion_radius, 0)], scores[best + exclusion_radius + 1:]
+    if before.size + after.size == 0:
         return best, float("inf")
-    return best, float(np.min(outside) - scores[best])
+    nearest = min(float(np.min(part)) for part in (before, after) if part.size)
+    return best, nearest - float(scores[best])
 
 
 @dataclass
 class _WindowFrame:
     start: int                # first template compared (0 unless the search was local)
     templates: int            # templates the frame was matched against
-    region_sums: np.ndarray   # (offsets, templates, regions) int32 absolute-difference sums
     difference: np.ndarray    # (templates,) float32 masked mean absolute difference
     enhanced: np.ndarray      # (templates,) float32
 
@@ -227,10 +256,11 @@ class SeqSLAMMatcher:
     """Template store and online sequence matcher over a region grid.
 
     Frames are processed ``uint8`` images of the grid's size (see
-    :func:`salience_ros.core.preprocess.preprocess`). Templates are stored once
-    as bytes with their pixels grouped by region, so each query costs one pass
-    over the store (OpenCV SIMD absolute difference and row sums, block by
-    block) plus O(templates x ds) for the sequence search.
+    :func:`salience_ros.core.preprocess.preprocess`). Templates are stored once,
+    one byte a pixel, with each region's pixels contiguous, so a query costs one
+    pass over the store (a fused per-region SAD, :mod:`salience_ros.core.kernels`,
+    or OpenCV absolute differences and numpy row sums without it) plus
+    O(templates x ds) for the sequence search.
     """
 
     def __init__(self, grid: RegionGrid, *, options: SeqSLAMOptions = SeqSLAMOptions(), mask=None) -> None:
@@ -241,20 +271,13 @@ class SeqSLAMMatcher:
                 raise ValueError(f"offset {shift} px is outside 0..{grid.width - 1}")
         labels = grid.labels.ravel()
         counts = grid.pixel_counts
-        self._slot_width = int(counts.max())
-        pixels = labels.size
-        # Each region owns slot_width consecutive bytes of a stored template; unused slots hold 0
-        # in templates and queries alike, so they add nothing to a region's absolute difference.
-        layout = np.full(grid.size * self._slot_width, pixels, dtype=np.intp)
-        self._slot_of_pixel = np.empty(pixels, dtype=np.intp)
-        for region in range(grid.size):
-            members = np.flatnonzero(labels == region)
-            slots = region * self._slot_width + np.arange(members.size)
-            layout[slots] = members
-            self._slot_of_pixel[members] = slots
-        self._layout = layout
+        members = [np.flatnonzero(labels == region) for region in range(grid.size)]
+        self._layout = np.concatenate(members).astype(np.intp)   # stored byte -> pixel
+        self._pixel_of_byte = np.argsort(self._layout)           # pixel -> stored byte
+        self._bounds = np.concatenate(([0], np.cumsum([m.size for m in members]))).astype(np.int32)
+        self._sum_dtype = np.uint16 if int(counts.max()) * 255 <= np.iinfo(np.uint16).max else np.int32
         self._pixel_counts = counts.astype(np.float64)
-        self._templates = np.empty((0, layout.size), dtype=np.uint8)
+        self._templates = np.empty((0, labels.size), dtype=np.uint8)
         self._count = 0
         self._mask = uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
         self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
@@ -277,22 +300,27 @@ class SeqSLAMMatcher:
         """Query frames matched so far."""
         return self._queries
 
+    @property
+    def stored_bytes(self) -> int:
+        """Bytes the stored templates occupy (one a pixel)."""
+        return self._count * self._templates.shape[1]
+
     def templates(self) -> np.ndarray:
         """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
-        flat = self._templates[:self._count][:, self._slot_of_pixel]
+        flat = self._templates[:self._count][:, self._pixel_of_byte]
         return flat.reshape(self._count, self.grid.height, self.grid.width)
 
     @property
     def last_difference(self) -> np.ndarray | None:
         """Difference column of the latest matched frame (patch-std units, lower is more similar).
 
-        NaN for templates a local search did not compare.
+        A copy; NaN for templates a local search did not compare.
         """
         if not self._window:
             return None
         record = self._window[-1]
         if record.start == 0 and record.difference.size == record.templates:
-            return record.difference
+            return record.difference.copy()
         column = np.full(record.templates, np.nan, dtype=np.float32)
         column[record.start:record.start + record.difference.size] = record.difference
         return column
@@ -307,9 +335,12 @@ class SeqSLAMMatcher:
         return frame
 
     def _ordered(self, frame: np.ndarray, shift: int = 0) -> np.ndarray:
+        """The frame's bytes in stored order, followed by the kernels' query padding (zeros)."""
         if shift:
             frame = np.roll(frame, -shift, axis=1)
-        return np.append(frame.ravel(), np.uint8(0))[self._layout]
+        ordered = np.zeros(self._layout.size + kernels.QUERY_PADDING, dtype=np.uint8)
+        ordered[:self._layout.size] = frame.ravel()[self._layout]
+        return ordered
 
     def add_template(self, frame) -> int:
         """Store ``frame`` as a new template; return its index."""
@@ -318,7 +349,7 @@ class SeqSLAMMatcher:
             grown = np.empty((max(16, 2 * self._count), self._templates.shape[1]), dtype=np.uint8)
             grown[:self._count] = self._templates[:self._count]
             self._templates = grown
-        self._templates[self._count] = self._ordered(frame)
+        self._templates[self._count] = self._ordered(frame)[:self._layout.size]
         self._count += 1
         return self._count - 1
 
@@ -330,8 +361,7 @@ class SeqSLAMMatcher:
         """
         frame = self._check_frame(frame)
         if self._count and self.options.novelty_threshold > 0:
-            sums = self._region_sums(frame, self._count)[0]
-            column = sums.sum(axis=1) / (self._pixel_counts.sum() * QUANTISATION_SCALE)
+            column = self._differences(frame, self._count, 0, uniform_mask(self.grid.size), keep_sums=False)[1]
             nearest = int(np.argmin(column))
             if column[nearest] <= self.options.novelty_threshold:
                 return nearest, False
@@ -344,9 +374,7 @@ class SeqSLAMMatcher:
             raise ValueError(
                 f"templates must be (count, {self.grid.height}, {self.grid.width}) uint8, "
                 f"got {frames.shape} {frames.dtype}")
-        flat = np.concatenate((frames.reshape(frames.shape[0], -1),
-                               np.zeros((frames.shape[0], 1), dtype=np.uint8)), axis=1)
-        self._templates = np.ascontiguousarray(flat[:, self._layout])
+        self._templates = np.ascontiguousarray(frames.reshape(frames.shape[0], -1)[:, self._layout])
         self._count = frames.shape[0]
         self.reset_sequence()
 
@@ -361,31 +389,51 @@ class SeqSLAMMatcher:
         return self.options.search_radius > 0 and self._predicted is not None
 
     # -- differences -----------------------------------------------------
-    def _region_sums(self, frame: np.ndarray, count: int, start: int = 0) -> np.ndarray:
-        """Sum of absolute differences per region to templates start..count-1.
-
-        (offsets, count - start, regions) int32, in grey levels.
-        """
-        stored = self._templates[start:count]
-        count -= start
-        regions, width = self.grid.size, self._slot_width
-        out = np.empty((len(self.options.offsets), count, regions), dtype=np.int32)
-        chunk = min(_CHUNK_TEMPLATES, max(count, 1))
-        for k, shift in enumerate(self.options.offsets):
-            tiled = np.tile(self._ordered(frame, int(shift)), (chunk, 1))
-            for start in range(0, count, chunk):
-                stop = min(start + chunk, count)
-                absolute = cv2.absdiff(stored[start:stop], tiled[:stop - start])
-                sums = cv2.reduce(absolute.reshape((stop - start) * regions, width), 1, cv2.REDUCE_SUM,
-                                  dtype=cv2.CV_32S)
-                out[k, start:stop] = sums.reshape(stop - start, regions)
-        return out
-
-    def _column(self, region_sums: np.ndarray) -> np.ndarray:
-        weights = self._mask.astype(np.float64)
+    def _weights(self, mask: np.ndarray) -> np.ndarray:
+        """Per-region factors turning grey-level SADs into a masked mean difference (patch-std units)."""
+        weights = np.asarray(mask, dtype=np.float64)
         scale = float(weights @ self._pixel_counts) * QUANTISATION_SCALE
-        per_offset = region_sums.astype(np.float32) @ (weights / scale).astype(np.float32)
-        return per_offset.min(axis=0)
+        return (weights / scale).astype(np.float32)
+
+    def _region_pass(self, query: np.ndarray, stored: np.ndarray, weights: np.ndarray,
+                     sums: np.ndarray | None, difference: np.ndarray | None = None) -> np.ndarray:
+        """One pass over ``stored`` rows: region SADs into ``sums`` (if given) and the weighted column."""
+        if difference is None or difference.shape != (stored.shape[0],):
+            difference = np.empty(stored.shape[0], dtype=np.float32)
+        if kernels.available():
+            kernels.region_sad(stored, query, self._bounds, weights, sums, difference)
+            return difference
+        chunk = _CHUNK_TEMPLATES
+        tiled = np.tile(query[:self._layout.size], (min(chunk, max(stored.shape[0], 1)), 1))
+        for first in range(0, stored.shape[0], chunk):
+            last = min(first + chunk, stored.shape[0])
+            absolute = cv2.absdiff(stored[first:last], tiled[:last - first])
+            block = np.add.reduceat(absolute, self._bounds[:-1], axis=1, dtype=np.int32)
+            if sums is not None:
+                sums[first:last] = block
+            difference[first:last] = block.astype(np.float32) @ weights
+        return difference
+
+    def _differences(self, frame: np.ndarray, count: int, start: int, mask: np.ndarray, *,
+                     keep_sums: bool = True, reuse: _WindowFrame | None = None
+                     ) -> tuple[np.ndarray | None, np.ndarray]:
+        """Region sums ((offsets, count - start, regions), grey levels) and the masked
+        difference column (minimum over offsets, patch-std units) to templates start..count-1.
+
+        ``reuse``: a spent window frame whose difference array is written into when its
+        shape fits (no fresh pages to fault in)."""
+        stored = self._templates[start:count]
+        weights = self._weights(mask)
+        shifts = self.options.offsets
+        shape = (len(shifts), stored.shape[0], self.grid.size)
+        sums = np.empty(shape, dtype=self._sum_dtype) if keep_sums else None
+        column = None
+        for k, shift in enumerate(shifts):
+            out = reuse.difference if reuse is not None and k == 0 else None
+            difference = self._region_pass(self._ordered(frame, int(shift)), stored, weights,
+                                           None if sums is None else sums[k], out)
+            column = difference if column is None else np.minimum(column, difference, out=column)
+        return sums, column
 
     def difference_column(self, frame, *, templates: int | None = None) -> np.ndarray:
         """Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
@@ -395,7 +443,7 @@ class SeqSLAMMatcher:
         """
         frame = self._check_frame(frame)
         count = self._count if templates is None else min(int(templates), self._count)
-        return self._column(self._region_sums(frame, count))
+        return self._differences(frame, count, 0, self._mask, keep_sums=False)[1]
 
     def region_differences(self, frame, *, templates: int | None = None, per_offset: bool = False) -> np.ndarray:
         """Unmasked mean absolute difference of ``frame`` to each template, region by region.
@@ -407,24 +455,28 @@ class SeqSLAMMatcher:
         """
         frame = self._check_frame(frame)
         count = self._count if templates is None else min(int(templates), self._count)
-        sums = self._region_sums(frame, count)
+        sums = self._differences(frame, count, 0, self._mask)[0]
         scaled = sums.astype(np.float32) / (self._pixel_counts * QUANTISATION_SCALE).astype(np.float32)
         return scaled if per_offset else scaled[0]
 
-    def _enhance(self, column: np.ndarray) -> np.ndarray:
-        return enhance_contrast(column, window=self.options.contrast_window,
-                                std_floor=self.options.contrast_std_floor)
+    def _enhance(self, column: np.ndarray, reuse: np.ndarray | None = None) -> np.ndarray:
+        window, floor = self.options.contrast_window, self.options.contrast_std_floor
+        if kernels.available() and window > 0 and column.size:
+            out = reuse if reuse is not None and reuse.shape == column.shape else None
+            return kernels.enhance(column, window=window, std_floor=floor,
+                                   median_stride=_median_stride(column.size), out=out)
+        return enhance_contrast(column, window=window, std_floor=floor)
 
     # -- matching --------------------------------------------------------
     def set_mask(self, mask) -> None:
-        """Validate and apply a new region mask; frames in the sequence window are re-scored.
+        """Validate and apply a new region mask from the next frame on.
 
-        Raises ValueError (and keeps the old mask) when the mask is invalid.
+        Raises ValueError (and keeps the old mask) when the mask is invalid. Frames
+        already in the sequence window keep their enhanced columns (each a local
+        z-score, so old and new columns add up coherently) until they leave it, ds - 1
+        frames later; the change itself costs nothing, and no region sums are kept.
         """
         self._mask = validate_mask(mask, regions=self.grid.size)
-        for record in self._window:
-            record.difference = self._column(record.region_sums)
-            record.enhanced = self._enhance(record.difference)
 
     def match(self, frame, *, exclude_recent: int = 0) -> Match | None:
         """Match one query frame; the decision uses it and the ds - 1 frames before.
@@ -445,9 +497,10 @@ class SeqSLAMMatcher:
         if self.localised:
             radius = self.options.search_radius
             lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
-        sums = self._region_sums(frame, hi, lo)
-        difference = self._column(sums)
-        self._window.append(_WindowFrame(lo, count, sums, difference, self._enhance(difference)))
+        spent = self._window[0] if len(self._window) == self._window.maxlen else None
+        difference = self._differences(frame, hi, lo, self._mask, keep_sums=False, reuse=spent)[1]
+        enhanced = self._enhance(difference, reuse=None if spent is None else spent.enhanced)
+        self._window.append(_WindowFrame(lo, count, difference, enhanced))
         scores, velocities = path_scores([r.enhanced for r in self._window], count, vmin=self.options.vmin,
                                          vmax=self.options.vmax, starts=[r.start for r in self._window],
                                          end_range=(lo, hi))
