@@ -6,7 +6,7 @@ requirements.txt. Set-up (a separate venv next to the project's):
 
     python3 -m venv .venv-bench
     .venv-bench/bin/pip install -r bench/requirements-peers.txt
-    .venv-bench/bin/python bench/ucs_multiplexer.py            # from the repo root
+    .venv-bench/bin/python bench/ucs_speed.py            # from the repo root
 
 Protocol: per problem and seed, every learner gets the same stream of training
 instances (uniformly random inputs, seeded) for the same number of training
