@@ -2,7 +2,7 @@
 
 Built by ``pip install`` as an optional extension and loaded with ctypes; when it is
 missing (no C compiler at install) or disabled with ``SALIENCE_ROS_KERNELS=0``,
-:data:`available` is False and :mod:`salience_ros.core.seqslam` uses its numpy/OpenCV
+:func:`available` is False and :mod:`salience_ros.core.seqslam` uses its numpy/OpenCV
 path, which computes the same values. Callers pass C-contiguous arrays of the documented
 dtypes; these wrappers check shapes and dtypes so a bad call raises ``ValueError``
 instead of reading out of bounds.
@@ -147,14 +147,13 @@ def path_scores(columns: list[np.ndarray], starts: list[int], offsets: np.ndarra
     _require(offsets, np.int64, 2, "offsets")
     if offsets.shape[1] != frames or len(starts) != frames or hi < lo:
         raise ValueError("offsets, starts and columns must agree in frames")
+    if offsets.shape[0] > 256 or frames > 1024:
+        raise ValueError(f"the kernels search at most 256 slopes over 1024 frames, got {offsets.shape}")
     pointers = (ctypes.c_void_p * frames)(*[c.ctypes.data for c in columns])
     start_array = np.asarray(starts, dtype=np.int64)
     sizes = np.array([c.size for c in columns], dtype=np.int64)
     best = np.empty(hi - lo, dtype=np.float32)
     best_velocity = np.empty(hi - lo, dtype=np.float32)
-
-    if offsets.shape[0] > 256 or frames > 1024:
-        raise ValueError(f"the kernels search at most 256 slopes over 1024 frames, got {offsets.shape}")
 
     def work(first: int, last: int) -> None:
         _library.salience_path_scores(pointers, start_array.ctypes.data, sizes.ctypes.data, frames,

@@ -113,20 +113,24 @@ def _median_stride(templates: int) -> int:
     return max(1, -(-int(templates) // _MEDIAN_SAMPLE))
 
 
-def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float) -> np.ndarray:
+def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float,
+                     out: np.ndarray | None = None) -> np.ndarray:
     """Local contrast enhancement of one difference column (over templates).
 
     Each entry becomes ``(d - mean) / max(std, std_floor * median_std)`` where mean
     and std are taken over the ``window`` templates centred on it (clipped at the
     ends) and ``median_std`` is the median std over all templates (over every k-th
     of a column longer than 4096, k = ceil(length / 4096)). Missing entries (NaN)
-    stay NaN and do not count. Returns ``float32``.
+    stay NaN and do not count. Returns ``float32``; ``out``, a float32 array of the
+    column's shape, is a buffer it may write into and return (reused between calls).
     """
     stride = _median_stride(np.size(column))
+    if out is not None and (out.dtype != np.float32 or out.shape != np.shape(column)):
+        out = None
     if (kernels.available() and isinstance(column, np.ndarray) and column.dtype == np.float32
             and column.ndim == 1 and window > 0 and std_floor >= 0 and column.size):
         return kernels.enhance(np.ascontiguousarray(column), window=window, std_floor=std_floor,
-                               median_stride=stride)
+                               median_stride=stride, out=out)
     column = np.asarray(column, dtype=np.float64)
     if column.ndim != 1:
         raise ValueError(f"column must be 1-D, got shape {column.shape}")
@@ -150,7 +154,10 @@ def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float) -> np
     typical = np.median(sampled) if sampled.size else 0.0
     floor = max(std_floor * typical, 1e-9)
     enhanced = (column - mean) / np.maximum(std, floor)
-    return enhanced.astype(np.float32)
+    if out is None:
+        return enhanced.astype(np.float32)
+    out[...] = enhanced
+    return out
 
 
 def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarray]:
@@ -200,13 +207,14 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
     frames = len(columns)
     starts = [0] * frames if starts is None else starts
     lo, hi = (0, templates) if end_range is None else end_range
+    slopes = _offset_table(frames, vmin, vmax)
     if kernels.available() and all(c.dtype == np.float32 and c.flags.c_contiguous for c in columns):
-        return kernels.path_scores(columns, starts, _offset_table(frames, vmin, vmax), lo, hi)
+        return kernels.path_scores(columns, starts, slopes, lo, hi)
     best = np.full(hi - lo, np.inf, dtype=np.float32)
     best_velocity = np.zeros(hi - lo, dtype=np.float32)
     total = np.empty(hi - lo, dtype=np.float32)
     better = np.empty(hi - lo, dtype=bool)
-    for offsets in velocity_offsets(frames, vmin=vmin, vmax=vmax):
+    for offsets in slopes:
         total.fill(0.0)
         for column, start, back in zip(columns, starts, offsets):
             back = int(back)
@@ -415,13 +423,13 @@ class SeqSLAMMatcher:
         return difference
 
     def _differences(self, frame: np.ndarray, count: int, start: int, mask: np.ndarray, *,
-                     keep_sums: bool = True, reuse: _WindowFrame | None = None
+                     keep_sums: bool = True, out: np.ndarray | None = None
                      ) -> tuple[np.ndarray | None, np.ndarray]:
         """Region sums ((offsets, count - start, regions), grey levels) and the masked
         difference column (minimum over offsets, patch-std units) to templates start..count-1.
 
-        ``reuse``: a spent window frame whose difference array is written into when its
-        shape fits (no fresh pages to fault in)."""
+        ``out``: a spent difference column to write into when its shape fits (no fresh
+        pages to fault in)."""
         stored = self._templates[start:count]
         weights = self._weights(mask)
         shifts = self.options.offsets
@@ -429,9 +437,8 @@ class SeqSLAMMatcher:
         sums = np.empty(shape, dtype=self._sum_dtype) if keep_sums else None
         column = None
         for k, shift in enumerate(shifts):
-            out = reuse.difference if reuse is not None and k == 0 else None
             difference = self._region_pass(self._ordered(frame, int(shift)), stored, weights,
-                                           None if sums is None else sums[k], out)
+                                           None if sums is None else sums[k], out if k == 0 else None)
             column = difference if column is None else np.minimum(column, difference, out=column)
         return sums, column
 
@@ -460,12 +467,8 @@ class SeqSLAMMatcher:
         return scaled if per_offset else scaled[0]
 
     def _enhance(self, column: np.ndarray, reuse: np.ndarray | None = None) -> np.ndarray:
-        window, floor = self.options.contrast_window, self.options.contrast_std_floor
-        if kernels.available() and window > 0 and column.size:
-            out = reuse if reuse is not None and reuse.shape == column.shape else None
-            return kernels.enhance(column, window=window, std_floor=floor,
-                                   median_stride=_median_stride(column.size), out=out)
-        return enhance_contrast(column, window=window, std_floor=floor)
+        return enhance_contrast(column, window=self.options.contrast_window,
+                                std_floor=self.options.contrast_std_floor, out=reuse)
 
     # -- matching --------------------------------------------------------
     def set_mask(self, mask) -> None:
@@ -497,8 +500,9 @@ class SeqSLAMMatcher:
         if self.localised:
             radius = self.options.search_radius
             lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
-        spent = self._window[0] if len(self._window) == self._window.maxlen else None
-        difference = self._differences(frame, hi, lo, self._mask, keep_sums=False, reuse=spent)[1]
+        spent = self._window[0] if len(self._window) == self._window.maxlen else None  # leaves on append
+        difference = self._differences(frame, hi, lo, self._mask, keep_sums=False,
+                                       out=None if spent is None else spent.difference)[1]
         enhanced = self._enhance(difference, reuse=None if spent is None else spent.enhanced)
         self._window.append(_WindowFrame(lo, count, difference, enhanced))
         scores, velocities = path_scores([r.enhanced for r in self._window], count, vmin=self.options.vmin,
