@@ -30,6 +30,7 @@ import random
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -235,15 +236,30 @@ def _frame(image, sec: int, nanosec: int = 0) -> Image:
     return mono8_message(Image, image, header=Header(frame_id="cam", stamp=Time(sec=sec, nanosec=nanosec)))
 
 
-def test_seqslam_skips_nan_and_bad_frames_and_matches_odd_stamps_in_arrival_order(rclpy_context, ros_env,
-                                                                                 processes):
-    seqslam = _seqslam(processes, ros_env)
+class MappedProbe(NamedTuple):
+    probe: Probe
+    candidates: list            # PointStamped from /place_match/candidates, as they arrive
+    publisher: object           # Image publisher on /salience/frame
+    templates: np.ndarray
+    queries: np.ndarray
+
+
+def _send_route_map(rclpy_context, qos: QoSProfile = RELIABLE) -> MappedProbe:
+    """A probe connected to a SeqSLAM node (frames in, candidates out) that has sent it the route's
+    templates (stamps 100 on); the queries are the caller's to send."""
     probe = Probe(rclpy_context)
     candidates = probe.record(PointStamped, "/place_match/candidates")
-    publisher = probe.node.create_publisher(Image, "/salience/frame", RELIABLE)
+    publisher = probe.node.create_publisher(Image, "/salience/frame", qos)
     probe.connected(publisher, "/place_match/candidates")
     templates, queries = _route()
     probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)])
+    return MappedProbe(probe, candidates, publisher, templates, queries)
+
+
+def test_seqslam_skips_nan_and_bad_frames_and_matches_odd_stamps_in_arrival_order(rclpy_context, ros_env,
+                                                                                 processes):
+    seqslam = _seqslam(processes, ros_env)
+    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context)
     # query stamps: 500, 501, 501 (duplicate), 502, 499 (older), 503, ... ; bad frames in between
     stamps = []
     messages = []
@@ -305,12 +321,7 @@ def _invalid_masks(seed: int) -> list[tuple[Parameter, str]]:
 
 def test_invalid_masks_while_frames_flow_are_rejected_and_matching_goes_on(rclpy_context, ros_env, processes):
     seqslam = _seqslam(processes, ros_env)
-    probe = Probe(rclpy_context)
-    candidates = probe.record(PointStamped, "/place_match/candidates")
-    publisher = probe.node.create_publisher(Image, "/salience/frame", RELIABLE)
-    probe.connected(publisher, "/place_match/candidates")
-    templates, queries = _route()
-    probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)])
+    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context)
     client = probe.node.create_client(SetParameters, "/seqslam_node/set_parameters")
     assert client.wait_for_service(timeout_sec=10.0)
     masks = _invalid_masks(seed=2024)

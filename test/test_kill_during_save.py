@@ -97,21 +97,14 @@ def _kill(node) -> None:
 
 def test_seqslam_node_killed_mid_run_resumes_on_its_periodically_saved_map(rclpy_context, ros_env, processes,
                                                                           tmp_path):
-    from test_broken_input import PLACES, Probe, _core, _frame, _route
-    from geometry_msgs.msg import PointStamped
-    from sensor_msgs.msg import Image
+    from test_broken_input import PLACES, _core, _frame, _send_route_map
 
     from robust_helpers import DEEP, endpoint_gids, wait_for_restarted_node
 
     map_path = tmp_path / "map.npz"
     first = _seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", "-p", f"map_path:={map_path}",
                      "-p", "map_save_period:=0.3")
-    probe = Probe(rclpy_context)
-    candidates = probe.record(PointStamped, "/place_match/candidates")
-    publisher = probe.node.create_publisher(Image, "/salience/frame", DEEP)
-    probe.connected(publisher, "/place_match/candidates")
-    templates, queries = _route()
-    probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)])
+    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context, DEEP)
     first.wait_for_line(rf"saved {PLACES} templates to .* \(periodic\)", timeout=10)
     probe.publish_all(publisher, [_frame(q, 500 + k) for k, q in enumerate(queries[:10])])
     assert probe.spin_until(lambda: len(candidates) == 10, 20)
@@ -132,9 +125,7 @@ def test_seqslam_node_killed_mid_run_resumes_on_its_periodically_saved_map(rclpy
 
 def test_without_periodic_saves_a_sigkill_before_any_save_leaves_no_map(rclpy_context, ros_env, processes,
                                                                       tmp_path):
-    from test_broken_input import PLACES, Probe, _frame, _route
-    from geometry_msgs.msg import PointStamped
-    from sensor_msgs.msg import Image
+    from test_broken_input import PLACES, _frame, _send_route_map
 
     from robust_helpers import DEEP
 
@@ -143,13 +134,8 @@ def test_without_periodic_saves_a_sigkill_before_any_save_leaves_no_map(rclpy_co
     assert refused.wait(60) == 2 and "map_save_period > 0 needs a map_path" in refused.output
     map_path = tmp_path / "map.npz"
     node = _seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", "-p", f"map_path:={map_path}")
-    probe = Probe(rclpy_context)
-    candidates = probe.record(PointStamped, "/place_match/candidates")
-    publisher = probe.node.create_publisher(Image, "/salience/frame", DEEP)
-    probe.connected(publisher, "/place_match/candidates")
-    templates, queries = _route()
-    probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)]
-                      + [_frame(queries[0], 500)])
+    probe, candidates, publisher, _, queries = _send_route_map(rclpy_context, DEEP)
+    probe.publish_all(publisher, [_frame(queries[0], 500)])
     assert probe.spin_until(lambda: len(candidates) == 1, 20)
     _kill(node)
     assert not map_path.exists()
