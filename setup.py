@@ -32,7 +32,7 @@ setup(
     # numpy/OpenCV path computes the same values, slower.
     ext_modules=[Extension("salience_ros.core._kernels", ["salience_ros/core/_kernels.c"],
                            define_macros=[("SALIENCE_PYTHON_MODULE", "1")],
-                           extra_compile_args=["-O3", "-ffp-contract=off"], optional=True)],
+                           extra_compile_args=["-O3", "-ffp-contract=off", "-fno-math-errno"], optional=True)],
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="salience_ros developers",

@@ -7,7 +7,7 @@ B. 640x480 rgb8 camera frames published by this process at 30 Hz (header stamp =
    publication) into camera -> seqslam: frames lost, and latency from publication to the frame's
    /place_match/candidates message (median, p95).
 
-    scripts/venv-run python bench/graph_throughput.py [--rates 10 20 40 80] [--frames-640 900]
+    scripts/venv-run python bench/graph_throughput.py [--rates 20 40 60 80] [--frames-640 900]
 """
 from __future__ import annotations
 
@@ -118,7 +118,7 @@ def camera_640(frames: int, hz: float) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rates", type=float, nargs="+", default=[10.0, 20.0, 40.0])
+    parser.add_argument("--rates", type=float, nargs="+", default=[20.0, 40.0, 60.0, 80.0])
     parser.add_argument("--frames-640", type=int, default=900, help="640x480 frames to publish (default 900 = 30 s)")
     parser.add_argument("--hz", type=float, default=30.0)
     args = parser.parse_args()

@@ -11,7 +11,7 @@ pytestmark = pytest.mark.skipif(not kernels.available(),
                                 reason="C kernels not built (no compiler at install, or SALIENCE_ROS_KERNELS=0)")
 
 
-@pytest.mark.parametrize("height, width", [(16, 48), (32, 64), (7, 13), (96, 160)])
+@pytest.mark.parametrize("height, width", [(16, 48), (32, 64), (7, 13), (96, 160), (3, 48), (6, 24)])
 def test_region_sums_and_differences_match_the_numpy_path(height, width):
     rng = np.random.default_rng(height * width)
     grid = RegionGrid(height, width)
@@ -28,6 +28,18 @@ def test_region_sums_and_differences_match_the_numpy_path(height, width):
     weights = grid.expand(mask)
     naive = (np.abs(templates.astype(float) - query) * weights).sum(axis=(1, 2)) / weights.sum() / 32.0
     assert np.allclose(fast[1], naive, rtol=1e-5)
+
+
+@pytest.mark.parametrize("height, width", [(16, 48), (3, 48), (32, 64)])
+def test_every_row_of_the_store_gets_the_same_difference_for_the_same_template(height, width):
+    # The last rows (no 32 readable bytes after them) take the portable path; 48-wide
+    # layouts use the 8-byte-group kernel, 64x32 the per-region one. Same bits either way.
+    rng = np.random.default_rng(width)
+    template = rng.integers(0, 256, (height, width), dtype=np.uint8)
+    matcher = SeqSLAMMatcher(RegionGrid(height, width), mask=rng.random(18).astype(np.float32) + 0.05)
+    matcher.load_templates(np.repeat(template[None], 40, axis=0))
+    column = matcher.difference_column(rng.integers(0, 256, (height, width), dtype=np.uint8))
+    assert np.all(column == column[0]) and column[0] > 0
 
 
 def test_large_regions_keep_32_bit_sums():
@@ -97,6 +109,33 @@ def test_matches_agree_on_a_revisit_and_after_a_mask_change():
         slow = run()
     assert [f[0] for f in fast] == [s[0] for s in slow]
     assert np.allclose([f[1] for f in fast], [s[1] for s in slow], rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("search_radius", [0, 300])
+def test_threaded_frame_pass_matches_the_numpy_path_on_a_large_store(search_radius):
+    # 40 000 templates: the C pass splits the store over threads, each doing its SAD,
+    # window statistics and older frames' path sums; the windows across the split, the
+    # contrast floor and the newest frame are finished after the join.
+    rng = np.random.default_rng(11)
+    templates = rng.integers(0, 256, (40000, 16, 48), dtype=np.uint8)
+    route = np.clip(templates[20000:20030].astype(np.int16) + rng.integers(-25, 26, (30, 16, 48)), 0, 255)
+
+    def run():
+        matcher = SeqSLAMMatcher(RegionGrid(16, 48), options=SeqSLAMOptions(ds=10, search_radius=search_radius),
+                                 mask=np.linspace(0.2, 1.0, 18))
+        matcher.load_templates(templates)
+        found = [matcher.match(frame.astype(np.uint8)) for frame in route]
+        return found, matcher.last_difference
+
+    fast, fast_column = run()
+    with kernels.disabled():
+        slow, slow_column = run()
+    assert [m.template_index for m in fast] == [m.template_index for m in slow]
+    assert [m.template_index for m in fast[12:]] == list(range(20012, 20030))
+    assert [m.velocity for m in fast] == [m.velocity for m in slow]
+    assert np.allclose([m.sequence_difference for m in fast], [m.sequence_difference for m in slow], rtol=1e-5)
+    assert np.allclose([m.score for m in fast], [m.score for m in slow], rtol=1e-4, atol=1e-5)
+    assert np.allclose(fast_column, slow_column, rtol=1e-6, equal_nan=True)
 
 
 def test_malformed_calls_raise_instead_of_reading_out_of_bounds():

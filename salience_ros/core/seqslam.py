@@ -201,8 +201,9 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
     column contributes 0 (no evidence either way). ``end_range`` = (lo, hi):
     score only paths ending at templates lo..hi-1 (default all ``templates``).
     Returns the best mean of each end template in the range (lower is better)
-    and the slope (templates per frame) achieving it. Each column is read
-    contiguously once per slope.
+    and the slope (templates per frame) achieving it; the slope is chosen on the
+    older frames' sum, since the newest frame adds the same entry on every slope
+    (first slope on ties). Each column is read contiguously once per slope.
     """
     frames = len(columns)
     starts = [0] * frames if starts is None else starts
@@ -214,9 +215,9 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
     best_velocity = np.zeros(hi - lo, dtype=np.float32)
     total = np.empty(hi - lo, dtype=np.float32)
     better = np.empty(hi - lo, dtype=bool)
-    for offsets in slopes:
+    for offsets in slopes:  # the older frames; the newest (offset 0 on every slope) cannot change the best
         total.fill(0.0)
-        for column, start, back in zip(columns, starts, offsets):
+        for column, start, back in zip(columns[:-1], starts[:-1], offsets[:-1]):
             back = int(back)
             first = max(lo - back, start)
             last = min(hi - back, start + column.size)
@@ -226,8 +227,7 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
         np.less(total, best, out=better)
         np.copyto(best, total, where=better)
         np.copyto(best_velocity, np.float32(offsets[0] / max(frames - 1, 1)), where=better)
-    best /= frames
-    return best, best_velocity
+    return kernels.add_newest(best, np.asarray(columns[-1], dtype=np.float32), starts[-1], lo, frames), best_velocity
 
 
 def sequence_scores(enhanced: np.ndarray, *, vmin: float, vmax: float) -> tuple[np.ndarray, np.ndarray]:
@@ -291,6 +291,7 @@ class SeqSLAMMatcher:
         self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
         self._queries = 0
         self._predicted: int | None = None  # where the next frame's match should end, when localised
+        self._work: np.ndarray | None = None  # per-frame buffers of the C pass (mean, spread, best, velocity)
 
     # -- templates -------------------------------------------------------
     @property
@@ -500,14 +501,19 @@ class SeqSLAMMatcher:
         if self.localised:
             radius = self.options.search_radius
             lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
-        spent = self._window[0] if len(self._window) == self._window.maxlen else None  # leaves on append
-        difference = self._differences(frame, hi, lo, self._mask, keep_sums=False,
-                                       out=None if spent is None else spent.difference)[1]
-        enhanced = self._enhance(difference, reuse=None if spent is None else spent.enhanced)
-        self._window.append(_WindowFrame(lo, count, difference, enhanced))
-        scores, velocities = path_scores([r.enhanced for r in self._window], count, vmin=self.options.vmin,
-                                         vmax=self.options.vmax, starts=[r.start for r in self._window],
-                                         end_range=(lo, hi))
+        full = len(self._window) == self._window.maxlen
+        spent = self._window[0] if full else None  # leaves on append
+        if kernels.available() and len(self.options.offsets) == 1:
+            frame_record, scores, velocities = self._match_with_kernels(frame, lo, hi, count, spent)
+            self._window.append(frame_record)
+        else:
+            difference = self._differences(frame, hi, lo, self._mask, keep_sums=False,
+                                           out=None if spent is None else spent.difference)[1]
+            enhanced = self._enhance(difference, reuse=None if spent is None else spent.enhanced)
+            self._window.append(_WindowFrame(lo, count, difference, enhanced))
+            scores, velocities = path_scores([r.enhanced for r in self._window], count, vmin=self.options.vmin,
+                                             vmax=self.options.vmax, starts=[r.start for r in self._window],
+                                             end_range=(lo, hi))
         best, margin = distinctiveness(scores, exclusion_radius=self.options.exclusion_radius)
         if self.options.search_radius > 0:
             tracked = margin >= self.options.track_threshold
@@ -515,6 +521,26 @@ class SeqSLAMMatcher:
         return Match(query_index=query_index, template_index=lo + best, score=margin,
                      sequence_difference=float(scores[best]), velocity=float(velocities[best]),
                      frames=len(self._window))
+
+    def _match_with_kernels(self, frame: np.ndarray, lo: int, hi: int, count: int, spent: _WindowFrame | None):
+        """The difference column, its enhancement and the sequence search in one threaded C pass."""
+        size = hi - lo
+        reuse = spent is not None and spent.difference.shape == (size,)
+        difference = spent.difference if reuse else np.empty(size, dtype=np.float32)
+        enhanced = spent.enhanced if reuse else np.empty(size, dtype=np.float32)
+        if self._work is None or self._work.shape[1] < size:
+            self._work = np.empty((4, max(size, 1024)), dtype=np.float64)
+        mean, spread = self._work[0, :size], self._work[1, :size]
+        best, velocity = self._work[2].view(np.float32)[:size], self._work[3].view(np.float32)[:size]
+        older = list(self._window)[1:] if spent is not None else list(self._window)
+        query = self._ordered(frame, int(self.options.offsets[0]))
+        kernels.match_frame(self._templates[lo:hi], query, self._bounds, self._weights(self._mask),
+                            older=[r.enhanced for r in older], starts=[r.start for r in older],
+                            offsets=_offset_table(len(older) + 1, self.options.vmin, self.options.vmax), lo=lo,
+                            window=self.options.contrast_window, std_floor=self.options.contrast_std_floor,
+                            median_stride=_median_stride(size), difference=difference, enhanced=enhanced,
+                            best=best, velocity=velocity, mean=mean, spread=spread)
+        return _WindowFrame(lo, count, difference, enhanced), best, velocity
 
     def with_options(self, **changes) -> "SeqSLAMMatcher":
         """A new matcher with changed options, the same templates and mask, and an empty window."""
