@@ -4,7 +4,8 @@ For each frame size and template count: the matcher's per-frame latency (median,
 --frames query frames, with a non-uniform mask) and, measured in the same run on the same
 store, (a) the naive numpy masked SAD of eq. 2 (float conversion, per-pixel weights) and
 (b) the bandwidth bound, the time to stream the stored template bytes once
-(np.bitwise_xor.reduce over them viewed as 64-bit words). At the largest count it also runs
+(np.bitwise_xor.reduce over them viewed as 64-bit words), sampled between the frames so
+that both see the same load on the machine. At the largest count it also runs
 the localised search (``search_radius``) that follows the robot along the route, and at
 --opencv-at templates the matcher without its C kernels (the numpy/OpenCV path). Prints
 latency / bound (lower is better), naive / ours (higher is better), the stored bytes per
@@ -36,16 +37,6 @@ def naive_difference(templates: np.ndarray, query: np.ndarray, weights: np.ndarr
     return out / weights.sum() / 32.0
 
 
-def stream_bound_ms(store: np.ndarray, repeats: int = 7) -> float:
-    words = store.reshape(-1).view(np.uint64)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        np.bitwise_xor.reduce(words)
-        times.append(time.perf_counter() - start)
-    return 1000.0 * float(np.median(times))
-
-
 def route_queries(templates: np.ndarray, frames: int, *, first: int, rng) -> np.ndarray:
     """A revisit of templates first.. first+frames-1: the same places with sensor noise."""
     clean = templates[first:first + frames].astype(np.int16)
@@ -53,17 +44,25 @@ def route_queries(templates: np.ndarray, frames: int, *, first: int, rng) -> np.
     return np.clip(noisy, 0, 255).astype(np.uint8)
 
 
-def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, warm: int = 25) -> tuple[float, float, float]:
-    times = []
-    found = []
+def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, words: np.ndarray, warm: int = 25,
+            bound_every: int = 4) -> tuple[float, float, float, float]:
+    """Median and p95 frame time (ms), the fraction of frames tracked along the route, and
+    the bound (ms): one stream over the store after every ``bound_every``-th frame, so both
+    are sampled over the same stretch of a noisy machine."""
+    times, bounds, found = [], [], []
     for k, query in enumerate(queries):
         start = time.perf_counter()
         match = matcher.match(query)
         elapsed = time.perf_counter() - start
         if k >= warm:
             times.append(1000.0 * elapsed)
+            if k % bound_every == 0:
+                start = time.perf_counter()
+                np.bitwise_xor.reduce(words)
+                bounds.append(1000.0 * (time.perf_counter() - start))
         found.append(match.template_index)
-    return float(np.median(times)), float(np.percentile(times, 95)), float(np.mean(np.diff(found) == 1))
+    return (float(np.median(times)), float(np.percentile(times, 95)), float(np.mean(np.diff(found) == 1)),
+            float(np.median(bounds)))
 
 
 def main() -> None:
@@ -87,7 +86,7 @@ def main() -> None:
             queries = route_queries(templates, args.frames, first=count // 3, rng=rng)
             matcher = SeqSLAMMatcher(grid, options=SeqSLAMOptions(), mask=mask)
             matcher.load_templates(templates)
-            bound = stream_bound_ms(matcher._templates[:count])
+            words = matcher._templates[:count].reshape(-1).view(np.uint64)
             naive_frames = 3 if count >= 100000 else 10
             start = time.perf_counter()
             for query in queries[:naive_frames]:
@@ -102,10 +101,10 @@ def main() -> None:
             for search, run, fast in runs:
                 run.reset_sequence()
                 if fast:
-                    median, p95, tracked = latency(run, queries)
+                    median, p95, tracked, bound = latency(run, queries, words)
                 else:
                     with kernels.disabled():
-                        median, p95, tracked = latency(run, queries)
+                        median, p95, tracked, bound = latency(run, queries, words)
                 changes = []
                 for k in range(11):
                     start = time.perf_counter()
