@@ -9,7 +9,8 @@ that both see the same load on the machine. At the largest count it also runs
 the localised search (``search_radius``) that follows the robot along the route, and at
 --opencv-at templates the matcher without its C kernels (the numpy/OpenCV path). Prints
 latency / bound (lower is better), naive / ours (higher is better), the stored bytes per
-pixel and the cost of a mask change against the median frame.
+pixel, the cost of a mask change against the median frame, and late/early: the median
+frame time of the last third of the frames over the first third's.
 
     scripts/venv-run python bench/seqslam_latency.py [--templates 1000 10000 100000 1000000]
 """
@@ -45,10 +46,11 @@ def route_queries(templates: np.ndarray, frames: int, *, first: int, rng) -> np.
 
 
 def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, words: np.ndarray, warm: int = 25,
-            bound_every: int = 4) -> tuple[float, float, float, float]:
-    """Median and p95 frame time (ms), the fraction of frames tracked along the route, and
-    the bound (ms): one stream over the store after every ``bound_every``-th frame, so both
-    are sampled over the same stretch of a noisy machine."""
+            bound_every: int = 4) -> tuple[float, float, float, float, float]:
+    """Median and p95 frame time (ms), the fraction of frames tracked along the route, the
+    bound (ms): one stream over the store after every ``bound_every``-th frame, so both are
+    sampled over the same stretch of a noisy machine; and the drift: the median time of the
+    last third of the frames over the first third's (1 = no growth with frames processed)."""
     times, bounds, found = [], [], []
     for k, query in enumerate(queries):
         start = time.perf_counter()
@@ -61,8 +63,9 @@ def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, words: np.ndarray, war
                 np.bitwise_xor.reduce(words)
                 bounds.append(1000.0 * (time.perf_counter() - start))
         found.append(match.template_index)
+    third = max(len(times) // 3, 1)
     return (float(np.median(times)), float(np.percentile(times, 95)), float(np.mean(np.diff(found) == 1)),
-            float(np.median(bounds)))
+            float(np.median(bounds)), float(np.median(times[-third:]) / np.median(times[:third])))
 
 
 def main() -> None:
@@ -75,7 +78,8 @@ def main() -> None:
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     print(f"{'size':>6} {'templates':>9} {'search':>7} {'median ms':>10} {'p95 ms':>8} {'bound ms':>9} "
-          f"{'median/bound':>13} {'naive ms':>9} {'naive/ours':>11} {'tracked':>8} {'B/px':>5} {'mask/frame':>11}")
+          f"{'median/bound':>13} {'naive ms':>9} {'naive/ours':>11} {'tracked':>8} {'B/px':>5} {'mask/frame':>11} "
+          f"{'late/early':>10}")
     for size in args.sizes:
         width, height = (int(v) for v in size.split("x"))
         grid = RegionGrid(height, width)
@@ -101,10 +105,10 @@ def main() -> None:
             for search, run, fast in runs:
                 run.reset_sequence()
                 if fast:
-                    median, p95, tracked, bound = latency(run, queries, words)
+                    median, p95, tracked, bound, drift = latency(run, queries, words)
                 else:
                     with kernels.disabled():
-                        median, p95, tracked, bound = latency(run, queries, words)
+                        median, p95, tracked, bound, drift = latency(run, queries, words)
                 changes = []
                 for k in range(11):
                     start = time.perf_counter()
@@ -113,7 +117,7 @@ def main() -> None:
                 run.set_mask(mask)
                 print(f"{size:>6} {count:>9} {search:>7} {median:>10.2f} {p95:>8.2f} {bound:>9.2f} "
                       f"{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f} "
-                      f"{per_pixel:>5.2f} {np.median(changes) / median:>10.4f}x", flush=True)
+                      f"{per_pixel:>5.2f} {np.median(changes) / median:>10.4f}x {drift:>9.2f}x", flush=True)
             del templates, matcher, runs
 
 

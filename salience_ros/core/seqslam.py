@@ -501,8 +501,7 @@ class SeqSLAMMatcher:
         if self.localised:
             radius = self.options.search_radius
             lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
-        full = len(self._window) == self._window.maxlen
-        spent = self._window[0] if full else None  # leaves on append
+        spent = self._window[0] if len(self._window) == self._window.maxlen else None  # leaves on append
         if kernels.available() and len(self.options.offsets) == 1:
             frame_record, scores, velocities = self._match_with_kernels(frame, lo, hi, count, spent)
             self._window.append(frame_record)
