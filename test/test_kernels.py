@@ -150,3 +150,13 @@ def test_malformed_calls_raise_instead_of_reading_out_of_bounds():
                            difference)
     with pytest.raises(ValueError, match="window"):
         kernels.enhance(np.zeros(5, dtype=np.float32), window=0, std_floor=0.1)
+    column = np.zeros(4, dtype=np.float32)
+    frame = dict(older=[column], starts=[0], offsets=np.zeros((1, 2), dtype=np.int64), lo=0, window=3,
+                 std_floor=0.1, median_stride=1, difference=difference, enhanced=column.copy(), best=column.copy(),
+                 velocity=column.copy(), mean=np.zeros(4), spread=np.zeros(4))
+    kernels.match_frame(templates, np.zeros(800, dtype=np.uint8), bounds, weights, **frame)  # well formed
+    with pytest.raises(ValueError, match="best must have one entry a template row"):
+        kernels.match_frame(templates, np.zeros(800, dtype=np.uint8), bounds, weights, **(frame | {"best": column[:3]}))
+    with pytest.raises(ValueError, match="agree in frames"):
+        kernels.match_frame(templates, np.zeros(800, dtype=np.uint8), bounds, weights,
+                            **(frame | {"offsets": np.zeros((1, 3), dtype=np.int64)}))

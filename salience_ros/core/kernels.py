@@ -1,4 +1,5 @@
-"""The C kernels of ``_kernels.c`` (fused region SAD, contrast enhancement, path search).
+"""The C kernels of ``_kernels.c`` (region SAD, contrast enhancement, path search, and
+:func:`match_frame`, all three for one query frame in one threaded pass).
 
 Built by ``pip install`` as an optional extension and loaded with ctypes; when it is
 missing (no C compiler at install) or disabled with ``SALIENCE_ROS_KERNELS=0``,
