@@ -7,7 +7,7 @@ B. 640x480 rgb8 camera frames published by this process at 30 Hz (header stamp =
    publication) into camera -> seqslam: frames lost, and latency from publication to the frame's
    /place_match/candidates message (median, p95).
 
-    scripts/venv-run python bench/graph_throughput.py [--rates 20 40 60 80] [--frames-640 900]
+    scripts/venv-run python bench/graph_throughput.py [--rates 20 40 60 80] [--repeats 1] [--frames-640 900]
 """
 from __future__ import annotations
 
@@ -31,21 +31,27 @@ from salience_ros.processes import NodeProcess, child_environment, python_module
 NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
 
 
-def nordland_rates(rates: list[float], work: Path) -> None:
+def nordland_rates(rates: list[float], work: Path, *, repeats: int = 1) -> None:
     from salience_ros.demo.bag import bag_from_images
     if not (NORDLAND / "summer").is_dir():
         print(f"A. skipped: no Nordland frames at {NORDLAND}")
         return
     bags = {season: bag_from_images(NORDLAND / season, work / season) for season in ("summer", "winter")}
     print("A. Nordland bags (2400 reference + 2400 query frames, 10 Hz source) through replay -> camera -> seqslam")
-    print(f"{'replay rate':>11} {'replay s':>9} {'frames/s':>9} {'real-time x':>12} {'lost':>6}")
+    print(f"{'replay rate':>11} {'run':>4} {'replay s':>9} {'frames/s':>9} {'real-time x':>12} {'lost':>6}")
+    clean: dict[float, int] = {}
     for rate in rates:
-        result = run_graph(bag=bags["winter"], reference_bag=bags["summer"], reference_frames=None, params_files=[],
-                           rate=rate, out_dir=work / f"rate{rate:g}", tolerance_m=2.0, progress=False)
-        lost = result.queries - result.received
-        per_second = result.frames / result.replay_seconds
-        print(f"{rate:>10g}x {result.replay_seconds:>9.1f} {per_second:>9.0f} {per_second / 10.0:>11.1f}x "
-              f"{lost:>6d}", flush=True)
+        for run in range(repeats):
+            result = run_graph(bag=bags["winter"], reference_bag=bags["summer"], reference_frames=None,
+                               params_files=[], rate=rate, out_dir=work / f"rate{rate:g}-{run}", tolerance_m=2.0,
+                               progress=False)
+            lost = result.queries - result.received
+            clean[rate] = clean.get(rate, 0) + (lost == 0)
+            per_second = result.frames / result.replay_seconds
+            print(f"{rate:>10g}x {run + 1:>4d} {result.replay_seconds:>9.1f} {per_second:>9.0f} "
+                  f"{per_second / 10.0:>11.1f}x {lost:>6d}", flush=True)
+    if repeats > 1:
+        print("runs with nothing lost: " + ", ".join(f"{rate:g}x {count}/{repeats}" for rate, count in clean.items()))
 
 
 def camera_640(frames: int, hz: float) -> None:
@@ -121,9 +127,10 @@ def main() -> None:
     parser.add_argument("--rates", type=float, nargs="+", default=[20.0, 40.0, 60.0, 80.0])
     parser.add_argument("--frames-640", type=int, default=900, help="640x480 frames to publish (default 900 = 30 s)")
     parser.add_argument("--hz", type=float, default=30.0)
+    parser.add_argument("--repeats", type=int, default=1, help="runs at each replay rate (default 1)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as work:
-        nordland_rates(args.rates, Path(work))
+        nordland_rates(args.rates, Path(work), repeats=args.repeats)
     camera_640(args.frames_640, args.hz)
 
 
