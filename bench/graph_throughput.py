@@ -5,7 +5,8 @@ A. Nordland as two bags (2400 + 2400 frames, 64x32): replay -> camera -> seqslam
    10 Hz source and the frames lost. The fastest rate with nothing lost is what the graph keeps up with.
 B. 640x480 rgb8 camera frames published by this process at 30 Hz (header stamp = wall clock at
    publication) into camera -> seqslam: frames lost, and latency from publication to the frame's
-   /place_match/candidates message (median, p95).
+   /place_match/candidates message and, for the accepted matches, its /place_match message
+   (median, p95).
 
     scripts/venv-run python bench/graph_throughput.py [--rates 20 40 60 80] [--repeats 1] [--frames-640 900]
 """
@@ -75,7 +76,8 @@ def camera_640(frames: int, hz: float) -> None:
                                                  "input_depth:=30"), env=env)]
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    latencies: list[float] = []
+    latencies: list[float] = []  # to /place_match/candidates (every query frame)
+    accepted: list[float] = []   # to /place_match (the matches above the node's threshold)
     try:
         for node in nodes:
             assert node.wait_for("ready:", timeout=60), node.tail()
@@ -84,11 +86,13 @@ def camera_640(frames: int, hz: float) -> None:
         executor.add_node(probe)
         publisher = probe.create_publisher(Image, "/camera/image_raw", QoSProfile(depth=30, reliability=ReliabilityPolicy.RELIABLE))
 
-        def received(message: PointStamped) -> None:
-            sent = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
-            latencies.append(time.time() - sent)
-        probe.create_subscription(PointStamped, "/place_match/candidates", received,
-                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        def receiver(into: list[float]):
+            def received(message: PointStamped) -> None:
+                into.append(time.time() - (message.header.stamp.sec + message.header.stamp.nanosec * 1e-9))
+            return received
+        for topic, into in (("/place_match/candidates", latencies), ("/place_match", accepted)):
+            probe.create_subscription(PointStamped, topic, receiver(into),
+                                      QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
         deadline = time.monotonic() + 30
         while (publisher.get_subscription_count() < 1 or probe.count_publishers("/place_match/candidates") < 1) \
                 and time.monotonic() < deadline:
@@ -114,12 +118,15 @@ def camera_640(frames: int, hz: float) -> None:
             node.stop()
         rclpy.try_shutdown(context=context)
     queries = frames - reference
-    ms = sorted(1000.0 * v for v in latencies)
-    print(f"\nB. 640x480 rgb8 at {hz:g} Hz: {frames} frames ({reference} reference) in {elapsed:.1f} s")
-    print(f"{'queries':>8} {'answered':>9} {'lost':>5} {'latency median ms':>18} {'p95 ms':>8}")
-    p95 = ms[int(0.95 * (len(ms) - 1))] if ms else float("nan")
-    print(f"{queries:>8} {len(ms):>9} {queries - len(ms):>5} {statistics.median(ms) if ms else float('nan'):>18.1f} "
-          f"{p95:>8.1f}")
+    print(f"\nB. 640x480 rgb8 at {hz:g} Hz: {frames} frames ({reference} reference) in {elapsed:.1f} s; latency "
+          "from publication")
+    print(f"{'topic':<24} {'queries':>8} {'messages':>9} {'lost':>5} {'median ms':>10} {'p95 ms':>8}")
+    for topic, values in (("/place_match/candidates", latencies), ("/place_match", accepted)):
+        ms = sorted(1000.0 * v for v in values)
+        median = statistics.median(ms) if ms else float("nan")
+        p95 = ms[int(0.95 * (len(ms) - 1))] if ms else float("nan")
+        lost = f"{queries - len(ms):>5}" if topic.endswith("candidates") else f"{'':>5}"
+        print(f"{topic:<24} {queries:>8} {len(ms):>9} {lost} {median:>10.1f} {p95:>8.1f}")
 
 
 def main() -> None:
