@@ -142,8 +142,10 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
                                  ("/place_match/candidates", reliable, PointStamped),
                                  ("/salience/mask", latched, Float32MultiArray)):
             recorder.create_subscription(kind, topic, lambda raw, t=topic: recording.add(t, raw), qos, raw=True)
-        # The replay waits for a subscriber on every topic it plays; ground truth is read from the bag itself.
-        recorder.create_subscription(PoseStamped, "/ground_truth/pose", lambda raw: None, reliable, raw=True)
+        if learn_period > 0:
+            # The learner needs the ground truth over DDS; the replay waits for a subscriber on
+            # every topic it plays, so the recorder is one too (the scores read it from the bag).
+            recorder.create_subscription(PoseStamped, "/ground_truth/pose", lambda raw: None, reliable, raw=True)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(recorder)
         threading.Thread(target=executor.spin, name="recorder", daemon=True).start()
@@ -170,9 +172,11 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
 
         replay_start = time.monotonic()
         for path in bags:
+            # Without the learner only the images (and /clock) are played: half the messages.
+            topics = [] if learn_period > 0 else ["-p", f"topics:=['{IMAGE_TOPIC}']"]
             replay = NodeProcess("replay", python_module(
                 "salience_ros.nodes.replay_node", "-p", f"bag_path:={path}", "-p", f"rate:={float(rate)}",
-                "-p", "wait_for_subscribers:=30.0", "-p", "publish_clock:=true"), env=env, echo=_echo)
+                "-p", "wait_for_subscribers:=30.0", "-p", "publish_clock:=true", *topics), env=env, echo=_echo)
             nodes.append(replay)
             _follow(replay, recording, queries, label=Path(path).name, progress=progress)
             if replay.process.returncode != 0:
