@@ -253,15 +253,6 @@ void salience_region_sad(const uint8_t *templates, int64_t count, int32_t pixels
 #define PATH_MAX_SLOPES 256
 #define PATH_MAX_FRAMES 1024
 
-/* The older frames' part of the sequence search (path_scores in seqslam.py): for every end
- * template e in lo..hi-1 and slope v, the float32 sum over frames k = 0 .. older - 1 (oldest
- * first) of columns[k][e - offsets[v][k] - starts[k]] where that entry exists. The smallest
- * sum over slopes (first slope wins ties) goes to partial[e - lo], the slope's
- * offsets[v][0] / max(frames - 1, 1) to velocity[e - lo]. `offsets` is (slopes, frames);
- * the newest frame (offset 0 on every slope) is left out, since adding it cannot change
- * which slope is best. Blocks of end templates are done one at a time so their stretch of
- * every column stays in L1 across slopes. Returns -1 (nothing written) beyond
- * PATH_MAX_SLOPES slopes or PATH_MAX_FRAMES frames, or when older > frames. */
 /* For end templates e .. e + PATH_LANES - 1: the path sums over frames (k in order) of
  * origin[k][e + j]; where smaller than best[j], they replace it and velocity[j] = slope. */
 static void path_lanes(const float *const *origin, int32_t frames, int64_t e, float slope, float *best,
@@ -297,6 +288,15 @@ static void path_lanes_avx2(const float *const *origin, int32_t frames, int64_t 
 }
 #endif
 
+/* The older frames' part of the sequence search (path_scores in seqslam.py): for every end
+ * template e in lo..hi-1 and slope v, the float32 sum over frames k = 0 .. older - 1 (oldest
+ * first) of columns[k][e - offsets[v][k] - starts[k]] where that entry exists. The smallest
+ * sum over slopes (first slope wins ties) goes to best[e - lo], the slope's
+ * offsets[v][0] / max(frames - 1, 1) to best_velocity[e - lo]. `offsets` is (slopes, frames);
+ * the newest frame (offset 0 on every slope) is left out, since adding it cannot change
+ * which slope is best. Blocks of end templates are done one at a time so their stretch of
+ * every column stays in L1 across slopes. Returns -1 (nothing written) beyond
+ * PATH_MAX_SLOPES slopes or PATH_MAX_FRAMES frames, or when older > frames. */
 int32_t salience_path_partial(const float *const *columns, const int64_t *starts, const int64_t *sizes,
                               int32_t older, const int64_t *offsets, int32_t frames, int32_t slopes, int64_t lo,
                               int64_t hi, float *best, float *best_velocity) {
