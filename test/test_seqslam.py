@@ -2,9 +2,10 @@ import numpy as np
 import pytest
 
 from helpers import place_images, processed, revisit
+from salience_ros.core import kernels
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import (SeqSLAMMatcher, SeqSLAMOptions, distinctiveness, enhance_contrast,
-                                       sequence_scores, velocity_offsets)
+                                       path_scores, sequence_scores, velocity_offsets)
 
 GRID = RegionGrid(32, 64)
 
@@ -62,6 +63,32 @@ def test_sequence_scores_find_the_diagonal():
     scores, velocity = sequence_scores(enhanced, vmin=0.8, vmax=1.25)
     best, margin = distinctiveness(scores, exclusion_radius=5)
     assert best == 30 and velocity[30] == pytest.approx(1.0) and margin > 2.0
+
+
+@pytest.mark.parametrize("use_kernels", [True, False])
+@pytest.mark.parametrize("templates, frames", [(9, 6), (5, 4), (40, 12), (3, 1)])
+def test_path_scores_equal_a_brute_force_sum_where_paths_leave_the_columns(use_kernels, templates, frames):
+    # Short stores: most paths start before template 0, and a column overlaps a path's
+    # stretch by only a few entries (once added as a scalar by OpenCV's 1-D arithmetic).
+    rng = np.random.default_rng(templates * frames)
+    columns = [rng.standard_normal(templates).astype(np.float32) for _ in range(frames)]
+    slopes = np.stack(velocity_offsets(frames, vmin=0.8, vmax=1.25))
+    expected = np.empty(templates, dtype=np.float32)
+    for end in range(templates):
+        sums = []
+        for back in slopes:
+            total = np.float32(0.0)
+            for column, offset in zip(columns, back):
+                if 0 <= end - offset < templates:
+                    total = np.float32(total + column[end - offset])
+            sums.append(total)
+        expected[end] = min(sums) / np.float32(frames)
+    if use_kernels:
+        best = path_scores(columns, templates, vmin=0.8, vmax=1.25)[0]
+    else:
+        with kernels.disabled():
+            best = path_scores(columns, templates, vmin=0.8, vmax=1.25)[0]
+    assert np.allclose(best, expected, rtol=1e-6, atol=1e-6)
 
 
 def test_synthetic_route_with_known_offset_is_recovered():

@@ -223,7 +223,7 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
             last = min(hi - back, start + column.size)
             if last > first:
                 target = total[first + back - lo:last + back - lo]
-                cv2.add(target, column[first - start:last - start], dst=target)  # SIMD, threaded
+                np.add(target, column[first - start:last - start], out=target)
         np.less(total, best, out=better)
         np.copyto(best, total, where=better)
         np.copyto(best_velocity, np.float32(offsets[0] / max(frames - 1, 1)), where=better)
