@@ -138,6 +138,35 @@ def test_threaded_frame_pass_matches_the_numpy_path_on_a_large_store(search_radi
     assert np.allclose(fast_column, slow_column, rtol=1e-6, equal_nan=True)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_random_small_stores_match_alike_on_both_paths(seed, monkeypatch):
+    # Short stores, where paths leave the columns; the C pass split even for them.
+    monkeypatch.setattr(kernels, "_THREADED_TEMPLATES", 32)
+    rng = np.random.default_rng(seed)
+    for _ in range(10):
+        height, width, count = int(rng.integers(3, 30)), int(rng.integers(6, 80)), int(rng.integers(1, 200))
+        options = SeqSLAMOptions(ds=int(rng.integers(1, 12)), contrast_window=int(rng.integers(0, 15)),
+                                 search_radius=int(rng.choice([0, 5, 30])),
+                                 offsets=(0,) if rng.random() < 0.6 else (0, int(rng.integers(1, width))))
+        templates = rng.integers(0, 256, (count, height, width), dtype=np.uint8)
+        first = int(rng.integers(0, max(count - 15, 1)))
+        queries = np.clip(templates[first:first + 15].astype(np.int16)
+                          + rng.integers(-30, 31, (min(15, count - first), height, width)), 0, 255).astype(np.uint8)
+        mask = rng.random(18) + 0.05
+
+        def run():
+            matcher = SeqSLAMMatcher(RegionGrid(height, width), options=options, mask=mask)
+            matcher.load_templates(templates)
+            return [matcher.match(query) for query in queries]
+
+        fast = run()
+        with kernels.disabled():
+            slow = run()
+        assert [m.template_index for m in fast] == [m.template_index for m in slow]
+        assert np.allclose([m.sequence_difference for m in fast], [m.sequence_difference for m in slow],
+                           rtol=1e-4, atol=1e-5)
+
+
 def test_malformed_calls_raise_instead_of_reading_out_of_bounds():
     templates = np.zeros((4, 768), dtype=np.uint8)
     bounds = np.arange(0, 769, 48, dtype=np.int32)
