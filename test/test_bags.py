@@ -232,3 +232,65 @@ def test_write_bag_refuses_existing_path_and_bad_storage(tmp_path: Path):
         write_bag(tmp_path / 'c', msgs, storage='rosbag1')
     with pytest.raises(BagError, match='unknown to the typestore'):
         write_bag(tmp_path / 'd', [('/a', 'nope_msgs/msg/Nope', T0, b'')])
+
+
+def _chunked_bag(path: Path, count: int = 240, first: int = 0) -> tuple[Path, list]:
+    """A bag of 16 kB strings, large enough for the mcap writer to close several chunks."""
+    msgs = [('/a' if i % 4 else '/b', STRING, T0 + (first + i) * 1000, _string(f'{first + i:05d}' + 'x' * 16000))
+            for i in range(count)]
+    bag = write_bag(path, msgs)
+    return next(bag.glob('*.mcap')), msgs
+
+
+def test_an_mcap_cut_short_is_read_up_to_the_cut_with_recover(tmp_path: Path):
+    storage, msgs = _chunked_bag(tmp_path / 'whole')
+    data = storage.read_bytes()
+    read = []
+    for fraction in (0.35, 0.7, 0.95):
+        cut = tmp_path / f'cut{fraction}'
+        cut.mkdir()
+        (cut / storage.name).write_bytes(data[:int(len(data) * fraction)])
+        with pytest.raises(BagError, match='no valid footer'):
+            open_bag(cut / storage.name)  # refused without recover, saying what can be done
+        with open_bag(cut / storage.name, recover=True) as bag:
+            assert [p.name for p, _ in bag.salvaged_files] == [storage.name]
+            assert bag.storage == 'mcap' and bag.message_count == bag.salvaged_files[0][1]
+            got = []
+            with pytest.raises(BagError, match=f'{storage.name} was cut short.*recorded after them is lost'):
+                for message in bag.messages():
+                    got.append(tuple(message))
+        assert 0 < len(got) < len(msgs) and got == msgs[:len(got)]  # a prefix, bytes intact
+        assert len(got) == bag.message_count
+        from salience_ros.commands.bag_info import bag_info, format_bag_info
+        info = bag_info(cut)
+        assert info['cut_short'] == {storage.name: len(got)} and info['message_count'] == len(got)
+        assert f'{len(got)} complete messages read up to the cut' in format_bag_info(info)
+        assert sum(info.count for info in bag.topics.values()) == len(got)
+        read.append(len(got))
+    assert read == sorted(read) and read[0] < read[-1]  # a later cut keeps more
+    stub = tmp_path / 'stub'
+    stub.mkdir()
+    (stub / storage.name).write_bytes(data[:200])
+    with pytest.raises(BagError, match='before its first complete message: nothing to recover'):
+        open_bag(stub / storage.name, recover=True)
+
+
+def test_a_killed_split_recording_without_metadata_is_recovered_part_by_part(tmp_path: Path):
+    # What a killed `ros2 bag record --max-bag-size` leaves: no metadata.yaml, the last part cut.
+    first, early = _chunked_bag(tmp_path / 'p0', count=240)
+    second, late = _chunked_bag(tmp_path / 'p1', count=240, first=240)
+    killed = tmp_path / 'killed'
+    killed.mkdir()
+    shutil.copy(first, killed / 'run_0.mcap')
+    data = second.read_bytes()
+    (killed / 'run_1.mcap').write_bytes(data[:len(data) // 2])
+    with pytest.raises(BagError, match='run_1.mcap: unreadable storage: truncated'):
+        open_bag(killed, reindex=True)
+    with open_bag(killed, reindex=True, recover=True) as bag:
+        assert [p.name for p in bag.reindexed_files] == ['run_0.mcap', 'run_1.mcap']
+        assert [p.name for p, _ in bag.salvaged_files] == ['run_1.mcap']
+        got = []
+        with pytest.raises(BagError, match='run_1.mcap was cut short'):
+            for message in bag.messages():
+                got.append(tuple(message))
+    assert got[:240] == early and 0 < len(got) - 240 < 240 and got[240:] == late[:len(got) - 240]

@@ -153,7 +153,7 @@ def _expected_prefix(bag: Path) -> tuple[dict[str, list[bytes]], str | None, int
 
     messages: dict[str, list[bytes]] = {}
     try:
-        reader = open_bag(bag, reindex=True)
+        reader = open_bag(bag, reindex=True, recover=True)  # as the replay node opens bags
     except BagError as error:
         return {}, str(error), 0
     with reader:
@@ -178,9 +178,12 @@ def _replay_cases(root: Path) -> list[tuple[Path, str]]:
         data[int(size * fraction)] ^= 0xFF
         target.write_bytes(bytes(data))
         cases.append((bag, f"demo_route with a byte flipped at {fraction:.0%}"))
-    bag = _copy(DEMO, root / "demo_cut")
+    bag = _copy(DEMO, root / "demo_cut")  # a killed recording: replayed up to the cut
     (bag / "demo_route.mcap").write_bytes((DEMO / "demo_route.mcap").read_bytes()[:size // 2])
     cases.append((bag, "demo_route cut in half"))
+    bag = _copy(DEMO, root / "demo_stub")  # cut before its first complete message: refused
+    (bag / "demo_route.mcap").write_bytes((DEMO / "demo_route.mcap").read_bytes()[:200])
+    cases.append((bag, "demo_route cut to its first 200 bytes"))
     if ROSBAG2.is_dir():
         rng = random.Random(77)
         for name in ("rosbag2_py/test/resources/sqlite3/talker", "rosbag2_py/test/resources/mcap/wbag"):
@@ -205,7 +208,7 @@ def test_replay_of_damaged_bags_is_an_error_line_or_a_clean_partial_replay(tmp_p
         expected, error, span = _expected_prefix(bag)
         classes = {}
         for topic in expected:
-            with open_bag(bag, reindex=True) as reader:
+            with open_bag(bag, reindex=True, recover=True) as reader:
                 try:
                     classes[topic] = import_message_class(reader.topics[topic].msgtype)
                 except ReplayError:

@@ -21,14 +21,15 @@ __all__ = ["bag_info", "format_bag_info", "main"]
 def bag_info(path) -> dict:
     """Summary of the bag at ``path``.
 
-    :returns: ``{'path', 'storage', 'files', 'reindexed', 'message_count', 'start_ns', 'end_ns',
-        'duration_ns', 'topics': {name: {'type', 'count'}}}`` (times in ns since the epoch;
-        ``files`` the storage files; ``reindexed`` True when metadata.yaml is missing and the
-        storage files were read directly).
+    :returns: ``{'path', 'storage', 'files', 'reindexed', 'cut_short', 'message_count', 'start_ns',
+        'end_ns', 'duration_ns', 'topics': {name: {'type', 'count'}}}`` (times in ns since the
+        epoch; ``files`` the storage files; ``reindexed`` True when metadata.yaml is missing and
+        the storage files were read directly; ``cut_short`` the mcap files without a valid
+        footer, ``{name: complete messages}``, counted up to the cut as the replay reads them).
     :raises BagError: the bag cannot be opened (one line: ``bag '<path>': <cause>``).
     """
     path = Path(path)
-    with open_bag(path, reindex=True) as bag:
+    with open_bag(path, reindex=True, recover=True) as bag:
         if bag.reindexed_files:
             files = [p.name for p in bag.reindexed_files]
         elif path.is_dir():
@@ -40,6 +41,7 @@ def bag_info(path) -> dict:
             "storage": bag.storage,
             "files": files,
             "reindexed": bool(bag.reindexed_files),
+            "cut_short": {p.name: int(count) for p, count in bag.salvaged_files},
             "message_count": int(bag.message_count),
             "start_ns": int(bag.start_ns),
             "end_ns": int(bag.end_ns),
@@ -60,6 +62,8 @@ def format_bag_info(info: dict) -> str:
         f"storage:    {info['storage']} ({len(info['files'])} file{'s' if len(info['files']) != 1 else ''}: "
         f"{', '.join(info['files']) or '-'})"
         + ("  [no metadata.yaml: storage files read directly]" if info.get("reindexed") else ""),
+        *[f"cut short:  {name} has no valid mcap footer (a killed recording?): {count} complete messages "
+          "read up to the cut" for name, count in info.get("cut_short", {}).items()],
         f"messages:   {info['message_count']}",
         f"duration:   {info['duration_ns'] / 1e9:.3f} s",
     ]

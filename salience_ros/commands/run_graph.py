@@ -64,10 +64,17 @@ class GraphResult:
 
 
 def image_count(bag) -> int:
-    with open_bag(bag) as reader:
+    """Frames on the image topic (of a recording cut short: its complete ones, as replayed)."""
+    with open_bag(bag, recover=True) as reader:
         if IMAGE_TOPIC not in reader.topics:
             raise BagError(bag, f"no {IMAGE_TOPIC} topic")
         return reader.topics[IMAGE_TOPIC].count
+
+
+def cut_short(bag) -> list[str]:
+    """The bag's mcap files without a valid footer (read up to the cut), by name."""
+    with open_bag(bag, recover=True) as reader:
+        return [path.name for path, _ in reader.salvaged_files]
 
 
 def reference_frames_of(bag) -> int | None:
@@ -179,7 +186,11 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
                 "-p", "wait_for_subscribers:=30.0", "-p", "publish_clock:=true", *topics), env=env, echo=_echo)
             nodes.append(replay)
             _follow(replay, recording, queries, label=Path(path).name, progress=progress)
-            if replay.process.returncode != 0:
+            damaged = cut_short(path)
+            if replay.process.returncode == 2 and damaged:  # replayed up to the cut, then said so
+                print(f"  {Path(path).name}: {', '.join(damaged)} cut short (no valid mcap footer): its complete "
+                      "frames were replayed, the rest of the recording is lost", file=sys.stderr, flush=True)
+            elif replay.process.returncode != 0:
                 raise RunError(f"replay of {path} failed (exit {replay.process.returncode}):\n{replay.tail()}")
         _drain(recording, queries)
         replay_seconds = time.monotonic() - replay_start

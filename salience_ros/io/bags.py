@@ -22,6 +22,12 @@ Accepted bag paths:
   with storage files of different names or of both storages is refused (they
   are separate bags: open each file).
 
+With ``recover=True``, an ``.mcap`` file cut short (no valid footer: a recording
+that was killed, or ran out of disk) is read from its start up to the first record
+that is cut off or fails its CRC, and :meth:`BagReader.messages` raises
+:class:`BagError` after the last complete message, so a replay publishes everything
+that survived and then reports the damage.
+
 Every failure is reported as :class:`BagError`, whose message is one line
 naming the bag and the cause.
 """
@@ -88,6 +94,12 @@ def _describe(exc: BaseException) -> str:
     return text.rstrip('.')
 
 
+def _cut_short(exc: BaseException) -> bool:
+    """Whether rosbags refused an mcap file for its missing or damaged footer."""
+    text = _describe(exc)
+    return 'File end magic is invalid' in text or 'Invalid MCAP footer' in text
+
+
 def _classify_open_error(exc: BaseException) -> str:
     text = _describe(exc)
     found = re.search(r"Serialization format \{?([^}]*)\}? is not supported", text)
@@ -96,7 +108,7 @@ def _classify_open_error(exc: BaseException) -> str:
         return f'unsupported serialization format {fmt} (only cdr can be replayed)'
     if 'File end magic is invalid' in text or 'Invalid MCAP footer' in text:
         return ('unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. a recording '
-                "that was cut short); 'mcap recover' can salvage its complete chunks")
+                'that was cut short); open it with recover=True (as the replay node does) to read it up to the cut')
     if 'Storage plugin' in text:
         return f'unsupported storage: {text}'
     if 'not supported' in text or 'missing' in text or 'metadata' in text:
@@ -133,12 +145,15 @@ class BagReader:
     * ``duration_ns``: ``end_ns - start_ns`` (ns; 0 if empty or one message).
     """
 
-    def __init__(self, path: str | Path, *, reindex: bool = False) -> None:
+    def __init__(self, path: str | Path, *, reindex: bool = False, recover: bool = False) -> None:
         self.path = Path(path)
         self._reader: Any = None
         self._reindex = reindex
+        self._recover = recover
         #: storage files read directly because ``metadata.yaml`` is missing (else empty)
         self.reindexed_files: list[Path] = []
+        #: mcap files cut short, read up to their damage: ``(file, complete messages)``
+        self.salvaged_files: list[tuple[Path, int]] = []
         self._open()
 
     # -- opening -------------------------------------------------------------
@@ -169,6 +184,10 @@ class BagReader:
         except PermissionError as exc:
             raise self._fail(f'permission denied: {exc.filename or exc}') from None
         except Exception as exc:  # rosbags, apsw, yaml, zstd and OS errors
+            if self._recover and _cut_short(exc):
+                # a recording cut short: read its storage file(s) from the start
+                self._open_parts(self._split_parts() if path.is_dir() else [path])
+                return
             raise self._fail(_classify_open_error(exc)) from None
         self._reader = reader
         self._inspect_or_fail()
@@ -215,9 +234,13 @@ class BagReader:
         return [p for _, p in sorted(zip(indices, files))]
 
     def _open_without_metadata(self) -> None:
+        parts = self._split_parts()
+        self._open_parts(parts)
+        self.reindexed_files = parts
+
+    def _open_parts(self, parts: list[Path]) -> None:
         from rosbags.rosbag2 import Reader
 
-        parts = self._split_parts()
         readers = []
         try:
             for part in parts:
@@ -227,10 +250,12 @@ class BagReader:
                 except PermissionError:
                     raise self._fail(f'{part.name}: permission denied') from None
                 except Exception as exc:
-                    raise self._fail(f'{part.name}: {_classify_open_error(exc)}') from None
+                    if not (self._recover and _cut_short(exc)):
+                        raise self._fail(f'{part.name}: {_classify_open_error(exc)}') from None
+                    reader = _SalvagedMcap(part, self._fail)
+                    self.salvaged_files.append((part, reader.message_count))
                 readers.append(reader)
             self._reader = _PartSet(readers)
-            self.reindexed_files = parts
             self._inspect_or_fail()
         except BaseException:
             for reader in readers:
@@ -246,7 +271,7 @@ class BagReader:
             subs = list(inner.storages)
         else:
             subs = [inner]
-        names = {'McapReader': 'mcap', 'Sqlite3Reader': 'sqlite3'}
+        names = {'McapReader': 'mcap', 'Sqlite3Reader': 'sqlite3', '_SalvagedMcap': 'mcap'}
         kinds = {names.get(type(s).__name__, type(s).__name__) for s in subs}
         if not kinds:
             kinds = {_STORAGE_BY_SUFFIX.get(self.path.suffix, 'unknown')}
@@ -370,6 +395,93 @@ class BagReader:
                 f'messages={self.message_count}, duration_ns={self.duration_ns})')
 
 
+class _SalvagedConnection(NamedTuple):
+    topic: str
+    msgtype: str
+    msgcount: int
+    ext: Any
+
+
+class _SalvagedMcap:
+    """The complete records of an mcap file cut short, shaped like a rosbags storage reader.
+
+    Read with the mcap library's stream reader, from the start up to the first record
+    that is cut off or fails its CRC (twice: once here to count, once to replay), so
+    messages come in file (recording) order. Unless the data section ended properly
+    (``complete``: only the summary or footer is damaged), ``messages`` raises BagError
+    after the last complete message: the rest of the recording is lost.
+    """
+
+    def __init__(self, path: Path, fail) -> None:
+        self.path = path
+        self._fail = fail
+        self.storage = self
+        schemas: dict[int, str] = {}
+        channels: dict[int, tuple[str, str, str]] = {}
+        counts: dict[int, int] = {}
+        first = last = None
+        from mcap.records import Channel, DataEnd, Message, Schema
+        #: whether the data section ended properly (only the summary or footer is damaged)
+        self.complete = False
+        for record in self._records():
+            if isinstance(record, DataEnd):
+                self.complete = True
+            elif isinstance(record, Schema):
+                schemas[record.id] = record.name
+            elif isinstance(record, Channel):
+                channels[record.id] = (record.topic, schemas.get(record.schema_id, ''), record.message_encoding)
+            elif isinstance(record, Message) and record.channel_id in channels:
+                counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
+                first = record.log_time if first is None else min(first, record.log_time)
+                last = record.log_time if last is None else max(last, record.log_time)
+        self.message_count = sum(counts.values())
+        if not self.message_count:
+            raise fail(f'{path.name}: cut short (no valid mcap footer) before its first complete message: '
+                       'nothing to recover')
+        self._by_channel = {channel: _SalvagedConnection(topic, msgtype, counts.get(channel, 0),
+                                                         _Encoding(encoding))
+                            for channel, (topic, msgtype, encoding) in channels.items()}
+        self.connections = [c for c in self._by_channel.values() if c.msgcount]
+        self.start_time, self.end_time = int(first), int(last) + 1
+        self.metadata = _Span(self.start_time, self.end_time, self.message_count)
+
+    def _records(self) -> Iterator[Any]:
+        from mcap.stream_reader import StreamReader
+        with open(self.path, 'rb') as stream:
+            reader = StreamReader(stream, skip_magic=False, emit_chunks=False, validate_crcs=True)
+            try:
+                yield from reader.records
+            except Exception:  # the cut (EndOfFile, a short struct, a CRC or zstd error): stop there
+                return
+
+    def messages(self, connections: list, start: int | None, stop: int | None) -> Iterator[tuple]:
+        from mcap.records import Message
+        wanted = {channel: c for channel, c in self._by_channel.items() if c in connections}
+        read = 0
+        for record in self._records():
+            if isinstance(record, Message) and record.channel_id in wanted:
+                read += 1
+                if start is None or record.log_time >= start:
+                    yield wanted[record.channel_id], record.log_time, record.data
+        if not self.complete:
+            raise self._fail(f'{self.path.name} was cut short (no valid mcap footer, e.g. a recording that was '
+                             f'killed): read up to the cut, {read} complete messages of its topics; anything '
+                             'recorded after them is lost')
+
+    def close(self) -> None:
+        pass
+
+
+class _Encoding(NamedTuple):
+    serialization_format: str
+
+
+class _Span(NamedTuple):
+    start_time: int
+    end_time: int
+    message_count: int
+
+
 class _Topic(NamedTuple):
     msgtype: str | None
     msgcount: int
@@ -409,15 +521,16 @@ class _PartSet:
                 reader.close()
 
 
-def open_bag(path: str | Path, *, reindex: bool = False) -> BagReader:
+def open_bag(path: str | Path, *, reindex: bool = False, recover: bool = False) -> BagReader:
     """Open a bag for reading; the result is also a context manager.
 
     :param path: bag directory (with ``metadata.yaml``) or ``.mcap``/``.db3`` file.
     :param reindex: also read a directory without ``metadata.yaml`` from its
         storage files (one file, or the parts of one split bag).
+    :param recover: read an mcap file cut short up to its damage (see the module).
     :raises BagError: see :class:`BagReader`.
     """
-    return BagReader(path, reindex=reindex)
+    return BagReader(path, reindex=reindex, recover=recover)
 
 
 def _default_typestore() -> Any:

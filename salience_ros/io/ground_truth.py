@@ -32,24 +32,29 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
     """Stamps of every image on ``image_topic`` and the pose nearest in stamp (within the tolerance).
 
     Poses may be ``geometry_msgs/msg/PoseStamped`` or ``nav_msgs/msg/Odometry``; a
-    bag without ``pose_topic`` gives NaN positions.
+    bag without ``pose_topic`` gives NaN positions. A recording cut short (an mcap file
+    without a valid footer) is read up to the cut, as the replay node plays it.
     """
     store = _typestore()
     image_stamps: list[int] = []
     pose_stamps: list[int] = []
     xyz: list[tuple[float, float, float]] = []
-    with open_bag(bag_path) as bag:
+    with open_bag(bag_path, recover=True) as bag:
         if image_topic not in bag.topics:
             raise BagError(bag_path, f"no {image_topic} topic (has: {', '.join(bag.topics) or 'none'})")
         topics = [image_topic] + ([pose_topic] if pose_topic in bag.topics else [])
-        for topic, msgtype, _, raw in bag.messages(topics):
-            message = store.deserialize_cdr(raw, msgtype)
-            if topic == image_topic:
-                image_stamps.append(_stamp(message.header))
-            elif msgtype in POSE_TYPES:
-                pose = message.pose.pose if msgtype.endswith("Odometry") else message.pose
-                pose_stamps.append(_stamp(message.header))
-                xyz.append((pose.position.x, pose.position.y, pose.position.z))
+        try:
+            for topic, msgtype, _, raw in bag.messages(topics):
+                message = store.deserialize_cdr(raw, msgtype)
+                if topic == image_topic:
+                    image_stamps.append(_stamp(message.header))
+                elif msgtype in POSE_TYPES:
+                    pose = message.pose.pose if msgtype.endswith("Odometry") else message.pose
+                    pose_stamps.append(_stamp(message.header))
+                    xyz.append((pose.position.x, pose.position.y, pose.position.z))
+        except BagError:
+            if not bag.salvaged_files:
+                raise  # damage inside an intact-looking bag; a cut-short one ends at its cut
     stamps = np.asarray(image_stamps, dtype=np.int64)
     positions = np.full((stamps.size, 3), np.nan)
     if pose_stamps:

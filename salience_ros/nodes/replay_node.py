@@ -36,7 +36,10 @@ Timing: message *i* is published at ``t0 + (stamp_i - stamp_0) / rate`` on a
 monotonic clock (absolute deadlines, so lateness never accumulates).
 Exit codes: 0 done (or interrupted), 2 bad parameters / unreadable bag.  A bag that
 becomes unreadable part-way (damaged chunk or page) is a partial replay: every message
-before the damage is published and acknowledged, then one error line and exit 2.
+before the damage is published and acknowledged, then one error line and exit 2. An mcap
+file cut short (no valid footer: a killed recording) is replayed the same way up to the
+cut (a warning at the start says how many complete messages survived); cut before its
+first complete message, it is refused.
 """
 
 from __future__ import annotations
@@ -242,8 +245,12 @@ class ReplayNode(Node):
         self.remaps: dict[str, str] = parse_remaps(list(values['remap'] or []))
 
     def _open_bag(self) -> None:
-        self._bag = BagReader(self.bag_path, reindex=True)
+        self._bag = BagReader(self.bag_path, reindex=True, recover=True)
         bag = self._bag
+        for part, count in bag.salvaged_files:
+            self.get_logger().warning(
+                f'{part} was cut short (no valid mcap footer, e.g. a recording that was killed): replaying '
+                f'the {count} complete messages read before the cut')
         if bag.reindexed_files:
             self.get_logger().warning(
                 f'{self.bag_path} has no metadata.yaml: reading its storage files directly as '
