@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import random
 import shutil
 from pathlib import Path
 
@@ -294,3 +295,27 @@ def test_a_killed_split_recording_without_metadata_is_recovered_part_by_part(tmp
             for message in bag.messages():
                 got.append(tuple(message))
     assert got[:240] == early and 0 < len(got) - 240 < 240 and got[240:] == late[:len(got) - 240]
+
+
+def test_a_cut_short_bag_with_per_message_compression_is_decompressed(tmp_path: Path):
+    # metadata.yaml (written at the start here) says each payload is zstd-compressed.
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.writer import CompressionFormat, CompressionMode
+
+    noise = random.Random(3)  # incompressible text, so the writer closes several chunks
+    payloads = [_string(f'{i:05d}' + noise.randbytes(8000).hex()) for i in range(240)]
+    writer = Writer(tmp_path / 'zbag', version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(CompressionMode.MESSAGE, CompressionFormat.ZSTD)
+    with writer:
+        connection = writer.add_connection('/a', STRING, typestore=TYPESTORE)
+        for i, payload in enumerate(payloads):
+            writer.write(connection, T0 + i, payload)
+    storage = tmp_path / 'zbag' / 'zbag.mcap'
+    data = storage.read_bytes()
+    storage.write_bytes(data[:int(len(data) * 0.6)])
+    with open_bag(tmp_path / 'zbag', recover=True) as bag:
+        got = []
+        with pytest.raises(BagError, match='cut short'):
+            for message in bag.messages():
+                got.append(message.rawdata)
+    assert 0 < len(got) < len(payloads) and got == payloads[:len(got)]

@@ -186,7 +186,8 @@ class BagReader:
         except Exception as exc:  # rosbags, apsw, yaml, zstd and OS errors
             if self._recover and _cut_short(exc):
                 # a recording cut short: read its storage file(s) from the start
-                self._open_parts(self._split_parts() if path.is_dir() else [path])
+                self._open_parts(self._split_parts() if path.is_dir() else [path],
+                                 compression_mode=self._metadata_compression_mode())
                 return
             raise self._fail(_classify_open_error(exc)) from None
         self._reader = reader
@@ -238,7 +239,16 @@ class BagReader:
         self._open_parts(parts)
         self.reindexed_files = parts
 
-    def _open_parts(self, parts: list[Path]) -> None:
+    def _metadata_compression_mode(self) -> str | None:
+        """``compression_mode`` of the bag's metadata.yaml, if it has a readable one."""
+        try:
+            import yaml
+            text = (self.path / 'metadata.yaml').read_text()
+            return yaml.safe_load(text)['rosbag2_bagfile_information'].get('compression_mode') or None
+        except Exception:  # no metadata.yaml (a single file, a killed recording), or a damaged one
+            return None
+
+    def _open_parts(self, parts: list[Path], *, compression_mode: str | None = None) -> None:
         from rosbags.rosbag2 import Reader
 
         readers = []
@@ -255,7 +265,7 @@ class BagReader:
                     reader = _SalvagedMcap(part, self._fail)
                     self.salvaged_files.append((part, reader.message_count))
                 readers.append(reader)
-            self._reader = _PartSet(readers)
+            self._reader = _PartSet(readers, compression_mode=compression_mode)
             self._inspect_or_fail()
         except BaseException:
             for reader in readers:
@@ -491,9 +501,8 @@ class _Topic(NamedTuple):
 class _PartSet:
     """The parts of a metadata-less split bag, shaped like a rosbags ``Reader``."""
 
-    compression_mode = None
-
-    def __init__(self, readers: list) -> None:
+    def __init__(self, readers: list, *, compression_mode: str | None = None) -> None:
+        self.compression_mode = compression_mode  # 'message': each payload zstd-compressed
         self._readers = readers
         self.storage = self  # ``storages`` below, like rosbags' directory reader
         self.storages = [r.storage for r in readers]
