@@ -63,18 +63,13 @@ class GraphResult:
     replay_seconds: float = 0.0
 
 
-def image_count(bag) -> int:
-    """Frames on the image topic (of a recording cut short: its complete ones, as replayed)."""
+def image_frames(bag) -> tuple[int, list[str]]:
+    """Frames on the image topic and the mcap files without a valid footer, by name (of a
+    recording cut short, its complete frames are counted, as the replay plays them)."""
     with open_bag(bag, recover=True) as reader:
         if IMAGE_TOPIC not in reader.topics:
             raise BagError(bag, f"no {IMAGE_TOPIC} topic")
-        return reader.topics[IMAGE_TOPIC].count
-
-
-def cut_short(bag) -> list[str]:
-    """The bag's mcap files without a valid footer (read up to the cut), by name."""
-    with open_bag(bag, recover=True) as reader:
-        return [path.name for path, _ in reader.salvaged_files]
+        return reader.topics[IMAGE_TOPIC].count, [path.name for path, _ in reader.salvaged_files]
 
 
 def reference_frames_of(bag) -> int | None:
@@ -110,13 +105,14 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
     bags = ([reference_bag] if reference_bag else []) + [bag]
+    frames_of = {path: image_frames(path) for path in bags}  # path -> (images, files cut short)
     if reference_bag:
-        reference_frames = image_count(reference_bag)
+        reference_frames = frames_of[reference_bag][0]
     elif reference_frames is None:
         reference_frames = reference_frames_of(bag)
         if reference_frames is None:
             raise RunError(f"{bag}: say where the reference pass ends (--reference-frames N or --reference-bag)")
-    total_images = sum(image_count(b) for b in bags)
+    total_images = sum(images for images, _ in frames_of.values())
     queries = total_images - reference_frames
     if queries <= 0:
         raise RunError(f"{bag}: {total_images} frames, all in the reference pass: nothing to match")
@@ -186,7 +182,7 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
                 "-p", "wait_for_subscribers:=30.0", "-p", "publish_clock:=true", *topics), env=env, echo=_echo)
             nodes.append(replay)
             _follow(replay, recording, queries, label=Path(path).name, progress=progress)
-            damaged = cut_short(path)
+            damaged = frames_of[path][1]
             if replay.process.returncode == 2 and damaged:  # replayed up to the cut, then said so
                 print(f"  {Path(path).name}: {', '.join(damaged)} cut short (no valid mcap footer): its complete "
                       "frames were replayed, the rest of the recording is lost", file=sys.stderr, flush=True)

@@ -68,9 +68,6 @@ static const uint8_t tail_mask[64] = {
     255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255,
     255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255, 255};
 
-/* AVX2 rows: each region in 32-byte steps, its last partial step masked. Reads up to 31
- * bytes past a region's end, so only rows with 32 readable bytes after them come here
- * (and a query padded by 32 bytes). */
 /* Region sums of 4 accumulators of 64-bit lanes, as 4 int32 in one vector. */
 __attribute__((target("avx2")))
 static inline __m128i sum_lanes4(__m256i a, __m256i b, __m256i c, __m256i d) {
@@ -221,28 +218,26 @@ static void group_rows_avx2(const uint8_t *templates, int64_t first, int64_t las
 void salience_region_sad(const uint8_t *templates, int64_t count, int32_t pixels, const uint8_t *query,
                          const int32_t *bounds, int32_t regions, const float *weights,
                          uint16_t *sums16, int32_t *sums32, float *difference) {
-    int64_t fast = 0;
+    int64_t fast = 0;  /* rows for the AVX2 path: those followed by >= 32 bytes of the store */
+#if defined(SALIENCE_X86)
+    if (__builtin_cpu_supports("avx2")) {
+        fast = count - (32 + pixels - 1) / pixels;
+        if (fast < 0) fast = 0;
+    }
+#endif
     if (!sums16 && !sums32 && groups_fit(bounds, regions, pixels)) {
         double group_weight[GROUP_MAX_BYTES / 8];
         group_weights(bounds, regions, weights, pixels, group_weight);
 #if defined(SALIENCE_X86)
-        if (__builtin_cpu_supports("avx2")) {
-            fast = count - (32 + pixels - 1) / pixels;  /* rows followed by >= 32 bytes of the store */
-            if (fast < 0) fast = 0;
-            group_rows_avx2(templates, 0, fast, pixels, query, group_weight, difference);
-        }
+        if (fast) group_rows_avx2(templates, 0, fast, pixels, query, group_weight, difference);
 #endif
         for (int64_t t = fast; t < count; t++)
             difference[t] = group_row(templates + t * (int64_t)pixels, query, pixels, group_weight);
         return;
     }
 #if defined(SALIENCE_X86)
-    if (__builtin_cpu_supports("avx2")) {
-        fast = count - (32 + pixels - 1) / pixels;  /* rows followed by >= 32 bytes of the store */
-        if (fast < 0) fast = 0;
-        region_sad_rows_avx2(templates, 0, fast, pixels, query, bounds, regions, weights, sums16, sums32,
-                             difference);
-    }
+    if (fast) region_sad_rows_avx2(templates, 0, fast, pixels, query, bounds, regions, weights, sums16, sums32,
+                                   difference);
 #endif
     region_sad_rows_sse2(templates, fast, count, pixels, query, bounds, regions, weights, sums16, sums32,
                          difference);

@@ -106,7 +106,7 @@ def _classify_open_error(exc: BaseException) -> str:
     if found:
         fmt = found.group(1).replace("'", '')
         return f'unsupported serialization format {fmt} (only cdr can be replayed)'
-    if 'File end magic is invalid' in text or 'Invalid MCAP footer' in text:
+    if _cut_short(exc):
         return ('unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. a recording '
                 'that was cut short); open it with recover=True (as the replay node does) to read it up to the cut')
     if 'Storage plugin' in text:
