@@ -25,15 +25,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from salience_ros.commands.run_graph import run_graph  # noqa: E402
-from salience_ros.dds import apply_localhost_environment, localhost_environment  # noqa: E402
-from salience_ros.processes import NodeProcess, child_environment, python_module  # noqa: E402
+from salience_ros.runner.run import run_graph  # noqa: E402
+from salience_ros.runner.dds import apply_localhost_environment, localhost_environment  # noqa: E402
+from salience_ros.runner.processes import NodeProcess, child_environment, python_module  # noqa: E402
 
 NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
 
 
 def nordland_rates(rates: list[float], work: Path, *, repeats: int = 1) -> None:
-    from salience_ros.demo.bag import bag_from_images
+    from salience_ros.io.image_bags import bag_from_images
     if not (NORDLAND / "summer").is_dir():
         print(f"A. skipped: no Nordland frames at {NORDLAND}")
         return

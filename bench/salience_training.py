@@ -21,7 +21,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from salience_ros import settings  # noqa: E402
+from salience_ros.io import parameters as settings  # noqa: E402
 from salience_ros.commands.evaluate import load_frames  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.salience import SalienceLearner  # noqa: E402

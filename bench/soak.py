@@ -14,7 +14,7 @@ memory growth of each node after the warm-up (``--warmup`` s, default 60) must s
 ``--max-growth`` (default 5 %), no frame may be lost, and the latency p95 of the last period is
 compared with the first period after warm-up.  Exit code 0 if all hold, 1 otherwise.
 
-DDS stays on this machine: every process gets ``salience_ros.dds.localhost_environment`` (the
+DDS stays on this machine: every process gets ``salience_ros.runner.dds.localhost_environment`` (the
 project's localhost Fast DDS profile) with a domain id of its own (``--domain-id``; by default
 one reserved with the tests' lock files under ``$TMPDIR/salience_ros_domains``).
 
@@ -40,7 +40,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from salience_ros.dds import apply_localhost_environment, localhost_environment  # noqa: E402
+from salience_ros.runner.dds import apply_localhost_environment, localhost_environment  # noqa: E402
 
 WIDTH, HEIGHT = 640, 480
 

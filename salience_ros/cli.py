@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 
-from . import settings
+from .io import parameters as settings
+from .io.share import bundled_bag
 from .core.regions import RegionGrid, validate_mask
 
 
@@ -90,7 +91,7 @@ def _setup(args):
 
 def cmd_evaluate(args) -> int:
     from .commands.evaluate import evaluate, format_table, load_frames, write_json, write_outputs
-    from .io.images import read_ground_truth
+    from .io.ground_truth import read_ground_truth
 
     pre, grid, options, mask = _setup(args)
     templates = load_frames(args.reference, options=pre, progress=not args.quiet)
@@ -116,19 +117,11 @@ def cmd_evaluate(args) -> int:
     return 0
 
 
-def _bundled_bag() -> Path:
-    """The bundled demo bag: the source tree's bags/demo_route, else the installed share/ copy."""
-    source = Path(__file__).resolve().parents[1] / "bags" / "demo_route"
-    if source.is_dir():
-        return source
-    return settings.config_dir().parent / "bags" / "demo_route"
-
-
 def cmd_run(args) -> int:
-    from .commands.run_graph import RunError, run_graph
-    from .plots import plot_pr_curves
+    from .runner.run import RunError, run_graph
+    from .reporting.figures import plot_pr_curves
 
-    bag = Path(args.bag) if args.bag else _bundled_bag()
+    bag = Path(args.bag) if args.bag else bundled_bag()
     out = Path(args.out) if args.out else Path("out") / time.strftime("run-%Y%m%d-%H%M%S")
     try:
         result = run_graph(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
@@ -163,7 +156,7 @@ def cmd_make_demo_bag(args) -> int:
 
 
 def cmd_bag_from_images(args) -> int:
-    from .demo.bag import bag_from_images
+    from .io.image_bags import bag_from_images
     path = bag_from_images(Path(args.folder), Path(args.out), rate_hz=args.rate, ground_truth=args.ground_truth,
                            storage=args.storage, overwrite=args.overwrite)
     print(f"wrote {path}")

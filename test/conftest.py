@@ -12,7 +12,7 @@ so no packet leaves the machine.  The fixtures here make that the default:
     ``os.getpid()`` modulo the range, and reserved with an ``fcntl`` lock file
     under ``$TMPDIR/salience_ros_domains/`` held for the test's duration.
 ``ros_env``
-    ``salience_ros.dds.localhost_environment(ros_domain_id)``: a full environment
+    ``salience_ros.runner.dds.localhost_environment(ros_domain_id)``: a full environment
     dict for ``subprocess.Popen(env=...)`` (plus ``PYTHONUNBUFFERED=1`` and
     uncoloured rcutils logs, and the repo root on ``PYTHONPATH``).
 ``rclpy_context``
@@ -50,7 +50,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from salience_ros.dds import (  # noqa: E402
+from salience_ros.runner.dds import (  # noqa: E402
     apply_localhost_environment,
     localhost_environment,
 )

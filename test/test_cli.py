@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 
 from helpers import place_images, revisit
-from salience_ros import settings
+from salience_ros.io import parameters as settings
 from salience_ros.cli import main
 from salience_ros.core.preprocess import PreprocessOptions
 from salience_ros.core.seqslam import SeqSLAMOptions

@@ -9,15 +9,9 @@ import cv2
 import numpy as np
 import pytest
 
-from salience_ros.demo.bag import (
-    DEMO_SEED,
-    DEMO_START_NS,
-    IMAGE_TOPIC,
-    POSE_TOPIC,
-    bag_from_images,
-    demo_bag_info,
-    make_demo_bag,
-)
+from salience_ros.demo.bag import DEMO_SEED, DEMO_START_NS, make_demo_bag
+from salience_ros.io.image_bags import IMAGE_TOPIC, POSE_TOPIC, bag_from_images
+from salience_ros.io.image_bags import traverse_info as demo_bag_info
 from salience_ros.demo.world import RouteWorld, default_conditions, render_route
 
 NORDLAND = Path("/work/shared/data/nordland")

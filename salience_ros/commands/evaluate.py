@@ -14,7 +14,7 @@ from ..core.preprocess import PreprocessOptions, preprocess
 from ..core.regions import RegionGrid
 from ..core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from ..io.images import list_images, read_image
-from ..progress import Progress
+from ..reporting.progress import Progress
 
 
 @dataclass
@@ -121,7 +121,7 @@ def threshold_at_full_precision(ev: Evaluation) -> float:
 
 def write_outputs(ev: Evaluation, out_dir, *, title: str) -> list[Path]:
     """Write ``pr_curve.png``, ``matches.csv`` and ``difference_matrix.png`` into ``out_dir``."""
-    from ..plots import plot_difference_matrix, plot_pr_curves
+    from ..reporting.figures import plot_difference_matrix, plot_pr_curves
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

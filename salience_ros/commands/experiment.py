@@ -26,7 +26,7 @@ import numpy as np
 from ..core.regions import PAPER_MASKS, RegionGrid, paper_mask
 from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import SeqSLAMMatcher
-from .. import settings
+from ..io import parameters as settings
 from .evaluate import evaluate, load_frames
 
 
@@ -106,7 +106,7 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
         "threshold": {"mode": parameters.threshold_mode, "value": parameters.threshold},
     })
     if out_dir is not None:
-        from ..salience_plots import plot_experiment, plot_salience
+        from ..reporting.figures import plot_experiment, plot_salience
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

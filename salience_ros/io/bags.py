@@ -542,14 +542,11 @@ def open_bag(path: str | Path, *, reindex: bool = False, recover: bool = False) 
     return BagReader(path, reindex=reindex, recover=recover)
 
 
-def _default_typestore() -> Any:
+def jazzy_typestore() -> Any:
+    """The ROS 2 Jazzy message type store of rosbags (CDR (de)serialisation, no ROS needed)."""
     from rosbags.typesys import Stores, get_typestore
 
-    for name in ('ROS2_JAZZY', 'ROS2_HUMBLE', 'LATEST'):
-        store = getattr(Stores, name, None)
-        if store is not None:
-            return get_typestore(store)
-    raise RuntimeError('rosbags has no ROS 2 typestore')  # pragma: no cover
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def write_bag(path: str | Path,
@@ -581,7 +578,7 @@ def write_bag(path: str | Path,
         raise BagError(path, f'unsupported storage {storage!r} (use mcap or sqlite3)')
     if path.exists():
         raise BagError(path, 'already exists, not overwriting')
-    store = typestore if typestore is not None else _default_typestore()
+    store = typestore if typestore is not None else jazzy_typestore()
     try:
         with Writer(path, version=version, storage_plugin=plugins[storage]) as writer:
             conns: dict[tuple[str, str], Any] = {}

@@ -1,11 +1,19 @@
-"""Ground truth from bags: the position (metres) of every camera frame, paired by stamp."""
+"""Ground truth: which template is each query's place, or where each frame was.
+
+* :func:`read_ground_truth`: a CSV of ``query,reference`` index pairs (image folders);
+* :func:`read_positions_csv`: a CSV of ``index,x,y[,heading]`` positions in metres
+  (``bag-from-images --ground-truth``);
+* :func:`frame_positions`: the position of every camera frame of a bag, paired by stamp.
+"""
 from __future__ import annotations
 
+import csv
 from dataclasses import dataclass
 
 import numpy as np
 
-from .bags import BagError, open_bag
+from .bags import BagError, jazzy_typestore, open_bag
+from .images import ImageFolderError
 
 POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Odometry")
 
@@ -16,11 +24,6 @@ class FramePositions:
 
     stamps_ns: np.ndarray
     positions: np.ndarray
-
-
-def _typestore():
-    from rosbags.typesys import Stores, get_typestore
-    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def _stamp(header) -> int:
@@ -35,7 +38,7 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
     bag without ``pose_topic`` gives NaN positions. A recording cut short (an mcap file
     without a valid footer) is read up to the cut, as the replay node plays it.
     """
-    store = _typestore()
+    store = jazzy_typestore()
     image_stamps: list[int] = []
     pose_stamps: list[int] = []
     xyz: list[tuple[float, float, float]] = []
@@ -67,3 +70,51 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
         close = np.abs(known[nearest] - stamps) <= pairing_tolerance_ns
         positions[close] = values[nearest[close]]
     return FramePositions(stamps, positions)
+
+
+def read_ground_truth(path, *, queries: int) -> np.ndarray:
+    """Read a CSV of ``query,reference`` index pairs (0-based, header optional).
+
+    Returns the true reference index of each of ``queries`` query frames; -1 where
+    the file names none (the query has no true match).
+    """
+    truth = np.full(queries, -1, dtype=np.int64)
+    try:
+        with open(path, newline="") as handle:
+            for line_number, row in enumerate(csv.reader(handle), start=1):
+                if not row or row[0].strip().startswith("#"):
+                    continue
+                try:
+                    query, reference = int(row[0]), int(row[1])
+                except (ValueError, IndexError):
+                    if line_number == 1:
+                        continue
+                    raise ImageFolderError(f"{path}:{line_number}: expected 'query,reference' integers, got {row}")
+                if not 0 <= query < queries:
+                    raise ImageFolderError(f"{path}:{line_number}: query index {query} outside 0..{queries - 1}")
+                truth[query] = reference
+    except OSError as error:
+        raise ImageFolderError(f"{path}: {error.strerror}") from error
+    return truth
+
+
+def read_positions_csv(path) -> dict[int, tuple[float, float, float | None]]:
+    """A CSV with a header row and columns ``index, x, y`` (metres; optional ``heading`` in rad).
+
+    Returns ``{frame index: (x, y, heading or None)}`` for the rows it has.
+    """
+    out: dict[int, tuple[float, float, float | None]] = {}
+    with open(path, newline="") as handle:
+        rows = csv.DictReader(handle)
+        if rows.fieldnames is None:
+            raise ValueError(f"{path}: empty ground-truth CSV")
+        names = {n.strip().lower(): n for n in rows.fieldnames}
+        for column in ("index", "x", "y"):
+            if column not in names:
+                raise ValueError(f"{path}: ground-truth CSV needs columns index,x,y (got {rows.fieldnames})")
+        for row in rows:
+            heading = row.get(names["heading"], "") if "heading" in names else ""
+            out[int(float(row[names["index"]]))] = (
+                float(row[names["x"]]), float(row[names["y"]]),
+                float(heading) if str(heading).strip() else None)
+    return out

@@ -12,7 +12,7 @@ from sensor_msgs.msg import CompressedImage, Image
 from ..core.preprocess import PreprocessOptions, preprocess
 from ..io.image_messages import DEFAULT_MAX_PIXELS, ImageMessageError, compressed_to_array, image_to_array, \
     mono8_message
-from ..settings import default_parameters, roi_from
+from ..io.parameters import default_parameters, roi_from
 from .common import ValidatedParameters, descriptor, final_log, run
 
 NAME = "camera_node"

@@ -29,7 +29,7 @@ from ..core.seqslam import SeqSLAMMatcher
 from ..io.files import write_atomically
 from ..io.image_messages import ImageMessageError, image_to_array
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from ..settings import default_parameters
+from ..io.parameters import default_parameters
 from .common import ValidatedParameters, descriptor, final_log, run
 
 NAME = "learner_node"

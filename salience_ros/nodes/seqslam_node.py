@@ -43,7 +43,7 @@ from ..core.regions import RegionGrid, validate_mask
 from ..core.seqslam import SeqSLAMMatcher
 from ..io.image_messages import ImageMessageError, image_to_array
 from ..io.maps import MapError, TemplateMap, load_map, save_map
-from ..settings import SettingsError, default_parameters, mask_from_file, seqslam_options
+from ..io.parameters import SettingsError, default_parameters, mask_from_file, seqslam_options
 from .common import ValidatedParameters, descriptor, final_log, run
 
 NAME = "seqslam_node"

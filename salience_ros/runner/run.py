@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from ..core.evaluation import Summary, correct_by_distance, precision_recall
-from ..dds import apply_localhost_environment, localhost_environment
+from .dds import apply_localhost_environment, localhost_environment
 from ..io.bags import BagError, open_bag, write_bag
 from ..io.ground_truth import FramePositions, frame_positions
-from ..processes import NodeProcess, child_environment, python_module
-from ..settings import config_dir
+from .processes import NodeProcess, child_environment, python_module
+from ..io.share import config_dir
 
 IMAGE_TOPIC = "/camera/image_raw"
 RECORDED = {"/place_match": "geometry_msgs/msg/PointStamped",
@@ -74,9 +74,9 @@ def image_frames(bag) -> tuple[int, list[str]]:
 
 def reference_frames_of(bag) -> int | None:
     """The first frame index of the second traverse, from a demo bag's metadata (None if absent)."""
-    from ..demo.bag import demo_bag_info
+    from ..io.image_bags import traverse_info
     try:
-        first = demo_bag_info(bag)["traverse_first_index"]
+        first = traverse_info(bag)["traverse_first_index"]
     except (OSError, KeyError, ValueError):
         return None
     return first[1] if len(first) > 1 else None

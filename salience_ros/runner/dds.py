@@ -22,7 +22,8 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
-PACKAGE_NAME = 'salience_ros'
+from ..io.share import config_dir
+
 PROFILE_FILENAME = 'fastdds_localhost.xml'
 RMW_IMPLEMENTATION = 'rmw_fastrtps_cpp'
 DOMAIN_ID_MIN = 0
@@ -39,34 +40,14 @@ _CONFLICTING = (
 
 
 def profile_path() -> Path:
-    """Return the absolute path of ``fastdds_localhost.xml``.
+    """Return the absolute path of ``fastdds_localhost.xml`` in the package's config folder.
 
-    Looks first in the installed share directory
-    (``<share>/salience_ros/config/``) via ``ament_index_python``, then in
-    the source tree (``<repo>/config/``).
-
-    :raises FileNotFoundError: if neither exists.
+    :raises FileNotFoundError: if it is missing there.
     """
-    candidates: list[Path] = []
-    try:
-        from ament_index_python.packages import (
-            PackageNotFoundError,
-            get_package_share_directory,
-        )
-        try:
-            share = Path(get_package_share_directory(PACKAGE_NAME))
-            candidates.append(share / 'config' / PROFILE_FILENAME)
-        except (PackageNotFoundError, ValueError, LookupError, OSError):
-            pass
-    except ImportError:  # pragma: no cover - ament_index_python is a dependency
-        pass
-    candidates.append(Path(__file__).resolve().parents[1] / 'config' / PROFILE_FILENAME)
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate.resolve()
-    raise FileNotFoundError(
-        f'Fast DDS profile {PROFILE_FILENAME} not found; looked in: '
-        + ', '.join(str(c) for c in candidates))
+    candidate = config_dir() / PROFILE_FILENAME
+    if not candidate.is_file():
+        raise FileNotFoundError(f'Fast DDS profile {PROFILE_FILENAME} not found in {candidate.parent}')
+    return candidate.resolve()
 
 
 def validate_domain_id(domain_id: int) -> int:

@@ -6,34 +6,18 @@ graph use one source of defaults.
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from .core.preprocess import PreprocessOptions
-from .core.seqslam import SeqSLAMOptions
-
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
+from ..core.preprocess import PreprocessOptions
+from ..core.seqslam import SeqSLAMOptions
+from .share import config_dir
 
 
 class SettingsError(ValueError):
     """A parameter file that cannot be used."""
-
-
-def config_dir() -> Path:
-    """The package's config folder: the source tree's, else the installed share/ copy."""
-    if CONFIG_DIR.is_dir():
-        return CONFIG_DIR
-    installed = Path(sys.prefix) / "share" / "salience_ros" / "config"
-    if installed.is_dir():
-        return installed
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return Path(get_package_share_directory("salience_ros")) / "config"
-    except Exception as error:  # noqa: BLE001 - any lookup failure means "not installed"
-        raise SettingsError(f"config folder not found next to the package or in share/: {error}") from error
 
 
 def read_parameters(path, node: str | None = None) -> dict:

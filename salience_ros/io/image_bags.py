@@ -1,0 +1,249 @@
+"""Write rosbag2 bags of camera frames and ground-truth poses (an image folder, or the demo route).
+
+The writers use ``rosbags`` (no ROS installation needed) with the ROS 2 Jazzy type store and
+rosbag2 metadata version 9 (the Jazzy format).
+
+Topics
+------
+``/camera/image_raw``  sensor_msgs/msg/Image, ``frame_id`` "camera",
+``header.stamp`` equal to the bag (log) time.
+``/ground_truth/pose`` geometry_msgs/msg/PoseStamped, ``frame_id`` "map",
+position in metres, yaw about +z; same stamps as the images.
+
+A bag of several traverses of one route says where each begins in its metadata's
+``custom_data`` (:func:`traverse_info`), so ``salience-ros run`` knows where the reference
+pass ends.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .bags import jazzy_typestore
+from .ground_truth import read_positions_csv
+from .images import ImageFolderError, list_images, read_image
+
+__all__ = [
+    "BAG_START_NS",
+    "IMAGE_TOPIC",
+    "POSE_TOPIC",
+    "BagMessages",
+    "bag_from_images",
+    "open_writer",
+    "period_ns",
+    "traverse_info",
+]
+
+#: Bag time of the first message of every bag written here (2023-11-14T22:13:20Z), ns.
+BAG_START_NS = 1_700_000_000_000_000_000
+IMAGE_TOPIC = "/camera/image_raw"
+POSE_TOPIC = "/ground_truth/pose"
+#: custom_data keys written into the bag metadata.
+KEY_TRAVERSE_FIRST_INDEX = "salience_ros.traverse_first_index"
+KEY_TRAVERSE_START_NS = "salience_ros.traverse_start_ns"
+KEY_GENERATOR = "salience_ros.generator"
+
+
+class BagMessages:
+    """Builds and serialises the few message types needed."""
+
+    def __init__(self) -> None:
+        self.ts = jazzy_typestore()
+        t = self.ts.types
+        self.Time = t["builtin_interfaces/msg/Time"]
+        self.Header = t["std_msgs/msg/Header"]
+        self.Image = t["sensor_msgs/msg/Image"]
+        self.PoseStamped = t["geometry_msgs/msg/PoseStamped"]
+        self.Pose = t["geometry_msgs/msg/Pose"]
+        self.Point = t["geometry_msgs/msg/Point"]
+        self.Quaternion = t["geometry_msgs/msg/Quaternion"]
+
+    def header(self, stamp_ns: int, frame_id: str):
+        return self.Header(stamp=self.Time(sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000)),
+                           frame_id=frame_id)
+
+    def image(self, img: np.ndarray, stamp_ns: int, frame_id: str = "camera") -> bytes:
+        enc, step = _encoding(img)
+        msg = self.Image(
+            header=self.header(stamp_ns, frame_id),
+            height=int(img.shape[0]),
+            width=int(img.shape[1]),
+            encoding=enc,
+            is_bigendian=0,
+            step=step,
+            data=np.ascontiguousarray(img).reshape(-1).view(np.uint8),
+        )
+        return bytes(self.ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+
+    def pose(self, x: float, y: float, yaw: float, stamp_ns: int, frame_id: str = "map") -> bytes:
+        msg = self.PoseStamped(
+            header=self.header(stamp_ns, frame_id),
+            pose=self.Pose(
+                position=self.Point(x=float(x), y=float(y), z=0.0),
+                orientation=self.Quaternion(x=0.0, y=0.0, z=float(np.sin(0.5 * yaw)), w=float(np.cos(0.5 * yaw))),
+            ),
+        )
+        return bytes(self.ts.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped"))
+
+
+def _mono_if_grey(img: np.ndarray) -> np.ndarray:
+    """A colour image whose channels are all equal as one channel (mono8 is a third of rgb8)."""
+    if img.ndim == 3 and np.array_equal(img[..., 0], img[..., 1]) and np.array_equal(img[..., 1], img[..., 2]):
+        return np.ascontiguousarray(img[..., 0])
+    return img
+
+
+def _encoding(img: np.ndarray) -> tuple[str, int]:
+    """sensor_msgs/Image encoding and row step (bytes) for an array."""
+    if img.dtype == np.uint8:
+        depth = "8"
+    elif img.dtype == np.uint16:
+        depth = "16"
+    else:
+        raise ValueError(f"unsupported image dtype {img.dtype}")
+    if img.ndim == 2:
+        return f"mono{depth}", img.shape[1] * img.itemsize
+    if img.ndim == 3 and img.shape[2] == 3:
+        return f"rgb{depth}", img.shape[1] * 3 * img.itemsize
+    raise ValueError(f"unsupported image shape {img.shape}")
+
+
+def open_writer(out_dir: Path, storage: str, overwrite: bool):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
+
+    storage = storage.lower()
+    if storage not in ("mcap", "sqlite3"):
+        raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
+    if out_dir.exists():
+        if not overwrite:
+            raise FileExistsError(f"{out_dir} exists (pass overwrite=True to replace it)")
+        if not (out_dir / "metadata.yaml").exists() and any(out_dir.iterdir()):
+            raise FileExistsError(f"{out_dir} exists and does not look like a rosbag2 directory; not removing it")
+        shutil.rmtree(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    writer = Writer(out_dir, version=9, storage_plugin=plugin)
+    if plugin == StoragePlugin.MCAP:
+        # zstd chunk compression inside the mcap file; readers decompress transparently
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    return writer
+
+
+def period_ns(rate_hz: float) -> int:
+    if not rate_hz > 0:
+        raise ValueError("rate_hz must be > 0")
+    return int(round(1e9 / rate_hz))
+
+
+def traverse_info(bag_dir: str | Path) -> dict:
+    """Traverse boundaries of a bag that holds several traverses (the demo route).
+
+    Returns:
+        ``{"traverse_first_index": [0, n], "traverse_start_ns": [t1, t2],
+        "generator": str}`` read from the bag's metadata ``custom_data``
+        (empty lists if absent).
+    """
+    import yaml
+
+    meta = yaml.safe_load((Path(bag_dir) / "metadata.yaml").read_text())
+    custom = (meta.get("rosbag2_bagfile_information", {}) or {}).get("custom_data") or {}
+
+    def ints(key: str) -> list[int]:
+        v = custom.get(key, "")
+        return [int(x) for x in str(v).split(",") if x.strip()]
+
+    return {
+        "traverse_first_index": ints(KEY_TRAVERSE_FIRST_INDEX),
+        "traverse_start_ns": ints(KEY_TRAVERSE_START_NS),
+        "generator": custom.get(KEY_GENERATOR, ""),
+    }
+
+
+def bag_from_images(
+    image_dir: str | Path,
+    out_dir: str | Path,
+    *,
+    rate_hz: float = 10.0,
+    ground_truth: str | Path | Sequence[Sequence[float]] | None = None,
+    topic: str = IMAGE_TOPIC,
+    storage: str = "mcap",
+    pose_topic: str = POSE_TOPIC,
+    frame_id: str = "camera",
+    start_ns: int = BAG_START_NS,
+    limit: int | None = None,
+    overwrite: bool = False,
+) -> Path:
+    """Turn a folder of images into a rosbag2 bag.
+
+    Images (:func:`salience_ros.io.images.list_images`: its suffixes, natural name
+    order) are published on ``topic`` as sensor_msgs/Image: ``mono8``
+    if the file is greyscale or RGB with equal channels, else ``rgb8``
+    (16-bit files give ``mono16`` / ``rgb16``; an alpha channel is dropped).
+    Frame ``i`` is stamped ``start_ns + i / rate_hz`` s (bag time =
+    ``header.stamp``).
+
+    Ground truth (geometry_msgs/PoseStamped on ``pose_topic``, frame_id
+    "map", same stamps as the images, metres):
+
+    * ``None``: position.x = frame index, y = 0, identity orientation, i.e.
+      "a frame's index is its place" (datasets such as Nordland whose
+      traverses are frame-aligned);
+    * a CSV path with a header and columns ``index, x, y`` (optional
+      ``heading`` in radians): a pose for every listed index (frames
+      without a row get no pose);
+    * a sequence of ``(x, y)`` or ``(x, y, heading)`` per frame.
+
+    Args:
+        image_dir: folder of images.
+        out_dir: rosbag2 directory to create.
+        rate_hz: frame rate (Hz).
+        ground_truth: see above.
+        topic: image topic.
+        storage: ``"mcap"`` (zstd chunk-compressed) or ``"sqlite3"``.
+        pose_topic: ground-truth topic.
+        frame_id: image ``header.frame_id``.
+        start_ns: bag time (ns) of the first frame.
+        limit: only use the first ``limit`` images.
+        overwrite: replace an existing bag directory.
+
+    Returns:
+        The bag directory.
+    """
+    out_dir = Path(out_dir)
+    files = list_images(image_dir)
+    if limit is not None:
+        files = files[: int(limit)]
+    if not files:
+        raise ImageFolderError(f"{image_dir}: no images left after limit={limit}")
+    period = period_ns(rate_hz)
+
+    gt: dict[int, tuple[float, float, float | None]]
+    if ground_truth is None:
+        gt = {i: (float(i), 0.0, None) for i in range(len(files))}
+    elif isinstance(ground_truth, (str, Path)):
+        gt = read_positions_csv(Path(ground_truth))
+    else:
+        gt = {}
+        for i, row in enumerate(ground_truth):
+            row = list(row)
+            gt[i] = (float(row[0]), float(row[1]), float(row[2]) if len(row) > 2 else None)
+
+    msgs = BagMessages()
+    writer = open_writer(out_dir, storage, overwrite)
+    writer.set_custom_data("salience_ros.source", str(Path(image_dir).name))
+    with writer:
+        img_conn = writer.add_connection(topic, "sensor_msgs/msg/Image", typestore=msgs.ts)
+        pose_conn = writer.add_connection(pose_topic, "geometry_msgs/msg/PoseStamped", typestore=msgs.ts)
+        for i, path in enumerate(files):
+            stamp = start_ns + i * period
+            writer.write(img_conn, stamp, msgs.image(_mono_if_grey(read_image(path)), stamp, frame_id))
+            if i in gt:
+                x, y, h = gt[i]
+                writer.write(pose_conn, stamp, msgs.pose(x, y, 0.0 if h is None else h, stamp))
+    return out_dir
+

@@ -1,0 +1,4 @@
+"""What a person reads: figures (matplotlib, headless), tables and progress lines.
+
+May import ``core``; never ``io``, ``nodes``, ``commands`` or ``runner``.
+"""
