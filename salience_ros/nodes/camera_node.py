@@ -13,7 +13,7 @@ from ..core.preprocess import PreprocessOptions, preprocess
 from ..io.image_messages import DEFAULT_MAX_PIXELS, ImageMessageError, compressed_to_array, image_to_array, \
     mono8_message
 from ..io.parameters import default_parameters, roi_from
-from .common import ValidatedParameters, descriptor, final_log, run
+from .toolkit import ValidatedParameters, descriptor, final_log, run
 
 NAME = "camera_node"
 #: A kind of bad image is logged at most once per this many seconds (the first one always).

@@ -19,9 +19,8 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, NavSatFix
-from std_msgs.msg import Float32MultiArray, MultiArrayDimension
+from std_msgs.msg import Float32MultiArray
 
 from ..core.regions import RegionGrid
 from ..core.salience import SalienceLearner
@@ -30,12 +29,9 @@ from ..io.files import write_atomically
 from ..io.image_messages import ImageMessageError, image_to_array
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
 from ..io.parameters import default_parameters
-from .common import ValidatedParameters, descriptor, final_log, run
+from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, mask_message, run
 
 NAME = "learner_node"
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
 
 
@@ -207,12 +203,8 @@ class LearnerNode(Node):
         if self._learner is None or self._trained < self._settings["min_training_frames"] or self._push_in_flight:
             return
         weights = [float(w) for w in self._learner.region_weights()]
-        rows, cols = self._settings["mask_rows"], self._settings["mask_cols"]
-        message = Float32MultiArray()
-        message.layout.dim = [MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
-                              MultiArrayDimension(label="cols", size=cols, stride=cols)]
-        message.data = weights
-        self._mask_publisher.publish(message)
+        self._mask_publisher.publish(mask_message(weights, rows=self._settings["mask_rows"],
+                                                  cols=self._settings["mask_cols"]))
         if not self._client.service_is_ready():
             self.get_logger().warning(f"{self._settings['target_node']} is not reachable: mask not pushed",
                                       throttle_duration_sec=10.0)

@@ -34,9 +34,8 @@ import time
 import numpy as np
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
-from std_msgs.msg import Float32MultiArray, MultiArrayDimension
+from std_msgs.msg import Float32MultiArray
 from std_srvs.srv import Trigger
 
 from ..core.regions import RegionGrid, validate_mask
@@ -44,12 +43,9 @@ from ..core.seqslam import SeqSLAMMatcher
 from ..io.image_messages import ImageMessageError, image_to_array
 from ..io.maps import MapError, TemplateMap, load_map, save_map
 from ..io.parameters import SettingsError, default_parameters, mask_from_file, seqslam_options
-from .common import ValidatedParameters, descriptor, final_log, run
+from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, mask_message, run
 
 NAME = "seqslam_node"
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
 LOG_INTERVAL_S = 5.0
 #: Parameters that may change while the node runs; the rest are fixed at start.
@@ -260,12 +256,8 @@ class SeqSLAMNode(Node):
 
     # -- frames ----------------------------------------------------------
     def _publish_mask(self) -> None:
-        rows, cols = self._settings["mask_rows"], self._settings["mask_cols"]
-        message = Float32MultiArray()
-        message.layout.dim = [MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
-                              MultiArrayDimension(label="cols", size=cols, stride=cols)]
-        message.data = self._mask.astype(np.float32).tolist()
-        self._mask_publisher.publish(message)
+        self._mask_publisher.publish(mask_message(self._mask.astype(np.float32).tolist(),
+                                                  rows=self._settings["mask_rows"], cols=self._settings["mask_cols"]))
 
     def _warn(self, kind: str, text: str) -> None:
         """Log ``text`` at most every LOG_INTERVAL_S per ``kind`` (the first one always)."""

@@ -1,4 +1,5 @@
-"""What every node of the package shares: parameter descriptors, validation plumbing, main()."""
+"""What every node of the package shares: QoS profiles, message builders, parameter descriptors and
+validation, main()."""
 from __future__ import annotations
 
 import sys
@@ -9,6 +10,30 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float32MultiArray, MultiArrayDimension
+
+
+def reliable(depth: int = 100) -> QoSProfile:
+    """Reliable, volatile, keep-last ``depth``: frames and matches between the package's nodes."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
+#: Frames and matches between the package's nodes.
+RELIABLE = reliable()
+#: The last value stays for late subscribers (the mask in force).
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def mask_message(weights, *, rows: int, cols: int) -> Float32MultiArray:
+    """A region mask as ``Float32MultiArray``: dim ``rows`` (stride rows*cols), ``cols`` (stride cols),
+    the weights row-major."""
+    message = Float32MultiArray()
+    message.layout.dim = [MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
+                          MultiArrayDimension(label="cols", size=cols, stride=cols)]
+    message.data = [float(w) for w in weights]
+    return message
 
 TYPES = {
     bool: Parameter.Type.BOOL, int: Parameter.Type.INTEGER, float: Parameter.Type.DOUBLE,
