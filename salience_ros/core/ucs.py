@@ -1,5 +1,9 @@
 """UCS: the supervised, accuracy-based Michigan learning classifier system.
 
+Over 400 lines on purpose: the classifier system is one algorithm whose steps (match, covering,
+updates, GA, subsumption, deletion) share the population arrays; split, each piece would need
+the others' internals.
+
 Implemented from the descriptions in
 
 * [BG03] E. Bernadó-Mansilla and J. M. Garrell-Guiu, "Accuracy-based learning
