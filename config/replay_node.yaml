@@ -1,4 +1,5 @@
-# Defaults of salience_ros replay_node. Use with:
+# Defaults of salience_ros replay_node, the only place they are written (the node declares them, and
+# 'salience-ros replay' passes only the options given). Use with:
 #   python -m salience_ros.nodes.replay_node --ros-args --params-file config/replay_node.yaml \
 #       -p bag_path:=/path/to/bag
 replay_node:

@@ -317,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["replay"]:  # the replay node parses its own options (and --help)
-        from .nodes.replay_node import replay_main
+        from .commands.replay import replay_main
         return replay_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -192,7 +192,7 @@ def test_malformed_bag_replayed_into_camera_nodes(name, tmp_path, rclpy_context,
                             and probe.node.count_publishers("/salience/frame_compressed") >= 1, 20)
     probe.spin_until(lambda: False, 0.5)  # let the cameras' side of the match settle too
     replay = processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.replay_node", str(bag), "--no-clock", "--wait-for-subscribers",
+        [sys.executable, "-m", "salience_ros.cli", "replay", str(bag), "--no-clock", "--wait-for-subscribers",
          "20", "--remap", "/test/sensor_msgs/image:=/camera/image_raw",
          "/test/sensor_msgs/compressed_image:=/camera/compressed"], env=ros_env, name="replay")
     assert probe.spin_until(lambda: replay.returncode is not None and len(raw_frames) == len(good_raw)

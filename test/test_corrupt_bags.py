@@ -49,7 +49,8 @@ REAL = [
 ]
 TRUNCATIONS = 12  # offsets per bag: evenly spread, plus a few bytes in from each end
 FLIPS = 14        # flipped-byte variants per bag
-NODE = [sys.executable, "-m", "salience_ros.nodes.replay_node"]
+#: ``salience-ros replay``: its options become the replay node's parameters
+REPLAY = [sys.executable, "-m", "salience_ros.cli", "replay"]
 
 
 def _sources() -> list[Path]:
@@ -218,7 +219,7 @@ def test_replay_of_damaged_bags_is_an_error_line_or_a_clean_partial_replay(tmp_p
         try:
             remaps = [f"{t}:={namespace}/{t.lstrip('/')}" for t in classes]
             node = processes.start(
-                NODE + [str(bag), "--rate", "1000", "--no-clock", "--qos-depth", "10000",
+                REPLAY + [str(bag), "--rate", "1000", "--no-clock", "--qos-depth", "10000",
                         *(["--wait-for-subscribers", "20", "--remap", *remaps] if remaps else [])],
                 env=ros_env, name=f"replay{k}")
             want = sum(len(expected[t]) for t in classes)

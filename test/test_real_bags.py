@@ -37,7 +37,8 @@ SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 ROSBAG2 = SHARED / "data" / "rosbag2"
 SUFFIXES = (".mcap", ".db3")
 NAMESPACE = "/bagtest"
-NODE = [sys.executable, "-m", "salience_ros.nodes.replay_node"]
+#: ``salience-ros replay``: its options become the replay node's parameters
+REPLAY = [sys.executable, "-m", "salience_ros.cli", "replay"]
 
 
 def _bags() -> list[Path]:
@@ -100,13 +101,13 @@ def _check_refusal(node, bag: Path, cause: str) -> None:
 def test_real_bag_is_replayed_in_full_or_refused_by_name(bag, processes, ros_env, rclpy_context):
     expected = _expected(bag)
     if isinstance(expected, str):  # the reader refuses it: so must the node, the same way
-        node = processes.start(NODE + [str(bag)], env=ros_env, name="replay")
+        node = processes.start(REPLAY + [str(bag)], env=ros_env, name="replay")
         cause = expected.split(": ", 1)[1]
         _check_refusal(node, bag, cause)
         return
     messages, classes, skipped = expected
     if not classes:  # e.g. only test_msgs topics: nothing can be published here
-        node = processes.start(NODE + [str(bag)], env=ros_env, name="replay")
+        node = processes.start(REPLAY + [str(bag)], env=ros_env, name="replay")
         _check_refusal(node, bag, "none of its topics can be published here")
         for topic in skipped:
             assert f"skipping {topic}:" in node.output
@@ -115,7 +116,7 @@ def test_real_bag_is_replayed_in_full_or_refused_by_name(bag, processes, ros_env
     try:
         remaps = [f"{t}:={_out(t)}" for t in classes]
         node = processes.start(
-            NODE + [str(bag), "--rate", "50", "--no-clock", "--wait-for-subscribers", "20", "--qos-depth", "10000",
+            REPLAY + [str(bag), "--rate", "50", "--no-clock", "--wait-for-subscribers", "20", "--qos-depth", "10000",
                     "--remap", *remaps], env=ros_env, ready=r"opened bag", name="replay")
         total = sum(len(v) for v in messages.values())
         done = collector.spin_until(

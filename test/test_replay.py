@@ -8,6 +8,7 @@ arrives, in order, byte-identical, and that /clock follows bag time.
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import time
@@ -22,7 +23,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosbags.typesys import Stores, get_typestore
 
 from salience_ros.io.bags import open_bag, write_bag
-from salience_ros.nodes.replay_node import replay_arguments
+from salience_ros.commands import replay
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -30,6 +31,8 @@ STRING = 'std_msgs/msg/String'
 IMAGE = 'sensor_msgs/msg/Image'
 T0 = 1_700_000_000_000_000_000  # bag start, ns since epoch
 NODE = [sys.executable, '-m', 'salience_ros.nodes.replay_node']
+#: ``salience-ros replay``: its options become the node's parameters
+CLI = [sys.executable, '-m', 'salience_ros.cli', 'replay']
 READY = r'opened bag'
 
 
@@ -126,11 +129,11 @@ def msg_class(name: str):
 
 
 def run_replay_and_collect(processes, ros_env, rclpy_context, args, topics, expected_counts,
-                           timeout=30.0):
-    """Subscribe first, start the replay node, collect until it exits."""
+                           timeout=30.0, command=NODE):
+    """Subscribe first, start the replay node (``command``), collect until it exits."""
     collector = Collector(rclpy_context, {t: msg_class(c) for t, c in topics.items()})
     try:
-        node = processes.start(NODE + list(args), env=ros_env, ready=READY)
+        node = processes.start(command + list(args), env=ros_env, ready=READY)
         collector.spin_until(
             lambda: node.returncode is not None and all(
                 len(collector.received[t]) >= n for t, n in expected_counts.items()),
@@ -192,7 +195,7 @@ def test_replay_cli_topics_filter_remap_rate_offset(tmp_path, processes, ros_env
         [str(bag), '--rate', '2', '--topics', '/chatter', '--remap', '/chatter:=/remapped',
          '--start-offset', str(offset_s), '--no-clock', '--wait-for-subscribers', '10'],
         {'/remapped': STRING, '/chatter': STRING, '/other': STRING},
-        {'/remapped': len(expected)})
+        {'/remapped': len(expected)}, command=CLI)
     assert collector.payloads('/remapped') == [dds_padded(p) for p in expected]
     assert collector.received['/chatter'] == [] and collector.received['/other'] == []
     assert collector.clock == []
@@ -259,23 +262,38 @@ def test_replay_bad_input_one_line_error(params, expect, processes, ros_env):
 
 def test_replay_unknown_topic_is_an_error(tmp_path, processes, ros_env):
     bag = write_bag(tmp_path / 'bag', string_messages('/chatter', 3, 1_000_000))
-    node = processes.start(NODE + [str(bag), '--topics', '/nope'], env=ros_env)
+    node = processes.start(CLI + [str(bag), '--topics', '/nope'], env=ros_env)
     assert node.wait(20) == 2
     assert 'Traceback' not in node.output
     assert 'topics not in bag' in node.output and '/nope' in node.output
 
 
+def _replay_args(argv, ros_args=()):
+    parser = argparse.ArgumentParser()
+    replay.add_arguments(parser)
+    args = parser.parse_args(argv)
+    args.ros_args = list(ros_args)
+    return args
+
+
 def test_replay_arguments_map_onto_parameters():
-    args = replay_arguments(['b', '--rate', '2', '--topics', '/a', '/b', '--remap', '/a:=/c',
-                             '--start-offset', '1.5', '--loop', '--no-clock',
-                             '--wait-for-subscribers', '3'])
+    args = replay.node_arguments(_replay_args(
+        ['b', '--rate', '2', '--topics', '/a', '/b', '--remap', '/a:=/c', '--start-offset', '1.5',
+         '--loop', '--no-clock', '--wait-for-subscribers', '3', '--qos-depth', '7']))
     params = dict(a.split(':=', 1) for a in args[2::2])
     assert args[0] == '--ros-args' and set(args[1::2]) == {'-p'}
     assert params == {'bag_path': '"b"', 'rate': '2.0', 'start_offset': '1.5', 'loop': 'true',
                       'publish_clock': 'false', 'wait_for_subscribers': '3.0',
-                      'qos_depth': '100', 'topics': '["/a", "/b"]', 'remap': '["/a:=/c"]'}
-    with pytest.raises(SystemExit):
-        replay_arguments(['b', '--rate', '0'])
+                      'qos_depth': '7', 'topics': '["/a", "/b"]', 'remap': '["/a:=/c"]'}
+    # only what the user gave: the node's defaults (config/replay_node.yaml) hold for the rest
+    assert replay.node_arguments(_replay_args(['b'])) == ['--ros-args', '-p', 'bag_path:="b"']
+    # a trailing --ros-args section goes to the node unchanged
+    assert replay.node_arguments(_replay_args(['b', '--loop'], ['-r', '/a:=/b'])) == [
+        '--ros-args', '-p', 'bag_path:="b"', '-p', 'loop:=true', '-r', '/a:=/b']
+    for bad in (['b', '--rate', '0'], ['b', '--rate', 'nan'], ['b', '--start-offset', '-1'],
+                ['b', '--qos-depth', '0']):
+        with pytest.raises(SystemExit):
+            _replay_args(bad)
 
 
 def test_written_bag_reads_back(tmp_path):

@@ -16,6 +16,10 @@ class MapError(ValueError):
     """A map file that cannot be read or does not hold a valid map (the message names the file)."""
 
 
+class MapNotFoundError(MapError):
+    """No file at the map's path (a map not made yet)."""
+
+
 @dataclass(frozen=True)
 class TemplateMap:
     """Templates ((count, height, width) uint8 processed frames), their grid and their stamps (ns)."""
@@ -43,7 +47,8 @@ def save_map(path, template_map: TemplateMap) -> Path:
 
 
 def load_map(path) -> TemplateMap:
-    """Read a map written by :func:`save_map`; raise MapError with the reason otherwise."""
+    """Read a map written by :func:`save_map`; raise MapNotFoundError when there is no file, MapError with
+    the reason when it is not a readable map."""
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as archive:
@@ -55,6 +60,6 @@ def load_map(path) -> TemplateMap:
     except MapError as error:
         raise MapError(f"{path}: {error}") from None
     except FileNotFoundError as error:
-        raise MapError(f"{path}: no such map file") from error
+        raise MapNotFoundError(f"{path}: no such map file") from error
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as error:
         raise MapError(f"{path}: not a readable map file ({type(error).__name__}: {error})") from error

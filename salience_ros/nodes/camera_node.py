@@ -2,18 +2,14 @@
 from __future__ import annotations
 
 import sys
-import time
-from collections import Counter
 
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CompressedImage, Image
 
 from ..core.preprocess import PreprocessOptions, preprocess
-from ..io.image_messages import DEFAULT_MAX_PIXELS, ImageMessageError, compressed_to_array, image_to_array, \
-    mono8_message
+from ..io.image_messages import DEFAULT_MAX_PIXELS, compressed_to_array, image_to_array, mono8_message
 from ..io.parameters import default_parameters, roi_from
-from .toolkit import ValidatedParameters, descriptor, final_log, run
+from .toolkit import RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, run, sensor_qos
 
 NAME = "camera_node"
 #: A kind of bad image is logged at most once per this many seconds (the first one always).
@@ -47,22 +43,17 @@ class CameraNode(Node):
 
     def __init__(self) -> None:
         super().__init__(NAME)
-        self.rejected: Counter[str] = Counter()
-        self._last_warning: dict[str, float] = {}
+        self._rejected = ThrottledWarnings(self.get_logger(), interval_s=LOG_INTERVAL_S)
         self.published = 0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
         values = self._parameter_guard.declare(_specification())
         self._options = self._options_from(values)
         self._max_pixels = values["max_pixels"]
         self._input_type = values["input_type"]
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=values["input_depth"],
-                         reliability=qos_profile_sensor_data.reliability,
-                         durability=qos_profile_sensor_data.durability)
-        self._publisher = self.create_publisher(
-            Image, values["output_topic"],
-            QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self._publisher = self.create_publisher(Image, values["output_topic"], RELIABLE)
         message_type = CompressedImage if self._input_type == "compressed" else Image
-        self._subscription = self.create_subscription(message_type, values["input_topic"], self._on_image, qos)
+        self._subscription = self.create_subscription(message_type, values["input_topic"], self._on_image,
+                                                      sensor_qos(values["input_depth"]))
         self.get_logger().info(
             f"ready: {values['input_topic']} ({message_type.__name__}) -> {values['output_topic']} "
             f"{self._options.width}x{self._options.height}, patch {self._options.patch_side}, "
@@ -104,26 +95,18 @@ class CameraNode(Node):
             else:
                 image = image_to_array(message, max_pixels=self._max_pixels)
             frame = preprocess(image, options=self._options)
-        except (ImageMessageError, ValueError) as error:
-            self._reject(str(error), message)
+        except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
+            stamp = message.header.stamp
+            self._rejected.warn_error(error, lambda count: f"skipped image {stamp.sec}.{stamp.nanosec:09d} "
+                                                           f"({count} so far like it): {error}")
             return
         self._publisher.publish(mono8_message(Image, frame, header=message.header))
         self.published += 1
 
-    def _reject(self, reason: str, message) -> None:
-        kind = " ".join(word for word in reason.split()[:3] if not any(c.isdigit() for c in word))
-        self.rejected[kind] += 1
-        now = time.monotonic()
-        if now - self._last_warning.get(kind, -LOG_INTERVAL_S) >= LOG_INTERVAL_S:
-            self._last_warning[kind] = now
-            stamp = message.header.stamp
-            self.get_logger().warning(f"skipped image {stamp.sec}.{stamp.nanosec:09d} ({self.rejected[kind]} "
-                                      f"so far like it): {reason}")
-
     def destroy_node(self) -> None:
-        total = sum(self.rejected.values())
+        total = self._rejected.total
         final_log(self, "info", f"published {self.published} frames, skipped {total} bad images"
-                  + (f" ({dict(self.rejected)})" if total else ""))
+                  + (f" ({dict(self._rejected.counts)})" if total else ""))
         super().destroy_node()
 
 

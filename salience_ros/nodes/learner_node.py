@@ -26,7 +26,7 @@ from ..core.regions import RegionGrid
 from ..core.salience import SalienceLearner
 from ..core.seqslam import SeqSLAMMatcher
 from ..io.files import write_atomically
-from ..io.image_messages import ImageMessageError, image_to_array
+from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
 from ..io.parameters import default_parameters
 from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, mask_message, run
@@ -152,9 +152,7 @@ class LearnerNode(Node):
 
     def _on_frame(self, message: Image) -> None:
         try:
-            if message.encoding != "mono8":
-                raise ImageMessageError(f"expected a mono8 processed frame, got {message.encoding!r}")
-            frame = np.ascontiguousarray(image_to_array(message))
+            frame = mono8_frame(message)
         except ImageMessageError as error:
             self.get_logger().warning(f"skipped frame: {error}", throttle_duration_sec=5.0)
             return

@@ -40,16 +40,15 @@ from std_srvs.srv import Trigger
 
 from ..core.regions import RegionGrid, validate_mask
 from ..core.seqslam import SeqSLAMMatcher
-from ..io.image_messages import ImageMessageError, image_to_array
-from ..io.maps import MapError, TemplateMap, load_map, save_map
+from ..io.image_messages import WrongSizeError, mono8_frame
+from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_map
 from ..io.parameters import SettingsError, default_parameters, mask_from_file, seqslam_options
-from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, mask_message, run
+from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, mask_message, \
+    match_message, run
 
 NAME = "seqslam_node"
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
 LOG_INTERVAL_S = 5.0
-#: Parameters that may change while the node runs; the rest are fixed at start.
-LIVE = ("mask", "mask_file", "match_threshold", "exclude_recent")
 
 
 def _specification() -> dict:
@@ -115,11 +114,9 @@ class SeqSLAMNode(Node):
         self._frames = 0
         self._queries = 0
         self._accepted = 0
-        self._skipped = 0
-        self._skipped_kinds: dict[str, int] = {}
-        self._last_warning: dict[str, float] = {}
+        self._skipped = ThrottledWarnings(self.get_logger(), interval_s=LOG_INTERVAL_S)
         self._last_stamp: int | None = None
-        self._stamp_warnings = {"duplicate": 0, "out of order": 0}
+        self._stamp_warnings = ThrottledWarnings(self.get_logger(), interval_s=LOG_INTERVAL_S)
         self._saved_count = -1
         self._match_seconds = 0.0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
@@ -207,10 +204,10 @@ class SeqSLAMNode(Node):
             return
         try:
             loaded = load_map(path)
+        except MapNotFoundError:
+            self.get_logger().info(f"no map at {path} yet: starting an empty one")
+            return
         except MapError as error:
-            if "no such map file" in str(error):
-                self.get_logger().info(f"no map at {path} yet: starting an empty one")
-                return
             if on_failure == "refuse":
                 raise ValueError(f"{error} (set map_load_failure:=empty to start a new map instead)") from None
             self.get_logger().error(f"{error}; map_load_failure is 'empty': starting a new map")
@@ -259,50 +256,27 @@ class SeqSLAMNode(Node):
         self._mask_publisher.publish(mask_message(self._mask.astype(np.float32).tolist(),
                                                   rows=self._settings["mask_rows"], cols=self._settings["mask_cols"]))
 
-    def _warn(self, kind: str, text: str) -> None:
-        """Log ``text`` at most every LOG_INTERVAL_S per ``kind`` (the first one always)."""
-        now = time.monotonic()
-        if now - self._last_warning.get(kind, -LOG_INTERVAL_S) >= LOG_INTERVAL_S:
-            self._last_warning[kind] = now
-            self.get_logger().warning(text)
-
-    @staticmethod
-    def _not_mono8(message: Image) -> str:
-        encoding = message.encoding
-        float_types = {"32FC1": np.float32, "64FC1": np.float64}
-        if encoding.upper() in float_types:
-            dtype = np.dtype(float_types[encoding.upper()]).newbyteorder(">" if message.is_bigendian else "<")
-            data = bytes(message.data)
-            values = np.frombuffer(data[:len(data) - len(data) % dtype.itemsize], dtype=dtype)
-            bad = int(np.count_nonzero(~np.isfinite(values)))
-            return (f"{encoding} frame with {bad} NaN/inf of {values.size} values: expected a mono8 processed "
-                    "frame (the camera node's output)")
-        return f"expected a mono8 processed frame, got {encoding!r}"
-
     def _on_frame(self, message: Image) -> None:
         try:
-            if message.encoding != "mono8":
-                raise ImageMessageError(self._not_mono8(message))
-            frame = np.ascontiguousarray(image_to_array(message))
+            frame = mono8_frame(message)
             if self._matcher is None:
                 self._matcher = self._make_matcher(*frame.shape)
             grid = self._matcher.grid
             if frame.shape != (grid.height, grid.width):
-                raise ImageMessageError(f"frame is {frame.shape[1]}x{frame.shape[0]}, the map's are "
-                                        f"{grid.width}x{grid.height}")
-        except (ImageMessageError, ValueError) as error:
-            self._skipped += 1
-            kind = " ".join(word for word in str(error).split()[:3] if not any(c.isdigit() for c in word))
-            self._skipped_kinds[kind] = self._skipped_kinds.get(kind, 0) + 1
-            self._warn(kind, f"skipped frame ({self._skipped} so far, {self._skipped_kinds[kind]} like it): {error}")
+                raise WrongSizeError(f"frame is {frame.shape[1]}x{frame.shape[0]}, the map's are "
+                                     f"{grid.width}x{grid.height}")
+        except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
+            skipped = self._skipped
+            skipped.warn_error(error, lambda count: f"skipped frame ({skipped.total} so far, {count} like it): "
+                                                    f"{error}")
             return
         stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
         if self._last_stamp is not None and stamp <= self._last_stamp:
             kind = "duplicate" if stamp == self._last_stamp else "out of order"
-            self._stamp_warnings[kind] += 1
-            self._warn(kind, f"frame stamp {stamp / 1e9:.9f} is {'equal to' if kind == 'duplicate' else 'older than'}"
-                             f" the previous {self._last_stamp / 1e9:.9f} ({kind}, {self._stamp_warnings[kind]} so "
-                             "far): matched in arrival order")
+            previous = self._last_stamp
+            self._stamp_warnings.warn(kind, lambda count: (
+                f"frame stamp {stamp / 1e9:.9f} is {'equal to' if kind == 'duplicate' else 'older than'} the "
+                f"previous {previous / 1e9:.9f} ({kind}, {count} so far): matched in arrival order"))
         self._last_stamp = stamp
         self._frames += 1
         if self._settings["mode"] == "localise" and self._frames <= self._settings["reference_frames"]:
@@ -315,11 +289,8 @@ class SeqSLAMNode(Node):
         query_index = self._queries
         self._queries += 1
         if match is not None:
-            result = PointStamped()
-            result.header = message.header
-            result.point.x = float(match.template_index)
-            result.point.y = float(match.score)
-            result.point.z = float(query_index)
+            result = match_message(message.header, template_index=match.template_index, score=match.score,
+                                   query_index=query_index)
             self._candidate_publisher.publish(result)
             if match.score >= self._settings["match_threshold"]:
                 self._accepted += 1
@@ -339,8 +310,8 @@ class SeqSLAMNode(Node):
         ms = 1000.0 * self._match_seconds / max(self._queries, 1)
         return (f"statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} "
                 f"frames, {self.template_count} templates, {self._queries} queries, {self._accepted} "
-                f"accepted, {self._skipped} skipped, {self._stamp_warnings['duplicate']} duplicate and "
-                f"{self._stamp_warnings['out of order']} out-of-order stamps, {ms:.2f} ms/query")
+                f"accepted, {self._skipped.total} skipped, {self._stamp_warnings.counts['duplicate']} duplicate "
+                f"and {self._stamp_warnings.counts['out of order']} out-of-order stamps, {ms:.2f} ms/query")
 
     def destroy_node(self) -> None:
         if self._settings.get("map_path") and self._matcher is not None:
