@@ -30,7 +30,7 @@ setup(
     ],
     # Fused SeqSLAM kernels (C, loaded with ctypes); optional: without a compiler the
     # numpy/OpenCV path computes the same values, slower.
-    ext_modules=[Extension("salience_ros.core._kernels", ["salience_ros/core/_kernels.c"],
+    ext_modules=[Extension("salience_ros.core.seqslam._kernels", ["salience_ros/core/seqslam/_kernels.c"],
                            define_macros=[("SALIENCE_PYTHON_MODULE", "1")],
                            extra_compile_args=["-O3", "-ffp-contract=off", "-fno-math-errno"], optional=True)],
     install_requires=["setuptools"],

@@ -3,7 +3,7 @@
 The paper's learner (UCS over the 3x6 regions, section 3.3) sees every winter frame
 against the 2400 summer templates, ``--epochs`` passes in a seeded random order, as
 ``salience-ros experiment`` trains (there on the first half of the route only). Prints the
-time of the two parts measured in the same run: the matcher's per-region differences of
+time of the two parts measured in the same run: the template store's per-region differences of
 each frame to every template (the learner's input) and the UCS updates, their total
 against the 60 s target (lower is better), and the learned mask's best and worst region.
 
@@ -25,7 +25,7 @@ from salience_ros.io import parameters as settings  # noqa: E402
 from salience_ros.commands.evaluate import load_frames  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.salience import SalienceLearner  # noqa: E402
-from salience_ros.core.seqslam import SeqSLAMMatcher  # noqa: E402
+from salience_ros.core.seqslam import TemplateStore  # noqa: E402
 
 TARGET_SECONDS = 60.0
 
@@ -49,8 +49,8 @@ def main(argv=None) -> int:
     count = min(len(templates), len(queries))
 
     start = time.perf_counter()
-    matcher = SeqSLAMMatcher(grid, options=settings.seqslam_options(seqslam, width=options.width))
-    matcher.load_templates(templates[:count])
+    store = TemplateStore(grid, offsets=settings.seqslam_options(seqslam, width=options.width).offsets)
+    store.load_templates(templates[:count])
     learner = SalienceLearner(grid, seed=args.seed)
     order = np.random.default_rng(args.seed)
     index = np.arange(count)
@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     for _ in range(args.epochs):
         for i in order.permutation(count).tolist():
             began = time.perf_counter()
-            region_differences = matcher.region_differences(queries[i])
+            region_differences = store.region_differences(queries[i])
             middle = time.perf_counter()
             learner.train(region_differences, np.abs(index - i) <= args.tolerance)
             differences_seconds += middle - began

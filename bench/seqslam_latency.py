@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
-from salience_ros.core import kernels  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions  # noqa: E402
 
@@ -90,25 +89,23 @@ def main() -> None:
             queries = route_queries(templates, args.frames, first=count // 3, rng=rng)
             matcher = SeqSLAMMatcher(grid, options=SeqSLAMOptions(), mask=mask)
             matcher.load_templates(templates)
-            words = matcher._templates[:count].reshape(-1).view(np.uint64)
+            words = templates.reshape(-1).view(np.uint64)  # as many bytes as the store holds
             naive_frames = 3 if count >= 100000 else 10
             start = time.perf_counter()
             for query in queries[:naive_frames]:
                 naive_difference(templates, query, weights)
             naive = 1000.0 * (time.perf_counter() - start) / naive_frames
-            runs = [("full", matcher, True)]
-            if count == args.opencv_at and kernels.available():
-                runs.append(("opencv", matcher, False))
+            runs = [("full", matcher)]
+            if count == args.opencv_at and matcher.backend.name == "kernels":
+                opencv = SeqSLAMMatcher(grid, options=SeqSLAMOptions(), mask=mask, backend="numpy")
+                opencv.load_templates(templates)
+                runs.append(("opencv", opencv))
             if count == max(args.templates):
-                runs.append(("local", matcher.with_options(search_radius=args.search_radius), True))
+                runs.append(("local", matcher.with_options(search_radius=args.search_radius)))
             per_pixel = matcher.stored_bytes / (count * height * width)
-            for search, run, fast in runs:
+            for search, run in runs:
                 run.reset_sequence()
-                if fast:
-                    median, p95, tracked, bound, drift = latency(run, queries, words)
-                else:
-                    with kernels.disabled():
-                        median, p95, tracked, bound, drift = latency(run, queries, words)
+                median, p95, tracked, bound, drift = latency(run, queries, words)
                 changes = []
                 for k in range(11):
                     start = time.perf_counter()

@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from helpers import place_images, processed, revisit
-from salience_ros.core import kernels
 from salience_ros.core.regions import RegionGrid
-from salience_ros.core.seqslam import (SeqSLAMMatcher, SeqSLAMOptions, distinctiveness, enhance_contrast,
-                                       path_scores, sequence_scores, velocity_offsets)
+from salience_ros.core.seqslam import (SeqSLAMMatcher, SeqSLAMOptions, TemplateStore, distinctiveness,
+                                       enhance_contrast, kernels_available, select_backend, sequence_scores,
+                                       velocity_offsets)
 
 GRID = RegionGrid(32, 64)
 
@@ -65,9 +65,13 @@ def test_sequence_scores_find_the_diagonal():
     assert best == 30 and velocity[30] == pytest.approx(1.0) and margin > 2.0
 
 
-@pytest.mark.parametrize("use_kernels", [True, False])
+BACKENDS = [pytest.param("kernels", marks=pytest.mark.skipif(not kernels_available(), reason="no C kernels")),
+            "numpy"]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("templates, frames", [(9, 6), (5, 4), (40, 12), (3, 1)])
-def test_path_scores_equal_a_brute_force_sum_where_paths_leave_the_columns(use_kernels, templates, frames):
+def test_path_scores_equal_a_brute_force_sum_where_paths_leave_the_columns(backend, templates, frames):
     # Short stores: most paths start before template 0, and a column overlaps a path's
     # stretch by only a few entries (once added as a scalar by OpenCV's 1-D arithmetic).
     rng = np.random.default_rng(templates * frames)
@@ -83,11 +87,7 @@ def test_path_scores_equal_a_brute_force_sum_where_paths_leave_the_columns(use_k
                     total = np.float32(total + column[end - offset])
             sums.append(total)
         expected[end] = min(sums) / np.float32(frames)
-    if use_kernels:
-        best = path_scores(columns, templates, vmin=0.8, vmax=1.25)[0]
-    else:
-        with kernels.disabled():
-            best = path_scores(columns, templates, vmin=0.8, vmax=1.25)[0]
+    best = select_backend(backend).path_scores(columns, templates, vmin=0.8, vmax=1.25)[0]
     assert np.allclose(best, expected, rtol=1e-6, atol=1e-6)
 
 
@@ -201,3 +201,27 @@ def test_local_search_tracks_the_route_and_relocalises_after_a_jump():
     assert np.mean(a == route) > 0.9 and np.mean(b == route) > 0.9
     assert np.all(b[170:] == route[170:])  # found again after the jump, by the full search it fell back to
     assert np.mean(a[10:150] == b[10:150]) > 0.95
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_store_gives_the_matchers_region_differences_and_with_options_copies_it(backend):
+    rng = np.random.default_rng(6)
+    templates = rng.integers(0, 256, (30, 32, 64), dtype=np.uint8)
+    query = rng.integers(0, 256, (32, 64), dtype=np.uint8)
+    store = TemplateStore(GRID, offsets=(0, 5), backend=backend)
+    assert [store.add_template(t) for t in templates] == list(range(30))
+    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(offsets=(0, 5)), backend=backend)
+    matcher.load_templates(templates)
+    assert store.grid == GRID and store.template_count == 30 and store.stored_bytes == matcher.stored_bytes
+    assert np.array_equal(store.templates(), templates)
+    for per_offset in (False, True):
+        assert np.array_equal(store.region_differences(query, templates=20, per_offset=per_offset),
+                              matcher.region_differences(query, templates=20, per_offset=per_offset))
+    assert store.region_differences(query).shape == (30, 18) and store.region_differences(query).dtype == np.float32
+    other = matcher.with_options(offsets=(0,), ds=3)
+    assert other.backend is matcher.backend and other.template_count == 30
+    assert np.array_equal(other.templates(), templates)
+    other.add_template(query)
+    assert matcher.template_count == 30  # a copy
+    with pytest.raises(ValueError, match="offset 64 px"):
+        TemplateStore(GRID, offsets=(64,))

@@ -1,4 +1,6 @@
-/* Fused SeqSLAM kernels, loaded with ctypes by salience_ros.core.kernels.
+/* Fused SeqSLAM kernels, loaded with ctypes by salience_ros.core.seqslam._binding. Each computes
+ * what its numpy twin in scoring.py (or backends.NumpyBackend, for the region SAD) computes;
+ * test/test_kernels.py keeps them identical.
  *
  * Templates are rows of `pixels` bytes with each region's pixels contiguous: region r
  * holds bytes bounds[r] .. bounds[r + 1] - 1. No Python API is used; the module init at
@@ -283,7 +285,7 @@ static void path_lanes_avx2(const float *const *origin, int32_t frames, int64_t 
 }
 #endif
 
-/* The older frames' part of the sequence search (path_scores in seqslam.py): for every end
+/* The older frames' part of the sequence search (path_scores in scoring.py): for every end
  * template e in lo..hi-1 and slope v, the float32 sum over frames k = 0 .. older - 1 (oldest
  * first) of columns[k][e - offsets[v][k] - starts[k]] where that entry exists. The smallest
  * sum over slopes (first slope wins ties) goes to best[e - lo], the slope's
@@ -486,7 +488,7 @@ void salience_contrast_apply(const float *column, const double *mean, const doub
         out[i] = (float)(((double)column[i] - mean[i]) / (spread[i] > floor ? spread[i] : floor));
 }
 
-/* Local contrast enhancement, as enhance_contrast in seqslam.py (same float64 steps), on
+/* Local contrast enhancement, as enhance_contrast in scoring.py (same float64 steps), on
  * one thread: salience_window_stats over the whole column, salience_contrast_floor, then
  * salience_contrast_apply. `scratch` holds 5 * n + 3 doubles. Returns 0, or -1 when
  * window < 1 or stride < 1. */
@@ -503,6 +505,6 @@ int32_t salience_enhance(const float *column, int64_t n, int32_t window, double 
 #ifdef SALIENCE_PYTHON_MODULE
 #include <Python.h>
 static struct PyModuleDef salience_kernels_module = {PyModuleDef_HEAD_INIT, "_kernels",
-    "C kernels of salience_ros.core (called through ctypes).", -1, NULL};
+    "C kernels of salience_ros.core.seqslam (called through ctypes).", -1, NULL};
 PyMODINIT_FUNC PyInit__kernels(void) { return PyModule_Create(&salience_kernels_module); }
 #endif
