@@ -10,7 +10,7 @@ deletion. Only matching and covering are specific:
 
 *Matching.* For a training frame, ``D[t, r]`` is its mean absolute difference
 to template ``t`` over region ``r`` (patch-std units, see
-:meth:`SeqSLAMMatcher.region_differences`). A classifier using regions ``S``
+:meth:`TemplateStore.region_differences`). A classifier using regions ``S``
 compares the frame with each template by the pixel-weighted mean of ``D`` over
 ``S`` and picks its best (lowest) template. It *matches* (joins [M]) when that
 best difference is at most ``threshold`` times its mean difference over all

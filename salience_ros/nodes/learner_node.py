@@ -24,7 +24,7 @@ from std_msgs.msg import Float32MultiArray
 
 from ..core.regions import RegionGrid
 from ..core.salience import SalienceLearner
-from ..core.seqslam import SeqSLAMMatcher
+from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
@@ -78,7 +78,7 @@ class LearnerNode(Node):
         self._positions = PositionBuffer(tolerance_ns=int(v["pairing_tolerance"] * 1e9))
         self._projection = LocalProjection()
         self._pending: deque[tuple[int, np.ndarray, float]] = deque(maxlen=1000)
-        self._store: SeqSLAMMatcher | None = None
+        self._store: TemplateStore | None = None
         self._template_positions: list[np.ndarray] = []
         self._learner: SalienceLearner | None = None
         self._frames = self._trained = self._dropped = self._pushes = 0
@@ -179,7 +179,7 @@ class LearnerNode(Node):
         self._frames += 1
         if self._store is None:
             grid = self._learner.grid if self._learner is not None else self._grid(*frame.shape)
-            self._store = SeqSLAMMatcher(grid)
+            self._store = TemplateStore(grid)
             if self._learner is None:
                 self._learner = SalienceLearner(grid, seed=self._settings["seed"])
         if frame.shape != (self._store.grid.height, self._store.grid.width):
