@@ -9,15 +9,17 @@ import sys
 
 import cv2
 import numpy as np
+import pytest
 from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 
-from robust_helpers import Probe
+from support.ros import Probe
 from salience_ros.core.preprocess import PreprocessOptions, preprocess
 from salience_ros.io.image_messages import image_to_array
 
+pytestmark = pytest.mark.ros
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 

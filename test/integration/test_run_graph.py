@@ -8,16 +8,17 @@ from __future__ import annotations
 import csv
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from salience_ros.io.bags import open_bag
+from support.paths import REPO_ROOT as ROOT
+from support.paths import needs_shared_data, shared_data
 
-ROOT = Path(__file__).resolve().parents[1]
-NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+NORDLAND = shared_data("nordland")
 
 
 def _run(arguments, env, timeout=600):
@@ -42,7 +43,7 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
     assert recall_at_1 > 0.5
 
 
-@pytest.mark.skipif(not (NORDLAND / "summer").is_dir(), reason=f"Nordland frames not found at {NORDLAND}")
+@needs_shared_data("nordland/summer", "nordland/winter")
 def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
     for season in ("summer", "winter"):
         made = _run(["bag-from-images", str(NORDLAND / season), "--out", str(tmp_path / season)], ros_env)

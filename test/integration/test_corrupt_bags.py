@@ -28,14 +28,13 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-if __name__ == "__main__":  # worker mode: python test/test_corrupt_bags.py CASES.json
-    sys.path.insert(0, str(REPO))
+if __name__ == "__main__":  # worker mode: python test/integration/test_corrupt_bags.py CASES.json
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the support package
 
+from support.paths import REPO_ROOT as REPO, shared_data  # noqa: E402  (first: it puts this checkout on sys.path)
 from salience_ros.io.bags import BagError, open_bag  # noqa: E402
 
-SHARED = REPO.parent / "shared"
-ROSBAG2 = SHARED / "data" / "rosbag2"
+ROSBAG2 = shared_data("rosbag2")
 DEMO = REPO / "bags" / "demo_route"
 REAL = [
     "rosbag2_py/test/resources/mcap/talker",
@@ -149,7 +148,7 @@ def test_reader_survives_truncation_and_flipped_bytes(tmp_path):
 
 def _expected_prefix(bag: Path) -> tuple[dict[str, list[bytes]], str | None, int]:
     """Per-topic payloads the reader yields before any error, the error, and the bag span (s)."""
-    from robust_helpers import dds_padded
+    from support.ros import dds_padded
 
     messages: dict[str, list[bytes]] = {}
     try:
@@ -198,9 +197,11 @@ def _replay_cases(root: Path) -> list[tuple[Path, str]]:
     return cases
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_replay_of_damaged_bags_is_an_error_line_or_a_clean_partial_replay(tmp_path, processes, ros_env,
                                                                           rclpy_context):
-    from robust_helpers import RawCollector, error_lines
+    from support.ros import RawCollector, error_lines
     from salience_ros.nodes.replay_node import ReplayError, import_message_class
 
     outcomes = []

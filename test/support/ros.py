@@ -1,6 +1,6 @@
-"""Helpers shared by the robustness tests (real bags, broken input, corrupt bags, kills, soak).
+"""This test process's side of the ROS graph: probes, raw collectors, spinning until a condition.
 
-Every ROS process of these tests gets ``ros_env`` (own ROS_DOMAIN_ID + the localhost Fast DDS
+Every ROS process of the tests gets ``ros_env`` (own ROS_DOMAIN_ID + the localhost Fast DDS
 profile) from conftest; the in-process nodes live on ``rclpy_context``.
 """
 from __future__ import annotations
@@ -16,8 +16,31 @@ DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=Reli
                   durability=DurabilityPolicy.VOLATILE)
 
 
+def spin_until(executor, condition, timeout: float, *, period: float = 0.01, drain: int = 0) -> bool:
+    """Spin ``executor`` until ``condition()`` holds or ``timeout`` s pass; returns whether it holds.
+
+    Each spin waits at most ``period`` s for work.  Once the condition holds, ``drain`` more spins
+    take in what is already queued (so a message too many is seen, not left behind).
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            for _ in range(drain):
+                executor.spin_once(timeout_sec=period)
+            return True
+        executor.spin_once(timeout_sec=period)
+    return bool(condition())
+
+
 def dds_padded(raw: bytes) -> bytes:
-    """``raw`` as a DDS reader delivers it: zero-padded to a multiple of 4 bytes."""
+    """``raw`` as a DDS reader delivers it: zero-padded to a multiple of 4 bytes.
+
+    Fast DDS pads serialized payloads on the wire to 4-byte alignment; neither
+    rosbags' ``serialize_cdr`` nor rclpy's ``serialize_message`` does, so an
+    unaligned payload comes out with up to 3 trailing zero bytes.  Bags
+    recorded by ``ros2 bag record`` store what DDS delivered (padded), so they
+    replay byte-identical.
+    """
     return raw + b"\0" * (-len(raw) % 4)
 
 
@@ -37,14 +60,7 @@ class RawCollector:
             self.node.create_subscription(cls, topic, self.received[topic].append, qos, raw=True)
 
     def spin_until(self, done, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
-            if done():
-                for _ in range(10):  # drain what is already queued
-                    self.executor.spin_once(timeout_sec=0.005)
-                return True
-        return bool(done())
+        return spin_until(self.executor, done, timeout, drain=10)
 
     def close(self) -> None:
         self.executor.shutdown(timeout_sec=1.0)
@@ -93,12 +109,7 @@ class Probe:
         return self.received[topic]
 
     def spin_until(self, condition, timeout: float = 20.0) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if condition():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return bool(condition())
+        return spin_until(self.executor, condition, timeout)
 
     def connected(self, publisher, output: str) -> None:
         """Wait until ``publisher`` has a subscriber and ``output`` a publisher, then let both sides settle."""

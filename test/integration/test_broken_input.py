@@ -46,16 +46,17 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 
-from helpers import place_images, processed, revisit
-from robust_helpers import Probe
+from support.images import place_images, processed, revisit
+from support.paths import needs_shared_data, shared_data
+from support.ros import Probe
 from salience_ros.core.preprocess import PreprocessOptions, preprocess
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from salience_ros.io.bags import open_bag, write_bag
 from salience_ros.io.image_messages import image_to_array, mono8_message
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-MALFORMED = SHARED / "data" / "malformed_bags"
+pytestmark = pytest.mark.ros
+MALFORMED = shared_data("malformed_bags")
 RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 PLACES = 30
 DS = 5
@@ -176,7 +177,7 @@ def _malformed_mixed_bag(source: Path, target: Path) -> tuple[Path, list[int], l
     return write_bag(target, records), good_raw, good_compressed, images
 
 
-@pytest.mark.skipif(not MALFORMED.is_dir(), reason=f"shared malformed bags not present at {MALFORMED} (fresh clone)")
+@needs_shared_data("malformed_bags")
 @pytest.mark.parametrize("name", ["test_bag_mcap", "test_bag_sqlite3"])
 def test_malformed_bag_replayed_into_camera_nodes(name, tmp_path, rclpy_context, ros_env, processes):
     bag, good_raw, good_compressed, images = _malformed_mixed_bag(MALFORMED / name, tmp_path / "mixed")

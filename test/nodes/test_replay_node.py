@@ -12,7 +12,6 @@ import os
 import sys
 import time
 import uuid
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,26 +22,15 @@ from rosbags.typesys import Stores, get_typestore
 
 from salience_ros.io.bags import open_bag, write_bag
 from salience_ros.nodes.replay_node import replay_arguments
+from support.paths import REPO_ROOT
+from support.ros import dds_padded, spin_until
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 STRING = 'std_msgs/msg/String'
 IMAGE = 'sensor_msgs/msg/Image'
 T0 = 1_700_000_000_000_000_000  # bag start, ns since epoch
 NODE = [sys.executable, '-m', 'salience_ros.nodes.replay_node']
 READY = r'opened bag'
-
-
-def dds_padded(raw: bytes) -> bytes:
-    """``raw`` as a DDS reader delivers it: zero-padded to a multiple of 4 bytes.
-
-    Fast DDS pads serialized payloads on the wire to 4-byte alignment; neither
-    rosbags' ``serialize_cdr`` nor rclpy's ``serialize_message`` does, so an
-    unaligned payload comes out with up to 3 trailing zero bytes.  Bags
-    recorded by ``ros2 bag record`` store what DDS delivered (padded), so they
-    replay byte-identical.
-    """
-    return raw + b'\0' * (-len(raw) % 4)
 
 
 def string_messages(topic: str, count: int, period_ns: int, offset_ns: int = 0,
@@ -103,16 +91,9 @@ class Collector:
         return [raw for _, raw in self.received[topic]]
 
     def spin_until(self, done, timeout: float) -> None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02)
-            if done():
-                # drain whatever is already queued
-                for _ in range(20):
-                    self.executor.spin_once(timeout_sec=0.01)
-                return
-        raise AssertionError(
-            'timed out; received: ' + ', '.join(f'{t}: {len(v)}' for t, v in self.received.items()))
+        if not spin_until(self.executor, done, timeout, period=0.02, drain=20):
+            raise AssertionError(
+                'timed out; received: ' + ', '.join(f'{t}: {len(v)}' for t, v in self.received.items()))
 
     def close(self) -> None:
         self.executor.shutdown(timeout_sec=1.0)
@@ -141,6 +122,7 @@ def run_replay_and_collect(processes, ros_env, rclpy_context, args, topics, expe
         collector.close()
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_replay_every_message_in_order_byte_identical_with_clock(
         tmp_path, storage, processes, ros_env, rclpy_context):
@@ -179,6 +161,7 @@ def test_replay_every_message_in_order_byte_identical_with_clock(
     assert 'done: 60 messages' in out and '/chatter: 40' in out and '/other: 20' in out
 
 
+@pytest.mark.ros
 def test_replay_cli_topics_filter_remap_rate_offset(tmp_path, processes, ros_env, rclpy_context):
     msgs = sorted(string_messages('/chatter', 30, 20_000_000)
                   + string_messages('/other', 30, 20_000_000, offset_ns=1_000, prefix='o'),
@@ -201,6 +184,7 @@ def test_replay_cli_topics_filter_remap_rate_offset(tmp_path, processes, ros_env
     assert 'publishing /chatter -> /remapped' in node.output
 
 
+@pytest.mark.ros
 def test_replay_image_bag_30hz_params_file(tmp_path, processes, ros_env, rclpy_context):
     """640x480 rgb8 at 30 Hz: every frame arrives intact (the 32 MiB SHM segment)."""
     frames = int(os.environ.get('SALIENCE_TEST_IMAGE_FRAMES', '45'))
@@ -219,6 +203,7 @@ def test_replay_image_bag_30hz_params_file(tmp_path, processes, ros_env, rclpy_c
     assert abs((times[-1] - times[0]) - (frames - 1) / 30.0) < 0.2
 
 
+@pytest.mark.ros
 def test_replay_loop_until_sigint(tmp_path, processes, ros_env, rclpy_context):
     msgs = string_messages('/chatter', 10, 10_000_000)
     bag = write_bag(tmp_path / 'bag', msgs)
@@ -241,6 +226,7 @@ def _error_lines(output: str) -> list[str]:
     return [line for line in output.splitlines() if line.strip()]
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize('params, expect', [
     (['-p', 'bag_path:=/nonexistent/bag'], ["'/nonexistent/bag'", 'no such file']),
     (['-p', 'bag_path:=/nonexistent/bag', '-p', 'rate:=0.0'], ['rate']),
@@ -257,6 +243,7 @@ def test_replay_bad_input_one_line_error(params, expect, processes, ros_env):
         assert word in lines[0]
 
 
+@pytest.mark.ros
 def test_replay_unknown_topic_is_an_error(tmp_path, processes, ros_env):
     bag = write_bag(tmp_path / 'bag', string_messages('/chatter', 3, 1_000_000))
     node = processes.start(NODE + [str(bag), '--topics', '/nope'], env=ros_env)
@@ -284,6 +271,7 @@ def test_written_bag_reads_back(tmp_path):
         assert [tuple(m) for m in bag.messages()] == msgs
 
 
+@pytest.mark.ros
 def test_ros_serialized_payloads_replay_byte_identical(tmp_path, processes, ros_env,
                                                        rclpy_context):
     """Payloads as recorded from DDS (4-byte aligned) come out byte for byte."""

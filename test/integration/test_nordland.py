@@ -2,15 +2,15 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
+from support.paths import REPO_ROOT as ROOT
+from support.paths import needs_shared_data, shared_data
 
-pytestmark = pytest.mark.skipif(not (NORDLAND / "summer").is_dir() or not (NORDLAND / "winter").is_dir(),
-                                reason=f"Nordland frames not found at {NORDLAND} (../shared is absent)")
+NORDLAND = shared_data("nordland")
+
+pytestmark = [needs_shared_data("nordland/summer", "nordland/winter"), pytest.mark.slow]
 
 
 def test_summer_to_winter_recall_at_full_precision_beats_the_floor(tmp_path):

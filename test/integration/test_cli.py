@@ -2,18 +2,16 @@ import csv
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import cv2
 import numpy as np
 
-from helpers import place_images, revisit
+from support.images import place_images, revisit
+from support.paths import REPO_ROOT as ROOT
 from salience_ros.io import parameters as settings
 from salience_ros.cli import main
 from salience_ros.core.preprocess import PreprocessOptions
 from salience_ros.core.seqslam import SeqSLAMOptions
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _folders(tmp_path, places=60):

@@ -51,6 +51,7 @@ def test_11_multiplexer_all_2048_instances_correct_within_15k_iterations():
     assert rate > 1000, f"{rate:.0f} iterations/s"
 
 
+@pytest.mark.slow
 def test_20_multiplexer_2000_held_out_instances_correct_within_60k_iterations():
     X_test, y_test = multiplexer(4, 2000, seed=99)
     model = UCS(20, 2, parameters=UCSParameters(population_size=2000), seed=0)

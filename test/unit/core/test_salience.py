@@ -1,19 +1,19 @@
 """The region-salience learner: synthetic frames with one informative row, saving, the Nordland experiment."""
 import io
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from helpers import place_images, processed, revisit
+from support.images import place_images, processed, revisit
+from support.paths import needs_shared_data, shared_data
 from salience_ros.commands.experiment import format_table, learn_salience, run_experiment
 from salience_ros.core.regions import RegionGrid, paper_mask, validate_mask
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.seqslam import SeqSLAMMatcher
 
 GRID = RegionGrid(32, 64)
-NORDLAND = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nordland"
+NORDLAND = shared_data("nordland")
 
 
 def _middle_row_informative(places=80, noise=70.0):
@@ -102,8 +102,8 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
     assert np.array_equal(restored.population.fitness, learner.population.fitness)
 
 
-@pytest.mark.skipif(not (NORDLAND / "summer").is_dir() or not (NORDLAND / "winter").is_dir(),
-                    reason=f"Nordland frames not found at {NORDLAND} (../shared is absent)")
+@pytest.mark.slow
+@needs_shared_data("nordland/summer", "nordland/winter")
 def test_nordland_top_region_beats_worst_and_ucs_mask_beats_uniform(tmp_path):
     document = run_experiment(NORDLAND / "summer", NORDLAND / "winter", train_fraction=0.5, tolerance=2,
                               seed=0, epochs=2, out_dir=tmp_path)

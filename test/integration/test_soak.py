@@ -12,9 +12,11 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
+import pytest
 
-REPO = Path(__file__).resolve().parents[1]
+from support.paths import REPO_ROOT as REPO
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
 def test_soak_60_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_path):

@@ -1,4 +1,4 @@
-"""Synthetic data shared by the core tests (pure numpy, seeded)."""
+"""Synthetic greyscale views shared by the tests (pure numpy, seeded)."""
 from __future__ import annotations
 
 import numpy as np
@@ -27,3 +27,4 @@ def revisit(images: np.ndarray, *, seed: int, noise: float = 20.0, gain: float =
 def processed(images: np.ndarray, *, patch_side: int = 8) -> np.ndarray:
     options = PreprocessOptions(width=images.shape[2], height=images.shape[1], patch_side=patch_side)
     return np.stack([preprocess(image, options=options) for image in images])
+

@@ -29,12 +29,12 @@ from pathlib import Path
 
 import pytest
 
-from robust_helpers import RawCollector, dds_padded, error_lines
+from support.paths import REPO_ROOT, needs_shared_data, shared_data
+from support.ros import RawCollector, dds_padded, error_lines
 from salience_ros.io.bags import BagError, open_bag
 from salience_ros.nodes.replay_node import ReplayError, import_message_class
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-ROSBAG2 = SHARED / "data" / "rosbag2"
+ROSBAG2 = shared_data("rosbag2")
 SUFFIXES = (".mcap", ".db3")
 NAMESPACE = "/bagtest"
 NODE = [sys.executable, "-m", "salience_ros.nodes.replay_node"]
@@ -57,7 +57,7 @@ def _bags() -> list[Path]:
 
 
 BAGS = _bags()
-NO_SHARED = pytest.mark.skipif(not BAGS, reason=f"shared rosbag2 test bags not present at {ROSBAG2} (fresh clone)")
+NO_SHARED = needs_shared_data("rosbag2")
 
 
 def _publishable(msgtype: str):
@@ -95,6 +95,7 @@ def _check_refusal(node, bag: Path, cause: str) -> None:
     assert str(bag) in errors[0] and cause in errors[0], errors[0]
 
 
+@pytest.mark.ros
 @NO_SHARED
 @pytest.mark.parametrize("bag", BAGS or [Path("absent")], ids=[str(b.relative_to(ROSBAG2)) for b in BAGS] or None)
 def test_real_bag_is_replayed_in_full_or_refused_by_name(bag, processes, ros_env, rclpy_context):
@@ -169,7 +170,7 @@ def test_bag_info_of_every_real_bag_or_one_line_error(bag):
 def test_bag_info_of_the_bundled_bag_and_errors(tmp_path):
     from salience_ros.commands.bag_info import bag_info, format_bag_info, main
 
-    info = bag_info(Path(__file__).resolve().parents[1] / "bags" / "demo_route")
+    info = bag_info(REPO_ROOT / "bags" / "demo_route")
     assert info["storage"] == "mcap" and info["files"] == ["demo_route.mcap"] and not info["reindexed"]
     assert info["topics"] == {"/camera/image_raw": {"type": "sensor_msgs/msg/Image", "count": 600},
                               "/ground_truth/pose": {"type": "geometry_msgs/msg/PoseStamped", "count": 600}}

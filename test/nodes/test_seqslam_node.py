@@ -20,12 +20,13 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Float32MultiArray, Header
 from std_srvs.srv import Trigger
 
-from helpers import place_images, processed, revisit
-from robust_helpers import Probe
+from support.images import place_images, processed, revisit
+from support.ros import Probe
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from salience_ros.io.image_messages import mono8_message
 
+pytestmark = pytest.mark.ros
 RELIABLE = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 PLACES = 40

@@ -11,9 +11,9 @@ import yaml
 from rosbags.typesys import Stores, get_typestore
 
 from salience_ros.io.bags import BagError, BagReader, TopicInfo, open_bag, write_bag
+from support.paths import needs_shared_data, shared_data
 
-SHARED = Path(__file__).resolve().parents[1].parent / 'shared'
-DATA = SHARED / 'data'
+DATA = shared_data()
 BAG_SUFFIXES = ('.mcap', '.db3')
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 STRING = 'std_msgs/msg/String'
@@ -37,8 +37,7 @@ def _ids(paths: list[Path]) -> list[str]:
     return [str(p.relative_to(DATA)) for p in paths]
 
 
-NO_SHARED = pytest.mark.skipif(
-    not DATA.is_dir(), reason=f'shared test data not present at {DATA} (fresh clone)')
+NO_SHARED = needs_shared_data()
 BAG_DIRS = _bag_dirs() or [Path('absent')]
 STORAGE_FILES = _storage_files() or [Path('absent')]
 

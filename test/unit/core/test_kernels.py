@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from helpers import place_images, processed, revisit
+from support.images import place_images, processed, revisit
 from salience_ros.core import kernels
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions, enhance_contrast, path_scores

@@ -13,8 +13,7 @@ from salience_ros.demo.bag import DEMO_SEED, DEMO_START_NS, make_demo_bag
 from salience_ros.io.image_bags import IMAGE_TOPIC, POSE_TOPIC, bag_from_images
 from salience_ros.io.image_bags import traverse_info as demo_bag_info
 from salience_ros.demo.world import RouteWorld, default_conditions, render_route
-
-NORDLAND = Path("/work/shared/data/nordland")
+from support.paths import REPO_ROOT
 
 
 # --------------------------------------------------------------------------
@@ -123,6 +122,7 @@ def demo_traverses():
     return tuple(render_route(seed=DEMO_SEED, frames=300, width=256, height=128, traverse=t, world=world) for t in (1, 2))
 
 
+@pytest.mark.slow
 def test_horizon_band_is_salient(demo_traverses):
     ref, qry = demo_traverses
     top = _fraction_correct(ref, qry, slice(0, 11))
@@ -191,7 +191,7 @@ def test_demo_bag_reproducible_and_readable(tmp_path):
 
 
 def test_bundled_demo_bag_matches_generator_settings():
-    bag = Path(__file__).resolve().parents[1] / "bags" / "demo_route"
+    bag = REPO_ROOT / "bags" / "demo_route"
     if not (bag / "metadata.yaml").exists():
         pytest.skip(f"{bag} not generated")
     info = demo_bag_info(bag)
@@ -240,13 +240,13 @@ def test_bag_from_images(tmp_path):
     assert got == [(stamps[0], 1.5, 2.5), (DEMO_START_NS + 100_000_000, 3.0, 4.0), (DEMO_START_NS + 300_000_000, 9.0, -1.0)]
 
 
-@pytest.mark.skipif(not (NORDLAND / "summer").is_dir(), reason=f"Nordland frames not found at {NORDLAND}/summer")
-def test_bag_from_nordland_frames(tmp_path):
-    out = bag_from_images(NORDLAND / "summer", tmp_path / "nordland_summer", limit=50)
+def test_bag_from_nordland_frames(tmp_path, shared_data_dir):
+    summer = shared_data_dir("nordland", "summer")
+    out = bag_from_images(summer, tmp_path / "nordland_summer", limit=50)
     types, msgs = _read_bag(out)
     imgs, poses = msgs[IMAGE_TOPIC], msgs[POSE_TOPIC]
     assert len(imgs) == len(poses) == 50
     assert {(m.height, m.width, m.encoding) for _, m in imgs} == {(32, 64, "mono8")}
     assert [m.pose.position.x for _, m in poses] == [float(i) for i in range(50)]
-    first = cv2.imread(str(sorted((NORDLAND / "summer").glob("*.png"))[0]), cv2.IMREAD_GRAYSCALE)
+    first = cv2.imread(str(sorted(summer.glob("*.png"))[0]), cv2.IMREAD_GRAYSCALE)
     assert np.array_equal(_image_array(imgs[0][1]), first)

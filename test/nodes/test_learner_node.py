@@ -9,6 +9,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
@@ -17,9 +18,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Header
 
-from helpers import place_images, processed, revisit
+from support.images import place_images, processed, revisit
 from salience_ros.io.image_messages import mono8_message
 
+pytestmark = pytest.mark.ros
 RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 PLACES = 30
 

@@ -21,11 +21,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-if __name__ == "__main__":  # child mode: python test/test_kill_during_save.py MAP
-    sys.path.insert(0, str(REPO))
+if __name__ == "__main__":  # child mode: python test/integration/test_kill_during_save.py MAP
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the support package
 
+from support.paths import REPO_ROOT as REPO  # noqa: E402  (first: it puts this checkout on sys.path)
 from salience_ros.io.maps import TemplateMap, load_map, save_map  # noqa: E402
 
 KILLS = 20
@@ -55,6 +56,7 @@ def _check_one_version(path: Path) -> int:
     return version
 
 
+@pytest.mark.slow
 def test_sigkill_during_saves_leaves_the_previous_or_the_new_map(tmp_path):
     rng = random.Random(1234)
     path = tmp_path / "map.npz"
@@ -95,11 +97,13 @@ def _kill(node) -> None:
     node.proc.wait(10)
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_seqslam_node_killed_mid_run_resumes_on_its_periodically_saved_map(rclpy_context, ros_env, processes,
                                                                           tmp_path):
     from test_broken_input import PLACES, _core, _frame, _send_route_map
 
-    from robust_helpers import DEEP, endpoint_gids, wait_for_restarted_node
+    from support.ros import DEEP, endpoint_gids, wait_for_restarted_node
 
     map_path = tmp_path / "map.npz"
     first = _seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", "-p", f"map_path:={map_path}",
@@ -123,11 +127,12 @@ def test_seqslam_node_killed_mid_run_resumes_on_its_periodically_saved_map(rclpy
     assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
 
 
+@pytest.mark.ros
 def test_without_periodic_saves_a_sigkill_before_any_save_leaves_no_map(rclpy_context, ros_env, processes,
                                                                       tmp_path):
     from test_broken_input import PLACES, _frame, _send_route_map
 
-    from robust_helpers import DEEP
+    from support.ros import DEEP
 
     refused = processes.start([sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args",
                                "-p", "map_save_period:=1.0"], env=ros_env, name="refused")
