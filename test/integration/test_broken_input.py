@@ -1,5 +1,5 @@
-"""Broken input into real node processes: each bad message is logged with its reason, counted and
-skipped, the node keeps running and every good message still comes out.
+"""Broken input into real camera node processes: each bad message is logged with its reason,
+counted and skipped, the node keeps running and every good message still comes out.
 
 All nodes are child processes with ``ros_env`` (own ROS_DOMAIN_ID, the localhost Fast DDS
 profile); this process publishes and observes on ``rclpy_context``.
@@ -11,60 +11,36 @@ Defined behaviours checked here:
   reason (logged at most every 5 s per kind), counted (``skipped N bad images`` at shutdown);
 * the malformed bags of ../shared (Image claiming 640x480 rgb8 with 30 bytes, CompressedImage of
   10 bytes), interleaved with good images in a bag written by ``write_bag`` and replayed (remapped)
-  by the replay node into two camera nodes (raw and compressed): every good image comes out;
-* SeqSLAM node: a frame that is not mono8 is skipped with the reason; a ``32FC1`` frame (the only
-  kind that can carry NaN) is reported with its count of NaN/inf values; a frame of another size
-  is skipped; a duplicate or older stamp is matched in arrival order like any frame (one candidate
-  per query, nothing lost) and logged as a warning;
-* SeqSLAM ``mask`` over ``set_parameters`` while frames flow: every invalid mask (wrong length,
-  NaN, inf, negative, all zero, wrong type) is rejected with its reason and matching goes on under
-  the old mask, frame for frame equal to the core matcher;
-* learner node: when the ground-truth topic stops, frames wait ``ground_truth_wait`` s and are
-  then dropped from learning with a warning; the node keeps running and learns again when ground
-  truth comes back.
+  by the replay node into two camera nodes (raw and compressed): every good image comes out.
+
+The SeqSLAM node's broken-input tests (bad frames, odd stamps, invalid masks while frames flow) are
+in test/nodes/test_seqslam_node.py, the learner's (ground truth stops) in test_learner_node.py.
 """
 from __future__ import annotations
 
-import math
-import random
 import sys
-import time
 from pathlib import Path
-from typing import NamedTuple
 
 import cv2
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PointStamped, PoseStamped
-from rcl_interfaces.srv import SetParameters
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 
-from support.images import place_images, processed, revisit
 from support.paths import needs_shared_data, shared_data
 from support.ros import Probe
+from support.ros import stamp as _stamp
 from salience_ros.core.preprocess import PreprocessOptions, preprocess
-from salience_ros.core.regions import RegionGrid
-from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from salience_ros.io.bags import open_bag, write_bag
-from salience_ros.io.image_messages import image_to_array, mono8_message
+from salience_ros.io.image_messages import image_to_array
 
 pytestmark = pytest.mark.ros
 MALFORMED = shared_data("malformed_bags")
 RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
-PLACES = 30
-DS = 5
 T0 = 1_700_000_000_000_000_000
-
-
-def _stamp(k: int) -> Time:
-    return Time(sec=2000 + k, nanosec=500)
 
 
 def _raw(image: np.ndarray, encoding: str, k: int) -> Image:
@@ -210,172 +186,3 @@ def test_malformed_bag_replayed_into_camera_nodes(name, tmp_path, rclpy_context,
     assert raw_camera.stop() == 0 and compressed_camera.stop() == 0
     assert f"published {len(good_raw)} frames, skipped 2 bad images" in raw_camera.output
     assert f"published {len(good_compressed)} frames, skipped 2 bad images" in compressed_camera.output
-
-
-# -- seqslam node ---------------------------------------------------------------------------------
-
-def _seqslam(processes, ros_env, *extra):
-    return processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "--params-file",
-         "config/seqslam_node.yaml", "-p", f"reference_frames:={PLACES}", "-p", f"ds:={DS}", *extra],
-        env=ros_env, ready="ready:", timeout=60, name="seqslam")
-
-
-def _route():
-    places = place_images(PLACES, seed=81)
-    return processed(places), processed(revisit(places, seed=82, noisy_rows=slice(11, 32)))
-
-
-def _core(templates, queries, mask=None):
-    matcher = SeqSLAMMatcher(RegionGrid(32, 64), options=SeqSLAMOptions(ds=DS),
-                             mask=np.ones(18) if mask is None else mask)
-    matcher.load_templates(templates)
-    return [matcher.match(q) for q in queries]
-
-
-def _frame(image, sec: int, nanosec: int = 0) -> Image:
-    return mono8_message(Image, image, header=Header(frame_id="cam", stamp=Time(sec=sec, nanosec=nanosec)))
-
-
-class MappedProbe(NamedTuple):
-    probe: Probe
-    candidates: list            # PointStamped from /place_match/candidates, as they arrive
-    publisher: object           # Image publisher on /salience/frame
-    templates: np.ndarray
-    queries: np.ndarray
-
-
-def _send_route_map(rclpy_context, qos: QoSProfile = RELIABLE) -> MappedProbe:
-    """A probe connected to a SeqSLAM node (frames in, candidates out) that has sent it the route's
-    templates (stamps 100 on); the queries are the caller's to send."""
-    probe = Probe(rclpy_context)
-    candidates = probe.record(PointStamped, "/place_match/candidates")
-    publisher = probe.node.create_publisher(Image, "/salience/frame", qos)
-    probe.connected(publisher, "/place_match/candidates")
-    templates, queries = _route()
-    probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)])
-    return MappedProbe(probe, candidates, publisher, templates, queries)
-
-
-def test_seqslam_skips_nan_and_bad_frames_and_matches_odd_stamps_in_arrival_order(rclpy_context, ros_env,
-                                                                                 processes):
-    seqslam = _seqslam(processes, ros_env)
-    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context)
-    # query stamps: 500, 501, 501 (duplicate), 502, 499 (older), 503, ... ; bad frames in between
-    stamps = []
-    messages = []
-    for k, query in enumerate(queries):
-        sec = 500 + k
-        if k == 2:
-            sec = stamps[-1]  # duplicate
-        elif k == 5:
-            sec = 499  # out of order
-        stamps.append(sec)
-        messages.append(_frame(query, sec, 7))
-        if k % 6 == 3:
-            nan = np.full((32, 64), 0.5, np.float32)
-            nan[::3, ::5] = np.nan
-            nan[1, 1] = np.inf
-            messages.append(Image(header=Header(stamp=_stamp(k)), height=32, width=64, encoding="32FC1",
-                                  is_bigendian=0, step=256, data=nan.tobytes()))
-        if k % 6 == 4:
-            messages.append(_frame(np.zeros((16, 32), np.uint8), 900 + k))  # not the map's size
-    probe.publish_all(publisher, messages)
-    assert probe.spin_until(lambda: len(candidates) == PLACES, 30), seqslam.output
-    expected = _core(templates, queries)
-    assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
-    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
-    assert [c.header.stamp.sec for c in candidates] == stamps  # headers as published, in arrival order
-    assert [int(c.point.z) for c in candidates] == list(range(PLACES))
-    bad_nan = int(np.count_nonzero(~np.isfinite(nan)))
-    seqslam.wait_for_line(rf"32FC1 frame with {bad_nan} NaN/inf of 2048 values: expected a mono8", timeout=5)
-    seqslam.wait_for_line(r"frame is 32x16, the map's are 64x32", timeout=5)
-    seqslam.wait_for_line(r"\(duplicate, 1 so far\): matched in arrival order", timeout=5)
-    seqslam.wait_for_line(r"is older than the previous .* \(out of order, 1 so far\)", timeout=5)
-    assert seqslam.returncode is None
-    assert seqslam.stop() == 0
-    skipped = sum(1 for k in range(PLACES) if k % 6 in (3, 4))
-    assert f"{skipped} skipped, 1 duplicate and 1 out-of-order stamps" in seqslam.output  # 501 again; 499 < 504
-
-
-def _invalid_masks(seed: int) -> list[tuple[Parameter, str]]:
-    rng = random.Random(seed)
-    masks = []
-    for _ in range(4):
-        length = rng.choice([n for n in range(0, 40) if n != 18])
-        masks.append((Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [rng.uniform(0.1, 2)] * length),
-                      f"mask has {length} weights, expected 18" if length else "mask"))
-    for bad, word in [(float("nan"), "NaN"), (float("inf"), "inf"), (-float("inf"), "inf"), (-0.5, ">= 0")]:
-        for _ in range(2):
-            weights = [rng.uniform(0.1, 2) for _ in range(18)]
-            weights[rng.randrange(18)] = bad
-            masks.append((Parameter("mask", Parameter.Type.DOUBLE_ARRAY, weights), word))
-    masks.append((Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [0.0] * 18), "all zero"))
-    masks.append((Parameter("mask", Parameter.Type.INTEGER_ARRAY, [1] * 18), "type"))
-    masks.append((Parameter("mask", Parameter.Type.STRING, "1,1,1"), "type"))
-    masks.append((Parameter("mask", Parameter.Type.DOUBLE, 1.0), "type"))
-    masks.append((Parameter("mask", Parameter.Type.BOOL_ARRAY, [True] * 18), "type"))
-    masks.append((Parameter("mask_file", Parameter.Type.STRING, "/nonexistent/mask.npy"), "mask"))
-    rng.shuffle(masks)
-    return masks
-
-
-def test_invalid_masks_while_frames_flow_are_rejected_and_matching_goes_on(rclpy_context, ros_env, processes):
-    seqslam = _seqslam(processes, ros_env)
-    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context)
-    client = probe.node.create_client(SetParameters, "/seqslam_node/set_parameters")
-    assert client.wait_for_service(timeout_sec=10.0)
-    masks = _invalid_masks(seed=2024)
-    pending = []
-    for k, query in enumerate(queries):  # a request between every frame, answered while frames flow
-        probe.publish_all(publisher, [_frame(query, 500 + k)])
-        if k < len(masks):
-            request = SetParameters.Request(parameters=[masks[k][0].to_parameter_msg()])
-            pending.append((masks[k], client.call_async(request)))
-    assert probe.spin_until(lambda: all(f.done() for _, f in pending) and len(candidates) == PLACES, 30), \
-        seqslam.output
-    for (parameter, word), future in pending:
-        result = future.result().results[0]
-        assert not result.successful, f"{parameter.name}={parameter.value!r} was accepted"
-        assert word in result.reason, (parameter.value, result.reason)
-    expected = _core(templates, queries)  # the old (uniform) mask throughout
-    assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
-    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
-    assert [int(c.point.z) for c in candidates] == list(range(PLACES))  # no frame lost
-    assert "mask updated" not in seqslam.output
-    assert seqslam.returncode is None
-
-
-# -- learner node ---------------------------------------------------------------------------------
-
-def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(rclpy_context, ros_env, processes):
-    learner = processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.learner_node", "--ros-args", "--params-file",
-         "config/learner_node.yaml", "-p", "reference_frames:=5", "-p", "ground_truth_wait:=0.5",
-         "-p", "update_period:=0.0"], env=ros_env, ready="ready:", timeout=60, name="learner")
-    probe = Probe(rclpy_context)
-    frames = probe.node.create_publisher(Image, "/salience/frame", RELIABLE)
-    truth = probe.node.create_publisher(PoseStamped, "/ground_truth/pose", RELIABLE)
-    assert probe.spin_until(lambda: frames.get_subscription_count() >= 1 and truth.get_subscription_count() >= 1)
-    templates, queries = _route()
-
-    def send(k, image, with_truth):
-        header = Header(frame_id="map", stamp=Time(sec=700 + k))
-        if with_truth:
-            pose = PoseStamped(header=header)
-            pose.pose.position.x = float(k % PLACES) * 3.0
-            truth.publish(pose)
-        frames.publish(mono8_message(Image, image, header=header))
-        probe.executor.spin_once(timeout_sec=0.005)
-
-    for k in range(10):  # 5 reference frames + 5 trained, all with ground truth
-        send(k, templates[k], True)
-    for k in range(10, 18):  # ground truth stops: 8 frames wait 0.5 s, then are dropped
-        send(k, queries[k], False)
-    learner.wait_for_line(r"frames had no ground truth within 0.5 s: not learned from \(8 so far\)", timeout=10)
-    for k in range(18, 24):  # ground truth is back
-        send(k, queries[k], True)
-    time.sleep(1.0)
-    assert learner.returncode is None  # kept running throughout
-    assert learner.stop() == 0
-    assert "16 frames with ground truth, 11 trained, 8 without ground truth" in learner.output, learner.output

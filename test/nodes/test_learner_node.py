@@ -18,7 +18,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Header
 
-from support.images import place_images, processed, revisit
+from support.images import route_pair
+from support.ros import Probe
 from salience_ros.io.image_messages import mono8_message
 
 pytestmark = pytest.mark.ros
@@ -63,8 +64,7 @@ class Feeder:
 
 
 def _route():
-    places = place_images(PLACES, seed=81)
-    return processed(places), processed(revisit(places, seed=82, noisy_rows=slice(11, 32)))
+    return route_pair(PLACES, seed=81)
 
 
 def test_population_is_saved_at_shutdown_and_resumed(rclpy_context, ros_env, processes, tmp_path):
@@ -107,3 +107,38 @@ def test_bad_ground_truth_type_is_refused(ros_env, processes):
                             "-p", "ground_truth_type:=gps"], env=ros_env, name="learner")
     assert node.wait(timeout=60) == 2
     assert "ground_truth_type must be one of pose, odometry, navsatfix" in node.output
+
+
+# -- the ground-truth topic stops mid-run (was in test_broken_input.py) ---------------------------
+
+def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(rclpy_context, ros_env, processes):
+    learner = processes.start(
+        [sys.executable, "-m", "salience_ros.nodes.learner_node", "--ros-args", "--params-file",
+         "config/learner_node.yaml", "-p", "reference_frames:=5", "-p", "ground_truth_wait:=0.5",
+         "-p", "update_period:=0.0"], env=ros_env, ready="ready:", timeout=60, name="learner")
+    probe = Probe(rclpy_context)
+    frames = probe.node.create_publisher(Image, "/salience/frame", RELIABLE)
+    truth = probe.node.create_publisher(PoseStamped, "/ground_truth/pose", RELIABLE)
+    assert probe.spin_until(lambda: frames.get_subscription_count() >= 1 and truth.get_subscription_count() >= 1)
+    templates, queries = _route()
+
+    def send(k, image, with_truth):
+        header = Header(frame_id="map", stamp=Time(sec=700 + k))
+        if with_truth:
+            pose = PoseStamped(header=header)
+            pose.pose.position.x = float(k % PLACES) * 3.0
+            truth.publish(pose)
+        frames.publish(mono8_message(Image, image, header=header))
+        probe.executor.spin_once(timeout_sec=0.005)
+
+    for k in range(10):  # 5 reference frames + 5 trained, all with ground truth
+        send(k, templates[k], True)
+    for k in range(10, 18):  # ground truth stops: 8 frames wait 0.5 s, then are dropped
+        send(k, queries[k], False)
+    learner.wait_for_line(r"frames had no ground truth within 0.5 s: not learned from \(8 so far\)", timeout=10)
+    for k in range(18, 24):  # ground truth is back
+        send(k, queries[k], True)
+    time.sleep(1.0)
+    assert learner.returncode is None  # kept running throughout
+    assert learner.stop() == 0
+    assert "16 frames with ground truth, 11 trained, 8 without ground truth" in learner.output, learner.output

@@ -1,10 +1,16 @@
-"""The node graph over DDS: real node processes, this test process as camera and observer.
+"""seqslam_node over DDS: real node processes, this test process as camera and observer.
+
+Frames in and candidates out, masks over set_parameters, sim time, map mode, maps saved, loaded
+and refused; then broken input while frames flow and SIGKILL mid-run (a 30-place route from
+``support.seqslam_route``).
 
 Every process runs with its own ROS_DOMAIN_ID and the project's localhost Fast DDS profile
 (FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) from conftest.
 """
 from __future__ import annotations
 
+import os
+import signal
 import sys
 import time
 
@@ -20,8 +26,9 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import Float32MultiArray, Header
 from std_srvs.srv import Trigger
 
-from support.images import place_images, processed, revisit
+from support.images import place_images, processed, revisit, route_pair
 from support.ros import Probe
+from support.seqslam_route import start_seqslam
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from salience_ros.io.image_messages import mono8_message
@@ -59,16 +66,11 @@ class GraphProbe(Probe):
 
 
 def _seqslam(processes, ros_env, *extra):
-    return processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args",
-         "--params-file", "config/seqslam_node.yaml", "-p", f"reference_frames:={PLACES}", "-p", f"ds:={DS}",
-         *extra], env=ros_env, ready="ready:", timeout=60, name="seqslam")
+    return start_seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", *extra)
 
 
 def _route():
-    places = place_images(PLACES, seed=61)
-    noisy = slice(11, 32)
-    return processed(places), processed(revisit(places, seed=62, noisy_rows=noisy))
+    return route_pair(PLACES, seed=61)
 
 
 def test_frames_in_matches_out_with_the_query_stamps(rclpy_context, ros_env, processes):
@@ -230,3 +232,143 @@ def test_corrupt_map_is_refused_with_the_reason_or_replaced_on_request(ros_env, 
                                "-p", f"map_path:={map_path}", "-p", "map_load_failure:=empty"],
                               env=ros_env, ready="ready:", timeout=60, name="empty")
     assert "starting a new map" in started.output
+
+
+# -- broken input while frames flow (was in test_broken_input.py) ---------------------------------
+# A frame that is not mono8 is skipped with the reason; a 32FC1 frame (the only kind that can carry
+# NaN) is reported with its count of NaN/inf values; a frame of another size is skipped; a
+# duplicate or older stamp is matched in arrival order like any frame (one candidate per query,
+# nothing lost) and logged as a warning.  Every invalid mask over set_parameters while frames flow
+# (wrong length, NaN, inf, negative, all zero, wrong type) is rejected with its reason and matching
+# goes on under the old mask, frame for frame equal to the core matcher.
+# A 30-place route: each test imports its names locally (PLACES and _seqslam above are the
+# 40-place route's).
+
+def test_seqslam_skips_nan_and_bad_frames_and_matches_odd_stamps_in_arrival_order(rclpy_context, ros_env,
+                                                                                 processes):
+    from support.ros import stamp as _stamp
+    from support.seqslam_route import PLACES, _core, _frame, _send_route_map, _seqslam
+
+    seqslam = _seqslam(processes, ros_env)
+    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context)
+    # query stamps: 500, 501, 501 (duplicate), 502, 499 (older), 503, ... ; bad frames in between
+    stamps = []
+    messages = []
+    for k, query in enumerate(queries):
+        sec = 500 + k
+        if k == 2:
+            sec = stamps[-1]  # duplicate
+        elif k == 5:
+            sec = 499  # out of order
+        stamps.append(sec)
+        messages.append(_frame(query, sec, 7))
+        if k % 6 == 3:
+            nan = np.full((32, 64), 0.5, np.float32)
+            nan[::3, ::5] = np.nan
+            nan[1, 1] = np.inf
+            messages.append(Image(header=Header(stamp=_stamp(k)), height=32, width=64, encoding="32FC1",
+                                  is_bigendian=0, step=256, data=nan.tobytes()))
+        if k % 6 == 4:
+            messages.append(_frame(np.zeros((16, 32), np.uint8), 900 + k))  # not the map's size
+    probe.publish_all(publisher, messages)
+    assert probe.spin_until(lambda: len(candidates) == PLACES, 30), seqslam.output
+    expected = _core(templates, queries)
+    assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
+    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
+    assert [c.header.stamp.sec for c in candidates] == stamps  # headers as published, in arrival order
+    assert [int(c.point.z) for c in candidates] == list(range(PLACES))
+    bad_nan = int(np.count_nonzero(~np.isfinite(nan)))
+    seqslam.wait_for_line(rf"32FC1 frame with {bad_nan} NaN/inf of 2048 values: expected a mono8", timeout=5)
+    seqslam.wait_for_line(r"frame is 32x16, the map's are 64x32", timeout=5)
+    seqslam.wait_for_line(r"\(duplicate, 1 so far\): matched in arrival order", timeout=5)
+    seqslam.wait_for_line(r"is older than the previous .* \(out of order, 1 so far\)", timeout=5)
+    assert seqslam.returncode is None
+    assert seqslam.stop() == 0
+    skipped = sum(1 for k in range(PLACES) if k % 6 in (3, 4))
+    assert f"{skipped} skipped, 1 duplicate and 1 out-of-order stamps" in seqslam.output  # 501 again; 499 < 504
+
+
+def test_invalid_masks_while_frames_flow_are_rejected_and_matching_goes_on(rclpy_context, ros_env, processes):
+    from support.seqslam_route import PLACES, _core, _frame, _invalid_masks, _send_route_map, _seqslam
+
+    seqslam = _seqslam(processes, ros_env)
+    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context)
+    client = probe.node.create_client(SetParameters, "/seqslam_node/set_parameters")
+    assert client.wait_for_service(timeout_sec=10.0)
+    masks = _invalid_masks(seed=2024)
+    pending = []
+    for k, query in enumerate(queries):  # a request between every frame, answered while frames flow
+        probe.publish_all(publisher, [_frame(query, 500 + k)])
+        if k < len(masks):
+            request = SetParameters.Request(parameters=[masks[k][0].to_parameter_msg()])
+            pending.append((masks[k], client.call_async(request)))
+    assert probe.spin_until(lambda: all(f.done() for _, f in pending) and len(candidates) == PLACES, 30), \
+        seqslam.output
+    for (parameter, word), future in pending:
+        result = future.result().results[0]
+        assert not result.successful, f"{parameter.name}={parameter.value!r} was accepted"
+        assert word in result.reason, (parameter.value, result.reason)
+    expected = _core(templates, queries)  # the old (uniform) mask throughout
+    assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
+    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
+    assert [int(c.point.z) for c in candidates] == list(range(PLACES))  # no frame lost
+    assert "mask updated" not in seqslam.output
+    assert seqslam.returncode is None
+
+
+# -- SIGKILL mid-run (was in test_kill_during_save.py) -------------------------------------------
+# A node with map_path and map_save_period is killed with SIGKILL after its periodic save;
+# restarted on the same map_path it resumes matching against the same templates (frame for frame
+# equal to the core matcher).  Without map_save_period a SIGKILL before any save leaves no map:
+# only what was saved survives.
+
+def _kill(node) -> None:
+    os.killpg(node.proc.pid, signal.SIGKILL)
+    node.proc.wait(10)
+
+
+@pytest.mark.slow
+def test_seqslam_node_killed_mid_run_resumes_on_its_periodically_saved_map(rclpy_context, ros_env, processes,
+                                                                          tmp_path):
+    from support.ros import DEEP, endpoint_gids, wait_for_restarted_node
+    from support.seqslam_route import PLACES, _core, _frame, _send_route_map
+
+    map_path = tmp_path / "map.npz"
+    first = start_seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", "-p", f"map_path:={map_path}",
+                          "-p", "map_save_period:=0.3")
+    probe, candidates, publisher, templates, queries = _send_route_map(rclpy_context, DEEP)
+    first.wait_for_line(rf"saved {PLACES} templates to .* \(periodic\)", timeout=10)
+    probe.publish_all(publisher, [_frame(q, 500 + k) for k, q in enumerate(queries[:10])])
+    assert probe.spin_until(lambda: len(candidates) == 10, 20)
+    old = endpoint_gids(probe.node, subscriptions_on="/salience/frame", publishers_on="/place_match/candidates")
+    _kill(first)  # mid-run: no shutdown save
+
+    second = start_seqslam(processes, ros_env, "-p", "reference_frames:=0", "-p", f"map_path:={map_path}")
+    assert f"loaded {PLACES} templates from {map_path}" in second.output
+    candidates.clear()
+    wait_for_restarted_node(probe.spin_until, probe.node, old, subscriptions_on="/salience/frame",
+                            publishers_on="/place_match/candidates")
+    probe.publish_all(publisher, [_frame(q, 600 + k) for k, q in enumerate(queries)])
+    assert probe.spin_until(lambda: len(candidates) == PLACES, 20), second.output
+    expected = _core(templates, queries)
+    assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
+    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
+
+
+def test_without_periodic_saves_a_sigkill_before_any_save_leaves_no_map(rclpy_context, ros_env, processes,
+                                                                      tmp_path):
+    from support.ros import DEEP
+    from support.seqslam_route import PLACES, _frame, _send_route_map
+
+    refused = processes.start([sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args",
+                               "-p", "map_save_period:=1.0"], env=ros_env, name="refused")
+    assert refused.wait(60) == 2 and "map_save_period > 0 needs a map_path" in refused.output
+    map_path = tmp_path / "map.npz"
+    node = start_seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", "-p", f"map_path:={map_path}")
+    probe, candidates, publisher, _, queries = _send_route_map(rclpy_context, DEEP)
+    probe.publish_all(publisher, [_frame(queries[0], 500)])
+    assert probe.spin_until(lambda: len(candidates) == 1, 20)
+    _kill(node)
+    assert not map_path.exists()
+    again = start_seqslam(processes, ros_env, "-p", f"map_path:={map_path}")
+    assert f"no map at {map_path} yet" in again.output

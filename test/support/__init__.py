@@ -10,6 +10,8 @@
 ``ros``
     This test process's rclpy side: ``Probe`` (publish, record, call), ``RawCollector``,
     ``spin_until``, QoS profiles, payload and log helpers.
+``seqslam_route``
+    A SeqSLAM node process mapped with a 30-place synthetic route (node robustness tests).
 
 Importing the package puts the repository root first on ``sys.path``, so ``salience_ros`` is
 this checkout (also in child processes started as ``python test/.../test_x.py``).

@@ -28,3 +28,9 @@ def processed(images: np.ndarray, *, patch_side: int = 8) -> np.ndarray:
     options = PreprocessOptions(width=images.shape[2], height=images.shape[1], patch_side=patch_side)
     return np.stack([preprocess(image, options=options) for image in images])
 
+
+def route_pair(places: int, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Preprocessed views of ``places`` places (``seed``) and a revisit (``seed + 1``) whose
+    lower two region rows (image rows 11..31) show unrelated texture: uint8 (places, 32, 64) each."""
+    views = place_images(places, seed=seed)
+    return processed(views), processed(revisit(views, seed=seed + 1, noisy_rows=slice(11, 32)))

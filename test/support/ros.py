@@ -8,6 +8,7 @@ from __future__ import annotations
 import time
 import uuid
 
+from builtin_interfaces.msg import Time
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -42,6 +43,11 @@ def dds_padded(raw: bytes) -> bytes:
     replay byte-identical.
     """
     return raw + b"\0" * (-len(raw) % 4)
+
+
+def stamp(k: int) -> Time:
+    """The header stamp of test message ``k``: 2000 + k s and 500 ns."""
+    return Time(sec=2000 + k, nanosec=500)
 
 
 def error_lines(output: str) -> list[str]:
