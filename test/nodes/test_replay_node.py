@@ -20,10 +20,10 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.typesys import Stores, get_typestore
 
-from salience_ros.io.bags import open_bag, write_bag
-from salience_ros.nodes.replay_node import replay_arguments
 from support.paths import REPO_ROOT
 from support.ros import dds_padded, spin_until
+from salience_ros.io.bags import open_bag, write_bag
+from salience_ros.nodes.replay_node import replay_arguments
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 STRING = 'std_msgs/msg/String'
