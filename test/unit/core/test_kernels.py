@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from helpers import place_images, processed, revisit
+from support.images import place_images, processed, revisit
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import (KernelBackend, NumpyBackend, SeqSLAMMatcher, SeqSLAMOptions, kernels_available,
                                        select_backend)

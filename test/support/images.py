@@ -1,4 +1,4 @@
-"""Synthetic data shared by the core tests (pure numpy, seeded)."""
+"""Synthetic greyscale views shared by the tests (pure numpy, seeded)."""
 from __future__ import annotations
 
 import numpy as np
@@ -27,3 +27,10 @@ def revisit(images: np.ndarray, *, seed: int, noise: float = 20.0, gain: float =
 def processed(images: np.ndarray, *, patch_side: int = 8) -> np.ndarray:
     options = PreprocessOptions(width=images.shape[2], height=images.shape[1], patch_side=patch_side)
     return np.stack([preprocess(image, options=options) for image in images])
+
+
+def route_pair(places: int, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Preprocessed views of ``places`` places (``seed``) and a revisit (``seed + 1``) whose
+    lower two region rows (image rows 11..31) show unrelated texture: uint8 (places, 32, 64) each."""
+    views = place_images(places, seed=seed)
+    return processed(views), processed(revisit(views, seed=seed + 1, noisy_rows=slice(11, 32)))
