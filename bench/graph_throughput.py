@@ -25,9 +25,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from salience_ros.runner.run import run_graph  # noqa: E402
+from salience_ros.runner import graph  # noqa: E402
 from salience_ros.runner.dds import apply_localhost_environment, localhost_environment  # noqa: E402
-from salience_ros.runner.processes import NodeProcess, child_environment, python_module  # noqa: E402
+from salience_ros.runner.recorder import wait_for_nodes  # noqa: E402
+from salience_ros.runner.run import run_graph  # noqa: E402
+from salience_ros.runner.supervisor import ProcessManager, child_environment, python_module  # noqa: E402
 
 NORDLAND = ROOT.parent / "shared" / "data" / "nordland"
 
@@ -61,38 +63,38 @@ def camera_640(frames: int, hz: float) -> None:
     from geometry_msgs.msg import PointStamped
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Image
 
-    domain = int(os.environ.get("ROS_DOMAIN_ID", os.getpid() % 90 + 1))
+    from salience_ros.nodes.toolkit import reliable
+
+    domain = int(os.environ.get("ROS_DOMAIN_ID", os.getpid() % 90 + 1))  # scripts/venv-run sets one
     env = child_environment(localhost_environment(domain))
     apply_localhost_environment(domain)
     reference = min(100, frames // 3)
-    nodes = [NodeProcess("seqslam", python_module("salience_ros.nodes.seqslam_node", "--params-file",
-                                                  str(ROOT / "config" / "seqslam_node.yaml"), "-p",
-                                                  f"reference_frames:={reference}"), env=env),
-             NodeProcess("camera", python_module("salience_ros.nodes.camera_node", "--params-file",
-                                                 str(ROOT / "config" / "camera_node.yaml"), "-p",
-                                                 "input_depth:=30"), env=env)]
+    config = ROOT / "config"
+    processes = ProcessManager(env=env)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     latencies: list[float] = []  # to /place_match/candidates (every query frame)
     accepted: list[float] = []   # to /place_match (the matches above the node's threshold)
     try:
-        for node in nodes:
-            assert node.wait_for("ready:", timeout=60), node.tail()
+        nodes = {node.name: processes.start(python_module(node.module, "--ros-args", "--params-file",
+                                                          str(config / node.params_file), "-p", parameter),
+                                            name=node.label)
+                 for node, parameter in ((graph.SEQSLAM, f"reference_frames:={reference}"),
+                                         (graph.CAMERA, "input_depth:=30"))}
         probe = Node("bench_640", context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(probe)
-        publisher = probe.create_publisher(Image, "/camera/image_raw", QoSProfile(depth=30, reliability=ReliabilityPolicy.RELIABLE))
+        wait_for_nodes(probe, (graph.SEQSLAM, graph.CAMERA), nodes, timeout=60.0)
+        publisher = probe.create_publisher(Image, "/camera/image_raw", reliable(30))
 
         def receiver(into: list[float]):
             def received(message: PointStamped) -> None:
                 into.append(time.time() - (message.header.stamp.sec + message.header.stamp.nanosec * 1e-9))
             return received
         for topic, into in (("/place_match/candidates", latencies), ("/place_match", accepted)):
-            probe.create_subscription(PointStamped, topic, receiver(into),
-                                      QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+            probe.create_subscription(PointStamped, topic, receiver(into), reliable(1000))
         deadline = time.monotonic() + 30
         while (publisher.get_subscription_count() < 1 or probe.count_publishers("/place_match/candidates") < 1) \
                 and time.monotonic() < deadline:
@@ -114,8 +116,7 @@ def camera_640(frames: int, hz: float) -> None:
             executor.spin_once(timeout_sec=0.05)
         elapsed = time.monotonic() - start
     finally:
-        for node in reversed(nodes):
-            node.stop()
+        processes.stop_all(timeout=10.0)
         rclpy.try_shutdown(context=context)
     queries = frames - reference
     print(f"\nB. 640x480 rgb8 at {hz:g} Hz: {frames} frames ({reference} reference) in {elapsed:.1f} s; latency "

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from salience_ros.io import parameters as settings  # noqa: E402
-from salience_ros.commands.evaluate import load_frames  # noqa: E402
+from salience_ros.io.images import load_frames  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.salience import SalienceLearner  # noqa: E402
 from salience_ros.core.seqslam import SeqSLAMMatcher  # noqa: E402

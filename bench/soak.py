@@ -27,8 +27,6 @@ import argparse
 import fcntl
 import json
 import os
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -40,7 +38,10 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from salience_ros.runner import graph  # noqa: E402
 from salience_ros.runner.dds import apply_localhost_environment, localhost_environment  # noqa: E402
+from salience_ros.runner.recorder import wait_for_nodes  # noqa: E402
+from salience_ros.runner.supervisor import ProcessManager, child_environment  # noqa: E402
 
 WIDTH, HEIGHT = 640, 480
 
@@ -67,12 +68,13 @@ def make_places(count: int, seed: int = 7) -> np.ndarray:
 def publisher_main(args) -> int:
     import rclpy
     from builtin_interfaces.msg import Time
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Image
+
+    from salience_ros.nodes.toolkit import reliable
 
     rclpy.init()
     node = rclpy.create_node("soak_publisher")
-    publisher = node.create_publisher(Image, "/camera/image_raw", QoSProfile(depth=30, reliability=ReliabilityPolicy.RELIABLE))
+    publisher = node.create_publisher(Image, "/camera/image_raw", reliable(30))
     places = make_places(args.places)
     print("publisher ready", flush=True)
     deadline = time.monotonic() + 60
@@ -139,74 +141,40 @@ def percentile(values, q: float) -> float:
     return float(np.percentile(values, q)) if len(values) else float("nan")
 
 
-class Child:
-    def __init__(self, name: str, cmd: list[str], env: dict, log_dir: Path) -> None:
-        self.name = name
-        self.log_path = log_dir / f"{name}.log"
-        self.log = self.log_path.open("w")
-        self.proc = subprocess.Popen(cmd, env=env, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
-
-    def wait_for(self, text: str, timeout: float = 60.0) -> None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if text in self.log_path.read_text():
-                return
-            if self.proc.poll() is not None:
-                raise RuntimeError(f"{self.name} exited ({self.proc.returncode}):\n{self.log_path.read_text()}")
-            time.sleep(0.05)
-        raise RuntimeError(f"{self.name}: no {text!r} within {timeout} s:\n{self.log_path.read_text()}")
-
-    def stop(self) -> int:
-        for sig, wait in ((signal.SIGINT, 10), (signal.SIGTERM, 5), (signal.SIGKILL, 5)):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(wait)
-            except subprocess.TimeoutExpired:
-                continue
-        self.log.close()
-        return self.proc.returncode
-
-
 def soak(args) -> dict:
     import rclpy
     from geometry_msgs.msg import PointStamped
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from salience_ros.nodes.toolkit import reliable
 
     lock_fd = None
     domain = args.domain_id
     if domain is None:
         domain, lock_fd = reserve_domain_id()
-    env = localhost_environment(domain)
-    env["PYTHONUNBUFFERED"] = "1"
-    env["RCUTILS_COLORIZED_OUTPUT"] = "0"
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env = child_environment(localhost_environment(domain), pythonpath=[REPO])
     apply_localhost_environment(domain)
     log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix="soak-"))
     log_dir.mkdir(parents=True, exist_ok=True)
     seconds = args.minutes * 60.0
     python = sys.executable
-    children: dict[str, Child] = {}
+    processes = ProcessManager(env=env, cwd=REPO)
+    children = {}
+
+    def start(name: str, cmd: list[str], **wait):
+        children[name] = processes.start(cmd, name=name, log=log_dir / f"{name}.log", **wait)
+
     try:
-        children["camera_node"] = Child("camera_node", [
-            python, "-m", "salience_ros.nodes.camera_node", "--ros-args", "--params-file",
-            "config/camera_node.yaml", "-p", "input_depth:=30"], env, log_dir)
-        children["seqslam_node"] = Child("seqslam_node", [
-            python, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "--params-file",
-            "config/seqslam_node.yaml", "-p", "mode:=localise", "-p", f"reference_frames:={args.places}"],
-            env, log_dir)
-        for child in children.values():
-            child.wait_for("ready:")
         rclpy.init(domain_id=domain)
         node = rclpy.create_node("soak_observer")
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        start("camera_node", [python, "-m", graph.CAMERA.module, "--ros-args", "--params-file",
+                              f"config/{graph.CAMERA.params_file}", "-p", "input_depth:=30"])
+        start("seqslam_node", [python, "-m", graph.SEQSLAM.module, "--ros-args", "--params-file",
+                               f"config/{graph.SEQSLAM.params_file}", "-p", "mode:=localise", "-p",
+                               f"reference_frames:={args.places}"])
+        wait_for_nodes(node, (graph.CAMERA, graph.SEQSLAM), children, timeout=60.0)
         arrivals: dict[int, int] = {}  # frame index -> latency ns
         duplicates = [0]
         period_latencies: list[int] = []
@@ -220,15 +188,12 @@ def soak(args) -> dict:
             arrivals[index] = now - stamp
             period_latencies.append(now - stamp)
 
-        node.create_subscription(PointStamped, "/place_match/candidates", on_candidate,
-                                 QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        node.create_subscription(PointStamped, graph.CANDIDATES_TOPIC, on_candidate, reliable(1000))
         deadline = time.monotonic() + 30
-        while node.count_publishers("/place_match/candidates") < 1 and time.monotonic() < deadline:
+        while node.count_publishers(graph.CANDIDATES_TOPIC) < 1 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-        children["publisher"] = Child("publisher", [
-            python, str(Path(__file__).resolve()), "--publisher", "--hz", str(args.hz), "--places",
-            str(args.places), "--seconds", str(seconds)], env, log_dir)
-        children["publisher"].wait_for("publisher ready")
+        start("publisher", [python, str(Path(__file__).resolve()), "--publisher", "--hz", str(args.hz), "--places",
+                            str(args.places), "--seconds", str(seconds)], ready="publisher ready", timeout=60.0)
         started = time.monotonic()
         rows = []
         next_sample = started + args.sample_period
@@ -252,16 +217,17 @@ def soak(args) -> dict:
                   f"{mb['camera_node']:>8.1f} MB {mb['seqslam_node']:>9.1f} MB {mb['publisher']:>11.1f} MB "
                   f"{row['p50_ms']:>7.1f} {row['p95_ms']:>7.1f} {row['max_ms']:>7.1f}", flush=True)
 
-        while children["publisher"].proc.poll() is None:
+        while children["publisher"].running():
             executor.spin_once(timeout_sec=0.02)
             now = time.monotonic()
             if now >= next_sample:
                 sample(now - started)
                 next_sample += args.sample_period
             for name in ("camera_node", "seqslam_node"):
-                if children[name].proc.poll() is not None:
-                    raise RuntimeError(f"{name} died:\n{children[name].log_path.read_text()[-3000:]}")
-        publisher_log = children["publisher"].log_path.read_text()
+                if not children[name].running():
+                    raise RuntimeError(f"{name} died:\n{children[name].output[-3000:]}")
+        children["publisher"].wait(10)
+        publisher_log = children["publisher"].output
         published = int(publisher_log.split("published ")[-1].split()[0])
         expected = set(range(args.places, published))
         drain = time.monotonic() + 10
@@ -273,8 +239,7 @@ def soak(args) -> dict:
         node.destroy_node()
         rclpy.try_shutdown()
     finally:
-        for child in children.values():
-            child.stop()
+        processes.stop_all(timeout=10.0)
         if lock_fd is not None:
             os.close(lock_fd)
 

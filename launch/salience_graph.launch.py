@@ -1,8 +1,9 @@
 """ROS 2 launch file for users with a full ROS 2 Jazzy install (ros2 launch salience_ros salience_graph.launch.py).
 
-Starts the camera and SeqSLAM nodes with the shipped parameter files and sim time; with
-``bag:=PATH`` it also plays the bag through the replay node (publishing /clock). Without a
-full ROS install (no launch package on PyPI) use ``salience-ros run`` instead.
+Starts the nodes of ``salience_ros.runner.graph`` (the description ``salience-ros run`` follows
+too) with their parameter files and fixed parameters: camera and SeqSLAM always, the learner
+with ``learn:=true``, the replay (publishing /clock) with ``bag:=PATH``. Without a full ROS
+install (no launch package on PyPI) use ``salience-ros run`` instead.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
@@ -11,29 +12,25 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, Pyth
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
+from salience_ros.runner import graph
+
+
+def _condition(node: graph.GraphNode):
+    if node.replay:
+        return IfCondition(PythonExpression(["'", LaunchConfiguration("bag"), "' != ''"]))
+    if node.learner_only:
+        return IfCondition(LaunchConfiguration("learn"))
+    return None
+
 
 def generate_launch_description():
-    config = PathJoinSubstitution([FindPackageShare("salience_ros"), "config"])
-    bag = LaunchConfiguration("bag")
-    sim_time = {"use_sim_time": True}
-    return LaunchDescription([
-        DeclareLaunchArgument("bag", default_value="", description="rosbag2 bag to replay (empty: none)"),
-        DeclareLaunchArgument("reference_frames", default_value="0",
-                              description="the first N frames become the map (localise mode)"),
-        DeclareLaunchArgument("rate", default_value="1.0", description="replay speed factor"),
-        DeclareLaunchArgument("learn", default_value="false", description="also run the UCS learner node"),
-        Node(package="salience_ros", executable="camera_node", name="camera_node", output="screen",
-             parameters=[PathJoinSubstitution([config, "camera_node.yaml"]), sim_time]),
-        Node(package="salience_ros", executable="seqslam_node", name="seqslam_node", output="screen",
-             parameters=[PathJoinSubstitution([config, "seqslam_node.yaml"]), sim_time,
-                         {"reference_frames": LaunchConfiguration("reference_frames")}]),
-        Node(package="salience_ros", executable="learner_node", name="learner_node", output="screen",
-             condition=IfCondition(LaunchConfiguration("learn")),
-             parameters=[PathJoinSubstitution([config, "learner_node.yaml"]), sim_time,
-                         {"reference_frames": LaunchConfiguration("reference_frames")}]),
-        Node(package="salience_ros", executable="replay_node", name="replay_node", output="screen",
-             condition=IfCondition(PythonExpression(["'", bag, "' != ''"])),
-             parameters=[PathJoinSubstitution([config, "replay_node.yaml"]),
-                         {"bag_path": bag, "rate": LaunchConfiguration("rate"),
-                          "wait_for_subscribers": 30.0}]),
-    ])
+    config = PathJoinSubstitution([FindPackageShare(graph.PACKAGE), "config"])
+    actions = [DeclareLaunchArgument(name, default_value=default, description=description)
+               for name, (default, description) in graph.LAUNCH_ARGUMENTS.items()]
+    for node in graph.NODES:
+        parameters = [PathJoinSubstitution([config, node.params_file]), dict(node.fixed)]
+        if node.launch_arguments:
+            parameters.append({name: LaunchConfiguration(argument) for name, argument in node.launch_arguments.items()})
+        actions.append(Node(package=graph.PACKAGE, executable=node.executable, name=node.name, output="screen",
+                            condition=_condition(node), parameters=parameters))
+    return LaunchDescription(actions)

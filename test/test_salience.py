@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 from helpers import place_images, processed, revisit
-from salience_ros.commands.experiment import format_table, learn_salience, run_experiment
+from salience_ros.commands.experiment import learn_salience, run_experiment
 from salience_ros.core.regions import RegionGrid, paper_mask, validate_mask
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.seqslam import SeqSLAMMatcher
+from salience_ros.reporting.tables import format_experiment_table as format_table
 
 GRID = RegionGrid(32, 64)
 NORDLAND = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "nordland"

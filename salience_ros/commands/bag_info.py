@@ -1,19 +1,21 @@
-"""``salience-ros bag info BAG``: what a bag holds (topics, types, counts, duration, storage).
+"""What a bag holds (topics, types, counts, duration, storage), for ``salience-ros bag info``.
 
 :func:`bag_info` opens any bag :mod:`salience_ros.io.bags` can read (a directory with
 metadata.yaml, a single .mcap/.db3 file, or a metadata-less directory of one bag's storage
-files) and returns a plain dict; :func:`format_bag_info` renders it as text.  A bag that cannot
-be opened raises :class:`~salience_ros.io.bags.BagError` whose message is one line naming the bag
-and the cause; :func:`main` prints that line and returns 2.
+files) and returns a plain dict; :func:`~salience_ros.reporting.tables.format_bag_info` renders
+it as text.  A bag that cannot be opened raises :class:`~salience_ros.io.bags.BagError` whose
+message is one line naming the bag and the cause; :func:`main` (``python -m
+salience_ros.commands.bag_info BAG ...``) prints that line and returns 2. The ``salience-ros``
+command is :mod:`salience_ros.commands.bag`.
 """
 from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from datetime import datetime, timezone
 from pathlib import Path
 
 from ..io.bags import BagError, open_bag
+from ..reporting.tables import format_bag_info
 
 __all__ = ["bag_info", "format_bag_info", "main"]
 
@@ -48,37 +50,6 @@ def bag_info(path) -> dict:
             "duration_ns": int(bag.duration_ns),
             "topics": {name: {"type": info.msgtype, "count": int(info.count)} for name, info in bag.topics.items()},
         }
-
-
-def _time(ns: int) -> str:
-    stamp = datetime.fromtimestamp(ns / 1e9, tz=timezone.utc)
-    return f"{stamp:%Y-%m-%d %H:%M:%S}.{ns % 1_000_000_000:09d} UTC ({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})"
-
-
-def format_bag_info(info: dict) -> str:
-    """Multi-line text of a :func:`bag_info` dict (like ``ros2 bag info``)."""
-    lines = [
-        f"bag:        {info['path']}",
-        f"storage:    {info['storage']} ({len(info['files'])} file{'s' if len(info['files']) != 1 else ''}: "
-        f"{', '.join(info['files']) or '-'})"
-        + ("  [no metadata.yaml: storage files read directly]" if info.get("reindexed") else ""),
-        *[f"cut short:  {name} has no valid mcap footer (a killed recording?): {count} complete messages "
-          "read up to the cut" for name, count in info.get("cut_short", {}).items()],
-        f"messages:   {info['message_count']}",
-        f"duration:   {info['duration_ns'] / 1e9:.3f} s",
-    ]
-    if info["message_count"]:
-        lines += [f"start:      {_time(info['start_ns'])}", f"end:        {_time(info['end_ns'])}"]
-    topics = info["topics"]
-    lines.append(f"topics:     {len(topics)}")
-    if topics:
-        name_width = max(len(name) for name in topics)
-        type_width = max(len(str(t["type"])) for t in topics.values())
-        count_width = max(len(str(t["count"])) for t in topics.values())
-        for name, topic in topics.items():
-            lines.append(f"  {name:<{name_width}}  {str(topic['type']):<{type_width}}  "
-                         f"{topic['count']:>{count_width}} messages")
-    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

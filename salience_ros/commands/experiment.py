@@ -2,7 +2,7 @@
 
 Protocol (paper section 3.3 and Table 1, on a held-out part of the route):
 
-1. Load both folders with :func:`load_frames` (shipped camera / seqslam defaults).
+1. Load both folders (shipped camera / seqslam defaults).
    Frame ``i`` of the query folder shows the place of frame ``i`` of the
    reference folder.
 2. Training part: the first ``train_fraction`` of the route. The templates are
@@ -17,17 +17,49 @@ Protocol (paper section 3.3 and Table 1, on a held-out part of the route):
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
+from ..core.evaluation import evaluate
 from ..core.regions import PAPER_MASKS, RegionGrid, paper_mask
 from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import SeqSLAMMatcher
 from ..io import parameters as settings
-from .evaluate import evaluate, load_frames
+from .options import read_folder
+
+HELP = "the paper's experiment: learn the mask with UCS, compare the six masks"
+DESCRIPTION = ("Learn region salience with UCS on the first --train-fraction of the route (reference "
+               "images as templates, query images with ground truth: same index = same place within "
+               "--tolerance frames), then evaluate the paper's six masks (Table 1) on the rest of the "
+               "route with the online matcher, and print recall at 100%% precision and AUC (Table 2).")
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--reference", required=True, metavar="DIR")
+    parser.add_argument("--query", required=True, metavar="DIR")
+    parser.add_argument("--train-fraction", type=float, default=0.5, metavar="F",
+                        help="share of the route (from its start) to learn on; the rest is held out (default 0.5)")
+    parser.add_argument("--tolerance", type=int, default=2, metavar="FRAMES", help="default 2")
+    parser.add_argument("--epochs", type=int, default=2, help="passes over the training frames (default 2)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", metavar="DIR", help="output folder (default out/experiment-<date>-<time>)")
+    parser.add_argument("--json", metavar="PATH", help="write the table and learned mask as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def main(args) -> int:
+    from ..reporting.tables import format_experiment_table
+
+    out = Path(args.out) if args.out else Path("out") / time.strftime("experiment-%Y%m%d-%H%M%S")
+    document = run_experiment(args.reference, args.query, train_fraction=args.train_fraction,
+                              tolerance=args.tolerance, seed=args.seed, epochs=args.epochs, out_dir=out,
+                              json_path=args.json, progress=not args.quiet)
+    print(format_experiment_table(document))
+    print(f"wrote {out}/ (experiment.png, salience.png, mask.npy, experiment.json)"
+          + (f" and {args.json}" if args.json else ""))
+    return 0
 
 
 def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, tolerance: int = 2,
@@ -63,6 +95,9 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
     Returns the JSON document: per mask name ``recall_at_100p`` and ``auc``;
     ``mask`` (learned region weights); training and split details.
     """
+    from ..reporting.outputs import write_experiment, write_json
+    from ..reporting.progress import Progress
+
     if not 0.0 < train_fraction < 1.0:
         raise ValueError(f"train_fraction must be in (0, 1), got {train_fraction}")
     camera = settings.default_parameters("camera_node")
@@ -71,8 +106,8 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
     grid = RegionGrid(pre.height, pre.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
     options = settings.seqslam_options(seqslam, width=pre.width)
     if frames is None:
-        reference = load_frames(reference_dir, options=pre, progress=progress)
-        query = load_frames(query_dir, options=pre, progress=progress)
+        reference = read_folder(reference_dir, options=pre, progress=progress)
+        query = read_folder(query_dir, options=pre, progress=progress)
     else:
         reference, query = (np.asarray(f) for f in frames)
     count = min(len(reference), len(query))
@@ -88,8 +123,10 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
     evaluations, masks = {}, {}
     for name in PAPER_MASKS:
         masks[name] = paper_mask(name, learned)
+        bar = Progress(count - split, label="matching", enabled=progress)
         evaluations[name] = evaluate(reference[split:count], query[split:count], grid=grid, options=options,
-                                     mask=masks[name], tolerance=tolerance, keep_matrix=False, progress=progress)
+                                     mask=masks[name], tolerance=tolerance, keep_matrix=False, progress=bar.update)
+        bar.close()
     document: dict = {name: {"recall_at_100p": ev.summary.recall_at_100p, "auc": ev.summary.auc,
                              "recall_at_1": ev.summary.recall_at_1} for name, ev in evaluations.items()}
     top, worst = document["top_region"]["recall_at_100p"], document["worst_region"]["recall_at_100p"]
@@ -106,45 +143,10 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
         "threshold": {"mode": parameters.threshold_mode, "value": parameters.threshold},
     })
     if out_dir is not None:
-        from ..reporting.figures import plot_experiment, plot_salience
-
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        plot_experiment({n: ev.curve for n, ev in evaluations.items()}, masks, grid, out / "experiment.png",
-                        title=f"held-out frames {split}..{count - 1} (tolerance {tolerance}), mask learned on 0..{split - 1}")
-        plot_salience(learned, grid, query[split], out / "salience.png",
-                      title=f"learned salience over query frame {split}")
-        np.save(out / "mask.npy", learned.astype(np.float64))
-        np.savez(out / "salience_state.npz", **learner.state())
-        (out / "experiment.json").write_text(json.dumps(document, indent=2, default=_plain) + "\n")
-        document["written"] = [str(out / n) for n in ("experiment.png", "salience.png", "mask.npy",
-                                                       "salience_state.npz", "experiment.json")]
+        document["written"] = [str(p) for p in write_experiment(
+            out_dir, curves={n: ev.curve for n, ev in evaluations.items()}, masks=masks, grid=grid, learned=learned,
+            frame=query[split], learner_state=learner.state(), document=document, split=split, count=count,
+            tolerance=tolerance)]
     if json_path is not None:
-        Path(json_path).write_text(json.dumps(document, indent=2, default=_plain) + "\n")
+        write_json(document, json_path)
     return document
-
-
-def format_table(document: dict) -> str:
-    """A plain-text table of the six masks (recall@100%P, AUC, recall@1) and the learned weights."""
-    header = f"{'mask':<20} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9}"
-    lines = [header, "-" * len(header)]
-    for name in PAPER_MASKS:
-        row = document[name]
-        lines.append(f"{name:<20} {row['recall_at_100p']:>12.3f} {row['auc']:>7.3f} {row['recall_at_1']:>9.3f}")
-    rows, cols = document["grid"]
-    weights = np.asarray(document["mask"]).reshape(rows, cols)
-    lines.append(f"top region {document['top_region']['region']}, worst region {document['worst_region']['region']}, "
-                 f"top/worst recall@100%P = {document['top_over_worst_recall']:.1f}")
-    lines.append(f"learned weights ({rows}x{cols}, row-major):")
-    lines.extend("  " + " ".join(f"{w:.2f}" for w in row) for row in weights)
-    lines.append(f"training: {document['training_frames']} frames x {document['epochs']} epochs in "
-                 f"{document['training_seconds']:.1f} s; tested on {document['test_frames']} held-out frames")
-    return "\n".join(lines)
-
-
-def _plain(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")

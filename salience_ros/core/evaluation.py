@@ -1,4 +1,4 @@
-"""Place recognition metrics: precision-recall over the match score threshold.
+"""Place recognition metrics and the two ways a run is scored.
 
 Every query frame contributes its best candidate match with a score (higher is
 more confident) and whether that candidate is correct by ground truth. A
@@ -6,12 +6,21 @@ threshold accepts the candidates scoring at or above it:
 
 * precision = correct accepted / accepted;
 * recall = correct accepted / queries that have a true match (``positives``).
+
+Offline (:func:`evaluate`): the online matcher over frame arrays, correct within a
+tolerance in frames of the true template index. Over DDS (:func:`evaluate_by_position`):
+the candidates a run received, correct within a tolerance in metres of the query's position.
 """
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+
+from .regions import RegionGrid
+from .seqslam import SeqSLAMMatcher, SeqSLAMOptions
 
 
 @dataclass(frozen=True)
@@ -126,3 +135,153 @@ class Summary:
         """The figures of an already computed ``curve`` (of the same ``correct`` and ``positives``)."""
         return cls(recall_at_full_precision(curve), pr_auc(curve),
                    recall_at_1(correct, positives=positives), int(np.asarray(correct).size))
+
+
+def threshold_at_full_precision(curve: PrecisionRecall) -> float:
+    """Lowest score threshold that still gives 100% precision (inf when none does)."""
+    perfect = curve.precision >= 1.0
+    return float(curve.thresholds[perfect].min()) if np.any(perfect) else float("inf")
+
+
+# -- offline: the matcher over frame arrays, truth by template index ---------------------------------
+
+@dataclass
+class Evaluation:
+    """The outcome of matching every query frame once.
+
+    ``matches``: best template per query; ``scores``: its distinctiveness margin
+    (higher is better); ``truth``: true template (-1 = none); ``correct`` at
+    ``tolerance`` frames; ``ms_per_frame``: mean matching time per query (ms);
+    ``difference_matrix``: (templates, queries) masked mean differences, lower = more similar.
+    """
+
+    matches: np.ndarray
+    scores: np.ndarray
+    truth: np.ndarray
+    correct: np.ndarray
+    tolerance: int
+    summary: Summary
+    curve: PrecisionRecall
+    ms_per_frame: float
+    difference_matrix: np.ndarray | None
+
+    @classmethod
+    def scored(cls, matches, scores, truth, *, tolerance: int, ms_per_frame: float,
+               difference_matrix: np.ndarray | None = None) -> "Evaluation":
+        """Score candidate ``matches`` against ``truth`` at ``tolerance`` frames."""
+        correct = correct_by_index(matches, truth, tolerance=tolerance)
+        positives = max(int(np.sum(truth >= 0)), 1)
+        curve = precision_recall(scores, correct, positives=positives)
+        return cls(matches, scores, truth, correct, tolerance, Summary.from_curve(curve, correct, positives=positives),
+                   curve, ms_per_frame, difference_matrix)
+
+    def at_tolerance(self, tolerance: int) -> "Evaluation":
+        """The same matches scored at another tolerance (no difference matrix)."""
+        return Evaluation.scored(self.matches, self.scores, self.truth, tolerance=tolerance,
+                                 ms_per_frame=self.ms_per_frame)
+
+    def figures(self) -> dict:
+        """The headline figures as plain numbers (the ``--json`` document)."""
+        return {"recall_at_100p": self.summary.recall_at_100p, "auc": self.summary.auc,
+                "recall_at_1": self.summary.recall_at_1, "tolerance": self.tolerance,
+                "frames": int(self.matches.size), "ms_per_frame": self.ms_per_frame}
+
+
+def run_matcher(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, options: SeqSLAMOptions,
+                mask=None, keep_matrix: bool = True, progress: Callable[[], object] | None = None):
+    """Match every query online against ``templates``.
+
+    ``progress``: called after each query frame. Returns (matches, scores, ms per frame,
+    difference matrix or None).
+    """
+    matcher = SeqSLAMMatcher(grid, options=options, mask=mask)
+    matcher.load_templates(templates)
+    matches = np.empty(len(queries), dtype=np.int64)
+    scores = np.empty(len(queries), dtype=np.float64)
+    matrix = np.empty((len(templates), len(queries)), dtype=np.float32) if keep_matrix else None
+    elapsed = 0.0
+    for k, frame in enumerate(queries):
+        start = time.perf_counter()
+        match = matcher.match(frame)
+        elapsed += time.perf_counter() - start
+        matches[k], scores[k] = match.template_index, match.score
+        if matrix is not None:
+            matrix[:, k] = matcher.last_difference
+        if progress:
+            progress()
+    return matches, scores, 1000.0 * elapsed / max(len(queries), 1), matrix
+
+
+def evaluate(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, options: SeqSLAMOptions,
+             mask=None, truth=None, tolerance: int = 2, keep_matrix: bool = True,
+             progress: Callable[[], object] | None = None) -> Evaluation:
+    """Run the online matcher and score it; ``truth`` defaults to same index = same place."""
+    truth = np.arange(len(queries)) if truth is None else np.asarray(truth, dtype=np.int64)
+    if truth.shape != (len(queries),):
+        raise ValueError(f"truth must hold one template index per query ({len(queries)}), got shape {truth.shape}")
+    matches, scores, ms, matrix = run_matcher(templates, queries, grid=grid, options=options, mask=mask,
+                                              keep_matrix=keep_matrix, progress=progress)
+    return Evaluation.scored(matches, scores, truth, tolerance=tolerance, ms_per_frame=ms, difference_matrix=matrix)
+
+
+# -- over DDS: received candidates, truth by position -----------------------------------------------
+
+def count_positives(reference: np.ndarray, queries: np.ndarray, *, tolerance_m: float) -> int:
+    """Query positions with some reference position within ``tolerance_m`` metres (NaN never counts).
+
+    ``reference`` (m, d) and ``queries`` (n, d): positions in metres.
+    """
+    reference = np.asarray(reference, dtype=np.float64)
+    queries = np.asarray(queries, dtype=np.float64)
+    if reference.ndim != 2 or queries.ndim != 2 or reference.shape[1] != queries.shape[1]:
+        raise ValueError(f"positions must be (m, d) and (n, d) arrays, got {reference.shape} and {queries.shape}")
+    if not tolerance_m >= 0:
+        raise ValueError(f"tolerance_m must be >= 0 metres, got {tolerance_m}")
+    count = 0
+    for start in range(0, queries.shape[0], 512):
+        block = queries[start:start + 512]
+        distance = np.linalg.norm(block[:, None, :] - reference[None, :, :], axis=2)
+        count += int(np.sum(np.nanmin(np.where(np.isfinite(distance), distance, np.inf), axis=1) <= tolerance_m))
+    return count
+
+
+def evaluate_by_position(*, matches, scores, query_stamps_ns, frame_stamps_ns, frame_positions,
+                         reference_frames: int, tolerance_m: float) -> tuple[Summary, PrecisionRecall] | None:
+    """Score the candidates a run received against the frames' positions.
+
+    ``matches``, ``scores``, ``query_stamps_ns``: per received candidate, the matched template
+    index, its score (higher is better) and the query frame's stamp (ns). ``frame_stamps_ns`` (n,)
+    and ``frame_positions`` (n, d >= 2, metres, NaN = unknown): every frame in replay order; the
+    first ``reference_frames`` are the templates, the rest the queries. A candidate is correct
+    when its template lies within ``tolerance_m`` metres (x, y) of its query's position;
+    ``positives`` are the queries with some template that close. None when no frame has a
+    position or nothing was received.
+    """
+    matches = np.asarray(matches, dtype=np.int64)
+    scores = np.asarray(scores, dtype=np.float64)
+    stamps = np.asarray(query_stamps_ns, dtype=np.int64)
+    frame_stamps = np.asarray(frame_stamps_ns, dtype=np.int64)
+    positions = np.asarray(frame_positions, dtype=np.float64)
+    if not matches.shape == scores.shape == stamps.shape or matches.ndim != 1:
+        raise ValueError(f"matches {matches.shape}, scores {scores.shape} and query stamps {stamps.shape} "
+                         "must be 1-D of one length")
+    if positions.ndim != 2 or positions.shape[1] < 2 or frame_stamps.shape != positions.shape[:1]:
+        raise ValueError(f"frame positions must be (n, d >= 2) with n frame stamps, got {positions.shape} and "
+                         f"{frame_stamps.shape}")
+    if not 0 <= reference_frames <= frame_stamps.size:
+        raise ValueError(f"reference_frames must be in 0..{frame_stamps.size}, got {reference_frames}")
+    if not np.isfinite(positions[:, :2]).any() or not matches.size:
+        return None
+    reference = positions[:reference_frames]
+    query_positions = positions[reference_frames:]
+    index_of = {int(s): k for k, s in enumerate(frame_stamps[reference_frames:])}
+    where = np.array([index_of.get(int(s), -1) for s in stamps], dtype=np.int64)
+    known = (where >= 0) & (matches >= 0) & (matches < reference.shape[0])
+    matched_xy = np.full((matches.size, positions.shape[1]), np.nan)
+    matched_xy[known] = reference[matches[known]]
+    query_xy = np.full((matches.size, positions.shape[1]), np.nan)
+    query_xy[where >= 0] = query_positions[where[where >= 0]]
+    correct = correct_by_distance(matched_xy[:, :2], query_xy[:, :2], tolerance_m=tolerance_m)
+    positives = max(count_positives(reference[:, :2], query_positions[:, :2], tolerance_m=tolerance_m), 1)
+    curve = precision_recall(scores, correct, positives=positives)
+    return Summary.from_curve(curve, correct, positives=positives), curve

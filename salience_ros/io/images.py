@@ -4,15 +4,18 @@ A folder's frames are its files with one of :data:`IMAGE_SUFFIXES` (any letter c
 recursive, in natural name order: digit runs compare as numbers, so ``img2`` comes before
 ``img10`` and zero-padded names sort as usual. ``evaluate``, ``experiment`` and
 ``bag-from-images`` all read folders through :func:`list_images`, so the same folder pairs
-the same frames whichever path the data takes.
+the same frames whichever path the data takes; :func:`load_frames` reads and preprocesses them.
 """
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import cv2
 import numpy as np
+
+from ..core.preprocess import PreprocessOptions, preprocess
 
 #: File suffixes taken as images (the formats OpenCV reads on every platform).
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm")
@@ -51,3 +54,18 @@ def read_image(path) -> np.ndarray:
     if image.ndim == 3:
         image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGB if image.shape[2] == 4 else cv2.COLOR_BGR2RGB)
     return np.ascontiguousarray(image)
+
+
+def load_frames(images, *, options: PreprocessOptions, progress: Callable[[], object] | None = None) -> np.ndarray:
+    """Read and preprocess frames: (count, height, width) uint8.
+
+    ``images``: a folder (its :func:`list_images`, in natural order) or a sequence of image paths.
+    ``progress``: called after each frame.
+    """
+    files = list_images(images) if not isinstance(images, Sequence) or isinstance(images, str) else list(images)
+    frames = np.empty((len(files), options.height, options.width), dtype=np.uint8)
+    for k, path in enumerate(files):
+        frames[k] = preprocess(read_image(path), options=options)
+        if progress:
+            progress()
+    return frames

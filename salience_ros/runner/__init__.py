@@ -1,4 +1,6 @@
-"""Running the node graph: DDS confined to this machine, child processes, the ``run`` runner.
+"""Running the node graph: its description (``graph``), DDS confined to this machine (``dds``), child
+processes in process groups (``supervisor``), the recorder node (``recorder``) and ``run``.
 
-May import ``core``, ``io``, ``reporting`` and rclpy; never ``commands``.
+May import ``core``, ``io``, ``reporting``, ``nodes.toolkit`` (QoS profiles) and rclpy; never
+``commands`` or ``demo``. ``graph`` and ``supervisor`` import neither rclpy nor launch.
 """

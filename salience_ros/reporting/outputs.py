@@ -1,0 +1,67 @@
+"""Files a command writes: an evaluation's figures and CSV, an experiment's, JSON documents."""
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ..core.evaluation import Evaluation, PrecisionRecall, threshold_at_full_precision
+from ..core.regions import RegionGrid
+from .figures import plot_difference_matrix, plot_experiment, plot_pr_curves, plot_salience
+
+
+def json_default(value):
+    """``json.dumps(default=...)``: numpy scalars and arrays, dataclasses."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if hasattr(value, "__dataclass_fields__"):
+        return asdict(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def write_json(document: dict, path) -> Path:
+    """Write ``document`` as indented JSON (numpy values as plain numbers)."""
+    Path(path).write_text(json.dumps(document, indent=2, default=json_default) + "\n")
+    return Path(path)
+
+
+def write_outputs(ev: Evaluation, out_dir, *, title: str) -> list[Path]:
+    """Write ``pr_curve.png``, ``matches.csv`` and ``difference_matrix.png`` into ``out_dir``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = [plot_pr_curves({title: ev.curve}, out / "pr_curve.png", title=f"{title} (tolerance {ev.tolerance})")]
+    with open(out / "matches.csv", "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["query", "template", "score", "true_template", "correct"])
+        for k in range(ev.matches.size):
+            writer.writerow([k, int(ev.matches[k]), f"{ev.scores[k]:.6g}", int(ev.truth[k]), int(ev.correct[k])])
+    written.append(out / "matches.csv")
+    if ev.difference_matrix is not None:
+        accepted = ev.scores >= threshold_at_full_precision(ev.curve)
+        written.append(plot_difference_matrix(ev.difference_matrix, out / "difference_matrix.png",
+                                              matches=ev.matches, accepted=accepted,
+                                              title=f"{title}: difference matrix and matches"))
+    return written
+
+
+def write_experiment(out_dir, *, curves: dict[str, PrecisionRecall], masks: dict[str, np.ndarray], grid: RegionGrid,
+                     learned: np.ndarray, frame: np.ndarray, learner_state: dict, document: dict, split: int,
+                     count: int, tolerance: int) -> list[Path]:
+    """Write ``experiment.png``, ``salience.png``, ``mask.npy``, ``salience_state.npz``, ``experiment.json``.
+
+    ``split``: first held-out frame of ``count``; ``frame``: the query frame the salience is drawn over.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plot_experiment(curves, masks, grid, out / "experiment.png",
+                    title=f"held-out frames {split}..{count - 1} (tolerance {tolerance}), mask learned on 0..{split - 1}")
+    plot_salience(learned, grid, frame, out / "salience.png", title=f"learned salience over query frame {split}")
+    np.save(out / "mask.npy", learned.astype(np.float64))
+    np.savez(out / "salience_state.npz", **learner_state)
+    write_json(document, out / "experiment.json")
+    return [out / n for n in ("experiment.png", "salience.png", "mask.npy", "salience_state.npz", "experiment.json")]
