@@ -83,3 +83,24 @@ def test_bag_info_prints_topics_counts_and_storage(capsys):
     printed = capsys.readouterr().out
     assert "mcap" in printed and "/camera/image_raw" in printed and "600" in printed
     assert main(["bag", "info", str(ROOT / "no_such_bag")]) == 2
+
+
+def test_every_command_is_a_module_with_the_contract():
+    from salience_ros.cli import COMMANDS, build_parser, command_module
+
+    for name in COMMANDS:
+        module = command_module(name)
+        assert isinstance(module.HELP, str) and "\n" not in module.HELP and isinstance(module.DESCRIPTION, str)
+        assert callable(module.add_arguments) and callable(module.main), name
+    choices = next(a for a in build_parser()._actions if a.dest == "command").choices
+    assert list(choices) == list(COMMANDS)
+
+
+def test_a_trailing_ros_args_is_split_off(capsys):
+    from salience_ros.cli import split_ros_args
+
+    assert split_ros_args(["run", "--rate", "2", "--ros-args", "-p", "x:=1"]) == (["run", "--rate", "2"],
+                                                                                 ["-p", "x:=1"])
+    assert split_ros_args(["run"]) == (["run"], [])
+    assert main(["bag", "info", str(ROOT / "bags" / "demo_route"), "--ros-args", "-p", "x:=1"]) == 0
+    assert "/camera/image_raw" in capsys.readouterr().out

@@ -6,8 +6,11 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via `
 from __future__ import annotations
 
 import csv
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -80,3 +83,46 @@ def test_learner_pushes_its_mask_to_seqslam_while_frames_flow(tmp_path, ros_env)
     assert len(masks) >= 2 and masks[-1] != masks[0]
     last_pushed = [float(v) for v in pushes[-1].split(": [")[1].rstrip("]").split(", ")]
     assert np.allclose(masks[-1], last_pushed, atol=1e-3)
+
+
+def _children(pid: int) -> list[int]:
+    children = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            children.append(int(stat.parent.name))
+    return children
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_sigterm_to_the_runner_stops_its_nodes_first(tmp_path, ros_env, processes):
+    runner = processes.start([sys.executable, "-m", "salience_ros.cli", "run", "--out", str(tmp_path / "out"),
+                              "--rate", "1"], env=ros_env, ready=r"demo_route: (starting|bag time)", timeout=120,
+                             name="runner")
+    nodes = _children(runner.pid)
+    assert len(nodes) == 3, runner.output  # seqslam, camera, replay: each in a process group of its own
+    assert all(os.getpgid(pid) == pid for pid in nodes)
+    os.kill(runner.pid, signal.SIGTERM)  # the runner alone, not its group
+    assert runner.wait(60) == -signal.SIGTERM
+    deadline = time.monotonic() + 10
+    while any(_running(pid) for pid in nodes) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_running(pid) for pid in nodes), runner.output
+
+
+def test_a_node_that_cannot_start_is_one_error_and_exit_1(tmp_path, ros_env):
+    result = subprocess.run([sys.executable, "-m", "salience_ros.cli", "run", "--out", str(tmp_path / "out"),
+                             "-p", "ds:=0", "--quiet"], cwd=ROOT, env=ros_env, capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert "salience-ros run: error: seqslam node did not start:" in result.stderr
+    assert "Parameter ds out of range" in result.stderr

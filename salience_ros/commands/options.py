@@ -5,8 +5,14 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..core.preprocess import PreprocessOptions
+    from ..core.regions import RegionGrid
+    from ..core.seqslam import SeqSLAMOptions
 
 
 def floats(text: str) -> list[float]:
@@ -75,9 +81,9 @@ def matcher_parameters(args) -> tuple[dict, dict]:
 class MatcherSetup:
     """Preprocessing, region grid, matcher options and validated mask of a command's matcher."""
 
-    preprocess: object
-    grid: object
-    options: object
+    preprocess: PreprocessOptions
+    grid: RegionGrid
+    options: SeqSLAMOptions
     mask: np.ndarray
 
 

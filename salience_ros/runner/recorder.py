@@ -107,7 +107,7 @@ class Recorder:
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=domain_id,
                    signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self._executor = None
+        self._executor = self._thread = self.node = None
         try:
             self.node = Node("salience_recorder", context=self._context)
             queue = reliable(1000)
@@ -122,7 +122,8 @@ class Recorder:
             self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))
             self._executor = SingleThreadedExecutor(context=self._context)
             self._executor.add_node(self.node)
-            threading.Thread(target=self._executor.spin, name="recorder", daemon=True).start()
+            self._thread = threading.Thread(target=self._executor.spin, name="recorder", daemon=True)
+            self._thread.start()
         except BaseException:
             self.close()
             raise
@@ -142,7 +143,13 @@ class Recorder:
         wait_for_nodes(self.node, specs, processes, timeout=timeout, extra=lambda: self.unmatched(specs))
 
     def close(self) -> None:
+        """Stop spinning, destroy the node, shut the context down (a spin thread left behind aborts the
+        interpreter at exit)."""
         import rclpy
         if self._executor is not None:
             self._executor.shutdown(timeout_sec=1.0)
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        if self.node is not None:
+            self.node.destroy_node()
         rclpy.try_shutdown(context=self._context)

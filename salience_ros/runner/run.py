@@ -23,7 +23,7 @@ from ..io.share import config_dir
 from . import graph
 from .dds import apply_localhost_environment, localhost_environment, validate_domain_id
 from .recorder import GraphError, Recorder, Recording
-from .supervisor import ManagedProcess, ProcessManager, child_environment, python_module
+from .supervisor import ManagedProcess, ProcessManager, child_environment, python_module, stopping_on_signals
 
 #: Seconds the replay waits for its subscribers; the pipeline nodes get as long to come up.
 NODE_START_TIMEOUT = 60.0
@@ -207,23 +207,25 @@ def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | 
     print(f"graph on ROS domain {domain}, Fast DDS profile {env['FASTRTPS_DEFAULT_PROFILES_FILE']}", flush=True)
 
     learn = learn_period > 0
-    recorder = Recorder(domain_id=domain, ground_truth=learn)
-    processes = ProcessManager(env=env, echo=_echo)
-    try:
-        nodes = start_nodes(processes, plan, learn_period=learn_period, tolerance_m=tolerance_m,
-                            params_files=list(params_files), overrides=list(overrides))
+    with stopping_on_signals():
+        recorder = Recorder(domain_id=domain, ground_truth=learn)
+        processes = ProcessManager(env=env, echo=_echo)
         try:
-            recorder.wait_for_nodes(graph.pipeline(learn=learn), nodes, timeout=NODE_START_TIMEOUT)
-        except GraphError as error:
-            raise RunError(str(error)) from None
-        replay_start = time.monotonic()
-        for frames in plan.bags:
-            replay_bag(processes, recorder, frames, rate=rate, learn=learn, queries=plan.queries, progress=progress)
-        drain(recorder.recording, plan.queries)
-        replay_seconds = time.monotonic() - replay_start
-    finally:
-        processes.stop_all(timeout=10.0)
-        recorder.close()
+            nodes = start_nodes(processes, plan, learn_period=learn_period, tolerance_m=tolerance_m,
+                                params_files=list(params_files), overrides=list(overrides))
+            try:
+                recorder.wait_for_nodes(graph.pipeline(learn=learn), nodes, timeout=NODE_START_TIMEOUT)
+            except GraphError as error:
+                raise RunError(str(error)) from None
+            replay_start = time.monotonic()
+            for frames in plan.bags:
+                replay_bag(processes, recorder, frames, rate=rate, learn=learn, queries=plan.queries,
+                           progress=progress)
+            drain(recorder.recording, plan.queries)
+            replay_seconds = time.monotonic() - replay_start
+        finally:
+            processes.stop_all(timeout=10.0)
+            recorder.close()
 
     recording = recorder.recording
     write_bag(output_bag, sorted(recording.messages, key=lambda m: m[2]))

@@ -5,7 +5,10 @@ grandchildren too and the terminal's Ctrl-C reaches only this process, which the
 children in order. :meth:`ManagedProcess.stop` sends SIGINT (SIGTERM first when the child has
 not said it is ready: before ``rclpy.init`` a SIGINT may go unhandled), then SIGTERM, then
 SIGKILL, and at the end SIGKILL to whatever is left of the group. Used by ``salience-ros run``,
-the benchmarks and the tests' ``processes`` fixture.
+the benchmarks and the tests' ``processes`` fixture. Since the children are not in this process's
+group, a SIGTERM or SIGHUP to this process would orphan them: inside :func:`stopping_on_signals`
+those signals unwind the stack first (so ``finally`` blocks stop the children), then end the
+process as the signal would have.
 """
 from __future__ import annotations
 
@@ -17,7 +20,8 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 #: ``echo(name, line)``: called for every output line (from a reader thread).
@@ -214,6 +218,37 @@ class ProcessManager:
 
     def __exit__(self, *exc) -> None:
         self.stop_all()
+
+
+class _Terminated(BaseException):
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextmanager
+def stopping_on_signals(signums: Sequence[int] = (signal.SIGTERM, signal.SIGHUP)) -> Iterator[None]:
+    """While inside, ``signums`` raise in the main thread; on leaving, the process ends by that signal.
+
+    Wrap the code whose ``finally`` stops the children (a no-op outside the main thread).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum, _frame):
+        raise _Terminated(signum)
+
+    previous = {signum: signal.signal(signum, terminate) for signum in signums}
+    try:
+        yield
+    except _Terminated as terminated:
+        signal.signal(terminated.signum, signal.SIG_DFL)
+        os.kill(os.getpid(), terminated.signum)
+        raise
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def python_module(module: str, *arguments: str) -> list[str]:
