@@ -37,7 +37,7 @@ covering and uses the care bits as "region used" flags.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -97,7 +97,7 @@ class CameraNode(Node):
             frame = preprocess(image, options=self._options)
         except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
             stamp = message.header.stamp
-            self._rejected.warn_error(error, lambda count: f"skipped image {stamp.sec}.{stamp.nanosec:09d} "
+            self._rejected.warn_error(error, lambda count, error=error: f"skipped image {stamp.sec}.{stamp.nanosec:09d} "
                                                            f"({count} so far like it): {error}")
             return
         self._publisher.publish(mono8_message(Image, frame, header=message.header))

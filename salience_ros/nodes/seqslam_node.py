@@ -267,7 +267,7 @@ class SeqSLAMNode(Node):
                                      f"{grid.width}x{grid.height}")
         except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
             skipped = self._skipped
-            skipped.warn_error(error, lambda count: f"skipped frame ({skipped.total} so far, {count} like it): "
+            skipped.warn_error(error, lambda count, error=error: f"skipped frame ({skipped.total} so far, {count} like it): "
                                                     f"{error}")
             return
         stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec

@@ -7,10 +7,11 @@ import pytest
 
 from support.images import place_images, processed, revisit
 from support.paths import needs_shared_data, shared_data
-from salience_ros.commands.experiment import format_table, learn_salience, run_experiment
+from salience_ros.commands.experiment import learn_salience, run_experiment
 from salience_ros.core.regions import RegionGrid, paper_mask, validate_mask
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.seqslam import SeqSLAMMatcher
+from salience_ros.reporting.tables import format_experiment_table as format_table
 
 GRID = RegionGrid(32, 64)
 NORDLAND = shared_data("nordland")
