@@ -3,7 +3,7 @@
 # packets seen there and fail if any DDS/RTPS traffic left the loopback.
 #
 # Usage: scripts/check_no_external_traffic.sh [-i IFACE[,IFACE...]] [--] COMMAND [ARGS...]
-#   e.g. scripts/check_no_external_traffic.sh -- .venv/bin/python -m pytest -q test/test_replay.py
+#   e.g. scripts/check_no_external_traffic.sh -- .venv/bin/python -m pytest -q test/nodes/test_replay_node.py
 #
 # Counts reported per interface (capture = everything seen while COMMAND ran):
 #   all      every packet (includes unrelated machine traffic)

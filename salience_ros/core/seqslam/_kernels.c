@@ -1,6 +1,8 @@
 /* Fused SeqSLAM kernels, loaded with ctypes by salience_ros.core.seqslam._binding. Each computes
  * what its numpy twin in scoring.py (or backends.NumpyBackend, for the region SAD) computes;
- * test/test_kernels.py keeps them identical.
+ * test/unit/core/test_kernels.py keeps them identical.
+ * Over 400 lines on purpose: the kernels share one row layout and their AVX2 and portable
+ * variants must stay side by side, so a change to one is seen against the other.
  *
  * Templates are rows of `pixels` bytes with each region's pixels contiguous: region r
  * holds bytes bounds[r] .. bounds[r + 1] - 1. No Python API is used; the module init at

@@ -4,7 +4,7 @@
 the sequence (path) search, and :meth:`Backend.match_frame`, all three for one query
 frame. :class:`NumpyBackend` runs the reference (:mod:`.scoring`, OpenCV absolute
 differences); :class:`KernelBackend` the C kernels (:mod:`._binding`), on a thread pool
-for large stores. Both give the same values (``test/test_kernels.py``). A matcher or a
+for large stores. Both give the same values (``test/unit/core/test_kernels.py``). A matcher or a
 store calls :func:`select_backend` once, at construction.
 
 Arrays are in the store's layout (:class:`~salience_ros.core.seqslam.store.TemplateStore`):

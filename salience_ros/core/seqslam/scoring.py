@@ -1,7 +1,7 @@
 """The numpy reference scoring of SeqSLAM: contrast enhancement, the sequence search, the margin.
 
 Pure numpy, no backend switching: these functions define the values. Their C twins in
-``_kernels.c`` compute the same values faster, and ``test/test_kernels.py`` (the
+``_kernels.c`` compute the same values faster, and ``test/unit/core/test_kernels.py`` (the
 differential test) keeps the two identical, so a change here is a change there too:
 
 * :func:`enhance_contrast` <-> ``salience_enhance`` (= ``salience_window_stats``,
