@@ -16,7 +16,7 @@ compared with the first period after warm-up.  Exit code 0 if all hold, 1 otherw
 
 DDS stays on this machine: every process gets ``salience_ros.runner.dds.localhost_environment`` (the
 project's localhost Fast DDS profile) with a domain id of its own (``--domain-id``; by default
-one reserved with the tests' lock files under ``$TMPDIR/salience_ros_domains``).
+one reserved with ``salience_ros.runner.dds.reserve_domain_id``, as the tests and runs do).
 
     scripts/venv-run python bench/soak.py                 # 30 minutes
     scripts/venv-run python bench/soak.py --minutes 5 --json out/soak.json
@@ -24,9 +24,7 @@ one reserved with the tests' lock files under ``$TMPDIR/salience_ros_domains``).
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
-import os
 import sys
 import tempfile
 import time
@@ -39,7 +37,8 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from salience_ros.runner import graph  # noqa: E402
-from salience_ros.runner.dds import apply_localhost_environment, localhost_environment  # noqa: E402
+from salience_ros.runner.dds import (apply_localhost_environment, localhost_environment,  # noqa: E402
+                                     release_domain_id, reserve_domain_id)
 from salience_ros.runner.recorder import wait_for_nodes  # noqa: E402
 from salience_ros.runner.supervisor import ProcessManager, child_environment  # noqa: E402
 
@@ -111,22 +110,6 @@ def publisher_main(args) -> int:
 
 # -- the observer (this process) ------------------------------------------------------------------
 
-def reserve_domain_id() -> tuple[int, int]:
-    """A domain id in 1..101 locked the way the tests' conftest does (so runs never share one)."""
-    directory = Path(tempfile.gettempdir()) / "salience_ros_domains"
-    directory.mkdir(parents=True, exist_ok=True)
-    for step in range(101):
-        candidate = 1 + (os.getpid() * 37 + step) % 101
-        fd = os.open(directory / f"{candidate}.lock", os.O_RDWR | os.O_CREAT, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            continue
-        return candidate, fd
-    raise RuntimeError("no free ROS domain id in 1..101")
-
-
 def rss_kb(pid: int) -> int | None:
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
@@ -148,10 +131,10 @@ def soak(args) -> dict:
 
     from salience_ros.nodes.toolkit import reliable
 
-    lock_fd = None
+    reserved = None
     domain = args.domain_id
     if domain is None:
-        domain, lock_fd = reserve_domain_id()
+        domain = reserved = reserve_domain_id()
     env = child_environment(localhost_environment(domain), pythonpath=[REPO])
     apply_localhost_environment(domain)
     log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix="soak-"))
@@ -240,8 +223,8 @@ def soak(args) -> dict:
         rclpy.try_shutdown()
     finally:
         processes.stop_all(timeout=10.0)
-        if lock_fd is not None:
-            os.close(lock_fd)
+        if reserved is not None:
+            release_domain_id(reserved)
 
     latencies = np.array([arrivals[i] for i in sorted(arrivals)], dtype=np.float64) / 1e6
     after = [r for r in rows if r["t"] > args.warmup + 1e-6] or rows[-1:]

@@ -3,7 +3,7 @@
 A command module has ``HELP`` (one line for ``salience-ros --help``), ``DESCRIPTION``,
 ``add_arguments(parser)`` and ``main(args) -> int`` (the exit code; ``args.ros_args`` holds what
 followed a ``--ros-args``). A ValueError or OSError it raises becomes one error line and exit 2.
-``options`` holds what several commands share; ``bag_info`` the bag summary of ``bag info``.
+``options`` holds what several commands share.
 
 May import ``core``, ``io``, ``reporting``, ``runner``, ``nodes`` and (``make-demo-bag`` only) ``demo``.
 """

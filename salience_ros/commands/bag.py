@@ -13,9 +13,9 @@ def add_arguments(parser) -> None:
 
 
 def main(args) -> int:
+    from ..io.bags import bag_summary
     from ..reporting.tables import format_bag_info
-    from .bag_info import bag_info
 
-    if args.bag_command == "info":
-        print(format_bag_info(bag_info(args.bag)))
+    if args.bag_command == "info":  # a bag that cannot be read: BagError, one line and exit 2 (cli)
+        print(format_bag_info(bag_summary(args.bag)))
     return 0

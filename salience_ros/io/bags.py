@@ -545,6 +545,38 @@ def open_bag(path: str | Path, *, reindex: bool = False, recover: bool = False) 
     return BagReader(path, reindex=reindex, recover=recover)
 
 
+def bag_summary(path) -> dict:
+    """Summary of the bag at ``path``.
+
+    :returns: ``{'path', 'storage', 'files', 'reindexed', 'cut_short', 'message_count', 'start_ns',
+        'end_ns', 'duration_ns', 'topics': {name: {'type', 'count'}}}`` (times in ns since the
+        epoch; ``files`` the storage files; ``reindexed`` True when metadata.yaml is missing and
+        the storage files were read directly; ``cut_short`` the mcap files without a valid
+        footer, ``{name: complete messages}``, counted up to the cut as the replay reads them).
+    :raises BagError: the bag cannot be opened (one line: ``bag '<path>': <cause>``).
+    """
+    path = Path(path)
+    with open_bag(path, reindex=True, recover=True) as bag:
+        if bag.reindexed_files:
+            files = [p.name for p in bag.reindexed_files]
+        elif path.is_dir():
+            files = sorted(p.name for p in path.iterdir() if p.suffix in (".mcap", ".db3"))
+        else:
+            files = [path.name]
+        return {
+            "path": str(path),
+            "storage": bag.storage,
+            "files": files,
+            "reindexed": bool(bag.reindexed_files),
+            "cut_short": {p.name: int(count) for p, count in bag.salvaged_files},
+            "message_count": int(bag.message_count),
+            "start_ns": int(bag.start_ns),
+            "end_ns": int(bag.end_ns),
+            "duration_ns": int(bag.duration_ns),
+            "topics": {name: {"type": info.msgtype, "count": int(info.count)} for name, info in bag.topics.items()},
+        }
+
+
 def jazzy_typestore() -> Any:
     """The ROS 2 Jazzy message type store of rosbags (CDR (de)serialisation, no ROS needed)."""
     from rosbags.typesys import Stores, get_typestore

@@ -52,7 +52,7 @@ def _time(ns: int) -> str:
 
 
 def format_bag_info(info: dict) -> str:
-    """Multi-line text of a :func:`salience_ros.commands.bag_info.bag_info` dict (like ``ros2 bag info``)."""
+    """Multi-line text of a :func:`salience_ros.io.bags.bag_summary` dict (like ``ros2 bag info``)."""
     lines = [
         f"bag:        {info['path']}",
         f"storage:    {info['storage']} ({len(info['files'])} file{'s' if len(info['files']) != 1 else ''}: "

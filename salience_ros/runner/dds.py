@@ -18,7 +18,12 @@ returned by :func:`localhost_environment` (child processes) or after
 
 from __future__ import annotations
 
+import fcntl
+import itertools
 import os
+import tempfile
+import threading
+import time
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -125,3 +130,58 @@ def restore_environment(previous: Mapping[str, str | None]) -> None:
             os.environ.pop(name, None)
         else:
             os.environ[name] = value
+
+
+#: Domain ids handed out by :func:`reserve_domain_id` (0 is left to whoever forgets to set one).
+RESERVED_DOMAIN_IDS = range(1, DOMAIN_ID_MAX + 1)
+_LOCK_DIR = Path(tempfile.gettempdir()) / 'salience_ros_domains'
+_counter = itertools.count()
+_held_locks: dict[int, int] = {}  # domain id -> fd of its lock file
+_lock_guard = threading.Lock()
+
+
+def _try_lock(domain_id: int) -> bool:
+    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    fd = os.open(_LOCK_DIR / f'{domain_id}.lock', os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    os.ftruncate(fd, 0)
+    os.write(fd, f'{os.getpid()}\n'.encode())
+    _held_locks[domain_id] = fd
+    return True
+
+
+def reserve_domain_id(timeout: float = 30.0) -> int:
+    """Reserve a ROS domain id (1..101) that no other holder on this machine has.
+
+    Holders are the test processes, runs and benches of this package: each id is reserved
+    with a non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock`` (released by
+    :func:`release_domain_id` or when the process exits). Candidates start at
+    ``(counter + pid * 37) % 101`` so parallel processes start far apart.
+
+    :raises RuntimeError: if every id stays locked for ``timeout`` seconds.
+    """
+    deadline = time.monotonic() + timeout
+    size = len(RESERVED_DOMAIN_IDS)
+    with _lock_guard:
+        while True:
+            start = next(_counter) + os.getpid() * 37
+            for step in range(size):
+                candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
+                if candidate not in _held_locks and _try_lock(candidate):
+                    return candidate
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'no free ROS domain id in 1..{DOMAIN_ID_MAX} (all locked)')
+            time.sleep(0.1)
+
+
+def release_domain_id(domain_id: int) -> None:
+    """Release a domain id reserved by :func:`reserve_domain_id`."""
+    with _lock_guard:
+        fd = _held_locks.pop(domain_id, None)
+    if fd is not None:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)

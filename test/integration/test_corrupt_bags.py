@@ -4,7 +4,7 @@ traceback or a hang.
 Copies of the bundled ``bags/demo_route`` and of real rosbag2 bags (../shared, when present) are
 truncated at many offsets and get random bytes flipped (fixed seeds, bounded counts).
 
-* Reader (``open_bag(reindex=True)``, full iteration, ``bag_info``): run in a worker subprocess
+* Reader (``open_bag(reindex=True)``, full iteration, ``bag_summary``): run in a worker subprocess
   with a timeout (a hang fails the test instead of blocking it); every case must end in a result
   or a :class:`BagError` whose text is one line naming the bag.
 * Replay node (real child process, ``ros_env``): a few damaged copies are replayed; the node
@@ -100,7 +100,7 @@ def make_cases(sources: list[Path], root: Path, seed: int) -> list[tuple[Path, s
 
 def read_case(bag: Path) -> dict:
     """What the reader makes of ``bag``: messages read (and the error, if any)."""
-    from salience_ros.commands.bag_info import bag_info
+    from salience_ros.io.bags import bag_summary as bag_info
 
     result: dict = {"bag": str(bag), "messages": 0, "error": None}
     try:

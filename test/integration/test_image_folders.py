@@ -16,10 +16,10 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from rosbags.typesys import Stores, get_typestore
 
 import pytest
 
+from salience_ros.io.bags import jazzy_typestore
 from salience_ros.io.bags import open_bag
 from salience_ros.io.images import list_images
 from support.images import place_images, revisit
@@ -80,7 +80,7 @@ def test_evaluate_and_bag_from_images_then_run_pair_the_same_frames(tmp_path, ro
     graph = _cli(["run", "--reference-bag", str(tmp_path / "reference_bag"), "--bag", str(tmp_path / "query_bag"),
                   "-p", f"ds:={DS}", "--rate", "5", "--quiet", "--out", str(tmp_path / "graph")], ros_env)
     assert f"{PLACES}/{PLACES} query frames answered over DDS (0 lost)" in graph.stdout
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = jazzy_typestore()
     with open_bag(tmp_path / "graph" / "place_match") as bag:
         live = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
     assert [int(c.point.z) for c in live] == list(range(PLACES))

@@ -143,7 +143,8 @@ def test_real_bag_is_replayed_in_full_or_refused_by_name(bag, processes, ros_env
 @NO_SHARED
 @pytest.mark.parametrize("bag", BAGS or [Path("absent")], ids=[str(b.relative_to(ROSBAG2)) for b in BAGS] or None)
 def test_bag_info_of_every_real_bag_or_one_line_error(bag):
-    from salience_ros.commands.bag_info import bag_info, format_bag_info
+    from salience_ros.io.bags import bag_summary as bag_info
+    from salience_ros.reporting.tables import format_bag_info
 
     try:
         reader = open_bag(bag, reindex=True)
@@ -169,7 +170,9 @@ def test_bag_info_of_every_real_bag_or_one_line_error(bag):
 
 
 def test_bag_info_of_the_bundled_bag_and_errors(tmp_path):
-    from salience_ros.commands.bag_info import bag_info, format_bag_info, main
+    from salience_ros.cli import main
+    from salience_ros.io.bags import bag_summary as bag_info
+    from salience_ros.reporting.tables import format_bag_info
 
     info = bag_info(REPO_ROOT / "bags" / "demo_route")
     assert info["storage"] == "mcap" and info["files"] == ["demo_route.mcap"] and not info["reindexed"]
@@ -181,4 +184,4 @@ def test_bag_info_of_the_bundled_bag_and_errors(tmp_path):
     for bad, cause in [(tmp_path / "missing", "no such file"), (tmp_path, "no .mcap/.db3 storage file")]:
         with pytest.raises(BagError, match=cause):
             bag_info(bad)
-    assert main([str(tmp_path / "missing")]) == 2
+    assert main(["bag", "info", str(tmp_path / "missing")]) == 2

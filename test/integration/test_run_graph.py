@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rosbags.typesys import Stores, get_typestore
 
+from salience_ros.io.bags import jazzy_typestore
 from salience_ros.io.bags import open_bag
 from support.paths import REPO_ROOT as ROOT
 from support.paths import needs_shared_data, shared_data
@@ -35,7 +35,7 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
     assert result.returncode == 0, result.stdout + result.stderr
     assert "300/300 query frames answered over DDS (0 lost)" in result.stdout
     assert "recall@100%P" in result.stdout
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = jazzy_typestore()
     with open_bag(tmp_path / "out" / "place_match") as bag:
         assert bag.topics["/place_match/candidates"].count == 300
         candidates = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
@@ -59,7 +59,7 @@ def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
                   "--rate", "10", "--tolerance-m", "2", "--quiet", "--out", str(tmp_path / "graph")], ros_env)
     assert graph.returncode == 0, graph.stdout + graph.stderr
     assert "2400/2400 query frames answered over DDS (0 lost)" in graph.stdout
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = jazzy_typestore()
     with open_bag(tmp_path / "graph" / "place_match") as bag:
         live = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
     rows = list(csv.DictReader(open(tmp_path / "offline" / "matches.csv")))
@@ -77,7 +77,7 @@ def test_learner_pushes_its_mask_to_seqslam_while_frames_flow(tmp_path, ros_env)
     assert "300/300 query frames answered over DDS (0 lost)" in result.stdout
     pushes = [line for line in result.stderr.splitlines() if "mask pushed to /seqslam_node (accepted)" in line]
     assert pushes, result.stderr
-    store = get_typestore(Stores.ROS2_JAZZY)
+    store = jazzy_typestore()
     with open_bag(tmp_path / "out" / "place_match") as bag:
         masks = [list(store.deserialize_cdr(raw, t).data) for _, t, _, raw in bag.messages(["/salience/mask"])]
         assert bag.topics["/place_match/candidates"].count == 300

@@ -19,14 +19,14 @@ import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.typesys import Stores, get_typestore
 
 from support.paths import REPO_ROOT
 from support.ros import dds_padded, spin_until
+from salience_ros.io.bags import jazzy_typestore
 from salience_ros.io.bags import open_bag, write_bag
 from salience_ros.commands import replay
 
-TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+TYPESTORE = jazzy_typestore()
 STRING = 'std_msgs/msg/String'
 IMAGE = 'sensor_msgs/msg/Image'
 T0 = 1_700_000_000_000_000_000  # bag start, ns since epoch

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
+from salience_ros.io.bags import jazzy_typestore
 from salience_ros.demo.bag import DEMO_SEED, DEMO_START_NS, make_demo_bag
 from salience_ros.io.image_bags import IMAGE_TOPIC, POSE_TOPIC, bag_from_images
 from salience_ros.io.image_bags import traverse_info as demo_bag_info
@@ -50,9 +51,8 @@ def _sha256(path: Path) -> str:
 
 def _read_bag(bag_dir: Path):
     from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore
 
-    ts = get_typestore(Stores.ROS2_JAZZY)
+    ts = jazzy_typestore()
     out: dict[str, list] = {}
     types = {}
     with Reader(bag_dir) as reader:

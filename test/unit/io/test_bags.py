@@ -8,14 +8,14 @@ from pathlib import Path
 
 import pytest
 import yaml
-from rosbags.typesys import Stores, get_typestore
 
-from salience_ros.io.bags import BagError, BagReader, TopicInfo, open_bag, write_bag
+from salience_ros.io.bags import jazzy_typestore
+from salience_ros.io.bags import BagError, BagReader, TopicInfo, bag_summary, open_bag, write_bag
 from support.paths import needs_shared_data, shared_data
 
 DATA = shared_data()
 BAG_SUFFIXES = ('.mcap', '.db3')
-TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+TYPESTORE = jazzy_typestore()
 STRING = 'std_msgs/msg/String'
 T0 = 1_600_000_000_000_000_000
 
@@ -261,8 +261,8 @@ def test_an_mcap_cut_short_is_read_up_to_the_cut_with_recover(tmp_path: Path):
                     got.append(tuple(message))
         assert 0 < len(got) < len(msgs) and got == msgs[:len(got)]  # a prefix, bytes intact
         assert len(got) == bag.message_count
-        from salience_ros.commands.bag_info import bag_info, format_bag_info
-        info = bag_info(cut)
+        from salience_ros.reporting.tables import format_bag_info
+        info = bag_summary(cut)
         assert info['cut_short'] == {storage.name: len(got)} and info['message_count'] == len(got)
         assert f'{len(got)} complete messages read up to the cut' in format_bag_info(info)
         assert sum(info.count for info in bag.topics.values()) == len(got)
