@@ -7,6 +7,12 @@ threshold accepts the candidates scoring at or above it:
 * precision = correct accepted / accepted;
 * recall = correct accepted / queries that have a true match (``positives``).
 
+A NaN score is "no answer yet" (the matcher's partial sequence, fewer than ds frames of
+evidence; see :class:`~salience_ros.core.seqslam.Match`): it is never accepted, at any
+threshold, and recall@1 counts it as a miss, though its candidate exists, because nobody
+could act on it; the query still counts among the ``positives``. So no figure rewards a
+partial match. :func:`answered` is that rule.
+
 Offline (:func:`evaluate`): the online matcher over frame arrays, correct within a
 tolerance in frames of the true template index. Over DDS (:func:`evaluate_by_position`):
 the candidates a run received, correct within a tolerance in metres of the query's position.
@@ -61,21 +67,30 @@ def correct_by_distance(matched_positions, query_positions, *, tolerance_m: floa
     return np.isfinite(distance) & (distance <= tolerance_m)
 
 
+def answered(scores) -> np.ndarray:
+    """True where a query has an answer: its score is a number (inf included), not NaN.
+
+    NaN = no answer yet (a partial sequence): never accepted, a miss for recall@1.
+    """
+    return ~np.isnan(np.asarray(scores, dtype=np.float64))
+
+
 def precision_recall(scores, correct, *, positives: int | None = None) -> PrecisionRecall:
     """Precision and recall at every distinct threshold of ``scores`` (higher is better).
 
     ``correct``: whether each query's candidate is right. ``positives``: queries
-    that have a true match (default: all). Tied scores are accepted together.
+    that have a true match (default: all, those with a NaN score included). Tied
+    scores are accepted together; a NaN score is accepted at no threshold.
     """
     scores = np.asarray(scores, dtype=np.float64)
     correct = np.asarray(correct, dtype=bool)
     if scores.shape != correct.shape or scores.ndim != 1:
         raise ValueError(f"scores {scores.shape} and correct {correct.shape} must be 1-D of one length")
-    if np.any(np.isnan(scores)):
-        raise ValueError("scores contain NaN")
     positives = scores.size if positives is None else int(positives)
     if positives <= 0:
         raise ValueError(f"positives must be > 0, got {positives}")
+    kept = answered(scores)
+    scores, correct = scores[kept], correct[kept]
     if scores.size == 0:
         empty = np.zeros(0)
         return PrecisionRecall(empty, empty, empty)
@@ -108,9 +123,16 @@ def pr_auc(curve: PrecisionRecall) -> float:
     return float(np.sum(gained * curve.precision))
 
 
-def recall_at_1(correct, *, positives: int | None = None) -> float:
-    """Fraction of queries with a true match whose best candidate is correct (no threshold)."""
+def recall_at_1(correct, *, scores=None, positives: int | None = None) -> float:
+    """Fraction of queries with a true match whose best candidate is correct (no threshold).
+
+    With ``scores``, a query whose score is NaN (no answer yet) is a miss.
+    """
     correct = np.asarray(correct, dtype=bool)
+    if scores is not None:
+        if np.shape(scores) != correct.shape:
+            raise ValueError(f"scores {np.shape(scores)} and correct {correct.shape} differ in shape")
+        correct = correct & answered(scores)
     positives = correct.size if positives is None else int(positives)
     if positives <= 0:
         raise ValueError(f"positives must be > 0, got {positives}")
@@ -128,13 +150,15 @@ class Summary:
 
     @classmethod
     def of(cls, scores, correct, *, positives: int | None = None) -> "Summary":
-        return cls.from_curve(precision_recall(scores, correct, positives=positives), correct, positives=positives)
+        return cls.from_curve(precision_recall(scores, correct, positives=positives), correct, scores=scores,
+                              positives=positives)
 
     @classmethod
-    def from_curve(cls, curve: PrecisionRecall, correct, *, positives: int | None = None) -> "Summary":
-        """The figures of an already computed ``curve`` (of the same ``correct`` and ``positives``)."""
+    def from_curve(cls, curve: PrecisionRecall, correct, *, scores, positives: int | None = None) -> "Summary":
+        """The figures of an already computed ``curve`` (of the same ``scores``, ``correct`` and
+        ``positives``); ``queries`` counts every query, NaN scores included."""
         return cls(recall_at_full_precision(curve), pr_auc(curve),
-                   recall_at_1(correct, positives=positives), int(np.asarray(correct).size))
+                   recall_at_1(correct, scores=scores, positives=positives), int(np.asarray(correct).size))
 
 
 def threshold_at_full_precision(curve: PrecisionRecall) -> float:
@@ -150,8 +174,10 @@ class Evaluation:
     """The outcome of matching every query frame once.
 
     ``matches``: best template per query; ``scores``: its distinctiveness margin
-    (higher is better); ``truth``: true template (-1 = none); ``correct`` at
-    ``tolerance`` frames; ``ms_per_frame``: mean matching time per query (ms);
+    (higher is better; NaN for a partial sequence: never accepted, a miss for
+    recall@1); ``truth``: true template (-1 = none); ``correct`` at ``tolerance``
+    frames (whether the template is right, NaN score or not); ``ms_per_frame``:
+    mean matching time per query (ms);
     ``difference_matrix``: (templates, queries) masked mean differences, lower = more similar.
     """
 
@@ -172,8 +198,9 @@ class Evaluation:
         correct = correct_by_index(matches, truth, tolerance=tolerance)
         positives = max(int(np.sum(truth >= 0)), 1)
         curve = precision_recall(scores, correct, positives=positives)
-        return cls(matches, scores, truth, correct, tolerance, Summary.from_curve(curve, correct, positives=positives),
-                   curve, ms_per_frame, difference_matrix)
+        return cls(matches, scores, truth, correct, tolerance,
+                   Summary.from_curve(curve, correct, scores=scores, positives=positives), curve, ms_per_frame,
+                   difference_matrix)
 
     def at_tolerance(self, tolerance: int) -> "Evaluation":
         """The same matches scored at another tolerance (no difference matrix)."""
@@ -250,9 +277,10 @@ def evaluate_by_position(*, matches, scores, query_stamps_ns, frame_stamps_ns, f
     """Score the candidates a run received against the frames' positions.
 
     ``matches``, ``scores``, ``query_stamps_ns``: per received candidate, the matched template
-    index, its score (higher is better) and the query frame's stamp (ns). ``frame_stamps_ns`` (n,)
-    and ``frame_positions`` (n, d >= 2, metres, NaN = unknown): every frame in replay order; the
-    first ``reference_frames`` are the templates, the rest the queries. A candidate is correct
+    index, its score (higher is better; NaN: a partial sequence, never accepted, a miss for recall@1)
+    and the query frame's stamp (ns). ``frame_stamps_ns`` (n,) and ``frame_positions`` (n, d >= 2,
+    metres, NaN = unknown): every frame in replay order; the first ``reference_frames`` are the
+    templates, the rest the queries. A candidate is correct
     when its template lies within ``tolerance_m`` metres (x, y) of its query's position;
     ``positives`` are the queries with some template that close. None when no frame has a
     position or nothing was received.
@@ -284,4 +312,4 @@ def evaluate_by_position(*, matches, scores, query_stamps_ns, frame_stamps_ns, f
     correct = correct_by_distance(matched_xy[:, :2], query_xy[:, :2], tolerance_m=tolerance_m)
     positives = max(count_positives(reference[:, :2], query_positions[:, :2], tolerance_m=tolerance_m), 1)
     curve = precision_recall(scores, correct, positives=positives)
-    return Summary.from_curve(curve, correct, positives=positives), curve
+    return Summary.from_curve(curve, correct, scores=scores, positives=positives), curve

@@ -4,11 +4,14 @@ Output contract (geometry_msgs/msg/PointStamped, one message per query frame):
 
 * ``header``: the query frame's header (stamp and frame_id as the camera gave them);
 * ``point.x``: matched template index (0-based, order the templates were stored);
-* ``point.y``: match score, the distinctiveness margin (>= 0, higher is better);
+* ``point.y``: match score, the distinctiveness margin (>= 0, higher is better), or NaN for a
+  partial sequence (fewer than ``ds`` frames of evidence: the first ds - 1 query frames, a path
+  off the start of the map, a far winner right after the local search fell back to the full one);
 * ``point.z``: query frame index (0-based, counting the frames this node matched).
 
-``/place_match`` carries the accepted matches (score >= ``match_threshold``),
-``/place_match/candidates`` every query frame's best candidate, accepted or not.
+``/place_match`` carries the accepted matches (a full sequence and score >= ``match_threshold``:
+never a NaN ``point.y``), ``/place_match/candidates`` every query frame's best candidate,
+accepted or not (a partial one with its best-guess template and ``point.y`` NaN).
 
 Input that is not a frame of this node's map is skipped, counted and logged with its reason
 (at most every 5 s per kind): an encoding other than mono8 (a float ``32FC1``/``64FC1`` frame,
@@ -291,8 +294,8 @@ class SeqSLAMNode(Node):
         if match is not None:
             result = match_message(message.header, template_index=match.template_index, score=match.score,
                                    query_index=query_index)
-            self._candidate_publisher.publish(result)
-            if match.score >= self._settings["match_threshold"]:
+            self._candidate_publisher.publish(result)  # a partial match: point.y NaN, a candidate only
+            if not match.partial and match.score >= self._settings["match_threshold"]:
                 self._accepted += 1
                 self._match_publisher.publish(result)
         if self._settings["mode"] == "map":

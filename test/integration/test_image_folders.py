@@ -86,4 +86,5 @@ def test_evaluate_and_bag_from_images_then_run_pair_the_same_frames(tmp_path, ro
     assert [int(c.point.z) for c in live] == list(range(PLACES))
     assert [int(c.point.x) for c in live] == offline
     live_scores, offline_scores = np.array([c.point.y for c in live]), np.array([float(r["score"]) for r in rows])
-    assert np.allclose(live_scores, offline_scores, rtol=1e-4, atol=1e-5), (live_scores, offline_scores)
+    assert np.allclose(live_scores, offline_scores, rtol=1e-4, atol=1e-5, equal_nan=True), \
+        (live_scores, offline_scores)

@@ -41,7 +41,9 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
         candidates = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
         accepted = bag.topics["/place_match"].count if "/place_match" in bag.topics else 0
     assert [int(c.point.z) for c in candidates] == list(range(300))
-    assert all(c.point.y >= 0 for c in candidates) and 0 < accepted < 300
+    # ds 20: the first 19 candidates are partial sequences (score NaN, never accepted), the rest scored
+    assert all(np.isnan(c.point.y) for c in candidates[:19]) and all(c.point.y >= 0 for c in candidates[19:])
+    assert 0 < accepted < 300
     assert (tmp_path / "out" / "pr_curve.png").stat().st_size > 1000
     recall_at_1 = float(result.stdout.split("demo_route")[1].split()[2])
     assert recall_at_1 > 0.5
@@ -67,7 +69,7 @@ def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
     assert [int(c.point.x) for c in live] == [int(r["template"]) for r in rows]
     live_scores = np.array([c.point.y for c in live])
     offline_scores = np.array([float(r["score"]) for r in rows])
-    differ = np.flatnonzero(~np.isclose(live_scores, offline_scores, rtol=1e-4, atol=1e-5))
+    differ = np.flatnonzero(~np.isclose(live_scores, offline_scores, rtol=1e-4, atol=1e-5, equal_nan=True))
     assert differ.size == 0, (differ[:10], live_scores[differ[:10]], offline_scores[differ[:10]])
 
 

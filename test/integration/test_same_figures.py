@@ -1,13 +1,18 @@
 """The refactors keep the figures: `evaluate` on Nordland both ways and `demo` give the values the
-code gave before them (recorded in test/data/golden_figures.json, from commit 695524b), to the
-last digit: every figure exactly, the matches file byte for byte, every demo candidate.
+code gave before them (recorded in test/data/golden_figures.json), to the last digit: every figure
+exactly, the matches file byte for byte, every demo candidate ([template, score rounded to 6
+digits or None for NaN, query index]).
 
-Regenerate the record only for a change that is meant to move the figures, and say so.
+Regenerate the record only for a change that is meant to move the figures, and say so. Recorded
+from commit 695524b; regenerated for issue 12's start-up rule (item 11: a match from fewer than
+ds frames is partial, score NaN, never accepted; the first ds - 1 candidates of each run are
+NaN, and AUC and recall@1 no longer count them): only the first 19 scores of each run changed.
 """
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import re
 import subprocess
 import sys
@@ -57,4 +62,5 @@ def test_demo_gives_the_recorded_figures_and_candidates(ros_env, tmp_path):
     with open_bag(tmp_path / "demo" / "place_match") as reader:
         candidates = [deserialize_message(message[3], PointStamped)
                       for message in reader.messages(["/place_match/candidates"])]
-    assert [[int(c.point.x), round(float(c.point.y), 6), int(c.point.z)] for c in candidates] == golden["candidates"]
+    assert [[int(c.point.x), None if math.isnan(c.point.y) else round(float(c.point.y), 6), int(c.point.z)]
+            for c in candidates] == golden["candidates"]

@@ -9,6 +9,7 @@ Every process runs with its own ROS_DOMAIN_ID and the project's localhost Fast D
 """
 from __future__ import annotations
 
+import math
 import os
 import signal
 import sys
@@ -123,9 +124,39 @@ def test_mask_change_over_set_parameters_takes_effect_on_the_next_frame(rclpy_co
     expected = _expected_after_mask_change(templates, queries, np.ones(18), np.array(top_row), 10)
     got = [(int(c.point.x), c.point.y) for c in probe.candidates]
     assert [g[0] for g in got] == [e.template_index for e in expected]
-    assert np.allclose([g[1] for g in got], [e.score for e in expected], rtol=1e-4)
+    assert np.allclose([g[1] for g in got], [e.score for e in expected], rtol=1e-4, equal_nan=True)
     # the informative-row mask matters: it finds more places than uniform did on these frames
     assert sum(g[0] == k for k, g in enumerate(got[10:], 10)) > sum(g[0] == k for k, g in enumerate(got[:10]))
+
+
+def test_the_first_ds_minus_1_frames_get_nan_candidates_and_nothing_on_place_match(rclpy_context, ros_env, processes):
+    # Issue 12, item 11: a match from fewer than ds frames is never accepted. With match_threshold 0
+    # every full-sequence candidate is accepted, so the first ds - 1 (partial, point.y NaN) are the
+    # only ones missing from /place_match; they were accepted like the rest before.
+    from support.seqslam_route import DS, PLACES, _core, _frame, _seqslam
+
+    seqslam = _seqslam(processes, ros_env, "-p", "match_threshold:=0.0")
+    probe = Probe(rclpy_context)
+    candidates = probe.record(PointStamped, "/place_match/candidates")
+    accepted = probe.record(PointStamped, "/place_match")
+    publisher = probe.node.create_publisher(Image, "/salience/frame", RELIABLE)
+    assert probe.spin_until(lambda: probe.node.count_publishers("/place_match") >= 1, 30.0)
+    probe.connected(publisher, "/place_match/candidates")
+    templates, queries = route_pair(PLACES, seed=81)
+    probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)])
+    probe.publish_all(publisher, [_frame(q, 500 + k) for k, q in enumerate(queries)])
+    assert probe.spin_until(lambda: len(candidates) == PLACES and len(accepted) >= PLACES - DS + 1, 30.0), \
+        seqslam.output
+    probe.spin_until(lambda: False, 0.3)  # anything else on its way arrives
+    scores = [c.point.y for c in candidates]
+    assert all(math.isnan(y) for y in scores[:DS - 1]) and all(y >= 0 for y in scores[DS - 1:])
+    assert [int(m.point.z) for m in accepted] == list(range(DS - 1, PLACES))
+    assert not any(math.isnan(m.point.y) for m in accepted)
+    expected = _core(templates, queries)  # the partial ones keep their best-guess template
+    assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
+    assert np.allclose(scores, [e.score for e in expected], rtol=1e-4, equal_nan=True)
+    assert seqslam.stop() == 0
+    assert f"{PLACES} queries, {PLACES - DS + 1} accepted" in seqslam.output
 
 
 @pytest.mark.parametrize("bad, reason", [
@@ -274,7 +305,7 @@ def test_seqslam_skips_nan_and_bad_frames_and_matches_odd_stamps_in_arrival_orde
     assert probe.spin_until(lambda: len(candidates) == PLACES, 30), seqslam.output
     expected = _core(templates, queries)
     assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
-    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
+    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4, equal_nan=True)
     assert [c.header.stamp.sec for c in candidates] == stamps  # headers as published, in arrival order
     assert [int(c.point.z) for c in candidates] == list(range(PLACES))
     bad_nan = int(np.count_nonzero(~np.isfinite(nan)))
@@ -310,7 +341,7 @@ def test_invalid_masks_while_frames_flow_are_rejected_and_matching_goes_on(rclpy
         assert word in result.reason, (parameter.value, result.reason)
     expected = _core(templates, queries)  # the old (uniform) mask throughout
     assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
-    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
+    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4, equal_nan=True)
     assert [int(c.point.z) for c in candidates] == list(range(PLACES))  # no frame lost
     assert "mask updated" not in seqslam.output
     assert seqslam.returncode is None
@@ -352,7 +383,7 @@ def test_seqslam_node_killed_mid_run_resumes_on_its_periodically_saved_map(rclpy
     assert probe.spin_until(lambda: len(candidates) == PLACES, 20), second.output
     expected = _core(templates, queries)
     assert [int(c.point.x) for c in candidates] == [e.template_index for e in expected]
-    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4)
+    assert np.allclose([c.point.y for c in candidates], [e.score for e in expected], rtol=1e-4, equal_nan=True)
 
 
 def test_without_periodic_saves_a_sigkill_before_any_save_leaves_no_map(rclpy_context, ros_env, processes,

@@ -11,7 +11,8 @@
   :class:`SeqSLAMOptions`, :class:`Match`.
 
 Differences are in patch standard deviations (lower is more similar); the match score
-is a distinctiveness margin >= 0 (higher is better). See :mod:`.matcher`.
+is a distinctiveness margin >= 0 (higher is better), NaN for a partial sequence (fewer than
+ds frames of evidence: never accepted). See :mod:`.matcher`.
 """
 from .backends import Backend, KernelBackend, NumpyBackend, kernels_available, select_backend
 from .matcher import Match, SeqSLAMMatcher, SeqSLAMOptions

@@ -12,6 +12,14 @@ Units and directions used throughout:
   difference along the best sequence outside a window around the best match,
   minus that along the best sequence. It is >= 0; **higher is better** (more
   distinct). A match is accepted when its score reaches a threshold.
+* A *partial* match is one whose winning path has fewer than ``ds`` query frames
+  of evidence (a difference column with an entry at the path's template): the
+  first ds - 1 frames after start-up or a reset, a path that runs off the start
+  of the store, or, after a fall-back from the local to the full search, a winner
+  far from where the older frames were compared. Its score is NaN ("no score
+  yet"): the margin is not defined on fewer than ds frames, and NaN passes no
+  threshold (``NaN >= t`` is false), so a partial match is never accepted nor
+  keeps the robot localised. Its template index is still the best guess.
 """
 from __future__ import annotations
 
@@ -22,7 +30,7 @@ import numpy as np
 
 from ..regions import RegionGrid, uniform_mask, validate_mask
 from .backends import Backend, resolve_backend
-from .scoring import distinctiveness
+from .scoring import distinctiveness, offset_table
 from .store import TemplateStore
 
 
@@ -45,10 +53,10 @@ class SeqSLAMOptions:
     for a panorama seen in both directions.
     ``novelty_threshold``: with template learning, a frame becomes a new template
     only when its difference to every template exceeds this (patch std units).
-    ``search_radius``: when > 0 and the robot is localised (the last match scored
-    at least ``track_threshold``), only templates within this many of the
-    predicted place are compared and searched; otherwise (and after a weaker
-    match: lost) the whole store. 0 always searches everything.
+    ``search_radius``: when > 0 and the robot is localised (the last match, from a
+    full sequence, scored at least ``track_threshold``), only templates within this
+    many of the predicted place are compared and searched; otherwise (and after a
+    weaker or a partial match: lost) the whole store. 0 always searches everything.
     """
 
     ds: int = 20
@@ -88,10 +96,17 @@ class Match:
     """The best sequence ending at one query frame.
 
     ``query_index``: 0-based index of the query frame. ``template_index``: the
-    template the best sequence ends at. ``score``: distinctiveness margin
-    (enhanced-difference units, >= 0, higher is better). ``sequence_difference``:
-    mean enhanced difference along the best sequence (lower is better).
-    ``velocity``: its slope in templates per frame. ``frames``: query frames in it.
+    template the best sequence ends at (the best guess, partial or not).
+    ``score``: distinctiveness margin (enhanced-difference units, >= 0, higher is
+    better; inf when no template lies outside the exclusion window), or **NaN when
+    the match is partial**: no score yet, below every threshold.
+    ``sequence_difference``: mean enhanced difference along the best sequence
+    (lower is better). ``velocity``: its slope in templates per frame.
+    ``frames``: the query frames of evidence, those of the sequence window whose
+    difference column has an entry at the path's template (the newest always has;
+    an older one may not: compared before the store reached it, or, after a local
+    search, outside the templates it was compared with). ``ds``: the frames a full
+    sequence has (``options.ds``); :attr:`partial` when ``frames < ds``.
     """
 
     query_index: int
@@ -100,6 +115,12 @@ class Match:
     sequence_difference: float
     velocity: float
     frames: int
+    ds: int
+
+    @property
+    def partial(self) -> bool:
+        """True when fewer than ``ds`` frames back the match: its score is NaN, it is never accepted."""
+        return self.frames < self.ds
 
 
 @dataclass
@@ -252,7 +273,8 @@ class SeqSLAMMatcher:
         """Match one query frame; the decision uses it and the ds - 1 frames before.
 
         ``exclude_recent``: the most recent templates not to compare against
-        (loop closure in map mode). Returns None when no template is available.
+        (loop closure in map mode). Returns None when no template is available; a
+        :attr:`Match.partial` match (fewer than ds frames of evidence) has score NaN.
         """
         frame = self._store.validate_frame(frame)
         if exclude_recent < 0:
@@ -281,12 +303,25 @@ class SeqSLAMMatcher:
             difference=difference, enhanced=enhanced)
         self._window.append(_WindowFrame(lo, count, difference, enhanced))
         best, margin = distinctiveness(scores, exclusion_radius=options.exclusion_radius)
+        velocity = float(velocities[best])
+        frames = self._evidence(lo + best, velocity)
+        score = margin if frames >= options.ds else float("nan")  # partial: no score yet
         if options.search_radius > 0:
-            tracked = margin >= options.track_threshold
-            self._predicted = lo + best + max(int(round(float(velocities[best]))), 1) if tracked else None
-        return Match(query_index=query_index, template_index=lo + best, score=margin,
-                     sequence_difference=float(scores[best]), velocity=float(velocities[best]),
-                     frames=len(self._window))
+            tracked = score >= options.track_threshold  # NaN: a partial match never localises
+            self._predicted = lo + best + max(int(round(velocity)), 1) if tracked else None
+        return Match(query_index=query_index, template_index=lo + best, score=score,
+                     sequence_difference=float(scores[best]), velocity=velocity, frames=frames, ds=options.ds)
+
+    def _evidence(self, end: int, velocity: float) -> int:
+        """Frames of the window whose column has an entry on the straight path of slope ``velocity``
+        (templates per frame, as the search reports it) ending at template ``end``: O(ds)."""
+        window = self._window
+        span = len(window) - 1
+        slopes = offset_table(len(window), self.options.vmin, self.options.vmax)
+        row = int(round(velocity * span)) - int(slopes[0, 0]) if span else 0  # row k: slopes[0, 0] + k templates
+        row = min(max(row, 0), slopes.shape[0] - 1)  # always one of them (the search reports its slopes)
+        return sum(1 for record, back in zip(window, slopes[row])
+                   if record.start <= end - int(back) < record.start + record.difference.size)
 
     def with_options(self, **changes) -> "SeqSLAMMatcher":
         """A new matcher with changed options, the same templates (copied), mask and backend, and an empty window."""

@@ -112,7 +112,7 @@ def test_matches_agree_on_a_revisit_and_after_a_mask_change():
 
     fast, slow = run("kernels"), run("numpy")
     assert [f[0] for f in fast] == [s[0] for s in slow]
-    assert np.allclose([f[1] for f in fast], [s[1] for s in slow], rtol=1e-4, atol=1e-5)
+    assert np.allclose([f[1] for f in fast], [s[1] for s in slow], rtol=1e-4, atol=1e-5, equal_nan=True)
 
 
 @pytest.mark.parametrize("search_radius", [0, 300])
@@ -137,7 +137,8 @@ def test_threaded_frame_pass_matches_the_numpy_path_on_a_large_store(search_radi
     assert [m.template_index for m in fast[12:]] == list(range(20012, 20030))
     assert [m.velocity for m in fast] == [m.velocity for m in slow]
     assert np.allclose([m.sequence_difference for m in fast], [m.sequence_difference for m in slow], rtol=1e-5)
-    assert np.allclose([m.score for m in fast], [m.score for m in slow], rtol=1e-4, atol=1e-5)
+    assert np.allclose([m.score for m in fast], [m.score for m in slow], rtol=1e-4, atol=1e-5, equal_nan=True)
+    assert [m.frames for m in fast] == [m.frames for m in slow]
     assert np.allclose(fast_column, slow_column, rtol=1e-6, equal_nan=True)
 
 
@@ -164,6 +165,7 @@ def test_random_small_stores_match_alike_on_both_paths(seed):
 
         fast, slow = run(split), run("numpy")
         assert [m.template_index for m in fast] == [m.template_index for m in slow]
+        assert [(m.frames, m.partial) for m in fast] == [(m.frames, m.partial) for m in slow]
         assert np.allclose([m.sequence_difference for m in fast], [m.sequence_difference for m in slow],
                            rtol=1e-4, atol=1e-5)
 

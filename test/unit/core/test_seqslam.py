@@ -104,6 +104,66 @@ def test_synthetic_route_with_known_offset_is_recovered():
     assert matches[-1].frames == 10
 
 
+def _evidence_by_brute_force(columns: list[np.ndarray], match) -> int:
+    """Frames whose difference column (NaN = not compared; shorter = the store was smaller) has an
+    entry on the match's straight path, from the columns alone."""
+    span = len(columns) - 1
+    total = int(round(match.velocity * span))
+    back = np.rint(np.arange(span, -1, -1) * total / max(span, 1)).astype(int) if span else [0]
+    path = [match.template_index - b for b in back]
+    return sum(1 for column, t in zip(columns, path) if 0 <= t < column.size and np.isfinite(column[t]))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_first_ds_minus_1_matches_are_partial_with_a_nan_score(backend):
+    # Issue 12, item 11: a match from fewer than ds frames had a score like any other, and at
+    # start-up some were wrong and confident. Now it is partial: no score (NaN), never accepted.
+    places = place_images(60, seed=51)
+    templates, queries = processed(places), processed(revisit(places, seed=52))
+    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(ds=8), backend=backend)
+    matcher.load_templates(templates)
+    matches = [matcher.match(q) for q in queries]
+    start, rest = matches[:7], matches[7:]
+    assert all(m.partial and np.isnan(m.score) and m.ds == 8 for m in start)
+    assert all(1 <= m.frames <= k + 1 for k, m in enumerate(start))
+    assert not any(m.score >= 0.0 for m in start)  # NaN passes no threshold
+    assert not any(m.partial for m in rest) and all(m.frames == 8 and m.score >= 0.0 for m in rest)
+    assert np.mean([m.template_index == k for k, m in enumerate(rest, 7)]) > 0.95
+    assert all(0 <= m.template_index < 60 and np.isfinite(m.sequence_difference) for m in start)  # the best guess
+    matcher.reset_sequence()  # a reset starts over
+    again = matcher.match(queries[30])
+    assert again.partial and again.frames == 1 and np.isnan(again.score)
+    one = _matcher(templates, ds=1)  # ds 1: one frame is a full sequence
+    assert all(not m.partial and m.score >= 0 for m in (one.match(q) for q in queries[:3]))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_far_full_search_winner_after_a_lost_track_is_partial(backend):
+    # Tracked by the local search, then the route jumps 150 places ahead: the track is lost,
+    # the matcher falls back to the full search, and the older frames' columns cover only the
+    # templates around the old place. A winner near the new place has 1..ds-1 frames of evidence:
+    # partial, NaN, and it does not localise the robot until a full sequence backs it.
+    places = place_images(400, seed=91)
+    templates = processed(places)
+    route = np.r_[np.arange(0, 150), np.arange(300, 400)]
+    queries = processed(revisit(places[route], seed=92))
+    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(ds=10, search_radius=30), backend=backend)
+    matcher.load_templates(templates)
+    columns, matches, localised = [], [], []
+    for q in queries:
+        match = matcher.match(q)
+        columns = (columns + [matcher.last_difference])[-10:]
+        assert match.frames == _evidence_by_brute_force(columns, match)
+        matches.append(match)
+        localised.append(matcher.localised)
+    far = [k for k in range(150, 250) if matches[k].template_index >= 300 and matches[k].partial]
+    assert far and 150 < far[0] < 180, far  # the first far winners after the jump are partial
+    assert all(np.isnan(matches[k].score) and not localised[k] for k in far)
+    assert matches[far[-1] + 1].frames == 10 and not matches[far[-1] + 1].partial
+    assert all(m.template_index == t for m, t in zip(matches[far[-1] + 1:], route[far[-1] + 1:]))
+    assert [k for k, m in enumerate(matches) if m.partial] == list(range(9)) + far  # start-up, then the jump
+
+
 def test_zeroing_the_informative_region_hurts():
     places = place_images(150, seed=11)
     noisy_rows = slice(11, 32)  # only the top third is the same on the revisit
@@ -150,6 +210,7 @@ def test_mask_change_applies_from_the_next_frame_and_bad_masks_keep_the_old():
     a, b = matcher.match(queries[15]), fresh.match(queries[15])
     assert first.frames == 5
     assert (a.template_index, a.score) == (b.template_index, pytest.approx(b.score, rel=1e-5))
+    assert not a.partial
 
 
 def test_template_learning_skips_repeated_frames():
