@@ -23,6 +23,9 @@ COMMANDS = {
     "bag": "bag",
     "demo": "demo",
     "nordland": "nordland",
+    "topic": "topic",
+    "param": "param",
+    "mask": "mask",
 }
 
 
