@@ -31,8 +31,15 @@ def command_module(name: str):
     return importlib.import_module(f"{__package__}.commands.{COMMANDS[name]}")
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument mistake is one line (``PROG: error: ...``), not the usage block too."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="salience-ros",
         description="Online SeqSLAM place recognition with learned image-region salience (ROS 2 Jazzy).",
         epilog="Run 'salience-ros COMMAND --help' for a command's options.")

@@ -12,13 +12,20 @@ def add_arguments(parser) -> None:
     parser.add_argument("folder", metavar="DIR")
     parser.add_argument("--out", required=True, metavar="BAG")
     parser.add_argument("--rate", type=float, default=10.0, metavar="HZ", help="frames per second (default 10)")
-    parser.add_argument("--ground-truth", metavar="CSV", help="positions per frame: index,x,y")
+    parser.add_argument("--ground-truth", metavar="CSV",
+                        help="positions per frame: a header index,x,y[,heading] and a row for every frame")
     parser.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing bag")
 
 
 def main(args) -> int:
-    from ..io.image_bags import bag_from_images
+    from ..io.image_bags import bag_from_images, period_ns
+
+    try:
+        period_ns(args.rate)
+    except ValueError as error:
+        raise ValueError(f"--rate: {error}") from None
+    # bag_from_images checks --out, the folder and the CSV before it writes anything
     path = bag_from_images(Path(args.folder), Path(args.out), rate_hz=args.rate, ground_truth=args.ground_truth,
                            storage=args.storage, overwrite=args.overwrite)
     print(f"wrote {path}")

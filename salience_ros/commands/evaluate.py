@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .options import add_matcher_arguments, matcher_setup, read_folder
+from .options import add_matcher_arguments, frames, matcher_setup, read_folder
 
 HELP = "match a query image folder against a reference folder and score it"
 DESCRIPTION = ("Run the online SeqSLAM matcher with the reference images as templates, one query "
@@ -17,7 +17,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--reference", required=True, metavar="DIR", help="folder of reference (template) images")
     parser.add_argument("--query", required=True, metavar="DIR", help="folder of query images")
     parser.add_argument("--ground-truth", metavar="CSV", help="CSV of 'query,reference' index pairs (0-based)")
-    parser.add_argument("--tolerance", type=int, nargs="+", default=[2], metavar="FRAMES",
+    parser.add_argument("--tolerance", type=frames, nargs="+", default=[2], metavar="FRAMES",
                         help="a match within this many frames of the truth is correct; more values add "
                              "table rows, the first is used for files (default 2)")
     parser.add_argument("--out", metavar="DIR", help="write pr_curve.png, matches.csv, difference_matrix.png here")
@@ -26,21 +26,48 @@ def add_arguments(parser) -> None:
     add_matcher_arguments(parser)
 
 
+def _truth(args, *, templates: int, queries: int):
+    """The true template of every query: ``--ground-truth``, else the same index (queries beyond the
+    last template have no true match); notes on stderr say which queries have none."""
+    import numpy as np
+
+    from ..io.ground_truth import read_ground_truth
+
+    if args.ground_truth:
+        truth = read_ground_truth(args.ground_truth, queries=queries, templates=templates)
+        missing = int(np.sum(truth < 0))
+        if missing:
+            print(f"note: {args.ground_truth} names {queries - missing} of the {queries} query frames; the other "
+                  f"{missing} count as having no true match", file=sys.stderr)
+        return truth
+    truth = np.arange(queries)
+    if templates != queries:
+        beyond = max(queries - templates, 0)
+        print(f"note: {templates} reference and {queries} query images; same index = same place"
+              + (f", the last {beyond} queries have no true match" if beyond else ""), file=sys.stderr)
+        truth[truth >= templates] = -1
+    return truth
+
+
 def main(args) -> int:
     from ..core.evaluation import evaluate
-    from ..io.ground_truth import read_ground_truth
+    from ..io.files import check_writable
+    from ..io.images import list_images
     from ..reporting.outputs import write_json, write_outputs
     from ..reporting.progress import Progress
     from ..reporting.tables import format_evaluation_table
 
+    # every argument, file and output is checked before the first image is read
     setup = matcher_setup(args)
     pre, options = setup.preprocess, setup.options
-    templates = read_folder(args.reference, options=pre, progress=not args.quiet)
-    queries = read_folder(args.query, options=pre, progress=not args.quiet)
-    truth = read_ground_truth(args.ground_truth, queries=len(queries)) if args.ground_truth else None
-    if truth is None and len(templates) != len(queries):
-        print(f"note: {len(templates)} reference and {len(queries)} query images; same index = same place",
-              file=sys.stderr)
+    if args.out:
+        check_writable(args.out, what="--out", folder=True)
+    if args.json:
+        check_writable(args.json, what="--json")
+    reference_files, query_files = list_images(args.reference), list_images(args.query)
+    truth = _truth(args, templates=len(reference_files), queries=len(query_files))
+    templates = read_folder(args.reference, options=pre, progress=not args.quiet, files=reference_files)
+    queries = read_folder(args.query, options=pre, progress=not args.quiet, files=query_files)
     bar = Progress(len(queries), label="matching", enabled=not args.quiet)
     first = evaluate(templates, queries, grid=setup.grid, options=options, mask=setup.mask, truth=truth,
                      tolerance=args.tolerance[0], keep_matrix=args.out is not None, progress=bar.update)

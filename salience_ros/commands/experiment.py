@@ -27,6 +27,7 @@ from ..core.regions import PAPER_MASKS, RegionGrid, paper_mask
 from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
+from .options import frames as frame_count
 from .options import read_folder
 
 HELP = "the paper's experiment: learn the mask with UCS, compare the six masks"
@@ -41,18 +42,23 @@ def add_arguments(parser) -> None:
     parser.add_argument("--query", required=True, metavar="DIR")
     parser.add_argument("--train-fraction", type=float, default=0.5, metavar="F",
                         help="share of the route (from its start) to learn on; the rest is held out (default 0.5)")
-    parser.add_argument("--tolerance", type=int, default=2, metavar="FRAMES", help="default 2")
+    parser.add_argument("--tolerance", type=frame_count, default=2, metavar="FRAMES", help="default 2")
     parser.add_argument("--epochs", type=int, default=2, help="passes over the training frames (default 2)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="learner seed, >= 0 (default 0)")
     parser.add_argument("--out", metavar="DIR", help="output folder (default out/experiment-<date>-<time>)")
     parser.add_argument("--json", metavar="PATH", help="write the table and learned mask as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def main(args) -> int:
+    from ..io.files import check_writable
     from ..reporting.tables import format_experiment_table
 
     out = Path(args.out) if args.out else Path("out") / time.strftime("experiment-%Y%m%d-%H%M%S")
+    check_arguments(train_fraction=args.train_fraction, tolerance=args.tolerance, epochs=args.epochs, seed=args.seed)
+    check_writable(out, what="--out", folder=True)  # before any training: the results must have a place
+    if args.json:
+        check_writable(args.json, what="--json")
     document = run_experiment(args.reference, args.query, train_fraction=args.train_fraction,
                               tolerance=args.tolerance, seed=args.seed, epochs=args.epochs, out_dir=out,
                               json_path=args.json, progress=not args.quiet)
@@ -60,6 +66,29 @@ def main(args) -> int:
     print(f"wrote {out}/ (experiment.png, salience.png, mask.npy, experiment.json)"
           + (f" and {args.json}" if args.json else ""))
     return 0
+
+
+def check_arguments(*, train_fraction: float, tolerance: int, epochs: int, seed: int) -> None:
+    """ValueError naming the first argument of the experiment that cannot be used."""
+    if not 0.0 < train_fraction < 1.0:
+        raise ValueError(f"--train-fraction must be in (0, 1), got {train_fraction}")
+    if int(tolerance) != tolerance or tolerance < 0:
+        raise ValueError(f"--tolerance must be a whole number of frames >= 0, got {tolerance}")
+    if int(epochs) != epochs or epochs < 1:
+        raise ValueError(f"--epochs must be an integer >= 1, got {epochs}")
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {seed}")
+
+
+def check_split(count: int, split: int, *, ds: int, epochs: int, parameters: SalienceParameters) -> None:
+    """ValueError unless ``split`` of ``count`` frames leaves enough to learn on and to test."""
+    if split < 1 or count - split <= ds:
+        raise ValueError(f"{count} frames split at {split}: need training frames and more than ds={ds} "
+                         "test frames")
+    if split * epochs < parameters.weight_min_experience:
+        raise ValueError(f"too few training frames: {split} x {epochs} epochs, but a rule needs "
+                         f"{parameters.weight_min_experience} to count in the learned mask; use a longer route, "
+                         "a larger --train-fraction or more --epochs")
 
 
 def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, tolerance: int = 2,
@@ -98,28 +127,35 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
     from ..reporting.outputs import write_experiment, write_json
     from ..reporting.progress import Progress
 
-    if not 0.0 < train_fraction < 1.0:
-        raise ValueError(f"train_fraction must be in (0, 1), got {train_fraction}")
+    check_arguments(train_fraction=train_fraction, tolerance=tolerance, epochs=epochs, seed=seed)
     camera = settings.default_parameters("camera_node")
     seqslam = settings.default_parameters("seqslam_node")
     pre = settings.preprocess_options(camera)
     grid = RegionGrid(pre.height, pre.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
     options = settings.seqslam_options(seqslam, width=pre.width)
     if frames is None:
-        reference = read_folder(reference_dir, options=pre, progress=progress)
-        query = read_folder(query_dir, options=pre, progress=progress)
+        from ..io.images import list_images
+        files = list_images(reference_dir), list_images(query_dir)
+        sizes = [len(f) for f in files]
+    else:
+        sizes = [len(f) for f in frames]
+    count = min(sizes)
+    split = int(round(train_fraction * count))
+    check_split(count, split, ds=options.ds, epochs=epochs, parameters=parameters)
+    if frames is None:
+        reference = read_folder(reference_dir, options=pre, progress=progress, files=files[0])
+        query = read_folder(query_dir, options=pre, progress=progress, files=files[1])
     else:
         reference, query = (np.asarray(f) for f in frames)
-    count = min(len(reference), len(query))
-    split = int(round(train_fraction * count))
-    if split < 1 or count - split <= options.ds:
-        raise ValueError(f"{count} frames split at {split}: need training frames and more than ds={options.ds} "
-                         "test frames")
     start = time.perf_counter()
     learner = learn_salience(reference[:split], query[:split], grid=grid, tolerance=tolerance, epochs=epochs,
                              seed=seed, parameters=parameters, options=options)
     training_seconds = time.perf_counter() - start
     learned = learner.region_weights()
+    if np.ptp(learned) == 0:
+        raise ValueError(f"the learned mask is uniform after {split} training frames x {epochs} epochs "
+                         f"({learner.iterations} iterations): too few training frames for UCS to tell the regions "
+                         "apart; use a longer route, a larger --train-fraction or more --epochs")
     evaluations, masks = {}, {}
     for name in PAPER_MASKS:
         masks[name] = paper_mask(name, learned)
@@ -135,7 +171,8 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
         "grid": [grid.rows, grid.cols],
         "top_region": document["top_region"] | {"region": int(np.argmax(learned))},
         "worst_region": document["worst_region"] | {"region": int(np.argmin(learned))},
-        "top_over_worst_recall": (top / worst) if worst > 0 else (float("inf") if top > 0 else float("nan")),
+        # JSON null when the worst region recalls nothing (write_json: strict JSON, no Infinity)
+        "top_over_worst_recall": (top / worst) if worst > 0 else None,
         "training_seconds": training_seconds, "training_frames": split, "test_frames": count - split,
         "epochs": int(epochs), "iterations": learner.iterations, "frames_matched": learner.frames_matched,
         "macro_classifiers": learner.macro_classifiers, "tolerance": int(tolerance), "seed": int(seed),

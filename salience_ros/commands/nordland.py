@@ -29,12 +29,14 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     from ..cli import main as salience_ros
 
+    from ..io.files import check_writable
+
     nordland = Path(args.nordland)
     if not (nordland / "summer").is_dir() or not (nordland / "winter").is_dir():
-        print(f"demo: no Nordland frames at {nordland} (expected summer/ and winter/); "
+        print(f"salience-ros nordland: error: no Nordland frames at {nordland} (expected summer/ and winter/); "
               f"pass --nordland DIR", file=sys.stderr)
         return 2
-    out = Path(args.out)
+    out = check_writable(args.out, what="--out", folder=True)
     status = 0
     for reference, query in (("summer", "winter"), ("winter", "summer")):
         print(f"== {reference} -> {query}", flush=True)

@@ -16,11 +16,14 @@ if TYPE_CHECKING:
 
 
 def floats(text: str) -> list[float]:
-    """Argument type: numbers separated by commas or spaces."""
+    """Argument type: numbers separated by commas or spaces (at least one)."""
     try:
-        return [float(v) for v in text.replace(",", " ").split()]
+        values = [float(v) for v in text.replace(",", " ").split()]
     except ValueError as error:
         raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from error
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}")
+    return values
 
 
 def size(text: str) -> tuple[int, int]:
@@ -30,6 +33,17 @@ def size(text: str) -> tuple[int, int]:
     except ValueError as error:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 64x32, got {text!r}") from error
     return width, height
+
+
+def frames(text: str) -> int:
+    """Argument type: a whole number of frames >= 0 (a tolerance)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of frames, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 frames, got {value}")
+    return value
 
 
 def add_matcher_arguments(parser: argparse.ArgumentParser) -> None:
@@ -42,37 +56,79 @@ def add_matcher_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--ds", type=int, metavar="FRAMES", help="sequence length in frames")
     group.add_argument("--search-radius", type=int, metavar="TEMPLATES",
                        help="local search around the predicted place while localised (0 = always full)")
-    group.add_argument("--mask", type=floats, metavar="W,W,...",
-                       help="region weights, row-major (rows x cols numbers)")
-    group.add_argument("--mask-file", metavar="PATH", help="region weights from .npy or .yaml")
+    weights = group.add_mutually_exclusive_group()
+    weights.add_argument("--mask", type=floats, metavar="W,W,...",
+                         help="region weights, row-major (rows x cols numbers)")
+    weights.add_argument("--mask-file", metavar="PATH",
+                         help="region weights from .npy or .yaml (a list, or a rows x cols table)")
     group.add_argument("--grid", type=size, metavar="COLSxROWS", help="region grid, default 6x3 (paper)")
 
 
+#: matcher option -> the node parameters it sets (an out-of-range value names the option).
+OPTION_PARAMETERS = {"--size": ("camera_node", ("frame_width", "frame_height")),
+                     "--patch-side": ("camera_node", ("patch_side",)), "--ds": ("seqslam_node", ("ds",)),
+                     "--search-radius": ("seqslam_node", ("search_radius",)),
+                     "--grid": ("seqslam_node", ("mask_cols", "mask_rows"))}
+
+
+#: Every node of the graph: a wildcard (``/**``) section of a parameter file addresses them all.
+GRAPH_NODES = ("camera_node", "seqslam_node", "learner_node", "replay_node")
+
+
+def _file_parameters(path, node: str) -> dict:
+    """``node``'s parameters in the file ``path``, held to the node's names, types and ranges. A name of
+    a wildcard (``/**``) section that ``node`` lacks may be another node's; one no node has is refused."""
+    from ..io import parameters
+
+    values = parameters.read_parameters(path, node)
+    named = parameters.read_parameters(path, node, wildcard=False)
+    known = set(parameters.default_parameters(node)) | set(parameters.ROS_PARAMETERS)
+    for name in set(values) - set(named) - known:
+        if not any(name in parameters.default_parameters(other) for other in GRAPH_NODES):
+            raise parameters.SettingsError(f"--params-file {path}: {name} is not a parameter of any node of the graph")
+    mine = {k: v for k, v in values.items() if k in named or k in known}
+    return parameters.check_parameters(node, mine, source=f"--params-file {path}")
+
+
 def matcher_parameters(args) -> tuple[dict, dict]:
-    """camera_node and seqslam_node parameters: the shipped files, ``--params-file``, then the options."""
+    """camera_node and seqslam_node parameters: the shipped files, ``--params-file``, then the options.
+
+    Raises SettingsError (ValueError) naming the file or option for a file without a section for
+    either node, an unknown parameter, a value of the wrong type or out of the node's range, a mask
+    file that cannot be used on the grid; nothing is read but these files."""
     from ..io import parameters
 
     camera = parameters.default_parameters("camera_node")
     seqslam = parameters.default_parameters("seqslam_node")
     for path in args.params_file:
-        camera.update(parameters.read_parameters(path, "camera_node"))
-        seqslam.update(parameters.read_parameters(path, "seqslam_node"))
-    if args.size:
-        camera["frame_width"], camera["frame_height"] = args.size
-    if args.patch_side is not None:
-        camera["patch_side"] = args.patch_side
-    if args.ds is not None:
-        seqslam["ds"] = args.ds
-    if args.search_radius is not None:
-        seqslam["search_radius"] = args.search_radius
+        try:
+            sections = parameters.parameter_sections(path)
+        except parameters.SettingsError as error:
+            raise parameters.SettingsError(f"--params-file {error}") from None
+        if not any(name.strip("/") in ("camera_node", "seqslam_node") or "*" in name for name in sections):
+            raise parameters.SettingsError(f"--params-file {path}: no section for camera_node or seqslam_node "
+                                           f"(has: {', '.join(sections) or 'none'})")
+        camera.update(_file_parameters(path, "camera_node"))
+        seqslam.update(_file_parameters(path, "seqslam_node"))
+    chosen = {"--size": args.size, "--patch-side": None if args.patch_side is None else (args.patch_side,),
+              "--ds": None if args.ds is None else (args.ds,),
+              "--search-radius": None if args.search_radius is None else (args.search_radius,),
+              "--grid": args.grid}
+    for option, values in chosen.items():
+        if values is None:
+            continue
+        node, names = OPTION_PARAMETERS[option]
+        given = dict(zip(names, values))
+        parameters.check_parameters(node, given, source=option)
+        (camera if node == "camera_node" else seqslam).update(given)
+    rows, cols = int(seqslam["mask_rows"]), int(seqslam["mask_cols"])
     if args.grid:
-        seqslam["mask_cols"], seqslam["mask_rows"] = args.grid
-        seqslam["mask"] = [1.0] * (args.grid[0] * args.grid[1])
+        seqslam["mask"] = [1.0] * (rows * cols)
     if args.mask_file:
-        seqslam["mask"] = parameters.mask_from_file(args.mask_file).tolist()
+        seqslam["mask"] = parameters.mask_from_file(args.mask_file, rows=rows, cols=cols).tolist()
     elif seqslam.get("mask_file"):
-        seqslam["mask"] = parameters.mask_from_file(seqslam["mask_file"]).tolist()
-    if args.mask:
+        seqslam["mask"] = parameters.mask_from_file(seqslam["mask_file"], rows=rows, cols=cols).tolist()
+    if args.mask is not None:
         seqslam["mask"] = args.mask
     return camera, seqslam
 
@@ -95,16 +151,21 @@ def matcher_setup(args) -> MatcherSetup:
     camera, seqslam = matcher_parameters(args)
     pre = parameters.preprocess_options(camera)
     grid = RegionGrid(pre.height, pre.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
-    mask = validate_mask(seqslam["mask"], regions=grid.size)
+    source = "--mask" if args.mask is not None else f"--mask-file {args.mask_file}" if args.mask_file else "mask"
+    try:
+        mask = validate_mask(seqslam["mask"], regions=grid.size)
+    except ValueError as error:
+        raise ValueError(f"{source}: {error}") from None
     return MatcherSetup(pre, grid, parameters.seqslam_options(seqslam, width=pre.width), mask)
 
 
-def read_folder(folder, *, options, progress: bool) -> np.ndarray:
-    """:func:`salience_ros.io.images.load_frames` of ``folder`` with a ``reading NAME`` progress line."""
+def read_folder(folder, *, options, progress: bool, files=None) -> np.ndarray:
+    """:func:`salience_ros.io.images.load_frames` of ``folder`` (or its ``files``, already listed) with a
+    ``reading NAME`` progress line."""
     from ..io.images import list_images, load_frames
     from ..reporting.progress import Progress
 
-    files = list_images(folder)
+    files = list_images(folder) if files is None else files
     bar = Progress(len(files), label=f"reading {Path(folder).name}", enabled=progress)
     frames = load_frames(files, options=options, progress=bar.update)
     bar.close()

@@ -18,7 +18,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..io.image_bags import (BAG_START_NS, IMAGE_TOPIC, KEY_GENERATOR, KEY_TRAVERSE_FIRST_INDEX,
-                             KEY_TRAVERSE_START_NS, POSE_TOPIC, BagMessages, open_writer, period_ns)
+                             KEY_TRAVERSE_START_NS, POSE_TOPIC, BagMessages, bag_output, check_bag_output,
+                             open_writer, period_ns)
 from .world import RouteWorld, render_route
 
 __all__ = ["DEMO_SEED", "DEMO_START_NS", "make_demo_bag"]
@@ -73,19 +74,39 @@ def make_demo_bag(
     ``salience_ros.traverse_first_index`` = "0,<frames_per_traverse>" (index
     into the image stream) and ``salience_ros.traverse_start_ns``.
 
+    Every argument and the output folder are checked before the route is rendered; a failure
+    while writing leaves no partial bag (and a replaced one in place).
+
     Returns:
         The bag directory.
     """
-    out_dir = Path(out_dir)
     period = period_ns(rate_hz)
     n = int(frames_per_traverse)
+    if n != frames_per_traverse or n < 2:
+        raise ValueError(f"frames per traverse must be an integer >= 2, got {frames_per_traverse}")
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed}")
+    if width < 8 or height < 8:
+        raise ValueError(f"image size must be at least 8 x 8 pixels, got {width} x {height}")
+    if not pause_s >= 0:
+        raise ValueError(f"pause must be >= 0 s, got {pause_s}")
+    if storage.lower() not in ("mcap", "sqlite3"):
+        raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
+    out_dir = check_bag_output(out_dir, overwrite=overwrite)
     world = RouteWorld(seed)
     traverses = [render_route(seed=seed, frames=n, width=width, height=height, traverse=t, world=world) for t in (1, 2)]
     t2_start = start_ns + (n - 1) * period + int(round(pause_s * 1e9)) + period
     starts = [start_ns, t2_start]
 
     msgs = BagMessages()
-    writer = open_writer(out_dir, storage, overwrite)
+    with bag_output(out_dir, overwrite=overwrite):
+        _write(open_writer(out_dir, storage), msgs, traverses, starts, period, n=n, seed=seed, width=width,
+               height=height, rate_hz=rate_hz, pause_s=pause_s)
+    return out_dir
+
+
+def _write(writer, msgs: BagMessages, traverses, starts, period: int, *, n: int, seed: int, width: int, height: int,
+           rate_hz: float, pause_s: float) -> None:
     writer.set_custom_data(KEY_TRAVERSE_FIRST_INDEX, f"0,{n}")
     writer.set_custom_data(KEY_TRAVERSE_START_NS, ",".join(str(s) for s in starts))
     writer.set_custom_data(
@@ -101,4 +122,3 @@ def make_demo_bag(
                 stamp = t0 + k * period
                 writer.write(img_conn, stamp, msgs.image(trav.images[k], stamp))
                 writer.write(pose_conn, stamp, msgs.pose(trav.xy[k, 0], trav.xy[k, 1], trav.heading[k], stamp))
-    return out_dir

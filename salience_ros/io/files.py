@@ -27,3 +27,32 @@ def write_atomically(path, write: Callable[[object], None]) -> Path:
     finally:
         os.close(directory)
     return path
+
+
+class OutputError(ValueError):
+    """An output path that cannot be written (named with the argument that gave it)."""
+
+
+def check_writable(path, *, what: str, folder: bool = False) -> Path:
+    """Refuse, before any work, an output ``path`` that cannot be written; ``what`` names the argument.
+
+    ``folder``: the path is a folder (it may exist, or is created with its parents), else a file
+    (it may exist and is replaced, but must not be a folder). The check creates and removes a
+    temporary file in the nearest existing folder, so permissions, read-only or immutable folders
+    and a root user are all judged as the real write will be.
+    """
+    path = Path(path)
+    if path.exists() and path.is_dir() != folder:
+        raise OutputError(f"{what} {path}: exists and is {'not ' if folder else ''}a folder")
+    existing = path if folder else path.parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise OutputError(f"{what} {path}: {existing} is a file, not a folder")
+    try:
+        descriptor, probe = tempfile.mkstemp(prefix=".salience-ros-write-check-", dir=existing)
+        os.close(descriptor)
+        os.unlink(probe)
+    except OSError as error:
+        raise OutputError(f"{what} {path}: cannot write in {existing} ({error.strerror or error})") from None
+    return path

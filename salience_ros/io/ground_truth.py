@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,49 +73,104 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
     return FramePositions(stamps, positions)
 
 
-def read_ground_truth(path, *, queries: int) -> np.ndarray:
-    """Read a CSV of ``query,reference`` index pairs (0-based, header optional).
+class GroundTruthError(ImageFolderError):
+    """A ground-truth file that cannot be used (names the file and line)."""
 
-    Returns the true reference index of each of ``queries`` query frames; -1 where
-    the file names none (the query has no true match).
-    """
-    truth = np.full(queries, -1, dtype=np.int64)
+
+def _rows(path):
+    """``(line number, fields)`` of a CSV, blank and ``#`` lines left out; GroundTruthError if unreadable."""
     try:
         with open(path, newline="") as handle:
-            for line_number, row in enumerate(csv.reader(handle), start=1):
-                if not row or row[0].strip().startswith("#"):
-                    continue
-                try:
-                    query, reference = int(row[0]), int(row[1])
-                except (ValueError, IndexError):
-                    if line_number == 1:
-                        continue
-                    raise ImageFolderError(f"{path}:{line_number}: expected 'query,reference' integers, got {row}")
-                if not 0 <= query < queries:
-                    raise ImageFolderError(f"{path}:{line_number}: query index {query} outside 0..{queries - 1}")
-                truth[query] = reference
+            rows = [(n, [f.strip() for f in row]) for n, row in enumerate(csv.reader(handle), start=1)]
     except OSError as error:
-        raise ImageFolderError(f"{path}: {error.strerror}") from error
+        raise GroundTruthError(f"{path}: {error.strerror or error}") from None
+    except (csv.Error, UnicodeDecodeError) as error:
+        raise GroundTruthError(f"{path}: not a CSV text file ({error})") from None
+    return [(n, row) for n, row in rows if any(row) and not row[0].startswith("#")]
+
+
+def read_ground_truth(path, *, queries: int, templates: int | None = None) -> np.ndarray:
+    """Read a CSV of ``query,reference`` index pairs (0-based, header optional, further columns ignored).
+
+    Returns the true reference index of each of ``queries`` query frames; -1 where the file
+    names none (that query has no true match: the caller says how many). Raises
+    GroundTruthError naming the file and line for a row that is not two integers, a query
+    outside ``0..queries-1``, a reference outside ``0..templates-1`` (negative included), a
+    query given twice, and a file that names no query at all.
+    """
+    truth = np.full(queries, -1, dtype=np.int64)
+    first_line: dict[int, int] = {}
+    rows = _rows(path)
+    for position, (line, row) in enumerate(rows):
+        try:
+            query, reference = int(row[0]), int(row[1])  # further columns are the user's
+        except (ValueError, IndexError):
+            if position == 0 and not any(f.lstrip("+-").isdigit() for f in row):
+                continue  # a header
+            raise GroundTruthError(f"{path}:{line}: expected 'query,reference' (two integers), got "
+                                   f"{','.join(row)!r}") from None
+        if not 0 <= query < queries:
+            raise GroundTruthError(f"{path}:{line}: query index {query} outside 0..{queries - 1} "
+                                   f"({queries} query images)")
+        if reference < 0:
+            raise GroundTruthError(f"{path}:{line}: reference index {reference} is negative (leave a query "
+                                   "out of the file when it has no true match)")
+        if templates is not None and reference >= templates:
+            raise GroundTruthError(f"{path}:{line}: reference index {reference} outside 0..{templates - 1} "
+                                   f"({templates} reference images)")
+        if query in first_line:
+            raise GroundTruthError(f"{path}:{line}: query {query} is given twice (also on line "
+                                   f"{first_line[query]})")
+        first_line[query] = line
+        truth[query] = reference
+    if not first_line:
+        raise GroundTruthError(f"{path}: names no query frame (expected 'query,reference' rows)")
     return truth
+
+
+def _finite(path, line: int, column: str, text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise GroundTruthError(f"{path}:{line}: {column} {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise GroundTruthError(f"{path}:{line}: {column} is {text}, not a finite number")
+    return value
 
 
 def read_positions_csv(path) -> dict[int, tuple[float, float, float | None]]:
     """A CSV with a header row and columns ``index, x, y`` (metres; optional ``heading`` in rad).
 
-    Returns ``{frame index: (x, y, heading or None)}`` for the rows it has.
+    Returns ``{frame index: (x, y, heading or None)}`` for the rows it has. Raises
+    GroundTruthError naming the file and line for a non-integer or negative index, an index given
+    twice, a value that is not a finite number, and a file without rows.
     """
+    rows = _rows(path)
+    if not rows:
+        raise GroundTruthError(f"{path}: empty ground-truth CSV (expected a header index,x,y and rows)")
+    header = [name.lower() for name in rows[0][1]]
+    for column in ("index", "x", "y"):
+        if column not in header:
+            raise GroundTruthError(f"{path}: ground-truth CSV needs columns index,x,y (got {','.join(rows[0][1])})")
+    where = {name: header.index(name) for name in ("index", "x", "y", "heading") if name in header}
     out: dict[int, tuple[float, float, float | None]] = {}
-    with open(path, newline="") as handle:
-        rows = csv.DictReader(handle)
-        if rows.fieldnames is None:
-            raise ValueError(f"{path}: empty ground-truth CSV")
-        names = {n.strip().lower(): n for n in rows.fieldnames}
-        for column in ("index", "x", "y"):
-            if column not in names:
-                raise ValueError(f"{path}: ground-truth CSV needs columns index,x,y (got {rows.fieldnames})")
-        for row in rows:
-            heading = row.get(names["heading"], "") if "heading" in names else ""
-            out[int(float(row[names["index"]]))] = (
-                float(row[names["x"]]), float(row[names["y"]]),
-                float(heading) if str(heading).strip() else None)
+    lines: dict[int, int] = {}
+    for line, row in rows[1:]:
+        if len(row) < len(header):
+            raise GroundTruthError(f"{path}:{line}: {len(row)} fields, the header has {len(header)}")
+        text = row[where["index"]]
+        try:
+            index = int(text)
+        except ValueError:
+            raise GroundTruthError(f"{path}:{line}: index {text!r} is not an integer") from None
+        if index < 0:
+            raise GroundTruthError(f"{path}:{line}: index {index} is negative")
+        if index in lines:
+            raise GroundTruthError(f"{path}:{line}: index {index} is given twice (also on line {lines[index]})")
+        lines[index] = line
+        heading = row[where["heading"]] if "heading" in where else ""
+        out[index] = (_finite(path, line, "x", row[where["x"]]), _finite(path, line, "y", row[where["y"]]),
+                      _finite(path, line, "heading", heading) if heading else None)
+    if not out:
+        raise GroundTruthError(f"{path}: no positions (a header and no rows)")
     return out

@@ -17,14 +17,19 @@ pass ends.
 
 from __future__ import annotations
 
+import math
+import os
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from .bags import jazzy_typestore
-from .ground_truth import read_positions_csv
+from .files import check_writable
+from .ground_truth import GroundTruthError, read_positions_csv
 from .images import ImageFolderError, list_images, read_image
 
 __all__ = [
@@ -33,6 +38,8 @@ __all__ = [
     "POSE_TOPIC",
     "BagMessages",
     "bag_from_images",
+    "bag_output",
+    "check_bag_output",
     "open_writer",
     "period_ns",
     "traverse_info",
@@ -112,20 +119,54 @@ def _encoding(img: np.ndarray) -> tuple[str, int]:
     raise ValueError(f"unsupported image shape {img.shape}")
 
 
-def open_writer(out_dir: Path, storage: str, overwrite: bool):
+def check_bag_output(out_dir, *, overwrite: bool, what: str = "--out") -> Path:
+    """Refuse, before any work, a bag folder that cannot be written: it exists without
+    ``overwrite`` (the commands' ``--overwrite``), it exists and is not a bag, or its folder is
+    not writable. ``what`` names the argument in the error."""
+    out_dir = Path(out_dir)
+    if out_dir.exists():
+        if not overwrite:
+            raise FileExistsError(f"{what} {out_dir} exists (pass --overwrite to replace it)")
+        if not out_dir.is_dir() or (not (out_dir / "metadata.yaml").exists() and any(out_dir.iterdir())):
+            raise FileExistsError(f"{what} {out_dir} exists and does not look like a rosbag2 bag; not replacing it")
+    check_writable(out_dir.parent, what=what, folder=True)
+    return out_dir
+
+
+@contextmanager
+def bag_output(out_dir, *, overwrite: bool) -> Iterator[Path]:
+    """Write a bag into ``out_dir`` inside the block, losing nothing when it fails.
+
+    :func:`check_bag_output` first. An existing bag (``overwrite``) is moved aside and removed
+    only when the block succeeds; if the block raises (a bad image half-way, Ctrl-C), the
+    partial bag is removed and the old one put back.
+    """
+    out_dir = check_bag_output(out_dir, overwrite=overwrite)
+    backup = None
+    if out_dir.exists():
+        backup = out_dir.with_name(f".{out_dir.name}.replaced-{os.getpid()}")
+        shutil.rmtree(backup, ignore_errors=True)
+        out_dir.rename(backup)
+    try:
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        yield out_dir
+    except BaseException:
+        shutil.rmtree(out_dir, ignore_errors=True)
+        if backup is not None:
+            backup.rename(out_dir)
+        raise
+    if backup is not None:
+        shutil.rmtree(backup, ignore_errors=True)
+
+
+def open_writer(out_dir: Path, storage: str):
+    """A rosbags writer (metadata version 9) for the new bag folder ``out_dir`` (see :func:`bag_output`)."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
     storage = storage.lower()
     if storage not in ("mcap", "sqlite3"):
         raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
-    if out_dir.exists():
-        if not overwrite:
-            raise FileExistsError(f"{out_dir} exists (pass overwrite=True to replace it)")
-        if not (out_dir / "metadata.yaml").exists() and any(out_dir.iterdir()):
-            raise FileExistsError(f"{out_dir} exists and does not look like a rosbag2 directory; not removing it")
-        shutil.rmtree(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     writer = Writer(out_dir, version=9, storage_plugin=plugin)
     if plugin == StoragePlugin.MCAP:
@@ -135,9 +176,37 @@ def open_writer(out_dir: Path, storage: str, overwrite: bool):
 
 
 def period_ns(rate_hz: float) -> int:
-    if not rate_hz > 0:
-        raise ValueError("rate_hz must be > 0")
+    """Nanoseconds between frames at ``rate_hz``; ValueError unless it is a finite rate > 0 (at most 1 GHz)."""
+    if not (math.isfinite(rate_hz) and 0 < rate_hz <= 1e9):
+        raise ValueError(f"rate must be a number of frames per second > 0 (at most 1e9), got {rate_hz}")
     return int(round(1e9 / rate_hz))
+
+
+def _positions(ground_truth, frames: int, images: int) -> dict[int, tuple[float, float, float | None]]:
+    """Every frame's position from ``ground_truth`` (see :func:`bag_from_images`), or GroundTruthError:
+    a bag whose frames lack positions would be scored on the frames that have them only."""
+    if ground_truth is None:
+        return {i: (float(i), 0.0, None) for i in range(frames)}
+    if isinstance(ground_truth, (str, Path)):
+        source = str(ground_truth)
+        gt = read_positions_csv(Path(ground_truth))
+    else:
+        source = "ground truth"
+        gt = {}
+        for i, row in enumerate(ground_truth):
+            row = [float(v) for v in row]
+            if len(row) not in (2, 3) or not all(math.isfinite(v) for v in row):
+                raise GroundTruthError(f"ground truth row {i}: expected finite (x, y[, heading]), got {row}")
+            gt[i] = (row[0], row[1], row[2] if len(row) > 2 else None)
+    beyond = sorted(i for i in gt if i >= images)
+    if beyond:
+        raise GroundTruthError(f"{source}: index {beyond[0]} but the folder has {images} images (0..{images - 1})")
+    missing = [i for i in range(frames) if i not in gt]
+    if missing:
+        first = ", ".join(str(i) for i in missing[:5]) + (", ..." if len(missing) > 5 else "")
+        raise GroundTruthError(f"{source}: no position for {len(missing)} of the {frames} frames (index {first}); "
+                               "every frame needs one")
+    return gt
 
 
 def traverse_info(bag_dir: str | Path) -> dict:
@@ -194,9 +263,13 @@ def bag_from_images(
       "a frame's index is its place" (datasets such as Nordland whose
       traverses are frame-aligned);
     * a CSV path with a header and columns ``index, x, y`` (optional
-      ``heading`` in radians): a pose for every listed index (frames
-      without a row get no pose);
-    * a sequence of ``(x, y)`` or ``(x, y, heading)`` per frame.
+      ``heading`` in radians): a row for every frame (a missing, repeated or
+      non-finite one is refused, naming the file, line or indices);
+    * a sequence of finite ``(x, y)`` or ``(x, y, heading)``, one per frame.
+
+    Nothing is written before the arguments and the ground truth are checked; an image that
+    cannot be read stops the writing, removes the partial bag and keeps a replaced one
+    (:func:`bag_output`).
 
     Args:
         image_dir: folder of images.
@@ -214,35 +287,28 @@ def bag_from_images(
     Returns:
         The bag directory.
     """
-    out_dir = Path(out_dir)
+    period = period_ns(rate_hz)
+    if storage.lower() not in ("mcap", "sqlite3"):
+        raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
+    out_dir = check_bag_output(out_dir, overwrite=overwrite)
     files = list_images(image_dir)
+    images = len(files)
     if limit is not None:
         files = files[: int(limit)]
     if not files:
         raise ImageFolderError(f"{image_dir}: no images left after limit={limit}")
-    period = period_ns(rate_hz)
-
-    gt: dict[int, tuple[float, float, float | None]]
-    if ground_truth is None:
-        gt = {i: (float(i), 0.0, None) for i in range(len(files))}
-    elif isinstance(ground_truth, (str, Path)):
-        gt = read_positions_csv(Path(ground_truth))
-    else:
-        gt = {}
-        for i, row in enumerate(ground_truth):
-            row = list(row)
-            gt[i] = (float(row[0]), float(row[1]), float(row[2]) if len(row) > 2 else None)
+    gt = _positions(ground_truth, len(files), images)
 
     msgs = BagMessages()
-    writer = open_writer(out_dir, storage, overwrite)
-    writer.set_custom_data("salience_ros.source", str(Path(image_dir).name))
-    with writer:
-        img_conn = writer.add_connection(topic, "sensor_msgs/msg/Image", typestore=msgs.ts)
-        pose_conn = writer.add_connection(pose_topic, "geometry_msgs/msg/PoseStamped", typestore=msgs.ts)
-        for i, path in enumerate(files):
-            stamp = start_ns + i * period
-            writer.write(img_conn, stamp, msgs.image(_mono_if_grey(read_image(path)), stamp, frame_id))
-            if i in gt:
+    with bag_output(out_dir, overwrite=overwrite):
+        writer = open_writer(out_dir, storage)
+        writer.set_custom_data("salience_ros.source", str(Path(image_dir).name))
+        with writer:
+            img_conn = writer.add_connection(topic, "sensor_msgs/msg/Image", typestore=msgs.ts)
+            pose_conn = writer.add_connection(pose_topic, "geometry_msgs/msg/PoseStamped", typestore=msgs.ts)
+            for i, path in enumerate(files):
+                stamp = start_ns + i * period
+                writer.write(img_conn, stamp, msgs.image(_mono_if_grey(read_image(path)), stamp, frame_id))
                 x, y, h = gt[i]
                 writer.write(pose_conn, stamp, msgs.pose(x, y, 0.0 if h is None else h, stamp))
     return out_dir

@@ -33,20 +33,56 @@ def natural_key(name: str) -> list:
 def list_images(folder) -> list[Path]:
     """Image files of ``folder`` in natural name order; raises ImageFolderError if there are none."""
     folder = Path(folder)
+    if not folder.exists():
+        raise ImageFolderError(f"{folder}: no such folder")
     if not folder.is_dir():
-        raise ImageFolderError(f"{folder}: not a folder")
+        raise ImageFolderError(f"{folder}: not a folder (a file)")
     files = [p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file()]
     if not files:
         raise ImageFolderError(f"{folder}: no images ({', '.join(IMAGE_SUFFIXES)})")
     return sorted(files, key=lambda p: natural_key(p.name))
 
 
+#: PNG's last chunk (length 0, type IEND, its CRC): a PNG without it was cut short.
+_PNG_END = b"IEND\xaeB`\x82"
+
+
+def incomplete_reason(data: bytes) -> str | None:
+    """Why ``data`` (a whole file) is a JPEG or PNG cut short, or None.
+
+    OpenCV decodes a JPEG that lacks its end with a warning and grey rows where the data is
+    missing, so the end is checked here: a JPEG's end-of-image marker (FFD9) must follow its
+    last start-of-scan (FFDA; neither pair can occur inside entropy-coded data), a PNG must hold
+    its IEND chunk. Other formats: OpenCV refuses them when short.
+    """
+    if data[:3] == b"\xff\xd8\xff":
+        scan = data.rfind(b"\xff\xda")
+        if scan < 0 or data.rfind(b"\xff\xd9") < scan:
+            return "JPEG cut short (no end-of-image marker after its image data)"
+    elif data[:8] == b"\x89PNG\r\n\x1a\n" and _PNG_END not in data[-4096:]:
+        return "PNG cut short (no IEND chunk)"
+    return None
+
+
 def read_image(path) -> np.ndarray:
     """Read one image as uint8/uint16: greyscale (H, W), or RGB (H, W, 3) in that channel order.
 
-    An alpha channel is dropped. Raises ImageFolderError when the file is not a readable image.
+    An alpha channel is dropped. Raises ImageFolderError naming the file when it cannot be read,
+    is not an image, or is a JPEG/PNG cut short (:func:`incomplete_reason`).
     """
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        raise ImageFolderError(f"{path}: cannot read: {error.strerror or error}") from None
+    reason = incomplete_reason(data)
+    if reason:
+        raise ImageFolderError(f"{path}: {reason}")
+    previous = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)  # a bad file: our one line only
+    try:
+        image = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED) if data else None
+    finally:
+        cv2.utils.logging.setLogLevel(previous)
     if image is None:
         raise ImageFolderError(f"{path}: not a readable image")
     if image.ndim == 3 and image.shape[2] == 1:

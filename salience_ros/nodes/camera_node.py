@@ -1,6 +1,9 @@
 """Camera node: camera images in, processed SeqSLAM frames (mono8) out on /salience/frame."""
 from __future__ import annotations
 
+from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+quiet_imports(__name__)
+
 import sys
 
 from rclpy.node import Node
@@ -8,7 +11,7 @@ from sensor_msgs.msg import CompressedImage, Image
 
 from ..core.preprocess import PreprocessOptions, preprocess
 from ..io.image_messages import DEFAULT_MAX_PIXELS, compressed_to_array, image_to_array, mono8_message
-from ..io.parameters import default_parameters, roi_from
+from ..io.parameters import CHOICES, RANGES, default_parameters, roi_from
 from .toolkit import RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, run, sensor_qos
 
 NAME = "camera_node"
@@ -18,6 +21,7 @@ LOG_INTERVAL_S = 5.0
 
 def _specification() -> dict:
     d = default_parameters(NAME)
+    r = RANGES[NAME]
     return {
         "input_topic": (d["input_topic"], descriptor("camera topic to subscribe", read_only=True)),
         "input_type": (d["input_type"], descriptor(
@@ -25,16 +29,17 @@ def _specification() -> dict:
             constraints="image or compressed")),
         "output_topic": (d["output_topic"], descriptor("processed frame topic (mono8)", read_only=True)),
         "input_depth": (int(d.get("input_depth", 10)), descriptor(
-            "queue depth of the sensor-data (best effort) subscription", read_only=True, integer=(1, 10000))),
-        "frame_width": (int(d["frame_width"]), descriptor("processed frame width in pixels", integer=(4, 1024))),
-        "frame_height": (int(d["frame_height"]), descriptor("processed frame height in pixels", integer=(2, 1024))),
+            "queue depth of the sensor-data (best effort) subscription", read_only=True, integer=r["input_depth"])),
+        "frame_width": (int(d["frame_width"]), descriptor("processed frame width in pixels", integer=r["frame_width"])),
+        "frame_height": (int(d["frame_height"]), descriptor("processed frame height in pixels",
+                                                            integer=r["frame_height"])),
         "patch_side": (int(d["patch_side"]), descriptor(
-            "patch normalisation side in processed pixels; 0 = off", integer=(0, 256))),
+            "patch normalisation side in processed pixels; 0 = off", integer=r["patch_side"])),
         "roi": ([int(v) for v in d["roi"]], descriptor(
             "crop [x, y, width, height] in input pixels before resizing; width or height 0 = no crop",
             constraints="4 integers >= 0")),
         "max_pixels": (int(d.get("max_pixels", DEFAULT_MAX_PIXELS)), descriptor(
-            "input images larger than this many pixels are refused", integer=(1, 2 ** 31 - 1))),
+            "input images larger than this many pixels are refused", integer=r["max_pixels"])),
     }
 
 
@@ -69,7 +74,7 @@ class CameraNode(Node):
         return {n: self.get_parameter(n).value for n in names if self.has_parameter(n)}
 
     def _validate(self, changes: dict) -> str | None:
-        if "input_type" in changes and changes["input_type"] not in ("image", "compressed"):
+        if "input_type" in changes and changes["input_type"] not in CHOICES[NAME]["input_type"]:
             return f"input_type must be 'image' or 'compressed', got {changes['input_type']!r}"
         if "roi" in changes:
             roi = list(changes["roi"])

@@ -9,6 +9,9 @@ parameter through its ``set_parameters`` service (asynchronously) and published 
 """
 from __future__ import annotations
 
+from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+quiet_imports(__name__)
+
 import sys
 import time
 from collections import deque
@@ -28,7 +31,7 @@ from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from ..io.parameters import default_parameters
+from ..io.parameters import RANGES, default_parameters
 from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, mask_message, run
 
 NAME = "learner_node"
@@ -37,6 +40,7 @@ GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": Na
 
 def _specification() -> dict:
     d = default_parameters(NAME)
+    r = RANGES[NAME]
 
     def fixed(text, **kw):
         return descriptor(text, read_only=True, **kw)
@@ -47,21 +51,23 @@ def _specification() -> dict:
             "pose (geometry_msgs/PoseStamped), odometry (nav_msgs/Odometry) or navsatfix (sensor_msgs/NavSatFix, "
             "converted to local metres)", constraints="pose, odometry or navsatfix")),
         "pairing_tolerance": (float(d["pairing_tolerance"]), fixed(
-            "seconds between a frame's stamp and its ground truth's", floating=(0.0, 60.0))),
+            "seconds between a frame's stamp and its ground truth's", floating=r["pairing_tolerance"])),
         "ground_truth_wait": (float(d["ground_truth_wait"]), fixed(
-            "seconds a frame waits for its ground truth before it is dropped from learning", floating=(0.0, 600.0))),
+            "seconds a frame waits for its ground truth before it is dropped from learning",
+            floating=r["ground_truth_wait"])),
         "reference_frames": (int(d["reference_frames"]), fixed(
-            "the first N frames with a position become the templates", integer=(0, 2 ** 31 - 1))),
+            "the first N frames with a position become the templates", integer=r["reference_frames"])),
         "match_tolerance_m": (float(d["match_tolerance_m"]), descriptor(
-            "a template within this many metres of the frame is a correct match", floating=(0.0, 1e6))),
-        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=(1, 64))),
-        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=(1, 64))),
+            "a template within this many metres of the frame is a correct match", floating=r["match_tolerance_m"])),
+        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=r["mask_rows"])),
+        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=r["mask_cols"])),
         "update_period": (float(d["update_period"]), descriptor(
-            "seconds between mask pushes to the SeqSLAM node (0 = never)", floating=(0.0, 86400.0))),
+            "seconds between mask pushes to the SeqSLAM node (0 = never)", floating=r["update_period"])),
         "target_node": (d["target_node"], fixed("node whose 'mask' parameter receives the learned mask")),
         "min_training_frames": (int(d["min_training_frames"]), descriptor(
-            "training frames before the first push (an early population's mask is noise)", integer=(1, 2 ** 31 - 1))),
-        "seed": (int(d["seed"]), fixed("UCS random seed", integer=(0, 2 ** 31 - 1))),
+            "training frames before the first push (an early population's mask is noise)",
+            integer=r["min_training_frames"])),
+        "seed": (int(d["seed"]), fixed("UCS random seed", integer=r["seed"])),
         "population_path": (d["population_path"], fixed(
             ".npz population and learned mask: loaded at start, saved at shutdown; empty = none")),
     }

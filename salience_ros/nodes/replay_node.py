@@ -23,6 +23,9 @@ says how many complete messages survived); cut before its first complete message
 """
 from __future__ import annotations
 
+from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+quiet_imports(__name__)
+
 import importlib
 import sys
 import threading
@@ -31,22 +34,19 @@ from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
-import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from ..io.bags import BagError, BagReader
-from ..io.parameters import default_parameters
-from .toolkit import declare_parameters, descriptor, reliable, run
+from ..io.parameters import RANGES, default_parameters
+from .toolkit import declare_parameters, descriptor, final_log, reliable, run
 
 NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
-#: Wall-clock period of /clock messages between bag messages (s): 100 Hz.
-CLOCK_PERIOD_S = 0.01
-#: Minimum wall time between progress lines (s).
-PROGRESS_PERIOD_S = 1.0
+CLOCK_PERIOD_S = 0.01  #: Wall-clock period of /clock messages between bag messages (s): 100 Hz.
+PROGRESS_PERIOD_S = 1.0  #: Minimum wall time between progress lines (s).
 #: How long to wait at the end for reliable subscribers to acknowledge (s).
 FINAL_ACK_TIMEOUT_S = 5.0
 
@@ -75,6 +75,7 @@ def import_message_class(msgtype: str) -> Any:
 
 def _specification() -> dict:
     d = default_parameters(NAME)
+    r = RANGES[NAME]
 
     def fixed(text, **kw):
         return descriptor(text, read_only=True, **kw)
@@ -83,7 +84,7 @@ def _specification() -> dict:
             'rosbag2 bag directory (with metadata.yaml) or a single .mcap/.db3 file',
             constraints='must name an existing bag')),
         'rate': (float(d['rate']), fixed('playback speed factor; 1.0 keeps the recorded timing',
-                                         floating=(0.001, 1000.0))),
+                                         floating=r['rate'])),
         # [''] is how an empty string array is written (and declared): all topics, no remaps
         'topics': ([str(t) for t in d['topics']] or [''], fixed(
             'topics to play; empty = all topics of the bag', constraints='each must be a topic of the bag')),
@@ -91,15 +92,15 @@ def _specification() -> dict:
             "topic remappings 'from:=to' applied to the published topics",
             constraints="each 'from:=to', from in the bag")),
         'start_offset': (float(d['start_offset']), fixed('skip this many seconds from the start of the bag',
-                                                         floating=(0.0, 1.0e9))),
+                                                         floating=r['start_offset'])),
         'loop': (bool(d['loop']), fixed('play the bag again and again')),
         'publish_clock': (bool(d['publish_clock']), fixed(
             'publish rosgraph_msgs/Clock on /clock with the bag time (at each message and at 100 Hz between)')),
         'wait_for_subscribers': (float(d['wait_for_subscribers']), fixed(
             'seconds to wait before the first message until every played topic has a subscriber; '
-            '0 = do not wait', floating=(0.0, 86400.0))),
+            '0 = do not wait', floating=r['wait_for_subscribers'])),
         'qos_depth': (int(d['qos_depth']), fixed('keep-last depth of the reliable, volatile publishers',
-                                                 integer=(1, 100000))),
+                                                 integer=r['qos_depth'])),
     }
 
 
@@ -267,7 +268,7 @@ class ReplayNode(Node):
         """Sleep until ``target_ns`` (monotonic) publishing /clock every 10 ms."""
         real0, bag0 = clock_origin
         period_ns = int(CLOCK_PERIOD_S * 1e9)
-        while not self._stop.is_set():
+        while not self._stop.is_set() and self.context.ok():  # a signal's shutdown ends the wait too
             now = time.monotonic_ns()
             remaining = target_ns - now
             if remaining <= 0:
@@ -278,7 +279,7 @@ class ReplayNode(Node):
                     self._publish_clock(min(bag_now, next_stamp_ns))
                     self._next_clock_ns = now + period_ns
                 remaining = min(remaining, max(0, self._next_clock_ns - now))
-            self._stop.wait(remaining / 1e9)
+            self._stop.wait(min(remaining / 1e9, 0.1))
 
     def play(self) -> Counter[str]:
         """Play the bag (forever if ``loop``); return messages published per output topic.
@@ -288,11 +289,11 @@ class ReplayNode(Node):
         """
         assert self._bag is not None
         counts: Counter[str] = Counter()
+        self._done = 0
         if not self._publishers_by_topic:
             self.get_logger().warning('nothing to play: the bag has no topics')
             return counts
         started = time.monotonic()
-        self._done = 0
         interrupted = False
         try:
             self._wait_for_subscribers()
@@ -371,10 +372,7 @@ class ReplayNode(Node):
                     break
         per_topic = ', '.join(f'{t}: {counts.get(t, 0)}' for t in self.output_topics.values())
         word = word or ('interrupted' if interrupted else 'done')
-        # after a signal the context is gone; a child logger avoids the rosout publisher
-        logger = (self.get_logger() if self.context.ok()
-                  else rclpy.logging.get_logger(f'{self.get_name()}.shutdown'))
-        logger.info(f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})')
+        final_log(self, 'info', f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})')  # also after a signal
 
     # -- teardown ------------------------------------------------------------
     def _close_bag(self) -> None:
@@ -384,6 +382,8 @@ class ReplayNode(Node):
 
     def destroy_node(self) -> None:
         """Close the bag and destroy the node."""
+        if self._bag is not None and not hasattr(self, '_done'):
+            final_log(self, 'info', 'stopped before playing anything')
         self._stop.set()
         self._close_bag()
         super().destroy_node()

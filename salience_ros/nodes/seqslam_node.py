@@ -27,6 +27,9 @@ SIGKILL loses at most the last period's templates.
 """
 from __future__ import annotations
 
+from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+quiet_imports(__name__)
+
 import math
 import sys
 import time
@@ -42,7 +45,7 @@ from ..core.regions import RegionGrid, validate_mask
 from ..core.seqslam import SeqSLAMMatcher
 from ..io.image_messages import WrongSizeError, mono8_frame
 from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_map
-from ..io.parameters import SettingsError, default_parameters, mask_from_file, seqslam_options
+from ..io.parameters import CHOICES, RANGES, SettingsError, default_parameters, mask_from_file, seqslam_options
 from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, mask_message, \
     match_message, run
 
@@ -53,6 +56,7 @@ LOG_INTERVAL_S = 5.0
 
 def _specification() -> dict:
     d = default_parameters(NAME)
+    r = RANGES[NAME]
 
     def fixed(text, **kw):
         return descriptor(text, read_only=True, **kw)
@@ -61,33 +65,35 @@ def _specification() -> dict:
         "mode": (d["mode"], fixed("localise: match against the map; map: match earlier frames, then store",
                                   constraints="localise or map")),
         "reference_frames": (int(d["reference_frames"]), fixed(
-            "localise: the first N frames become templates before matching starts", integer=(0, 2 ** 31 - 1))),
+            "localise: the first N frames become templates before matching starts", integer=r["reference_frames"])),
         "exclude_recent": (int(d["exclude_recent"]), descriptor(
-            "map mode: the most recent templates (frames) never matched", integer=(0, 2 ** 31 - 1))),
-        "ds": (int(d["ds"]), fixed("sequence length in frames", integer=(1, 1000))),
-        "vmin": (float(d["vmin"]), fixed("slowest speed ratio searched (templates per frame)", floating=(0.01, 100))),
-        "vmax": (float(d["vmax"]), fixed("fastest speed ratio searched (templates per frame)", floating=(0.01, 100))),
+            "map mode: the most recent templates (frames) never matched", integer=r["exclude_recent"])),
+        "ds": (int(d["ds"]), fixed("sequence length in frames", integer=r["ds"])),
+        "vmin": (float(d["vmin"]), fixed("slowest speed ratio searched (templates per frame)", floating=r["vmin"])),
+        "vmax": (float(d["vmax"]), fixed("fastest speed ratio searched (templates per frame)", floating=r["vmax"])),
         "contrast_window": (int(d["contrast_window"]), fixed(
-            "local contrast enhancement window in templates (0 = off)", integer=(0, 100000))),
+            "local contrast enhancement window in templates (0 = off)", integer=r["contrast_window"])),
         "contrast_std_floor": (float(d["contrast_std_floor"]), fixed(
-            "local std floor as a fraction of the column's median local std", floating=(0, 100))),
+            "local std floor as a fraction of the column's median local std", floating=r["contrast_std_floor"])),
         "exclusion_radius": (int(d["exclusion_radius"]), fixed(
-            "templates either side of the best skipped when finding the runner-up", integer=(0, 100000))),
+            "templates either side of the best skipped when finding the runner-up", integer=r["exclusion_radius"])),
         "offsets_deg": ([float(v) for v in d["offsets_deg"]], fixed(
             "horizontal comparison offsets in degrees of a panorama; [0.0] for a forward camera")),
         "match_threshold": (float(d["match_threshold"]), descriptor(
-            "accept a match when its score (margin, higher is better) is at least this", floating=(0, 1e9))),
+            "accept a match when its score (margin, higher is better) is at least this",
+            floating=r["match_threshold"])),
         "template_learning": (bool(d["template_learning"]), fixed(
             "store a frame as a template only if none is within novelty_threshold")),
         "novelty_threshold": (float(d["novelty_threshold"]), fixed(
-            "template learning threshold: mean |difference| in patch std units", floating=(0, 100))),
+            "template learning threshold: mean |difference| in patch std units", floating=r["novelty_threshold"])),
         "search_radius": (int(d["search_radius"]), fixed(
             "while localised, compare only this many templates either side of the predicted place (0 = always "
-            "the whole map)", integer=(0, 2 ** 31 - 1))),
+            "the whole map)", integer=r["search_radius"])),
         "track_threshold": (float(d["track_threshold"]), fixed(
-            "a match scoring at least this keeps the robot localised for the local search", floating=(0, 1e9))),
-        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=(1, 64))),
-        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=(1, 64))),
+            "a match scoring at least this keeps the robot localised for the local search",
+            floating=r["track_threshold"])),
+        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=r["mask_rows"])),
+        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=r["mask_cols"])),
         "mask": ([float(v) for v in d["mask"]], descriptor(
             "region weights, row-major, mask_rows x mask_cols doubles",
             constraints="finite, >= 0, not all zero, length mask_rows*mask_cols (write floats: 1.0 not 1)")),
@@ -99,7 +105,7 @@ def _specification() -> dict:
             constraints="refuse or empty")),
         "map_save_period": (float(d.get("map_save_period", 0.0)), fixed(
             "seconds between saves of the map to map_path while it changes (0 = only on ~/save_map and at "
-            "shutdown); after a SIGKILL only what was saved survives", floating=(0.0, 86400.0),
+            "shutdown); after a SIGKILL only what was saved survives", floating=r["map_save_period"],
             constraints="needs map_path when > 0")),
     }
 
@@ -122,7 +128,7 @@ class SeqSLAMNode(Node):
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
         values = self._parameter_guard.declare(_specification())
         self._settings = values
-        self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"] * values["mask_cols"])
+        self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"], values["mask_cols"])
         self._match_publisher = self.create_publisher(PointStamped, "/place_match", RELIABLE)
         self._candidate_publisher = self.create_publisher(PointStamped, "/place_match/candidates", RELIABLE)
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/mask", LATCHED)
@@ -145,14 +151,15 @@ class SeqSLAMNode(Node):
         return self.get_parameter(name).value if self.has_parameter(name) else None
 
     @staticmethod
-    def _mask_from(mask, mask_file: str, regions: int) -> np.ndarray:
-        weights = mask_from_file(mask_file) if mask_file else mask
-        return validate_mask(weights, regions=regions)
+    def _mask_from(mask, mask_file: str, rows: int, cols: int) -> np.ndarray:
+        """The mask in force: ``mask_file``'s (a flat list or a rows x cols table) when set, else ``mask``."""
+        weights = mask_from_file(mask_file, rows=rows, cols=cols) if mask_file else mask
+        return validate_mask(weights, regions=rows * cols)
 
     def _validate(self, changes: dict) -> str | None:
-        if "mode" in changes and changes["mode"] not in ("localise", "map"):
+        if "mode" in changes and changes["mode"] not in CHOICES[NAME]["mode"]:
             return f"mode must be 'localise' or 'map', got {changes['mode']!r}"
-        if "map_load_failure" in changes and changes["map_load_failure"] not in ("refuse", "empty"):
+        if "map_load_failure" in changes and changes["map_load_failure"] not in CHOICES[NAME]["map_load_failure"]:
             return f"map_load_failure must be 'refuse' or 'empty', got {changes['map_load_failure']!r}"
         if "map_save_period" in changes:
             period = changes["map_save_period"]
@@ -169,18 +176,18 @@ class SeqSLAMNode(Node):
         if "mask" in changes or ("mask_file" in changes and changes["mask_file"]):
             try:
                 self._mask_from(changes.get("mask", self._value("mask", changes)),
-                                changes.get("mask_file", "") if "mask_file" in changes else "", rows * cols)
+                                changes.get("mask_file", "") if "mask_file" in changes else "", rows, cols)
             except (ValueError, SettingsError) as error:
-                return f"mask rejected, old mask kept: {error}"
+                guard = getattr(self, "_parameter_guard", None)
+                return f"mask rejected{'' if guard is None or guard.declaring else ', old mask kept'}: {error}"
         return None
 
     def _apply(self, changes: dict) -> None:
         if "mask" in changes or "mask_file" in changes:
-            regions = self._settings["mask_rows"] * self._settings["mask_cols"]
             mask_file = self.get_parameter("mask_file").value
             source = "mask" if "mask" in changes else "mask_file"
-            self._mask = self._mask_from(self.get_parameter("mask").value,
-                                         mask_file if source == "mask_file" else "", regions)
+            self._mask = self._mask_from(self.get_parameter("mask").value, mask_file if source == "mask_file" else "",
+                                         self._settings["mask_rows"], self._settings["mask_cols"])
             if self._matcher is not None:
                 self._matcher.set_mask(self._mask)
             self._publish_mask()

@@ -2,7 +2,9 @@
 declaration and validation, throttled warnings keyed by kind, main()."""
 from __future__ import annotations
 
+import os
 import sys
+import tempfile
 import threading
 import time
 from collections import Counter
@@ -11,12 +13,16 @@ from collections.abc import Callable, Sequence
 import rclpy
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException, ParameterException
+from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException, NameValidationException,
+                               ParameterException)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
+
+from ..io.parameters import SettingsError, parameter_sections, unknown_parameter, wildcard_names
+from . import stopping
 
 
 def reliable(depth: int = 100) -> QoSProfile:
@@ -106,11 +112,27 @@ _TYPE_TEXT = {
 }
 
 
+#: The ``--params-file`` files of this process's ROS arguments (set by :func:`run`): a name only their
+#: wildcard (``/**``) sections set is meant for some node of the graph, not necessarily this one.
+_params_files: list[str] = []
+
+
+def _refusal(error: Exception, name: str) -> str:
+    """rclpy's text for a refused value, without its boilerplate: the reason only."""
+    text = " ".join(str(error).split())
+    if "Reason: " in text:
+        text = text.split("Reason: ", 1)[1]
+    return text.removesuffix(f": {name}")
+
+
 def declare_parameters(node: Node, specification: dict[str, tuple[object, ParameterDescriptor]]) -> dict:
     """Declare ``{name: (default, descriptor)}`` on ``node``; return the values in force.
 
     A start-up value (params file, ``-p``) of the wrong type or refused (range, on-set callback)
     raises ValueError ``parameter NAME must be KIND: ...`` / ``parameter NAME: reason``, one line.
+    So does a start-up value for a parameter the node does not have (``-p no_such:=3``, ``dss:`` in
+    its section of a params file: rclpy keeps such overrides and ignores them), except a name set
+    only by a wildcard (``/**``) section of a params file, which is meant for every node.
     """
     for name, (default, info) in specification.items():
         try:
@@ -118,9 +140,14 @@ def declare_parameters(node: Node, specification: dict[str, tuple[object, Parame
         except InvalidParameterTypeException as error:
             kind = Parameter.Type.from_parameter_value(default)
             raise ValueError(f"parameter {name} must be {_TYPE_TEXT.get(kind, kind.name.lower())}: "
-                             f"{error}") from None
+                             f"{_refusal(error, name)}") from None
         except (InvalidParameterValueException, ParameterException) as error:
-            raise ValueError(f"parameter {name}: {' '.join(str(error).split())}") from None
+            raise ValueError(f"parameter {name}: {_refusal(error, name)}") from None
+    overrides = getattr(node, "_parameter_overrides", {})  # rclpy has no public view of them
+    shared = wildcard_names(_params_files)
+    unknown = sorted(n for n in overrides if not node.has_parameter(n) and n not in shared)
+    if unknown:
+        raise ValueError("; ".join(unknown_parameter(node.get_name(), n, list(specification)) for n in unknown))
     return {name: node.get_parameter(name).value for name in specification}
 
 
@@ -154,6 +181,11 @@ class ValidatedParameters:
         node.add_on_set_parameters_callback(self._on_set)
         node.add_post_set_parameters_callback(self._post_set)
 
+    @property
+    def declaring(self) -> bool:
+        """True while the start-up values are checked (there is no old value to keep yet)."""
+        return self._declaring
+
     def declare(self, specification: dict[str, tuple[object, ParameterDescriptor]]) -> dict:
         """:func:`declare_parameters` with this validation; return the values in force."""
         values = declare_parameters(self._node, specification)
@@ -178,11 +210,15 @@ class ValidatedParameters:
 
 
 def final_log(node: Node, level: str, text: str) -> None:
-    """Log at shutdown: through the node while its context lives, else to stderr (rosout is gone)."""
-    if node.context.ok():
-        getattr(node.get_logger(), level)(text)
-    else:
-        print(f"[{level.upper()}] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)
+    """Log at shutdown: through the node while its context lives, else to stderr (rosout is gone, or
+    goes while logging: after a stop signal or in the clean-up, rclpy may shut it down under the call)."""
+    if node.context.ok() and not stopping.received and stopping.phase() != "stopping":
+        try:
+            getattr(node.get_logger(), level)(text)
+            return
+        except Exception:  # noqa: BLE001 - the context went down under the call
+            pass
+    print(f"[{level.upper()}] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)
 
 
 def _spin_in_background(node: Node) -> tuple[SingleThreadedExecutor, threading.Thread]:
@@ -204,6 +240,82 @@ def _spin_in_background(node: Node) -> tuple[SingleThreadedExecutor, threading.T
     return executor, thread
 
 
+def ros_argument_problem(arguments: Sequence[str]) -> str | None:
+    """What rcl would refuse in ``arguments`` (after ``--ros-args``), said in one line naming it, or None:
+    a ``--params-file`` that is missing or not a parameter file, a ``-p`` / ``-r`` without ``:=``.
+    Records the params files for :func:`declare_parameters`."""
+    files = []
+    inside, items, k = False, list(arguments), 0
+    while k < len(items):
+        item = items[k]
+        if item == "--ros-args":
+            inside = True
+        elif item == "--":
+            inside = False
+        elif inside and item in ("--params-file", "-p", "--param", "-r", "--remap"):
+            if k + 1 >= len(items):
+                return f"{item} needs a value"
+            value = items[k + 1]
+            k += 1
+            if item == "--params-file":
+                try:
+                    parameter_sections(value)
+                except SettingsError as error:
+                    return f"--params-file {error}"
+                files.append(value)
+            elif ":=" not in value or not value.split(":=", 1)[0].strip():
+                return f"{item} {value}: expected {'NAME:=VALUE' if item in ('-p', '--param') else 'FROM:=TO'}"
+        k += 1
+    _params_files[:] = files
+    return None
+
+
+def _init_rclpy(arguments: list[str]) -> None:
+    """``rclpy.init(args=arguments)``; what rcl prints while refusing them (its own error lines) is
+    dropped, so the refusal is the one line of :func:`run`."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    failed = True
+    with tempfile.TemporaryFile() as capture:
+        os.dup2(capture.fileno(), 2)
+        try:
+            rclpy.init(args=arguments)
+            failed = False
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            if not failed:  # warnings of a start that went on: shown as usual
+                capture.seek(0)
+                os.write(2, capture.read())
+
+
+class _Running:
+    """What :func:`run` has started, torn down once whatever stops it."""
+
+    def __init__(self) -> None:
+        self.node = self.executor = self.thread = None
+        self.closed = False
+
+    def close(self) -> None:
+        stopping.set_phase("stopping")  # a further signal no longer interrupts the clean-up
+        if self.closed:
+            return
+        self.closed = True
+        if self.executor is not None:
+            self.executor.shutdown(timeout_sec=1.0)
+        if self.thread is not None:
+            self.thread.join(timeout=2.0)
+        if self.node is not None:
+            self.node.destroy_node()
+        try:
+            rclpy.try_shutdown()
+        except Exception:  # noqa: BLE001 - rclpy's signal thread shut the context down meanwhile
+            if rclpy.ok():
+                raise
+        finally:
+            stopping.reinstall()  # rclpy's shutdown left the default action (a late SIGTERM: killed)
+
+
 def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, name: str,
         work: Callable[[Node], object] | None = None, prefix: str = "cannot start: ") -> int:
     """The Jazzy main idiom around ``make_node`` (``argv`` like ``sys.argv``, with ``--ros-args``).
@@ -211,37 +323,56 @@ def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, nam
     Without ``work`` the node spins until shutdown; with it, ``work(node)`` runs in the main thread
     while a background executor serves the node, and its return ends the process. A ValueError
     (bad start-up parameter, or one ``work`` raises) is one error line, ``prefix`` + its text, exit 2;
-    arguments rclpy refuses are one line too. SIGINT/SIGTERM: exit 0.
+    arguments rcl refuses (a missing params file, ``-p garbage``) are one line too, before rclpy
+    starts. SIGINT/SIGTERM at any moment: a clean stop without a traceback, exit 0 (the phases of
+    :mod:`salience_ros.nodes.stopping`).
     """
-    try:
-        rclpy.init(args=list(sys.argv if argv is None else argv))
-    except Exception as error:  # noqa: BLE001 - malformed --ros-args: one line, no traceback
-        print(f"[ERROR] [{name}]: cannot start: {' '.join(str(error).split())}", file=sys.stderr)
-        return 2
-    node = executor = thread = None
+    previous = stopping.install("running")
+    running = _Running()
     code = 0
     try:
-        node = make_node()
-        if work is None:
-            rclpy.spin(node)
+        try:
+            code = _run(running, make_node, list(sys.argv if argv is None else argv), name, work, prefix)
+        finally:
+            running.close()
+    except KeyboardInterrupt:  # a signal in the instant before the clean-up began: it has run now
+        running.close()
+    finally:
+        stopping.restore(previous)
+    return code
+
+
+def _run(running: _Running, make_node, arguments: list[str], name: str, work, prefix: str) -> int:
+    problem = ros_argument_problem(arguments)
+    if problem:
+        print(f"[ERROR] [{name}]: cannot start: {problem}", file=sys.stderr, flush=True)
+        return 2
+    try:
+        _init_rclpy(arguments)
+    except Exception as error:  # noqa: BLE001 - malformed --ros-args: one line, no traceback
+        print(f"[ERROR] [{name}]: cannot start: {' '.join(str(error).split())}", file=sys.stderr, flush=True)
+        return 2
+    try:
+        if not stopping.received:  # (a signal before rclpy's handler was there shut nothing down)
+            running.node = make_node()
+        if stopping.received:
+            pass
+        elif work is None:
+            rclpy.spin(running.node)
         else:
-            executor, thread = _spin_in_background(node)
-            work(node)
+            running.executor, running.thread = _spin_in_background(running.node)
+            work(running.node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ValueError, InvalidParameterValueException) as error:
-        rclpy.logging.get_logger(name).error(f"{prefix}{' '.join(str(error).split())}")
-        code = 2
+    except (ValueError, InvalidParameterValueException, NameValidationException) as error:
+        # a bad start-up value, or a node name, namespace or topic rcl refuses
+        if rclpy.ok() and not stopping.received:  # else a signal made the call fail: a stop, not a mistake
+            rclpy.logging.get_logger(name).error(f"{prefix}{' '.join(str(error).split())}")
+            return 2
     except Exception:
-        if rclpy.ok():
+        if rclpy.ok() and not stopping.received:
             raise  # a bug: show the traceback
-        # else SIGINT/SIGTERM shut the context down under us (e.g. during start-up)
-    finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        if thread is not None:
-            thread.join(timeout=2.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+        # else SIGINT/SIGTERM shut the context down under the call
+    if running.node is None:
+        print(f"[INFO] [{name}]: stopped by a signal while starting", file=sys.stderr, flush=True)
+    return 0

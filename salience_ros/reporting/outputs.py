@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from dataclasses import asdict
 from pathlib import Path
 
@@ -24,10 +25,28 @@ def json_default(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
+def strict_json(value):
+    """``value`` with numpy values as plain numbers and every NaN or infinity as None (JSON null):
+    JSON has no Infinity or NaN, and strict readers refuse them."""
+    if isinstance(value, dict):
+        return {str(k): strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v) for v in value]
+    if isinstance(value, (np.generic, np.ndarray)) or hasattr(value, "__dataclass_fields__"):
+        return strict_json(json_default(value))
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def write_json(document: dict, path) -> Path:
-    """Write ``document`` as indented JSON (numpy values as plain numbers)."""
-    Path(path).write_text(json.dumps(document, indent=2, default=json_default) + "\n")
-    return Path(path)
+    """Write ``document`` as indented, strict JSON (numpy values as plain numbers, NaN and
+    infinities as null; ``allow_nan=False`` checks it)."""
+    path = Path(path)
+    if path.parent != path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(strict_json(document), indent=2, allow_nan=False) + "\n")
+    return path
 
 
 def write_outputs(ev: Evaluation, out_dir, *, title: str) -> list[Path]:

@@ -37,8 +37,10 @@ def format_experiment_table(document: dict) -> str:
         lines.append(f"{name:<20} {row['recall_at_100p']:>12.3f} {row['auc']:>7.3f} {row['recall_at_1']:>9.3f}")
     rows, cols = document["grid"]
     weights = np.asarray(document["mask"]).reshape(rows, cols)
+    ratio = document["top_over_worst_recall"]
     lines.append(f"top region {document['top_region']['region']}, worst region {document['worst_region']['region']}, "
-                 f"top/worst recall@100%P = {document['top_over_worst_recall']:.1f}")
+                 f"top/worst recall@100%P = "
+                 + (f"{ratio:.1f}" if ratio is not None else "none (the worst region's recall@100%P is 0)"))
     lines.append(f"learned weights ({rows}x{cols}, row-major):")
     lines.extend("  " + " ".join(f"{w:.2f}" for w in row) for row in weights)
     lines.append(f"training: {document['training_frames']} frames x {document['epochs']} epochs in "

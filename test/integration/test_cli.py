@@ -65,7 +65,7 @@ def test_bad_mask_is_a_clear_error(tmp_path, capsys):
 
 def test_missing_folder_is_a_clear_error(tmp_path, capsys):
     assert main(["evaluate", "--reference", str(tmp_path / "nope"), "--query", str(tmp_path)]) == 2
-    assert "not a folder" in capsys.readouterr().err
+    assert "nope: no such folder" in capsys.readouterr().err
 
 
 def test_shipped_config_equals_core_defaults():

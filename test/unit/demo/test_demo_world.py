@@ -233,11 +233,16 @@ def test_bag_from_images(tmp_path):
 
     csv_path = tmp_path / "gt.csv"
     csv_path.write_text("index,x,y\n0,1.5,2.5\n1,3.0,4.0\n3,9.0,-1.0\n")
+    with pytest.raises(ValueError, match=r"gt.csv: no position for 1 of the 4 frames \(index 2\)"):
+        bag_from_images(src, tmp_path / "bag2", ground_truth=csv_path, topic="/cam")  # only the rows it has: refused
+    assert not (tmp_path / "bag2").exists()
+    csv_path.write_text("index,x,y\n0,1.5,2.5\n1,3.0,4.0\n2,5.0,0.0\n3,9.0,-1.0\n")
     out2 = bag_from_images(src, tmp_path / "bag2", ground_truth=csv_path, topic="/cam")
     _, msgs2 = _read_bag(out2)
     assert len(msgs2["/cam"]) == 4
     got = [(_stamp_ns(m), m.pose.position.x, m.pose.position.y) for _, m in msgs2[POSE_TOPIC]]
-    assert got == [(stamps[0], 1.5, 2.5), (DEMO_START_NS + 100_000_000, 3.0, 4.0), (DEMO_START_NS + 300_000_000, 9.0, -1.0)]
+    assert got == [(stamps[0], 1.5, 2.5), (DEMO_START_NS + 100_000_000, 3.0, 4.0),
+                   (DEMO_START_NS + 200_000_000, 5.0, 0.0), (DEMO_START_NS + 300_000_000, 9.0, -1.0)]
 
 
 def test_bag_from_nordland_frames(tmp_path, shared_data_dir):
