@@ -45,7 +45,8 @@ def sensor_qos(depth: int = 10) -> QoSProfile:
 
 def match_message(header, *, template_index: int, score: float, query_index: int) -> PointStamped:
     """A place match as ``PointStamped``: the query frame's ``header``; ``point.x`` the matched template
-    index (0-based), ``point.y`` the score (distinctiveness margin, >= 0, higher is better), ``point.z``
+    index (0-based), ``point.y`` the score (distinctiveness margin, >= 0, higher is better; NaN for a
+    partial sequence, fewer than ds frames), ``point.z``
     the query frame index (0-based)."""
     message = PointStamped()
     message.header = header
