@@ -8,11 +8,19 @@ from pathlib import Path
 HELP = "replay a bag through the camera and SeqSLAM nodes over DDS, record and score"
 DESCRIPTION = ("Start the SeqSLAM and camera nodes as separate processes (use_sim_time, the project's "
                "localhost Fast DDS profile), replay the bag(s) with /clock, record /place_match and "
-               "/place_match/candidates to an mcap bag under --out and, when the bag carries ground "
-               "truth (/ground_truth/pose), print recall at 100%% precision, AUC and recall@1.")
+               "/place_match/candidates to an mcap bag under --out as they arrive and, when the bag carries "
+               "ground truth (/ground_truth/pose), print recall at 100%% precision, AUC and recall@1. "
+               "Every argument, bag, parameter file and the output folder is checked before a node starts.")
+EPILOG = ("exit status: 0 every query frame answered; 1 some query frame got no answer (or a node or replay "
+          "failed); 2 a mistake in the arguments, files, domain or parameters (one line, nothing started "
+          "or left behind); 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM, 129 by SIGHUP: the nodes are "
+          "stopped, the recording is finalised and the frames answered so far are summarised. Without "
+          "ROS_DOMAIN_ID the run reserves a free domain id; with it, a domain another salience-ros run "
+          "holds or where other nodes already are is refused.")
 
 
 def add_arguments(parser) -> None:
+    parser.epilog = EPILOG
     parser.add_argument("--bag", metavar="BAG", help="bag to replay (default: the bundled bags/demo_route)")
     parser.add_argument("--reference-bag", metavar="BAG", help="replay this first; its frames become the templates")
     parser.add_argument("--reference-frames", type=int, metavar="N",
@@ -21,7 +29,7 @@ def add_arguments(parser) -> None:
                         help="extra ROS 2 parameter file(s) given to every node")
     parser.add_argument("-p", "--param", action="append", default=[], metavar="NAME:=VALUE",
                         help="a seqslam_node parameter override, e.g. -p ds:=10")
-    parser.add_argument("--rate", type=float, default=5.0, help="replay speed factor (default 5: 50 frames/s)")
+    parser.add_argument("--rate", type=float, default=5.0, help="replay speed factor, > 0 (default 5: 50 frames/s)")
     parser.add_argument("--tolerance-m", type=float, default=5.0, metavar="M",
                         help="a match within this many metres of the query's position is correct (default 5)")
     parser.add_argument("--learn", type=float, default=0.0, metavar="SECONDS",
@@ -31,30 +39,66 @@ def add_arguments(parser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
+def _error(text: str) -> None:
+    print(f"salience-ros run: error: {' '.join(str(text).split())}", file=sys.stderr, flush=True)
+
+
 def main(args) -> int:
     from ..io.share import bundled_bag
-    from ..reporting.figures import plot_pr_curves
-    from ..reporting.tables import format_run_table
-    from ..runner.run import RunError, run_graph
+    from ..runner.run import RunError, RunRefused, plan_run, run_graph
+    from ..runner.supervisor import Interrupted, interruptible
 
+    if getattr(args, "ros_args", None):
+        _error("--ros-args: run takes no ROS arguments (-p NAME:=VALUE sets a seqslam_node parameter, "
+               "--params-file YAML parameters of every node)")
+        return 2
     bag = Path(args.bag) if args.bag else bundled_bag()
     out = Path(args.out) if args.out else Path("out") / time.strftime("run-%Y%m%d-%H%M%S")
-    try:
-        result = run_graph(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
-                           reference_frames=args.reference_frames, params_files=[Path(p) for p in args.params_file],
-                           rate=args.rate, out_dir=out, tolerance_m=args.tolerance_m, overrides=args.param,
-                           learn_period=args.learn, progress=not args.quiet)
-    except RunError as error:
-        print(f"salience-ros run: error: {error}", file=sys.stderr)
-        return 1
-    lost = result.queries - result.received
-    print(f"\n{result.received}/{result.queries} query frames answered over DDS ({lost} lost), "
-          f"{result.accepted} accepted matches; recorded to {result.output_bag}")
-    if result.summary is None:
-        print("no ground truth in the bag: no evaluation")
+    with interruptible(restore=False) as interruption:  # this process ends with the run
+        try:
+            plan = plan_run(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
+                            reference_frames=args.reference_frames, rate=args.rate, tolerance_m=args.tolerance_m,
+                            learn_period=args.learn, params_files=[Path(p) for p in args.params_file],
+                            overrides=args.param, out_dir=out if args.out else out.parent)
+            interruption.check()
+            result = run_graph(plan, rate=args.rate, out_dir=out, tolerance_m=args.tolerance_m,
+                               learn_period=args.learn, progress=not args.quiet, interruption=interruption,
+                               unique_out=not args.out)
+        except RunRefused as error:
+            _error(error)
+            return 2
+        except RunError as error:
+            print(f"salience-ros run: error: {error}", file=sys.stderr, flush=True)
+            return 1
+        except Interrupted:  # before the graph started: nothing to summarise
+            print("salience-ros run: interrupted before any node started", file=sys.stderr, flush=True)
+            return interruption.exit_code
+        code = report(result, bag_name=bag.name)
+        return interruption.exit_code or code
+
+
+def report(result, *, bag_name: str) -> int:
+    """Print the counts, the notes and the figures of ``result``; the exit code 0 (all answered) or 1."""
+    from ..reporting.figures import plot_pr_curves
+    from ..reporting.tables import format_run_table
+
+    run = result.run
+    lost = run.queries - run.answered
+    if result.interrupted:
+        print(f"\ninterrupted by {result.interrupted}: the nodes were stopped; summary of the frames answered so far")
+    recorded = f"recorded to {result.output_bag}" if result.output_bag else "nothing recorded"
+    print(f"\n{run.answered}/{run.queries} query frames answered over DDS ({lost} "
+          f"{'not answered' if result.interrupted else 'lost'}), {run.accepted} accepted matches; {recorded}")
+    for note in result.notes:
+        print(note)
+    if run.summary is None:
+        print(run.why_unscored)
         return 0 if lost == 0 else 1
-    print(format_run_table(bag.name, result.summary, tolerance_m=result.tolerance_m, queries=result.queries))
-    figure = plot_pr_curves({bag.name: result.curve}, out / "pr_curve.png",
-                            title=f"{bag.name} over DDS (tolerance {result.tolerance_m:g} m)")
-    print(f"wrote {figure}")
+    if run.scored_queries < run.queries:
+        print(f"scores over the first {run.scored_queries} of {run.queries} query frames (the run was interrupted)")
+    print(format_run_table(bag_name, run.summary, tolerance_m=result.tolerance_m, queries=run.scored_queries))
+    if result.output_bag is not None:
+        figure = plot_pr_curves({bag_name: run.curve}, result.output_bag.parent / "pr_curve.png",
+                                title=f"{bag_name} over DDS (tolerance {result.tolerance_m:g} m)")
+        print(f"wrote {figure}")
     return 0 if lost == 0 else 1

@@ -36,13 +36,14 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
 
     Poses may be ``geometry_msgs/msg/PoseStamped`` or ``nav_msgs/msg/Odometry``; a
     bag without ``pose_topic`` gives NaN positions. A recording cut short (an mcap file
-    without a valid footer) is read up to the cut, as the replay node plays it.
+    without a valid footer) is read up to the cut, and a folder without metadata.yaml from its
+    storage files, as the replay node plays them.
     """
     store = jazzy_typestore()
     image_stamps: list[int] = []
     pose_stamps: list[int] = []
     xyz: list[tuple[float, float, float]] = []
-    with open_bag(bag_path, recover=True) as bag:
+    with open_bag(bag_path, reindex=True, recover=True) as bag:
         if image_topic not in bag.topics:
             raise BagError(bag_path, f"no {image_topic} topic (has: {', '.join(bag.topics) or 'none'})")
         topics = [image_topic] + ([pose_topic] if pose_topic in bag.topics else [])

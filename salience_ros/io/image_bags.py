@@ -146,11 +146,14 @@ def traverse_info(bag_dir: str | Path) -> dict:
     Returns:
         ``{"traverse_first_index": [0, n], "traverse_start_ns": [t1, t2],
         "generator": str}`` read from the bag's metadata ``custom_data``
-        (empty lists if absent).
+        (empty lists if absent: also for a single storage file or a folder without metadata.yaml).
     """
     import yaml
 
-    meta = yaml.safe_load((Path(bag_dir) / "metadata.yaml").read_text())
+    metadata = Path(bag_dir) / "metadata.yaml"
+    if not metadata.is_file():
+        return {"traverse_first_index": [], "traverse_start_ns": [], "generator": ""}
+    meta = yaml.safe_load(metadata.read_text())
     custom = (meta.get("rosbag2_bagfile_information", {}) or {}).get("custom_data") or {}
 
     def ints(key: str) -> list[int]:

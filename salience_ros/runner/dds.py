@@ -136,13 +136,24 @@ def restore_environment(previous: Mapping[str, str | None]) -> None:
 RESERVED_DOMAIN_IDS = range(1, DOMAIN_ID_MAX + 1)
 _LOCK_DIR = Path(tempfile.gettempdir()) / 'salience_ros_domains'
 _counter = itertools.count()
-_held_locks: dict[int, int] = {}  # domain id -> fd of its lock file
+_held_locks: dict[tuple[int, str], int] = {}  # (domain id, kind) -> fd of its lock file
 _lock_guard = threading.Lock()
+#: Lock kinds: ``id`` (``<id>.lock``: the id is handed out, to a test, a venv-run shell, a bench or a run)
+#: and ``run`` (``<id>.run.lock``: a ``salience-ros run`` graph is on that domain).
+_LOCK_SUFFIX = {'id': '.lock', 'run': '.run.lock'}
 
 
-def _try_lock(domain_id: int) -> bool:
+class DomainBusyError(RuntimeError):
+    """A domain id that another holder has locked; ``str()`` names the id and the holder's pid."""
+
+
+def _lock_path(domain_id: int, kind: str) -> Path:
+    return _LOCK_DIR / f'{domain_id}{_LOCK_SUFFIX[kind]}'
+
+
+def _try_lock(domain_id: int, kind: str = 'id') -> bool:
     _LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    fd = os.open(_LOCK_DIR / f'{domain_id}.lock', os.O_RDWR | os.O_CREAT, 0o666)
+    fd = os.open(_lock_path(domain_id, kind), os.O_RDWR | os.O_CREAT, 0o666)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -150,17 +161,34 @@ def _try_lock(domain_id: int) -> bool:
         return False
     os.ftruncate(fd, 0)
     os.write(fd, f'{os.getpid()}\n'.encode())
-    _held_locks[domain_id] = fd
+    _held_locks[(domain_id, kind)] = fd
     return True
 
 
-def reserve_domain_id(timeout: float = 30.0) -> int:
+def _unlock(domain_id: int, kind: str) -> None:
+    fd = _held_locks.pop((domain_id, kind), None)
+    if fd is not None:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+
+
+def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
+    """The pid written in the lock file of ``domain_id`` (None when absent or unreadable)."""
+    try:
+        return int(_lock_path(domain_id, kind).read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
     """Reserve a ROS domain id (1..101) that no other holder on this machine has.
 
-    Holders are the test processes, runs and benches of this package: each id is reserved
-    with a non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock`` (released by
-    :func:`release_domain_id` or when the process exits). Candidates start at
-    ``(counter + pid * 37) % 101`` so parallel processes start far apart.
+    Holders are the test processes, runs, benches and ``scripts/venv-run`` shells of this package:
+    each id is reserved with a non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock``
+    (released by :func:`release_domain_id` or when the process exits). ``run``: the id must also
+    be free of a ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`),
+    which is then taken too. Candidates start at ``(counter + pid * 37) % 101`` so parallel
+    processes start far apart.
 
     :raises RuntimeError: if every id stays locked for ``timeout`` seconds.
     """
@@ -171,17 +199,35 @@ def reserve_domain_id(timeout: float = 30.0) -> int:
             start = next(_counter) + os.getpid() * 37
             for step in range(size):
                 candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
-                if candidate not in _held_locks and _try_lock(candidate):
+                if (candidate, 'id') in _held_locks or not _try_lock(candidate, 'id'):
+                    continue
+                if not run or _try_lock(candidate, 'run'):
                     return candidate
+                _unlock(candidate, 'id')
             if time.monotonic() > deadline:
                 raise RuntimeError(f'no free ROS domain id in 1..{DOMAIN_ID_MAX} (all locked)')
             time.sleep(0.1)
 
 
-def release_domain_id(domain_id: int) -> None:
-    """Release a domain id reserved by :func:`reserve_domain_id`."""
+def lock_run_domain(domain_id: int) -> int:
+    """Mark ``domain_id`` (an exported ``ROS_DOMAIN_ID``) as used by this process's run graph.
+
+    Takes ``<id>.run.lock`` (whoever handed the id out may hold ``<id>.lock``: that is how an id
+    is given). Released by :func:`release_domain_id` or when the process exits.
+
+    :raises DomainBusyError: another ``salience-ros run`` holds it (the message names its pid).
+    """
+    domain_id = validate_domain_id(domain_id)
     with _lock_guard:
-        fd = _held_locks.pop(domain_id, None)
-    if fd is not None:
-        fcntl.flock(fd, fcntl.LOCK_UN)
-        os.close(fd)
+        if (domain_id, 'run') in _held_locks or _try_lock(domain_id, 'run'):
+            return domain_id
+    holder = lock_holder(domain_id, 'run')
+    raise DomainBusyError(f'ROS domain {domain_id} is in use by another salience-ros run'
+                          f'{f" (pid {holder})" if holder else ""}')
+
+
+def release_domain_id(domain_id: int) -> None:
+    """Release a domain id reserved by :func:`reserve_domain_id` or locked by :func:`lock_run_domain`."""
+    with _lock_guard:
+        for kind in _LOCK_SUFFIX:
+            _unlock(domain_id, kind)

@@ -68,7 +68,7 @@ CAMERA = GraphNode(
 SEQSLAM = GraphNode(
     name="seqslam_node", module="salience_ros.nodes.seqslam_node", executable="seqslam_node",
     params_file="seqslam_node.yaml", publishes=(MATCH_TOPIC, CANDIDATES_TOPIC, MASK_TOPIC),
-    subscribes=(FRAME_TOPIC,), fixed=SIM_TIME, per_run=("reference_frames",),
+    subscribes=(FRAME_TOPIC,), fixed=SIM_TIME, per_run=("reference_frames", "map_path"),
     launch_arguments={"reference_frames": "reference_frames"})
 LEARNER = GraphNode(
     name="learner_node", module="salience_ros.nodes.learner_node", executable="learner_node",

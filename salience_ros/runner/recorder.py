@@ -1,17 +1,23 @@
-"""The runner's own rclpy node: records the graph's outputs, counts them, and watches the ROS graph.
+"""The runner's own rclpy node: records the graph's outputs as they arrive, counts them, and watches the ROS graph.
 
 :class:`Recorder` subscribes (raw bytes) to :data:`graph.RECORDED` and ``/clock``, counts what
-arrives per topic, and tells when nodes are up: :func:`graph_missing` lists what the ROS graph
-still lacks of a set of :class:`~salience_ros.runner.graph.GraphNode` (the node, each of its
-publishers and subscriptions) and :meth:`Recorder.wait_for_nodes` waits until nothing is missing
-and the recorder's subscriptions are matched to their publishers.
+arrives per topic, writes every recorded message at once into an mcap bag (:class:`BagStream`:
+its chunks are flushed to the file every half second, so a killed runner leaves a recording
+cut short that ``salience-ros bag info`` and the replay still read; :meth:`Recorder.close` writes
+the footer and ``metadata.yaml``), and tells when nodes are up: :func:`graph_missing` lists what
+the ROS graph still lacks of a set of :class:`~salience_ros.runner.graph.GraphNode` (the node,
+each of its publishers and subscriptions), :meth:`Recorder.wait_for_nodes` waits until nothing is
+missing and the recorder's subscriptions are matched to their publishers, and
+:meth:`Recorder.other_nodes` names the nodes another graph already has on the domain.
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from . import graph
 from .supervisor import ManagedProcess
@@ -19,6 +25,20 @@ from .supervisor import ManagedProcess
 
 class GraphError(RuntimeError):
     """Nodes did not come up: one exited, or the graph stayed incomplete."""
+
+
+class NodeExited(GraphError):
+    """A node exited while the graph came up: ``label``, its exit ``code`` and output ``lines``."""
+
+    def __init__(self, label: str, code: int | None, lines: list[str], tail: str) -> None:
+        super().__init__(f"{label} node did not start (exit {code}):\n{tail}")
+        self.label, self.code, self.lines = label, code, lines
+
+    @property
+    def reason(self) -> str:
+        """The node's last error line without its log prefix (``cannot start: ...``), else ''."""
+        errors = [line for line in self.lines if "[ERROR]" in line]
+        return errors[-1].rsplit("]: ", 1)[-1].strip().removeprefix("cannot start: ") if errors else ""
 
 
 def graph_missing(node, specs: Sequence[graph.GraphNode]) -> list[str]:
@@ -37,19 +57,21 @@ def graph_missing(node, specs: Sequence[graph.GraphNode]) -> list[str]:
 
 
 def wait_for_nodes(node, specs: Sequence[graph.GraphNode], processes: dict[str, ManagedProcess], *,
-                   timeout: float, extra=lambda: []) -> None:
+                   timeout: float, extra=lambda: [], check: Callable[[], None] = lambda: None) -> None:
     """Wait until ``graph_missing(node, specs)`` and ``extra()`` are empty; then mark ``processes`` ready.
 
-    ``processes``: node name -> its process, watched so that one exiting ends the wait.
-    Raises GraphError (with the process's last lines, or what is missing) otherwise.
+    ``processes``: node name -> its process, watched so that one exiting ends the wait
+    (:class:`NodeExited`); ``check()`` is called on every round (it may raise to stop waiting).
+    Raises GraphError (what is missing) after ``timeout`` s.
     """
     deadline = time.monotonic() + timeout
     while True:
+        check()
         for spec in specs:
             process = processes.get(spec.name)
             if process is not None and not process.running():
-                process.wait(timeout=5.0)
-                raise GraphError(f"{spec.label} node did not start:\n{process.tail()}")
+                code = process.wait(timeout=5.0)
+                raise NodeExited(spec.label, code, list(process.lines), process.tail())
         missing = graph_missing(node, specs) + list(extra())
         if not missing:
             break
@@ -60,19 +82,90 @@ def wait_for_nodes(node, specs: Sequence[graph.GraphNode], processes: dict[str, 
         process.ready = True
 
 
+class BagStream:
+    """An mcap bag written as messages arrive (rosbags' writer), opened at the first message.
+
+    :meth:`flush` ends the chunk in progress and hands it to the file, so what was flushed
+    survives a SIGKILL (a file without footer, read up to its cut); :meth:`close` writes the
+    footer and ``metadata.yaml``. Thread-safe.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self.count = 0
+        self._writer = None
+        self._connections: dict[str, object] = {}
+        self._lock = threading.Lock()
+        self._closed = False
+        #: the first write error (the disk full, the folder gone): writing stops, the run reports it
+        self.error: str = ""
+
+    def write(self, topic: str, msgtype: str, stamp_ns: int, raw: bytes) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        from ..io.bags import jazzy_typestore
+        with self._lock:
+            if self._closed:
+                return
+            try:
+                if self._writer is None:
+                    self._typestore = jazzy_typestore()
+                    self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+                    self._writer.open()
+                connection = self._connections.get(topic)
+                if connection is None:
+                    connection = self._connections[topic] = self._writer.add_connection(
+                        topic, msgtype, typestore=self._typestore)
+                self._writer.write(connection, stamp_ns, raw)
+                self.count += 1
+            except Exception as error:  # noqa: BLE001 - in the spin thread: keep it, the run reports it
+                self.error = self.error or f"{type(error).__name__}: {error}"
+                self._closed = True
+
+    def flush(self) -> None:
+        with self._lock:
+            storage = getattr(self._writer, "storage", None)
+            if storage is None or self._closed:
+                return
+            try:
+                if storage.chunk.bio.tell():  # rosbags' mcap writer: the chunk in progress
+                    storage.close_chunk()
+                storage.bio.flush()
+            except Exception as error:  # noqa: BLE001 - as in write()
+                self.error = self.error or f"{type(error).__name__}: {error}"
+
+    def close(self) -> bool:
+        """Finalise the bag (footer, metadata.yaml); False when nothing was written (no bag)."""
+        with self._lock:
+            self._closed = True
+            writer, self._writer = self._writer, None
+            if writer is None:
+                return False
+            try:
+                writer.close()
+            except Exception as error:  # noqa: BLE001 - as in write(); what was flushed stays readable
+                self.error = self.error or f"{type(error).__name__}: {error}"
+            return True
+
+
 @dataclass
 class Recording:
-    """Raw messages received over DDS: (topic, msgtype, receive time ns, bytes), in arrival order."""
+    """Raw messages received over DDS: (topic, msgtype, receive time ns, bytes), in arrival order,
+    also written to ``stream`` (a :class:`BagStream`) as they arrive."""
 
     messages: list = field(default_factory=list)
     counts: dict = field(default_factory=dict)
     clock_ns: int | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
+    stream: BagStream | None = None
 
     def add(self, topic: str, raw: bytes) -> None:
+        message = (topic, graph.RECORDED[topic], time.time_ns(), bytes(raw))
         with self.lock:
-            self.messages.append((topic, graph.RECORDED[topic], time.time_ns(), bytes(raw)))
+            self.messages.append(message)
             self.counts[topic] = self.counts.get(topic, 0) + 1
+        if self.stream is not None:
+            self.stream.write(*message)
 
     def count(self, topic: str) -> int:
         with self.lock:
@@ -87,49 +180,82 @@ class Recording:
 
 
 class Recorder:
-    """An rclpy context and node of this process, spinning in a thread, recording into :attr:`recording`.
+    """An rclpy context and node of this process, spinning in a thread; after :meth:`record`, recording
+    into :attr:`recording` (and, with ``output_bag``, into that mcap bag as messages arrive).
 
     ``ground_truth``: also subscribe to ``/ground_truth/pose`` (discarding it): the replay waits
     for a subscriber on every topic it plays, and with the learner it plays the ground truth.
+    Subscribing only in :meth:`record` lets :meth:`other_nodes` look at the domain first without
+    recording another graph's messages.
     """
 
-    def __init__(self, *, domain_id: int, ground_truth: bool = False) -> None:
+    #: Seconds between flushes of the recording to its file.
+    FLUSH_PERIOD = 0.5
+
+    def __init__(self, *, domain_id: int, ground_truth: bool = False, output_bag: Path | None = None,
+                 record: bool = True) -> None:
         import rclpy
-        from geometry_msgs.msg import PointStamped, PoseStamped
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
+
+        self.recording = Recording(stream=BagStream(output_bag) if output_bag is not None else None)
+        self._ground_truth = ground_truth
+        self._subscriptions = {}
+        self._context = rclpy.Context()
+        # args: none of this process's command line (a '-p x:=y' there is for seqslam_node)
+        rclpy.init(args=["salience-ros"], context=self._context, domain_id=domain_id,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self._executor = self._thread = self.node = None
+        try:
+            self.node = Node(f"salience_recorder_{os.getpid()}", context=self._context)
+            self._executor = SingleThreadedExecutor(context=self._context)
+            self._executor.add_node(self.node)
+            self._thread = threading.Thread(target=self._executor.spin, name="recorder", daemon=True)
+            self._thread.start()
+            if record:
+                self.record()
+        except BaseException:
+            self.close()
+            raise
+
+    def record(self) -> None:
+        """Subscribe to the recorded topics and ``/clock`` (once)."""
+        from geometry_msgs.msg import PointStamped, PoseStamped
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float32MultiArray
 
         from ..nodes.toolkit import LATCHED, reliable
 
-        self.recording = Recording()
-        self._context = rclpy.Context()
-        rclpy.init(context=self._context, domain_id=domain_id,
-                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self._executor = self._thread = self.node = None
-        try:
-            self.node = Node("salience_recorder", context=self._context)
-            queue = reliable(1000)
-            self._subscriptions = {}
-            for topic, qos, kind in ((graph.MATCH_TOPIC, queue, PointStamped),
-                                     (graph.CANDIDATES_TOPIC, queue, PointStamped),
-                                     (graph.MASK_TOPIC, LATCHED, Float32MultiArray)):
-                self._subscriptions[topic] = self.node.create_subscription(
-                    kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True)
-            if ground_truth:
-                self.node.create_subscription(PoseStamped, graph.GROUND_TRUTH_TOPIC, lambda raw: None, queue, raw=True)
-            self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))
-            self._executor = SingleThreadedExecutor(context=self._context)
-            self._executor.add_node(self.node)
-            self._thread = threading.Thread(target=self._executor.spin, name="recorder", daemon=True)
-            self._thread.start()
-        except BaseException:
-            self.close()
-            raise
+        if self._subscriptions:
+            return
+        queue = reliable(1000)
+        for topic, qos, kind in ((graph.MATCH_TOPIC, queue, PointStamped),
+                                 (graph.CANDIDATES_TOPIC, queue, PointStamped),
+                                 (graph.MASK_TOPIC, LATCHED, Float32MultiArray)):
+            self._subscriptions[topic] = self.node.create_subscription(
+                kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True)
+        if self._ground_truth:
+            self.node.create_subscription(PoseStamped, graph.GROUND_TRUTH_TOPIC, lambda raw: None, queue, raw=True)
+        self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))
+        if self.recording.stream is not None:
+            self.node.create_timer(self.FLUSH_PERIOD, self.recording.stream.flush)
 
     def _on_clock(self, message) -> None:
         self.recording.clock_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
+
+    def other_nodes(self, *, settle: float = 1.5, check: Callable[[], None] = lambda: None) -> list[str]:
+        """Nodes of the ROS graph on this domain other than this recorder, watched for ``settle`` s
+        (discovery of the participants already there); returns as soon as one shows up."""
+        own = self.node.get_name()
+        deadline = time.monotonic() + settle
+        while True:
+            check()
+            others = sorted({f"{namespace.rstrip('/')}/{name}" for name, namespace
+                             in self.node.get_node_names_and_namespaces()
+                             if name != own and not name.startswith("_ros2cli_daemon")})  # ros2 CLI's cache
+            if others or time.monotonic() >= deadline:
+                return others
+            time.sleep(0.05)
 
     def unmatched(self, specs: Sequence[graph.GraphNode]) -> list[str]:
         """The recorded topics published by ``specs`` whose subscription here has no matched publisher yet."""
@@ -138,18 +264,24 @@ class Recorder:
                 if topic in published and subscription.get_publisher_count() < 1]
 
     def wait_for_nodes(self, specs: Sequence[graph.GraphNode], processes: dict[str, ManagedProcess], *,
-                       timeout: float = 60.0) -> None:
+                       timeout: float = 60.0, check: Callable[[], None] = lambda: None) -> None:
         """:func:`wait_for_nodes` through this node, until the recorded topics are matched too."""
-        wait_for_nodes(self.node, specs, processes, timeout=timeout, extra=lambda: self.unmatched(specs))
+        wait_for_nodes(self.node, specs, processes, timeout=timeout, extra=lambda: self.unmatched(specs), check=check)
 
-    def close(self) -> None:
+    def close(self) -> bool:
         """Stop spinning, destroy the node, shut the context down (a spin thread left behind aborts the
-        interpreter at exit)."""
+        interpreter at exit), then finalise the recording's bag. Returns whether a bag was written."""
         import rclpy
         if self._executor is not None:
             self._executor.shutdown(timeout_sec=1.0)
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+            if self._thread.is_alive():  # still inside a wait: shutting the context down wakes it
+                rclpy.try_shutdown(context=self._context)
+                self._thread.join(timeout=5.0)
         if self.node is not None:
             self.node.destroy_node()
+            self.node = None
         rclpy.try_shutdown(context=self._context)
+        stream = self.recording.stream
+        return stream.close() if stream is not None else False

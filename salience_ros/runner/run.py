@@ -1,36 +1,51 @@
 """``salience-ros run``: replay -> camera -> seqslam (-> learner) as separate processes over DDS, recorded and scored.
 
-:func:`run_graph` in steps: :func:`plan_run` (frames per bag, where the reference pass ends),
-start the recorder and the nodes of :mod:`.graph` (:func:`start_nodes`), wait until the ROS
-graph shows them with their endpoints, replay each bag while following the candidates on
-``/place_match/candidates`` (:func:`replay_bag`), wait for the last ones (:func:`drain`), stop
-every process, write the recording and score it (:func:`score`).
+:func:`run_graph` in steps: :func:`plan_run` checks every argument, bag, parameter file and the
+output folder before anything starts (:mod:`.checks`; a mistake is :class:`RunRefused`, one
+line), :func:`choose_domain` takes a ROS domain no other run uses, the recorder starts
+(streaming what it receives into ``OUT/place_match``) and, on an exported ``ROS_DOMAIN_ID``,
+refuses a domain where other nodes already are; then the nodes of :mod:`.graph` start
+(:func:`start_nodes`), the runner waits until the ROS graph shows them with their endpoints,
+replays each bag while following the candidates on ``/place_match/candidates``
+(:func:`replay_bag`), waits for the last ones (:func:`drain`), stops every process (seqslam_node
+saves its templates to ``OUT/templates.npz``), finalises the recording and scores it
+(:mod:`.scoring`). SIGINT, SIGTERM and SIGHUP (:func:`~.supervisor.interruptible`) stop the
+same way at the next safe point; the result then covers the frames answered so far. The nodes'
+warnings, errors and readiness lines are shown; ``SALIENCE_ROS_DEBUG_ECHO=1`` shows all their lines.
 """
 from __future__ import annotations
 
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..core.evaluation import PrecisionRecall, Summary, evaluate_by_position
-from ..io.bags import BagError, open_bag, write_bag
-from ..io.ground_truth import frame_positions
 from ..io.share import config_dir
 from . import graph
-from .dds import apply_localhost_environment, localhost_environment, validate_domain_id
-from .recorder import GraphError, Recorder, Recording
-from .supervisor import ManagedProcess, ProcessManager, child_environment, python_module, stopping_on_signals
+from .checks import (NodeParameters, RunArgumentError, check_bag, check_number, check_output_folder,
+                     check_overrides, check_parameter_file)
+from .dds import (DomainBusyError, apply_localhost_environment, localhost_environment, lock_run_domain,
+                  release_domain_id, reserve_domain_id, validate_domain_id)
+from .recorder import GraphError, NodeExited, Recorder, Recording
+from .scoring import Frames, RunScore, load_template_stamps, report_lines, score_run
+from .supervisor import Interrupted, Interruption, ManagedProcess, ProcessManager, child_environment, python_module
 
 #: Seconds the replay waits for its subscribers; the pipeline nodes get as long to come up.
 NODE_START_TIMEOUT = 60.0
+#: Seconds the recorder watches an exported domain for other nodes before the graph starts.
+DISCOVERY_SETTLE = 1.5
 
 
 class RunError(RuntimeError):
-    """The graph could not be run (a node did not start, a bag cannot be replayed)."""
+    """The graph could not be run (a node crashed at start, a replay failed): exit 1."""
+
+
+class RunRefused(RunError):
+    """A mistake found before the work started (an argument, a file, a busy domain, a parameter a node
+    refused): one line, exit 2, nothing left behind."""
 
 
 @dataclass(frozen=True)
@@ -46,11 +61,15 @@ class BagFrames:
 
 @dataclass(frozen=True)
 class RunPlan:
-    """The bags in replay order, the frames of the reference pass and the query frames after it."""
+    """The bags in replay order, the frames of the reference pass and the query frames after it, and the
+    parameters as checked: params files, ``-p`` overrides, seqslam_node's values in force."""
 
     bags: list[BagFrames]
     reference_frames: int
     queries: int
+    params_files: list[Path] = field(default_factory=list)
+    overrides: list[str] = field(default_factory=list)
+    seqslam: dict = field(default_factory=dict)
 
     @property
     def frames(self) -> int:
@@ -59,31 +78,35 @@ class RunPlan:
 
 @dataclass
 class GraphResult:
-    """Candidates per query frame and the figures, when the bag carried ground truth."""
+    """What a run produced: the counts and figures (:class:`~.scoring.RunScore`), where it recorded."""
 
-    queries: int
-    received: int
-    accepted: int
-    matches: np.ndarray
-    scores: np.ndarray
-    query_stamps: np.ndarray
-    summary: Summary | None
-    curve: PrecisionRecall | None
-    output_bag: Path
+    run: RunScore
+    output_bag: Path | None
     tolerance_m: float
     frames: int = 0
     replay_seconds: float = 0.0
+    interrupted: str = ""
+    notes: list[str] = field(default_factory=list)
 
+    @property
+    def queries(self) -> int:
+        return self.run.queries
 
-def image_frames(bag) -> BagFrames:
-    """Frames on the image topic of ``bag`` (of a recording cut short, its complete frames, as the
-    replay plays them) and its mcap files without a valid footer."""
-    with open_bag(bag, recover=True) as reader:
-        if graph.IMAGE_TOPIC not in reader.topics:
-            raise BagError(bag, f"no {graph.IMAGE_TOPIC} topic")
-        return BagFrames(Path(bag), reader.topics[graph.IMAGE_TOPIC].count,
-                         [path.name for path, _ in reader.salvaged_files], int(reader.start_ns),
-                         int(reader.duration_ns))
+    @property
+    def received(self) -> int:
+        return self.run.answered
+
+    @property
+    def accepted(self) -> int:
+        return self.run.accepted
+
+    @property
+    def summary(self):
+        return self.run.summary
+
+    @property
+    def curve(self):
+        return self.run.curve
 
 
 def reference_frames_of(bag) -> int | None:
@@ -91,46 +114,87 @@ def reference_frames_of(bag) -> int | None:
     from ..io.image_bags import traverse_info
     try:
         first = traverse_info(bag)["traverse_first_index"]
-    except (OSError, KeyError, ValueError):
+    except Exception:  # noqa: BLE001 - no metadata.yaml, a single file, unreadable metadata: not a demo bag
         return None
     return first[1] if len(first) > 1 else None
 
 
-def plan_run(bag: Path, reference_bag: Path | None, reference_frames: int | None) -> RunPlan:
-    """Open the bags once: frames of each, where the reference pass ends. Raises RunError when it cannot tell."""
-    bags = [image_frames(path) for path in ([reference_bag] if reference_bag else []) + [bag]]
-    if reference_bag:
-        reference_frames = bags[0].images
-    elif reference_frames is None:
-        reference_frames = reference_frames_of(bag)
-        if reference_frames is None:
-            raise RunError(f"{bag}: say where the reference pass ends (--reference-frames N or --reference-bag)")
-    if reference_frames < 0:
-        raise RunError(f"reference frames must be >= 0, got {reference_frames}")
-    total = sum(b.images for b in bags)
-    if total - reference_frames <= 0:
-        raise RunError(f"{bag}: {total} frames, all in the reference pass: nothing to match")
-    return RunPlan(bags, reference_frames, total - reference_frames)
-
-
-def _domain_id() -> int:
-    """``ROS_DOMAIN_ID`` when it is a valid id, else one from this process's id."""
+def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | None, rate: float = 1.0,
+             tolerance_m: float = 0.0, learn_period: float = 0.0, params_files=(), overrides=(),
+             out_dir: Path | None = None) -> RunPlan:
+    """Check every argument and file of a run, open the bags once; raises RunRefused naming the mistake."""
     try:
-        return validate_domain_id(os.environ.get("ROS_DOMAIN_ID", ""))
-    except ValueError:
-        return os.getpid() % 90 + 1
+        check_number("--rate", rate, strict=True)
+        check_number("--tolerance-m", tolerance_m)
+        check_number("--learn", learn_period)
+        if reference_frames is not None and reference_frames < 0:
+            raise RunArgumentError(f"--reference-frames must be >= 0, got {reference_frames}")
+        if out_dir is not None:
+            check_output_folder(out_dir)
+        learn = learn_period > 0
+        topics = (graph.IMAGE_TOPIC,) + ((graph.GROUND_TRUTH_TOPIC,) if learn else ())
+        bags = []
+        for option, path in ([("--reference-bag", reference_bag)] if reference_bag else []) + [("--bag", bag)]:
+            images, cut_short, start_ns, duration_ns = check_bag(option, Path(path), topics=topics)
+            bags.append(BagFrames(Path(path), images, cut_short, start_ns, duration_ns))
+        if reference_bag:
+            if reference_frames is not None and reference_frames != bags[0].images:
+                raise RunArgumentError(f"--reference-frames {reference_frames}: --reference-bag {reference_bag} has "
+                                       f"{bags[0].images} frames (give one of them)")
+            reference_frames = bags[0].images
+        elif reference_frames is None:
+            reference_frames = reference_frames_of(bag)
+            if reference_frames is None:
+                raise RunArgumentError(f"--bag {bag}: say where the reference pass ends (--reference-frames N or "
+                                       "--reference-bag)")
+        total = sum(b.images for b in bags)
+        if total - reference_frames <= 0:
+            raise RunArgumentError(f"--reference-frames {reference_frames}: {bag} has {total} frames, all in the "
+                                   "reference pass: nothing to match")
+        nodes = [NodeParameters.of(node) for node in graph.pipeline(learn=learn)]
+        seqslam = dict(nodes[0].default_values())
+        for path in params_files:
+            seqslam.update(check_parameter_file(Path(path), nodes).get(graph.SEQSLAM.name, {}))
+        seqslam.update(check_overrides(list(overrides), nodes[0]))
+    except RunArgumentError as error:
+        raise RunRefused(str(error)) from None
+    return RunPlan(bags, reference_frames, total - reference_frames, [Path(p) for p in params_files],
+                   list(overrides), seqslam)
+
+
+def choose_domain() -> tuple[int, bool]:
+    """This run's ROS domain and whether it was exported: ``ROS_DOMAIN_ID`` locked for this run (refused
+    when another ``salience-ros run`` holds it), else a free id reserved like the tests'."""
+    exported = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if not exported:
+        try:
+            return reserve_domain_id(timeout=10.0, run=True), False
+        except RuntimeError as error:
+            raise RunRefused(str(error)) from None
+    try:
+        return lock_run_domain(validate_domain_id(exported)), True
+    except ValueError as error:
+        raise RunRefused(f"ROS_DOMAIN_ID={exported}: {error}") from None
+    except DomainBusyError as error:
+        raise RunRefused(f"ROS_DOMAIN_ID={exported}: {error}; wait for it, export another id, or unset "
+                         "ROS_DOMAIN_ID to let run pick a free one") from None
+
+
+#: A node's output line holding one of these is shown (warnings, errors, readiness, a crash's first line).
+ECHOED = ("[WARN]", "[ERROR]", "ready:", "done:", "mask pushed", "mask push", "Traceback", "Exception",
+          "terminate called", "Fatal Python error")
 
 
 def _echo(name: str, line: str) -> None:
-    if any(key in line for key in ("[WARN]", "[ERROR]", "ready:", "done:", "Traceback", "mask pushed", "mask push")):
+    if os.environ.get("SALIENCE_ROS_DEBUG_ECHO") or any(key in line for key in ECHOED):
         print(f"  [{name}] {line}", file=sys.stderr, flush=True)
 
 
 def start_nodes(processes: ProcessManager, plan: RunPlan, *, learn_period: float, tolerance_m: float,
-                params_files: list[Path], overrides: list[str]) -> dict[str, ManagedProcess]:
+                templates: Path) -> dict[str, ManagedProcess]:
     """Start the pipeline nodes of :func:`graph.pipeline` with this run's parameters: node name -> process."""
     per_run = {
-        graph.SEQSLAM.name: {"reference_frames": plan.reference_frames},
+        graph.SEQSLAM.name: {"reference_frames": plan.reference_frames, "map_path": str(templates)},
         graph.CAMERA.name: {},
         graph.LEARNER.name: {"reference_frames": plan.reference_frames, "match_tolerance_m": float(tolerance_m),
                              "update_period": float(learn_period)},
@@ -138,22 +202,22 @@ def start_nodes(processes: ProcessManager, plan: RunPlan, *, learn_period: float
     started = {}
     for node in graph.pipeline(learn=learn_period > 0):
         arguments = graph.ros_arguments(node, config=config_dir(), values=per_run[node.name],
-                                        params_files=params_files,
-                                        overrides=overrides if node is graph.SEQSLAM else ())
+                                        params_files=plan.params_files,
+                                        overrides=plan.overrides if node is graph.SEQSLAM else ())
         started[node.name] = processes.start(python_module(node.module, *arguments), name=node.label)
     return started
 
 
 def replay_bag(processes: ProcessManager, recorder: Recorder, bag: BagFrames, *, rate: float, learn: bool,
-               queries: int, progress: bool) -> None:
-    """Play ``bag`` with the replay node, printing progress once a second; raises RunError if it fails."""
+               queries: int, progress: bool, interruption: Interruption) -> None:
+    """Play ``bag`` with the replay node, printing progress once a second; raises RunError if it fails,
+    Interrupted on a stop signal (the replay is stopped by whoever stops ``processes``)."""
     # Without the learner only the images (and /clock) are played: half the messages.
     values = {"bag_path": bag.path, "rate": float(rate)} | ({} if learn else {"topics": [graph.IMAGE_TOPIC]})
     recorder.recording.clock_ns = None
     replay = processes.start(python_module(graph.REPLAY.module, *graph.ros_arguments(
         graph.REPLAY, config=config_dir(), values=values)), name=graph.REPLAY.label)
-    replay.ready = True
-    _follow(replay, recorder.recording, bag, queries, progress=progress)
+    _follow(replay, recorder.recording, bag, queries, progress=progress, interruption=interruption)
     code = replay.wait(timeout=None)
     if code == 2 and bag.cut_short:  # replayed up to the cut, then said so
         print(f"  {bag.path.name}: {', '.join(bag.cut_short)} cut short (no valid mcap footer): its complete "
@@ -162,11 +226,15 @@ def replay_bag(processes: ProcessManager, recorder: Recorder, bag: BagFrames, *,
         raise RunError(f"replay of {bag.path} failed (exit {code}):\n{replay.tail()}")
 
 
-def _follow(replay: ManagedProcess, recording: Recording, bag: BagFrames, queries: int, *, progress: bool) -> None:
+def _follow(replay: ManagedProcess, recording: Recording, bag: BagFrames, queries: int, *, progress: bool,
+            interruption: Interruption) -> None:
     """While the replay runs: bag time from ``/clock``, candidates and matches received."""
     last = 0.0
     while replay.running():
+        interruption.check()
         time.sleep(0.1)
+        # up once it logged (rclpy is initialised, a SIGINT stops it cleanly); before, stop() sends SIGTERM
+        replay.ready = replay.ready or any("opened bag" in line for line in replay.lines)
         if progress and time.monotonic() - last >= 1.0:
             last = time.monotonic()
             clock = recording.clock_ns
@@ -176,10 +244,12 @@ def _follow(replay: ManagedProcess, recording: Recording, bag: BagFrames, querie
                   f"matched, {recording.count(graph.MATCH_TOPIC)} accepted", file=sys.stderr, flush=True)
 
 
-def drain(recording: Recording, queries: int, *, idle: float = 5.0) -> None:
+def drain(recording: Recording, queries: int, *, idle: float = 5.0, interruption: Interruption | None = None) -> None:
     """Wait until every query frame's candidate arrived, or none came for ``idle`` seconds."""
     seen, since = -1, time.monotonic()
     while recording.count(graph.CANDIDATES_TOPIC) < queries:
+        if interruption is not None:
+            interruption.check()
         count = recording.count(graph.CANDIDATES_TOPIC)
         if count != seen:
             seen, since = count, time.monotonic()
@@ -188,65 +258,137 @@ def drain(recording: Recording, queries: int, *, idle: float = 5.0) -> None:
         time.sleep(0.05)
 
 
-def run_graph(*, bag: Path, reference_bag: Path | None, reference_frames: int | None, params_files: list[Path],
-              rate: float, out_dir: Path, tolerance_m: float, overrides: list[str] = (),
-              learn_period: float = 0.0, progress: bool = True) -> GraphResult:
-    """Run the nodes over DDS on ``bag`` (after ``reference_bag``), record and evaluate.
+def _make_output_folder(out_dir: Path, *, unique: bool) -> tuple[Path, Path | None]:
+    """Create ``out_dir`` (with ``unique``, ``out_dir-2``, ... when it exists): the folder, and the
+    outermost folder this created (None if it existed), removed again if the run leaves it empty."""
+    first_new = next((p for p in reversed([out_dir, *out_dir.parents]) if not p.exists()), None)
+    for attempt in range(1, 1000):
+        folder = out_dir if attempt == 1 else out_dir.with_name(f"{out_dir.name}-{attempt}")
+        try:
+            folder.parent.mkdir(parents=True, exist_ok=True)
+            folder.mkdir(exist_ok=not unique)
+            return folder, (first_new if attempt == 1 else folder)
+        except FileExistsError:
+            continue
+    raise RunRefused(f"--out {out_dir}: no free folder name")
+
+
+def _remove_if_empty(created: Path | None, folder: Path) -> None:
+    if created is None:
+        return
+    for path in [folder, *folder.parents]:
+        if not path.exists() or any(path.iterdir()):
+            break
+        path.rmdir()
+        if path == created:
+            break
+
+
+def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, learn_period: float = 0.0,
+              progress: bool = True, interruption: Interruption | None = None,
+              unique_out: bool = False) -> GraphResult:
+    """Run the nodes over DDS on ``plan``'s bags, record and evaluate.
 
     ``learn_period`` > 0 also starts the learner node, pushing its mask every that many seconds.
-    Raises RunError when a node does not start or a replay fails.
+    Raises RunRefused (a busy domain, a parameter a node refused at start; nothing left behind)
+    or RunError (a node crashed, a replay failed). A stop signal recorded in ``interruption``
+    ends the run early: the nodes are stopped, the recording finalised, the result covers what
+    was answered (``GraphResult.interrupted`` names the signal).
     """
-    plan = plan_run(bag, reference_bag, reference_frames)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    output_bag = out_dir / "place_match"
-    if output_bag.exists():
-        raise RunError(f"{output_bag} exists: choose another --out")
-    domain = _domain_id()
+    interruption = interruption if interruption is not None else Interruption()
+    domain, exported = choose_domain()
+    try:
+        out_dir, created = _make_output_folder(out_dir, unique=unique_out)
+        try:
+            return _run_on_domain(plan, domain, exported, rate=rate, out_dir=out_dir, tolerance_m=tolerance_m,
+                                  learn_period=learn_period, progress=progress, interruption=interruption)
+        finally:
+            _remove_if_empty(created, out_dir)
+    finally:
+        release_domain_id(domain)
+
+
+def _run_on_domain(plan: RunPlan, domain: int, exported: bool, *, rate: float, out_dir: Path, tolerance_m: float,
+                   learn_period: float, progress: bool, interruption: Interruption) -> GraphResult:
     env = child_environment(localhost_environment(domain))
     apply_localhost_environment(domain)
-    print(f"graph on ROS domain {domain}, Fast DDS profile {env['FASTRTPS_DEFAULT_PROFILES_FILE']}", flush=True)
-
+    print(f"graph on ROS domain {domain} ({'ROS_DOMAIN_ID' if exported else 'reserved'}), Fast DDS profile "
+          f"{env['FASTRTPS_DEFAULT_PROFILES_FILE']}", flush=True)
     learn = learn_period > 0
-    with stopping_on_signals():
-        recorder = Recorder(domain_id=domain, ground_truth=learn)
-        processes = ProcessManager(env=env, echo=_echo)
+    output_bag, templates = out_dir / "place_match", out_dir / "templates.npz"
+    try:
+        recorder = Recorder(domain_id=domain, ground_truth=learn, output_bag=output_bag, record=False)
+    except Exception as error:  # noqa: BLE001 - rclpy refused to start: one line, not a traceback
+        raise RunError(f"cannot start the recorder on ROS domain {domain}: {' '.join(str(error).split())}") from None
+    processes = ProcessManager(env=env, echo=_echo)
+    replay_seconds = 0.0
+    try:
+        if exported:
+            others = recorder.other_nodes(settle=DISCOVERY_SETTLE, check=interruption.check)
+            if others:
+                raise RunRefused(f"ROS domain {domain} (ROS_DOMAIN_ID) already has nodes: {', '.join(others[:8])}"
+                                 f"{' ...' if len(others) > 8 else ''}: another graph uses it; export another id "
+                                 "or unset ROS_DOMAIN_ID to let run pick a free one")
+        recorder.record()
+        nodes = start_nodes(processes, plan, learn_period=learn_period, tolerance_m=tolerance_m, templates=templates)
         try:
-            nodes = start_nodes(processes, plan, learn_period=learn_period, tolerance_m=tolerance_m,
-                                params_files=list(params_files), overrides=list(overrides))
-            try:
-                recorder.wait_for_nodes(graph.pipeline(learn=learn), nodes, timeout=NODE_START_TIMEOUT)
-            except GraphError as error:
-                raise RunError(str(error)) from None
-            replay_start = time.monotonic()
-            for frames in plan.bags:
-                replay_bag(processes, recorder, frames, rate=rate, learn=learn, queries=plan.queries,
-                           progress=progress)
-            drain(recorder.recording, plan.queries)
-            replay_seconds = time.monotonic() - replay_start
-        finally:
-            processes.stop_all(timeout=10.0)
-            recorder.close()
+            recorder.wait_for_nodes(graph.pipeline(learn=learn), nodes, timeout=NODE_START_TIMEOUT,
+                                    check=interruption.check)
+        except NodeExited as error:
+            if error.code == 2 and error.reason:
+                raise RunRefused(f"{error.label}_node refused to start: {error.reason}") from None
+            raise RunError(str(error)) from None
+        except GraphError as error:
+            raise RunError(str(error)) from None
+        replay_start = time.monotonic()
+        for frames in plan.bags:
+            replay_bag(processes, recorder, frames, rate=rate, learn=learn, queries=plan.queries,
+                       progress=progress, interruption=interruption)
+        drain(recorder.recording, plan.queries, interruption=interruption)
+        replay_seconds = time.monotonic() - replay_start
+    except Interrupted:
+        pass  # stopped below like a finished run; the result covers what was answered
+    finally:
+        processes.stop_all(timeout=10.0)
+        written = recorder.close()
+    try:
+        result = score(recorder.recording, plan, templates=templates, tolerance_m=tolerance_m,
+                       interrupted=bool(interruption))
+    except (ValueError, OSError) as error:  # the bags cannot be read again: the recording stays, unscored
+        result = RunScore(queries=plan.queries, answered=0, accepted=0,
+                          why_unscored=f"cannot read the bags' frames to count and score the answers: {error}")
+    stream = recorder.recording.stream
+    return GraphResult(result, output_bag if written else None, tolerance_m, frames=plan.frames,
+                       replay_seconds=replay_seconds, interrupted=interruption.name,
+                       notes=report_lines(result, reference_frames=plan.reference_frames)
+                       + ([f"recording to {output_bag} failed: {stream.error}"] if stream.error else []))
 
-    recording = recorder.recording
-    write_bag(output_bag, sorted(recording.messages, key=lambda m: m[2]))
-    result = score(recording, plan, output_bag=output_bag, tolerance_m=tolerance_m)
-    result.replay_seconds = replay_seconds
-    return result
+
+def _frames(plan: RunPlan) -> Frames:
+    from ..io.ground_truth import frame_positions
+
+    read: dict[Path, object] = {}
+    for bag in plan.bags:
+        if bag.path not in read:
+            read[bag.path] = frame_positions(bag.path)
+    parts = [read[bag.path] for bag in plan.bags]
+    return Frames(np.concatenate([p.stamps_ns for p in parts]), np.concatenate([p.positions for p in parts]))
 
 
-def score(recording: Recording, plan: RunPlan, *, output_bag: Path, tolerance_m: float) -> GraphResult:
-    """The run's candidates against the bags' ground truth (:func:`evaluate_by_position`)."""
+def score(recording: Recording, plan: RunPlan, *, templates: Path, tolerance_m: float,
+          interrupted: bool = False) -> RunScore:
+    """The run's candidates against its frames and the bags' ground truth (:func:`~.scoring.score_run`)."""
     from geometry_msgs.msg import PointStamped
 
+    def stamps(messages):
+        return [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in messages]
+
     candidates = recording.decoded(graph.CANDIDATES_TOPIC, PointStamped)
-    matches = np.array([int(c.point.x) for c in candidates], dtype=np.int64)
-    scores = np.array([c.point.y for c in candidates], dtype=np.float64)
-    stamps = np.array([c.header.stamp.sec * 1_000_000_000 + c.header.stamp.nanosec for c in candidates], np.int64)
-    positions = [frame_positions(b.path) for b in plan.bags]
-    scored = evaluate_by_position(matches=matches, scores=scores, query_stamps_ns=stamps,
-                                  frame_stamps_ns=np.concatenate([p.stamps_ns for p in positions]),
-                                  frame_positions=np.concatenate([p.positions for p in positions]),
-                                  reference_frames=plan.reference_frames, tolerance_m=tolerance_m)
-    summary, curve = scored if scored is not None else (None, None)
-    return GraphResult(plan.queries, matches.size, recording.count(graph.MATCH_TOPIC), matches, scores, stamps,
-                       summary, curve, output_bag, tolerance_m, frames=plan.frames)
+    accepted = recording.decoded(graph.MATCH_TOPIC, PointStamped)
+    return score_run(candidate_stamps=stamps(candidates), matches=[int(c.point.x) for c in candidates],
+                     scores=[c.point.y for c in candidates], accepted_stamps=stamps(accepted), frames=_frames(plan),
+                     reference_frames=plan.reference_frames, template_stamps=load_template_stamps(templates),
+                     template_learning=bool(plan.seqslam.get("template_learning", False)),
+                     tolerance_m=tolerance_m, interrupted=interrupted)
+
+

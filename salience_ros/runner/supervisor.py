@@ -6,9 +6,12 @@ children in order. :meth:`ManagedProcess.stop` sends SIGINT (SIGTERM first when 
 not said it is ready: before ``rclpy.init`` a SIGINT may go unhandled), then SIGTERM, then
 SIGKILL, and at the end SIGKILL to whatever is left of the group. Used by ``salience-ros run``,
 the benchmarks and the tests' ``processes`` fixture. Since the children are not in this process's
-group, a SIGTERM or SIGHUP to this process would orphan them: inside :func:`stopping_on_signals`
-those signals unwind the stack first (so ``finally`` blocks stop the children), then end the
-process as the signal would have.
+group, a signal to this process alone would orphan them: inside :func:`interruptible` SIGINT,
+SIGTERM and SIGHUP are only recorded (:class:`Interruption`); the code polls
+:meth:`Interruption.check`, which raises :class:`Interrupted` at a point where unwinding is safe,
+so ``finally`` blocks stop the children (a signal can never land half-way through starting a
+child or writing a file), and the caller exits with ``128 + signal`` (130 for SIGINT, 143 for
+SIGTERM).
 """
 from __future__ import annotations
 
@@ -220,35 +223,68 @@ class ProcessManager:
         self.stop_all()
 
 
-class _Terminated(BaseException):
+class Interrupted(BaseException):
+    """Raised by :meth:`Interruption.check` after a stop signal; ``signum`` is the signal.
+
+    A BaseException, so that ``except Exception`` on the way up does not swallow it."""
+
     def __init__(self, signum: int) -> None:
-        super().__init__(signum)
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")
         self.signum = signum
 
 
-@contextmanager
-def stopping_on_signals(signums: Sequence[int] = (signal.SIGTERM, signal.SIGHUP)) -> Iterator[None]:
-    """While inside, ``signums`` raise in the main thread; on leaving, the process ends by that signal.
+class Interruption:
+    """The first stop signal received inside :func:`interruptible` (``signum``; None: none yet)."""
 
-    Wrap the code whose ``finally`` stops the children (a no-op outside the main thread).
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def __bool__(self) -> bool:
+        return self.signum is not None
+
+    def check(self) -> None:
+        """Raise :class:`Interrupted` if a stop signal came."""
+        if self.signum is not None:
+            raise Interrupted(self.signum)
+
+    @property
+    def exit_code(self) -> int | None:
+        """``128 + signal`` (the shell's convention: 130 for SIGINT, 143 for SIGTERM), None without one."""
+        return None if self.signum is None else 128 + self.signum
+
+    @property
+    def name(self) -> str:
+        return "" if self.signum is None else signal.Signals(self.signum).name
+
+
+@contextmanager
+def interruptible(signums: Sequence[int] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP), *,
+                  restore: bool = True) -> Iterator[Interruption]:
+    """While inside, ``signums`` are recorded in the yielded :class:`Interruption` instead of ending the
+    process or raising where they land; poll its :meth:`~Interruption.check`. A signal this process
+    inherited as ignored (``nohup``, ``cmd &`` in a script) stays ignored. ``restore=False`` keeps
+    recording after the block (for a command whose process ends right after it: a signal in its
+    last moments then cannot kill it between its summary and its exit). No-op outside the main thread.
     """
+    state = Interruption()
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield state
         return
 
-    def terminate(signum, _frame):
-        raise _Terminated(signum)
+    def record(signum, _frame) -> None:
+        if state.signum is None:
+            state.signum = signum
 
-    previous = {signum: signal.signal(signum, terminate) for signum in signums}
+    previous = {}
+    for signum in signums:
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            previous[signum] = signal.signal(signum, record)
     try:
-        yield
-    except _Terminated as terminated:
-        signal.signal(terminated.signum, signal.SIG_DFL)
-        os.kill(os.getpid(), terminated.signum)
-        raise
+        yield state
     finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        if restore:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
 
 
 def python_module(module: str, *arguments: str) -> list[str]:

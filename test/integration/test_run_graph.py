@@ -114,17 +114,17 @@ def test_sigterm_to_the_runner_stops_its_nodes_first(tmp_path, ros_env, processe
     assert len(nodes) == 3, runner.output  # seqslam, camera, replay: each in a process group of its own
     assert all(os.getpgid(pid) == pid for pid in nodes)
     os.kill(runner.pid, signal.SIGTERM)  # the runner alone, not its group
-    assert runner.wait(60) == -signal.SIGTERM
+    assert runner.wait(60) == 128 + signal.SIGTERM  # 143, the shell's convention (README)
     deadline = time.monotonic() + 10
     while any(_running(pid) for pid in nodes) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(_running(pid) for pid in nodes), runner.output
 
 
-def test_a_node_that_cannot_start_is_one_error_and_exit_1(tmp_path, ros_env):
+def test_a_parameter_out_of_range_is_one_error_and_exit_2_before_any_node_starts(tmp_path, ros_env):
     result = subprocess.run([sys.executable, "-m", "salience_ros.cli", "run", "--out", str(tmp_path / "out"),
                              "-p", "ds:=0", "--quiet"], cwd=ROOT, env=ros_env, capture_output=True, text=True,
                             timeout=120)
-    assert result.returncode == 1, result.stdout + result.stderr
-    assert "salience-ros run: error: seqslam node did not start:" in result.stderr
-    assert "Parameter ds out of range" in result.stderr
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert result.stderr == "salience-ros run: error: -p ds:=0: seqslam_node parameter ds must be in 1..1000, got 0\n"
+    assert "graph on ROS domain" not in result.stdout and not (tmp_path / "out").exists()

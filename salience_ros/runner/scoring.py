@@ -1,0 +1,179 @@
+"""What a run's recording says: which received candidates answer this run's query frames, which frames
+became templates, and the figures against the bags' ground truth.
+
+The matcher (localise mode) stores the first ``reference_frames`` frames *it receives* as templates
+and matches every later one. A frame lost before it (the camera's best-effort input at a high
+replay rate) shifts that boundary: query frames become templates. So nothing here assumes that
+template *k* is frame *k*: seqslam_node saves its templates' stamps (``map_path`` =
+``OUT/templates.npz``) and :func:`place_templates` finds each one among the replayed frames, in
+replay order. Candidates count once per query frame (:func:`assign_candidates`, by stamp, as
+many as the query frames with that stamp); one with any other stamp is not this run's and is
+never scored. A match to a template that was a query frame is never correct (that would be the
+query traverse matched against itself).
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..core.evaluation import PrecisionRecall, Summary, evaluate_by_position
+
+
+@dataclass(frozen=True)
+class Frames:
+    """Every replayed frame in replay order: header stamps (ns) and positions ((n, 3) metres, NaN = unknown)."""
+
+    stamps_ns: np.ndarray
+    positions: np.ndarray
+
+
+@dataclass
+class RunScore:
+    """A run's recording read against its frames.
+
+    ``answered``: query frames with a candidate (each once); ``accepted``: of them, on ``/place_match``;
+    ``foreign``: candidates with no query frame of this run left to answer (another graph's, or
+    repeated); ``templates``: templates the matcher stored (None: unknown, no template file);
+    ``reference_lost``: reference frames that did not become templates (None when template learning
+    keeps only some by design, or unknown); ``absorbed``: query frames that became templates;
+    ``scored_queries``: the query frames the figures cover (all, or up to the last answered one
+    of an interrupted run); ``summary``/``curve``: None without ground truth or answers.
+    """
+
+    queries: int
+    answered: int
+    accepted: int
+    foreign: int = 0
+    templates: int | None = None
+    reference_lost: int | None = None
+    absorbed: int = 0
+    unknown_templates: int = 0
+    scored_queries: int = 0
+    summary: Summary | None = None
+    curve: PrecisionRecall | None = None
+    matches: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    scores: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    query_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    why_unscored: str = ""
+
+
+def place_templates(template_stamps, frame_stamps) -> np.ndarray:
+    """The replay-order index of each template (-1: none of the frames has its stamp).
+
+    The templates are the frames the matcher received first, in arrival order: a subsequence of
+    the replay. Each is placed at the first frame with its stamp after the previous template's
+    frame, so a bag replayed twice (the same stamps again) places the query pass's frames after
+    the reference pass's.
+    """
+    where: dict[int, list[int]] = {}
+    for index, stamp in enumerate(np.asarray(frame_stamps, dtype=np.int64).tolist()):
+        where.setdefault(stamp, []).append(index)
+    placed, after = [], -1
+    for stamp in np.asarray(template_stamps, dtype=np.int64).tolist():
+        candidates = where.get(stamp, [])
+        position = np.searchsorted(candidates, after + 1)
+        if position < len(candidates):
+            after = candidates[position]
+            placed.append(after)
+        else:
+            placed.append(-1)
+    return np.asarray(placed, dtype=np.int64)
+
+
+def assign_candidates(candidate_stamps, query_stamps, *, skip=()) -> np.ndarray:
+    """For each candidate (arrival order) the query frame it answers (index into ``query_stamps``), -1
+    when no query frame with its stamp is left (``skip``: query indices that cannot be answered)."""
+    slots: dict[int, deque] = {}
+    skipped = set(int(i) for i in skip)
+    for index, stamp in enumerate(np.asarray(query_stamps, dtype=np.int64).tolist()):
+        if index not in skipped:
+            slots.setdefault(stamp, deque()).append(index)
+    assigned = []
+    for stamp in np.asarray(candidate_stamps, dtype=np.int64).tolist():
+        queue = slots.get(stamp)
+        assigned.append(queue.popleft() if queue else -1)
+    return np.asarray(assigned, dtype=np.int64)
+
+
+def load_template_stamps(path: Path) -> np.ndarray | None:
+    """The template stamps seqslam_node saved at ``path`` (None when it saved none)."""
+    from ..io.maps import MapError, load_map
+    try:
+        return load_map(path).stamps_ns
+    except MapError:
+        return None
+
+
+def score_run(*, candidate_stamps, matches, scores, accepted_stamps, frames: Frames, reference_frames: int,
+              template_stamps: np.ndarray | None, template_learning: bool, tolerance_m: float,
+              interrupted: bool = False) -> RunScore:
+    """Count and score a run's candidates against its frames (see the module doc)."""
+    stamps = np.asarray(frames.stamps_ns, dtype=np.int64)
+    query_stamps = stamps[reference_frames:]
+    queries = query_stamps.size
+    matches = np.asarray(matches, dtype=np.int64)
+    scores = np.asarray(scores, dtype=np.float64)
+    placed = None if template_stamps is None else place_templates(template_stamps, stamps)
+    absorbed = np.zeros(0, np.int64) if placed is None else placed[placed >= reference_frames] - reference_frames
+    assigned = assign_candidates(candidate_stamps, query_stamps, skip=absorbed)
+    mine = assigned >= 0
+    accepted = int(np.count_nonzero(assign_candidates(accepted_stamps, query_stamps, skip=absorbed) >= 0))
+    result = RunScore(queries=queries, answered=int(np.count_nonzero(mine)), accepted=accepted,
+                      foreign=int(np.count_nonzero(~mine)), absorbed=int(absorbed.size),
+                      matches=matches[mine], scores=scores[mine], query_indices=assigned[mine])
+    if placed is not None:
+        result.templates = int(placed.size)
+        result.unknown_templates = int(np.count_nonzero(placed < 0))
+        in_reference = int(np.count_nonzero((placed >= 0) & (placed < reference_frames)))
+        result.reference_lost = None if template_learning else reference_frames - in_reference
+    if not result.answered:
+        result.why_unscored = "no query frame was answered: nothing to score"
+        return result
+    if placed is None:
+        result.why_unscored = ("seqslam_node saved no templates (OUT/templates.npz), so which frames became templates "
+                               "is unknown: no scores")
+        return result
+    scored = queries if not interrupted else int(result.query_indices.max()) + 1
+    template_positions = np.full((placed.size, frames.positions.shape[1]), np.nan)
+    reference = (placed >= 0) & (placed < reference_frames)  # a template that was a query frame is never right
+    template_positions[reference] = frames.positions[placed[reference]]
+    query_positions = frames.positions[reference_frames:reference_frames + scored]
+    for what, positions in (("query", query_positions), ("reference", template_positions)):
+        if not np.isfinite(positions[:, :2]).any():
+            result.why_unscored = (f"no ground truth for the {what} frames in the bag(s) (/ground_truth/pose): "
+                                   "no evaluation")
+            return result
+    evaluated = evaluate_by_position(
+        matches=result.matches, scores=result.scores, query_stamps_ns=result.query_indices,
+        frame_stamps_ns=np.concatenate([-1 - np.arange(placed.size), np.arange(scored)]),
+        frame_positions=np.concatenate([template_positions, query_positions]),
+        reference_frames=int(placed.size), tolerance_m=tolerance_m)
+    result.scored_queries = scored
+    if evaluated is not None:
+        result.summary, result.curve = evaluated
+    return result
+
+
+def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:
+    """One line per thing the user must know about the counts (lost reference frames, foreign answers)."""
+    lines = []
+    if result.reference_lost:
+        lines.append(f"{result.reference_lost} reference frames were lost before the matcher (templates: "
+                     f"{reference_frames - result.reference_lost} of {reference_frames}"
+                     + (f", plus {result.absorbed} query frames" if result.absorbed else "") + ")")
+    elif result.reference_lost is None and result.templates is not None:
+        lines.append(f"templates: {result.templates} of {reference_frames} reference frames (template learning "
+                     "keeps only novel frames)")
+    if result.absorbed:
+        lines.append(f"{result.absorbed} query frames became templates (frames lost earlier moved the end of the "
+                     "reference pass): they count as unanswered, and a match to them is never correct")
+    if result.unknown_templates:
+        lines.append(f"{result.unknown_templates} templates have a stamp of none of the replayed frames (another "
+                     "graph's frames on this domain?): a match to them is never correct")
+    if result.foreign:
+        lines.append(f"{result.foreign} candidates answer no query frame of this run (another graph on this "
+                     "domain, or repeated): not counted")
+    return lines
