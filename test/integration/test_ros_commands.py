@@ -7,6 +7,7 @@ camera (``support.seqslam_route``: a 30-place route, so /place_match/candidates 
 """
 from __future__ import annotations
 
+import math
 import signal
 import subprocess
 import sys
@@ -64,8 +65,12 @@ def test_topic_echo_and_list_see_the_running_graph(processes, ros_env, rclpy_con
     assert out.startswith(f"header:\n  stamp:\n    sec: {first['header']['stamp']['sec']}\n    nanosec: 0\n"
                           f"  frame_id: cam\npoint:\n  x: {first['point']['x']!r}\n  y: ")
     assert probe.spin_until(lambda: len(mapped.candidates) >= len(mapped.queries), 20.0)
-    seen = {(c.header.stamp.sec, c.point.x, c.point.y, c.point.z) for c in mapped.candidates}
-    echoed = [(m["header"]["stamp"]["sec"], m["point"]["x"], m["point"]["y"], m["point"]["z"]) for m in messages]
+    def score(value):  # a partial sequence's score is NaN (never equal to itself)
+        return "nan" if math.isnan(value) else value
+
+    seen = {(c.header.stamp.sec, c.point.x, score(c.point.y), c.point.z) for c in mapped.candidates}
+    echoed = [(m["header"]["stamp"]["sec"], m["point"]["x"], score(m["point"]["y"]), m["point"]["z"])
+              for m in messages]
     assert set(echoed) <= seen and [e[3] for e in echoed] == sorted({e[3] for e in echoed})
 
     listed = _cli(ros_env, "topic", "list")
