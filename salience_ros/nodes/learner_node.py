@@ -32,7 +32,7 @@ from ..io.files import write_atomically
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
 from ..io.parameters import RANGES, default_parameters
-from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, mask_message, run
+from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, fixed, mask_message, run
 
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
@@ -42,8 +42,6 @@ def _specification() -> dict:
     d = default_parameters(NAME)
     r = RANGES[NAME]
 
-    def fixed(text, **kw):
-        return descriptor(text, read_only=True, **kw)
     return {
         "frame_topic": (d["frame_topic"], fixed("processed frames (mono8)")),
         "ground_truth_topic": (d["ground_truth_topic"], fixed("ground-truth positions")),

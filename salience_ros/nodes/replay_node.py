@@ -41,7 +41,7 @@ from rosgraph_msgs.msg import Clock
 
 from ..io.bags import BagError, BagReader
 from ..io.parameters import RANGES, default_parameters
-from .toolkit import declare_parameters, descriptor, final_log, reliable, run
+from .toolkit import declare_parameters, final_log, fixed, reliable, run
 
 NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -77,8 +77,6 @@ def _specification() -> dict:
     d = default_parameters(NAME)
     r = RANGES[NAME]
 
-    def fixed(text, **kw):
-        return descriptor(text, read_only=True, **kw)
     return {
         'bag_path': (str(d['bag_path']), fixed(
             'rosbag2 bag directory (with metadata.yaml) or a single .mcap/.db3 file',

@@ -50,7 +50,7 @@ from ..io.image_messages import WrongSizeError, mono8_frame
 from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_map
 from ..io.parameters import CHOICES, RANGES, SettingsError, default_parameters, mask_from_file, seqslam_options
 from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, mask_message, \
-    match_message, run
+    fixed, match_message, run
 
 NAME = "seqslam_node"
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
@@ -61,8 +61,6 @@ def _specification() -> dict:
     d = default_parameters(NAME)
     r = RANGES[NAME]
 
-    def fixed(text, **kw):
-        return descriptor(text, read_only=True, **kw)
     return {
         "frame_topic": (d["frame_topic"], fixed("processed frames (mono8) to match")),
         "mode": (d["mode"], fixed("localise: match against the map; map: match earlier frames, then store",

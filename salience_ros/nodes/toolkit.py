@@ -165,6 +165,11 @@ def descriptor(description: str, *, read_only: bool = False, floating: tuple[flo
     return result
 
 
+def fixed(description: str, **ranges) -> ParameterDescriptor:
+    """:func:`descriptor` of a read-only parameter (set at start, fixed while the node runs)."""
+    return descriptor(description, read_only=True, **ranges)
+
+
 class ValidatedParameters:
     """Declares a node's parameters with validation that also covers the start-up values.
 

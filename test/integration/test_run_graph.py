@@ -11,13 +11,13 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from salience_ros.io.bags import jazzy_typestore
 from salience_ros.io.bags import open_bag
+from support.procs import children, running
 from support.paths import REPO_ROOT as ROOT
 from support.paths import needs_shared_data, shared_data
 
@@ -89,38 +89,19 @@ def test_learner_pushes_its_mask_to_seqslam_while_frames_flow(tmp_path, ros_env)
     assert np.allclose(masks[-1], last_pushed, atol=1e-3)
 
 
-def _children(pid: int) -> list[int]:
-    children = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            children.append(int(stat.parent.name))
-    return children
-
-
-def _running(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 def test_sigterm_to_the_runner_stops_its_nodes_first(tmp_path, ros_env, processes):
     runner = processes.start([sys.executable, "-m", "salience_ros.cli", "run", "--out", str(tmp_path / "out"),
                               "--rate", "1"], env=ros_env, ready=r"demo_route: (starting|bag time)", timeout=120,
                              name="runner")
-    nodes = _children(runner.pid)
+    nodes = children(runner.pid)
     assert len(nodes) == 3, runner.output  # seqslam, camera, replay: each in a process group of its own
     assert all(os.getpgid(pid) == pid for pid in nodes)
     os.kill(runner.pid, signal.SIGTERM)  # the runner alone, not its group
     assert runner.wait(60) == 128 + signal.SIGTERM  # 143, the shell's convention (README)
     deadline = time.monotonic() + 10
-    while any(_running(pid) for pid in nodes) and time.monotonic() < deadline:
+    while any(running(pid) for pid in nodes) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not any(_running(pid) for pid in nodes), runner.output
+    assert not any(running(pid) for pid in nodes), runner.output
 
 
 def test_a_parameter_out_of_range_is_one_error_and_exit_2_before_any_node_starts(tmp_path, ros_env):

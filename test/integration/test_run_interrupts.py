@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from salience_ros.runner.supervisor import ManagedProcess
+from support.procs import children, group_alive
 from support.paths import REPO_ROOT
 from support.run_bags import demo_slice
 
@@ -37,30 +38,6 @@ CRASHES = ("Traceback", "terminate called", "Fatal Python error", "Segmentation 
 def bags(tmp_path_factory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("interrupt_bags")
     return {"ref": demo_slice(root / "ref", 0, FRAMES), "qry": demo_slice(root / "qry", 300, FRAMES)}
-
-
-def _children(pid: int) -> set[int]:
-    children = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[1]) == pid:
-            children.add(int(stat.parent.name))
-    return children
-
-
-def _group_alive(pgid: int) -> bool:
-    """Some process (not a zombie) still in process group ``pgid``."""
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            return True
-    return False
 
 
 def _start(bags, out: Path, env, *, rate: str, quiet: bool = True) -> ManagedProcess:
@@ -106,7 +83,7 @@ def test_an_interrupted_run_stops_cleanly_and_keeps_what_it_recorded(bags, tmp_p
         _wait_for_lines(runner, marker, count, timeout=90)
         deadline = time.monotonic() + delay
         while time.monotonic() < deadline and runner.running():
-            nodes |= _children(runner.pid)
+            nodes |= children(runner.pid)
             time.sleep(0.05)
         sent = runner.running()
         if to_group:
@@ -122,9 +99,9 @@ def test_an_interrupted_run_stops_cleanly_and_keeps_what_it_recorded(bags, tmp_p
     assert not [line for line in output.splitlines() if any(crash in line for crash in CRASHES)], where
     assert code == (128 + signum if sent else 0), where
     deadline = time.monotonic() + 10
-    while any(_group_alive(pid) for pid in nodes) and time.monotonic() < deadline:
+    while any(group_alive(pid) for pid in nodes) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not [pid for pid in nodes if _group_alive(pid)], where  # no orphan in any node's group
+    assert not [pid for pid in nodes if group_alive(pid)], where  # no orphan in any node's group
     answered, queries = (int(v) for v in re.search(r"(\d+)/(\d+) query frames answered", output).groups())
     accepted = int(re.search(r"(\d+) accepted matches", output).group(1))
     assert answered <= queries == FRAMES, where
@@ -146,12 +123,12 @@ def test_a_sigkilled_runner_leaves_a_recording_bag_info_reads(bags, tmp_path, ro
     nodes: set[int] = set()
     try:
         runner.wait_for_line(r"qry: .*; ([5-9]|\d\d+)/30 query frames matched", timeout=90)
-        nodes = _children(runner.pid)
+        nodes = children(runner.pid)
         time.sleep(1.0)  # the recorder flushes its chunk every 0.5 s
         os.kill(runner.pid, signal.SIGKILL)
         runner.wait(timeout=30)
     finally:
-        for pid in nodes | _children(runner.pid):  # orphans now: a SIGKILL leaves no time to stop them
+        for pid in nodes | children(runner.pid):  # orphans now: a SIGKILL leaves no time to stop them
             try:
                 os.killpg(pid, signal.SIGKILL)
             except ProcessLookupError:
