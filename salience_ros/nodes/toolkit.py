@@ -227,9 +227,8 @@ def final_log(node: Node, level: str, text: str) -> None:
     print(f"[{level.upper()}] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)
 
 
-def _spin_in_background(node: Node) -> tuple[SingleThreadedExecutor, threading.Thread]:
+def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threading.Thread:
     """Serve the node's callbacks (services, parameters) in a thread while the main thread works."""
-    executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
 
     def spin() -> None:
@@ -243,7 +242,7 @@ def _spin_in_background(node: Node) -> tuple[SingleThreadedExecutor, threading.T
 
     thread = threading.Thread(target=spin, name=f"{node.get_name()}_executor", daemon=True)
     thread.start()
-    return executor, thread
+    return thread
 
 
 def ros_argument_problem(arguments: Sequence[str]) -> str | None:
@@ -360,13 +359,18 @@ def _run(running: _Running, make_node, arguments: list[str], name: str, work, pr
         return 2
     try:
         if not stopping.received:  # (a signal before rclpy's handler was there shut nothing down)
+            # The executor exists before the node logs "ready:": a stop signal from then on finds it
+            # whole (built after a shutdown, its guard conditions would fail half-made, and their
+            # __del__ print tracebacks).
+            running.executor = SingleThreadedExecutor()
             running.node = make_node()
         if stopping.received:
             pass
         elif work is None:
-            rclpy.spin(running.node)
+            running.executor.add_node(running.node)
+            running.executor.spin()
         else:
-            running.executor, running.thread = _spin_in_background(running.node)
+            running.thread = _spin_in_background(running.executor, running.node)
             work(running.node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -9,6 +9,7 @@ on one domain never corrupt each other's counts.
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 import subprocess
@@ -22,6 +23,7 @@ import pytest
 from salience_ros.io.bags import jazzy_typestore, open_bag
 from salience_ros.io.ground_truth import frame_positions
 from salience_ros.io.maps import load_map
+from salience_ros.io.parameters import default_parameters
 from support.paths import REPO_ROOT
 from support.run_bags import demo_slice
 
@@ -177,7 +179,9 @@ def test_the_same_bag_as_reference_and_query(bags, tmp_path, ros_env):
     assert result.returncode == 0, result.stdout + result.stderr
     assert _answered(result.stdout) == (FRAMES, FRAMES)
     recall_at_100p, auc, recall_at_1 = _figures(result.stdout, "qry")
-    assert 0.8 < recall_at_1 <= 1.0 and recall_at_100p <= 1.0  # each frame finds itself (after ds frames)
+    # each frame finds itself once its sequence is whole: the first ds - 1 are partial (no score, a miss)
+    whole = (FRAMES - (default_parameters("seqslam_node")["ds"] - 1)) / FRAMES
+    assert 0.9 * whole < recall_at_1 <= whole and recall_at_100p <= 1.0
 
 
 @pytest.mark.slow
@@ -205,7 +209,8 @@ def test_no_query_frame_answered_says_so(bags, tmp_path, ros_env):
 
 def _honest_figures(out: Path, reference: Path, query: Path, tolerance_m: float) -> tuple[float, int]:
     """recall@1 and the answered count recomputed from the recording alone: each candidate's template by the
-    stamps seqslam_node saved, positions by stamp; a template from the query pass is never correct."""
+    stamps seqslam_node saved, positions by stamp; a template from the query pass is never correct, nor a
+    partial sequence (NaN score)."""
     store = jazzy_typestore()
     with open_bag(out / "place_match") as bag:
         candidates = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
@@ -216,6 +221,8 @@ def _honest_figures(out: Path, reference: Path, query: Path, tolerance_m: float)
     templates_xy = np.array([where.get(int(s), [np.nan] * 3) for s in template_stamps])
     correct = 0
     for candidate in candidates:
+        if math.isnan(candidate.point.y):
+            continue  # a partial sequence: never accepted, a miss
         stamp = candidate.header.stamp.sec * 1_000_000_000 + candidate.header.stamp.nanosec
         distance = np.linalg.norm(templates_xy[int(candidate.point.x), :2] - query_at[stamp][:2])
         correct += bool(distance <= tolerance_m)
