@@ -38,7 +38,9 @@ class RunScore:
     ``foreign``: candidates with no query frame of this run left to answer (another graph's, or
     repeated); ``templates``: templates the matcher stored (None: unknown, no template file);
     ``reference_lost``: reference frames that did not become templates (None when template learning
-    keeps only some by design, or unknown); ``absorbed``: query frames that became templates;
+    keeps only some by design, or unknown); ``reference_played``: the reference frames those are
+    counted among (all of them, or, when the run was interrupted during the reference pass, those up
+    to the last one stored: the rest were never played); ``absorbed``: query frames that became templates;
     ``scored_queries``: the query frames the figures cover (all, or up to the last answered one
     of an interrupted run); ``summary``/``curve``: None without ground truth or answers.
     """
@@ -49,6 +51,7 @@ class RunScore:
     foreign: int = 0
     templates: int | None = None
     reference_lost: int | None = None
+    reference_played: int = 0
     absorbed: int = 0
     unknown_templates: int = 0
     scored_queries: int = 0
@@ -127,8 +130,13 @@ def score_run(*, candidate_stamps, matches, scores, accepted_stamps, frames: Fra
     if placed is not None:
         result.templates = int(placed.size)
         result.unknown_templates = int(np.count_nonzero(placed < 0))
-        in_reference = int(np.count_nonzero((placed >= 0) & (placed < reference_frames)))
-        result.reference_lost = None if template_learning else reference_frames - in_reference
+        stored = (placed >= 0) & (placed < reference_frames)
+        in_reference = int(np.count_nonzero(stored))
+        # interrupted during the reference pass: the frames after the last one stored were never played
+        cut_in_reference = interrupted and not absorbed.size and not np.count_nonzero(mine)
+        result.reference_played = (int(placed[stored].max()) + 1 if in_reference else 0) if cut_in_reference \
+            else reference_frames
+        result.reference_lost = None if template_learning else result.reference_played - in_reference
     if not result.answered:
         result.why_unscored = "no query frame was answered: nothing to score"
         return result
@@ -161,8 +169,10 @@ def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:
     """One line per thing the user must know about the counts (lost reference frames, foreign answers)."""
     lines = []
     if result.reference_lost:
+        played = result.reference_played or reference_frames
         lines.append(f"{result.reference_lost} reference frames were lost before the matcher (templates: "
-                     f"{reference_frames - result.reference_lost} of {reference_frames}"
+                     f"{played - result.reference_lost} of {played}"
+                     + ("" if played == reference_frames else f" played of {reference_frames}")
                      + (f", plus {result.absorbed} query frames" if result.absorbed else "") + ")")
     elif result.reference_lost is None and result.templates is not None:
         lines.append(f"templates: {result.templates} of {reference_frames} reference frames (template learning "

@@ -84,3 +84,14 @@ def test_no_answer_no_template_file_no_ground_truth_each_say_why():
 def test_an_interrupted_run_is_scored_over_the_frames_up_to_its_last_answer():
     result = _score(STAMPS[10:14], np.arange(4), interrupted=True)
     assert (result.answered, result.scored_queries) == (4, 4) and result.summary.recall_at_1 == 1.0
+
+
+def test_a_run_interrupted_in_its_reference_pass_calls_only_gaps_lost():
+    # stopped after reference frame 6: frames 7..9 were never played, frame 2 was lost on the way
+    templates = STAMPS[[0, 1, 3, 4, 5, 6]]
+    result = _score([], [], template_stamps=templates, interrupted=True)
+    assert (result.reference_lost, result.reference_played, result.answered) == (1, 7, 0)
+    assert report_lines(result, reference_frames=10)[0] == (
+        "1 reference frames were lost before the matcher (templates: 6 of 7 played of 10)")
+    # not interrupted, the same templates: all 4 missing reference frames were lost
+    assert _score([], [], template_stamps=templates).reference_lost == 4
