@@ -24,7 +24,6 @@ one reserved with ``salience_ros.runner.dds.reserve_domain_id``, as the tests an
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
@@ -36,6 +35,7 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
+from salience_ros.reporting.outputs import write_json  # noqa: E402
 from salience_ros.runner import graph  # noqa: E402
 from salience_ros.runner.dds import (apply_localhost_environment, localhost_environment,  # noqa: E402
                                      release_domain_id, reserve_domain_id)
@@ -281,7 +281,7 @@ def main(argv=None) -> int:
     print("PASS" if result["ok"] else "FAIL")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(result, indent=2))
+        write_json(result, args.json)
     return 0 if result["ok"] else 1
 
 
