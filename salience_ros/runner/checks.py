@@ -11,9 +11,7 @@ range, an unknown name) is refused here, before a node starts.
 from __future__ import annotations
 
 import math
-import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -268,22 +266,12 @@ def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE
 
 def check_output_folder(out: Path) -> None:
     """``out`` is a folder this process can write (or can be created) and holds no previous recording."""
-    where = f"--out {out}"
-    if out.exists() and not out.is_dir():
-        raise RunArgumentError(f"{where}: exists and is not a folder")
-    if out.is_dir():
-        previous = [name for name in OUTPUTS if (out / name).exists()]
-        if previous:
-            raise RunArgumentError(f"{where}: holds a previous recording ({', '.join(previous)}): choose another "
-                                   "--out")
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        raise RunArgumentError(f"{where}: {existing} is not a folder")
+    from ..io.files import OutputError, check_writable
+
     try:
-        handle, probe = tempfile.mkstemp(dir=existing, prefix=".salience-ros-probe-")
-        os.close(handle)
-        os.unlink(probe)
-    except OSError as error:
-        raise RunArgumentError(f"{where}: cannot write in {existing}: {error.strerror or error}") from None
+        check_writable(out, what="--out", folder=True)
+    except OutputError as error:
+        raise RunArgumentError(str(error)) from None
+    previous = [name for name in OUTPUTS if (out / name).exists()]
+    if previous:
+        raise RunArgumentError(f"--out {out}: holds a previous recording ({', '.join(previous)}): choose another --out")
