@@ -15,6 +15,7 @@ import numpy as np
 
 from .bags import BagError, jazzy_typestore, open_bag
 from .images import ImageFolderError
+from .positions import stamp_ns
 
 POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Odometry")
 
@@ -25,10 +26,6 @@ class FramePositions:
 
     stamps_ns: np.ndarray
     positions: np.ndarray
-
-
-def _stamp(header) -> int:
-    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
 def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_topic: str = "/ground_truth/pose",
@@ -52,10 +49,10 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
             for topic, msgtype, _, raw in bag.messages(topics):
                 message = store.deserialize_cdr(raw, msgtype)
                 if topic == image_topic:
-                    image_stamps.append(_stamp(message.header))
+                    image_stamps.append(stamp_ns(message.header))
                 elif msgtype in POSE_TYPES:
                     pose = message.pose.pose if msgtype.endswith("Odometry") else message.pose
-                    pose_stamps.append(_stamp(message.header))
+                    pose_stamps.append(stamp_ns(message.header))
                     xyz.append((pose.position.x, pose.position.y, pose.position.z))
         except BagError:
             if not bag.salvaged_files:

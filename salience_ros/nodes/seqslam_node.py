@@ -49,6 +49,7 @@ from ..core.seqslam import SeqSLAMMatcher
 from ..io.image_messages import WrongSizeError, mono8_frame
 from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_map
 from ..io.parameters import CHOICES, RANGES, SettingsError, default_parameters, mask_from_file, seqslam_options
+from ..io.positions import stamp_ns
 from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, mask_message, \
     fixed, match_message, run
 
@@ -278,7 +279,7 @@ class SeqSLAMNode(Node):
             skipped.warn_error(error, lambda count, error=error: f"skipped frame ({skipped.total} so far, {count} like it): "
                                                     f"{error}")
             return
-        stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        stamp = stamp_ns(message.header)
         if self._last_stamp is not None and stamp <= self._last_stamp:
             kind = "duplicate" if stamp == self._last_stamp else "out of order"
             previous = self._last_stamp

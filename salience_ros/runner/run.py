@@ -380,8 +380,10 @@ def score(recording: Recording, plan: RunPlan, *, templates: Path, tolerance_m: 
     """The run's candidates against its frames and the bags' ground truth (:func:`~.scoring.score_run`)."""
     from geometry_msgs.msg import PointStamped
 
+    from ..io.positions import stamp_ns
+
     def stamps(messages):
-        return [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in messages]
+        return [stamp_ns(m.header) for m in messages]
 
     candidates = recording.decoded(graph.CANDIDATES_TOPIC, PointStamped)
     accepted = recording.decoded(graph.MATCH_TOPIC, PointStamped)
