@@ -71,20 +71,18 @@ OPTION_PARAMETERS = {"--size": ("camera_node", ("frame_width", "frame_height")),
                      "--grid": ("seqslam_node", ("mask_cols", "mask_rows"))}
 
 
-#: Every node of the graph: a wildcard (``/**``) section of a parameter file addresses them all.
-GRAPH_NODES = ("camera_node", "seqslam_node", "learner_node", "replay_node")
-
-
 def _file_parameters(path, node: str) -> dict:
     """``node``'s parameters in the file ``path``, held to the node's names, types and ranges. A name of
-    a wildcard (``/**``) section that ``node`` lacks may be another node's; one no node has is refused."""
+    a wildcard (``/**``) section that ``node`` lacks may be another node's (a wildcard addresses every node
+    of :data:`salience_ros.runner.graph.NODES`); one no node has is refused."""
     from ..io import parameters
+    from ..runner.graph import NODES
 
     values = parameters.read_parameters(path, node)
     named = parameters.read_parameters(path, node, wildcard=False)
     known = set(parameters.default_parameters(node)) | set(parameters.ROS_PARAMETERS)
     for name in set(values) - set(named) - known:
-        if not any(name in parameters.default_parameters(other) for other in GRAPH_NODES):
+        if not any(name in parameters.default_parameters(other) for other in (n.name for n in NODES)):
             raise parameters.SettingsError(f"--params-file {path}: {name} is not a parameter of any node of the graph")
     mine = {k: v for k, v in values.items() if k in named or k in known}
     return parameters.check_parameters(node, mine, source=f"--params-file {path}")

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
-from collections.abc import Sequence
 
 from ..io.parameters import default_parameters
 from ..nodes import replay_node
@@ -93,15 +91,3 @@ def node_arguments(args: argparse.Namespace) -> list[str]:
 def main(args: argparse.Namespace) -> int:
     """Run the replay node in this process; its exit code (0 done or interrupted, 2 bad input)."""
     return replay_node.main([replay_node.NAME, *node_arguments(args)])
-
-
-def replay_main(argv: Sequence[str] | None = None) -> int:
-    """``salience-ros replay`` from its own argv (what today's cli.py calls): ``--ros-args`` split
-    off, the rest parsed, :func:`main`."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    parser = argparse.ArgumentParser(prog="salience-ros replay", description=DESCRIPTION)
-    add_arguments(parser)
-    args = parser.parse_args(argv[:cut])
-    args.ros_args = argv[cut + 1:]
-    return main(args)

@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-PACKAGE = "salience_ros"
+from ..io.share import PACKAGE_NAME as PACKAGE  # noqa: F401 - the launch file reads it here
 
 IMAGE_TOPIC = "/camera/image_raw"
 GROUND_TRUTH_TOPIC = "/ground_truth/pose"
