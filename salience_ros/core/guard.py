@@ -1,0 +1,202 @@
+"""The mask guard: a learned mask is deployed only when it wins on held-out validation frames.
+
+Validation frames are consecutive frames with ground truth that the learner did not train
+on. For each of them the caller keeps its per-region differences to the templates
+(:meth:`TemplateStore.region_differences`, (templates, regions), patch-std units) and which
+templates are correct. A mask's difference column is then a weighted sum of those, so
+scoring a mask costs no image pass: :func:`validation_summary` runs SeqSLAM's contrast
+enhancement, sequence search and margin (full search, the matcher's values up to float32
+rounding) and scores the answers as :func:`~salience_ros.core.evaluation.evaluate` does.
+
+:func:`choose_mask` tries blends from the mask in force towards the learned weights
+(:func:`blend`) and keeps the mask in force unless a blend is a clear winner: no worse on
+recall at 100% precision nor on AUC, and better on their mean by at least ``margin``.
+:func:`discriminability_mask` is the plain per-region baseline (a d').
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .evaluation import Summary
+from .regions import RegionGrid, uniform_mask, validate_mask
+from .seqslam import SeqSLAMOptions, distinctiveness, select_backend
+
+__all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "choose_mask", "discriminability_mask",
+           "objective", "region_gap", "validation_summary"]
+
+#: Blend factors tried from the mask in force (0) to the learned weights (1).
+BLEND_STEPS = (0.25, 0.5, 0.75, 1.0)
+
+
+def blend(weights, alpha: float, *, base=None) -> np.ndarray:
+    """``(1 - alpha) * base + alpha * weights``, both scaled to a maximum of 1 (``base``: uniform).
+
+    ``alpha`` in [0, 1]: 0 gives ``base``, 1 the learned ``weights``. float32, max 1.
+    """
+    if not 0.0 <= float(alpha) <= 1.0:
+        raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+    learned = validate_mask(weights, regions=np.size(weights)).astype(np.float64)
+    base = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
+    mixed = (1.0 - alpha) * (base / base.max()) + alpha * (learned / learned.max())
+    return (mixed / mixed.max()).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class ValidationSet:
+    """Consecutive validation frames: ``region_differences`` (frames, templates, regions) float32,
+    patch-std units, lower = more similar; ``correct`` (frames, templates) bool."""
+
+    region_differences: np.ndarray
+    correct: np.ndarray
+
+    def __post_init__(self) -> None:
+        D, correct = np.asarray(self.region_differences), np.asarray(self.correct)
+        if D.ndim != 3 or D.shape[0] < 1 or D.shape[1] < 1:
+            raise ValueError(f"region_differences must be (frames, templates, regions), got shape {D.shape}")
+        if correct.shape != D.shape[:2] or correct.dtype != bool:
+            raise ValueError(f"correct must be {D.shape[:2]} bool, got {correct.shape} {correct.dtype}")
+        if not np.all(np.isfinite(D)):
+            raise ValueError("region_differences must be finite")
+
+    @property
+    def frames(self) -> int:
+        return int(self.region_differences.shape[0])
+
+    @property
+    def positives(self) -> int:
+        """Frames with at least one correct template (recall's denominator)."""
+        return int(np.count_nonzero(self.correct.any(axis=1)))
+
+
+def validation_summary(validation: ValidationSet, mask, *, grid: RegionGrid, options: SeqSLAMOptions,
+                       backend=None) -> Summary:
+    """Recall at 100% precision, AUC and recall@1 (0..1, higher is better) of ``mask`` on ``validation``.
+
+    The frames are matched in order as the online matcher would (full search; the first
+    ds - 1 are partial: never accepted).
+    """
+    if not isinstance(grid, RegionGrid) or validation.region_differences.shape[2] != grid.size:
+        raise ValueError(f"validation has {validation.region_differences.shape[2]} regions, the grid "
+                         f"{getattr(grid, 'size', '?')}")
+    weights = validate_mask(mask, regions=grid.size).astype(np.float64) * grid.pixel_counts
+    weights = (weights / weights.sum()).astype(np.float32)
+    backend = select_backend("auto") if backend is None else backend
+    D = np.asarray(validation.region_differences, dtype=np.float32)
+    templates = D.shape[1]
+    columns = D @ weights                                     # (frames, templates): the masked differences
+    window: list[np.ndarray] = []
+    scores = np.empty(D.shape[0])
+    correct = np.zeros(D.shape[0], dtype=bool)
+    for k in range(D.shape[0]):
+        window.append(backend.enhance(np.ascontiguousarray(columns[k]), window=options.contrast_window,
+                                      std_floor=options.contrast_std_floor).copy())
+        window = window[-options.ds:]
+        sequence, _ = backend.path_scores(window, templates, vmin=options.vmin, vmax=options.vmax)
+        best, margin = distinctiveness(sequence, exclusion_radius=options.exclusion_radius)
+        scores[k] = margin if len(window) >= options.ds else np.nan
+        correct[k] = validation.correct[k, best]
+    return Summary.of(scores, correct, positives=max(validation.positives, 1))
+
+
+def objective(summary: Summary) -> float:
+    """The guard's validation score: mean of recall at 100% precision and AUC (0..1, higher is better)."""
+    return 0.5 * (summary.recall_at_100p + summary.auc)
+
+
+@dataclass(frozen=True)
+class GuardDecision:
+    """What :func:`choose_mask` deployed and why.
+
+    ``mask``: the deployed mask (float32, max 1); ``alpha``: its blend factor (0 = the mask
+    in force kept); ``baseline``: the in-force mask's validation figures; ``tried``: (alpha,
+    figures) of every blend; ``reason``: one line for the log.
+    """
+
+    mask: np.ndarray
+    alpha: float
+    baseline: Summary
+    tried: tuple[tuple[float, Summary], ...]
+    reason: str
+
+    @property
+    def changed(self) -> bool:
+        return self.alpha > 0.0
+
+    @property
+    def chosen(self) -> Summary:
+        return dict(self.tried).get(self.alpha, self.baseline)
+
+
+def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
+                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005) -> GuardDecision:
+    """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
+
+    ``score(mask)`` gives a mask's validation :class:`Summary`. A blend qualifies when its
+    recall at 100% precision and AUC are both at least the base's and its :func:`objective`
+    beats the base's by ``margin`` or more; the best qualifying blend is deployed (the
+    smallest alpha on ties), else the base stays.
+    """
+    if not 0.0 <= margin < 1.0:
+        raise ValueError(f"margin must be in [0, 1), got {margin}")
+    if not steps or any(not 0.0 < float(a) <= 1.0 for a in steps):
+        raise ValueError(f"steps must be blend factors in (0, 1], got {list(steps)}")
+    learned = validate_mask(weights, regions=np.size(weights))
+    base_mask = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
+    base_mask = base_mask / base_mask.max()
+    baseline = score(base_mask)
+    tried, best_alpha, best_value = [], 0.0, None
+    for alpha in sorted(float(a) for a in steps):
+        summary = score(blend(learned, alpha, base=base_mask))
+        tried.append((alpha, summary))
+        value = objective(summary)
+        qualifies = (summary.recall_at_100p >= baseline.recall_at_100p and summary.auc >= baseline.auc
+                     and value >= objective(baseline) + margin)
+        if qualifies and (best_value is None or value > best_value):
+            best_alpha, best_value = alpha, value
+    mask = blend(learned, best_alpha, base=base_mask) if best_alpha > 0 else base_mask.astype(np.float32)
+    base_text = f"R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}"
+    if best_alpha > 0:
+        chosen = dict(tried)[best_alpha]
+        reason = (f"blend {best_alpha:g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC "
+                  f"{chosen.auc:.3f} against {base_text}")
+    else:
+        reason = f"no blend beats the mask in force by {margin:g} on validation ({base_text}): kept"
+    return GuardDecision(mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason)
+
+
+# -- the plain baseline ------------------------------------------------------------------------
+
+def region_gap(region_differences, correct) -> np.ndarray | None:
+    """Per region: mean difference to the wrong templates minus mean difference to the correct ones.
+
+    Patch-std units, higher = the region tells this frame's place apart better. None when
+    the frame has no correct or no wrong template.
+    """
+    D = np.asarray(region_differences, dtype=np.float64)
+    correct = np.asarray(correct, dtype=bool)
+    if D.ndim != 2 or correct.shape != (D.shape[0],):
+        raise ValueError(f"region_differences must be (templates, regions) and correct (templates,), got "
+                         f"{D.shape} and {correct.shape}")
+    if correct.all() or not correct.any():
+        return None
+    return D[~correct].mean(axis=0) - D[correct].mean(axis=0)
+
+
+def discriminability_mask(gaps) -> np.ndarray:
+    """The d' mask from per-frame :func:`region_gap` rows (frames, regions).
+
+    Per region: the mean gap over frames divided by its standard deviation over frames,
+    clipped at 0 and scaled to a maximum of 1 (uniform when no region separates). float32.
+    """
+    gaps = np.asarray(gaps, dtype=np.float64)
+    if gaps.ndim != 2 or gaps.shape[0] < 2:
+        raise ValueError(f"gaps must be (frames >= 2, regions), got shape {gaps.shape}")
+    spread = gaps.std(axis=0)
+    d_prime = np.where(spread > 0, gaps.mean(axis=0) / np.where(spread > 0, spread, 1.0), 0.0)
+    d_prime = np.clip(d_prime, 0.0, None)
+    if not np.any(d_prime > 0):
+        return uniform_mask(gaps.shape[1])
+    return (d_prime / d_prime.max()).astype(np.float32)
