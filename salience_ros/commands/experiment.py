@@ -1,52 +1,71 @@
-"""``salience-ros experiment``: learn a region mask with UCS on part of a route, test the paper's six masks.
+"""``salience-ros experiment``: learn the region mask with UCS and test it, over folds and seeds.
 
-Protocol (paper section 3.3 and Table 1, on a held-out part of the route):
+Protocol (paper section 3.3 and Table 1, made a distribution):
 
-1. Load both folders (shipped camera / seqslam defaults).
-   Frame ``i`` of the query folder shows the place of frame ``i`` of the
-   reference folder.
-2. Training part: the first ``train_fraction`` of the route. The templates are
-   its reference frames; each of its query frames is a training frame whose
-   correct templates are those within ``tolerance`` frames of its own index.
-   The salience learner (:class:`SalienceLearner`) sees every training frame
-   once per epoch, in a seeded random order.
-3. Test part: the rest of the route, query frames and templates the learner
-   never saw. The online SeqSLAM matcher is run with each of the six masks
-   derived from the learned weights (:func:`paper_mask`) and scored
-   (recall at 100% precision, PR AUC).
+1. Load both folders (shipped camera / seqslam defaults). Frame ``i`` of the query
+   folder shows the place of frame ``i`` of the reference folder.
+2. The route is cut into ``folds`` contiguous segments. Fold k tests on segment k; the
+   other segments are its learning part, whose reference frames are the templates.
+3. The last ``validation_fraction`` of the learning part is held out for validation;
+   the rest are the training frames (correct templates: within ``tolerance`` frames).
+   For each seed the salience learner (:class:`SalienceLearner`) sees every training
+   frame once per epoch, in a seeded random order.
+4. The guard (:func:`~salience_ros.core.guard.choose_mask`) deploys the blend from uniform
+   towards the learned weights that wins on the validation frames, or uniform; that is
+   the ``ucs`` mask. ``ucs_raw`` is the learned weights themselves; the paper's inverse,
+   binary inverse, top and worst masks derive from them. ``discriminability`` is the
+   per-region d' of the training frames (:func:`discriminability_mask`), no seed.
+5. Each mask runs the online matcher on the test segment (templates and queries the
+   learner never saw) and is scored: recall at 100% precision, PR AUC, recall@1.
+
+The document gives per mask the mean over the (fold, seed) runs, their standard deviation
+and worst run, and every run in ``runs``.
 """
 from __future__ import annotations
 
+import itertools
 import time
 from pathlib import Path
 
 import numpy as np
 
-from ..core.evaluation import evaluate
+from ..core.evaluation import Evaluation, evaluate
+from ..core.guard import ValidationSet, choose_mask, discriminability_mask, region_gap, validation_summary
 from ..core.regions import PAPER_MASKS, RegionGrid, paper_mask
 from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
+from ..reporting.tables import EXPERIMENT_MASKS
 from .options import frames as frame_count
 from .options import read_folder
 
-HELP = "the paper's experiment: learn the mask with UCS, compare the six masks"
-DESCRIPTION = ("Learn region salience with UCS on the first --train-fraction of the route (reference "
-               "images as templates, query images with ground truth: same index = same place within "
-               "--tolerance frames), then evaluate the paper's six masks (Table 1) on the rest of the "
-               "route with the online matcher, and print recall at 100%% precision and AUC (Table 2).")
+HELP = "the paper's experiment over folds and seeds: learn the mask with UCS, compare the masks"
+DESCRIPTION = ("Cut the route into --folds contiguous segments; for each fold and each of --seeds seeds learn "
+               "region salience with UCS on the other segments (reference images as templates, query images "
+               "with ground truth: same index = same place within --tolerance frames), deploy it through the "
+               "validation guard, and test the masks on the fold's own segment with the online matcher. Prints "
+               "mean, spread and worst run of recall at 100%% precision and AUC per mask.")
+
+#: The masks of the table, in order: the paper's six (``ucs`` guarded), the raw weights and the d' baseline.
+MASKS = EXPERIMENT_MASKS  # ("uniform", "ucs", "ucs_raw", "discriminability", the paper's other four)
+FIGURES = ("recall_at_100p", "auc", "recall_at_1")
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--reference", required=True, metavar="DIR")
     parser.add_argument("--query", required=True, metavar="DIR")
-    parser.add_argument("--train-fraction", type=float, default=0.5, metavar="F",
-                        help="share of the route (from its start) to learn on; the rest is held out (default 0.5)")
+    parser.add_argument("--folds", type=int, default=2, metavar="K",
+                        help="contiguous segments of the route; each is tested once, learned on the others "
+                             "(default 2)")
+    parser.add_argument("--seeds", type=int, default=3, metavar="N", help="learner seeds per fold (default 3)")
+    parser.add_argument("--seed", type=int, default=0, help="first seed, >= 0 (default 0: seeds 0..N-1)")
+    parser.add_argument("--validation-fraction", type=float, default=0.25, metavar="F",
+                        help="share of each learning part (its end) held out to choose the deployed mask "
+                             "(default 0.25)")
     parser.add_argument("--tolerance", type=frame_count, default=2, metavar="FRAMES", help="default 2")
-    parser.add_argument("--epochs", type=int, default=2, help="passes over the training frames (default 2)")
-    parser.add_argument("--seed", type=int, default=0, help="learner seed, >= 0 (default 0)")
+    parser.add_argument("--epochs", type=int, default=4, help="passes over the training frames (default 4)")
     parser.add_argument("--out", metavar="DIR", help="output folder (default out/experiment-<date>-<time>)")
-    parser.add_argument("--json", metavar="PATH", help="write the table and learned mask as JSON")
+    parser.add_argument("--json", metavar="PATH", help="also write the document (experiment.json) here")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
@@ -55,79 +74,124 @@ def main(args) -> int:
     from ..reporting.tables import format_experiment_table
 
     out = Path(args.out) if args.out else Path("out") / time.strftime("experiment-%Y%m%d-%H%M%S")
-    check_arguments(train_fraction=args.train_fraction, tolerance=args.tolerance, epochs=args.epochs, seed=args.seed)
+    check_arguments(folds=args.folds, seeds=args.seeds, seed=args.seed, tolerance=args.tolerance,
+                    epochs=args.epochs, validation_fraction=args.validation_fraction)
     check_writable(out, what="--out", folder=True)  # before any training: the results must have a place
     if args.json:
         check_writable(args.json, what="--json")
-    document = run_experiment(args.reference, args.query, train_fraction=args.train_fraction,
-                              tolerance=args.tolerance, seed=args.seed, epochs=args.epochs, out_dir=out,
-                              json_path=args.json, progress=not args.quiet)
+    document = run_experiment(args.reference, args.query, folds=args.folds, seeds=args.seeds, seed=args.seed,
+                              validation_fraction=args.validation_fraction, tolerance=args.tolerance,
+                              epochs=args.epochs, out_dir=out, json_path=args.json, progress=not args.quiet)
     print(format_experiment_table(document))
-    print(f"wrote {out}/ (experiment.png, salience.png, mask.npy, experiment.json)"
+    print(f"wrote {out}/ (experiment.png, runs.png, salience.png, mask.npy, masks.npz, experiment.json)"
           + (f" and {args.json}" if args.json else ""))
     return 0
 
 
-def check_arguments(*, train_fraction: float, tolerance: int, epochs: int, seed: int) -> None:
+def check_arguments(*, folds: int, seeds: int, seed: int, tolerance: int, epochs: int,
+                    validation_fraction: float) -> None:
     """ValueError naming the first argument of the experiment that cannot be used."""
-    if not 0.0 < train_fraction < 1.0:
-        raise ValueError(f"--train-fraction must be in (0, 1), got {train_fraction}")
+    if int(folds) != folds or folds < 2:
+        raise ValueError(f"--folds must be an integer >= 2, got {folds}")
+    if int(seeds) != seeds or seeds < 1:
+        raise ValueError(f"--seeds must be an integer >= 1, got {seeds}")
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {seed}")
+    if not 0.0 < validation_fraction < 1.0:
+        raise ValueError(f"--validation-fraction must be in (0, 1), got {validation_fraction}")
     if int(tolerance) != tolerance or tolerance < 0:
         raise ValueError(f"--tolerance must be a whole number of frames >= 0, got {tolerance}")
     if int(epochs) != epochs or epochs < 1:
         raise ValueError(f"--epochs must be an integer >= 1, got {epochs}")
-    if int(seed) != seed or seed < 0:
-        raise ValueError(f"--seed must be an integer >= 0, got {seed}")
 
 
-def check_split(count: int, split: int, *, ds: int, epochs: int, parameters: SalienceParameters) -> None:
-    """ValueError unless ``split`` of ``count`` frames leaves enough to learn on and to test."""
-    if split < 1 or count - split <= ds:
-        raise ValueError(f"{count} frames split at {split}: need training frames and more than ds={ds} "
-                         "test frames")
-    if split * epochs < parameters.weight_min_experience:
-        raise ValueError(f"too few training frames: {split} x {epochs} epochs, but a rule needs "
-                         f"{parameters.weight_min_experience} to count in the learned mask; use a longer route, "
-                         "a larger --train-fraction or more --epochs")
+def plan_folds(count: int, *, folds: int, validation_fraction: float, ds: int) -> list[dict]:
+    """Per fold the frame indices of its ``test`` segment, ``learn`` part, ``train`` and ``validation`` frames.
+
+    ValueError when a segment is too short to test or validate on (more than ``ds`` frames each).
+    """
+    edges = np.linspace(0, count, folds + 1).round().astype(int)
+    plans = []
+    for k in range(folds):
+        test = np.arange(edges[k], edges[k + 1])
+        learn = np.r_[np.arange(0, edges[k]), np.arange(edges[k + 1], count)]
+        held = int(round(validation_fraction * learn.size))
+        validation, train = learn[learn.size - held:], learn[:learn.size - held]
+        if test.size <= ds or validation.size <= ds or train.size < 2:
+            raise ValueError(f"{count} frames in {folds} folds leave fold {k} {test.size} test, {train.size} "
+                             f"training and {validation.size} validation frames; test and validation need more "
+                             f"than ds={ds} each: use a longer route, fewer --folds or another --validation-fraction")
+        plans.append({"fold": k, "test": test, "learn": learn, "train": train, "validation": validation})
+    return plans
 
 
 def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, tolerance: int = 2,
                    epochs: int = 2, seed: int = 0, parameters: SalienceParameters = SalienceParameters(),
-                   options=None) -> SalienceLearner:
-    """Train a :class:`SalienceLearner` on query frames against templates (same index = same place)."""
-    if len(templates) != len(queries) or len(queries) == 0:
-        raise ValueError(f"need as many templates as query frames (> 0), got {len(templates)} and {len(queries)}")
+                   options=None, template_index=None, query_index=None) -> SalienceLearner:
+    """Train a :class:`SalienceLearner` on query frames against templates.
+
+    A template is correct for a query when their places (``template_index`` / ``query_index``,
+    default the array positions: same index = same place) are within ``tolerance`` frames.
+    """
+    if len(queries) == 0 or len(templates) == 0:
+        raise ValueError(f"need templates and query frames, got {len(templates)} and {len(queries)}")
     if int(epochs) != epochs or epochs < 1:
         raise ValueError(f"epochs must be an integer >= 1, got {epochs}")
     if tolerance < 0:
         raise ValueError(f"tolerance must be >= 0 frames, got {tolerance}")
+    places = np.arange(len(templates)) if template_index is None else np.asarray(template_index)
+    where = np.arange(len(queries)) if query_index is None else np.asarray(query_index)
+    if places.shape != (len(templates),) or where.shape != (len(queries),):
+        raise ValueError("template_index and query_index must give one place per template and per query")
     store = TemplateStore(grid) if options is None else TemplateStore(grid, offsets=options.offsets)
     store.load_templates(np.asarray(templates))
     learner = SalienceLearner(grid, parameters=parameters, seed=seed)
     order_rng = np.random.default_rng(seed)
-    index = np.arange(len(templates))
+    inputs = [None] * len(queries)
     for _ in range(int(epochs)):
         for i in order_rng.permutation(len(queries)).tolist():
-            learner.train(store.region_differences(queries[i]), np.abs(index - i) <= tolerance)
+            if inputs[i] is None:  # the differences do not change between epochs
+                inputs[i] = (store.region_differences(queries[i]), np.abs(places - where[i]) <= tolerance)
+            learner.train(*inputs[i])
     return learner
 
 
-def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tolerance: int = 2, seed: int = 0,
-                   epochs: int = 2, parameters: SalienceParameters = SalienceParameters(), out_dir=None,
-                   json_path=None, progress: bool = False, frames: tuple | None = None) -> dict:
-    """Learn the mask on the first ``train_fraction`` of the route, evaluate the six masks on the rest.
+def _summary(ev: Evaluation) -> dict:
+    return {name: float(getattr(ev.summary, name)) for name in FIGURES}
 
-    ``frames``: optional already loaded (reference, query) arrays instead of
-    reading the folders. ``out_dir``: write ``experiment.png`` (PR curves and
-    masks), ``salience.png`` (heat map), ``mask.npy`` (learned weights, usable as
-    ``--mask-file``), ``salience_state.npz`` (learner) and ``experiment.json``.
-    Returns the JSON document: per mask name ``recall_at_100p`` and ``auc``;
-    ``mask`` (learned region weights); training and split details.
+
+def _statistics(values: list[dict]) -> dict:
+    """Mean of each figure at the top, ``std`` and ``worst`` (the minimum) beside it."""
+    table = {name: np.array([v[name] for v in values], dtype=np.float64) for name in FIGURES}
+    document = {name: float(column.mean()) for name, column in table.items()}
+    document["std"] = {name: float(column.std()) for name, column in table.items()}
+    document["worst"] = {name: float(column.min()) for name, column in table.items()}
+    return document
+
+
+def _mean_difference(masks: list[np.ndarray]) -> float | None:
+    """Mean over pairs of the mean absolute difference per region (None for fewer than two masks)."""
+    pairs = [float(np.abs(a - b).mean()) for a, b in itertools.combinations(masks, 2)]
+    return float(np.mean(pairs)) if pairs else None
+
+
+def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, seed: int = 0,
+                   validation_fraction: float = 0.25, tolerance: int = 2, epochs: int = 4,
+                   parameters: SalienceParameters = SalienceParameters(), out_dir=None, json_path=None,
+                   progress: bool = False, frames: tuple | None = None) -> dict:
+    """The experiment of the module docstring; returns its JSON document.
+
+    ``frames``: optional already loaded (reference, query) arrays instead of reading the
+    folders. ``out_dir``: writes ``experiment.png`` (fold 0, first seed: PR curves and
+    masks), ``runs.png`` (every run's figures per mask), ``salience.png``, ``mask.npy``
+    (the deployed mask of fold 0, first seed: usable as ``--mask-file``), ``masks.npz``
+    (every run's raw and deployed masks) and ``experiment.json``.
     """
     from ..reporting.outputs import write_experiment, write_json
     from ..reporting.progress import Progress
 
-    check_arguments(train_fraction=train_fraction, tolerance=tolerance, epochs=epochs, seed=seed)
+    check_arguments(folds=folds, seeds=seeds, seed=seed, tolerance=tolerance, epochs=epochs,
+                    validation_fraction=validation_fraction)
     camera = settings.default_parameters("camera_node")
     seqslam = settings.default_parameters("seqslam_node")
     pre = settings.preprocess_options(camera)
@@ -136,54 +200,119 @@ def run_experiment(reference_dir, query_dir, *, train_fraction: float = 0.5, tol
     if frames is None:
         from ..io.images import list_images
         files = list_images(reference_dir), list_images(query_dir)
-        sizes = [len(f) for f in files]
+        count = min(len(f) for f in files)
     else:
-        sizes = [len(f) for f in frames]
-    count = min(sizes)
-    split = int(round(train_fraction * count))
-    check_split(count, split, ds=options.ds, epochs=epochs, parameters=parameters)
+        count = min(len(f) for f in frames)
+    plans = plan_folds(count, folds=folds, validation_fraction=validation_fraction, ds=options.ds)
     if frames is None:
         reference = read_folder(reference_dir, options=pre, progress=progress, files=files[0])
         query = read_folder(query_dir, options=pre, progress=progress, files=files[1])
     else:
         reference, query = (np.asarray(f) for f in frames)
-    start = time.perf_counter()
-    learner = learn_salience(reference[:split], query[:split], grid=grid, tolerance=tolerance, epochs=epochs,
-                             seed=seed, parameters=parameters, options=options)
-    training_seconds = time.perf_counter() - start
-    learned = learner.region_weights()
-    if np.ptp(learned) == 0:
-        raise ValueError(f"the learned mask is uniform after {split} training frames x {epochs} epochs "
-                         f"({learner.iterations} iterations): too few training frames for UCS to tell the regions "
-                         "apart; use a longer route, a larger --train-fraction or more --epochs")
-    evaluations, masks = {}, {}
-    for name in PAPER_MASKS:
-        masks[name] = paper_mask(name, learned)
-        bar = Progress(count - split, label="matching", enabled=progress)
-        evaluations[name] = evaluate(reference[split:count], query[split:count], grid=grid, options=options,
-                                     mask=masks[name], tolerance=tolerance, keep_matrix=False, progress=bar.update)
-        bar.close()
-    document: dict = {name: {"recall_at_100p": ev.summary.recall_at_100p, "auc": ev.summary.auc,
-                             "recall_at_1": ev.summary.recall_at_1} for name, ev in evaluations.items()}
-    top, worst = document["top_region"]["recall_at_100p"], document["worst_region"]["recall_at_100p"]
+    seed_list = list(range(int(seed), int(seed) + int(seeds)))
+    test_frames = sum(p["test"].size for p in plans)
+    bar = Progress(test_frames * (2 + len(seed_list) * (len(MASKS) - 2)), label="matching", enabled=progress)
+
+    def test(plan, mask) -> Evaluation:
+        rows = plan["test"]
+        return evaluate(reference[rows], query[rows], grid=grid, options=options, mask=mask, tolerance=tolerance,
+                        keep_matrix=False, progress=bar.update)
+
+    runs, first = [], None
+    for plan in plans:
+        train, learn = plan["train"], plan["learn"]
+        store = TemplateStore(grid, offsets=options.offsets)
+        store.load_templates(reference[learn])
+        gaps = [region_gap(store.region_differences(query[i]), np.abs(learn - i) <= tolerance) for i in train]
+        gaps = np.array([g for g in gaps if g is not None])
+        d_prime = discriminability_mask(gaps)
+        validation = ValidationSet(np.stack([store.region_differences(query[i]) for i in plan["validation"]]),
+                                   np.abs(plan["validation"][:, None] - learn[None, :]) <= tolerance)
+        fold_tests = {"uniform": test(plan, None), "discriminability": test(plan, d_prime)}
+        for run_seed in seed_list:
+            start = time.perf_counter()
+            learner = learn_salience(reference[learn], query[train], grid=grid, tolerance=tolerance, epochs=epochs,
+                                     seed=run_seed, parameters=parameters, options=options, template_index=learn,
+                                     query_index=train)
+            training_seconds = time.perf_counter() - start
+            raw = learner.region_weights()
+            if np.ptp(raw) == 0:
+                raise ValueError(f"the learned mask is uniform after {train.size} training frames x {epochs} "
+                                 f"epochs ({learner.iterations} iterations) in fold {plan['fold']}: too few training "
+                                 "frames for UCS to tell the regions apart; use a longer route, fewer --folds or "
+                                 "more --epochs")
+            start = time.perf_counter()
+            decision = choose_mask(raw, lambda m: validation_summary(validation, m, grid=grid, options=options),
+                                   positives=validation.positives)
+            guard_seconds = time.perf_counter() - start
+            masks = {"uniform": np.ones(grid.size, np.float32), "ucs": decision.mask, "ucs_raw": paper_mask("ucs", raw),
+                     "discriminability": d_prime}
+            masks.update({name: paper_mask(name, raw) for name in PAPER_MASKS if name not in ("uniform", "ucs")})
+            tests = dict(fold_tests)
+            for name in MASKS:
+                if name in tests:
+                    continue
+                same = next((n for n in tests if np.array_equal(masks[n], masks[name])), None)
+                tests[name] = tests[same] if same is not None else test(plan, masks[name])
+                if same is not None:
+                    bar.update(plan["test"].size)
+            runs.append({
+                "fold": plan["fold"], "seed": run_seed,
+                "test_frames": [int(plan["test"][0]), int(plan["test"][-1])],
+                **{name: _summary(tests[name]) for name in MASKS},
+                "top_region_index": int(np.argmax(raw)), "worst_region_index": int(np.argmin(raw)),
+                "mask_raw": [float(w) for w in masks["ucs_raw"]], "mask": [float(w) for w in decision.mask],
+                "guard": {"alpha": decision.alpha, "reason": decision.reason,
+                          "validation_uniform": {n: float(getattr(decision.baseline, n)) for n in FIGURES},
+                          "validation_chosen": {n: float(getattr(decision.chosen, n)) for n in FIGURES},
+                          "seconds": guard_seconds},
+                "training_frames": int(train.size), "validation_frames": int(plan["validation"].size),
+                "training_seconds": training_seconds, "iterations": learner.iterations,
+                "frames_matched": learner.frames_matched, "macro_classifiers": learner.macro_classifiers,
+            })
+            if first is None:
+                first = {"plan": plan, "masks": masks, "curves": {n: tests[n].curve for n in MASKS},
+                         "learner": learner, "raw": raw}
+    bar.close()
+    document = summarise(runs, grid=grid)
     document.update({
-        "mask": [float(w) for w in learned],
-        "grid": [grid.rows, grid.cols],
-        "top_region": document["top_region"] | {"region": int(np.argmax(learned))},
-        "worst_region": document["worst_region"] | {"region": int(np.argmin(learned))},
-        # JSON null when the worst region recalls nothing (write_json: strict JSON, no Infinity)
-        "top_over_worst_recall": (top / worst) if worst > 0 else None,
-        "training_seconds": training_seconds, "training_frames": split, "test_frames": count - split,
-        "epochs": int(epochs), "iterations": learner.iterations, "frames_matched": learner.frames_matched,
-        "macro_classifiers": learner.macro_classifiers, "tolerance": int(tolerance), "seed": int(seed),
-        "train_fraction": float(train_fraction),
+        "folds": int(folds), "seeds": seed_list, "epochs": int(epochs), "tolerance": int(tolerance),
+        "validation_fraction": float(validation_fraction), "frames": int(count),
         "threshold": {"mode": parameters.threshold_mode, "value": parameters.threshold},
     })
     if out_dir is not None:
+        plan = first["plan"]
         document["written"] = [str(p) for p in write_experiment(
-            out_dir, curves={n: ev.curve for n, ev in evaluations.items()}, masks=masks, grid=grid, learned=learned,
-            frame=query[split], learner_state=learner.state(), document=document, split=split, count=count,
-            tolerance=tolerance)]
+            out_dir, curves=first["curves"], masks=first["masks"], grid=grid, learned=first["raw"],
+            deployed=first["masks"]["ucs"], frame=query[plan["test"][0]], learner_state=first["learner"].state(),
+            document=document, runs=runs, test=(int(plan["test"][0]), int(plan["test"][-1])), tolerance=tolerance)]
     if json_path is not None:
         write_json(document, json_path)
+    return document
+
+
+def summarise(runs: list[dict], *, grid: RegionGrid) -> dict:
+    """The document's top level: per mask mean/std/worst over ``runs``, gains, ratios, mask stability."""
+    document: dict = {name: _statistics([run[name] for run in runs]) for name in MASKS}
+    gains = {name: [run["ucs"][name] - run["uniform"][name] for run in runs] for name in FIGURES}
+    document["ucs_gain"] = {name: {"mean": float(np.mean(v)), "worst": float(np.min(v))} for name, v in gains.items()}
+    ratios = [run["top_region"]["auc"] / run["worst_region"]["auc"] if run["worst_region"]["auc"] > 0 else None
+              for run in runs]
+    document["top_over_worst_auc"] = {
+        "worst": None if any(r is None for r in ratios) or not ratios else float(min(ratios)),
+        "runs": ratios}  # None: the worst region's AUC is 0 (an infinite ratio; strict JSON has no Infinity)
+    by_fold: dict[int, list[dict]] = {}
+    for run in runs:
+        by_fold.setdefault(run["fold"], []).append(run)
+    raw = [_mean_difference([np.array(r["mask_raw"]) for r in group]) for group in by_fold.values()]
+    deployed = [_mean_difference([np.array(r["mask"]) for r in group]) for group in by_fold.values()]
+    document["mask_difference"] = {
+        "raw": None if None in raw else float(np.mean(raw)),
+        "deployed": None if None in deployed else float(np.mean(deployed)),
+        "note": "mean absolute difference per region between masks of the same fold learned with different seeds"}
+    document["grid"] = [grid.rows, grid.cols]
+    document["mask"] = runs[0]["mask"]
+    document["mask_raw"] = runs[0]["mask_raw"]
+    document["runs"] = runs
+    document["training_seconds"] = float(np.mean([run["training_seconds"] for run in runs]))
     return document

@@ -9,8 +9,8 @@ enhancement, sequence search and margin (full search, the matcher's values up to
 rounding) and scores the answers as :func:`~salience_ros.core.evaluation.evaluate` does.
 
 :func:`choose_mask` tries blends from the mask in force towards the learned weights
-(:func:`blend`) and keeps the mask in force unless a blend is a clear winner: no worse on
-recall at 100% precision nor on AUC, and better on their mean by at least ``margin``.
+(:func:`blend`) and keeps the mask in force unless a blend is a clear winner on the
+validation AUC (:func:`objective`).
 :func:`discriminability_mask` is the plain per-region baseline (a d').
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ __all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "choose_mas
            "objective", "region_gap", "validation_summary"]
 
 #: Blend factors tried from the mask in force (0) to the learned weights (1).
-BLEND_STEPS = (0.25, 0.5, 0.75, 1.0)
+BLEND_STEPS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0)
 
 
 def blend(weights, alpha: float, *, base=None) -> np.ndarray:
@@ -102,8 +102,14 @@ def validation_summary(validation: ValidationSet, mask, *, grid: RegionGrid, opt
 
 
 def objective(summary: Summary) -> float:
-    """The guard's validation score: mean of recall at 100% precision and AUC (0..1, higher is better)."""
-    return 0.5 * (summary.recall_at_100p + summary.auc)
+    """The guard's validation score: the PR AUC (0..1, higher is better).
+
+    Recall at 100% precision is reported, not chosen on: it hinges on the single
+    highest-scoring false match, and between neighbouring blends it jumped by tenths on
+    synthetic routes and by several hundredths on Nordland validation frames; the AUC
+    summarises the whole curve.
+    """
+    return float(summary.auc)
 
 
 @dataclass(frozen=True)
@@ -131,13 +137,16 @@ class GuardDecision:
 
 
 def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
-                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005) -> GuardDecision:
+                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005, positives: int | None = None
+                ) -> GuardDecision:
     """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
 
     ``score(mask)`` gives a mask's validation :class:`Summary`. A blend qualifies when its
-    recall at 100% precision and AUC are both at least the base's and its :func:`objective`
-    beats the base's by ``margin`` or more; the best qualifying blend is deployed (the
-    smallest alpha on ties), else the base stays.
+    :func:`objective` beats the base's by ``margin`` or more, and by at least one frame's
+    worth (1 / ``positives``, the validation frames with a true match) when ``positives`` is
+    given, so a gain a lucky frame could make is not a win. Of the qualifying blends the smallest step whose
+    objective is within ``margin`` of the best one's is deployed (validation figures are noisy:
+    a step further from the mask in force must earn its place); none qualifying, the base stays.
     """
     if not 0.0 <= margin < 1.0:
         raise ValueError(f"margin must be in [0, 1), got {margin}")
@@ -147,15 +156,16 @@ def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
     base_mask = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
     base_mask = base_mask / base_mask.max()
     baseline = score(base_mask)
-    tried, best_alpha, best_value = [], 0.0, None
-    for alpha in sorted(float(a) for a in steps):
-        summary = score(blend(learned, alpha, base=base_mask))
-        tried.append((alpha, summary))
-        value = objective(summary)
-        qualifies = (summary.recall_at_100p >= baseline.recall_at_100p and summary.auc >= baseline.auc
-                     and value >= objective(baseline) + margin)
-        if qualifies and (best_value is None or value > best_value):
-            best_alpha, best_value = alpha, value
+    tried = [(alpha, score(blend(learned, alpha, base=base_mask))) for alpha in sorted(float(a) for a in steps)]
+    if positives is not None and int(positives) < 1:
+        raise ValueError(f"positives must be >= 1, got {positives}")
+    required = max(margin, 1.0 / int(positives)) if positives is not None else margin
+    floor = objective(baseline) + required
+    qualified = [(alpha, objective(summary)) for alpha, summary in tried if objective(summary) >= floor]
+    best_alpha = 0.0
+    if qualified:  # the smallest step whose gain is within margin of the best: a larger one's extra is noise
+        top = max(value for _, value in qualified)
+        best_alpha = min(alpha for alpha, value in qualified if value >= top - margin)
     mask = blend(learned, best_alpha, base=base_mask) if best_alpha > 0 else base_mask.astype(np.float32)
     base_text = f"R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}"
     if best_alpha > 0:
@@ -163,7 +173,7 @@ def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
         reason = (f"blend {best_alpha:g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC "
                   f"{chosen.auc:.3f} against {base_text}")
     else:
-        reason = f"no blend beats the mask in force by {margin:g} on validation ({base_text}): kept"
+        reason = f"no blend beats the mask in force by {required:.3g} on validation ({base_text}): kept"
     return GuardDecision(mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason)
 
 

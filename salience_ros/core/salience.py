@@ -33,11 +33,21 @@ template is added (it joins [M] and [C], as UCS covering adds a classifier of
 the true class); failing that, the first that matches (joins [M] only); failing
 that, the first candidate is added without joining [M].
 
-*Salience.* :meth:`SalienceLearner.region_weights`: for each region, the sum
-over the macro-classifiers that use it of fitness x accuracy (fitness is the
-shared fitness, which already grows with numerosity, eq. 5), counting only
-classifiers with experience >= ``weight_min_experience``; normalised to a
-maximum of 1. A region is salient when accurate, fit rules keep it.
+*Salience.* :meth:`SalienceLearner.region_weights` asks the fit rules what each region
+contributes, instead of counting which regions they contain. With a single class every
+classifier competes in one niche and a region that neither helps nor hurts (a "hitchhiker":
+pure noise diluted among good regions, or one of two equally good ones) rides along in
+accurate rules by neutral drift, so membership read-outs (fitness x accuracy of the rules using
+a region) gave a pure-noise region a weight near 1 and changed by 0.14 per region from seed
+to seed on Nordland. Here, for each training frame, the ``contribution_rules`` fittest
+classifiers of [C] are each evaluated with every region added and removed; a region's
+contribution is the mean (fitness-weighted) change in the separation of the correct template,
+``(mean sum - best correct sum) / std sum`` over templates (the z-score of the match
+rule), between the rule with and without it. Contributions are averaged over training (a
+running mean that weights iteration k by k, forgetting past ``weight_horizon`` iterations)
+and scaled to 0..1 (lowest 0, highest 1): higher = the region separates places better in the
+context of the rules that get frames right. The GA runs more often than UCS's default
+(theta_GA = 5) so the population visits more rules within the same iterations.
 """
 from __future__ import annotations
 
@@ -54,8 +64,8 @@ __all__ = ["SalienceParameters", "SalienceLearner"]
 def _default_ucs() -> UCSParameters:
     # N = 400: the conditions are only 18 bits; each frame costs templates x N work.
     # P# = 0.5: covering masks use half the regions on average, so single regions
-    # and small sets are tried as well as large ones.
-    return UCSParameters(population_size=400, p_hash=0.5)
+    # and small sets are tried as well as large ones. theta_GA = 5: see the module docstring.
+    return UCSParameters(population_size=400, p_hash=0.5, theta_ga=5.0)
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,8 @@ class SalienceParameters:
     ``min_match_set``: cover while [M] has fewer classifiers (Algorithm 1, MIN_SIZE).
     ``cover_candidates``: random masks scored per covering.
     ``weight_min_experience``: classifiers younger than this do not count in the weights.
+    ``weight_horizon``: iterations after which the salience mean forgets (rate 1 / horizon).
+    ``contribution_rules``: fittest rules of [C] whose region contributions are measured per frame.
     """
 
     ucs: UCSParameters = field(default_factory=_default_ucs)
@@ -79,6 +91,8 @@ class SalienceParameters:
     min_match_set: int = 10
     cover_candidates: int = 16
     weight_min_experience: int = 5
+    weight_horizon: int = 5000
+    contribution_rules: int = 8
 
     def __post_init__(self) -> None:
         if not isinstance(self.ucs, UCSParameters):
@@ -93,6 +107,10 @@ class SalienceParameters:
             raise ValueError(f"cover_candidates must be an integer >= 1, got {self.cover_candidates}")
         if self.weight_min_experience < 0:
             raise ValueError(f"weight_min_experience must be >= 0, got {self.weight_min_experience}")
+        if int(self.contribution_rules) != self.contribution_rules or self.contribution_rules < 1:
+            raise ValueError(f"contribution_rules must be an integer >= 1, got {self.contribution_rules}")
+        if int(self.weight_horizon) != self.weight_horizon or self.weight_horizon < 1:
+            raise ValueError(f"weight_horizon must be an integer >= 1, got {self.weight_horizon}")
 
 
 class SalienceLearner(ClassifierPopulation):
@@ -109,6 +127,8 @@ class SalienceLearner(ClassifierPopulation):
         self._counts = grid.pixel_counts.astype(np.float32)
         self._zero = np.zeros(self._words, dtype=np.uint64)
         self._frames_matched = 0
+        self._salience = np.zeros(grid.size, dtype=np.float64)
+        self._salience_samples = 0
 
     # -- per-frame evaluation ----------------------------------------------------
     def _check(self, region_differences, correct_templates) -> tuple[np.ndarray, np.ndarray]:
@@ -170,10 +190,44 @@ class SalienceLearner(ClassifierPopulation):
                 in_correct = np.append(in_correct, was_right)
         if match.size:
             self._frames_matched += 1
+            self._observe_contributions(terms, correct, match[in_correct])
             self._learn(match, in_correct, self._zero)
         else:
             self._iterations += 1
             self._delete_excess()
+
+    def _observe_contributions(self, terms: tuple, correct: np.ndarray, rows: np.ndarray) -> None:
+        if rows.size == 0 or correct.all() or not correct.any():
+            return
+        fitness = self._stats[rows, FIT]
+        keep = np.argsort(-fitness, kind="stable")[:int(self.salience_parameters.contribution_rules)]
+        rules, weight = rows[keep], fitness[keep]
+        if weight.sum() <= 0.0:
+            return
+        n, regions = rules.size, self.n_bits
+        base = unpack_bits(self._care[rules], regions)
+        every = np.arange(regions)
+        with_region = np.repeat(base[:, None, :], regions, axis=1)
+        without = with_region.copy()
+        with_region[:, every, every] = True
+        without[:, every, every] = False
+        variants = np.concatenate((with_region.reshape(-1, regions), without.reshape(-1, regions)))
+        separation = self._separation(terms, correct, variants)
+        gain = separation[:n * regions] - separation[n * regions:]
+        usable = without.reshape(-1, regions).any(axis=1)     # a rule of the one region alone has no "without"
+        gain = np.where(usable, gain, 0.0).reshape(n, regions)
+        contribution = (weight @ gain) / weight.sum()
+        self._salience_samples += 1
+        rate = max(2.0 / (self._salience_samples + 1), 1.0 / self.salience_parameters.weight_horizon)
+        self._salience += min(rate, 1.0) * (contribution - self._salience)
+
+    def _separation(self, terms: tuple, correct: np.ndarray, conditions: np.ndarray) -> np.ndarray:
+        """Per row of ``conditions``: (mean sum - best correct sum) / std sum over templates (higher = better)."""
+        weighted, mean, covariance = terms
+        cond = conditions.astype(np.float32)
+        sums = weighted[correct] @ cond.T
+        spread = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", cond, covariance, cond), 1e-12))
+        return (cond @ mean - sums.min(axis=0)) / spread
 
     def _cover(self, terms, correct) -> tuple[int, bool, bool]:
         k = int(self.salience_parameters.cover_candidates)
@@ -204,7 +258,17 @@ class SalienceLearner(ClassifierPopulation):
         return self._frames_matched
 
     def region_weights(self) -> np.ndarray:
-        """One non-negative weight per region (float32, max 1); uniform ones before any learning."""
+        """One weight per region in 0..1 (float32; higher = more salient): the running mean of the
+        regions' contributions scaled from the lowest (0) to the highest (1), see the module
+        docstring; uniform ones before any contribution was measured."""
+        spread = float(np.ptp(self._salience)) if self._salience_samples else 0.0
+        if spread <= 0.0:
+            return np.ones(self.n_bits, dtype=np.float32)
+        return ((self._salience - self._salience.min()) / spread).astype(np.float32)
+
+    def population_weights(self) -> np.ndarray:
+        """The read-out of the population now: per region the sum of fitness x accuracy of the
+        experienced classifiers using it, max 1 (uniform when none); steadier: :meth:`region_weights`."""
         n = self._size
         s = self._stats[:n]
         keep = s[:, EXP] >= self.salience_parameters.weight_min_experience
@@ -221,6 +285,8 @@ class SalienceLearner(ClassifierPopulation):
         document["grid"] = np.array([self.grid.height, self.grid.width, self.grid.rows, self.grid.cols],
                                     dtype=np.int64)
         document["frames_matched"] = np.int64(self._frames_matched)
+        document["salience"] = self._salience.copy()
+        document["salience_samples"] = np.int64(self._salience_samples)
         return document
 
     @classmethod
@@ -233,4 +299,10 @@ class SalienceLearner(ClassifierPopulation):
         learner = cls(RegionGrid(height, width, rows=rows, cols=cols), parameters=parameters)
         learner._load_core_state(state)
         learner._frames_matched = int(state["frames_matched"])
+        if "salience" in state:  # states saved before the running mean have none: it starts afresh
+            salience = np.asarray(state["salience"], dtype=np.float64)
+            if salience.shape != (learner.grid.size,) or not np.all(np.isfinite(salience)):
+                raise ValueError(f"not a salience learner state: salience has shape {salience.shape}")
+            learner._salience = salience.copy()
+            learner._salience_samples = int(state["salience_samples"])
         return learner

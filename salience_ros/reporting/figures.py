@@ -116,3 +116,31 @@ def plot_experiment(curves: dict[str, PrecisionRecall], masks: dict[str, np.ndar
     fig.savefig(path)
     plt.close(fig)
     return Path(path)
+
+
+def plot_runs(runs: list[dict], masks: list[str], path, *, title: str) -> Path:
+    """Every run's recall at 100% precision (left) and AUC (right) per mask: one dot a run, a bar the mean."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=120, sharey=False)
+    folds = sorted({run["fold"] for run in runs})
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, figure, label in zip(axes, ("recall_at_100p", "auc"), ("recall at 100% precision", "PR AUC")):
+        for x, name in enumerate(masks):
+            values = np.array([run[name][figure] for run in runs])
+            ax.hlines(values.mean(), x - 0.3, x + 0.3, color="black", linewidth=2)
+            for run, value in zip(runs, values):
+                jitter = (run["seed"] % 7 - 3) * 0.04
+                ax.plot(x + jitter, value, "o", markersize=4, alpha=0.8,
+                        color=colours[folds.index(run["fold"]) % len(colours)])
+        ax.set_xticks(range(len(masks)))
+        ax.set_xticklabels(masks, rotation=30, ha="right", fontsize=9)
+        ax.set_ylabel(label)
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3, axis="y")
+    for k, fold in enumerate(folds):
+        axes[1].plot([], [], "o", color=colours[k % len(colours)], label=f"fold {fold}")
+    axes[1].legend(loc="lower left", fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)

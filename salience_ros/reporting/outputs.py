@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core.evaluation import Evaluation, PrecisionRecall, threshold_at_full_precision
 from ..core.regions import RegionGrid
-from .figures import plot_difference_matrix, plot_experiment, plot_pr_curves, plot_salience
+from .figures import plot_difference_matrix, plot_experiment, plot_pr_curves, plot_runs, plot_salience
 
 
 def json_default(value):
@@ -69,18 +69,27 @@ def write_outputs(ev: Evaluation, out_dir, *, title: str) -> list[Path]:
 
 
 def write_experiment(out_dir, *, curves: dict[str, PrecisionRecall], masks: dict[str, np.ndarray], grid: RegionGrid,
-                     learned: np.ndarray, frame: np.ndarray, learner_state: dict, document: dict, split: int,
-                     count: int, tolerance: int) -> list[Path]:
-    """Write ``experiment.png``, ``salience.png``, ``mask.npy``, ``salience_state.npz``, ``experiment.json``.
+                     learned: np.ndarray, deployed: np.ndarray, frame: np.ndarray, learner_state: dict, document: dict,
+                     runs: list[dict], test: tuple[int, int], tolerance: int) -> list[Path]:
+    """Write ``experiment.png``, ``runs.png``, ``salience.png``, ``mask.npy``, ``masks.npz``,
+    ``salience_state.npz`` and ``experiment.json``.
 
-    ``split``: first held-out frame of ``count``; ``frame``: the query frame the salience is drawn over.
+    ``curves``/``masks``/``learned``/``deployed``/``learner_state``: of the first run, which
+    tested on frames ``test`` (first, last); ``frame``: the query frame the salience is drawn over.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    first, last = test
     plot_experiment(curves, masks, grid, out / "experiment.png",
-                    title=f"held-out frames {split}..{count - 1} (tolerance {tolerance}), mask learned on 0..{split - 1}")
-    plot_salience(learned, grid, frame, out / "salience.png", title=f"learned salience over query frame {split}")
-    np.save(out / "mask.npy", learned.astype(np.float64))
+                    title=f"fold 0, seed {runs[0]['seed']}: test frames {first}..{last} (tolerance {tolerance})")
+    plot_runs(runs, list(masks), out / "runs.png",
+              title=f"{len(runs)} runs ({document.get('folds', '?')} folds x {len(document.get('seeds', []))} seeds), "
+                    "a dot per run, the bar their mean")
+    plot_salience(learned, grid, frame, out / "salience.png", title=f"learned salience over query frame {first}")
+    np.save(out / "mask.npy", np.asarray(deployed, dtype=np.float64))
+    np.savez(out / "masks.npz", raw=np.array([r["mask_raw"] for r in runs]), deployed=np.array([r["mask"] for r in runs]),
+             fold=np.array([r["fold"] for r in runs]), seed=np.array([r["seed"] for r in runs]))
     np.savez(out / "salience_state.npz", **learner_state)
     write_json(document, out / "experiment.json")
-    return [out / n for n in ("experiment.png", "salience.png", "mask.npy", "salience_state.npz", "experiment.json")]
+    return [out / n for n in ("experiment.png", "runs.png", "salience.png", "mask.npy", "masks.npz",
+                              "salience_state.npz", "experiment.json")]

@@ -6,7 +6,11 @@ from datetime import datetime, timezone
 import numpy as np
 
 from ..core.evaluation import Evaluation, Summary
-from ..core.regions import PAPER_MASKS
+
+
+#: The experiment's masks, in table order (as salience_ros.commands.experiment.MASKS).
+EXPERIMENT_MASKS = ("uniform", "ucs", "ucs_raw", "discriminability", "inverse_ucs", "binary_inverse_ucs",
+                    "top_region", "worst_region")
 
 
 def format_evaluation_table(rows: list[tuple[str, Evaluation]]) -> str:
@@ -29,22 +33,38 @@ def format_run_table(name: str, summary: Summary, *, tolerance_m: float, queries
 
 
 def format_experiment_table(document: dict) -> str:
-    """The six masks (recall@100%P, AUC, recall@1) and the learned weights of an experiment document."""
-    header = f"{'mask':<20} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9}"
-    lines = [header, "-" * len(header)]
-    for name in PAPER_MASKS:
+    """Per mask the mean, spread and worst run of recall@100%P and AUC, then the gains, the
+    region ratio, the masks' seed-to-seed difference and the first run's weights."""
+    runs = document["runs"]
+    header = (f"{'mask':<20} {'recall@100%P mean ± sd':>22} {'worst':>6} {'AUC mean ± sd':>15} {'worst':>6} "
+              f"{'recall@1':>8}")
+    lines = [f"{len(runs)} runs: {document['folds']} folds x {len(document['seeds'])} seeds "
+             f"(seeds {document['seeds'][0]}..{document['seeds'][-1]})", header, "-" * len(header)]
+    for name in EXPERIMENT_MASKS:
         row = document[name]
-        lines.append(f"{name:<20} {row['recall_at_100p']:>12.3f} {row['auc']:>7.3f} {row['recall_at_1']:>9.3f}")
+        lines.append(f"{name:<20} {row['recall_at_100p']:>14.3f} ± {row['std']['recall_at_100p']:.3f} "
+                     f"{row['worst']['recall_at_100p']:>6.3f} {row['auc']:>7.3f} ± {row['std']['auc']:.3f} "
+                     f"{row['worst']['auc']:>6.3f} {row['recall_at_1']:>8.3f}")
+    gain = document["ucs_gain"]
+    lines.append(f"ucs - uniform per run: recall@100%P {gain['recall_at_100p']['mean']:+.3f} mean, "
+                 f"{gain['recall_at_100p']['worst']:+.3f} worst; AUC {gain['auc']['mean']:+.3f} mean, "
+                 f"{gain['auc']['worst']:+.3f} worst")
+    alphas = [run["guard"]["alpha"] for run in runs]
+    lines.append("guard (blend uniform -> learned chosen on validation frames): "
+                 + ", ".join(f"f{run['fold']}s{run['seed']} {a:g}" for run, a in zip(runs, alphas)))
+    ratio = document["top_over_worst_auc"]["worst"]
+    lines.append("top / worst single region AUC, worst run: "
+                 + (f"{ratio:.1f}x" if ratio is not None else "unbounded (a worst region's AUC is 0)"))
+    difference = document["mask_difference"]
+    if difference["raw"] is not None:
+        lines.append(f"seed-to-seed mask difference (mean |delta| per region): learned {difference['raw']:.3f}, "
+                     f"deployed {difference['deployed']:.3f}")
     rows, cols = document["grid"]
-    weights = np.asarray(document["mask"]).reshape(rows, cols)
-    ratio = document["top_over_worst_recall"]
-    lines.append(f"top region {document['top_region']['region']}, worst region {document['worst_region']['region']}, "
-                 f"top/worst recall@100%P = "
-                 + (f"{ratio:.1f}" if ratio is not None else "none (the worst region's recall@100%P is 0)"))
-    lines.append(f"learned weights ({rows}x{cols}, row-major):")
-    lines.extend("  " + " ".join(f"{w:.2f}" for w in row) for row in weights)
-    lines.append(f"training: {document['training_frames']} frames x {document['epochs']} epochs in "
-                 f"{document['training_seconds']:.1f} s; tested on {document['test_frames']} held-out frames")
+    lines.append(f"learned weights of fold {runs[0]['fold']}, seed {runs[0]['seed']} ({rows}x{cols}, row-major):")
+    lines.extend("  " + " ".join(f"{w:.2f}" for w in row) for row in np.asarray(runs[0]["mask_raw"]).reshape(rows, cols))
+    lines.append(f"training: {runs[0]['training_frames']} frames x {document['epochs']} epochs, "
+                 f"{document['training_seconds']:.1f} s a run on average; validation {runs[0]['validation_frames']} "
+                 "frames; each fold tested on its own segment")
     return "\n".join(lines)
 
 

@@ -174,11 +174,13 @@ COMMANDS = [
     ("bag-from-images-exists", ["bag-from-images", "{ref}", "--out", "{bag}"], 2,
      r"--out .*bag exists \(pass --overwrite to replace it\)"),
     # item 10: messages that say what is wrong
-    ("experiment-too-few-frames", EXPERIMENT + ["--train-fraction", "0.05"], 2,
-     r"too few training frames: 2 x 2 epochs"),
-    ("experiment-learned-nothing", EXPERIMENT + ["--train-fraction", "0.15", "--epochs", "1"], 2,
-     r"the learned mask is uniform after 6 training frames x 1 epochs .*too few training frames"),
-    ("experiment-fraction", EXPERIMENT + ["--train-fraction", "1.5"], 2, r"--train-fraction must be in \(0, 1\)"),
+    ("experiment-too-few-frames", EXPERIMENT + ["--folds", "4"], 2,
+     r"40 frames in 4 folds leave fold 0 10 test, 22 training and 8 validation frames; test and validation "
+     r"need more than ds=20"),
+    ("experiment-folds", EXPERIMENT + ["--folds", "1"], 2, r"--folds must be an integer >= 2, got 1"),
+    ("experiment-seeds", EXPERIMENT + ["--seeds", "0"], 2, r"--seeds must be an integer >= 1, got 0"),
+    ("experiment-fraction", EXPERIMENT + ["--validation-fraction", "1.5"], 2,
+     r"--validation-fraction must be in \(0, 1\)"),
     ("experiment-epochs", EXPERIMENT + ["--epochs", "0"], 2, r"--epochs must be an integer >= 1"),
     ("bag-from-images-missing", ["bag-from-images", "{root}/MISSING", "--out", "{root}/b1"], 2,
      r"MISSING: no such folder"),

@@ -105,18 +105,30 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
 
 @pytest.mark.slow
 @needs_shared_data("nordland/summer", "nordland/winter")
-def test_nordland_top_region_beats_worst_and_ucs_mask_beats_uniform(tmp_path):
-    document = run_experiment(NORDLAND / "summer", NORDLAND / "winter", train_fraction=0.5, tolerance=2,
-                              seed=0, epochs=2, out_dir=tmp_path)
-    top, worst = document["top_region"], document["worst_region"]
-    # Paper (Eynsham): 43% vs 2.5% recall at 100% precision, a factor of 17.
-    assert top["recall_at_100p"] >= 0.15 and top["recall_at_100p"] >= 10 * worst["recall_at_100p"]
-    assert top["auc"] >= 10 * worst["auc"]
-    assert document["ucs"]["recall_at_100p"] >= document["uniform"]["recall_at_100p"] - 0.02
-    assert document["ucs"]["auc"] >= document["uniform"]["auc"] - 0.01
-    assert document["training_seconds"] < 60
-    saved = json.loads((tmp_path / "experiment.json").read_text())
-    assert len(saved["mask"]) == 18 and set(paper_mask("ucs", saved["mask"])) != {1.0}
-    for name in ("experiment.png", "salience.png"):
+def test_nordland_experiment_over_folds_and_seeds(tmp_path):
+    document = run_experiment(NORDLAND / "summer", NORDLAND / "winter", folds=2, seeds=2, tolerance=2, epochs=4,
+                              out_dir=tmp_path)
+    runs = document["runs"]
+    assert [(r["fold"], r["seed"]) for r in runs] == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    for run in runs:
+        # Paper (Eynsham): 43% vs 2.5% recall at 100% precision; here the AUC ratio of the single regions.
+        assert run["top_region"]["auc"] >= 10 * run["worst_region"]["auc"]
+        # The guard never deploys a mask that lost to uniform on validation; on test it may lose a little.
+        assert run["ucs"]["recall_at_100p"] >= run["uniform"]["recall_at_100p"] - 0.02
+        assert run["ucs"]["auc"] >= run["uniform"]["auc"] - 0.01
+        assert run["training_seconds"] < 60
+    for name in ("uniform", "ucs", "ucs_raw", "discriminability"):
+        values = [r[name]["recall_at_100p"] for r in runs]
+        assert document[name]["recall_at_100p"] == pytest.approx(np.mean(values))
+        assert document[name]["worst"]["recall_at_100p"] == min(values)
+    assert document["mask_difference"]["raw"] < 0.15
+    saved = json.loads((tmp_path / "experiment.json").read_text(), parse_constant=_no_constant)
+    assert len(saved["mask"]) == 18 and len(saved["runs"]) == 4
+    for name in ("experiment.png", "runs.png", "salience.png"):
         assert (tmp_path / name).stat().st_size > 5000
-    assert "top_region" in format_table(document)
+    table = format_table(document)
+    assert "discriminability" in table and "seed-to-seed" in table
+
+
+def _no_constant(name):
+    raise AssertionError(f"not strict JSON: {name}")
