@@ -36,6 +36,9 @@ def add_arguments(parser) -> None:
                         help="also run the UCS learner node, pushing its mask to seqslam_node every SECONDS "
                              "of bag time (default 0: no learner)")
     parser.add_argument("--out", metavar="DIR", help="output folder (default out/run-<date>-<time>)")
+    parser.add_argument("--json", metavar="PATH",
+                        help="also write the run's counts and figures to this file as strict JSON (null for a figure "
+                             "without a value), also when interrupted or without ground truth")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -59,7 +62,8 @@ def main(args) -> int:
             plan = plan_run(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
                             reference_frames=args.reference_frames, rate=args.rate, tolerance_m=args.tolerance_m,
                             learn_period=args.learn, params_files=[Path(p) for p in args.params_file],
-                            overrides=args.param, out_dir=out if args.out else out.parent)
+                            overrides=args.param, out_dir=out if args.out else out.parent,
+                            json_path=Path(args.json) if args.json else None)
             interruption.check()
             result = run_graph(plan, rate=args.rate, out_dir=out, tolerance_m=args.tolerance_m,
                                learn_period=args.learn, progress=not args.quiet, interruption=interruption,
@@ -74,7 +78,16 @@ def main(args) -> int:
             print("salience-ros run: interrupted before any node started", file=sys.stderr, flush=True)
             return interruption.exit_code
         code = report(result, bag_name=bag.name)
-        return interruption.exit_code or code
+        code = interruption.exit_code or code
+        if args.json:
+            try:
+                written = write_run_json(result, Path(args.json), bag=bag, reference_bag=args.reference_bag,
+                                         rate=args.rate, learn=args.learn, exit_status=code)
+            except OSError as error:
+                _error(f"--json {args.json}: cannot write it: {error.strerror or error}")
+                return code or 1
+            print(f"wrote {written}")
+        return code
 
 
 def report(result, *, bag_name: str) -> int:
@@ -102,3 +115,30 @@ def report(result, *, bag_name: str) -> int:
                                 title=f"{bag_name} over DDS (tolerance {result.tolerance_m:g} m)")
         print(f"wrote {figure}")
     return 0 if lost == 0 else 1
+
+
+def run_document(result, *, bag, reference_bag=None, rate: float, learn: float, exit_status: int) -> dict:
+    """A run's counts and figures as a JSON document (figures None without ground truth or answers)."""
+    run, summary = result.run, result.run.summary
+
+    def figure(name):
+        return None if summary is None else getattr(summary, name)
+
+    return {
+        "bag": str(bag), "reference_bag": str(reference_bag) if reference_bag else None,
+        "tolerance_m": result.tolerance_m, "rate": rate, "learn": learn,
+        "queries": run.queries, "answered": run.answered, "accepted": run.accepted,
+        "frames_lost": run.queries - run.answered, "reference_frames_lost": run.reference_lost,
+        "scored_queries": run.scored_queries if summary is not None else 0,
+        "recall_at_100p": figure("recall_at_100p"), "auc": figure("auc"), "recall_at_1": figure("recall_at_1"),
+        "unscored": run.why_unscored or None, "interrupted": result.interrupted or None,
+        "exit_status": exit_status, "recording": str(result.output_bag) if result.output_bag else None,
+        "replay_seconds": result.replay_seconds, "mask": result.masks[-1] if result.masks else None,
+        "masks_recorded": len(result.masks), "notes": list(result.notes),
+    }
+
+
+def write_run_json(result, path: Path, **document) -> Path:
+    """Write :func:`run_document` of ``result`` to ``path`` (strict JSON: NaN and infinities as null)."""
+    from ..reporting.outputs import write_json
+    return write_json(run_document(result, **document), path)

@@ -116,3 +116,47 @@ def plot_experiment(curves: dict[str, PrecisionRecall], masks: dict[str, np.ndar
     fig.savefig(path)
     plt.close(fig)
     return Path(path)
+
+
+def draw_salience(ax, weights, grid: RegionGrid, frame_image, *, title: str, fontsize: float | None = None):
+    """The region weights (scaled to a maximum of 1) as a translucent heat map over ``frame_image`` (greyscale,
+    any size: the grid is stretched over it) on ``ax``, each region labelled with its weight; returns the heat
+    map's image (for a colorbar)."""
+    weights = validate_mask(weights, regions=grid.size)
+    weights = weights / weights.max()
+    image = np.asarray(frame_image)
+    if image.ndim != 2:
+        raise ValueError(f"frame_image must be a greyscale (h, w) image, got shape {image.shape}")
+    extent = (0, grid.width, grid.height, 0)
+    ax.imshow(image, cmap="gray", extent=extent, interpolation="nearest")
+    heat = ax.imshow(grid.expand(weights), cmap="inferno", alpha=0.55, vmin=0, vmax=1, extent=extent,
+                     interpolation="nearest")
+    for region in range(grid.size):
+        rows, cols = grid.region_slices(region)
+        ax.text((cols.start + cols.stop) / 2, (rows.start + rows.stop) / 2, f"{weights[region]:.2f}",
+                ha="center", va="center", color="cyan", fontsize=fontsize or 9)
+    ax.set_title(title, fontsize=fontsize)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    return heat
+
+
+def plot_demo(curves: dict[str, PrecisionRecall], weights, grid: RegionGrid, frame_image, path, *, title: str,
+              mask_title: str) -> Path:
+    """One figure: the PR curves of the runs (left) and the learned ``weights`` over ``frame_image`` (right;
+    ``weights`` None: a note that no mask was learned)."""
+    fig = plt.figure(figsize=(13, 4.8), dpi=120)
+    outer = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.6))
+    draw_pr_curves(fig.add_subplot(outer[0]), curves, title=title, fontsize=10)
+    ax = fig.add_subplot(outer[1])
+    if weights is None:
+        ax.text(0.5, 0.5, "no learned mask (the learned run did not run)", ha="center", va="center",
+                transform=ax.transAxes)
+        ax.set_axis_off()
+    else:
+        heat = draw_salience(ax, weights, grid, frame_image, title=mask_title, fontsize=10)
+        fig.colorbar(heat, ax=ax, fraction=0.025, label="weight")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)

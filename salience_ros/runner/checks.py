@@ -275,3 +275,16 @@ def check_output_folder(out: Path) -> None:
     previous = [name for name in OUTPUTS if (out / name).exists()]
     if previous:
         raise RunArgumentError(f"--out {out}: holds a previous recording ({', '.join(previous)}): choose another --out")
+
+
+def check_output_file(path: Path, *, what: str, out: Path | None = None) -> None:
+    """``path`` a file this process can write (it may exist and is replaced), and none of the run's own
+    outputs in the output folder ``out``; RunArgumentError naming ``what`` otherwise."""
+    from ..io.files import OutputError, check_writable
+
+    try:
+        check_writable(path, what=what)
+    except OutputError as error:
+        raise RunArgumentError(str(error)) from None
+    if out is not None and Path(path).resolve() in {(Path(out) / name).resolve() for name in OUTPUTS}:
+        raise RunArgumentError(f"{what} {path}: is one of the run's own outputs: choose another file")

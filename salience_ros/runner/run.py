@@ -25,10 +25,11 @@ import numpy as np
 
 from ..io.share import config_dir
 from . import graph
-from .checks import (NodeParameters, RunArgumentError, check_bag, check_number, check_output_folder,
-                     check_overrides, check_parameter_file)
+from .checks import (NodeParameters, RunArgumentError, check_bag, check_number, check_output_file,
+                     check_output_folder, check_overrides, check_parameter_file)
 from .dds import (DomainBusyError, apply_localhost_environment, localhost_environment, lock_run_domain,
                   release_domain_id, reserve_domain_id, validate_domain_id)
+from .folders import make_output_folder, remove_if_empty
 from .recorder import GraphError, NodeExited, Recorder, Recording
 from .scoring import Frames, RunScore, load_template_stamps, report_lines, score_run
 from .supervisor import Interrupted, Interruption, ManagedProcess, ProcessManager, child_environment, python_module
@@ -78,7 +79,9 @@ class RunPlan:
 
 @dataclass
 class GraphResult:
-    """What a run produced: the counts and figures (:class:`~.scoring.RunScore`), where it recorded."""
+    """What a run produced: the counts and figures (:class:`~.scoring.RunScore`), where it recorded, the
+    masks seqslam_node had in force (``/salience/mask`` as recorded, in order: the start-up one, then each
+    accepted change)."""
 
     run: RunScore
     output_bag: Path | None
@@ -87,6 +90,7 @@ class GraphResult:
     replay_seconds: float = 0.0
     interrupted: str = ""
     notes: list[str] = field(default_factory=list)
+    masks: list[list[float]] = field(default_factory=list)
 
     @property
     def queries(self) -> int:
@@ -121,8 +125,9 @@ def reference_frames_of(bag) -> int | None:
 
 def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | None, rate: float = 1.0,
              tolerance_m: float = 0.0, learn_period: float = 0.0, params_files=(), overrides=(),
-             out_dir: Path | None = None) -> RunPlan:
-    """Check every argument and file of a run, open the bags once; raises RunRefused naming the mistake."""
+             out_dir: Path | None = None, json_path: Path | None = None) -> RunPlan:
+    """Check every argument and file of a run (``json_path``: the ``--json`` file), open the bags once;
+    raises RunRefused naming the mistake."""
     try:
         check_number("--rate", rate, strict=True)
         check_number("--tolerance-m", tolerance_m)
@@ -131,6 +136,8 @@ def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | N
             raise RunArgumentError(f"--reference-frames must be >= 0, got {reference_frames}")
         if out_dir is not None:
             check_output_folder(out_dir)
+        if json_path is not None:
+            check_output_file(json_path, what="--json", out=out_dir)
         learn = learn_period > 0
         topics = (graph.IMAGE_TOPIC,) + ((graph.GROUND_TRUTH_TOPIC,) if learn else ())
         bags = []
@@ -258,32 +265,6 @@ def drain(recording: Recording, queries: int, *, idle: float = 5.0, interruption
         time.sleep(0.05)
 
 
-def _make_output_folder(out_dir: Path, *, unique: bool) -> tuple[Path, Path | None]:
-    """Create ``out_dir`` (with ``unique``, ``out_dir-2``, ... when it exists): the folder, and the
-    outermost folder this created (None if it existed), removed again if the run leaves it empty."""
-    first_new = next((p for p in reversed([out_dir, *out_dir.parents]) if not p.exists()), None)
-    for attempt in range(1, 1000):
-        folder = out_dir if attempt == 1 else out_dir.with_name(f"{out_dir.name}-{attempt}")
-        try:
-            folder.parent.mkdir(parents=True, exist_ok=True)
-            folder.mkdir(exist_ok=not unique)
-            return folder, (first_new if attempt == 1 else folder)
-        except FileExistsError:
-            continue
-    raise RunRefused(f"--out {out_dir}: no free folder name")
-
-
-def _remove_if_empty(created: Path | None, folder: Path) -> None:
-    if created is None:
-        return
-    for path in [folder, *folder.parents]:
-        if not path.exists() or any(path.iterdir()):
-            break
-        path.rmdir()
-        if path == created:
-            break
-
-
 def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, learn_period: float = 0.0,
               progress: bool = True, interruption: Interruption | None = None,
               unique_out: bool = False) -> GraphResult:
@@ -298,12 +279,15 @@ def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, 
     interruption = interruption if interruption is not None else Interruption()
     domain, exported = choose_domain()
     try:
-        out_dir, created = _make_output_folder(out_dir, unique=unique_out)
+        try:
+            out_dir, created = make_output_folder(out_dir, unique=unique_out)
+        except RunArgumentError as error:
+            raise RunRefused(str(error)) from None
         try:
             return _run_on_domain(plan, domain, exported, rate=rate, out_dir=out_dir, tolerance_m=tolerance_m,
                                   learn_period=learn_period, progress=progress, interruption=interruption)
         finally:
-            _remove_if_empty(created, out_dir)
+            remove_if_empty(created, out_dir)
     finally:
         release_domain_id(domain)
 
@@ -357,9 +341,12 @@ def _run_on_domain(plan: RunPlan, domain: int, exported: bool, *, rate: float, o
     except (ValueError, OSError) as error:  # the bags cannot be read again: the recording stays, unscored
         result = RunScore(queries=plan.queries, answered=0, accepted=0,
                           why_unscored=f"cannot read the bags' frames to count and score the answers: {error}")
+    from std_msgs.msg import Float32MultiArray
+
     stream = recorder.recording.stream
+    masks = [[float(v) for v in m.data] for m in recorder.recording.decoded(graph.MASK_TOPIC, Float32MultiArray)]
     return GraphResult(result, output_bag if written else None, tolerance_m, frames=plan.frames,
-                       replay_seconds=replay_seconds, interrupted=interruption.name,
+                       replay_seconds=replay_seconds, interrupted=interruption.name, masks=masks,
                        notes=report_lines(result, reference_frames=plan.reference_frames)
                        + ([f"recording to {output_bag} failed: {stream.error}"] if stream.error else []))
 
