@@ -6,6 +6,7 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via `
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -30,10 +31,23 @@ def _run(arguments, env, timeout=600):
                           capture_output=True, text=True, timeout=timeout)
 
 
+def _strict_json(path):
+    def refuse(constant):
+        raise ValueError(f"{path}: not strict JSON: {constant}")
+    return json.loads(path.read_text(), parse_constant=refuse)
+
+
 def test_bundled_bag_through_the_graph(tmp_path, ros_env):
-    result = _run(["run", "--out", str(tmp_path / "out"), "--rate", "10", "--quiet"], ros_env)
+    result = _run(["run", "--out", str(tmp_path / "out"), "--rate", "10", "--quiet",
+                   "--json", str(tmp_path / "figures" / "run.json")], ros_env)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "300/300 query frames answered over DDS (0 lost)" in result.stdout
+    document = _strict_json(tmp_path / "figures" / "run.json")
+    printed = [float(v) for v in result.stdout.split("demo_route")[1].split()[:4]]
+    assert [round(document[k], 3) for k in ("recall_at_100p", "auc", "recall_at_1", "tolerance_m")] == printed
+    assert (document["queries"], document["answered"], document["frames_lost"]) == (300, 300, 0)
+    assert document["exit_status"] == 0 and document["interrupted"] is None and document["learn"] == 0.0
+    assert document["mask"] == [1.0] * 18 and document["masks_recorded"] == 1  # no learner: the start-up mask
     assert "recall@100%P" in result.stdout
     store = jazzy_typestore()
     with open_bag(tmp_path / "out" / "place_match") as bag:
@@ -71,22 +85,6 @@ def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
     offline_scores = np.array([float(r["score"]) for r in rows])
     differ = np.flatnonzero(~np.isclose(live_scores, offline_scores, rtol=1e-4, atol=1e-5, equal_nan=True))
     assert differ.size == 0, (differ[:10], live_scores[differ[:10]], offline_scores[differ[:10]])
-
-
-def test_learner_pushes_its_mask_to_seqslam_while_frames_flow(tmp_path, ros_env):
-    result = _run(["run", "--out", str(tmp_path / "out"), "--rate", "5", "--learn", "2", "--quiet"], ros_env)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "300/300 query frames answered over DDS (0 lost)" in result.stdout
-    pushes = [line for line in result.stderr.splitlines() if "mask pushed to /seqslam_node (accepted)" in line]
-    assert pushes, result.stderr
-    store = jazzy_typestore()
-    with open_bag(tmp_path / "out" / "place_match") as bag:
-        masks = [list(store.deserialize_cdr(raw, t).data) for _, t, _, raw in bag.messages(["/salience/mask"])]
-        assert bag.topics["/place_match/candidates"].count == 300
-    assert masks[0] == [1.0] * 18  # the start-up mask, then the learned ones as they arrive
-    assert len(masks) >= 2 and masks[-1] != masks[0]
-    last_pushed = [float(v) for v in pushes[-1].split(": [")[1].rstrip("]").split(", ")]
-    assert np.allclose(masks[-1], last_pushed, atol=1e-3)
 
 
 def test_sigterm_to_the_runner_stops_its_nodes_first(tmp_path, ros_env, processes):

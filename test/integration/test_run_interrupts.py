@@ -9,6 +9,7 @@ every candidate and match the summary counted. A SIGKILLed runner leaves a recor
 """
 from __future__ import annotations
 
+import json
 import os
 import random
 import re
@@ -42,8 +43,13 @@ def bags(tmp_path_factory) -> dict[str, Path]:
 
 def _start(bags, out: Path, env, *, rate: str, quiet: bool = True) -> ManagedProcess:
     return ManagedProcess([sys.executable, "-m", "salience_ros.cli", "run", "--reference-bag", str(bags["ref"]),
-                           "--bag", str(bags["qry"]), "--rate", rate, "--out", str(out), *(["--quiet"] * quiet)],
+                           "--bag", str(bags["qry"]), "--rate", rate, "--out", str(out), *(["--quiet"] * quiet),
+                           "--json", str(out.parent / "run.json")],
                           env=env | {"SALIENCE_ROS_DEBUG_ECHO": "1"}, cwd=REPO_ROOT, name="runner")
+
+
+def _refuse(constant):
+    raise ValueError(f"not strict JSON: {constant}")
 
 
 def _bag_counts(bag: Path) -> tuple[int, dict[str, int], str]:
@@ -105,6 +111,16 @@ def test_an_interrupted_run_stops_cleanly_and_keeps_what_it_recorded(bags, tmp_p
     answered, queries = (int(v) for v in re.search(r"(\d+)/(\d+) query frames answered", output).groups())
     accepted = int(re.search(r"(\d+) accepted matches", output).group(1))
     assert answered <= queries == FRAMES, where
+    # --json: written on every exit, strict, with the counts printed and the exit status
+    document = json.loads((out.parent / "run.json").read_text(), parse_constant=_refuse)
+    assert (document["answered"], document["queries"], document["accepted"]) == (answered, queries, accepted), where
+    assert document["exit_status"] == code and document["interrupted"] == (signum.name if sent else None), where
+    figures = re.search(r"^qry\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)", output, re.M)
+    if figures:
+        assert [round(document[k], 3) for k in ("recall_at_100p", "auc", "recall_at_1")] == \
+            [float(v) for v in figures.groups()], where
+    else:
+        assert document["recall_at_100p"] is None, where
     if "nothing recorded" in output:
         assert answered == 0 and not (out / "place_match").exists(), where
         return

@@ -9,6 +9,7 @@ on one domain never corrupt each other's counts.
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import re
@@ -79,6 +80,10 @@ def _refused(result, *naming: str) -> str:
     return errors[0]
 
 
+def _refuse(constant):
+    raise ValueError(f"not strict JSON: {constant}")
+
+
 def _answered(stdout: str) -> tuple[int, int]:
     answered, queries = re.search(r"(\d+)/(\d+) query frames answered", stdout).groups()
     return int(answered), int(queries)
@@ -132,14 +137,17 @@ BEFORE_START = [
     ("out-below-a-file", ["--out", "{text}/run"], ["--out", "not a folder"]),
     ("out-holds-a-recording", ["--out", "{previous}"], ["--out", "previous recording"]),
     ("ros-args", ["--ros-args", "-p", "ds:=3"], ["--ros-args"]),
+    ("json-is-a-folder", ["--json", "{root}"], ["--json", "is a folder"]),
+    ("json-below-a-file", ["--json", "{text}/run.json"], ["--json", "not a folder"]),
+    ("json-is-a-run-output", ["--json", "{out}/place_match"], ["--json", "one of the run's own outputs"]),
 ]
 
 
 @pytest.mark.parametrize("arguments, naming", [case[1:] for case in BEFORE_START], ids=[c[0] for c in BEFORE_START])
 def test_a_mistake_is_one_line_and_exit_2_before_any_node_starts(bags, tmp_path, ros_env, arguments, naming):
-    values = {name: str(path) for name, path in bags.items()} | {"root": str(bags["ref"].parent)}
-    arguments = [a.format(**values) for a in arguments]
     out = tmp_path / "out"
+    values = {name: str(path) for name, path in bags.items()} | {"root": str(bags["ref"].parent), "out": str(out)}
+    arguments = [a.format(**values) for a in arguments]
     extra = [] if {"--bag", "--reference-bag"} & set(arguments) else ["--reference-bag", str(bags["ref"]),
                                                                        "--bag", str(bags["qry"])]
     extra += [] if "--rate" in arguments else ["--rate", "5"]
@@ -189,10 +197,14 @@ def test_a_bag_folder_without_metadata_yaml_and_without_ground_truth(bags, tmp_p
     """Item 6: an mcap copied into a folder of its own is replayed and counted. Its frames have no ground
     truth while REF's have: said so, no figures (not recall 0.000 from query frames without positions)."""
     result = _run(["--reference-bag", str(bags["ref"]), "--bag", str(bags["nometa"]), "--rate", "5",
-                   "--out", str(tmp_path / "out")], ros_env)
+                   "--out", str(tmp_path / "out"), "--json", str(tmp_path / "run.json")], ros_env)
     assert result.returncode == 0, result.stdout + result.stderr
     assert _answered(result.stdout) == (FRAMES, FRAMES)
     assert "no ground truth for the query frames" in result.stdout and "recall@" not in result.stdout, result.stdout
+    document = json.loads((tmp_path / "run.json").read_text(), parse_constant=_refuse)  # strict
+    assert [document[k] for k in ("recall_at_100p", "auc", "recall_at_1")] == [None, None, None], document
+    assert (document["queries"], document["answered"], document["exit_status"]) == (FRAMES, FRAMES, 0)
+    assert document["unscored"].startswith("no ground truth for the query frames")
 
 
 @pytest.mark.slow
