@@ -1,5 +1,5 @@
 """``salience-ros demo``: the main job, the bundled bag through the node graph twice: with the uniform mask,
-then with salience learned live (``salience-ros run --learn 2``), side by side.
+then with salience learned live (``salience-ros run --learn 2 --rate 2``), side by side.
 
 Both runs are planned (every check of ``run``) before the first node starts. Each run is a
 ``salience-ros run`` on the bundled bag in a subfolder of the output folder (``uniform/``,
@@ -19,18 +19,19 @@ HELP = "the main job: the bundled bag through the graph with the uniform mask, t
 DESCRIPTION = ("Run the bundled bags/demo_route through the replay, camera and SeqSLAM nodes (separate processes "
                "over DDS) twice: with the uniform region mask, then with the UCS learner node learning salience "
                "live from the ground truth and pushing its mask every 2 s of bag time ('salience-ros run --learn "
-               "2'). Prints both rows (recall@100%%P, AUC, recall@1) and writes summary.json, demo.png and each "
+               "2 --rate 2'). Prints both rows (recall@100%P, AUC, recall@1) and writes summary.json, demo.png and each "
                "run's recording under --out.")
 EPILOG = ("exit status: 0 both runs answered every query frame; 1 some query frame got no answer (or a node "
           "failed); 2 a mistake (one line, nothing started); 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM: "
           "the run in progress is stopped as 'salience-ros run' stops, and summary.json covers what ran.")
 
-#: The two runs: (name, seconds of bag time between the learner's mask pushes; 0 = no learner).
-RUNS = (("uniform", 0.0), ("learned", 2.0))
-RATE = 5.0  # run's default: 50 frames/s
+#: The two runs: (name, seconds of bag time between the learner's mask pushes (0: no learner), replay rate).
+#: The matcher's answers do not depend on the rate (no frame is lost at either); the learner trains on each
+#: frame as it arrives, and at 2x (20 frames/s, 50 ms a frame) it keeps up also on a machine other jobs load.
+RUNS = (("uniform", 0.0, 5.0), ("learned", 2.0, 2.0))
 TOLERANCE_M = 5.0
 #: Files of a finished demo in its output folder (a folder holding one of them is refused).
-OUTPUTS = ("summary.json", "demo.png") + tuple(name for name, _ in RUNS)
+OUTPUTS = ("summary.json", "demo.png") + tuple(name for name, _, _ in RUNS)
 
 
 def add_arguments(parser) -> None:
@@ -75,9 +76,9 @@ def main(args) -> int:
     with interruptible(restore=False) as interruption:  # this process ends with the demo
         try:
             _check_folder(out)
-            plans = {name: plan_run(bag=bag, reference_bag=None, reference_frames=None, rate=RATE,
+            plans = {name: plan_run(bag=bag, reference_bag=None, reference_frames=None, rate=rate,
                                     tolerance_m=TOLERANCE_M, learn_period=learn, out_dir=out / name)
-                     for name, learn in RUNS}
+                     for name, learn, rate in RUNS}
             interruption.check()
             out, created = make_output_folder(out, unique=not args.out)
         except (RunArgumentError, RunRefused) as error:
@@ -88,15 +89,15 @@ def main(args) -> int:
             return interruption.exit_code
         results, codes = {}, []
         try:
-            for step, (name, learn) in enumerate(RUNS, 1):
+            for step, (name, learn, rate) in enumerate(RUNS, 1):
                 interruption.check()
-                print(f"\n[{step}/{len(RUNS)}] {name}: salience-ros run --rate {RATE:g}"
-                      + (f" --learn {learn:g}" if learn else "") + f" --out {out / name}", flush=True)
-                result = results[name] = run_graph(plans[name], rate=RATE, out_dir=out / name, tolerance_m=TOLERANCE_M,
+                print(f"\n[{step}/{len(RUNS)}] {name}: salience-ros run {_options(learn, rate)} --out {out / name}",
+                      flush=True)
+                result = results[name] = run_graph(plans[name], rate=rate, out_dir=out / name, tolerance_m=TOLERANCE_M,
                                                    learn_period=learn, progress=not args.quiet,
                                                    interruption=interruption)
                 codes.append(report(result, bag_name=f"{bag.name} ({name})"))
-                write_run_json(result, out / name / "run.json", bag=bag, rate=RATE, learn=learn,
+                write_run_json(result, out / name / "run.json", bag=bag, rate=rate, learn=learn,
                                exit_status=interruption.exit_code or codes[-1])
         except Interrupted:
             pass  # between the runs: what ran is summarised below
@@ -113,6 +114,11 @@ def main(args) -> int:
         else:
             remove_if_empty(created, out)
         return code
+
+
+def _options(learn: float, rate: float) -> str:
+    """The ``run`` options of a demo run, as a user would type them."""
+    return (f"--learn {learn:g} " if learn else "") + f"--rate {rate:g}"
 
 
 def _row(result, folder: str) -> dict:
@@ -132,9 +138,9 @@ def _summarise(results: dict, out: Path, *, bag: Path, exit_status: int, seconds
     from ..reporting.figures import plot_demo
     from ..reporting.outputs import write_json
 
-    document = {"bag": str(bag), "tolerance_m": TOLERANCE_M, "rate": RATE}
-    for name, learn in RUNS:
-        document[name] = _row(results.get(name), name) | {"learn": learn}
+    document = {"bag": str(bag), "tolerance_m": TOLERANCE_M}
+    for name, learn, rate in RUNS:
+        document[name] = _row(results.get(name), name) | {"learn": learn, "rate": rate}
     learned = results.get("learned")
     masks = learned.masks if learned is not None else []
     document["learned"] |= {"mask": masks[-1] if masks else None, "mask_updates": max(len(masks) - 1, 0)}
@@ -155,15 +161,15 @@ def _summarise(results: dict, out: Path, *, bag: Path, exit_status: int, seconds
 
 def format_demo_table(document: dict) -> str:
     """The uniform and learned rows of a summary document (``-`` for a figure without a value)."""
-    header = f"{'mask':<26} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9} {'answered':>9}"
+    header = f"{'mask (salience-ros run ...)':<34} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9} {'answered':>9}"
     lines = [header, "-" * len(header)]
-    for name, learn in RUNS:
+    for name, learn, rate in RUNS:
         row = document[name]
-        label = name + (f" (run --learn {learn:g})" if learn else "")
+        label = f"{name} ({_options(learn, rate)})"
         figures = " ".join(f"{'-' if row[k] is None else format(row[k], '.3f'):>{w}}"
                            for k, w in (("recall_at_100p", 12), ("auc", 7), ("recall_at_1", 9)))
         answered = "-" if row["answered"] is None else f"{row['answered']}/{row['queries']}"
-        lines.append(f"{label:<26} {figures} {answered:>9}")
+        lines.append(f"{label:<34} {figures} {answered:>9}")
     return "\n".join(lines)
 
 

@@ -9,7 +9,7 @@ HELP = "replay a bag through the camera and SeqSLAM nodes over DDS, record and s
 DESCRIPTION = ("Start the SeqSLAM and camera nodes as separate processes (use_sim_time, the project's "
                "localhost Fast DDS profile), replay the bag(s) with /clock, record /place_match and "
                "/place_match/candidates to an mcap bag under --out as they arrive and, when the bag carries "
-               "ground truth (/ground_truth/pose), print recall at 100%% precision, AUC and recall@1. "
+               "ground truth (/ground_truth/pose), print recall at 100% precision, AUC and recall@1. "
                "Every argument, bag, parameter file and the output folder is checked before a node starts.")
 EPILOG = ("exit status: 0 every query frame answered; 1 some query frame got no answer (or a node or replay "
           "failed); 2 a mistake in the arguments, files, domain or parameters (one line, nothing started "

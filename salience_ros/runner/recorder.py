@@ -183,23 +183,21 @@ class Recorder:
     """An rclpy context and node of this process, spinning in a thread; after :meth:`record`, recording
     into :attr:`recording` (and, with ``output_bag``, into that mcap bag as messages arrive).
 
-    ``ground_truth``: also subscribe to ``/ground_truth/pose`` (discarding it): the replay waits
-    for a subscriber on every topic it plays, and with the learner it plays the ground truth.
-    Subscribing only in :meth:`record` lets :meth:`other_nodes` look at the domain first without
-    recording another graph's messages.
+    It never subscribes to the topics the replay plays for the nodes (images, ground truth): the
+    replay waits for one subscriber on each, and that one must be the node that needs every message
+    (the learner its first pose too), not this recorder. Subscribing only in :meth:`record` lets
+    :meth:`other_nodes` look at the domain first without recording another graph's messages.
     """
 
     #: Seconds between flushes of the recording to its file.
     FLUSH_PERIOD = 0.5
 
-    def __init__(self, *, domain_id: int, ground_truth: bool = False, output_bag: Path | None = None,
-                 record: bool = True) -> None:
+    def __init__(self, *, domain_id: int, output_bag: Path | None = None, record: bool = True) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
 
         self.recording = Recording(stream=BagStream(output_bag) if output_bag is not None else None)
-        self._ground_truth = ground_truth
         self._subscriptions = {}
         self._context = rclpy.Context()
         # args: none of this process's command line (a '-p x:=y' there is for seqslam_node)
@@ -220,7 +218,7 @@ class Recorder:
 
     def record(self) -> None:
         """Subscribe to the recorded topics and ``/clock`` (once)."""
-        from geometry_msgs.msg import PointStamped, PoseStamped
+        from geometry_msgs.msg import PointStamped
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float32MultiArray
 
@@ -234,8 +232,6 @@ class Recorder:
                                  (graph.MASK_TOPIC, LATCHED, Float32MultiArray)):
             self._subscriptions[topic] = self.node.create_subscription(
                 kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True)
-        if self._ground_truth:
-            self.node.create_subscription(PoseStamped, graph.GROUND_TRUTH_TOPIC, lambda raw: None, queue, raw=True)
         self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))
         if self.recording.stream is not None:
             self.node.create_timer(self.FLUSH_PERIOD, self.recording.stream.flush)

@@ -301,7 +301,7 @@ def _run_on_domain(plan: RunPlan, domain: int, exported: bool, *, rate: float, o
     learn = learn_period > 0
     output_bag, templates = out_dir / "place_match", out_dir / "templates.npz"
     try:
-        recorder = Recorder(domain_id=domain, ground_truth=learn, output_bag=output_bag, record=False)
+        recorder = Recorder(domain_id=domain, output_bag=output_bag, record=False)
     except Exception as error:  # noqa: BLE001 - rclpy refused to start: one line, not a traceback
         raise RunError(f"cannot start the recorder on ROS domain {domain}: {' '.join(str(error).split())}") from None
     processes = ProcessManager(env=env, echo=_echo)

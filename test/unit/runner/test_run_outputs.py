@@ -66,8 +66,8 @@ def test_the_demo_summary_rows_and_table(tmp_path):
         "interrupted": None, "folder": "uniform", "run_json": "uniform/run.json"}
     assert written["learned"]["recall_at_100p"] is None and written["learned"]["folder"] is None
     rows = format_demo_table(written).splitlines()[2:]
-    assert rows[0].split() == ["uniform", "0.125", "0.500", "0.750", "3/4"]
-    assert rows[1].split() == ["learned", "(run", "--learn", "2)", "-", "-", "-", "-"]
+    assert rows[0].split() == ["uniform", "(--rate", "5)", "0.125", "0.500", "0.750", "3/4"]
+    assert rows[1].split() == ["learned", "(--learn", "2", "--rate", "2)", "-", "-", "-", "-"]
 
 
 def test_a_folder_holding_a_previous_demo_is_refused(tmp_path):
