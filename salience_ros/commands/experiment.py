@@ -6,8 +6,8 @@ Protocol (paper section 3.3 and Table 1, made a distribution):
    folder shows the place of frame ``i`` of the reference folder.
 2. The route is cut into ``folds`` contiguous segments. Fold k tests on segment k; the
    other segments are its learning part, whose reference frames are the templates.
-3. The last ``validation_fraction`` of the learning part is held out for validation;
-   the rest are the training frames (correct templates: within ``tolerance`` frames).
+3. The learning part is cut into three stretches and the last ``validation_fraction`` of
+   each is held out for validation; the rest are the training frames (correct templates: within ``tolerance`` frames).
    For each seed the salience learner (:class:`SalienceLearner`) sees every training
    frame once per epoch, in a seeded random order.
 4. The guard (:func:`~salience_ros.core.guard.choose_mask`) deploys the blend from uniform
@@ -105,22 +105,31 @@ def check_arguments(*, folds: int, seeds: int, seed: int, tolerance: int, epochs
         raise ValueError(f"--epochs must be an integer >= 1, got {epochs}")
 
 
-def plan_folds(count: int, *, folds: int, validation_fraction: float, ds: int) -> list[dict]:
-    """Per fold the frame indices of its ``test`` segment, ``learn`` part, ``train`` and ``validation`` frames.
+def plan_folds(count: int, *, folds: int, validation_fraction: float, ds: int, stretches: int = 3) -> list[dict]:
+    """Per fold the frame indices of its ``test`` segment, ``learn`` part, ``train`` frames and
+    ``validation`` stretches (a list of index arrays).
 
-    ValueError when a segment is too short to test or validate on (more than ``ds`` frames each).
+    The learning part is cut into ``stretches`` pieces; the last ``validation_fraction`` of
+    each is held out, so validation samples the whole learning part, not one end of it.
+    ValueError when a segment or stretch is too short (test and each stretch need more than ``ds``).
     """
     edges = np.linspace(0, count, folds + 1).round().astype(int)
     plans = []
     for k in range(folds):
         test = np.arange(edges[k], edges[k + 1])
         learn = np.r_[np.arange(0, edges[k]), np.arange(edges[k + 1], count)]
-        held = int(round(validation_fraction * learn.size))
-        validation, train = learn[learn.size - held:], learn[:learn.size - held]
-        if test.size <= ds or validation.size <= ds or train.size < 2:
+        validation, train = [], []
+        for piece in np.array_split(learn, stretches):
+            held = int(round(validation_fraction * piece.size))
+            validation.append(piece[piece.size - held:])
+            train.append(piece[:piece.size - held])
+        train = np.concatenate(train)
+        shortest = min(v.size for v in validation)
+        if test.size <= ds or shortest <= ds or train.size < 2:
             raise ValueError(f"{count} frames in {folds} folds leave fold {k} {test.size} test, {train.size} "
-                             f"training and {validation.size} validation frames; test and validation need more "
-                             f"than ds={ds} each: use a longer route, fewer --folds or another --validation-fraction")
+                             f"training and {stretches} x {shortest} validation frames; test and each validation "
+                             f"stretch need more than ds={ds}: use a longer route, fewer --folds or a larger "
+                             "--validation-fraction")
         plans.append({"fold": k, "test": test, "learn": learn, "train": train, "validation": validation})
     return plans
 
@@ -226,8 +235,9 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
         gaps = [region_gap(store.region_differences(query[i]), np.abs(learn - i) <= tolerance) for i in train]
         gaps = np.array([g for g in gaps if g is not None])
         d_prime = discriminability_mask(gaps)
-        validation = ValidationSet(np.stack([store.region_differences(query[i]) for i in plan["validation"]]),
-                                   np.abs(plan["validation"][:, None] - learn[None, :]) <= tolerance)
+        validation = [ValidationSet(np.stack([store.region_differences(query[i]) for i in stretch]),
+                                    np.abs(stretch[:, None] - learn[None, :]) <= tolerance)
+                      for stretch in plan["validation"]]
         fold_tests = {"uniform": test(plan, None), "discriminability": test(plan, d_prime)}
         for run_seed in seed_list:
             start = time.perf_counter()
@@ -243,7 +253,7 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
                                  "more --epochs")
             start = time.perf_counter()
             decision = choose_mask(raw, lambda m: validation_summary(validation, m, grid=grid, options=options),
-                                   positives=validation.positives)
+                                   positives=sum(v.positives for v in validation))
             guard_seconds = time.perf_counter() - start
             masks = {"uniform": np.ones(grid.size, np.float32), "ucs": decision.mask, "ucs_raw": paper_mask("ucs", raw),
                      "discriminability": d_prime}
@@ -266,7 +276,7 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
                           "validation_uniform": {n: float(getattr(decision.baseline, n)) for n in FIGURES},
                           "validation_chosen": {n: float(getattr(decision.chosen, n)) for n in FIGURES},
                           "seconds": guard_seconds},
-                "training_frames": int(train.size), "validation_frames": int(plan["validation"].size),
+                "training_frames": int(train.size), "validation_frames": int(sum(v.size for v in plan["validation"])),
                 "training_seconds": training_seconds, "iterations": learner.iterations,
                 "frames_matched": learner.frames_matched, "macro_classifiers": learner.macro_classifiers,
             })

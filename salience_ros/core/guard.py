@@ -71,19 +71,29 @@ class ValidationSet:
         return int(np.count_nonzero(self.correct.any(axis=1)))
 
 
-def validation_summary(validation: ValidationSet, mask, *, grid: RegionGrid, options: SeqSLAMOptions,
-                       backend=None) -> Summary:
+def validation_summary(validation, mask, *, grid: RegionGrid, options: SeqSLAMOptions, backend=None) -> Summary:
     """Recall at 100% precision, AUC and recall@1 (0..1, higher is better) of ``mask`` on ``validation``.
 
-    The frames are matched in order as the online matcher would (full search; the first
-    ds - 1 are partial: never accepted).
+    ``validation``: a :class:`ValidationSet`, or several (stretches of the route, each matched
+    on its own, their answers pooled into one curve). The frames of a stretch are matched in
+    order as the online matcher would (full search; its first ds - 1 are partial: never accepted).
     """
-    if not isinstance(grid, RegionGrid) or validation.region_differences.shape[2] != grid.size:
-        raise ValueError(f"validation has {validation.region_differences.shape[2]} regions, the grid "
-                         f"{getattr(grid, 'size', '?')}")
+    stretches = [validation] if isinstance(validation, ValidationSet) else list(validation)
+    if not stretches or not all(isinstance(v, ValidationSet) for v in stretches):
+        raise ValueError("validation must be a ValidationSet or a non-empty list of them")
+    if not isinstance(grid, RegionGrid) or any(v.region_differences.shape[2] != grid.size for v in stretches):
+        raise ValueError(f"validation regions do not match the grid's {getattr(grid, 'size', '?')}")
     weights = validate_mask(mask, regions=grid.size).astype(np.float64) * grid.pixel_counts
     weights = (weights / weights.sum()).astype(np.float32)
     backend = select_backend("auto") if backend is None else backend
+    answers = [_answers(v, weights, options, backend) for v in stretches]
+    scores = np.concatenate([a[0] for a in answers])
+    correct = np.concatenate([a[1] for a in answers])
+    return Summary.of(scores, correct, positives=max(sum(v.positives for v in stretches), 1))
+
+
+def _answers(validation: ValidationSet, weights: np.ndarray, options: SeqSLAMOptions, backend
+             ) -> tuple[np.ndarray, np.ndarray]:
     D = np.asarray(validation.region_differences, dtype=np.float32)
     templates = D.shape[1]
     columns = D @ weights                                     # (frames, templates): the masked differences
@@ -98,7 +108,7 @@ def validation_summary(validation: ValidationSet, mask, *, grid: RegionGrid, opt
         best, margin = distinctiveness(sequence, exclusion_radius=options.exclusion_radius)
         scores[k] = margin if len(window) >= options.ds else np.nan
         correct[k] = validation.correct[k, best]
-    return Summary.of(scores, correct, positives=max(validation.positives, 1))
+    return scores, correct
 
 
 def objective(summary: Summary) -> float:

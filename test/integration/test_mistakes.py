@@ -175,8 +175,8 @@ COMMANDS = [
      r"--out .*bag exists \(pass --overwrite to replace it\)"),
     # item 10: messages that say what is wrong
     ("experiment-too-few-frames", EXPERIMENT + ["--folds", "4"], 2,
-     r"40 frames in 4 folds leave fold 0 10 test, 22 training and 8 validation frames; test and validation "
-     r"need more than ds=20"),
+     r"40 frames in 4 folds leave fold 0 10 test, 24 training and 3 x 2 validation frames; test and each "
+     r"validation stretch need more than ds=20"),
     ("experiment-folds", EXPERIMENT + ["--folds", "1"], 2, r"--folds must be an integer >= 2, got 1"),
     ("experiment-seeds", EXPERIMENT + ["--seeds", "0"], 2, r"--seeds must be an integer >= 1, got 0"),
     ("experiment-fraction", EXPERIMENT + ["--validation-fraction", "1.5"], 2,
