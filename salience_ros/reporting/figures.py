@@ -140,6 +140,12 @@ def plot_runs(runs: list[dict], masks: list[str], path, *, title: str) -> Path:
         axes[1].plot([], [], "o", color=colours[k % len(colours)], label=f"fold {fold}")
     axes[1].legend(loc="lower left", fontsize=8)
     fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)
+
+
 def draw_salience(ax, weights, grid: RegionGrid, frame_image, *, title: str, fontsize: float | None = None):
     """The region weights (scaled to a maximum of 1) as a translucent heat map over ``frame_image`` (greyscale,
     any size: the grid is stretched over it) on ``ax``, each region labelled with its weight; returns the heat

@@ -121,7 +121,7 @@ def test_nordland_experiment_over_folds_and_seeds(tmp_path):
         values = [r[name]["recall_at_100p"] for r in runs]
         assert document[name]["recall_at_100p"] == pytest.approx(np.mean(values))
         assert document[name]["worst"]["recall_at_100p"] == min(values)
-    assert document["mask_difference"]["raw"] < 0.15
+    assert document["mask_difference"]["raw"] < 0.08          # 0.14 with the old membership read-out
     saved = json.loads((tmp_path / "experiment.json").read_text(), parse_constant=_no_constant)
     assert len(saved["mask"]) == 18 and len(saved["runs"]) == 4
     for name in ("experiment.png", "runs.png", "salience.png"):
