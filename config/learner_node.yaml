@@ -1,4 +1,5 @@
-# Learner node: UCS learns region salience from ground truth and pushes it to seqslam_node's mask.
+# Learner node: UCS learns region salience from ground truth by experience replay; a guard pushes the
+# learned mask to seqslam_node's mask only when it wins on held-out validation frames.
 learner_node:
   ros__parameters:
     frame_topic: /salience/frame
@@ -10,8 +11,13 @@ learner_node:
     match_tolerance_m: 5.0           # a template this close (metres) to the frame is correct
     mask_rows: 3
     mask_cols: 6
-    update_period: 5.0               # s between mask pushes (0 = never)
-    target_node: /seqslam_node
-    min_training_frames: 100         # training frames before the first push
+    validation_frames: 200           # the most recent N frames: the guard's validation window, never trained on
+    replay_capacity: 20000           # frames kept for experience replay (2 KB each at 64x32), oldest replaced first
+    training_rate: 100.0             # UCS iterations per second of wall-clock time on replayed frames (0 = none)
+    update_period: 5.0               # s (node clock) between guard evaluations; a clear winner is pushed (0 = never)
+    guard_margin: 0.005              # push a blend only when mean(R@100P, AUC) beats the mask in force by this
+    target_node: /seqslam_node       # receives the mask; its ds, vmin, ... are the validation's
+    mask_topic: /salience/mask       # the target's mask in force (latched)
+    min_training_frames: 100         # training iterations of the population before the guard first runs
     seed: 0
     population_path: ""              # .npz population + learned mask; loaded at start, saved at shutdown
