@@ -20,4 +20,5 @@ learner_node:
     mask_topic: /salience/mask       # the target's mask in force (latched)
     min_training_frames: 100         # training iterations of the population before the guard first runs
     seed: 0
+    niceness: 5                      # added to the nice value: when the CPU is short, camera and seqslam come first
     population_path: ""              # .npz population + learned mask; loaded at start, saved at shutdown

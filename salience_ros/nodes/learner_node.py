@@ -19,7 +19,8 @@ Every ``update_period`` seconds (node clock: bag time under ``use_sim_time``), o
 population has ``min_training_frames`` training iterations and the window holds more than
 ``ds`` frames, the guard (:func:`salience_ros.core.guard.choose_mask`) scores blends from the
 mask in force on ``target_node`` (its latched ``mask_topic``; uniform until heard) towards the
-learned weights on the window, with SeqSLAM's own sequence matching, in a worker thread. Only a
+learned weights on the window, with SeqSLAM's own sequence matching, one mask per slice of the
+same steady-clock timer (no second thread: the node never competes with itself for the GIL). Only a
 clear winner is pushed to the target's ``mask`` through its ``set_parameters`` service,
 asynchronously; the target validates it and a rejection is logged. Each evaluation is one log
 line and a ``diagnostic_msgs/DiagnosticStatus`` on ``/diagnostics``. The SeqSLAM options the
@@ -32,10 +33,15 @@ from __future__ import annotations
 from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
 quiet_imports(__name__)
 
-import sys
+import os
+
+# One BLAS thread, set before numpy loads: the node's matrix products are small (templates x 18 @ 18 x 400) and
+# OpenBLAS's own threads only spin against the other nodes on a busy machine (training measured 4x slower).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import sys  # noqa: E402 - after the BLAS setting
 import time
 from collections import deque
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,7 +55,9 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Float32MultiArray
 
-from ..core.guard import GuardDecision, ValidationSet, choose_mask, objective, validation_summary
+from ..core.evaluation import Summary
+from ..core.guard import BLEND_STEPS, GuardDecision, ValidationSet, blend, choose_mask, objective, \
+    validation_summary
 from ..core.regions import RegionGrid, uniform_mask, validate_mask
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore, select_backend
@@ -57,15 +65,20 @@ from ..io.files import write_atomically
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.parameters import RANGES, default_parameters, seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, fixed, mask_message, run
+from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed, mask_message, reliable, run
 
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
-#: Seconds of wall-clock time between training slices, and the most one slice trains for.
-TRAINING_PERIOD_S = 0.02
-TRAINING_SLICE_S = 0.025
+#: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or one step
+#: of a guard evaluation, then a rest as long as the work took (WORK_DUTY of the time at most). rclpy's executor
+#: takes one message per subscription per wait, so the rests are when the queued frames are taken.
+WORK_PERIOD_S = 0.01
+TRAINING_SLICE_S = 0.01
+WORK_DUTY = 0.5
 #: Training owed beyond this many seconds' worth of ``training_rate`` is forgiven (the CPU is busy).
 TRAINING_BACKLOG_S = 0.5
+#: Frames and ground truth queue this deep while a slice of training or of the guard runs (10 s at 100 Hz).
+INPUT_DEPTH = 1000
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
 SEQSLAM_OPTIONS = ("ds", "vmin", "vmax", "contrast_window", "contrast_std_floor", "exclusion_radius")
 
@@ -115,6 +128,9 @@ def _specification() -> dict:
             "training iterations of the population (replayed frames, a frame may be drawn again; a resumed "
             "population's count) before the guard first runs", integer=r["min_training_frames"])),
         "seed": (int(d["seed"]), fixed("UCS and replay random seed", integer=r["seed"])),
+        "niceness": (int(d["niceness"]), fixed(
+            "added to the process's nice value at start, so that when the CPU is short the matching pipeline "
+            "(camera, seqslam) gets it before the learner (0 = as started)", integer=r["niceness"])),
         "population_path": (d["population_path"], fixed(
             ".npz population and learned mask: loaded at start, saved at shutdown; empty = none")),
     }
@@ -171,23 +187,69 @@ class _Validating:
     differences: np.ndarray
 
 
+class GuardJob:
+    """One guard evaluation, done a mask at a time so no slice of it blocks the node for long.
+
+    :meth:`step` first builds the :class:`ValidationSet` of the window (``differences``: one
+    (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
+    correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
+    and the blends :func:`choose_mask` tries (``BLEND_STEPS``), in its order; the last call runs
+    :func:`choose_mask` on those scores and sets :attr:`decision`. ``work_seconds``: the time spent
+    in the steps.
+    """
+
+    def __init__(self, weights, *, base, differences, positions, template_positions, tolerance_m: float,
+                 grid: RegionGrid, options, margin: float, backend=None) -> None:
+        self.weights = validate_mask(weights, regions=grid.size)
+        base = validate_mask(base, regions=grid.size)
+        self.base = base / base.max()
+        self.frames = len(differences)
+        self.margin = margin
+        self.decision: GuardDecision | None = None
+        self.work_seconds = 0.0
+        self._inputs = (differences, np.asarray(positions, dtype=np.float64), np.asarray(template_positions),
+                        float(tolerance_m))
+        self._score = lambda validation, mask: validation_summary(validation, mask, grid=grid, options=options,
+                                                                  backend=backend)
+        self._validation: ValidationSet | None = None
+        self._masks = [self.base] + [blend(self.weights, float(a), base=self.base) for a in sorted(BLEND_STEPS)]
+        self._summaries: list[Summary] = []
+
+    def step(self) -> bool:
+        """Do the next part; True once :attr:`decision` is set."""
+        began = time.perf_counter()
+        try:
+            if self._validation is None:
+                differences, positions, templates, tolerance = self._inputs
+                distance = np.linalg.norm(positions[:, None, :] - templates[None, :, :], axis=2)
+                self._validation = ValidationSet(np.stack(differences), distance <= tolerance)
+                self._inputs = None
+            elif len(self._summaries) < len(self._masks):
+                self._summaries.append(self._score(self._validation, self._masks[len(self._summaries)]))
+            else:
+                calls = iter(range(len(self._masks)))
+
+                def scored(mask) -> Summary:  # the summaries of the steps, in choose_mask's order
+                    k = next(calls, None)
+                    if k is not None and np.allclose(mask, self._masks[k], rtol=0.0, atol=1e-6):
+                        return self._summaries[k]
+                    return self._score(self._validation, mask)  # (only if choose_mask ever tries others)
+
+                self.decision = choose_mask(self.weights, scored, base=self.base, steps=BLEND_STEPS,
+                                            margin=self.margin)
+                self._validation = None
+        finally:
+            self.work_seconds += time.perf_counter() - began
+        return self.decision is not None
+
+
 @dataclass(frozen=True)
 class _GuardResult:
     decision: GuardDecision
     frames: int
-    seconds: float
-
-
-def guard_decision(weights, *, base, differences, positions, template_positions, tolerance_m: float,
-                   grid: RegionGrid, options, margin: float, backend=None) -> GuardDecision:
-    """:func:`choose_mask` on the validation window: ``differences`` (frames of (templates, regions)),
-    ``positions`` (frames, 2) and the templates' (templates, 2); correct within ``tolerance_m``."""
-    positions = np.asarray(positions, dtype=np.float64)
-    distance = np.linalg.norm(positions[:, None, :] - np.asarray(template_positions)[None, :, :], axis=2)
-    validation = ValidationSet(np.stack(differences), distance <= tolerance_m)
-    return choose_mask(weights, lambda mask: validation_summary(validation, mask, grid=grid, options=options,
-                                                                 backend=backend),
-                       base=base, margin=margin)
+    work_seconds: float
+    elapsed_seconds: float
+    best: tuple[float, Summary]  # the blend that scored best, qualifying or not
 
 
 class LearnerNode(Node):
@@ -198,6 +260,8 @@ class LearnerNode(Node):
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
         self._settings = self._parameter_guard.declare(_specification())
         v = self._settings
+        if v["niceness"] > 0:
+            os.nice(v["niceness"])
         self._positions = PositionBuffer(tolerance_ns=int(v["pairing_tolerance"] * 1e9))
         self._projection = LocalProjection()
         self._pending: deque[tuple[int, np.ndarray, float]] = deque(maxlen=1000)
@@ -220,22 +284,20 @@ class LearnerNode(Node):
         self._options_in_flight = False
         self._last: _GuardResult | None = None
         self._guard_backend = select_backend("auto")
-        self._guard_pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="guard")
-        self._guard_future = None
-        self._guard_started = 0.0
-        self._guard_frames = 0
-        self._guard_done = self.create_guard_condition(self._on_guard_done)
+        self._job: GuardJob | None = None
+        self._job_started = 0.0
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         target = v["target_node"].rstrip("/")
         self._client = self.create_client(SetParameters, f"{target}/set_parameters")
         self._options_client = self.create_client(GetParameters, f"{target}/get_parameters")
-        self.create_subscription(Image, v["frame_topic"], self._on_frame, RELIABLE)
+        self.create_subscription(Image, v["frame_topic"], self._on_frame, reliable(INPUT_DEPTH))
         self.create_subscription(GROUND_TRUTH_TYPES[v["ground_truth_type"]], v["ground_truth_topic"],
-                                 self._on_ground_truth, RELIABLE)
+                                 self._on_ground_truth, reliable(INPUT_DEPTH))
         self.create_subscription(Float32MultiArray, v["mask_topic"], self._on_mask_in_force, LATCHED)
         self._timer = self.create_timer(v["update_period"], self._update) if v["update_period"] > 0 else None
-        self.create_timer(TRAINING_PERIOD_S, self._train_slice, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._rest_until = 0.0
+        self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._housekeeping)
         self._resume(v["population_path"])
         self.get_logger().info(
@@ -368,7 +430,21 @@ class LearnerNode(Node):
             self._template_array = np.asarray(self._template_positions, dtype=np.float64)
         return self._template_array
 
-    # -- training (experience replay) ------------------------------------
+    # -- training (experience replay) and the guard, a slice at a time ---
+    def _work(self) -> None:
+        """The next step of a guard evaluation, else a training slice; then a rest as long as WORK_DUTY asks."""
+        if time.monotonic() < self._rest_until:
+            return
+        began = time.perf_counter()
+        if self._job is not None:
+            if self._job.step():
+                job, self._job = self._job, None
+                self._decided(job)
+        else:
+            self._train_slice()
+        spent = time.perf_counter() - began
+        self._rest_until = time.monotonic() + spent * (1.0 - WORK_DUTY) / WORK_DUTY
+
     def _train_slice(self) -> None:
         now = time.monotonic()
         elapsed, self._last_slice = now - self._last_slice, now
@@ -439,7 +515,7 @@ class LearnerNode(Node):
         weights = self._learner.region_weights()
         self._mask_publisher.publish(mask_message(weights, rows=self._settings["mask_rows"],
                                                   cols=self._settings["mask_cols"]))
-        if self._guard_future is not None or self._push_in_flight:
+        if self._job is not None or self._push_in_flight:
             return  # one evaluation (and its push) at a time
         waiting = self._waiting_for()
         if waiting:
@@ -448,37 +524,28 @@ class LearnerNode(Node):
         base = uniform_mask(self._regions) if self._mask_in_force is None else self._mask_in_force.copy()
         window = list(self._window)
         options = seqslam_options(self._seqslam, width=self._store.grid.width)
-        self._guard_started = time.perf_counter()
-        self._guard_future = self._guard_pool.submit(
-            guard_decision, weights, base=base, differences=[w.differences for w in window],
-            positions=[w.position for w in window], template_positions=self._templates_at(),
-            tolerance_m=self._settings["match_tolerance_m"], grid=self._store.grid, options=options,
-            margin=self._settings["guard_margin"], backend=self._guard_backend)
-        self._guard_frames = len(window)
-        self._guard_future.add_done_callback(lambda _: self._guard_done.trigger())
+        self._job_started = time.perf_counter()
+        self._job = GuardJob(weights, base=base, differences=[w.differences for w in window],
+                             positions=[w.position for w in window], template_positions=self._templates_at(),
+                             tolerance_m=self._settings["match_tolerance_m"], grid=self._store.grid, options=options,
+                             margin=self._settings["guard_margin"], backend=self._guard_backend)
 
-    def _on_guard_done(self) -> None:
-        future, self._guard_future = self._guard_future, None
-        if future is None:
-            return
-        seconds = time.perf_counter() - self._guard_started
-        try:
-            decision = future.result()
-        except Exception as error:  # noqa: BLE001 - a failed evaluation is logged, learning goes on
-            self.get_logger().error(f"guard evaluation failed: {error}")
-            self._diagnose(DiagnosticStatus.ERROR, f"guard evaluation failed: {error}")
-            return
+    def _decided(self, job: GuardJob) -> None:
+        decision = job.decision
+        elapsed = time.perf_counter() - self._job_started
         self._evaluations += 1
-        self._guard_seconds += seconds
-        self._last = _GuardResult(decision, self._guard_frames, seconds)
+        self._guard_seconds += job.work_seconds
+        best = max(decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
+        self._last = _GuardResult(decision, job.frames, job.work_seconds, elapsed, best)
         base = decision.baseline
-        alpha, best = max(decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
+        alpha, summary = best
         verdict = (f"pushing blend {decision.alpha:g}" if decision.changed
                    else f"kept the mask in force (no blend beats it by {self._settings['guard_margin']:g})")
         self.get_logger().info(
-            f"mask push guard on {self._guard_frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
-            f"AUC {base.auc:.3f}, best blend {alpha:g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> "
-            f"{verdict} ({1000.0 * seconds:.0f} ms, {self._learner.iterations} training iterations)")
+            f"mask push guard on {job.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
+            f"AUC {base.auc:.3f}, best blend {alpha:g} R@100P {summary.recall_at_100p:.3f} AUC {summary.auc:.3f} -> "
+            f"{verdict} ({1000.0 * job.work_seconds:.0f} ms of work in {1000.0 * elapsed:.0f} ms, "
+            f"{self._learner.iterations} training iterations)")
         self._diagnose(DiagnosticStatus.OK, decision.reason)
         if decision.changed:
             self._push(decision)
@@ -494,15 +561,15 @@ class LearnerNode(Node):
                   "frames_without_ground_truth": self._dropped}
         if last is not None:
             decision = last.decision
-            alpha, best = max(decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
-            chosen_alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else (alpha, best)
+            chosen_alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else last.best
             values.update({
                 "in_force_recall_at_100p": f"{decision.baseline.recall_at_100p:.4f}",
                 "in_force_auc": f"{decision.baseline.auc:.4f}",
                 "candidate_recall_at_100p": f"{chosen.recall_at_100p:.4f}", "candidate_auc": f"{chosen.auc:.4f}",
                 "candidate_alpha": f"{chosen_alpha:g}", "alpha": f"{decision.alpha:g}",
                 "decision": "push" if decision.changed else "kept",
-                "guard_validation_frames": last.frames, "guard_ms": f"{1000.0 * last.seconds:.1f}"})
+                "guard_validation_frames": last.frames, "guard_ms": f"{1000.0 * last.work_seconds:.1f}",
+                "guard_elapsed_ms": f"{1000.0 * last.elapsed_seconds:.1f}"})
         status = DiagnosticStatus(level=level, name=self.get_name(), message=message, hardware_id="",
                                   values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
         array = DiagnosticArray(status=[status])
@@ -541,7 +608,6 @@ class LearnerNode(Node):
             self.get_logger().warning(f"mask push rejected by {self._settings['target_node']}: {result.reason}")
 
     def destroy_node(self) -> None:
-        self._guard_pool.shutdown(wait=True, cancel_futures=True)
         try:
             final_log(self, "info", self.save())
         except (OSError, ValueError) as error:
@@ -549,7 +615,7 @@ class LearnerNode(Node):
         templates = 0 if self._store is None else self._store.template_count
         final_log(self, "info",
                   f"{self._frames} frames with ground truth ({templates} templates, {len(self._window)} validating, "
-                  f"{len(self._replay)} in replay), {self._trained} training iterations "
+                  f"{len(self._replay)} in replay), trained {self._trained} iterations "
                   f"({1000.0 * self._train_seconds / max(self._trained, 1):.1f} ms each), {self._evaluations} guard runs "
                   f"({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms each), {self._pushes} pushes, "
                   f"{self._dropped} without ground truth")

@@ -89,7 +89,7 @@ def _aliased_route(passes: int = 3):
 
 def _final_line(output: str) -> re.Match:
     found = re.search(r"(\d+) frames with ground truth \((\d+) templates, (\d+) validating, (\d+) in replay\), "
-                      r"(\d+) training iterations .*?(\d+) without ground truth", output)
+                      r"trained (\d+) iterations .*?(\d+) without ground truth", output)
     assert found, output
     return found
 
