@@ -194,8 +194,8 @@ class GuardJob:
     (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
     correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
     and the blends :func:`choose_mask` tries (``BLEND_STEPS``), in its order; the last call runs
-    :func:`choose_mask` on those scores and sets :attr:`decision`. ``work_seconds``: the time spent
-    in the steps.
+    :func:`choose_mask` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
+    the steps (the thread's, so a busy machine's preemptions do not count).
     """
 
     def __init__(self, weights, *, base, differences, positions, template_positions, tolerance_m: float,
@@ -217,7 +217,7 @@ class GuardJob:
 
     def step(self) -> bool:
         """Do the next part; True once :attr:`decision` is set."""
-        began = time.perf_counter()
+        began = time.thread_time()
         try:
             if self._validation is None:
                 differences, positions, templates, tolerance = self._inputs
@@ -239,7 +239,7 @@ class GuardJob:
                                             margin=self.margin)
                 self._validation = None
         finally:
-            self.work_seconds += time.perf_counter() - began
+            self.work_seconds += time.thread_time() - began
         return self.decision is not None
 
 
@@ -453,7 +453,7 @@ class LearnerNode(Node):
             self._owed = 0.0
             return
         self._owed = min(self._owed + rate * elapsed, max(1.0, rate * TRAINING_BACKLOG_S))
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         templates = self._templates_at()
         tolerance = self._settings["match_tolerance_m"]
         while self._owed >= 1.0 and time.perf_counter() - start < TRAINING_SLICE_S:
@@ -462,7 +462,7 @@ class LearnerNode(Node):
             self._learner.train(self._store.region_differences(frame), correct)
             self._owed -= 1.0
             self._trained += 1
-        self._train_seconds += time.perf_counter() - start
+        self._train_seconds += time.thread_time() - cpu  # CPU time: what an iteration costs, busy machine or not
 
     def _measure_rate(self) -> float:
         now, trained = time.monotonic(), self._trained
@@ -544,7 +544,7 @@ class LearnerNode(Node):
         self.get_logger().info(
             f"mask push guard on {job.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
             f"AUC {base.auc:.3f}, best blend {alpha:g} R@100P {summary.recall_at_100p:.3f} AUC {summary.auc:.3f} -> "
-            f"{verdict} ({1000.0 * job.work_seconds:.0f} ms of work in {1000.0 * elapsed:.0f} ms, "
+            f"{verdict} ({1000.0 * job.work_seconds:.0f} ms CPU in {1000.0 * elapsed:.0f} ms, "
             f"{self._learner.iterations} training iterations)")
         self._diagnose(DiagnosticStatus.OK, decision.reason)
         if decision.changed:
@@ -602,7 +602,7 @@ class LearnerNode(Node):
             ms = 1000.0 * self._train_seconds / max(self._trained, 1)
             self.get_logger().info(
                 f"mask pushed to {self._settings['target_node']} (accepted), blend {alpha:g} after "
-                f"{self._learner.iterations} training iterations ({ms:.1f} ms each): {np.round(weights, 3).tolist()}")
+                f"{self._learner.iterations} training iterations ({ms:.1f} ms CPU each): {np.round(weights, 3).tolist()}")
         else:
             self._rejected += 1
             self.get_logger().warning(f"mask push rejected by {self._settings['target_node']}: {result.reason}")
@@ -616,8 +616,8 @@ class LearnerNode(Node):
         final_log(self, "info",
                   f"{self._frames} frames with ground truth ({templates} templates, {len(self._window)} validating, "
                   f"{len(self._replay)} in replay), trained {self._trained} iterations "
-                  f"({1000.0 * self._train_seconds / max(self._trained, 1):.1f} ms each), {self._evaluations} guard runs "
-                  f"({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms each), {self._pushes} pushes, "
+                  f"({1000.0 * self._train_seconds / max(self._trained, 1):.1f} ms CPU each), {self._evaluations} guard runs "
+                  f"({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms CPU each), {self._pushes} pushes, "
                   f"{self._dropped} without ground truth")
         super().destroy_node()
 

@@ -73,20 +73,7 @@ def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
     assert differ.size == 0, (differ[:10], live_scores[differ[:10]], offline_scores[differ[:10]])
 
 
-def test_learner_pushes_its_mask_to_seqslam_while_frames_flow(tmp_path, ros_env):
-    result = _run(["run", "--out", str(tmp_path / "out"), "--rate", "5", "--learn", "2", "--quiet"], ros_env)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "300/300 query frames answered over DDS (0 lost)" in result.stdout
-    pushes = [line for line in result.stderr.splitlines() if "mask pushed to /seqslam_node (accepted)" in line]
-    assert pushes, result.stderr
-    store = jazzy_typestore()
-    with open_bag(tmp_path / "out" / "place_match") as bag:
-        masks = [list(store.deserialize_cdr(raw, t).data) for _, t, _, raw in bag.messages(["/salience/mask"])]
-        assert bag.topics["/place_match/candidates"].count == 300
-    assert masks[0] == [1.0] * 18  # the start-up mask, then the learned ones as they arrive
-    assert len(masks) >= 2 and masks[-1] != masks[0]
-    last_pushed = [float(v) for v in pushes[-1].split(": [")[1].rstrip("]").split(", ")]
-    assert np.allclose(masks[-1], last_pushed, atol=1e-3)
+# The learner in the graph (its guard deciding every push): test_learner_graph.py.
 
 
 def test_sigterm_to_the_runner_stops_its_nodes_first(tmp_path, ros_env, processes):
