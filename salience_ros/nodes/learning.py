@@ -1,0 +1,308 @@
+"""The learner node's experience and guard, without ROS: what ``learner_node`` keeps and does between messages.
+
+:class:`Experience` holds the templates (the first ``reference_frames`` frames with their
+positions), the validation window (the most recent ``validation_frames`` frames, never trained
+on, with their per-region differences to the templates computed once, on entry: the templates
+are fixed) and the replay store (:class:`ReplayStore`: frames that left the window), and trains
+the :class:`~salience_ros.core.salience.SalienceLearner` on frames drawn at random from the
+replay store, at a rate of iterations per second of wall-clock time. :class:`GuardJob` is one
+guard evaluation (:func:`salience_ros.core.guard.choose_mask` on the window) cut into steps short
+enough for a node's executor.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.evaluation import Summary
+from ..core.guard import BLEND_STEPS, GuardDecision, ValidationSet, blend, choose_mask, objective, validation_summary
+from ..core.regions import RegionGrid, validate_mask
+from ..core.salience import SalienceLearner
+from ..core.seqslam import TemplateStore
+from ..io.files import write_atomically
+
+__all__ = ["Experience", "GuardJob", "GuardResult", "ReplayStore", "load_population", "save_population"]
+
+
+def load_population(path) -> SalienceLearner | None:
+    """The population saved at ``path`` (.npz, no pickle), None when there is no file; ValueError when
+    it cannot be read."""
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            state = {key: archive[key] for key in archive.files}
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError, KeyError) as error:
+        raise ValueError(f"{path}: not a readable population file ({error})") from None
+    return SalienceLearner.from_state(state)
+
+
+def save_population(path, learner: SalienceLearner) -> None:
+    """The population and its learned mask (``learned_mask``) to ``path``, written atomically."""
+    state = dict(learner.state())
+    state["learned_mask"] = learner.region_weights().astype(np.float64)
+    write_atomically(path, lambda handle: np.savez(handle, **state))
+
+
+class ReplayStore:
+    """Frames and their positions for experience replay: at most ``capacity``, the oldest replaced first."""
+
+    def __init__(self, capacity: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"replay capacity must be >= 1, got {capacity}")
+        self.capacity = int(capacity)
+        self._frames: np.ndarray | None = None
+        self._positions: np.ndarray | None = None
+        self._count = 0
+        self._oldest = 0
+
+    def __len__(self) -> int:
+        return self._count
+
+    def add(self, frame: np.ndarray, position: np.ndarray) -> None:
+        if self._frames is None:
+            size = min(self.capacity, 256)
+            self._frames = np.empty((size, *frame.shape), dtype=np.uint8)
+            self._positions = np.empty((size, position.size), dtype=np.float64)
+        if self._count < self.capacity:
+            if self._count == self._frames.shape[0]:  # grow (frames are tiny: 2 KB at 64 x 32)
+                extra = min(self.capacity, 2 * self._count) - self._count
+                self._frames = np.concatenate([self._frames, np.empty_like(self._frames[:extra])])
+                self._positions = np.concatenate([self._positions, np.empty_like(self._positions[:extra])])
+            slot = self._count
+            self._count += 1
+        else:
+            slot = self._oldest
+            self._oldest = (self._oldest + 1) % self.capacity
+        self._frames[slot] = frame
+        self._positions[slot] = position
+
+    def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """A stored frame and its position, drawn uniformly."""
+        if not self._count:
+            raise ValueError("the replay store is empty")
+        k = int(rng.integers(self._count))
+        return self._frames[k], self._positions[k]
+
+
+@dataclass(frozen=True)
+class _Validating:
+    frame: np.ndarray
+    position: np.ndarray
+    differences: np.ndarray  # (templates, regions) to the fixed templates
+
+
+class Experience:
+    """Templates, validation window and replay store of one learner, and training by replay.
+
+    ``learner``: a resumed population (its grid is used), else one is made on the first frame
+    with ``grid_shape`` (rows, cols) and ``seed``. ``seed`` also draws the replayed frames.
+    """
+
+    def __init__(self, *, reference_frames: int, validation_frames: int, replay_capacity: int,
+                 grid_shape: tuple[int, int], seed: int, learner: SalienceLearner | None = None) -> None:
+        self.reference_frames = int(reference_frames)
+        self.validation_frames = int(validation_frames)
+        self.replay = ReplayStore(replay_capacity)
+        self.learner = learner
+        self.store: TemplateStore | None = None
+        self.frames = 0            # frames taken (with a position)
+        self.trained = 0           # training iterations of this run
+        self.train_cpu_seconds = 0.0
+        self._grid_shape = grid_shape
+        self._seed = int(seed)
+        self._rng = np.random.default_rng(seed)
+        self._template_positions: list[np.ndarray] = []
+        self._templates_at: np.ndarray | None = None
+        self._window: deque[_Validating] = deque()
+        self._owed = 0.0
+        self._last = time.monotonic()
+        self._rate_mark, self._rate = (self._last, 0), 0.0
+
+    @property
+    def templates(self) -> int:
+        return 0 if self.store is None else self.store.template_count
+
+    @property
+    def validating(self) -> int:
+        return len(self._window)
+
+    @property
+    def iterations(self) -> int:
+        """The population's training iterations (a resumed one's included)."""
+        return 0 if self.learner is None else self.learner.iterations
+
+    def template_positions(self) -> np.ndarray:
+        if self._templates_at is None:
+            self._templates_at = np.asarray(self._template_positions, dtype=np.float64).reshape(-1, 2)
+        return self._templates_at
+
+    def take(self, frame: np.ndarray, position: np.ndarray) -> str:
+        """A frame (processed uint8) with its position: ``"template"``, ``"validating"`` (the oldest frame
+        of a full window moves to the replay store), ``"no templates"`` (reference_frames 0) or
+        ``"wrong size"`` (not the templates' size: skipped)."""
+        self.frames += 1
+        if self.store is None:
+            if self.learner is None:
+                self.learner = SalienceLearner(RegionGrid(*frame.shape, rows=self._grid_shape[0],
+                                                          cols=self._grid_shape[1]), seed=self._seed)
+            self.store = TemplateStore(self.learner.grid)
+        if frame.shape != (self.store.grid.height, self.store.grid.width):
+            return "wrong size"
+        position = np.asarray(position[:2], dtype=np.float64)
+        if self.store.template_count < self.reference_frames:
+            self.store.add_template(frame)
+            self._template_positions.append(position)
+            self._templates_at = None
+            return "template"
+        if self.store.template_count == 0:
+            return "no templates"
+        frame = frame.copy()
+        self._window.append(_Validating(frame, position, self.store.region_differences(frame)))
+        while len(self._window) > self.validation_frames:
+            leaving = self._window.popleft()
+            self.replay.add(leaving.frame, leaving.position)
+        return "validating"
+
+    def train(self, *, rate: float, tolerance_m: float, slice_seconds: float, backlog_seconds: float) -> int:
+        """Train on replayed frames what ``rate`` iterations per second owe since the last call (at most
+        ``backlog_seconds``' worth is kept), for at most ``slice_seconds``; returns the iterations done.
+        A template within ``tolerance_m`` of the frame is a correct one."""
+        now = time.monotonic()
+        elapsed, self._last = now - self._last, now
+        if self.learner is None or not len(self.replay) or rate <= 0:
+            self._owed = 0.0
+            return 0
+        self._owed = min(self._owed + rate * elapsed, max(1.0, rate * backlog_seconds))
+        start, cpu = time.perf_counter(), time.thread_time()
+        templates, done = self.template_positions(), 0
+        while self._owed >= 1.0 and time.perf_counter() - start < slice_seconds:
+            frame, position = self.replay.sample(self._rng)
+            correct = np.linalg.norm(templates - position, axis=1) <= tolerance_m
+            self.learner.train(self.store.region_differences(frame), correct)
+            self._owed -= 1.0
+            done += 1
+        self.trained += done
+        self.train_cpu_seconds += time.thread_time() - cpu  # CPU: what an iteration costs, busy machine or not
+        return done
+
+    @property
+    def ms_per_iteration(self) -> float:
+        """CPU milliseconds per training iteration of this run."""
+        return 1000.0 * self.train_cpu_seconds / max(self.trained, 1)
+
+    def figures(self) -> dict[str, str]:
+        """Key/values for ``/diagnostics``: window and replay sizes, iterations, the training rate achieved
+        (iterations per wall-clock second, over the last second or more) and its CPU cost."""
+        now = time.monotonic()
+        then, before = self._rate_mark
+        if now - then >= 1.0:
+            self._rate, self._rate_mark = (self.trained - before) / (now - then), (now, self.trained)
+        return {"validation_frames": str(self.validating), "replay_size": str(len(self.replay)),
+                "trained_iterations": str(self.iterations), "training_rate": f"{self._rate:.1f}",
+                "training_ms_per_iteration": f"{self.ms_per_iteration:.3f}"}
+
+    def guard_job(self, weights, *, base, options, tolerance_m: float, margin: float, backend=None) -> "GuardJob":
+        """A :class:`GuardJob` on the validation window as it is now."""
+        window = list(self._window)
+        return GuardJob(weights, base=base, differences=[w.differences for w in window],
+                        positions=[w.position for w in window], template_positions=self.template_positions(),
+                        tolerance_m=tolerance_m, grid=self.store.grid, options=options, margin=margin,
+                        backend=backend)
+
+
+class GuardJob:
+    """One guard evaluation, done a part at a time so no slice of it blocks a node for long.
+
+    :meth:`step` first builds the :class:`ValidationSet` of the window (``differences``: one
+    (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
+    correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
+    and the blends :func:`choose_mask` tries (``BLEND_STEPS``), in its order; the last call runs
+    :func:`choose_mask` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
+    the steps (the thread's, so a busy machine's preemptions do not count).
+    """
+
+    def __init__(self, weights, *, base, differences, positions, template_positions, tolerance_m: float,
+                 grid: RegionGrid, options, margin: float, backend=None) -> None:
+        self.weights = validate_mask(weights, regions=grid.size)
+        base = validate_mask(base, regions=grid.size)
+        self.base = base / base.max()
+        self.frames = len(differences)
+        self.margin = margin
+        self.decision: GuardDecision | None = None
+        self.work_seconds = 0.0
+        self._inputs = (differences, np.asarray(positions, dtype=np.float64), np.asarray(template_positions),
+                        float(tolerance_m))
+        self._score = lambda validation, mask: validation_summary(validation, mask, grid=grid, options=options,
+                                                                  backend=backend)
+        self._validation: ValidationSet | None = None
+        self._masks = [self.base] + [blend(self.weights, float(a), base=self.base) for a in sorted(BLEND_STEPS)]
+        self._summaries: list[Summary] = []
+
+    def step(self) -> bool:
+        """Do the next part; True once :attr:`decision` is set."""
+        began = time.thread_time()
+        try:
+            if self._validation is None:
+                differences, positions, templates, tolerance = self._inputs
+                distance = np.linalg.norm(positions[:, None, :] - templates[None, :, :], axis=2)
+                self._validation = ValidationSet(np.stack(differences), distance <= tolerance)
+                self._inputs = None
+            elif len(self._summaries) < len(self._masks):
+                self._summaries.append(self._score(self._validation, self._masks[len(self._summaries)]))
+            else:
+                calls = iter(range(len(self._masks)))
+
+                def scored(mask) -> Summary:  # the summaries of the steps, in choose_mask's order
+                    k = next(calls, None)
+                    if k is not None and np.allclose(mask, self._masks[k], rtol=0.0, atol=1e-6):
+                        return self._summaries[k]
+                    return self._score(self._validation, mask)  # (only if choose_mask ever tries others)
+
+                self.decision = choose_mask(self.weights, scored, base=self.base, steps=BLEND_STEPS,
+                                            margin=self.margin)
+                self._validation = None
+        finally:
+            self.work_seconds += time.thread_time() - began
+        return self.decision is not None
+
+
+@dataclass(frozen=True)
+class GuardResult:
+    """A finished evaluation: its decision, window size, CPU and wall seconds."""
+
+    decision: GuardDecision
+    frames: int
+    work_seconds: float
+    elapsed_seconds: float
+
+    @property
+    def best(self) -> tuple[float, Summary]:
+        """(alpha, figures) of the blend that scored best on the guard's objective, qualifying or not."""
+        return max(self.decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
+
+    def figures(self) -> dict[str, str]:
+        """The evaluation's key/values for ``/diagnostics``: the mask in force's validation figures, the
+        candidate's (the pushed blend, else the best one tried), the blend factors."""
+        decision = self.decision
+        alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else self.best
+        return {"in_force_recall_at_100p": f"{decision.baseline.recall_at_100p:.4f}",
+                "in_force_auc": f"{decision.baseline.auc:.4f}",
+                "candidate_recall_at_100p": f"{chosen.recall_at_100p:.4f}", "candidate_auc": f"{chosen.auc:.4f}",
+                "candidate_alpha": f"{alpha:g}", "alpha": f"{decision.alpha:g}",
+                "decision": "push" if decision.changed else "kept", "guard_validation_frames": str(self.frames),
+                "guard_ms": f"{1000.0 * self.work_seconds:.1f}",
+                "guard_elapsed_ms": f"{1000.0 * self.elapsed_seconds:.1f}"}
+
+    def line(self, *, margin: float, iterations: int) -> str:
+        """The evaluation as one log line."""
+        base, (alpha, best) = self.decision.baseline, self.best
+        verdict = (f"pushing blend {self.decision.alpha:g}" if self.decision.changed
+                   else f"kept the mask in force (no blend beats it by {margin:g})")
+        return (f"mask push guard on {self.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
+                f"AUC {base.auc:.3f}, best blend {alpha:g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> "
+                f"{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in {1000.0 * self.elapsed_seconds:.0f} ms, "
+                f"{iterations} training iterations)")
