@@ -1,0 +1,71 @@
+"""The learner node's experience without ROS: replay store, validation window, replay training, the guard in steps."""
+from __future__ import annotations
+
+import numpy as np
+
+from support.images import place_images, processed, revisit, route_pair
+from salience_ros.core.guard import ValidationSet, choose_mask, validation_summary
+from salience_ros.core.regions import RegionGrid
+from salience_ros.io.parameters import default_parameters, seqslam_options
+from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, ReplayStore
+
+PLACES = 30
+
+
+def test_the_replay_store_keeps_the_newest_frames_up_to_its_capacity():
+    store = ReplayStore(3)
+    for k in range(5):
+        store.add(np.full((2, 4), k, dtype=np.uint8), np.array([float(k), 0.0]))
+    assert len(store) == 3
+    drawn = {int(store.sample(np.random.default_rng(seed))[1][0]) for seed in range(50)}
+    assert drawn == {2, 3, 4}  # 0 and 1 were replaced, oldest first
+
+
+def test_frames_go_to_the_templates_then_the_window_then_replay_and_are_trained_on():
+    templates, queries = route_pair(PLACES, seed=81)
+    experience = Experience(reference_frames=PLACES, validation_frames=8, replay_capacity=100, grid_shape=(3, 6),
+                            seed=0)
+    taken = [experience.take(frame, np.array([float(k), 0.0])) for k, frame in enumerate(templates)]
+    taken += [experience.take(frame, np.array([float(k), 0.0])) for k, frame in enumerate(queries[:20])]
+    assert taken == ["template"] * PLACES + ["validating"] * 20
+    assert (experience.templates, experience.validating, len(experience.replay)) == (PLACES, 8, 12)
+    assert experience.take(np.zeros((16, 64), np.uint8), np.zeros(2)) == "wrong size"
+    assert experience.train(rate=1e6, tolerance_m=0.5, slice_seconds=0.5, backlog_seconds=1.0) > 0
+    assert experience.iterations == experience.trained > 0 and experience.ms_per_iteration > 0
+    figures = experience.figures()
+    assert figures["validation_frames"] == "8" and figures["replay_size"] == "12"
+
+
+def _aliased_route():
+    """30 places and a revisit where place p shows its own top region row and the lower two rows of place
+    p + 15 (as test_learner_node's): the uniform mask matches the wrong place, the top row the right one."""
+    views = place_images(PLACES, seed=81)
+    seen = processed(revisit(views, seed=82))
+    seen[:, 11:] = np.roll(seen, -PLACES // 2, axis=0)[:, 11:]
+    return processed(views), seen
+
+
+def test_the_guard_in_steps_decides_as_choose_mask_does():
+    templates, queries = _aliased_route()
+    grid = RegionGrid(32, 64, rows=3, cols=6)
+    experience = Experience(reference_frames=PLACES, validation_frames=PLACES, replay_capacity=100,
+                            grid_shape=(3, 6), seed=0)
+    for k, frame in enumerate(np.concatenate([templates, queries])):
+        experience.take(frame, np.array([float(k % PLACES), 0.0]))
+    options = seqslam_options(dict(default_parameters("seqslam_node"), ds=5, exclusion_radius=3), width=64)
+    weights = np.r_[np.ones(6), np.full(12, 0.1)]  # the top row: the one route_pair keeps
+    job = experience.guard_job(weights, base=np.ones(18), options=options, tolerance_m=0.5, margin=0.005)
+    assert isinstance(job, GuardJob)
+    steps = 1
+    while not job.step():
+        steps += 1
+    assert steps == 1 + 5 + 1  # the window, the mask in force and four blends, the decision
+    positions = np.arange(PLACES, dtype=float)
+    validation = ValidationSet(np.stack([experience.store.region_differences(q) for q in queries]),
+                               np.abs(positions[:, None] - positions[None, :]) <= 0.5)
+    direct = choose_mask(weights, lambda m: validation_summary(validation, m, grid=grid, options=options))
+    assert job.decision.alpha == direct.alpha and job.decision.baseline == direct.baseline
+    assert np.allclose(job.decision.mask, direct.mask) and job.decision.changed  # the top row wins
+    figures = GuardResult(job.decision, job.frames, job.work_seconds, 0.1).figures()
+    assert figures["decision"] == "push" and figures["guard_validation_frames"] == str(PLACES)
+    assert float(figures["candidate_auc"]) >= float(figures["in_force_auc"])
