@@ -54,11 +54,11 @@ from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed,
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
 #: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or one step
-#: of a guard evaluation, then a rest as long as the work took (WORK_DUTY of the time at most). rclpy's executor
-#: takes one message per subscription per wait, so the rests are when the queued frames are taken.
+#: of a guard evaluation (in turn while one runs), then a rest so that the work takes WORK_DUTY of the time at
+#: most. rclpy's executor takes one message per subscription per wait: the rests are when queued frames are taken.
 WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
-WORK_DUTY = 0.5
+WORK_DUTY = 0.6
 #: Training owed beyond this many seconds' worth of ``training_rate`` is forgiven (the CPU is busy).
 TRAINING_BACKLOG_S = 0.5
 #: Frames and ground truth queue this deep while a slice of training or of the guard runs (10 s at 100 Hz).
@@ -146,6 +146,7 @@ class LearnerNode(Node):
         self._guard_backend = select_backend("auto")
         self._job: GuardJob | None = None
         self._job_started = self._rest_until = 0.0
+        self._guard_turn = False
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         target = v["target_node"].rstrip("/")
@@ -248,11 +249,12 @@ class LearnerNode(Node):
 
     # -- training (experience replay) and the guard, a slice at a time ---
     def _work(self) -> None:
-        """The next step of a guard evaluation, else a training slice; then a rest as long as WORK_DUTY asks."""
+        """The next step of a guard evaluation or a training slice, in turn; then a rest as WORK_DUTY asks."""
         if time.monotonic() < self._rest_until:
             return
         began = time.perf_counter()
-        if self._job is not None:
+        self._guard_turn = not self._guard_turn
+        if self._job is not None and self._guard_turn:
             if self._job.step():
                 job, self._job = self._job, None
                 self._decided(job)
