@@ -208,7 +208,7 @@ class LearnerNode(Node):
             return
         while self._pending and self._positions.lookup(self._pending[0][0]) is not None:
             stamp, frame, _ = self._pending.popleft()
-            self._take(frame, self._positions.lookup(stamp))
+            self._take(frame, self._positions.lookup(stamp), stamp)
 
     def _on_frame(self, message: Image) -> None:
         try:
@@ -221,10 +221,10 @@ class LearnerNode(Node):
         if position is None:
             self._pending.append((stamp, frame, time.monotonic()))
             return
-        self._take(frame, position)
+        self._take(frame, position, stamp)
 
-    def _take(self, frame: np.ndarray, position: np.ndarray) -> None:
-        if self._experience.take(frame, position) == "wrong size":
+    def _take(self, frame: np.ndarray, position: np.ndarray, stamp: int) -> None:
+        if self._experience.take(frame, position, stamp) == "wrong size":
             self.get_logger().warning(f"skipped a {frame.shape[1]}x{frame.shape[0]} frame", throttle_duration_sec=5.0)
 
     def _on_mask_in_force(self, message: Float32MultiArray) -> None:
@@ -386,7 +386,7 @@ class LearnerNode(Node):
                   f"{len(e.replay)} in replay), trained {e.trained} iterations ({e.ms_per_iteration:.1f} ms CPU each), "
                   f"{self._evaluations} guard "
                   f"runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms CPU each), {self._pushes} "
-                  f"pushes, {self._dropped} without ground truth")
+                  f"pushes, {self._dropped} without ground truth, {e.gaps} gaps in the validation sequence")
         super().destroy_node()
 
 

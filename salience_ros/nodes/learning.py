@@ -26,6 +26,9 @@ from ..io.files import write_atomically
 
 __all__ = ["Experience", "GuardJob", "GuardResult", "ReplayStore", "load_population", "save_population"]
 
+#: A stamp step this many times the recent median (or a step back) breaks the window's sequence.
+GAP_FACTOR = 1.75
+
 
 def load_population(path) -> SalienceLearner | None:
     """The population saved at ``path`` (.npz, no pickle), None when there is no file; ValueError when
@@ -100,6 +103,11 @@ class Experience:
 
     ``learner``: a resumed population (its grid is used), else one is made on the first frame
     with ``grid_shape`` (rows, cols) and ``seed``. ``seed`` also draws the replayed frames.
+
+    The validation window is matched as one sequence, so it holds consecutive frames only: a frame
+    whose stamp steps back, or forward by more than :data:`GAP_FACTOR` times the recent median step
+    (a frame lost or dropped for want of ground truth), starts it afresh, the frames before the gap
+    moving to the replay store (``gaps`` counts them).
     """
 
     def __init__(self, *, reference_frames: int, validation_frames: int, replay_capacity: int,
@@ -118,6 +126,9 @@ class Experience:
         self._template_positions: list[np.ndarray] = []
         self._templates_at: np.ndarray | None = None
         self._window: deque[_Validating] = deque()
+        self._last_stamp: int | None = None
+        self._steps: deque[int] = deque(maxlen=50)
+        self.gaps = 0
         self._owed = 0.0
         self._last = time.monotonic()
         self._rate_mark, self._rate = (self._last, 0), 0.0
@@ -140,10 +151,10 @@ class Experience:
             self._templates_at = np.asarray(self._template_positions, dtype=np.float64).reshape(-1, 2)
         return self._templates_at
 
-    def take(self, frame: np.ndarray, position: np.ndarray) -> str:
-        """A frame (processed uint8) with its position: ``"template"``, ``"validating"`` (the oldest frame
-        of a full window moves to the replay store), ``"no templates"`` (reference_frames 0) or
-        ``"wrong size"`` (not the templates' size: skipped)."""
+    def take(self, frame: np.ndarray, position: np.ndarray, stamp_ns: int | None = None) -> str:
+        """A frame (processed uint8) with its position and stamp: ``"template"``, ``"validating"`` (the
+        oldest frame of a full window moves to the replay store), ``"no templates"`` (reference_frames 0)
+        or ``"wrong size"`` (not the templates' size: skipped)."""
         self.frames += 1
         if self.store is None:
             if self.learner is None:
@@ -160,12 +171,26 @@ class Experience:
             return "template"
         if self.store.template_count == 0:
             return "no templates"
+        if stamp_ns is not None:
+            self._check_sequence(int(stamp_ns))
         frame = frame.copy()
         self._window.append(_Validating(frame, position, self.store.region_differences(frame)))
         while len(self._window) > self.validation_frames:
             leaving = self._window.popleft()
             self.replay.add(leaving.frame, leaving.position)
         return "validating"
+
+    def _check_sequence(self, stamp: int) -> None:
+        if self._last_stamp is not None:
+            step = stamp - self._last_stamp
+            if step <= 0 or (len(self._steps) >= 3 and step > GAP_FACTOR * float(np.median(self._steps))):
+                self.gaps += 1
+                while self._window:
+                    leaving = self._window.popleft()
+                    self.replay.add(leaving.frame, leaving.position)
+            else:
+                self._steps.append(step)
+        self._last_stamp = stamp
 
     def train(self, *, rate: float, tolerance_m: float, slice_seconds: float, backlog_seconds: float) -> int:
         """Train on replayed frames what ``rate`` iterations per second owe since the last call (at most
@@ -201,7 +226,8 @@ class Experience:
         then, before = self._rate_mark
         if now - then >= 1.0:
             self._rate, self._rate_mark = (self.trained - before) / (now - then), (now, self.trained)
-        return {"validation_frames": str(self.validating), "replay_size": str(len(self.replay)),
+        return {"validation_frames": str(self.validating), "validation_gaps": str(self.gaps),
+                "replay_size": str(len(self.replay)),
                 "trained_iterations": str(self.iterations), "training_rate": f"{self._rate:.1f}",
                 "training_ms_per_iteration": f"{self.ms_per_iteration:.3f}"}
 

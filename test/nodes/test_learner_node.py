@@ -259,4 +259,6 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(rclpy_c
     time.sleep(1.0)
     assert learner.returncode is None  # kept running throughout
     assert learner.stop() == 0
-    assert _final_line(learner.output).group(1, 2, 3, 4, 6) == ("16", "5", "11", "0", "8"), learner.output
+    # 5 frames validating, then 8 without ground truth: a gap, so the 5 move to replay and 6 validate after it
+    assert _final_line(learner.output).group(1, 2, 3, 4, 6) == ("16", "5", "6", "5", "8"), learner.output
+    assert "1 gaps in the validation sequence" in learner.output

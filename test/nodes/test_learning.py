@@ -36,6 +36,21 @@ def test_frames_go_to_the_templates_then_the_window_then_replay_and_are_trained_
     assert figures["validation_frames"] == "8" and figures["replay_size"] == "12"
 
 
+def test_a_gap_in_the_stamps_starts_the_validation_window_afresh():
+    templates, queries = route_pair(PLACES, seed=81)
+    experience = Experience(reference_frames=PLACES, validation_frames=50, replay_capacity=100, grid_shape=(3, 6),
+                            seed=0)
+    for k, frame in enumerate(templates):
+        experience.take(frame, np.array([float(k), 0.0]), stamp_ns=k * 100_000_000)
+    stamps = [10_000_000_000 + k * 100_000_000 for k in range(20)]
+    stamps[12:] = [s + 200_000_000 for s in stamps[12:]]  # two frames lost after the 12th
+    for k, stamp in enumerate(stamps):
+        experience.take(queries[k], np.array([float(k), 0.0]), stamp_ns=stamp)
+    assert (experience.gaps, experience.validating, len(experience.replay)) == (1, 8, 12)
+    experience.take(queries[0], np.zeros(2), stamp_ns=stamps[0])  # a step back: a new sequence (a looped bag)
+    assert (experience.gaps, experience.validating, len(experience.replay)) == (2, 1, 20)
+
+
 def _aliased_route():
     """30 places and a revisit where place p shows its own top region row and the lower two rows of place
     p + 15 (as test_learner_node's): the uniform mask matches the wrong place, the top row the right one."""
