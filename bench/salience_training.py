@@ -97,8 +97,8 @@ def main(argv=None) -> int:
     print(f"learner_node costs, {count} templates, validation window {window} frames "
           f"(learner_node's default validation_frames):")
     print(f"{'part':<44} {'wall ms':>9} {'CPU ms':>9}")
-    print(f"{'training iteration (differences + UCS)':<44} "
-          f"{1000.0 * (differences_seconds + ucs_seconds) / iterations:>9.2f} {1000.0 * training_cpu / iterations:>9.2f}")
+    wall_ms, cpu_ms = 1000.0 * (differences_seconds + ucs_seconds) / iterations, 1000.0 * training_cpu / iterations
+    print(f"{'training iteration (differences + UCS)':<44} {wall_ms:>9.2f} {cpu_ms:>9.2f}")
     print(f"{'validation frame entering the window':<44} {1000.0 * guard['entry_s'] / window:>9.2f} "
           f"{1000.0 * guard['entry_cpu_s'] / window:>9.2f}")
     label = f"guard per push (window + {guard['masks']} masks)"

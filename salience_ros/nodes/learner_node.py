@@ -59,10 +59,8 @@ GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": Na
 WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
 WORK_DUTY = 0.6
-#: Training owed beyond this many seconds' worth of ``training_rate`` is forgiven (the CPU is busy).
-TRAINING_BACKLOG_S = 0.5
-#: Frames and ground truth queue this deep while a slice of training or of the guard runs (10 s at 100 Hz).
-INPUT_DEPTH = 1000
+TRAINING_BACKLOG_S = 0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
+INPUT_DEPTH = 1000  # frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz)
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
 SEQSLAM_OPTIONS = ("ds", "vmin", "vmax", "contrast_window", "contrast_std_floor", "exclusion_radius")
 
@@ -137,16 +135,15 @@ class LearnerNode(Node):
                                       replay_capacity=v["replay_capacity"], grid_shape=(v["mask_rows"], v["mask_cols"]),
                                       seed=v["seed"], learner=self._resume(v["population_path"]))
         self._dropped = self._pushes = self._rejected = self._evaluations = 0
-        self._guard_seconds = 0.0
-        self._push_in_flight = False
+        self._regions = v["mask_rows"] * v["mask_cols"]
+        self._guard_seconds, self._push_in_flight = 0.0, False
         self._mask_in_force: np.ndarray | None = None  # None: not heard yet (uniform assumed)
         self._seqslam: dict | None = None  # the target's SeqSLAM options, once read
         self._options_in_flight = False
         self._last: GuardResult | None = None
         self._guard_backend = select_backend("auto")
         self._job: GuardJob | None = None
-        self._job_started = self._rest_until = 0.0
-        self._guard_turn = False
+        self._job_started, self._rest_until, self._guard_turn = 0.0, 0.0, False
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         target = v["target_node"].rstrip("/")
@@ -170,7 +167,7 @@ class LearnerNode(Node):
         kind = changes.get("ground_truth_type")
         if kind is not None and kind not in GROUND_TRUTH_TYPES:
             return f"ground_truth_type must be one of {', '.join(GROUND_TRUTH_TYPES)}, got {kind!r}"
-        return None
+        return None  # the ranges are the descriptors' (rclpy refuses a value outside them with the reason)
 
     def _apply(self, changes: dict) -> None:
         self._settings.update(changes)
@@ -179,10 +176,6 @@ class LearnerNode(Node):
                 self.destroy_timer(self._timer)
             period = changes["update_period"]
             self._timer = self.create_timer(period, self._update) if period > 0 else None
-
-    @property
-    def _regions(self) -> int:
-        return self._settings["mask_rows"] * self._settings["mask_cols"]
 
     # -- population ------------------------------------------------------
     def _resume(self, path: str):
@@ -206,6 +199,10 @@ class LearnerNode(Node):
         except ValueError as error:
             self.get_logger().warning(f"skipped ground truth: {error}", throttle_duration_sec=5.0)
             return
+        self._drain()
+
+    def _drain(self) -> None:
+        """Take the waiting frames whose ground truth has come, in arrival order (the window is a sequence)."""
         while self._pending and self._positions.lookup(self._pending[0][0]) is not None:
             stamp, frame, _ = self._pending.popleft()
             self._take(frame, self._positions.lookup(stamp), stamp)
@@ -217,11 +214,13 @@ class LearnerNode(Node):
             self.get_logger().warning(f"skipped frame: {error}", throttle_duration_sec=5.0)
             return
         stamp = stamp_ns(message.header)
-        position = self._positions.lookup(stamp)
-        if position is None:
+        if self._pending or self._positions.lookup(stamp) is None:  # behind the frames still waiting
+            if len(self._pending) == self._pending.maxlen:
+                self._dropped += 1  # the oldest waiting frame makes room
             self._pending.append((stamp, frame, time.monotonic()))
+            self._drain()
             return
-        self._take(frame, position, stamp)
+        self._take(frame, self._positions.lookup(stamp), stamp)
 
     def _take(self, frame: np.ndarray, position: np.ndarray, stamp: int) -> None:
         if self._experience.take(frame, position, stamp) == "wrong size":
@@ -245,6 +244,7 @@ class LearnerNode(Node):
             self.get_logger().warning(f"{expired} frames had no ground truth within "
                                       f"{self._settings['ground_truth_wait']} s: not learned from "
                                       f"({self._dropped} so far)")
+            self._drain()
         self._request_options()
 
     # -- training (experience replay) and the guard, a slice at a time ---
