@@ -12,9 +12,8 @@ population has ``min_training_frames`` iterations and the window more than ``ds`
 SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and exclusion parameters
 (read from it). Only a clear winner is pushed to the target's ``mask`` through ``set_parameters``,
 asynchronously; the target validates it, a rejection is logged. Each evaluation is one log line and
-a ``diagnostic_msgs/DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to
-``/salience/learned_mask``. Training slices and guard steps share one steady-clock timer with rests
-between them (no second thread competing for the GIL), so frames are taken as they come.
+a ``DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``.
+Training and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
 from __future__ import annotations
 
@@ -48,14 +47,14 @@ from ..core.seqslam import select_backend
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.parameters import RANGES, default_parameters, seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from .learning import Experience, GuardJob, GuardResult, load_population, save_population
+from .learning import Experience, GuardJob, GuardResult, load_population, save_population, target_options
 from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed, mask_message, reliable, run
 
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
-#: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or one step
-#: of a guard evaluation (in turn while one runs), then a rest so that the work takes WORK_DUTY of the time at
-#: most. rclpy's executor takes one message per subscription per wait: the rests are when queued frames are taken.
+#: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or a guard
+#: step (equal shares of time while one runs), then a rest: work takes WORK_DUTY of the time at most (rclpy
+#: takes one message per subscription per wait: the rests are when queued frames are taken).
 WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
 WORK_DUTY = 0.6
@@ -143,7 +142,8 @@ class LearnerNode(Node):
         self._last: GuardResult | None = None
         self._guard_backend = select_backend("auto")
         self._job: GuardJob | None = None
-        self._job_started, self._rest_until, self._guard_turn = 0.0, 0.0, False
+        self._job_started, self._rest_until = 0.0, 0.0
+        self._shares = [0.0, 0.0, False]  # while a guard runs: its work seconds, training's, training idle
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         target = v["target_node"].rstrip("/")
@@ -249,19 +249,23 @@ class LearnerNode(Node):
 
     # -- training (experience replay) and the guard, a slice at a time ---
     def _work(self) -> None:
-        """The next step of a guard evaluation or a training slice, in turn; then a rest as WORK_DUTY asks."""
+        """A guard step or a training slice, the two sharing the work time equally while a guard runs (training
+        idle: the guard goes on); then a rest as WORK_DUTY asks."""
         if time.monotonic() < self._rest_until:
             return
         began = time.perf_counter()
-        self._guard_turn = not self._guard_turn
-        if self._job is not None and self._guard_turn:
+        guard = self._job is not None and (self._shares[0] <= self._shares[1] or self._shares[2])
+        if guard:
             if self._job.step():
                 job, self._job = self._job, None
                 self._decided(job)
         else:
-            self._experience.train(rate=self._settings["training_rate"], slice_seconds=TRAINING_SLICE_S,
-                                   tolerance_m=self._settings["match_tolerance_m"], backlog_seconds=TRAINING_BACKLOG_S)
+            done = self._experience.train(rate=self._settings["training_rate"], slice_seconds=TRAINING_SLICE_S,
+                                          tolerance_m=self._settings["match_tolerance_m"],
+                                          backlog_seconds=TRAINING_BACKLOG_S)
+            self._shares[2] = done == 0
         spent = time.perf_counter() - began
+        self._shares[0 if guard else 1] += spent
         self._rest_until = time.monotonic() + spent * (1.0 - WORK_DUTY) / WORK_DUTY
 
     # -- the guard -------------------------------------------------------
@@ -281,11 +285,8 @@ class LearnerNode(Node):
             self.get_logger().warning(f"could not read {self._settings['target_node']}'s SeqSLAM parameters: {error}",
                                       throttle_duration_sec=10.0)
             return
-        options = dict(default_parameters("seqslam_node"))
-        missing = [name for name, value in zip(SEQSLAM_OPTIONS, values) if value is None]
-        options.update({name: value for name, value in zip(SEQSLAM_OPTIONS, values) if value is not None})
-        self._seqslam = options
-        said = ", ".join(f"{name} {options[name]}" for name in SEQSLAM_OPTIONS)
+        self._seqslam, missing = target_options(dict(zip(SEQSLAM_OPTIONS, values)))
+        said = ", ".join(f"{name} {self._seqslam[name]}" for name in SEQSLAM_OPTIONS)
         self.get_logger().info(f"validation matches with {self._settings['target_node']}'s SeqSLAM parameters: "
                                f"{said}" + (f" ({', '.join(missing)}: not set there, the defaults)" if missing else ""))
 
@@ -296,10 +297,8 @@ class LearnerNode(Node):
         needed, done = self._settings["min_training_frames"], self._experience.iterations
         if done < needed:
             return f"training: {done} of {needed} iterations before the first validation"
-        if self._experience.validating <= int(self._seqslam["ds"]):
-            return (f"validation window: {self._experience.validating} frames, needs more than ds "
-                    f"{self._seqslam['ds']}")
-        return None
+        frames, ds = self._experience.validating, int(self._seqslam["ds"])
+        return f"validation window: {frames} frames, needs more than ds {ds}" if frames <= ds else None
 
     def _update(self) -> None:
         learner = self._experience.learner
@@ -317,7 +316,7 @@ class LearnerNode(Node):
             return
         base = uniform_mask(self._regions) if self._mask_in_force is None else self._mask_in_force.copy()
         options = seqslam_options(self._seqslam, width=self._experience.store.grid.width)
-        self._job_started = time.perf_counter()
+        self._job_started, self._shares = time.perf_counter(), [0.0, 0.0, False]
         self._job = self._experience.guard_job(weights, base=base, options=options,
                                                tolerance_m=self._settings["match_tolerance_m"],
                                                margin=self._settings["guard_margin"], backend=self._guard_backend)

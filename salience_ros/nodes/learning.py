@@ -23,11 +23,21 @@ from ..core.regions import RegionGrid, validate_mask
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
+from ..io.parameters import default_parameters
 
-__all__ = ["Experience", "GuardJob", "GuardResult", "ReplayStore", "load_population", "save_population"]
+__all__ = ["Experience", "GuardJob", "GuardResult", "ReplayStore", "load_population", "save_population",
+           "target_options"]
 
 #: A stamp step this many times the recent median (or a step back) breaks the window's sequence.
 GAP_FACTOR = 1.75
+
+
+def target_options(values: dict) -> tuple[dict, list[str]]:
+    """seqslam_node's shipped parameters with ``values`` read from the target over them (None: not set
+    there, the default stays); returns them and the names left at their defaults."""
+    options = dict(default_parameters("seqslam_node"))
+    options.update({name: value for name, value in values.items() if value is not None})
+    return options, [name for name, value in values.items() if value is None]
 
 
 def load_population(path) -> SalienceLearner | None:
