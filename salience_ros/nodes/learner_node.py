@@ -39,7 +39,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from sensor_msgs.msg import Image, NavSatFix
-from std_msgs.msg import Float32MultiArray
+from std_msgs.msg import Float32MultiArray, Header
 
 from ..core.guard import GuardDecision
 from ..core.regions import uniform_mask, validate_mask
@@ -47,7 +47,7 @@ from ..core.seqslam import select_backend
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.parameters import RANGES, default_parameters, seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from .learning import Experience, GuardJob, GuardResult, load_population, save_population, target_options
+from .learning import Experience, GuardJob, GuardResult, Lateness, load_population, save_population, target_options
 from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed, mask_message, reliable, run
 
 NAME = "learner_node"
@@ -59,6 +59,7 @@ WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
 WORK_DUTY = 0.6
 TRAINING_BACKLOG_S = 0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
+BEHIND_S = 1.0  # frames coming this much later than usual (node clock): the queued ones are taken before any work
 INPUT_DEPTH = 1000  # frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz)
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
 SEQSLAM_OPTIONS = ("ds", "vmin", "vmax", "contrast_window", "contrast_std_floor", "exclusion_radius")
@@ -142,7 +143,7 @@ class LearnerNode(Node):
         self._last: GuardResult | None = None
         self._guard_backend = select_backend("auto")
         self._job: GuardJob | None = None
-        self._job_started, self._rest_until = 0.0, 0.0
+        self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
         self._shares = [0.0, 0.0, False]  # while a guard runs: its work seconds, training's, training idle
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -158,9 +159,9 @@ class LearnerNode(Node):
         self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
             f"ready: {v['frame_topic']} + {v['ground_truth_topic']} ({v['ground_truth_type']}) -> guarded mask of "
-            f"{v['target_node']} every {v['update_period']} s; {v['reference_frames']} reference frames, "
-            f"tolerance {v['match_tolerance_m']} m, validation window {v['validation_frames']} frames, "
-            f"replay {v['replay_capacity']} frames at {v['training_rate']:g} iterations/s")
+            f"{v['target_node']} every {v['update_period']} s; {v['reference_frames']} reference frames, tolerance "
+            f"{v['match_tolerance_m']} m, validation window {v['validation_frames']} frames, replay "
+            f"{v['replay_capacity']} frames at {v['training_rate']:g} iterations/s")
 
     # -- parameters ------------------------------------------------------
     def _validate(self, changes: dict) -> str | None:
@@ -214,6 +215,7 @@ class LearnerNode(Node):
             self.get_logger().warning(f"skipped frame: {error}", throttle_duration_sec=5.0)
             return
         stamp = stamp_ns(message.header)
+        self._lateness.frame(self.get_clock().now().nanoseconds - stamp, time.monotonic())
         if self._pending or self._positions.lookup(stamp) is None:  # behind the frames still waiting
             if len(self._pending) == self._pending.maxlen:
                 self._dropped += 1  # the oldest waiting frame makes room
@@ -251,8 +253,8 @@ class LearnerNode(Node):
     def _work(self) -> None:
         """A guard step or a training slice, the two sharing the work time equally while a guard runs (training
         idle: the guard goes on); then a rest as WORK_DUTY asks."""
-        if time.monotonic() < self._rest_until:
-            return
+        if time.monotonic() < self._rest_until or self._lateness.behind_s(time.monotonic()) > BEHIND_S:
+            return  # (behind: queued frames first)
         began = time.perf_counter()
         guard = self._job is not None and (self._shares[0] <= self._shares[1] or self._shares[2])
         if guard:
@@ -339,9 +341,8 @@ class LearnerNode(Node):
             values.update(self._last.figures())
         status = DiagnosticStatus(level=level, name=self.get_name(), message=message, hardware_id="",
                                   values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self._diagnostics.publish(array)
+        self._diagnostics.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
+                                                  status=[status]))
 
     # -- pushing the mask ------------------------------------------------
     def _push(self, decision: GuardDecision) -> None:
@@ -383,9 +384,9 @@ class LearnerNode(Node):
         final_log(self, "info",
                   f"{e.frames} frames with ground truth ({e.templates} templates, {e.validating} validating, "
                   f"{len(e.replay)} in replay), trained {e.trained} iterations ({e.ms_per_iteration:.1f} ms CPU each), "
-                  f"{self._evaluations} guard "
-                  f"runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms CPU each), {self._pushes} "
-                  f"pushes, {self._dropped} without ground truth, {e.gaps} gaps in the validation sequence")
+                  f"{self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms "
+                  f"CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {e.gaps} gaps in the "
+                  "validation sequence")
         super().destroy_node()
 
 

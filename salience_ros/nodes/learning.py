@@ -25,11 +25,36 @@ from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
 from ..io.parameters import default_parameters
 
-__all__ = ["Experience", "GuardJob", "GuardResult", "ReplayStore", "load_population", "save_population",
-           "target_options"]
+__all__ = ["Experience", "GuardJob", "GuardResult", "Lateness", "ReplayStore", "load_population",
+           "save_population", "target_options"]
 
 #: A stamp step this many times the recent median (or a step back) breaks the window's sequence.
 GAP_FACTOR = 1.75
+
+
+class Lateness:
+    """How late the newest frame came, beside the usual: its (clock - stamp) offset less the smallest offset of
+    the last ``memory_s`` seconds, so a camera's own clock, a bag's stamps or a fixed latency all cancel.
+    0 when no frame came in the last ``flowing_s`` seconds (a queue is drained, or the input stopped)."""
+
+    def __init__(self, *, memory_s: float = 30.0, flowing_s: float = 0.1) -> None:
+        self._buckets: deque[list] = deque(maxlen=max(1, int(memory_s)))  # [second, smallest offset]
+        self._latest = (0, -np.inf)
+        self._flowing_s = flowing_s
+
+    def frame(self, offset_ns: int, now_s: float) -> None:
+        """A frame came ``offset_ns`` after its stamp (node clock), at ``now_s`` (monotonic)."""
+        if self._buckets and self._buckets[-1][0] == int(now_s):
+            self._buckets[-1][1] = min(self._buckets[-1][1], offset_ns)
+        else:
+            self._buckets.append([int(now_s), offset_ns])
+        self._latest = (offset_ns, now_s)
+
+    def behind_s(self, now_s: float) -> float:
+        offset, at = self._latest
+        if now_s - at > self._flowing_s or not self._buckets:
+            return 0.0
+        return (offset - min(smallest for _, smallest in self._buckets)) / 1e9
 
 
 def target_options(values: dict) -> tuple[dict, list[str]]:

@@ -7,7 +7,7 @@ from support.images import place_images, processed, revisit, route_pair
 from salience_ros.core.guard import ValidationSet, choose_mask, validation_summary
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
-from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, ReplayStore
+from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
 
 PLACES = 30
 
@@ -49,6 +49,17 @@ def test_a_gap_in_the_stamps_starts_the_validation_window_afresh():
     assert (experience.gaps, experience.validating, len(experience.replay)) == (1, 8, 12)
     experience.take(queries[0], np.zeros(2), stamp_ns=stamps[0])  # a step back: a new sequence (a looped bag)
     assert (experience.gaps, experience.validating, len(experience.replay)) == (2, 1, 20)
+
+
+def test_lateness_is_the_delay_beyond_the_usual_one_while_frames_flow():
+    lateness = Lateness()
+    clock_offset = 5_000_000_000_000  # the camera's clock is far from the node's: it cancels
+    for k in range(50):  # 10 ms apart, 20 ms latency
+        lateness.frame(clock_offset + 20_000_000, now_s=100.0 + 0.01 * k)
+    assert lateness.behind_s(100.5) == 0.0
+    lateness.frame(clock_offset + 1_520_000_000, now_s=100.6)  # a queue: this one came 1.5 s late
+    assert abs(lateness.behind_s(100.61) - 1.5) < 1e-9
+    assert lateness.behind_s(100.8) == 0.0  # nothing came for 0.2 s: the queue is empty
 
 
 def _aliased_route():
