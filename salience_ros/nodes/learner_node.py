@@ -1,41 +1,68 @@
-"""Learner node: UCS learns region salience from ground truth and pushes it to the SeqSLAM node.
+"""Learner node: UCS learns region salience from ground truth; a guard pushes only masks that win on validation.
 
-The first ``reference_frames`` frames (with their ground-truth positions) are the templates;
-every later frame with a known position is one UCS training iteration (Algorithm 1 of the
-paper): a template is correct when it lies within ``match_tolerance_m`` of the frame. Every
-``update_period`` seconds the learned region weights are sent to ``target_node``'s ``mask``
-parameter through its ``set_parameters`` service (asynchronously) and published on
-``/salience/learned_mask``.
+Frames with a ground-truth position (paired by stamp) are the templates (the first
+``reference_frames``), then the validation window (the most recent ``validation_frames``, never
+trained on), then the replay store (``replay_capacity``): :class:`~.learning.Experience`. UCS trains on
+frames drawn at random from the replay store, ``training_rate`` iterations per second of wall-clock
+time (a template within ``match_tolerance_m`` is correct, Algorithm 1 of the paper), whatever the
+frame rate. Every ``update_period`` s (node clock: bag time under ``use_sim_time``), once the
+population has ``min_training_frames`` iterations and the window more than ``ds`` frames, the guard
+(:func:`salience_ros.core.guard.choose_mask`) scores blends from the mask in force on ``target_node``
+(its latched ``mask_topic``; uniform until heard) towards the learned weights on the window, with
+SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and exclusion parameters
+(read from it). Only a clear winner is pushed to the target's ``mask`` through ``set_parameters``,
+asynchronously; the target validates it, a rejection is logged. Each evaluation is one log line and
+a ``DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``.
+Training and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
 from __future__ import annotations
 
 from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
 quiet_imports(__name__)
 
-import sys
+import os
+
+# One BLAS thread, set before numpy loads: the node's matrix products are small (templates x 18 @ 18 x 400) and
+# OpenBLAS's own threads only spin against the other nodes on a busy machine (training measured 4x slower).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import sys  # noqa: E402 - after the BLAS setting
 import time
 from collections import deque
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.srv import SetParameters
-from rclpy.parameter import Parameter
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter, parameter_value_to_python
 from sensor_msgs.msg import Image, NavSatFix
-from std_msgs.msg import Float32MultiArray
+from std_msgs.msg import Float32MultiArray, Header
 
-from ..core.regions import RegionGrid
-from ..core.salience import SalienceLearner
-from ..core.seqslam import TemplateStore
-from ..io.files import write_atomically
+from ..core.guard import GuardDecision
+from ..core.regions import uniform_mask, validate_mask
+from ..core.seqslam import select_backend
 from ..io.image_messages import ImageMessageError, mono8_frame
+from ..io.parameters import RANGES, default_parameters, seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from ..io.parameters import RANGES, default_parameters
-from .toolkit import LATCHED, RELIABLE, ValidatedParameters, descriptor, final_log, fixed, mask_message, run
+from .learning import Experience, GuardJob, GuardResult, Lateness, load_population, save_population, target_options
+from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed, mask_message, reliable, run
 
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
+#: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or a guard
+#: step (equal shares of time while one runs), then a rest: work takes WORK_DUTY of the time at most (rclpy
+#: takes one message per subscription per wait: the rests are when queued frames are taken).
+WORK_PERIOD_S = 0.01
+TRAINING_SLICE_S = 0.01
+WORK_DUTY = 0.6
+TRAINING_BACKLOG_S = 0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
+BEHIND_S = 1.0  # frames coming this much later than usual (node clock): the queued ones are taken before any work
+INPUT_DEPTH = 1000  # frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz)
+#: The target's parameters the validation's sequence matching uses (seqslam_node's names).
+SEQSLAM_OPTIONS = ("ds", "vmin", "vmax", "contrast_window", "contrast_std_floor", "exclusion_radius")
 
 
 def _specification() -> dict:
@@ -56,57 +83,92 @@ def _specification() -> dict:
         "reference_frames": (int(d["reference_frames"]), fixed(
             "the first N frames with a position become the templates", integer=r["reference_frames"])),
         "match_tolerance_m": (float(d["match_tolerance_m"]), descriptor(
-            "a template within this many metres of the frame is a correct match", floating=r["match_tolerance_m"])),
+            "a template within this many metres of the frame is a correct match (training and validation)",
+            floating=r["match_tolerance_m"])),
         "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=r["mask_rows"])),
         "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=r["mask_cols"])),
+        "validation_frames": (int(d["validation_frames"]), fixed(
+            "the most recent N frames with ground truth are the guard's validation window, never trained on; "
+            "leaving it, a frame joins the replay store (the guard needs more than the target's ds)",
+            integer=r["validation_frames"])),
+        "replay_capacity": (int(d["replay_capacity"]), fixed(
+            "frames kept for experience replay (the oldest replaced first)", integer=r["replay_capacity"])),
+        "training_rate": (float(d["training_rate"]), descriptor(
+            "UCS training iterations per second of wall-clock time, each on a frame drawn at random from the "
+            "replay store, whatever the frame rate (0 = no training)", floating=r["training_rate"])),
         "update_period": (float(d["update_period"]), descriptor(
-            "seconds between mask pushes to the SeqSLAM node (0 = never)", floating=r["update_period"])),
-        "target_node": (d["target_node"], fixed("node whose 'mask' parameter receives the learned mask")),
+            "seconds (node clock) between guard evaluations; a clear winner is pushed to the SeqSLAM node "
+            "(0 = never)", floating=r["update_period"])),
+        "guard_margin": (float(d["guard_margin"]), descriptor(
+            "a blend is pushed only when its validation R@100P and AUC are both at least the mask in force's and "
+            "their mean beats it by this much", floating=r["guard_margin"])),
+        "target_node": (d["target_node"], fixed(
+            "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters (ds, vmin, ...) are "
+            "the validation's")),
+        "mask_topic": (d["mask_topic"], fixed("the target's mask in force (latched Float32MultiArray)")),
         "min_training_frames": (int(d["min_training_frames"]), descriptor(
-            "training frames before the first push (an early population's mask is noise)",
-            integer=r["min_training_frames"])),
-        "seed": (int(d["seed"]), fixed("UCS random seed", integer=r["seed"])),
+            "training iterations of the population (replayed frames, a frame may be drawn again; a resumed "
+            "population's count) before the guard first runs", integer=r["min_training_frames"])),
+        "seed": (int(d["seed"]), fixed("UCS and replay random seed", integer=r["seed"])),
+        "niceness": (int(d["niceness"]), fixed(
+            "added to the process's nice value at start, so that when the CPU is short the matching pipeline "
+            "(camera, seqslam) gets it before the learner (0 = as started)", integer=r["niceness"])),
         "population_path": (d["population_path"], fixed(
             ".npz population and learned mask: loaded at start, saved at shutdown; empty = none")),
     }
 
 
 class LearnerNode(Node):
-    """Pairs frames with ground truth, trains the salience learner, pushes its mask."""
+    """Pairs frames with ground truth, trains the salience learner by replay, pushes guarded masks."""
 
     def __init__(self) -> None:
         super().__init__(NAME)
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
         self._settings = self._parameter_guard.declare(_specification())
         v = self._settings
+        if v["niceness"] > 0:
+            os.nice(v["niceness"])
         self._positions = PositionBuffer(tolerance_ns=int(v["pairing_tolerance"] * 1e9))
         self._projection = LocalProjection()
-        self._pending: deque[tuple[int, np.ndarray, float]] = deque(maxlen=1000)
-        self._store: TemplateStore | None = None
-        self._template_positions: list[np.ndarray] = []
-        self._learner: SalienceLearner | None = None
-        self._frames = self._trained = self._dropped = self._pushes = 0
-        self._train_seconds = 0.0
-        self._push_in_flight = False
+        self._pending: deque[tuple[int, np.ndarray, float]] = deque(maxlen=INPUT_DEPTH)
+        self._experience = Experience(reference_frames=v["reference_frames"], validation_frames=v["validation_frames"],
+                                      replay_capacity=v["replay_capacity"], grid_shape=(v["mask_rows"], v["mask_cols"]),
+                                      seed=v["seed"], learner=self._resume(v["population_path"]))
+        self._dropped = self._pushes = self._rejected = self._evaluations = 0
+        self._regions = v["mask_rows"] * v["mask_cols"]
+        self._guard_seconds, self._push_in_flight = 0.0, False
+        self._mask_in_force: np.ndarray | None = None  # None: not heard yet (uniform assumed)
+        self._seqslam: dict | None = None  # the target's SeqSLAM options, once read
+        self._options_in_flight = False
+        self._last: GuardResult | None = None
+        self._guard_backend = select_backend("auto")
+        self._job: GuardJob | None = None
+        self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
+        self._shares = [0.0, 0.0, False]  # while a guard runs: its work seconds, training's, training idle
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
-        self._client = self.create_client(SetParameters, f"{v['target_node'].rstrip('/')}/set_parameters")
-        self.create_subscription(Image, v["frame_topic"], self._on_frame, RELIABLE)
+        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        target = v["target_node"].rstrip("/")
+        self._client = self.create_client(SetParameters, f"{target}/set_parameters")
+        self._options_client = self.create_client(GetParameters, f"{target}/get_parameters")
+        self.create_subscription(Image, v["frame_topic"], self._on_frame, reliable(INPUT_DEPTH))
         self.create_subscription(GROUND_TRUTH_TYPES[v["ground_truth_type"]], v["ground_truth_topic"],
-                                 self._on_ground_truth, RELIABLE)
-        self._timer = self.create_timer(v["update_period"], self._push_mask) if v["update_period"] > 0 else None
-        self.create_timer(1.0, self._expire_pending)
-        self._resume(v["population_path"])
+                                 self._on_ground_truth, reliable(INPUT_DEPTH))
+        self.create_subscription(Float32MultiArray, v["mask_topic"], self._on_mask_in_force, LATCHED)
+        self._timer = self.create_timer(v["update_period"], self._update) if v["update_period"] > 0 else None
+        self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
-            f"ready: {v['frame_topic']} + {v['ground_truth_topic']} ({v['ground_truth_type']}) -> mask of "
-            f"{v['target_node']} every {v['update_period']} s; {v['reference_frames']} reference frames, "
-            f"tolerance {v['match_tolerance_m']} m")
+            f"ready: {v['frame_topic']} + {v['ground_truth_topic']} ({v['ground_truth_type']}) -> guarded mask of "
+            f"{v['target_node']} every {v['update_period']} s; {v['reference_frames']} reference frames, tolerance "
+            f"{v['match_tolerance_m']} m, validation window {v['validation_frames']} frames, replay "
+            f"{v['replay_capacity']} frames at {v['training_rate']:g} iterations/s")
 
     # -- parameters ------------------------------------------------------
     def _validate(self, changes: dict) -> str | None:
         kind = changes.get("ground_truth_type")
         if kind is not None and kind not in GROUND_TRUTH_TYPES:
             return f"ground_truth_type must be one of {', '.join(GROUND_TRUTH_TYPES)}, got {kind!r}"
-        return None
+        return None  # the ranges are the descriptors' (rclpy refuses a value outside them with the reason)
 
     def _apply(self, changes: dict) -> None:
         self._settings.update(changes)
@@ -114,34 +176,22 @@ class LearnerNode(Node):
             if self._timer is not None:
                 self.destroy_timer(self._timer)
             period = changes["update_period"]
-            self._timer = self.create_timer(period, self._push_mask) if period > 0 else None
+            self._timer = self.create_timer(period, self._update) if period > 0 else None
 
-    # -- state -----------------------------------------------------------
-    def _grid(self, height: int, width: int) -> RegionGrid:
-        return RegionGrid(height, width, rows=self._settings["mask_rows"], cols=self._settings["mask_cols"])
-
-    def _resume(self, path: str) -> None:
-        if not path:
-            return
-        try:
-            with np.load(path, allow_pickle=False) as archive:
-                state = {key: archive[key] for key in archive.files}
-        except FileNotFoundError:
-            self.get_logger().info(f"no population at {path} yet: learning from scratch")
-            return
-        except (OSError, ValueError, KeyError) as error:
-            raise ValueError(f"{path}: not a readable population file ({error})") from None
-        self._learner = SalienceLearner.from_state(state)
-        self.get_logger().info(f"resumed a population of {self._learner.iterations} iterations from {path}")
+    # -- population ------------------------------------------------------
+    def _resume(self, path: str):
+        learner = load_population(path) if path else None
+        if path:
+            self.get_logger().info(f"resumed a population of {learner.iterations} iterations from {path}" if learner
+                                   else f"no population at {path} yet: learning from scratch")
+        return learner
 
     def save(self) -> str:
-        path = self._settings["population_path"]
-        if not path or self._learner is None:
+        path, learner = self._settings["population_path"], self._experience.learner
+        if not path or learner is None:
             return "nothing to save"
-        state = dict(self._learner.state())
-        state["learned_mask"] = self._learner.region_weights().astype(np.float64)
-        write_atomically(path, lambda handle: np.savez(handle, **state))
-        return f"saved the population ({self._learner.iterations} iterations) and learned mask to {path}"
+        save_population(path, learner)
+        return f"saved the population ({learner.iterations} iterations) and learned mask to {path}"
 
     # -- messages --------------------------------------------------------
     def _on_ground_truth(self, message) -> None:
@@ -150,9 +200,13 @@ class LearnerNode(Node):
         except ValueError as error:
             self.get_logger().warning(f"skipped ground truth: {error}", throttle_duration_sec=5.0)
             return
+        self._drain()
+
+    def _drain(self) -> None:
+        """Take the waiting frames whose ground truth has come, in arrival order (the window is a sequence)."""
         while self._pending and self._positions.lookup(self._pending[0][0]) is not None:
             stamp, frame, _ = self._pending.popleft()
-            self._learn(frame, self._positions.lookup(stamp))
+            self._take(frame, self._positions.lookup(stamp), stamp)
 
     def _on_frame(self, message: Image) -> None:
         try:
@@ -161,13 +215,27 @@ class LearnerNode(Node):
             self.get_logger().warning(f"skipped frame: {error}", throttle_duration_sec=5.0)
             return
         stamp = stamp_ns(message.header)
-        position = self._positions.lookup(stamp)
-        if position is None:
+        self._lateness.frame(self.get_clock().now().nanoseconds - stamp, time.monotonic())
+        if self._pending or self._positions.lookup(stamp) is None:  # behind the frames still waiting
+            if len(self._pending) == self._pending.maxlen:
+                self._dropped += 1  # the oldest waiting frame makes room
             self._pending.append((stamp, frame, time.monotonic()))
+            self._drain()
             return
-        self._learn(frame, position)
+        self._take(frame, self._positions.lookup(stamp), stamp)
 
-    def _expire_pending(self) -> None:
+    def _take(self, frame: np.ndarray, position: np.ndarray, stamp: int) -> None:
+        if self._experience.take(frame, position, stamp) == "wrong size":
+            self.get_logger().warning(f"skipped a {frame.shape[1]}x{frame.shape[0]} frame", throttle_duration_sec=5.0)
+
+    def _on_mask_in_force(self, message: Float32MultiArray) -> None:
+        try:
+            self._mask_in_force = validate_mask(list(message.data), regions=self._regions)
+        except ValueError as error:
+            self.get_logger().warning(f"ignored the mask in force on {self._settings['mask_topic']}: {error}",
+                                      throttle_duration_sec=10.0)
+
+    def _housekeeping(self) -> None:
         limit = time.monotonic() - self._settings["ground_truth_wait"]
         expired = 0
         while self._pending and self._pending[0][2] < limit:
@@ -178,58 +246,133 @@ class LearnerNode(Node):
             self.get_logger().warning(f"{expired} frames had no ground truth within "
                                       f"{self._settings['ground_truth_wait']} s: not learned from "
                                       f"({self._dropped} so far)")
+            self._drain()
+        self._request_options()
 
-    def _learn(self, frame: np.ndarray, position: np.ndarray) -> None:
-        self._frames += 1
-        if self._store is None:
-            grid = self._learner.grid if self._learner is not None else self._grid(*frame.shape)
-            self._store = TemplateStore(grid)
-            if self._learner is None:
-                self._learner = SalienceLearner(grid, seed=self._settings["seed"])
-        if frame.shape != (self._store.grid.height, self._store.grid.width):
-            self.get_logger().warning(f"skipped a {frame.shape[1]}x{frame.shape[0]} frame", throttle_duration_sec=5.0)
-            return
-        if self._store.template_count < self._settings["reference_frames"]:
-            self._store.add_template(frame)
-            self._template_positions.append(position[:2])
-            return
-        start = time.perf_counter()
-        distance = np.linalg.norm(np.asarray(self._template_positions) - position[:2], axis=1)
-        correct = distance <= self._settings["match_tolerance_m"]
-        self._learner.train(self._store.region_differences(frame), correct)
-        self._train_seconds += time.perf_counter() - start
-        self._trained += 1
+    # -- training (experience replay) and the guard, a slice at a time ---
+    def _work(self) -> None:
+        """A guard step or a training slice, the two sharing the work time equally while a guard runs (training
+        idle: the guard goes on); then a rest as WORK_DUTY asks."""
+        if time.monotonic() < self._rest_until or self._lateness.behind_s(time.monotonic()) > BEHIND_S:
+            return  # (behind: queued frames first)
+        began = time.perf_counter()
+        guard = self._job is not None and (self._shares[0] <= self._shares[1] or self._shares[2])
+        if guard:
+            if self._job.step():
+                job, self._job = self._job, None
+                self._decided(job)
+        else:
+            done = self._experience.train(rate=self._settings["training_rate"], slice_seconds=TRAINING_SLICE_S,
+                                          tolerance_m=self._settings["match_tolerance_m"],
+                                          backlog_seconds=TRAINING_BACKLOG_S)
+            self._shares[2] = done == 0
+        spent = time.perf_counter() - began
+        self._shares[0 if guard else 1] += spent
+        self._rest_until = time.monotonic() + spent * (1.0 - WORK_DUTY) / WORK_DUTY
 
-    # -- pushing the mask ------------------------------------------------
-    def _push_mask(self) -> None:
-        if self._learner is None or self._trained < self._settings["min_training_frames"] or self._push_in_flight:
+    # -- the guard -------------------------------------------------------
+    def _request_options(self) -> None:
+        """Read the target's SeqSLAM options once (the validation matches as the target does)."""
+        if self._seqslam is not None or self._options_in_flight or not self._options_client.service_is_ready():
             return
-        weights = [float(w) for w in self._learner.region_weights()]
+        self._options_in_flight = True
+        future = self._options_client.call_async(GetParameters.Request(names=list(SEQSLAM_OPTIONS)))
+        future.add_done_callback(self._options_read)
+
+    def _options_read(self, future) -> None:
+        self._options_in_flight = False
+        try:
+            values = [parameter_value_to_python(v) for v in future.result().values]
+        except Exception as error:  # noqa: BLE001 - asked again at the next housekeeping tick
+            self.get_logger().warning(f"could not read {self._settings['target_node']}'s SeqSLAM parameters: {error}",
+                                      throttle_duration_sec=10.0)
+            return
+        self._seqslam, missing = target_options(dict(zip(SEQSLAM_OPTIONS, values)))
+        said = ", ".join(f"{name} {self._seqslam[name]}" for name in SEQSLAM_OPTIONS)
+        self.get_logger().info(f"validation matches with {self._settings['target_node']}'s SeqSLAM parameters: "
+                               f"{said}" + (f" ({', '.join(missing)}: not set there, the defaults)" if missing else ""))
+
+    def _waiting_for(self) -> str | None:
+        """Why the guard cannot run yet (None: it can)."""
+        if self._seqslam is None:
+            return f"waiting for {self._settings['target_node']}'s SeqSLAM parameters"
+        needed, done = self._settings["min_training_frames"], self._experience.iterations
+        if done < needed:
+            return f"training: {done} of {needed} iterations before the first validation"
+        frames, ds = self._experience.validating, int(self._seqslam["ds"])
+        return f"validation window: {frames} frames, needs more than ds {ds}" if frames <= ds else None
+
+    def _update(self) -> None:
+        learner = self._experience.learner
+        if learner is None or self._experience.store is None:
+            self._diagnose(DiagnosticStatus.OK, "waiting for frames with ground truth")
+            return
+        weights = learner.region_weights()
         self._mask_publisher.publish(mask_message(weights, rows=self._settings["mask_rows"],
                                                   cols=self._settings["mask_cols"]))
+        if self._job is not None or self._push_in_flight:
+            return  # one evaluation (and its push) at a time
+        waiting = self._waiting_for()
+        if waiting:
+            self._diagnose(DiagnosticStatus.OK, waiting)
+            return
+        base = uniform_mask(self._regions) if self._mask_in_force is None else self._mask_in_force.copy()
+        options = seqslam_options(self._seqslam, width=self._experience.store.grid.width)
+        self._job_started, self._shares = time.perf_counter(), [0.0, 0.0, False]
+        self._job = self._experience.guard_job(weights, base=base, options=options,
+                                               tolerance_m=self._settings["match_tolerance_m"],
+                                               margin=self._settings["guard_margin"], backend=self._guard_backend)
+
+    def _decided(self, job: GuardJob) -> None:
+        self._evaluations += 1
+        self._guard_seconds += job.work_seconds
+        self._last = GuardResult(job.decision, job.frames, job.work_seconds, time.perf_counter() - self._job_started)
+        self.get_logger().info(self._last.line(margin=self._settings["guard_margin"],
+                                               iterations=self._experience.iterations))
+        self._diagnose(DiagnosticStatus.OK, job.decision.reason)
+        if job.decision.changed:
+            self._push(job.decision)
+
+    def _diagnose(self, level, message: str) -> None:
+        values = {"state": "validated" if self._last is not None else "waiting", **self._experience.figures(),
+                  "pushes": self._pushes, "pushes_rejected": self._rejected, "guard_runs": self._evaluations,
+                  "frames_without_ground_truth": self._dropped}
+        if self._last is not None:
+            values.update(self._last.figures())
+        status = DiagnosticStatus(level=level, name=self.get_name(), message=message, hardware_id="",
+                                  values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
+        self._diagnostics.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
+                                                  status=[status]))
+
+    # -- pushing the mask ------------------------------------------------
+    def _push(self, decision: GuardDecision) -> None:
         if not self._client.service_is_ready():
             self.get_logger().warning(f"{self._settings['target_node']} is not reachable: mask not pushed",
                                       throttle_duration_sec=10.0)
             return
+        weights = [float(w) for w in decision.mask]
         request = SetParameters.Request(
             parameters=[Parameter("mask", Parameter.Type.DOUBLE_ARRAY, weights).to_parameter_msg()])
         self._push_in_flight = True
         future = self._client.call_async(request)
-        future.add_done_callback(lambda done, w=weights: self._pushed(done, w))
+        future.add_done_callback(lambda done, w=weights, a=decision.alpha: self._pushed(done, w, a))
 
-    def _pushed(self, future, weights) -> None:
+    def _pushed(self, future, weights, alpha) -> None:
         self._push_in_flight = False
         try:
             result = future.result().results[0]
         except Exception as error:  # noqa: BLE001 - a failed call is logged, learning goes on
             self.get_logger().error(f"mask push failed: {error}")
             return
-        self._pushes += 1
-        ms = 1000.0 * self._train_seconds / max(self._trained, 1)
         if result.successful:
-            self.get_logger().info(f"mask pushed to {self._settings['target_node']} (accepted) after "
-                                   f"{self._trained} training frames ({ms:.1f} ms each): {np.round(weights, 3).tolist()}")
+            self._pushes += 1
+            self._mask_in_force = np.asarray(weights, dtype=np.float32)
+            e = self._experience
+            self.get_logger().info(
+                f"mask pushed to {self._settings['target_node']} (accepted), blend {alpha:g} after {e.iterations} "
+                f"training iterations ({e.ms_per_iteration:.1f} ms CPU each): {np.round(weights, 3).tolist()}")
         else:
+            self._rejected += 1
             self.get_logger().warning(f"mask push rejected by {self._settings['target_node']}: {result.reason}")
 
     def destroy_node(self) -> None:
@@ -237,8 +380,13 @@ class LearnerNode(Node):
             final_log(self, "info", self.save())
         except (OSError, ValueError) as error:
             final_log(self, "error", f"population not saved: {error}")
-        final_log(self, "info", f"{self._frames} frames with ground truth, {self._trained} trained, "
-                                f"{self._dropped} without ground truth")
+        e = self._experience
+        final_log(self, "info",
+                  f"{e.frames} frames with ground truth ({e.templates} templates, {e.validating} validating, "
+                  f"{len(e.replay)} in replay), trained {e.trained} iterations ({e.ms_per_iteration:.1f} ms CPU each), "
+                  f"{self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms "
+                  f"CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {e.gaps} gaps in the "
+                  "validation sequence")
         super().destroy_node()
 
 

@@ -87,6 +87,9 @@ def test_nordland_bags_at_10x_equal_the_offline_evaluation(tmp_path, ros_env):
     assert differ.size == 0, (differ[:10], live_scores[differ[:10]], offline_scores[differ[:10]])
 
 
+# The learner in the graph: test_learner_graph.py (its guard deciding every push) and test_demo.py.
+
+
 def test_sigterm_to_the_runner_stops_its_nodes_first(tmp_path, ros_env, processes):
     runner = processes.start([sys.executable, "-m", "salience_ros.cli", "run", "--out", str(tmp_path / "out"),
                               "--rate", "1"], env=ros_env, ready=r"demo_route: (starting|bag time)", timeout=120,
