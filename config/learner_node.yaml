@@ -15,7 +15,7 @@ learner_node:
     replay_capacity: 20000           # frames kept for experience replay (2 KB each at 64x32), oldest replaced first
     training_rate: 100.0             # UCS iterations per second of wall-clock time on replayed frames (0 = none)
     update_period: 5.0               # s (node clock) between guard evaluations; a clear winner is pushed (0 = never)
-    guard_margin: 0.005              # push a blend only when mean(R@100P, AUC) beats the mask in force by this
+    guard_margin: 0.005              # push a blend only when its validation AUC beats the mask in force by this
     target_node: /seqslam_node       # receives the mask; its ds, vmin, ... are the validation's
     mask_topic: /salience/mask       # the target's mask in force (latched)
     min_training_frames: 100         # training iterations of the population before the guard first runs

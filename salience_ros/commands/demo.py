@@ -60,7 +60,7 @@ def _check_folder(out: Path) -> None:
 
 
 def main(args) -> int:
-    from ..io.share import bundled_bag
+    from ..io.share import bundled_bag, config_dir
     from ..runner.checks import RunArgumentError
     from ..runner.folders import make_output_folder, remove_if_empty
     from ..runner.run import RunError, RunRefused, plan_run, run_graph
@@ -77,7 +77,8 @@ def main(args) -> int:
         try:
             _check_folder(out)
             plans = {name: plan_run(bag=bag, reference_bag=None, reference_frames=None, rate=rate,
-                                    tolerance_m=TOLERANCE_M, learn_period=learn, out_dir=out / name)
+                                    tolerance_m=TOLERANCE_M, learn_period=learn, out_dir=out / name,
+                                    params_files=(config_dir() / "demo_learner.yaml",) if learn else ())
                      for name, learn, rate in RUNS}
             interruption.check()
             out, created = make_output_folder(out, unique=not args.out)

@@ -11,6 +11,8 @@ from salience_ros.commands.experiment import learn_salience, run_experiment
 from salience_ros.core.regions import RegionGrid, paper_mask, validate_mask
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.seqslam import SeqSLAMMatcher
+from salience_ros.io import parameters as settings
+from salience_ros.io.images import load_frames
 from salience_ros.reporting.tables import format_experiment_table as format_table
 
 GRID = RegionGrid(32, 64)
@@ -106,8 +108,11 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
 @pytest.mark.slow
 @needs_shared_data("nordland/summer", "nordland/winter")
 def test_nordland_experiment_over_folds_and_seeds(tmp_path):
-    document = run_experiment(NORDLAND / "summer", NORDLAND / "winter", folds=2, seeds=2, tolerance=2, epochs=4,
-                              out_dir=tmp_path)
+    # The route's first 1600 frames (the README's figures are of all 2400): 2 folds of 800, 2 seeds.
+    options = settings.preprocess_options(settings.default_parameters("camera_node"))
+    frames = tuple(load_frames(NORDLAND / season, options=options, progress=False)[:1600]
+                   for season in ("summer", "winter"))
+    document = run_experiment(None, None, frames=frames, folds=2, seeds=2, tolerance=2, epochs=4, out_dir=tmp_path)
     runs = document["runs"]
     assert [(r["fold"], r["seed"]) for r in runs] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     for run in runs:
