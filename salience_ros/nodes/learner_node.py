@@ -100,8 +100,8 @@ def _specification() -> dict:
             "seconds (node clock) between guard evaluations; a clear winner is pushed to the SeqSLAM node "
             "(0 = never)", floating=r["update_period"])),
         "guard_margin": (float(d["guard_margin"]), descriptor(
-            "a blend is pushed only when its validation R@100P and AUC are both at least the mask in force's and "
-            "their mean beats it by this much", floating=r["guard_margin"])),
+            "a blend is pushed only when its validation AUC beats the mask in force's by this much",
+            floating=r["guard_margin"])),
         "target_node": (d["target_node"], fixed(
             "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters (ds, vmin, ...) are "
             "the validation's")),

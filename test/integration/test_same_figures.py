@@ -1,5 +1,5 @@
-"""The refactors keep the figures: `evaluate` on Nordland both ways and `demo` give the values the
-code gave before them (recorded in test/data/golden_figures.json), to the last digit: every figure
+"""The refactors keep the figures: `evaluate` on Nordland both ways and `run` on the bundled bag
+(the demo's uniform row) give the values the code gave before them (recorded in test/data/golden_figures.json), to the last digit: every figure
 exactly, the matches file byte for byte, every demo candidate ([template, score rounded to 6
 digits or None for NaN, query index]).
 
@@ -53,7 +53,7 @@ def test_demo_gives_the_recorded_figures_and_candidates(ros_env, tmp_path):
 
     from salience_ros.io.bags import open_bag
 
-    done = _salience_ros("demo", "--out", str(tmp_path / "demo"), env=ros_env)
+    done = _salience_ros("run", "--out", str(tmp_path / "demo"), env=ros_env)  # the demo's uniform row
     assert done.returncode == 0, done.stdout + done.stderr
     row = next(line for line in done.stdout.splitlines() if line.startswith("demo_route "))
     printed = re.findall(r"\d+\.\d+", row)[:3]

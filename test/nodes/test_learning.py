@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from support.images import place_images, processed, revisit, route_pair
-from salience_ros.core.guard import ValidationSet, choose_mask, validation_summary
+from salience_ros.core.guard import BLEND_STEPS, ValidationSet, choose_mask, validation_summary
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
 from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
@@ -85,7 +85,7 @@ def test_the_guard_in_steps_decides_as_choose_mask_does():
     steps = 1
     while not job.step():
         steps += 1
-    assert steps == 1 + 5 + 1  # the window, the mask in force and four blends, the decision
+    assert steps == 1 + 1 + len(BLEND_STEPS) + 1  # the window, the mask in force and the blends, the decision
     positions = np.arange(PLACES, dtype=float)
     validation = ValidationSet(np.stack([experience.store.region_differences(q) for q in queries]),
                                np.abs(positions[:, None] - positions[None, :]) <= 0.5)
