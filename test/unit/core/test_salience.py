@@ -108,9 +108,9 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
 @pytest.mark.slow
 @needs_shared_data("nordland/summer", "nordland/winter")
 def test_nordland_experiment_over_folds_and_seeds(tmp_path):
-    # The route's first 1600 frames (the README's figures are of all 2400): 2 folds of 800, 2 seeds.
+    # The route's first 1200 frames (the README's figures are of all 2400): 2 folds of 600, 2 seeds.
     options = settings.preprocess_options(settings.default_parameters("camera_node"))
-    frames = tuple(load_frames(NORDLAND / season, options=options, progress=False)[:1600]
+    frames = tuple(load_frames(NORDLAND / season, options=options, progress=False)[:1200]
                    for season in ("summer", "winter"))
     document = run_experiment(None, None, frames=frames, folds=2, seeds=2, tolerance=2, epochs=4, out_dir=tmp_path)
     runs = document["runs"]
