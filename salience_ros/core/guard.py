@@ -24,8 +24,8 @@ from .evaluation import Summary
 from .regions import RegionGrid, uniform_mask, validate_mask
 from .seqslam import SeqSLAMOptions, distinctiveness, select_backend
 
-__all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "choose_mask", "discriminability_mask",
-           "objective", "region_gap", "validation_summary"]
+__all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "candidate_masks", "choose_mask", "decide",
+           "discriminability_mask", "objective", "region_gap", "validation_summary"]
 
 #: Blend factors tried from the mask in force (0) to the learned weights (1).
 BLEND_STEPS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0)
@@ -146,37 +146,62 @@ class GuardDecision:
         return dict(self.tried).get(self.alpha, self.baseline)
 
 
-def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
-                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005, positives: int | None = None
-                ) -> GuardDecision:
-    """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
-
-    ``score(mask)`` gives a mask's validation :class:`Summary`. A blend qualifies when its
-    :func:`objective` beats the base's by ``margin`` or more, and by at least one frame's
-    worth (1 / ``positives``, the validation frames with a true match) when ``positives`` is
-    given, so a gain a lucky frame could make is not a win. Of the qualifying blends the smallest step whose
-    objective is within ``margin`` of the best one's is deployed (validation figures are noisy:
-    a step further from the mask in force must earn its place); none qualifying, the base stays.
-    """
-    if not 0.0 <= margin < 1.0:
-        raise ValueError(f"margin must be in [0, 1), got {margin}")
+def candidate_masks(weights, *, base=None, steps: Sequence[float] = BLEND_STEPS
+                    ) -> tuple[np.ndarray, list[tuple[float, np.ndarray]]]:
+    """What :func:`choose_mask` scores: ``base`` (the mask in force, default uniform) scaled to a
+    maximum of 1, and the (alpha, blend towards ``weights``) of every step, alpha ascending."""
     if not steps or any(not 0.0 < float(a) <= 1.0 for a in steps):
         raise ValueError(f"steps must be blend factors in (0, 1], got {list(steps)}")
     learned = validate_mask(weights, regions=np.size(weights))
     base_mask = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
     base_mask = base_mask / base_mask.max()
-    baseline = score(base_mask)
-    tried = [(alpha, score(blend(learned, alpha, base=base_mask))) for alpha in sorted(float(a) for a in steps)]
+    return base_mask, [(alpha, blend(learned, alpha, base=base_mask)) for alpha in sorted(float(a) for a in steps)]
+
+
+def _required_gain(margin: float, positives: int | None) -> float:
+    if not 0.0 <= margin < 1.0:
+        raise ValueError(f"margin must be in [0, 1), got {margin}")
     if positives is not None and int(positives) < 1:
         raise ValueError(f"positives must be >= 1, got {positives}")
-    required = max(margin, 1.0 / int(positives)) if positives is not None else margin
+    return max(margin, 1.0 / int(positives)) if positives is not None else margin
+
+
+def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
+                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005, positives: int | None = None
+                ) -> GuardDecision:
+    """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
+
+    ``score(mask)`` gives a mask's validation :class:`Summary`; every mask of
+    :func:`candidate_masks` is scored, then :func:`decide` chooses.
+    """
+    _required_gain(margin, positives)
+    base_mask, candidates = candidate_masks(weights, base=base, steps=steps)
+    return decide(weights, base_mask, score(base_mask), [(alpha, score(mask)) for alpha, mask in candidates],
+                  margin=margin, positives=positives)
+
+
+def decide(weights, base_mask, baseline: Summary, tried: Sequence[tuple[float, Summary]], *,
+           margin: float = 0.005, positives: int | None = None) -> GuardDecision:
+    """The guard's choice from the scores of :func:`candidate_masks` (``baseline``: the base mask's;
+    ``tried``: (alpha, figures) of the blends).
+
+    A blend qualifies when its :func:`objective` beats the base's by ``margin`` or more, and by
+    at least one frame's worth (1 / ``positives``, the validation frames with a true match) when
+    ``positives`` is given, so a gain a lucky frame could make is not a win. Of the qualifying
+    blends the smallest step whose objective is within ``margin`` of the best one's is deployed
+    (validation figures are noisy: a step further from the mask in force must earn its place);
+    none qualifying, the base stays.
+    """
+    required = _required_gain(margin, positives)
+    tried = [(float(alpha), summary) for alpha, summary in tried]
     floor = objective(baseline) + required
     qualified = [(alpha, objective(summary)) for alpha, summary in tried if objective(summary) >= floor]
     best_alpha = 0.0
     if qualified:  # the smallest step whose gain is within margin of the best: a larger one's extra is noise
         top = max(value for _, value in qualified)
         best_alpha = min(alpha for alpha, value in qualified if value >= top - margin)
-    mask = blend(learned, best_alpha, base=base_mask) if best_alpha > 0 else base_mask.astype(np.float32)
+    learned = validate_mask(weights, regions=np.size(weights))
+    mask = blend(learned, best_alpha, base=base_mask) if best_alpha > 0 else np.asarray(base_mask, np.float32)
     base_text = f"R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}"
     if best_alpha > 0:
         chosen = dict(tried)[best_alpha]

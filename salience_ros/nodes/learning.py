@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.evaluation import Summary
-from ..core.guard import BLEND_STEPS, GuardDecision, ValidationSet, blend, choose_mask, objective, validation_summary
+from ..core.guard import (BLEND_STEPS, GuardDecision, ValidationSet, candidate_masks, decide, objective,
+                          validation_summary)
 from ..core.regions import RegionGrid, validate_mask
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
@@ -281,16 +282,15 @@ class GuardJob:
     :meth:`step` first builds the :class:`ValidationSet` of the window (``differences``: one
     (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
     correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
-    and the blends :func:`choose_mask` tries (``BLEND_STEPS``), in its order; the last call runs
-    :func:`choose_mask` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
+    and the blends of :func:`candidate_masks` (``BLEND_STEPS``), in its order; the last call runs
+    :func:`decide` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
     the steps (the thread's, so a busy machine's preemptions do not count).
     """
 
     def __init__(self, weights, *, base, differences, positions, template_positions, tolerance_m: float,
                  grid: RegionGrid, options, margin: float, backend=None) -> None:
         self.weights = validate_mask(weights, regions=grid.size)
-        base = validate_mask(base, regions=grid.size)
-        self.base = base / base.max()
+        self.base, self._candidates = candidate_masks(self.weights, base=base, steps=BLEND_STEPS)
         self.frames = len(differences)
         self.margin = margin
         self.decision: GuardDecision | None = None
@@ -300,7 +300,7 @@ class GuardJob:
         self._score = lambda validation, mask: validation_summary(validation, mask, grid=grid, options=options,
                                                                   backend=backend)
         self._validation: ValidationSet | None = None
-        self._masks = [self.base] + [blend(self.weights, float(a), base=self.base) for a in sorted(BLEND_STEPS)]
+        self._masks = [self.base] + [mask for _, mask in self._candidates]
         self._summaries: list[Summary] = []
 
     def step(self) -> bool:
@@ -315,16 +315,8 @@ class GuardJob:
             elif len(self._summaries) < len(self._masks):
                 self._summaries.append(self._score(self._validation, self._masks[len(self._summaries)]))
             else:
-                calls = iter(range(len(self._masks)))
-
-                def scored(mask) -> Summary:  # the summaries of the steps, in choose_mask's order
-                    k = next(calls, None)
-                    if k is not None and np.allclose(mask, self._masks[k], rtol=0.0, atol=1e-6):
-                        return self._summaries[k]
-                    return self._score(self._validation, mask)  # (only if choose_mask ever tries others)
-
-                self.decision = choose_mask(self.weights, scored, base=self.base, steps=BLEND_STEPS,
-                                            margin=self.margin)
+                tried = [(alpha, summary) for (alpha, _), summary in zip(self._candidates, self._summaries[1:])]
+                self.decision = decide(self.weights, self.base, self._summaries[0], tried, margin=self.margin)
                 self._validation = None
         finally:
             self.work_seconds += time.thread_time() - began
