@@ -29,6 +29,8 @@ EPILOG = ("exit status: 0 both runs answered every query frame; 1 some query fra
 #: The matcher's answers do not depend on the rate (no frame is lost at either); the learner trains on each
 #: frame as it arrives, and at 2x (20 frames/s, 50 ms a frame) it keeps up also on a machine other jobs load.
 RUNS = (("uniform", 0.0, 5.0), ("learned", 2.0, 2.0))
+#: The learned run's learner parameters (config/): a validation window that fits the 300-frame bag.
+LEARNER_PARAMS = "demo_learner.yaml"
 TOLERANCE_M = 5.0
 #: Files of a finished demo in its output folder (a folder holding one of them is refused).
 OUTPUTS = ("summary.json", "demo.png") + tuple(name for name, _, _ in RUNS)
@@ -78,7 +80,7 @@ def main(args) -> int:
             _check_folder(out)
             plans = {name: plan_run(bag=bag, reference_bag=None, reference_frames=None, rate=rate,
                                     tolerance_m=TOLERANCE_M, learn_period=learn, out_dir=out / name,
-                                    params_files=(config_dir() / "demo_learner.yaml",) if learn else ())
+                                    params_files=(config_dir() / LEARNER_PARAMS,) if learn else ())
                      for name, learn, rate in RUNS}
             interruption.check()
             out, created = make_output_folder(out, unique=not args.out)
@@ -92,8 +94,9 @@ def main(args) -> int:
         try:
             for step, (name, learn, rate) in enumerate(RUNS, 1):
                 interruption.check()
-                print(f"\n[{step}/{len(RUNS)}] {name}: salience-ros run {_options(learn, rate)} --out {out / name}",
-                      flush=True)
+                params = f" --params-file {config_dir() / LEARNER_PARAMS}" if learn else ""
+                command = f"salience-ros run {_options(learn, rate)}{params} --out {out / name}"
+                print(f"\n[{step}/{len(RUNS)}] {name}: {command}", flush=True)
                 result = results[name] = run_graph(plans[name], rate=rate, out_dir=out / name, tolerance_m=TOLERANCE_M,
                                                    learn_period=learn, progress=not args.quiet,
                                                    interruption=interruption)
