@@ -31,8 +31,8 @@ NODES = ("replay_node", "camera_node", "seqslam_node", "learner_node")
 TABLES_HEADING = "## The nodes: topics and parameters"
 FIRST_SCREEN_LINES = 120
 TEST_COMMAND = "scripts/venv-run python -m pytest -q test"
-#: What rclpy gives every node (named in the README's text, not in the tables).
-RCLPY_PARAMETERS = ("use_sim_time", "start_type_description_service")
+#: What rclpy gives every node (named in the README's text, not in the tables): name -> read-only.
+RCLPY_PARAMETERS = {"use_sim_time": False, "start_type_description_service": True}
 RCLPY_TOPICS = ("/rosout", "/parameter_events")
 #: Start-up values the test must give; their defaults are compared with config/<node>.yaml.
 OVERRIDES = {"replay_node": {"bag_path": str(REPO_ROOT / "bags" / "demo_route")}}
@@ -206,9 +206,12 @@ def _same(a, b) -> bool:
 def compare_parameters(node: str, rows: list[dict], declared: dict[str, dict]) -> list[str]:
     problems = []
     tables_text = README.read_text().split(TABLES_HEADING, 1)[1]
-    for name in RCLPY_PARAMETERS:
+    for name, read_only in RCLPY_PARAMETERS.items():
         if name not in declared:
             problems.append(f"{node}: rclpy's {name} is not declared (the README says it is)")
+        elif declared[name]["read_only"] != read_only or declared[name]["type"] != "boolean":
+            problems.append(f"{node}: rclpy's {name} is not the README's boolean "
+                            f"{'read-only' if read_only else 'live'}: {declared[name]}")
         if name not in tables_text:
             problems.append(f"{node}: the README's tables part does not mention rclpy's {name}")
     table = {code(row["parameter"]): row for row in rows}
