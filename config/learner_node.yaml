@@ -18,7 +18,9 @@ learner_node:
     guard_margin: 0.005              # push a blend only when its validation AUC beats the mask in force by this
     target_node: /seqslam_node       # receives the mask; its ds, vmin, ... are the validation's
     mask_topic: /salience/mask       # the target's mask in force (latched)
-    min_training_frames: 100         # training iterations of the population before the guard first runs
+    min_training_frames: 500         # training iterations of the population before the guard first runs
+    settle_change: 0.05              # warm-up: and until the learned weights move at most this per region over as many (1 = off)
+    max_mask_step: 0.05              # a push changes the mask in force by at most this per region (1 = no limit)
     seed: 0
     niceness: 5                      # added to the nice value: when the CPU is short, camera and seqslam come first
     population_path: ""              # .npz population + learned mask; loaded at start, saved at shutdown

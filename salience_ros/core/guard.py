@@ -25,7 +25,8 @@ from .regions import RegionGrid, uniform_mask, validate_mask
 from .seqslam import SeqSLAMOptions, distinctiveness, select_backend
 
 __all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "candidate_masks", "choose_mask", "decide",
-           "discriminability_mask", "objective", "region_gap", "validation_summary"]
+           "discriminability_mask", "mask_step", "objective", "region_gap", "step_limited_alpha",
+           "validation_summary"]
 
 #: Blend factors tried from the mask in force (0) to the learned weights (1).
 BLEND_STEPS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0)
@@ -42,6 +43,28 @@ def blend(weights, alpha: float, *, base=None) -> np.ndarray:
     base = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
     mixed = (1.0 - alpha) * (base / base.max()) + alpha * (learned / learned.max())
     return (mixed / mixed.max()).astype(np.float32)
+
+
+def mask_step(mask, base) -> float:
+    """How far ``mask`` is from ``base``: the mean absolute difference per region, both scaled
+    to a maximum of 1 (0 = the same mask; at most 1). Lower = a smaller change."""
+    a = validate_mask(mask, regions=np.size(mask)).astype(np.float64)
+    b = validate_mask(base, regions=a.size).astype(np.float64)
+    return float(np.abs(a / a.max() - b / b.max()).mean())
+
+
+def step_limited_alpha(weights, *, base, max_step: float) -> float:
+    """The largest blend factor whose :func:`blend` of ``base`` towards ``weights`` moves at most
+    ``max_step`` per region (:func:`mask_step`); 1.0 when the learned weights themselves do."""
+    if not 0.0 < float(max_step) <= 1.0:
+        raise ValueError(f"max_step must be in (0, 1], got {max_step}")
+    if mask_step(blend(weights, 1.0, base=base), base) <= max_step:
+        return 1.0
+    low, high = 0.0, 1.0
+    for _ in range(30):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if mask_step(blend(weights, middle, base=base), base) <= max_step else (low, middle)
+    return low
 
 
 @dataclass(frozen=True)
@@ -146,16 +169,24 @@ class GuardDecision:
         return dict(self.tried).get(self.alpha, self.baseline)
 
 
-def candidate_masks(weights, *, base=None, steps: Sequence[float] = BLEND_STEPS
+def candidate_masks(weights, *, base=None, steps: Sequence[float] = BLEND_STEPS, max_step: float | None = None
                     ) -> tuple[np.ndarray, list[tuple[float, np.ndarray]]]:
     """What :func:`choose_mask` scores: ``base`` (the mask in force, default uniform) scaled to a
-    maximum of 1, and the (alpha, blend towards ``weights``) of every step, alpha ascending."""
+    maximum of 1, and the (alpha, blend towards ``weights``) of every step, alpha ascending.
+
+    With ``max_step`` the :func:`step_limited_alpha` blend is among them too (when it is not
+    already a step), so a limited push has validation figures of its own."""
     if not steps or any(not 0.0 < float(a) <= 1.0 for a in steps):
         raise ValueError(f"steps must be blend factors in (0, 1], got {list(steps)}")
     learned = validate_mask(weights, regions=np.size(weights))
     base_mask = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
     base_mask = base_mask / base_mask.max()
-    return base_mask, [(alpha, blend(learned, alpha, base=base_mask)) for alpha in sorted(float(a) for a in steps)]
+    alphas = {float(a) for a in steps}
+    if max_step is not None:
+        limit = step_limited_alpha(learned, base=base_mask, max_step=max_step)
+        if limit > 0.0:
+            alphas.add(limit)
+    return base_mask, [(alpha, blend(learned, alpha, base=base_mask)) for alpha in sorted(alphas)]
 
 
 def _required_gain(margin: float, positives: int | None) -> float:
@@ -167,21 +198,21 @@ def _required_gain(margin: float, positives: int | None) -> float:
 
 
 def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
-                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005, positives: int | None = None
-                ) -> GuardDecision:
+                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005, positives: int | None = None,
+                max_step: float | None = None) -> GuardDecision:
     """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
 
     ``score(mask)`` gives a mask's validation :class:`Summary`; every mask of
     :func:`candidate_masks` is scored, then :func:`decide` chooses.
     """
     _required_gain(margin, positives)
-    base_mask, candidates = candidate_masks(weights, base=base, steps=steps)
+    base_mask, candidates = candidate_masks(weights, base=base, steps=steps, max_step=max_step)
     return decide(weights, base_mask, score(base_mask), [(alpha, score(mask)) for alpha, mask in candidates],
-                  margin=margin, positives=positives)
+                  margin=margin, positives=positives, max_step=max_step)
 
 
 def decide(weights, base_mask, baseline: Summary, tried: Sequence[tuple[float, Summary]], *,
-           margin: float = 0.005, positives: int | None = None) -> GuardDecision:
+           margin: float = 0.005, positives: int | None = None, max_step: float | None = None) -> GuardDecision:
     """The guard's choice from the scores of :func:`candidate_masks` (``baseline``: the base mask's;
     ``tried``: (alpha, figures) of the blends).
 
@@ -191,8 +222,15 @@ def decide(weights, base_mask, baseline: Summary, tried: Sequence[tuple[float, S
     blends the smallest step whose objective is within ``margin`` of the best one's is deployed
     (validation figures are noisy: a step further from the mask in force must earn its place);
     none qualifying, the base stays.
+
+    ``max_step`` (mean change per region, :func:`mask_step`; None = no limit): when the winner
+    moves the mask further, the largest tried blend within the limit is deployed instead, if
+    its objective is at least the base's (a step towards a validated winner, no worse itself);
+    else the base stays. Successive pushes then change the mask by at most ``max_step``.
     """
     required = _required_gain(margin, positives)
+    if max_step is not None and not 0.0 < float(max_step) <= 1.0:
+        raise ValueError(f"max_step must be in (0, 1], got {max_step}")
     tried = [(float(alpha), summary) for alpha, summary in tried]
     floor = objective(baseline) + required
     qualified = [(alpha, objective(summary)) for alpha, summary in tried if objective(summary) >= floor]
@@ -201,12 +239,25 @@ def decide(weights, base_mask, baseline: Summary, tried: Sequence[tuple[float, S
         top = max(value for _, value in qualified)
         best_alpha = min(alpha for alpha, value in qualified if value >= top - margin)
     learned = validate_mask(weights, regions=np.size(weights))
+    winner, limited = best_alpha, False
+    if best_alpha > 0 and max_step is not None:
+        def within(alpha):
+            return mask_step(blend(learned, alpha, base=base_mask), base_mask) <= max_step + 1e-6
+        if not within(best_alpha):
+            steps = [a for a, summary in tried
+                     if a < best_alpha and within(a) and objective(summary) >= objective(baseline)]
+            best_alpha, limited = (max(steps) if steps else 0.0), True
     mask = blend(learned, best_alpha, base=base_mask) if best_alpha > 0 else np.asarray(base_mask, np.float32)
     base_text = f"R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}"
     if best_alpha > 0:
         chosen = dict(tried)[best_alpha]
-        reason = (f"blend {best_alpha:g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC "
+        reason = (f"blend {best_alpha:.3g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC "
                   f"{chosen.auc:.3f} against {base_text}")
+        if limited:
+            reason += f" (a step of at most {max_step:g} per region towards blend {winner:g}, the winner)"
+    elif limited:
+        reason = (f"blend {winner:g} wins on validation but moves the mask more than {max_step:g} per region and "
+                  f"no smaller step is as good as the mask in force ({base_text}): kept")
     else:
         reason = f"no blend beats the mask in force by {required:.3g} on validation ({base_text}): kept"
     return GuardDecision(mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason)

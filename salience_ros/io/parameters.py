@@ -40,6 +40,7 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
                      "mask_cols": (1, 64), "update_period": (0.0, 86400.0), "min_training_frames": (1, _BIG),
                      "seed": (0, _BIG), "validation_frames": (2, 100000), "replay_capacity": (1, 1000000),
                      "training_rate": (0.0, 100000.0), "guard_margin": (0.0, 0.999),
+                     "settle_change": (0.0, 1.0), "max_mask_step": (0.001, 1.0),
                      "niceness": (0, 19)},
     "replay_node": {"rate": (0.001, 1000.0), "start_offset": (0.0, 1e9), "wait_for_subscribers": (0.0, 86400.0),
                     "qos_depth": (1, 100000)},

@@ -6,11 +6,14 @@ trained on), then the replay store (``replay_capacity``): :class:`~.learning.Exp
 frames drawn at random from the replay store, ``training_rate`` iterations per second of wall-clock
 time (a template within ``match_tolerance_m`` is correct, Algorithm 1 of the paper), whatever the
 frame rate. Every ``update_period`` s (node clock: bag time under ``use_sim_time``), once the
-population has ``min_training_frames`` iterations and the window more than ``ds`` frames, the guard
+population has ``min_training_frames`` iterations, its learned weights have settled (warm-up: they
+moved at most ``settle_change`` per region over the last ``min_training_frames`` iterations) and
+the window has more than ``ds`` frames, the guard
 (:func:`salience_ros.core.guard.choose_mask`) scores blends from the mask in force on ``target_node``
 (its latched ``mask_topic``; uniform until heard) towards the learned weights on the window, with
 SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and exclusion parameters
-(read from it). Only a clear winner is pushed to the target's ``mask`` through ``set_parameters``,
+(read from it). A push moves the mask by at most ``max_mask_step`` per region (a larger winner is
+approached in steps, each no worse on validation). Only a clear winner is pushed to the target's ``mask`` through ``set_parameters``,
 asynchronously; the target validates it, a rejection is logged. Each evaluation is one log line and
 a ``DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``.
 Training and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
@@ -47,7 +50,8 @@ from ..core.seqslam import select_backend
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.parameters import RANGES, default_parameters, seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from .learning import Experience, GuardJob, GuardResult, Lateness, load_population, save_population, target_options
+from .learning import (Experience, GuardJob, GuardResult, Lateness, WeightDrift, load_population, save_population,
+                       target_options)
 from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed, mask_message, reliable, run
 
 NAME = "learner_node"
@@ -108,7 +112,16 @@ def _specification() -> dict:
         "mask_topic": (d["mask_topic"], fixed("the target's mask in force (latched Float32MultiArray)")),
         "min_training_frames": (int(d["min_training_frames"]), descriptor(
             "training iterations of the population (replayed frames, a frame may be drawn again; a resumed "
-            "population's count) before the guard first runs", integer=r["min_training_frames"])),
+            "population's count) before the guard first runs; also the window of settle_change",
+            integer=r["min_training_frames"])),
+        "settle_change": (float(d["settle_change"]), descriptor(
+            "warm-up: the guard first runs once the learned weights moved at most this much per region (mean "
+            "absolute change) over the last min_training_frames iterations (1 = no warm-up)",
+            floating=r["settle_change"])),
+        "max_mask_step": (float(d["max_mask_step"]), descriptor(
+            "a push changes the mask in force by at most this much per region (mean absolute change, masks "
+            "scaled to a maximum of 1): a larger winner is approached in steps, each no worse on validation "
+            "(1 = no limit)", floating=r["max_mask_step"])),
         "seed": (int(d["seed"]), fixed("UCS and replay random seed", integer=r["seed"])),
         "niceness": (int(d["niceness"]), fixed(
             "added to the process's nice value at start, so that when the CPU is short the matching pipeline "
@@ -141,6 +154,7 @@ class LearnerNode(Node):
         self._seqslam: dict | None = None  # the target's SeqSLAM options, once read
         self._options_in_flight = False
         self._last: GuardResult | None = None
+        self._drift, self._settled = WeightDrift(v["min_training_frames"]), v["settle_change"] >= 1.0
         self._guard_backend = select_backend("auto")
         self._job: GuardJob | None = None
         self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
@@ -172,6 +186,10 @@ class LearnerNode(Node):
 
     def _apply(self, changes: dict) -> None:
         self._settings.update(changes)
+        if "min_training_frames" in changes:
+            self._drift = WeightDrift(changes["min_training_frames"])
+        if changes.get("settle_change", 0.0) >= 1.0:
+            self._settled = True
         if "update_period" in changes:
             if self._timer is not None:
                 self.destroy_timer(self._timer)
@@ -299,6 +317,15 @@ class LearnerNode(Node):
         needed, done = self._settings["min_training_frames"], self._experience.iterations
         if done < needed:
             return f"training: {done} of {needed} iterations before the first validation"
+        if not self._settled:
+            drift, limit = self._drift.drift(), self._settings["settle_change"]
+            if drift is None or drift > limit:
+                moved = "not measured yet" if drift is None else f"moved {drift:.3f}"
+                return (f"warm-up: the learned weights {moved} per region over the last {self._drift.window} "
+                        f"iterations; the guard runs once they move at most {limit:g}")
+            self._settled = True
+            self.get_logger().info(f"warm-up done after {done} iterations: the learned weights moved {drift:.3f} "
+                                   f"per region over the last {self._drift.window}")
         frames, ds = self._experience.validating, int(self._seqslam["ds"])
         return f"validation window: {frames} frames, needs more than ds {ds}" if frames <= ds else None
 
@@ -308,6 +335,7 @@ class LearnerNode(Node):
             self._diagnose(DiagnosticStatus.OK, "waiting for frames with ground truth")
             return
         weights = learner.region_weights()
+        self._drift.record(learner.iterations, weights)
         self._mask_publisher.publish(mask_message(weights, rows=self._settings["mask_rows"],
                                                   cols=self._settings["mask_cols"]))
         if self._job is not None or self._push_in_flight:
@@ -321,7 +349,12 @@ class LearnerNode(Node):
         self._job_started, self._shares = time.perf_counter(), [0.0, 0.0, False]
         self._job = self._experience.guard_job(weights, base=base, options=options,
                                                tolerance_m=self._settings["match_tolerance_m"],
-                                               margin=self._settings["guard_margin"], backend=self._guard_backend)
+                                               margin=self._settings["guard_margin"],
+                                               max_step=self._max_step(), backend=self._guard_backend)
+
+    def _max_step(self) -> float | None:
+        step = self._settings["max_mask_step"]
+        return None if step >= 1.0 else step
 
     def _decided(self, job: GuardJob) -> None:
         self._evaluations += 1

@@ -26,7 +26,7 @@ from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
 from ..io.parameters import default_parameters
 
-__all__ = ["Experience", "GuardJob", "GuardResult", "Lateness", "ReplayStore", "load_population",
+__all__ = ["Experience", "GuardJob", "GuardResult", "Lateness", "ReplayStore", "WeightDrift", "load_population",
            "save_population", "target_options"]
 
 #: A stamp step this many times the recent median (or a step back) breaks the window's sequence.
@@ -56,6 +56,32 @@ class Lateness:
         if now_s - at > self._flowing_s or not self._buckets:
             return 0.0
         return (offset - min(smallest for _, smallest in self._buckets)) / 1e9
+
+
+class WeightDrift:
+    """How far the learned weights moved over the last ``window`` training iterations: the mean
+    absolute change per region (0..1, lower = settled), from snapshots :meth:`record` keeps."""
+
+    def __init__(self, window: int) -> None:
+        if int(window) != window or window < 1:
+            raise ValueError(f"window must be an integer >= 1, got {window}")
+        self.window = int(window)
+        self._snapshots: deque[tuple[int, np.ndarray]] = deque()
+
+    def record(self, iterations: int, weights) -> None:
+        if self._snapshots and iterations < self._snapshots[-1][0]:
+            self._snapshots.clear()  # a population replaced: start over
+        self._snapshots.append((int(iterations), np.asarray(weights, dtype=np.float64).copy()))
+        while len(self._snapshots) > 1 and self._snapshots[1][0] <= iterations - self.window:
+            self._snapshots.popleft()  # keep one snapshot at least ``window`` old, and the newer ones
+
+    def drift(self) -> float | None:
+        """Mean |change| per region between the newest snapshot and the newest one at least
+        ``window`` iterations older; None until there is one."""
+        if len(self._snapshots) < 2:
+            return None
+        (then, old), (now, new) = self._snapshots[0], self._snapshots[-1]
+        return float(np.abs(new - old).mean()) if now - then >= self.window else None
 
 
 def target_options(values: dict) -> tuple[dict, list[str]]:
@@ -267,13 +293,14 @@ class Experience:
                 "trained_iterations": str(self.iterations), "training_rate": f"{self._rate:.1f}",
                 "training_ms_per_iteration": f"{self.ms_per_iteration:.3f}"}
 
-    def guard_job(self, weights, *, base, options, tolerance_m: float, margin: float, backend=None) -> "GuardJob":
+    def guard_job(self, weights, *, base, options, tolerance_m: float, margin: float, max_step: float | None = None,
+                  backend=None) -> "GuardJob":
         """A :class:`GuardJob` on the validation window as it is now."""
         window = list(self._window)
         return GuardJob(weights, base=base, differences=[w.differences for w in window],
                         positions=[w.position for w in window], template_positions=self.template_positions(),
                         tolerance_m=tolerance_m, grid=self.store.grid, options=options, margin=margin,
-                        backend=backend)
+                        max_step=max_step, backend=backend)
 
 
 class GuardJob:
@@ -284,15 +311,17 @@ class GuardJob:
     correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
     and the blends of :func:`candidate_masks` (``BLEND_STEPS``), in its order; the last call runs
     :func:`decide` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
-    the steps (the thread's, so a busy machine's preemptions do not count).
+    the steps (the thread's, so a busy machine's preemptions do not count). ``max_step``: the
+    largest mean change per region a push may make (:func:`decide`; None = no limit).
     """
 
     def __init__(self, weights, *, base, differences, positions, template_positions, tolerance_m: float,
-                 grid: RegionGrid, options, margin: float, backend=None) -> None:
+                 grid: RegionGrid, options, margin: float, max_step: float | None = None, backend=None) -> None:
         self.weights = validate_mask(weights, regions=grid.size)
-        self.base, self._candidates = candidate_masks(self.weights, base=base, steps=BLEND_STEPS)
+        self.base, self._candidates = candidate_masks(self.weights, base=base, steps=BLEND_STEPS, max_step=max_step)
         self.frames = len(differences)
         self.margin = margin
+        self.max_step = max_step
         self.decision: GuardDecision | None = None
         self.work_seconds = 0.0
         self._inputs = (differences, np.asarray(positions, dtype=np.float64), np.asarray(template_positions),
@@ -316,7 +345,8 @@ class GuardJob:
                 self._summaries.append(self._score(self._validation, self._masks[len(self._summaries)]))
             else:
                 tried = [(alpha, summary) for (alpha, _), summary in zip(self._candidates, self._summaries[1:])]
-                self.decision = decide(self.weights, self.base, self._summaries[0], tried, margin=self.margin)
+                self.decision = decide(self.weights, self.base, self._summaries[0], tried, margin=self.margin,
+                                       max_step=self.max_step)
                 self._validation = None
         finally:
             self.work_seconds += time.thread_time() - began
@@ -353,7 +383,7 @@ class GuardResult:
     def line(self, *, margin: float, iterations: int) -> str:
         """The evaluation as one log line."""
         base, (alpha, best) = self.decision.baseline, self.best
-        verdict = (f"pushing blend {self.decision.alpha:g}" if self.decision.changed
+        verdict = (f"pushing blend {self.decision.alpha:.3g}" if self.decision.changed
                    else f"kept the mask in force (no blend beats it by {margin:g})")
         return (f"mask push guard on {self.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
                 f"AUC {base.auc:.3f}, best blend {alpha:g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> "

@@ -129,7 +129,8 @@ def test_frames_without_ground_truth_are_dropped_and_learning_goes_on(rclpy_cont
     templates, queries = _route()
     feeder.send(templates, 0, fix=True)
     feeder.send(queries[:10], PLACES, with_truth=False)  # the ground-truth topic stops
-    learner.wait_for_line(r"10 frames had no ground truth within 0.5 s", timeout=10)
+    # counted once a second: the 10 may come in one line or several, the running total says all
+    learner.wait_for_line(r"frames had no ground truth within 0\.5 s: not learned from \(10 so far\)", timeout=10)
     feeder.send(queries[10:], PLACES + 10, fix=True)  # and comes back
     time.sleep(1.0)
     assert learner.stop(timeout=10) == 0

@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from support.images import place_images, processed, revisit, route_pair
 from salience_ros.core.guard import BLEND_STEPS, ValidationSet, choose_mask, validation_summary
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
-from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
+from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore, WeightDrift
 
 PLACES = 30
 
@@ -95,3 +96,20 @@ def test_the_guard_in_steps_decides_as_choose_mask_does():
     figures = GuardResult(job.decision, job.frames, job.work_seconds, 0.1).figures()
     assert figures["decision"] == "push" and figures["guard_validation_frames"] == str(PLACES)
     assert float(figures["candidate_auc"]) >= float(figures["in_force_auc"])
+
+
+def test_weight_drift_is_the_change_over_the_last_window_of_iterations():
+    drift = WeightDrift(100)
+    drift.record(0, np.zeros(4))
+    drift.record(60, np.full(4, 0.5))
+    assert drift.drift() is None                 # no snapshot 100 iterations old yet
+    drift.record(120, np.full(4, 0.2))
+    assert drift.drift() == pytest.approx(0.2)   # against iteration 0
+    drift.record(170, np.full(4, 0.25))
+    assert drift.drift() == pytest.approx(0.25)  # iteration 60 is not 100 old: still against 0
+    drift.record(200, np.full(4, 0.3))
+    assert drift.drift() == pytest.approx(0.2)   # against iteration 60's 0.5
+    drift.record(10, np.ones(4))                 # a population replaced: start over
+    assert drift.drift() is None
+    with pytest.raises(ValueError, match="window"):
+        WeightDrift(0)

@@ -5,8 +5,8 @@ import pytest
 from support.images import place_images, processed, revisit
 from salience_ros.commands.experiment import learn_salience
 from salience_ros.core.evaluation import Summary, evaluate
-from salience_ros.core.guard import (ValidationSet, blend, choose_mask, discriminability_mask, region_gap,
-                                     validation_summary)
+from salience_ros.core.guard import (ValidationSet, blend, choose_mask, discriminability_mask, mask_step,
+                                     region_gap, step_limited_alpha, validation_summary)
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMOptions, TemplateStore
 
@@ -76,6 +76,42 @@ def test_choose_mask_keeps_the_base_unless_a_blend_clearly_wins():
     assert not choose_mask(learned, score).changed                       # below the margin
     assert choose_mask(learned, score, margin=0.001).changed
     assert not choose_mask(learned, score, margin=0.001, positives=100).changed   # less than one frame's worth
+
+
+def test_a_step_limit_bounds_the_change_of_every_push():
+    learned = np.r_[np.zeros(9), np.ones(9)]
+    assert mask_step(blend(learned, 1.0), np.ones(18)) == pytest.approx(0.5)
+    alpha = step_limited_alpha(learned, base=np.ones(18), max_step=0.05)
+    assert alpha == pytest.approx(0.1, abs=1e-6)
+    assert step_limited_alpha(learned, base=np.ones(18), max_step=0.6) == 1.0
+    with pytest.raises(ValueError, match="max_step"):
+        step_limited_alpha(learned, base=np.ones(18), max_step=0.0)
+
+    def score(mask):  # validation AUC rises with the step towards the learned weights
+        return Summary(0.5, 0.8 + 0.1 * (1.0 - float(mask[0])), 0.8, 100)
+
+    free = choose_mask(learned, score)
+    assert free.alpha == 1.0
+    limited = choose_mask(learned, score, max_step=0.05)
+    assert limited.alpha == pytest.approx(alpha, abs=1e-6)
+    assert mask_step(limited.mask, np.ones(18)) <= 0.05 + 1e-6
+    assert "towards blend 1" in limited.reason
+    # pushed again and again, each push within the limit, the mask approaches the winner
+    mask, steps = np.ones(18, np.float32), []
+    for _ in range(40):
+        decision = choose_mask(learned, score, base=mask, max_step=0.05, margin=0.0001)
+        if not decision.changed:
+            break
+        steps.append(mask_step(decision.mask, mask))
+        mask = decision.mask
+    assert max(steps) <= 0.05 + 1e-6 and mask_step(mask, learned) < 0.05
+
+    def worse(mask):  # the winner is far, every small step loses on validation: nothing is pushed
+        moved = 1.0 - float(mask[0])
+        return Summary(0.5, 0.9 if moved > 0.5 else 0.69 if moved > 0 else 0.7, 0.8, 100)
+
+    kept = choose_mask(learned, worse, max_step=0.05)
+    assert not kept.changed and "no smaller step" in kept.reason
 
 
 def test_discriminability_weights_a_pure_noise_region_down():
