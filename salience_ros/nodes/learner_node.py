@@ -402,7 +402,7 @@ class LearnerNode(Node):
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
             e = self._experience
             self.get_logger().info(
-                f"mask pushed to {self._settings['target_node']} (accepted), blend {alpha:g} after {e.iterations} "
+                f"mask pushed to {self._settings['target_node']} (accepted), blend {alpha:.3g} after {e.iterations} "
                 f"training iterations ({e.ms_per_iteration:.1f} ms CPU each): {np.round(weights, 3).tolist()}")
         else:
             self._rejected += 1

@@ -375,7 +375,7 @@ class GuardResult:
         return {"in_force_recall_at_100p": f"{decision.baseline.recall_at_100p:.4f}",
                 "in_force_auc": f"{decision.baseline.auc:.4f}",
                 "candidate_recall_at_100p": f"{chosen.recall_at_100p:.4f}", "candidate_auc": f"{chosen.auc:.4f}",
-                "candidate_alpha": f"{alpha:g}", "alpha": f"{decision.alpha:g}",
+                "candidate_alpha": f"{alpha:.4g}", "alpha": f"{decision.alpha:.4g}",
                 "decision": "push" if decision.changed else "kept", "guard_validation_frames": str(self.frames),
                 "guard_ms": f"{1000.0 * self.work_seconds:.1f}",
                 "guard_elapsed_ms": f"{1000.0 * self.elapsed_seconds:.1f}"}
@@ -386,6 +386,6 @@ class GuardResult:
         verdict = (f"pushing blend {self.decision.alpha:.3g}" if self.decision.changed
                    else f"kept the mask in force (no blend beats it by {margin:g})")
         return (f"mask push guard on {self.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
-                f"AUC {base.auc:.3f}, best blend {alpha:g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> "
+                f"AUC {base.auc:.3f}, best blend {alpha:.3g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> "
                 f"{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in {1000.0 * self.elapsed_seconds:.0f} ms, "
                 f"{iterations} training iterations)")
