@@ -71,43 +71,20 @@ OPTION_PARAMETERS = {"--size": ("camera_node", ("frame_width", "frame_height")),
                      "--grid": ("seqslam_node", ("mask_cols", "mask_rows"))}
 
 
-def _file_parameters(path, node: str) -> dict:
-    """``node``'s parameters in the file ``path``, held to the node's names, types and ranges. A name of
-    a wildcard (``/**``) section that ``node`` lacks may be another node's (a wildcard addresses every node
-    of :data:`salience_ros.runner.graph.NODES`); one no node has is refused."""
-    from ..io import parameters
-    from ..runner.graph import NODES
-
-    values = parameters.read_parameters(path, node)
-    named = parameters.read_parameters(path, node, wildcard=False)
-    known = set(parameters.default_parameters(node)) | set(parameters.ROS_PARAMETERS)
-    for name in set(values) - set(named) - known:
-        if not any(name in parameters.default_parameters(other) for other in (n.name for n in NODES)):
-            raise parameters.SettingsError(f"--params-file {path}: {name} is not a parameter of any node of the graph")
-    mine = {k: v for k, v in values.items() if k in named or k in known}
-    return parameters.check_parameters(node, mine, source=f"--params-file {path}")
-
-
 def matcher_parameters(args) -> tuple[dict, dict]:
     """camera_node and seqslam_node parameters: the shipped files, ``--params-file``, then the options.
 
     Raises SettingsError (ValueError) naming the file or option for a file without a section for
-    either node, an unknown parameter, a value of the wrong type or out of the node's range, a mask
-    file that cannot be used on the grid; nothing is read but these files."""
+    either node, a section or parameter of no node of the graph, a value of the wrong type or out of
+    the node's range, a mask file that cannot be used on the grid; nothing is read but these files."""
     from ..io import parameters
+    from ..runner.graph import NODES
 
-    camera = parameters.default_parameters("camera_node")
-    seqslam = parameters.default_parameters("seqslam_node")
-    for path in args.params_file:
-        try:
-            sections = parameters.parameter_sections(path)
-        except parameters.SettingsError as error:
-            raise parameters.SettingsError(f"--params-file {error}") from None
-        if not any(name.strip("/") in ("camera_node", "seqslam_node") or "*" in name for name in sections):
-            raise parameters.SettingsError(f"--params-file {path}: no section for camera_node or seqslam_node "
-                                           f"(has: {', '.join(sections) or 'none'})")
-        camera.update(_file_parameters(path, "camera_node"))
-        seqslam.update(_file_parameters(path, "seqslam_node"))
+    try:
+        camera, seqslam = parameters.parameters_from_files(args.params_file, wanted=("camera_node", "seqslam_node"),
+                                                           nodes=[n.name for n in NODES], scope="the graph")
+    except parameters.SettingsError as error:
+        raise parameters.SettingsError(f"--params-file {error}") from None
     chosen = {"--size": args.size, "--patch-side": None if args.patch_side is None else (args.patch_side,),
               "--ds": None if args.ds is None else (args.ds,),
               "--search-radius": None if args.search_radius is None else (args.search_radius,),

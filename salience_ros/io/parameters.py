@@ -1,15 +1,19 @@
-"""Read the node parameter files of ``config/`` into core options (no rclpy needed).
+"""The nodes' parameters: their shipped defaults (``config/``), limits, the one checker of values and
+parameter files, and the conversion to core options.
 
-The files are ROS 2 parameter files (``node_name: ros__parameters: {...}``);
-the same names are the nodes' parameters, so a run outside ROS and a run of the
-graph use one source of defaults. :data:`RANGES` and :data:`CHOICES` are the nodes' limits,
-written once: the nodes declare them, :func:`check_parameters` holds the commands' values
-(parameter files, options) to them before any work starts.
+The files are ROS 2 parameter files (``node_name: ros__parameters: {...}``, read by
+:mod:`.parameter_files`); the same names are the nodes' parameters, so a run outside ROS and a run of
+the graph use one source of defaults. :data:`RANGES` and :data:`CHOICES` are the nodes' limits, written
+once: the nodes declare them, :func:`check_parameters` (values) and :func:`check_settings` (parameter
+files, for ``run``, ``demo``, the matcher commands and the nodes) hold values to them before any work starts.
 """
 from __future__ import annotations
 
+import copy
 import difflib
+import functools
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,11 +21,8 @@ import yaml
 
 from ..core.preprocess import PreprocessOptions
 from ..core.seqslam import SeqSLAMOptions
+from .parameter_files import Setting, SettingsError, addresses, fully_qualified, read_parameter_file, values_for
 from .share import config_dir
-
-
-class SettingsError(ValueError):
-    """A parameter file, parameter value or mask file that cannot be used."""
 
 
 _BIG = 2 ** 31 - 1
@@ -51,67 +52,12 @@ CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "seqslam_node": {"mode": ("localise", "map"), "map_load_failure": ("refuse", "empty")},
     "learner_node": {"ground_truth_type": ("pose", "odometry", "navsatfix")},
 }
-#: Declared by rclpy on every node (the parameter files may set them).
-ROS_PARAMETERS = ("use_sim_time",)
-
-
-def _is_wildcard(section: str) -> bool:
-    return "*" in section
-
-
-def parameter_sections(path) -> dict[str, dict]:
-    """``{section name: its ros__parameters}`` of a ROS 2 parameter file (nested mappings flattened
-    to ``a.b`` names, as rcl reads them)."""
-    try:
-        document = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as error:
-        reason = getattr(error, "strerror", None) or " ".join(str(error).split())
-        raise SettingsError(f"{path}: cannot read parameter file: {reason}") from None
-    if not isinstance(document, dict):
-        raise SettingsError(f"{path}: expected 'node_name: ros__parameters: ...'")
-    sections = {}
-    for name, section in document.items():
-        if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
-            raise SettingsError(f"{path}: section {name!r} has no ros__parameters mapping")
-        flat: dict = {}
-
-        def flatten(mapping: dict, prefix: str = "") -> None:
-            for key, value in mapping.items():
-                if isinstance(value, dict):
-                    flatten(value, f"{prefix}{key}.")
-                else:
-                    flat[f"{prefix}{key}"] = value
-        flatten(section["ros__parameters"])
-        sections[str(name)] = flat
-    return sections
-
-
-def read_parameters(path, node: str | None = None, *, wildcard: bool = True) -> dict:
-    """Parameters of ``node`` (or of every node, merged) in a ROS 2 parameter file; with
-    ``wildcard`` also those of its ``/**`` sections (for every node)."""
-    merged: dict = {}
-    for name, values in parameter_sections(path).items():
-        if node is None or name.strip("/") == node or (wildcard and _is_wildcard(name)):
-            merged.update(values)
-    return merged
-
-
-def wildcard_names(paths) -> set[str]:
-    """Parameter names set only in the wildcard (``/**``) sections of the files ``paths``: such a
-    section addresses every node, so a name one node does not have is meant for another. Files
-    that cannot be read add nothing (rcl reports them)."""
-    wild, named = set(), set()
-    for path in paths:
-        try:
-            sections = parameter_sections(path)
-        except SettingsError:
-            continue
-        for name, values in sections.items():
-            (wild if _is_wildcard(name) else named).update(values)
-    return wild - named
+#: Declared by rclpy on every node (the parameter files may set them), with a value of their type.
+ROS_PARAMETERS = {"use_sim_time": False, "start_type_description_service": True}
 
 
 def _kind(value) -> str:
+    """How a value of this type is written (the type of a parameter is that of its shipped default)."""
     if isinstance(value, bool):
         return "a bool (true/false)"
     if isinstance(value, int):
@@ -122,8 +68,28 @@ def _kind(value) -> str:
         return "a string"
     if isinstance(value, list) and value:
         return {"an integer": "an integer array", "a double (e.g. 2.0)": "a double array (e.g. [1.0, 2.0])",
-                "a string": "a string array"}.get(_kind(value[0]), "a list")
+                "a string": "a string array", "a bool (true/false)": "a bool array"}.get(_kind(value[0]), "a list")
     return "a list" if isinstance(value, list) else type(value).__name__
+
+
+@functools.lru_cache(maxsize=None)
+def _shipped(node: str) -> tuple[Setting, ...]:
+    return tuple(read_parameter_file(config_dir() / f"{node}.yaml"))
+
+
+def shipped_settings(node: str) -> list[Setting]:
+    """The settings of ``node``'s shipped parameter file (``config/<node>.yaml``)."""
+    return list(_shipped(node))
+
+
+def default_parameters(node: str) -> dict:
+    """The shipped defaults of ``node`` (``config/<node>.yaml``, read as the node's rcl reads it)."""
+    return copy.deepcopy(values_for(_shipped(node), node))
+
+
+def known_parameters(node: str) -> dict:
+    """``node``'s parameters and a value of each one's type: the shipped defaults and rclpy's own."""
+    return default_parameters(node) | ROS_PARAMETERS
 
 
 def unknown_parameter(node: str, name: str, known) -> str:
@@ -132,33 +98,69 @@ def unknown_parameter(node: str, name: str, known) -> str:
     return f"{name} is not a parameter of {node}" + (f" (did you mean {' or '.join(close)}?)" if close else "")
 
 
+def value_problem(node: str, name: str, value) -> str | None:
+    """Why ``node`` refuses ``value`` for its parameter ``name`` at start, or None: the type of the shipped
+    default (as the node's declaration does: 5 for a double is refused), :data:`RANGES`, :data:`CHOICES`."""
+    expected = _kind(known_parameters(node)[name])
+    if _kind(value) != expected:
+        return f"{node} parameter {name} must be {expected}, got {value!r} ({_kind(value)})"
+    if name in RANGES.get(node, {}):
+        low, high = RANGES[node][name]
+        if not (math.isfinite(value) and low <= value <= high):
+            return f"{node} parameter {name} = {value} is outside {low}..{high}"
+    if name in CHOICES.get(node, {}) and value not in CHOICES[node][name]:
+        return f"{node} parameter {name} must be one of {', '.join(CHOICES[node][name])}, got {value!r}"
+    return None
+
+
 def check_parameters(node: str, values: dict, *, source: str) -> dict:
-    """Hold ``values`` (name -> value for ``node``) to the node's parameters: known names, the type of
-    the shipped default (as the node's declaration does: 5 for a double is refused), :data:`RANGES`
-    and :data:`CHOICES`. Raises SettingsError ``SOURCE: reason`` naming the parameter; returns ``values``."""
-    defaults = default_parameters(node)
+    """Hold ``values`` (name -> value for ``node``) to the node's parameters (:func:`value_problem`, known
+    names). Raises SettingsError ``SOURCE: reason`` naming the parameter; returns ``values``."""
+    known = known_parameters(node)
     for name, value in values.items():
-        if name in ROS_PARAMETERS:
-            continue
-        if name not in defaults:
-            raise SettingsError(f"{source}: {unknown_parameter(node, name, defaults)}")
-        expected = _kind(defaults[name])
-        empty_list = isinstance(value, list) and not value and isinstance(defaults[name], list)
-        if _kind(value) != expected and not empty_list:
-            raise SettingsError(f"{source}: {node} parameter {name} must be {expected}, got {value!r}")
-        if name in RANGES.get(node, {}):
-            low, high = RANGES[node][name]
-            if not (math.isfinite(value) and low <= value <= high):
-                raise SettingsError(f"{source}: {node} parameter {name} = {value} is outside {low}..{high}")
-        if name in CHOICES.get(node, {}) and value not in CHOICES[node][name]:
-            raise SettingsError(f"{source}: {node} parameter {name} must be one of "
-                                f"{', '.join(CHOICES[node][name])}, got {value!r}")
+        if name not in known:
+            raise SettingsError(f"{source}: {unknown_parameter(node, name, known)}")
+        problem = value_problem(node, name, value)
+        if problem:
+            raise SettingsError(f"{source}: {problem}")
     return values
 
 
-def default_parameters(node: str) -> dict:
-    """The shipped defaults of ``node`` (``config/<node>.yaml``)."""
-    return read_parameters(config_dir() / f"{node}.yaml", node)
+def check_settings(settings: Sequence[Setting], nodes: Sequence[str], *, scope: str) -> None:
+    """Hold parameter-file ``settings`` to the nodes ``nodes`` (names, no namespace) of ``scope`` ("the run"):
+    every section addresses one of them, every name is a parameter of a node its section addresses,
+    and each value is one those nodes accept. SettingsError ``FILE: section 'KEY': reason`` otherwise."""
+    for setting in settings:
+        where = f"{setting.source}: section {setting.section!r}"
+        addressed = [node for node in nodes if addresses(setting.section, fully_qualified(node))]
+        if not addressed:
+            raise SettingsError(f"{where} names no node of {scope} ({', '.join(nodes)})")
+        having = [node for node in addressed if setting.name in known_parameters(node)]
+        if not having and len(addressed) == 1:
+            node = addressed[0]
+            raise SettingsError(f"{where}: {unknown_parameter(node, setting.name, known_parameters(node))}")
+        if not having:
+            raise SettingsError(f"{where}: {setting.name} is not a parameter of any node of {scope}"
+                                + ("" if len(addressed) == len(nodes) else f" it addresses ({', '.join(addressed)})"))
+        for node in having:
+            problem = value_problem(node, setting.name, setting.value)
+            if problem:
+                raise SettingsError(f"{where}: {problem}")
+
+
+def parameters_from_files(paths, *, wanted: Sequence[str], nodes: Sequence[str], scope: str) -> list[dict]:
+    """The values of each node of ``wanted`` as it would start: its shipped file, then the parameter files
+    ``paths`` (rcl's order), each file addressing one of ``wanted`` and held to ``nodes`` (the nodes of
+    ``scope``) by :func:`check_settings`. SettingsError ``FILE: reason`` otherwise."""
+    settings = []
+    for path in paths:
+        found = read_parameter_file(path)
+        sections = list(dict.fromkeys(s.section for s in found))
+        if not any(addresses(key, fully_qualified(node)) for key in sections for node in wanted):
+            raise SettingsError(f"{path}: no section for {' or '.join(wanted)} (has: {', '.join(sections) or 'none'})")
+        settings += found
+    check_settings(settings, nodes, scope=scope)
+    return [values_for(shipped_settings(node) + settings, node) for node in wanted]
 
 
 def roi_from(values) -> tuple[int, int, int, int] | None:

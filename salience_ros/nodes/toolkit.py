@@ -21,7 +21,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
-from ..io.parameters import SettingsError, parameter_sections, unknown_parameter, wildcard_names
+from ..io.parameter_files import SettingsError, Setting, addresses, read_parameter_file, setting_from_override
+from ..io.parameters import unknown_parameter
 from . import stopping
 
 
@@ -113,9 +114,9 @@ _TYPE_TEXT = {
 }
 
 
-#: The ``--params-file`` files of this process's ROS arguments (set by :func:`run`): a name only their
-#: wildcard (``/**``) sections set is meant for some node of the graph, not necessarily this one.
-_params_files: list[str] = []
+#: What this process's ROS arguments set at start (``--params-file`` files, ``-p``), as rcl reads them
+#: (recorded by :func:`ros_argument_problem`; rclpy has no public view of a node's overrides).
+_start_up: list[Setting] = []
 
 
 def _refusal(error: Exception, name: str) -> str:
@@ -132,8 +133,8 @@ def declare_parameters(node: Node, specification: dict[str, tuple[object, Parame
     A start-up value (params file, ``-p``) of the wrong type or refused (range, on-set callback)
     raises ValueError ``parameter NAME must be KIND: ...`` / ``parameter NAME: reason``, one line.
     So does a start-up value for a parameter the node does not have (``-p no_such:=3``, ``dss:`` in
-    its section of a params file: rclpy keeps such overrides and ignores them), except a name set
-    only by a wildcard (``/**``) section of a params file, which is meant for every node.
+    a section of a params file that addresses this node: rclpy keeps such overrides and ignores them),
+    except a name of a wildcard (``/**``, ``/*``) section, which is meant for several nodes.
     """
     for name, (default, info) in specification.items():
         try:
@@ -144,11 +145,14 @@ def declare_parameters(node: Node, specification: dict[str, tuple[object, Parame
                              f"{_refusal(error, name)}") from None
         except (InvalidParameterValueException, ParameterException) as error:
             raise ValueError(f"parameter {name}: {_refusal(error, name)}") from None
-    overrides = getattr(node, "_parameter_overrides", {})  # rclpy has no public view of them
-    shared = wildcard_names(_params_files)
-    unknown = sorted(n for n in overrides if not node.has_parameter(n) and n not in shared)
+    fqn = node.get_fully_qualified_name()
+    unknown = {}
+    for setting in _start_up:
+        if addresses(setting.section, fqn) and not setting.wildcard and not node.has_parameter(setting.name):
+            where = "" if setting.source == "-p" else f"--params-file {setting.source}: section {setting.section!r}: "
+            unknown.setdefault(setting.name, where + unknown_parameter(node.get_name(), setting.name, specification))
     if unknown:
-        raise ValueError("; ".join(unknown_parameter(node.get_name(), n, list(specification)) for n in unknown))
+        raise ValueError("; ".join(unknown.values()))
     return {name: node.get_parameter(name).value for name in specification}
 
 
@@ -247,9 +251,9 @@ def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threadi
 
 def ros_argument_problem(arguments: Sequence[str]) -> str | None:
     """What rcl would refuse in ``arguments`` (after ``--ros-args``), said in one line naming it, or None:
-    a ``--params-file`` that is missing or not a parameter file, a ``-p`` / ``-r`` without ``:=``.
-    Records the params files for :func:`declare_parameters`."""
-    files = []
+    a ``--params-file`` that is missing, not a parameter file (rclpy's parser) or holds a value rcl
+    refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set for :func:`declare_parameters`."""
+    settings = []
     inside, items, k = False, list(arguments), 0
     while k < len(items):
         item = items[k]
@@ -262,16 +266,17 @@ def ros_argument_problem(arguments: Sequence[str]) -> str | None:
                 return f"{item} needs a value"
             value = items[k + 1]
             k += 1
-            if item == "--params-file":
-                try:
-                    parameter_sections(value)
-                except SettingsError as error:
-                    return f"--params-file {error}"
-                files.append(value)
-            elif ":=" not in value or not value.split(":=", 1)[0].strip():
-                return f"{item} {value}: expected {'NAME:=VALUE' if item in ('-p', '--param') else 'FROM:=TO'}"
+            try:
+                if item == "--params-file":
+                    settings += read_parameter_file(value)
+                elif ":=" not in value or not value.split(":=", 1)[0].strip():
+                    return f"{item} {value}: expected {'NAME:=VALUE' if item in ('-p', '--param') else 'FROM:=TO'}"
+                elif item in ("-p", "--param"):
+                    settings.append(setting_from_override(value))
+            except SettingsError as error:
+                return f"--params-file {error}" if item == "--params-file" else str(error)
         k += 1
-    _params_files[:] = files
+    _start_up[:] = settings
     return None
 
 

@@ -1,22 +1,20 @@
 """Every ``salience-ros run`` argument checked before anything starts: numbers, bags, parameter files,
-``-p`` overrides (against the nodes' own parameter specifications), the output folder.
+``-p`` overrides, the output folder.
 
 Each failure is a :class:`RunArgumentError` whose text names the argument or the file, one line.
-:func:`check_overrides` and :func:`check_parameter_file` read the nodes' ``_specification()`` (the
-defaults and descriptors the nodes declare) and type ``-p`` values as rcl does (``true``/``yes``
-bools, C integers such as ``0x10``, doubles such as ``1e3``, quoted text stays a string, ``[...]``
-arrays of one type); a value rclpy would refuse at start (wrong type, outside the descriptor's
-range, an unknown name) is refused here, before a node starts.
+Parameter files and ``-p`` values are read and typed as the nodes' rcl reads them and held to the
+nodes' parameters by the one checker of :mod:`salience_ros.io.parameters` (names, types, ranges,
+choices; a section that addresses no node of the run); what ``run`` sets itself (:data:`RUN_OWNED`)
+is refused with what to use instead.
 """
 from __future__ import annotations
 
 import math
-import re
-from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
+from ..io.parameter_files import (Setting, SettingsError, addresses, fully_qualified, read_parameter_file,
+                                  setting_from_override, values_for)
+from ..io.parameters import check_settings, known_parameters, shipped_settings, unknown_parameter, value_problem
 from . import graph
 
 
@@ -24,8 +22,6 @@ class RunArgumentError(ValueError):
     """A ``run`` argument or file that cannot be used (one line naming it)."""
 
 
-#: Parameters every rclpy node declares itself (name -> type name).
-_BUILTIN = {"use_sim_time": "bool", "start_type_description_service": "bool"}
 #: seqslam_node parameters ``run`` sets itself, with what to use instead.
 RUN_OWNED = {
     "reference_frames": "run sets it: use --reference-frames N or --reference-bag",
@@ -50,194 +46,58 @@ def check_number(option: str, value, *, minimum: float = 0.0, strict: bool = Fal
         raise RunArgumentError(f"{option} must be a finite number {bound}, got {value:g}")
 
 
-# -- parameter values, typed as rcl types them -----------------------------------------------------
+# -- parameters: io.parameters' checker, and what run sets itself ------------------------------------
 
-_TRUE = {"y", "Y", "yes", "Yes", "YES", "true", "True", "TRUE", "on", "On", "ON"}
-_FALSE = {"n", "N", "no", "No", "NO", "false", "False", "FALSE", "off", "Off", "OFF"}
-_INTEGER = re.compile(r"[+-]?(0[xX][0-9a-fA-F]+|0[0-7]*|[1-9][0-9]*)")
-_TYPE_TEXT = {"bool": "a bool (true/false)", "integer": "an integer", "double": "a double (e.g. 2.0)",
-              "string": "a string", "bool_array": "a bool array", "integer_array": "an integer array (e.g. [0, 10])",
-              "double_array": "a double array (e.g. [1.0, 2.0])", "string_array": "a string array (e.g. ['/a'])"}
-
-
-def _c_integer(text: str) -> int:
-    sign = -1 if text.startswith("-") else 1
-    digits = text.lstrip("+-")
-    base = 16 if digits[:2].lower() == "0x" else 8 if digits.startswith("0") and len(digits) > 1 else 10
-    return sign * int(digits, base)
+def _owned(setting: Setting) -> str | None:
+    """Why ``run`` refuses a seqslam_node ``setting`` it sets itself, or None."""
+    if setting.name not in RUN_OWNED or (setting.name == "use_sim_time" and setting.value is True):
+        return None
+    return RUN_OWNED[setting.name]
 
 
-def _scalar(text: str, quoted: bool) -> tuple[str, object]:
-    if quoted:
-        return "string", text
-    if text in _TRUE or text in _FALSE:
-        return "bool", text in _TRUE
-    if _INTEGER.fullmatch(text):
-        return "integer", _c_integer(text)
-    try:
-        return "double", float(text)
-    except ValueError:
-        return "string", text
-
-
-def _typed_node(node) -> tuple[str, object]:
-    """A composed YAML node as rcl types it: (type name, value); arrays must hold one type."""
-    if isinstance(node, yaml.SequenceNode):
-        items = [_scalar(item.value, item.style is not None) if isinstance(item, yaml.ScalarNode) else ("?", None)
-                 for item in node.value]
-        kinds = {kind for kind, _ in items}
-        if len(kinds) > 1 or "?" in kinds:
-            return "mixed_array", [value for _, value in items]
-        return f"{kinds.pop() if kinds else 'empty'}_array", [value for _, value in items]
-    if isinstance(node, yaml.ScalarNode):
-        return _scalar(node.value, node.style is not None)
-    return "mapping", None
-
-
-def _typed_text(text: str) -> tuple[str, object]:
-    """A ``-p`` value as rcl reads it: (type name, value)."""
-    try:
-        node = yaml.compose(text) if text.strip() else None
-    except yaml.YAMLError:
-        return "string", text
-    return ("string", text) if node is None else _typed_node(node)
-
-
-def _type_of_default(default) -> str:
-    if isinstance(default, bool):
-        return "bool"
-    if isinstance(default, list):
-        return f"{_type_of_default(default[0]) if default else 'string'}_array"
-    return {int: "integer", float: "double", str: "string"}.get(type(default), type(default).__name__)
-
-
-@dataclass(frozen=True)
-class NodeParameters:
-    """One node's parameters: name -> (default, descriptor), from its ``_specification()``."""
-
-    name: str
-    specification: dict
-
-    @classmethod
-    def of(cls, spec: graph.GraphNode) -> "NodeParameters":
-        import importlib
-        return cls(spec.name, importlib.import_module(spec.module)._specification())
-
-    def default_values(self) -> dict:
-        """The parameter files' defaults the node declares: {name: value}."""
-        return {name: default for name, (default, _) in self.specification.items()}
-
-    def knows(self, name: str) -> bool:
-        return name in self.specification or name in _BUILTIN or name.startswith("qos_overrides.")
-
-    def check(self, name: str, kind: str, value, where: str) -> None:
-        """RunArgumentError (``where``: the argument or file) unless ``value`` of rcl type ``kind`` is
-        accepted for ``name`` at start."""
-        if name in _BUILTIN:
-            expected = _BUILTIN[name]
-            descriptor = None
-        elif name in self.specification:
-            default, descriptor = self.specification[name]
-            expected = _type_of_default(default)
-        else:
-            return  # qos_overrides.*: rclpy's own
-        if kind != expected and not (expected.endswith("_array") and kind == "empty_array"):
-            raise RunArgumentError(f"{where}: {self.name} parameter {name} must be {_TYPE_TEXT.get(expected, expected)}"
-                                   f", got {value!r} ({kind.replace('_', ' ')})")
-        if descriptor is None:
-            return
-        for ranges in (descriptor.integer_range, descriptor.floating_point_range):
-            for limits in ranges:
-                if not limits.from_value <= value <= limits.to_value:
-                    raise RunArgumentError(f"{where}: {self.name} parameter {name} must be in "
-                                           f"{limits.from_value:g}..{limits.to_value:g}, got {value!r}")
-
-
-def check_overrides(overrides, seqslam: NodeParameters) -> dict:
-    """The ``-p NAME:=VALUE`` texts checked against seqslam_node's specification; returns {name: value}."""
-    values = {}
+def check_overrides(overrides, node: str = graph.SEQSLAM.name) -> list[Setting]:
+    """The ``-p NAME:=VALUE`` texts (``run`` passes them to seqslam_node) held to its parameters."""
+    settings = []
     for text in overrides:
-        name, separator, value = text.partition(":=")
-        name = name.strip()
         where = f"-p {text}"
-        if not separator or not name:
-            raise RunArgumentError(f"{where}: expected NAME:=VALUE (a seqslam_node parameter, e.g. -p ds:=10)")
-        if name in RUN_OWNED:
-            raise RunArgumentError(f"{where}: {RUN_OWNED[name]}")
-        if not seqslam.knows(name):
-            raise RunArgumentError(f"{where}: seqslam_node has no parameter {name!r} (it has: "
-                                   f"{', '.join(sorted(seqslam.specification))})")
-        kind, typed = _typed_text(value)
-        seqslam.check(name, kind, typed, where)
-        values[name] = typed
-    return values
+        try:
+            setting = setting_from_override(text)
+        except SettingsError as error:
+            raise RunArgumentError(f"{error}" + (f" (a {node} parameter, e.g. -p ds:=10)" if ":=" not in text
+                                                 else "")) from None
+        if not addresses(setting.section, fully_qualified(node)):
+            raise RunArgumentError(f"{where}: run passes -p to {node} only; set other nodes' parameters with "
+                                   "--params-file")
+        known = known_parameters(node)
+        if setting.name not in known:
+            raise RunArgumentError(f"{where}: {unknown_parameter(node, setting.name, known)}")
+        reason = _owned(setting)
+        problem = reason or value_problem(node, setting.name, setting.value)
+        if problem:
+            raise RunArgumentError(f"{where}: {problem}")
+        settings.append(setting)
+    return settings
 
 
-def _mapping(node) -> dict:
-    """A composed YAML mapping as {key text: value node}."""
-    return {key.value: value for key, value in node.value} if isinstance(node, yaml.MappingNode) else {}
-
-
-def _flatten(prefix: str, node) -> dict:
-    """The parameters of a ``ros__parameters`` mapping, nested names joined with dots: {name: value node}."""
-    flat = {}
-    for key, value in _mapping(node).items():
-        if isinstance(value, yaml.MappingNode):
-            flat.update(_flatten(f"{prefix}{key}.", value))
-        else:
-            flat[f"{prefix}{key}"] = value
-    return flat
-
-
-def check_parameter_file(path: Path, nodes: list[NodeParameters]) -> dict:
-    """A ``--params-file`` that exists, parses as a ROS 2 parameter file (rclpy's parser) and sets only
-    parameters of the run's ``nodes``, with values they accept (typed as rcl types them). Returns
-    {node name: {name: value}} (a ``/**`` section counts for every node)."""
-    from rclpy.parameter import parameter_dict_from_yaml_file
-
-    where = f"--params-file {path}"
-    if not path.is_file():
-        raise RunArgumentError(f"{where}: {'is not a file' if path.exists() else 'no such file'}")
+def check_run_parameters(params_files, overrides, nodes) -> dict:
+    """Every ``--params-file`` of a run read (rclpy's parser) and held to the run's ``nodes`` (names) by
+    :func:`salience_ros.io.parameters.check_settings`, none setting what ``run`` sets itself, and the ``-p``
+    ``overrides``; RunArgumentError naming the file, section and key. Returns seqslam_node's values in force
+    (its shipped file, the files, the overrides, folded as rcl folds them)."""
+    seqslam = graph.SEQSLAM.name
+    settings = []
     try:
-        document = yaml.compose(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
-        raise RunArgumentError(f"{where}: cannot read it as YAML: {' '.join(str(error).split())}") from None
-    if document is None:
-        return {}
-    if not isinstance(document, yaml.MappingNode):
-        raise RunArgumentError(f"{where}: expected 'node_name: ros__parameters: {{...}}' sections")
-    by_name = {node.name: node for node in nodes}
-    found: dict[str, dict] = {}
-    for key, section in _mapping(document).items():
-        try:  # rclpy's parser on this section: refuses what the nodes' rcl would refuse in its layout
-            parameter_dict_from_yaml_file(str(path), target_nodes=[key])
-        except Exception as error:  # noqa: BLE001 - RuntimeError, TypeError, yaml errors, ...
-            raise RunArgumentError(f"{where}: section {key!r}: {' '.join(str(error).split())}") from None
-        name = str(key).strip("/")
-        values = _flatten("", _mapping(section).get("ros__parameters"))
-        if name == "**":
-            targets = nodes
-            for parameter in values:
-                if not any(node.knows(parameter) for node in nodes):
-                    raise RunArgumentError(f"{where}: section {key!r}: no node of the run has a parameter "
-                                           f"{parameter!r}")
-        elif name in by_name:
-            targets = [by_name[name]]
-            unknown = sorted(p for p in values if not by_name[name].knows(p))
-            if unknown:
-                raise RunArgumentError(f"{where}: {name} has no parameter {unknown[0]!r}")
-        else:
-            raise RunArgumentError(f"{where}: section {key!r} names no node of the run ({', '.join(by_name)})")
-        for node in targets:
-            for parameter, value in values.items():
-                if node.knows(parameter):
-                    kind, typed = _typed_node(value)
-                    if node.name == graph.SEQSLAM.name and parameter in RUN_OWNED and not (
-                            parameter == "use_sim_time" and typed is True):
-                        raise RunArgumentError(f"{where}: {parameter}: {RUN_OWNED[parameter]}")
-                    node.check(parameter, kind, typed, where)
-                    found.setdefault(node.name, {})[parameter] = typed
-    return found
+        for path in params_files:
+            settings += read_parameter_file(path)
+        check_settings(settings, list(nodes), scope="the run")
+    except SettingsError as error:
+        raise RunArgumentError(f"--params-file {error}") from None
+    for setting in settings:
+        reason = _owned(setting) if addresses(setting.section, fully_qualified(seqslam)) else None
+        if reason:
+            raise RunArgumentError(f"--params-file {setting.source}: section {setting.section!r}: "
+                                   f"{setting.name}: {reason}")
+    return values_for(shipped_settings(seqslam) + settings + check_overrides(overrides, seqslam), seqslam)
 
 
 # -- bags and the output folder --------------------------------------------------------------------

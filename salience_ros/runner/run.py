@@ -25,8 +25,8 @@ import numpy as np
 
 from ..io.share import config_dir
 from . import graph
-from .checks import (NodeParameters, RunArgumentError, check_bag, check_number, check_output_file,
-                     check_output_folder, check_overrides, check_parameter_file)
+from .checks import (RunArgumentError, check_bag, check_number, check_output_file, check_output_folder,
+                     check_run_parameters)
 from .dds import (DomainBusyError, apply_localhost_environment, localhost_environment, lock_run_domain,
                   release_domain_id, reserve_domain_id, validate_domain_id)
 from .folders import make_output_folder, remove_if_empty
@@ -158,11 +158,8 @@ def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | N
         if total - reference_frames <= 0:
             raise RunArgumentError(f"--reference-frames {reference_frames}: {bag} has {total} frames, all in the "
                                    "reference pass: nothing to match")
-        nodes = [NodeParameters.of(node) for node in graph.pipeline(learn=learn)]
-        seqslam = dict(nodes[0].default_values())
-        for path in params_files:
-            seqslam.update(check_parameter_file(Path(path), nodes).get(graph.SEQSLAM.name, {}))
-        seqslam.update(check_overrides(list(overrides), nodes[0]))
+        seqslam = check_run_parameters([Path(p) for p in params_files], list(overrides),
+                                       [node.name for node in graph.pipeline(learn=learn)])
     except RunArgumentError as error:
         raise RunRefused(str(error)) from None
     return RunPlan(bags, reference_frames, total - reference_frames, [Path(p) for p in params_files],

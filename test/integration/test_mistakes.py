@@ -136,13 +136,14 @@ COMMANDS = [
     ("mask-file-missing", EVALUATE + ["--mask-file", "{root}/nope.npy"], 2, r"nope\.npy: cannot read mask"),
     # item 8: parameter files
     ("params-unknown-name", EVALUATE + ["--params-file", "{root}/p_dss.yaml"], 2,
-     r"--params-file .*p_dss\.yaml: dss is not a parameter of seqslam_node \(did you mean ds\?\)"),
+     r"--params-file .*p_dss\.yaml: section 'seqslam_node': dss is not a parameter of seqslam_node \(did you mean "
+     r"ds\?\)"),
     ("params-no-section", EVALUATE + ["--params-file", "{root}/p_typo.yaml"], 2,
      r"--params-file .*p_typo\.yaml: no section for camera_node or seqslam_node \(has: seqslamnode\)"),
     ("params-wrong-type", EVALUATE + ["--params-file", "{root}/p_int.yaml"], 2,
-     r"p_int\.yaml: seqslam_node parameter vmin must be a double"),
+     r"p_int\.yaml: section 'seqslam_node': seqslam_node parameter vmin must be a double"),
     ("params-wildcard-unknown", EVALUATE + ["--params-file", "{root}/p_wild.yaml"], 2,
-     r"p_wild\.yaml: bogus is not a parameter of any node"),
+     r"p_wild\.yaml: section '/\*\*': bogus is not a parameter of any node of the graph"),
     ("params-missing", EVALUATE + ["--params-file", "{root}/missing.yaml"], 2,
      r"--params-file .*missing\.yaml: cannot read parameter file: No such file"),
     # item 8: ground truth
@@ -241,7 +242,8 @@ NODES = [
     ("unknown-parameter", "seqslam_node", ["-p", "no_such_param:=3"],
      r"cannot start: no_such_param is not a parameter of seqslam_node"),
     ("unknown-in-params-file", "seqslam_node", ["--params-file", "{root}/p_dss.yaml"],
-     r"cannot start: dss is not a parameter of seqslam_node \(did you mean ds\?\)"),
+     r"cannot start: --params-file .*p_dss\.yaml: section 'seqslam_node': dss is not a parameter of seqslam_node "
+     r"\(did you mean ds\?\)"),
     ("camera-unknown", "camera_node", ["-p", "frame_widht:=48"], r"frame_widht is not a parameter of camera_node"),
     ("frame-width-range", "camera_node", ["-p", "frame_width:=100000"], r"parameter frame_width: .*out of range"),
     ("mask-file-6x3", "seqslam_node", ["-p", "mask_file:={root}/m63.npy"],

@@ -12,12 +12,13 @@ from support.paths import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "salience_ros"
 LAYERS = ("core", "io", "nodes", "commands", "runner", "reporting", "demo")
-#: layer -> layers of this package it must not import (rclpy: the ROS client library).
+#: layer -> layers of this package it must not import (rclpy: the ROS client library; rclpy.parameter: its
+#: parameter-file parser, which io reads parameter files with).
 FORBIDDEN = {
-    "core": {"io", "nodes", "commands", "runner", "reporting", "demo", "rclpy"},
+    "core": {"io", "nodes", "commands", "runner", "reporting", "demo", "rclpy", "rclpy.parameter"},
     "io": {"nodes", "commands", "runner", "reporting", "demo", "rclpy"},
-    "reporting": {"io", "nodes", "commands", "runner", "demo", "rclpy"},
-    "demo": {"nodes", "commands", "runner", "reporting", "rclpy"},
+    "reporting": {"io", "nodes", "commands", "runner", "demo", "rclpy", "rclpy.parameter"},
+    "demo": {"nodes", "commands", "runner", "reporting", "rclpy", "rclpy.parameter"},
     "nodes": {"commands", "runner", "reporting", "demo"},
     "runner": {"commands", "demo"},
     "commands": set(),
@@ -26,7 +27,7 @@ LINE_LIMIT = 400
 
 
 def _imports(path) -> set[str]:
-    """The package layers (or 'rclpy') a module imports, absolute or relative."""
+    """The package layers (or 'rclpy', 'rclpy.parameter') a module imports, absolute or relative."""
     tree = ast.parse(path.read_text())
     depth = len(path.relative_to(PACKAGE).parts) - 1  # folders below salience_ros/
     found = set()
@@ -44,7 +45,9 @@ def _imports(path) -> set[str]:
                 names = [f"salience_ros.{node.module or alias.name}" for alias in node.names]
         for name in names:
             parts = name.split(".")
-            if parts[0] == "rclpy":
+            if parts[:2] == ["rclpy", "parameter"]:
+                found.add("rclpy.parameter")
+            elif parts[0] == "rclpy":
                 found.add("rclpy")
             elif parts[0] == "salience_ros" and len(parts) > 1:
                 found.add(parts[1])
