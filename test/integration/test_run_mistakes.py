@@ -52,7 +52,10 @@ def bags(tmp_path_factory) -> dict[str, Path]:
              "dsabc.yaml": "seqslam_node:\n  ros__parameters:\n    ds: abc\n", "broken.yaml": "seqslam_node: [\n",
              "foo.yaml": "foo_node:\n  ros__parameters:\n    ds: 3\n", "flat.yaml": "seqslam_node:\n  ds: 3\n",
              "mode.yaml": "/**:\n  ros__parameters:\n    mode: map\n",
-             "good.yaml": "seqslam_node:\n  ros__parameters:\n    ds: 10\n"}
+             "good.yaml": "seqslam_node:\n  ros__parameters:\n    ds: 10\n",
+             "wild.yaml": "/**:\n  ros__parameters:\n    ds: 10\n    frame_width: 48\n",
+             "nope.yaml": "/**:\n  ros__parameters:\n    ds: 10\n    nope: 3\n",
+             "ns.yaml": "/robot/seqslam_node:\n  ros__parameters:\n    ds: 10\n"}
     for name, text in files.items():
         (root / name).write_text(text)
         made[name.replace(".", "_")] = root / name
@@ -133,6 +136,10 @@ BEFORE_START = [
     ("params-file-unknown-node", ["--params-file", "{foo_yaml}"], ["foo.yaml", "foo_node"]),
     ("params-file-no-ros-parameters", ["--params-file", "{flat_yaml}"], ["flat.yaml"]),
     ("params-file-run-owned", ["--params-file", "{mode_yaml}"], ["mode.yaml", "mode"]),
+    ("params-file-wildcard-unknown", ["--params-file", "{nope_yaml}"],
+     ["nope.yaml: section '/**': nope is not a parameter of any node of the run"]),
+    ("params-file-namespaced", ["--params-file", "{ns_yaml}"],
+     ["ns.yaml: section '/robot/seqslam_node' names no node of the run (seqslam_node, camera_node)"]),
     ("out-is-a-file", ["--out", "{text}"], ["--out", "not a folder"]),
     ("out-below-a-file", ["--out", "{text}/run"], ["--out", "not a folder"]),
     ("out-holds-a-recording", ["--out", "{previous}"], ["--out", "previous recording"]),
@@ -182,13 +189,17 @@ def test_a_parameter_only_the_node_can_judge_is_its_one_line_and_exit_2(bags, tm
 
 @pytest.mark.slow
 def test_the_same_bag_as_reference_and_query(bags, tmp_path, ros_env):
+    """Also a ``--params-file`` of one ``/**`` section for the whole graph: ds 10 (not the shipped 20) in
+    seqslam_node, frame_width 48 in camera_node, each node taking the names it has."""
+    assert default_parameters("seqslam_node")["ds"] == 20
     result = _run(["--reference-bag", str(bags["qry"]), "--bag", str(bags["qry"]), "--rate", "5",
-                   "--out", str(tmp_path / "out")], ros_env)
+                   "--out", str(tmp_path / "out"), "--params-file", str(bags["wild_yaml"])], ros_env)
     assert result.returncode == 0, result.stdout + result.stderr
     assert _answered(result.stdout) == (FRAMES, FRAMES)
+    assert "ds 10," in result.stderr and "-> /salience/frame 48x" in result.stderr, result.stderr
     recall_at_100p, auc, recall_at_1 = _figures(result.stdout, "qry")
     # each frame finds itself once its sequence is whole: the first ds - 1 are partial (no score, a miss)
-    whole = (FRAMES - (default_parameters("seqslam_node")["ds"] - 1)) / FRAMES
+    whole = (FRAMES - (10 - 1)) / FRAMES
     assert 0.9 * whole < recall_at_1 <= whole and recall_at_100p <= 1.0
 
 
