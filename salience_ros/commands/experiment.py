@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.evaluation import Evaluation, evaluate
-from ..core.guard import ValidationSet, choose_mask, discriminability_mask, region_gap, validation_summary
+from ..core.guard import (BLEND_STEPS, ValidationSet, choose_mask, discriminability_mask, region_gap,
+                          validation_summary)
 from ..core.regions import PAPER_MASKS, RegionGrid, paper_mask
 from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import TemplateStore
@@ -136,11 +137,12 @@ def plan_folds(count: int, *, folds: int, validation_fraction: float, ds: int, s
 
 def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, tolerance: int = 2,
                    epochs: int = 2, seed: int = 0, parameters: SalienceParameters = SalienceParameters(),
-                   options=None, template_index=None, query_index=None) -> SalienceLearner:
+                   options=None, template_index=None, query_index=None, progress=None) -> SalienceLearner:
     """Train a :class:`SalienceLearner` on query frames against templates.
 
     A template is correct for a query when their places (``template_index`` / ``query_index``,
     default the array positions: same index = same place) are within ``tolerance`` frames.
+    ``progress()`` is called after each UCS iteration.
     """
     if len(queries) == 0 or len(templates) == 0:
         raise ValueError(f"need templates and query frames, got {len(templates)} and {len(queries)}")
@@ -162,7 +164,22 @@ def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGr
             if inputs[i] is None:  # the differences do not change between epochs
                 inputs[i] = (store.region_differences(queries[i]), np.abs(places - where[i]) <= tolerance)
             learner.train(*inputs[i])
+            if progress is not None:
+                progress()
     return learner
+
+
+def _steps(plans: list[dict], *, seeds: int, epochs: int) -> int:
+    """The experiment's work in steps, for its progress bar: per fold a step per training and validation
+    frame (their region differences) and per test frame of the two masks learned without seeds; per
+    seed a step per UCS iteration, per validation frame of each mask the guard scores, and per test
+    frame of the other masks."""
+    total = 0
+    for plan in plans:
+        validation, test = sum(v.size for v in plan["validation"]), plan["test"].size
+        total += plan["train"].size + validation + 2 * test
+        total += seeds * (epochs * plan["train"].size + (1 + len(BLEND_STEPS)) * validation + (len(MASKS) - 2) * test)
+    return total
 
 
 def _summary(ev: Evaluation) -> dict:
@@ -219,8 +236,8 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
     else:
         reference, query = (np.asarray(f) for f in frames)
     seed_list = list(range(int(seed), int(seed) + int(seeds)))
-    test_frames = sum(p["test"].size for p in plans)
-    bar = Progress(test_frames * (2 + len(seed_list) * (len(MASKS) - 2)), label="matching", enabled=progress)
+    bar = Progress(_steps(plans, seeds=len(seed_list), epochs=epochs), label="experiment", unit="steps",
+                   enabled=progress)
 
     def test(plan, mask) -> Evaluation:
         rows = plan["test"]
@@ -230,6 +247,8 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
     runs, first = [], None
     for plan in plans:
         train, learn = plan["train"], plan["learn"]
+        where = f"fold {plan['fold'] + 1}/{len(plans)}"
+        bar.stage(f"{where}: region differences")
         store = TemplateStore(grid, offsets=options.offsets)
         store.load_templates(reference[learn])
         gaps = [region_gap(store.region_differences(query[i]), np.abs(learn - i) <= tolerance) for i in train]
@@ -238,12 +257,16 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
         validation = [ValidationSet(np.stack([store.region_differences(query[i]) for i in stretch]),
                                     np.abs(stretch[:, None] - learn[None, :]) <= tolerance)
                       for stretch in plan["validation"]]
+        validation_frames = sum(v.size for v in plan["validation"])
+        bar.update(train.size + validation_frames)
+        bar.stage(f"{where}: matching uniform, discriminability")
         fold_tests = {"uniform": test(plan, None), "discriminability": test(plan, d_prime)}
         for run_seed in seed_list:
+            bar.stage(f"{where}, seed {run_seed}: learning")
             start = time.perf_counter()
             learner = learn_salience(reference[learn], query[train], grid=grid, tolerance=tolerance, epochs=epochs,
                                      seed=run_seed, parameters=parameters, options=options, template_index=learn,
-                                     query_index=train)
+                                     query_index=train, progress=bar.update)
             training_seconds = time.perf_counter() - start
             raw = learner.region_weights()
             if np.ptp(raw) == 0:
@@ -251,10 +274,19 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
                                  f"epochs ({learner.iterations} iterations) in fold {plan['fold']}: too few training "
                                  "frames for UCS to tell the regions apart; use a longer route, fewer --folds or "
                                  "more --epochs")
+            bar.stage(f"{where}, seed {run_seed}: guard")
+            scored = []
+
+            def score(mask):
+                scored.append(validation_frames)
+                bar.update(validation_frames)
+                return validation_summary(validation, mask, grid=grid, options=options)
+
             start = time.perf_counter()
-            decision = choose_mask(raw, lambda m: validation_summary(validation, m, grid=grid, options=options),
-                                   positives=sum(v.positives for v in validation))
+            decision = choose_mask(raw, score, positives=sum(v.positives for v in validation))
             guard_seconds = time.perf_counter() - start
+            bar.update(validation_frames * (1 + len(BLEND_STEPS)) - sum(scored))  # blends the guard did not need
+            bar.stage(f"{where}, seed {run_seed}: matching the masks")
             masks = {"uniform": np.ones(grid.size, np.float32), "ucs": decision.mask, "ucs_raw": paper_mask("ucs", raw),
                      "discriminability": d_prime}
             masks.update({name: paper_mask(name, raw) for name in PAPER_MASKS if name not in ("uniform", "ucs")})

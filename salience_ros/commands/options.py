@@ -141,7 +141,7 @@ def read_folder(folder, *, options, progress: bool, files=None) -> np.ndarray:
     from ..reporting.progress import Progress
 
     files = list_images(folder) if files is None else files
-    bar = Progress(len(files), label=f"reading {Path(folder).name}", enabled=progress)
+    bar = Progress(len(files), label=f"reading {Path(folder).name}", unit="images", enabled=progress)
     frames = load_frames(files, options=options, progress=bar.update)
     bar.close()
     return frames

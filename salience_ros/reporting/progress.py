@@ -1,48 +1,85 @@
-"""A dependency-free progress line for long runs (stderr)."""
+"""Progress of the commands' long steps on stderr, drawn by tqdm.
+
+On a terminal tqdm redraws its bar in place (at most every 0.5 s) and leaves it when done. Elsewhere
+(a log file, a pipe, CI, a terminal of no width) tqdm's bar is off, since its carriage-return redraws
+would pile up in one line: a plain line in tqdm's format is printed every ``interval`` seconds (5 by
+default) and one at the end.
+``enabled=False`` (the commands' ``--quiet``) prints nothing.
+"""
 from __future__ import annotations
 
+import os
 import sys
 import time
 
+from tqdm import tqdm
+
+
+def _terminal(stream) -> bool:
+    """A terminal tqdm can draw on (a pseudo-terminal of 0 columns is none: tqdm would trim its bar away)."""
+    if not getattr(stream, "isatty", lambda: False)():
+        return False
+    try:
+        return os.get_terminal_size(stream.fileno()).columns > 0
+    except (OSError, ValueError):  # no file descriptor (a wrapper that says it is a terminal)
+        return True
+
 
 class Progress:
-    """Counts work items and redraws ``label: done/total (pct) rate ETA`` at most ``interval`` s apart.
+    """Counts ``total`` work items under ``label``; ``update(count)`` per item, ``stage(text)`` to say
+    what is being done (shown after the counts), ``close()`` at the end (or use it as a context)."""
 
-    On a terminal the line is redrawn in place; otherwise a line is printed every
-    ``interval`` seconds. ``enabled=False`` prints nothing.
-    """
-
-    def __init__(self, total: int, *, label: str, stream=None, interval: float = 0.5, enabled: bool = True):
-        self.total = max(int(total), 0)
+    def __init__(self, total: int, *, label: str, unit: str = "frames", stream=None, interval: float = 5.0,
+                 enabled: bool = True):
+        if int(total) != total or total < 0:
+            raise ValueError(f"total must be a whole number >= 0, got {total!r}")
+        self.total = int(total)
         self.label = label
+        self.unit = unit
         self.stream = stream or sys.stderr
-        self.enabled = enabled
         self.done = 0
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._interval = interval if self._tty else max(interval, 5.0)
-        self._start = time.monotonic()
-        self._last = 0.0
+        self._stage = ""
+        tty = _terminal(self.stream)
+        self._plain = enabled and not tty
+        self._interval = interval
+        self._start = self._last = time.monotonic()
+        self._bar = tqdm(total=self.total, desc=label, unit=f" {unit}", file=self.stream, mininterval=0.5,
+                         dynamic_ncols=True, leave=True, disable=not (enabled and tty))
+        self._closed = False
 
     def update(self, count: int = 1) -> None:
         self.done += count
-        now = time.monotonic()
-        if self.enabled and (now - self._last >= self._interval or self.done >= self.total):
-            self._last = now
-            self._draw(now, final=False)
+        if self._plain:
+            now = time.monotonic()
+            if now - self._last >= self._interval:
+                self._last = now
+                self._line(now)
+        else:
+            self._bar.update(count)
 
-    def _draw(self, now: float, *, final: bool) -> None:
-        elapsed = max(now - self._start, 1e-9)
-        rate = self.done / elapsed
-        pct = 100.0 * self.done / self.total if self.total else 100.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
-        text = f"{self.label}: {self.done}/{self.total} ({pct:5.1f}%) {rate:7.1f}/s"
-        text += f" {elapsed:6.1f}s" if final else f" ETA {eta:5.1f}s"
-        self.stream.write(("\r" + text) if self._tty else (text + "\n"))
+    def stage(self, text: str) -> None:
+        """What the work is at now (e.g. ``fold 1/2, seed 0: learning``)."""
+        self._stage = text
+        self._bar.set_postfix_str(text, refresh=False)
+
+    def _line(self, now: float) -> None:
+        text = tqdm.format_meter(self.done, self.total, now - self._start, ncols=0,
+                                 prefix=self.label, unit=f" {self.unit}", postfix=self._stage or None)
+        self.stream.write(text + "\n")
         self.stream.flush()
 
     def close(self) -> None:
-        if self.enabled:
-            self._draw(time.monotonic(), final=True)
-            if self._tty:
-                self.stream.write("\n")
-            self.stream.flush()
+        if self._closed:
+            return
+        self._closed = True
+        self._stage = ""
+        if self._plain:
+            self._line(time.monotonic())
+        self._bar.set_postfix_str("", refresh=False)
+        self._bar.close()
+
+    def __enter__(self) -> "Progress":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

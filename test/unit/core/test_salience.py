@@ -1,6 +1,7 @@
 """The region-salience learner: synthetic frames with one informative row, saving, the Nordland experiment."""
 import io
 import json
+import re
 
 import numpy as np
 import pytest
@@ -107,12 +108,17 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
 
 @pytest.mark.slow
 @needs_shared_data("nordland/summer", "nordland/winter")
-def test_nordland_experiment_over_folds_and_seeds(tmp_path):
+def test_nordland_experiment_over_folds_and_seeds(tmp_path, capsys):
     # The route's first 1200 frames (the README's figures are of all 2400): 2 folds of 600, 2 seeds.
     options = settings.preprocess_options(settings.default_parameters("camera_node"))
     frames = tuple(load_frames(NORDLAND / season, options=options, progress=False)[:1200]
                    for season in ("summer", "winter"))
-    document = run_experiment(None, None, frames=frames, folds=2, seeds=2, tolerance=2, epochs=4, out_dir=tmp_path)
+    document = run_experiment(None, None, frames=frames, folds=2, seeds=2, tolerance=2, epochs=4, out_dir=tmp_path,
+                              progress=True)
+    # the progress (stderr is no terminal: plain lines) counts all the work, learning too, and ends at its total
+    lines = capsys.readouterr().err.splitlines()
+    assert re.fullmatch(r"experiment: 100%\s*(\d+)/\1 \[.* steps/s\]", lines[-1]), lines[-1]
+    assert int(lines[-1].split("/")[1].split()[0]) > 2 * 2 * 4 * 400  # the UCS iterations alone
     runs = document["runs"]
     assert [(r["fold"], r["seed"]) for r in runs] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     for run in runs:
