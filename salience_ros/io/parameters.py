@@ -13,7 +13,7 @@ import copy
 import difflib
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -126,15 +126,19 @@ def check_parameters(node: str, values: dict, *, source: str) -> dict:
     return values
 
 
-def check_settings(settings: Sequence[Setting], nodes: Sequence[str], *, scope: str) -> None:
+def check_settings(settings: Sequence[Setting], nodes: Sequence[str], *, scope: str,
+                   elsewhere: Mapping[str, str] | None = None) -> None:
     """Hold parameter-file ``settings`` to the nodes ``nodes`` (names, no namespace) of ``scope`` ("the run"):
     every section addresses one of them, every name is a parameter of a node its section addresses,
-    and each value is one those nodes accept. SettingsError ``FILE: section 'KEY': reason`` otherwise."""
+    and each value is one those nodes accept. SettingsError ``FILE: section 'KEY': reason`` otherwise.
+    ``elsewhere``: nodes outside ``scope`` -> when they run, said when a section addresses only them."""
     for setting in settings:
         where = f"{setting.source}: section {setting.section!r}"
         addressed = [node for node in nodes if addresses(setting.section, fully_qualified(node))]
         if not addressed:
-            raise SettingsError(f"{where} names no node of {scope} ({', '.join(nodes)})")
+            hint = next((f": {node} {when}" for node, when in (elsewhere or {}).items()
+                         if addresses(setting.section, fully_qualified(node))), "")
+            raise SettingsError(f"{where} names no node of {scope} ({', '.join(nodes)}){hint}")
         having = [node for node in addressed if setting.name in known_parameters(node)]
         if not having and len(addressed) == 1:
             node = addressed[0]

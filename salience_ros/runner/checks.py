@@ -89,7 +89,8 @@ def check_run_parameters(params_files, overrides, nodes) -> dict:
     try:
         for path in params_files:
             settings += read_parameter_file(path)
-        check_settings(settings, list(nodes), scope="the run")
+        check_settings(settings, list(nodes), scope="the run", elsewhere={
+            graph.LEARNER.name: "runs with --learn", graph.REPLAY.name: "takes run's own options (--rate)"})
     except SettingsError as error:
         raise RunArgumentError(f"--params-file {error}") from None
     for setting in settings:

@@ -60,7 +60,8 @@ def test_a_runs_parameter_files_are_held_to_its_nodes(tmp_path):
             ("seqslam_node:\n  ros__parameters:\n    dss: 3\n", "section 'seqslam_node': dss is not a parameter"),
             ("seqslam_node:\n  ds: 3\n", "section 'seqslam_node' has no ros__parameters mapping"),
             ("learner_node:\n  ros__parameters:\n    seed: 3\n",
-             r"section 'learner_node' names no node of the run \(seqslam_node, camera_node\)"),
+             r"section 'learner_node' names no node of the run \(seqslam_node, camera_node\): learner_node runs "
+             r"with --learn$"),
             ("/robot/seqslam_node:\n  ros__parameters:\n    ds: 3\n", "section '/robot/seqslam_node' names no node"),
             ("/**:\n  ros__parameters:\n    nope: 3\n", "nope is not a parameter of any node of the run"),
             ("/**:\n  ros__parameters:\n    rate: 3.0\n", "rate is not a parameter of any node of the run"),
