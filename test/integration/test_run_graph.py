@@ -110,5 +110,5 @@ def test_a_parameter_out_of_range_is_one_error_and_exit_2_before_any_node_starts
                              "-p", "ds:=0", "--quiet"], cwd=ROOT, env=ros_env, capture_output=True, text=True,
                             timeout=120)
     assert result.returncode == 2, result.stdout + result.stderr
-    assert result.stderr == "salience-ros run: error: -p ds:=0: seqslam_node parameter ds must be in 1..1000, got 0\n"
+    assert result.stderr == "salience-ros run: error: -p ds:=0: seqslam_node parameter ds = 0 is outside 1..1000\n"
     assert "graph on ROS domain" not in result.stdout and not (tmp_path / "out").exists()

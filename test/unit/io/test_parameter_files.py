@@ -213,7 +213,8 @@ def test_the_reading_agrees_with_what_a_node_gets(tmp_path, ros_env):
                              "/robot/probe:\n  ros__parameters:\n    u: 1\n", "b.yaml")]
     probe = ("import json, sys, rclpy\nfrom rclpy.node import Node\nrclpy.init(args=sys.argv)\n"
              "node = Node('probe', automatically_declare_parameters_from_overrides=True)\n"
-             "print(json.dumps({n: node.get_parameter(n).value for n in node._parameters}))\n")
+             "print(json.dumps({n: node.get_parameter(n).value for n in node._parameters}))\n"
+             "node.destroy_node()\nrclpy.shutdown()\n")  # leaves the domain at once: the next test may get it
     arguments = ["--ros-args", "--params-file", str(files[0]), "--params-file", str(files[1]), "-p", "v:=2.5"]
     result = subprocess.run([sys.executable, "-c", probe, *arguments], capture_output=True, text=True, timeout=60,
                             env=ros_env)
