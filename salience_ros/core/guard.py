@@ -15,6 +15,7 @@ validation AUC (:func:`objective`).
 """
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -26,7 +27,7 @@ from .seqslam import SeqSLAMOptions, distinctiveness, select_backend
 
 __all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "candidate_masks", "choose_mask", "decide",
            "discriminability_mask", "mask_step", "objective", "region_gap", "step_limited_alpha",
-           "validation_summary"]
+           "validation_summary", "WarmUp", "WeightDrift"]
 
 #: Blend factors tried from the mask in force (0) to the learned weights (1).
 BLEND_STEPS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0)
@@ -296,3 +297,61 @@ def discriminability_mask(gaps) -> np.ndarray:
     if not np.any(d_prime > 0):
         return uniform_mask(gaps.shape[1])
     return (d_prime / d_prime.max()).astype(np.float32)
+
+
+# -- when the guard may first run (the learner node's warm-up) --------------------------------
+
+class WeightDrift:
+    """How far the learned weights moved over the last ``window`` training iterations: the mean
+    absolute change per region (0..1, lower = settled), from snapshots :meth:`record` keeps."""
+
+    def __init__(self, window: int) -> None:
+        if int(window) != window or window < 1:
+            raise ValueError(f"window must be an integer >= 1, got {window}")
+        self.window = int(window)
+        self._snapshots: deque[tuple[int, np.ndarray]] = deque()
+
+    def record(self, iterations: int, weights) -> None:
+        if self._snapshots and iterations < self._snapshots[-1][0]:
+            self._snapshots.clear()  # a population replaced: start over
+        self._snapshots.append((int(iterations), np.asarray(weights, dtype=np.float64).copy()))
+        while len(self._snapshots) > 1 and self._snapshots[1][0] <= iterations - self.window:
+            self._snapshots.popleft()  # keep one snapshot at least ``window`` old, and the newer ones
+
+    def drift(self) -> float | None:
+        """Mean |change| per region between the newest snapshot and the newest one at least
+        ``window`` iterations older; None until there is one."""
+        if len(self._snapshots) < 2:
+            return None
+        (then, old), (now, new) = self._snapshots[0], self._snapshots[-1]
+        return float(np.abs(new - old).mean()) if now - then >= self.window else None
+
+
+class WarmUp:
+    """The guard's warm-up: over once the learned weights moved at most ``limit`` per region over
+    the last ``window`` iterations (:class:`WeightDrift`); ``limit`` >= 1: no warm-up."""
+
+    def __init__(self, window: int, limit: float) -> None:
+        self.drift = WeightDrift(window)
+        self.limit = float(limit)
+        self.over = self.limit >= 1.0
+        self.announced = True  # nothing to announce until the warm-up ends
+
+    def waiting(self) -> str | None:
+        """Why the warm-up is not over (None: it is, from now on)."""
+        if self.over:
+            return None
+        moved = self.drift.drift()
+        if moved is not None and moved <= self.limit:
+            self.over, self.announced, self.moved = True, False, moved
+            return None
+        said = "not measured yet" if moved is None else f"moved {moved:.3f}"
+        return (f"warm-up: the learned weights {said} per region over the last {self.drift.window} iterations; "
+                f"the guard runs once they move at most {self.limit:g}")
+
+    def announcement(self) -> str | None:
+        """The one line saying the warm-up just ended (None after it was taken)."""
+        if self.announced:
+            return None
+        self.announced = True
+        return f"warm-up over: the learned weights moved {self.moved:.3f} per region over the last {self.drift.window}"

@@ -10,37 +10,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage, Image
 
 from ..core.preprocess import PreprocessOptions, preprocess
-from ..io.image_messages import DEFAULT_MAX_PIXELS, compressed_to_array, image_to_array, mono8_message
-from ..io.parameters import CHOICES, RANGES, default_parameters, roi_from
-from .toolkit import RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, run, sensor_qos
+from ..io.image_messages import compressed_to_array, image_to_array, mono8_message
+from ..io.parameters import CHOICES, roi_from
+from . import declarations
+from .toolkit import RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, run, sensor_qos
 
 NAME = "camera_node"
 #: A kind of bad image is logged at most once per this many seconds (the first one always).
 LOG_INTERVAL_S = 5.0
-
-
-def _specification() -> dict:
-    d = default_parameters(NAME)
-    r = RANGES[NAME]
-    return {
-        "input_topic": (d["input_topic"], descriptor("camera topic to subscribe", read_only=True)),
-        "input_type": (d["input_type"], descriptor(
-            "image: sensor_msgs/Image; compressed: sensor_msgs/CompressedImage (jpeg/png)", read_only=True,
-            constraints="image or compressed")),
-        "output_topic": (d["output_topic"], descriptor("processed frame topic (mono8)", read_only=True)),
-        "input_depth": (int(d.get("input_depth", 10)), descriptor(
-            "queue depth of the sensor-data (best effort) subscription", read_only=True, integer=r["input_depth"])),
-        "frame_width": (int(d["frame_width"]), descriptor("processed frame width in pixels", integer=r["frame_width"])),
-        "frame_height": (int(d["frame_height"]), descriptor("processed frame height in pixels",
-                                                            integer=r["frame_height"])),
-        "patch_side": (int(d["patch_side"]), descriptor(
-            "patch normalisation side in processed pixels; 0 = off", integer=r["patch_side"])),
-        "roi": ([int(v) for v in d["roi"]], descriptor(
-            "crop [x, y, width, height] in input pixels before resizing; width or height 0 = no crop",
-            constraints="4 integers >= 0")),
-        "max_pixels": (int(d.get("max_pixels", DEFAULT_MAX_PIXELS)), descriptor(
-            "input images larger than this many pixels are refused", integer=r["max_pixels"])),
-    }
 
 
 class CameraNode(Node):
@@ -51,7 +28,7 @@ class CameraNode(Node):
         self._rejected = ThrottledWarnings(self.get_logger(), interval_s=LOG_INTERVAL_S)
         self.published = 0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
-        values = self._parameter_guard.declare(_specification())
+        values = self._parameter_guard.declare(declarations.camera_node())
         self._options = self._options_from(values)
         self._max_pixels = values["max_pixels"]
         self._input_type = values["input_type"]

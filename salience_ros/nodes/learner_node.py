@@ -44,15 +44,15 @@ from rclpy.parameter import Parameter, parameter_value_to_python
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Float32MultiArray, Header
 
-from ..core.guard import GuardDecision
+from ..core.guard import GuardDecision, WarmUp
 from ..core.regions import uniform_mask, validate_mask
 from ..core.seqslam import select_backend
 from ..io.image_messages import ImageMessageError, mono8_frame
-from ..io.parameters import RANGES, default_parameters, seqslam_options
+from ..io.parameters import seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from .learning import (Experience, GuardJob, GuardResult, Lateness, WeightDrift, load_population, save_population,
-                       target_options)
-from .toolkit import LATCHED, ValidatedParameters, descriptor, final_log, fixed, mask_message, reliable, run
+from .learning import Experience, GuardJob, GuardResult, Lateness, load_population, save_population, target_options
+from . import declarations
+from .toolkit import LATCHED, ValidatedParameters, final_log, mask_message, reliable, run
 
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
@@ -69,75 +69,13 @@ INPUT_DEPTH = 1000  # frames and ground truth queue this deep while training or 
 SEQSLAM_OPTIONS = ("ds", "vmin", "vmax", "contrast_window", "contrast_std_floor", "exclusion_radius")
 
 
-def _specification() -> dict:
-    d = default_parameters(NAME)
-    r = RANGES[NAME]
-
-    return {
-        "frame_topic": (d["frame_topic"], fixed("processed frames (mono8)")),
-        "ground_truth_topic": (d["ground_truth_topic"], fixed("ground-truth positions")),
-        "ground_truth_type": (d["ground_truth_type"], fixed(
-            "pose (geometry_msgs/PoseStamped), odometry (nav_msgs/Odometry) or navsatfix (sensor_msgs/NavSatFix, "
-            "converted to local metres)", constraints="pose, odometry or navsatfix")),
-        "pairing_tolerance": (float(d["pairing_tolerance"]), fixed(
-            "seconds between a frame's stamp and its ground truth's", floating=r["pairing_tolerance"])),
-        "ground_truth_wait": (float(d["ground_truth_wait"]), fixed(
-            "seconds a frame waits for its ground truth before it is dropped from learning",
-            floating=r["ground_truth_wait"])),
-        "reference_frames": (int(d["reference_frames"]), fixed(
-            "the first N frames with a position become the templates", integer=r["reference_frames"])),
-        "match_tolerance_m": (float(d["match_tolerance_m"]), descriptor(
-            "a template within this many metres of the frame is a correct match (training and validation)",
-            floating=r["match_tolerance_m"])),
-        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=r["mask_rows"])),
-        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=r["mask_cols"])),
-        "validation_frames": (int(d["validation_frames"]), fixed(
-            "the most recent N frames with ground truth are the guard's validation window, never trained on; "
-            "leaving it, a frame joins the replay store (the guard needs more than the target's ds)",
-            integer=r["validation_frames"])),
-        "replay_capacity": (int(d["replay_capacity"]), fixed(
-            "frames kept for experience replay (the oldest replaced first)", integer=r["replay_capacity"])),
-        "training_rate": (float(d["training_rate"]), descriptor(
-            "UCS training iterations per second of wall-clock time, each on a frame drawn at random from the "
-            "replay store, whatever the frame rate (0 = no training)", floating=r["training_rate"])),
-        "update_period": (float(d["update_period"]), descriptor(
-            "seconds (node clock) between guard evaluations; a clear winner is pushed to the SeqSLAM node "
-            "(0 = never)", floating=r["update_period"])),
-        "guard_margin": (float(d["guard_margin"]), descriptor(
-            "a blend is pushed only when its validation AUC beats the mask in force's by this much",
-            floating=r["guard_margin"])),
-        "target_node": (d["target_node"], fixed(
-            "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters (ds, vmin, ...) are "
-            "the validation's")),
-        "mask_topic": (d["mask_topic"], fixed("the target's mask in force (latched Float32MultiArray)")),
-        "min_training_frames": (int(d["min_training_frames"]), descriptor(
-            "training iterations of the population (replayed frames, a frame may be drawn again; a resumed "
-            "population's count) before the guard first runs; also the window of settle_change",
-            integer=r["min_training_frames"])),
-        "settle_change": (float(d["settle_change"]), descriptor(
-            "warm-up: the guard first runs once the learned weights moved at most this much per region (mean "
-            "absolute change) over the last min_training_frames iterations (1 = no warm-up)",
-            floating=r["settle_change"])),
-        "max_mask_step": (float(d["max_mask_step"]), descriptor(
-            "a push changes the mask in force by at most this much per region (mean absolute change, masks "
-            "scaled to a maximum of 1): a larger winner is approached in steps, each no worse on validation "
-            "(1 = no limit)", floating=r["max_mask_step"])),
-        "seed": (int(d["seed"]), fixed("UCS and replay random seed", integer=r["seed"])),
-        "niceness": (int(d["niceness"]), fixed(
-            "added to the process's nice value at start, so that when the CPU is short the matching pipeline "
-            "(camera, seqslam) gets it before the learner (0 = as started)", integer=r["niceness"])),
-        "population_path": (d["population_path"], fixed(
-            ".npz population and learned mask: loaded at start, saved at shutdown; empty = none")),
-    }
-
-
 class LearnerNode(Node):
     """Pairs frames with ground truth, trains the salience learner by replay, pushes guarded masks."""
 
     def __init__(self) -> None:
         super().__init__(NAME)
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
-        self._settings = self._parameter_guard.declare(_specification())
+        self._settings = self._parameter_guard.declare(declarations.learner_node())
         v = self._settings
         if v["niceness"] > 0:
             os.nice(v["niceness"])
@@ -154,7 +92,7 @@ class LearnerNode(Node):
         self._seqslam: dict | None = None  # the target's SeqSLAM options, once read
         self._options_in_flight = False
         self._last: GuardResult | None = None
-        self._drift, self._settled = WeightDrift(v["min_training_frames"]), v["settle_change"] >= 1.0
+        self._warm_up = WarmUp(v["min_training_frames"], v["settle_change"])
         self._guard_backend = select_backend("auto")
         self._job: GuardJob | None = None
         self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
@@ -186,10 +124,8 @@ class LearnerNode(Node):
 
     def _apply(self, changes: dict) -> None:
         self._settings.update(changes)
-        if "min_training_frames" in changes:
-            self._drift = WeightDrift(changes["min_training_frames"])
-        if changes.get("settle_change", 0.0) >= 1.0:
-            self._settled = True
+        if {"min_training_frames", "settle_change"} & changes.keys() and not self._warm_up.over:
+            self._warm_up = WarmUp(self._settings["min_training_frames"], self._settings["settle_change"])
         if "update_period" in changes:
             if self._timer is not None:
                 self.destroy_timer(self._timer)
@@ -317,15 +253,11 @@ class LearnerNode(Node):
         needed, done = self._settings["min_training_frames"], self._experience.iterations
         if done < needed:
             return f"training: {done} of {needed} iterations before the first validation"
-        if not self._settled:
-            drift, limit = self._drift.drift(), self._settings["settle_change"]
-            if drift is None or drift > limit:
-                moved = "not measured yet" if drift is None else f"moved {drift:.3f}"
-                return (f"warm-up: the learned weights {moved} per region over the last {self._drift.window} "
-                        f"iterations; the guard runs once they move at most {limit:g}")
-            self._settled = True
-            self.get_logger().info(f"warm-up done after {done} iterations: the learned weights moved {drift:.3f} "
-                                   f"per region over the last {self._drift.window}")
+        waiting = self._warm_up.waiting()
+        if waiting:
+            return waiting
+        if (said := self._warm_up.announcement()) is not None:
+            self.get_logger().info(f"{said} ({done} training iterations)")
         frames, ds = self._experience.validating, int(self._seqslam["ds"])
         return f"validation window: {frames} frames, needs more than ds {ds}" if frames <= ds else None
 
@@ -335,7 +267,7 @@ class LearnerNode(Node):
             self._diagnose(DiagnosticStatus.OK, "waiting for frames with ground truth")
             return
         weights = learner.region_weights()
-        self._drift.record(learner.iterations, weights)
+        self._warm_up.drift.record(learner.iterations, weights)
         self._mask_publisher.publish(mask_message(weights, rows=self._settings["mask_rows"],
                                                   cols=self._settings["mask_cols"]))
         if self._job is not None or self._push_in_flight:
@@ -413,13 +345,10 @@ class LearnerNode(Node):
             final_log(self, "info", self.save())
         except (OSError, ValueError) as error:
             final_log(self, "error", f"population not saved: {error}")
-        e = self._experience
         final_log(self, "info",
-                  f"{e.frames} frames with ground truth ({e.templates} templates, {e.validating} validating, "
-                  f"{len(e.replay)} in replay), trained {e.trained} iterations ({e.ms_per_iteration:.1f} ms CPU each), "
-                  f"{self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms "
-                  f"CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {e.gaps} gaps in the "
-                  "validation sequence")
+                  f"{self._experience.summary()}, {self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms "
+                  f"CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {self._experience.gaps} gaps "
+                  "in the validation sequence")
         super().destroy_node()
 
 

@@ -26,7 +26,7 @@ from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
 from ..io.parameters import default_parameters
 
-__all__ = ["Experience", "GuardJob", "GuardResult", "Lateness", "ReplayStore", "WeightDrift", "load_population",
+__all__ = ["Experience", "GuardJob", "GuardResult", "Lateness", "ReplayStore", "load_population",
            "save_population", "target_options"]
 
 #: A stamp step this many times the recent median (or a step back) breaks the window's sequence.
@@ -56,32 +56,6 @@ class Lateness:
         if now_s - at > self._flowing_s or not self._buckets:
             return 0.0
         return (offset - min(smallest for _, smallest in self._buckets)) / 1e9
-
-
-class WeightDrift:
-    """How far the learned weights moved over the last ``window`` training iterations: the mean
-    absolute change per region (0..1, lower = settled), from snapshots :meth:`record` keeps."""
-
-    def __init__(self, window: int) -> None:
-        if int(window) != window or window < 1:
-            raise ValueError(f"window must be an integer >= 1, got {window}")
-        self.window = int(window)
-        self._snapshots: deque[tuple[int, np.ndarray]] = deque()
-
-    def record(self, iterations: int, weights) -> None:
-        if self._snapshots and iterations < self._snapshots[-1][0]:
-            self._snapshots.clear()  # a population replaced: start over
-        self._snapshots.append((int(iterations), np.asarray(weights, dtype=np.float64).copy()))
-        while len(self._snapshots) > 1 and self._snapshots[1][0] <= iterations - self.window:
-            self._snapshots.popleft()  # keep one snapshot at least ``window`` old, and the newer ones
-
-    def drift(self) -> float | None:
-        """Mean |change| per region between the newest snapshot and the newest one at least
-        ``window`` iterations older; None until there is one."""
-        if len(self._snapshots) < 2:
-            return None
-        (then, old), (now, new) = self._snapshots[0], self._snapshots[-1]
-        return float(np.abs(new - old).mean()) if now - then >= self.window else None
 
 
 def target_options(values: dict) -> tuple[dict, list[str]]:
@@ -275,6 +249,12 @@ class Experience:
         self.trained += done
         self.train_cpu_seconds += time.thread_time() - cpu  # CPU: what an iteration costs, busy machine or not
         return done
+
+    def summary(self) -> str:
+        """The frames and training of the run, for the node's last log line."""
+        return (f"{self.frames} frames with ground truth ({self.templates} templates, {self.validating} validating, "
+                f"{len(self.replay)} in replay), trained {self.trained} iterations ({self.ms_per_iteration:.1f} ms "
+                "CPU each)")
 
     @property
     def ms_per_iteration(self) -> float:

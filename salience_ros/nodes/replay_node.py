@@ -40,8 +40,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from ..io.bags import BagError, BagReader
-from ..io.parameters import RANGES, default_parameters
-from .toolkit import declare_parameters, final_log, fixed, reliable, run
+from . import declarations
+from .toolkit import declare_parameters, final_log, reliable, run
 
 NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -71,35 +71,6 @@ def import_message_class(msgtype: str) -> Any:
         return getattr(module, name)
     except (ImportError, AttributeError) as exc:
         raise ReplayError(f'message type {msgtype} is not available here ({exc})') from None
-
-
-def _specification() -> dict:
-    d = default_parameters(NAME)
-    r = RANGES[NAME]
-
-    return {
-        'bag_path': (str(d['bag_path']), fixed(
-            'rosbag2 bag directory (with metadata.yaml) or a single .mcap/.db3 file',
-            constraints='must name an existing bag')),
-        'rate': (float(d['rate']), fixed('playback speed factor; 1.0 keeps the recorded timing',
-                                         floating=r['rate'])),
-        # [''] is how an empty string array is written (and declared): all topics, no remaps
-        'topics': ([str(t) for t in d['topics']] or [''], fixed(
-            'topics to play; empty = all topics of the bag', constraints='each must be a topic of the bag')),
-        'remap': ([str(r) for r in d['remap']] or [''], fixed(
-            "topic remappings 'from:=to' applied to the published topics",
-            constraints="each 'from:=to', from in the bag")),
-        'start_offset': (float(d['start_offset']), fixed('skip this many seconds from the start of the bag',
-                                                         floating=r['start_offset'])),
-        'loop': (bool(d['loop']), fixed('play the bag again and again')),
-        'publish_clock': (bool(d['publish_clock']), fixed(
-            'publish rosgraph_msgs/Clock on /clock with the bag time (at each message and at 100 Hz between)')),
-        'wait_for_subscribers': (float(d['wait_for_subscribers']), fixed(
-            'seconds to wait before the first message until every played topic has a subscriber; '
-            '0 = do not wait', floating=r['wait_for_subscribers'])),
-        'qos_depth': (int(d['qos_depth']), fixed('keep-last depth of the reliable, volatile publishers',
-                                                 integer=r['qos_depth'])),
-    }
 
 
 def parse_remaps(entries: Sequence[str]) -> dict[str, str]:
@@ -148,7 +119,7 @@ class ReplayNode(Node):
 
     # -- setup ---------------------------------------------------------------
     def _read_parameters(self) -> None:
-        values = declare_parameters(self, _specification())  # ranges: rate > 0, offsets >= 0, depth >= 1
+        values = declare_parameters(self, declarations.replay_node())  # ranges: rate > 0, offsets >= 0, depth >= 1
         self.bag_path: str = (values['bag_path'] or '').strip()
         if not self.bag_path:
             raise ReplayError('parameter bag_path is empty; set -p bag_path:=<bag>')

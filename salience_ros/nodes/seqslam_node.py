@@ -48,68 +48,14 @@ from ..core.regions import RegionGrid, validate_mask
 from ..core.seqslam import SeqSLAMMatcher
 from ..io.image_messages import WrongSizeError, mono8_frame
 from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_map
-from ..io.parameters import CHOICES, RANGES, SettingsError, default_parameters, mask_from_file, seqslam_options
+from ..io.parameters import CHOICES, SettingsError, mask_from_file, seqslam_options
 from ..io.positions import stamp_ns
-from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, descriptor, final_log, mask_message, \
-    fixed, match_message, run
+from . import declarations
+from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, mask_message, match_message, run
 
 NAME = "seqslam_node"
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
 LOG_INTERVAL_S = 5.0
-
-
-def _specification() -> dict:
-    d = default_parameters(NAME)
-    r = RANGES[NAME]
-
-    return {
-        "frame_topic": (d["frame_topic"], fixed("processed frames (mono8) to match")),
-        "mode": (d["mode"], fixed("localise: match against the map; map: match earlier frames, then store",
-                                  constraints="localise or map")),
-        "reference_frames": (int(d["reference_frames"]), fixed(
-            "localise: the first N frames become templates before matching starts", integer=r["reference_frames"])),
-        "exclude_recent": (int(d["exclude_recent"]), descriptor(
-            "map mode: the most recent templates (frames) never matched", integer=r["exclude_recent"])),
-        "ds": (int(d["ds"]), fixed("sequence length in frames", integer=r["ds"])),
-        "vmin": (float(d["vmin"]), fixed("slowest speed ratio searched (templates per frame)", floating=r["vmin"])),
-        "vmax": (float(d["vmax"]), fixed("fastest speed ratio searched (templates per frame)", floating=r["vmax"])),
-        "contrast_window": (int(d["contrast_window"]), fixed(
-            "local contrast enhancement window in templates (0 = off)", integer=r["contrast_window"])),
-        "contrast_std_floor": (float(d["contrast_std_floor"]), fixed(
-            "local std floor as a fraction of the column's median local std", floating=r["contrast_std_floor"])),
-        "exclusion_radius": (int(d["exclusion_radius"]), fixed(
-            "templates either side of the best skipped when finding the runner-up", integer=r["exclusion_radius"])),
-        "offsets_deg": ([float(v) for v in d["offsets_deg"]], fixed(
-            "horizontal comparison offsets in degrees of a panorama; [0.0] for a forward camera")),
-        "match_threshold": (float(d["match_threshold"]), descriptor(
-            "accept a match when its score (margin, higher is better) is at least this",
-            floating=r["match_threshold"])),
-        "template_learning": (bool(d["template_learning"]), fixed(
-            "store a frame as a template only if none is within novelty_threshold")),
-        "novelty_threshold": (float(d["novelty_threshold"]), fixed(
-            "template learning threshold: mean |difference| in patch std units", floating=r["novelty_threshold"])),
-        "search_radius": (int(d["search_radius"]), fixed(
-            "while localised, compare only this many templates either side of the predicted place (0 = always "
-            "the whole map)", integer=r["search_radius"])),
-        "track_threshold": (float(d["track_threshold"]), fixed(
-            "a match scoring at least this keeps the robot localised for the local search",
-            floating=r["track_threshold"])),
-        "mask_rows": (int(d["mask_rows"]), fixed("region grid rows", integer=r["mask_rows"])),
-        "mask_cols": (int(d["mask_cols"]), fixed("region grid columns", integer=r["mask_cols"])),
-        "mask": ([float(v) for v in d["mask"]], descriptor(
-            "region weights, row-major, mask_rows x mask_cols doubles",
-            constraints="finite, >= 0, not all zero, length mask_rows*mask_cols (write floats: 1.0 not 1)")),
-        "mask_file": (str(d["mask_file"]), descriptor("region weights from .npy/.yaml; overrides mask when set")),
-        "map_path": (str(d["map_path"]), fixed("template map (.npz): loaded at start, saved on ~/save_map and "
-                                               "at shutdown; empty = none")),
-        "map_load_failure": (str(d.get("map_load_failure", "refuse")), fixed(
-            "a map_path that exists but cannot be read: refuse (exit with the reason) or empty (start a new map)",
-            constraints="refuse or empty")),
-        "map_save_period": (float(d.get("map_save_period", 0.0)), fixed(
-            "seconds between saves of the map to map_path while it changes (0 = only on ~/save_map and at "
-            "shutdown); after a SIGKILL only what was saved survives", floating=r["map_save_period"],
-            constraints="needs map_path when > 0")),
-    }
 
 
 class SeqSLAMNode(Node):
@@ -128,7 +74,7 @@ class SeqSLAMNode(Node):
         self._saved_count = -1
         self._match_seconds = 0.0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
-        values = self._parameter_guard.declare(_specification())
+        values = self._parameter_guard.declare(declarations.seqslam_node())
         self._settings = values
         self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"], values["mask_cols"])
         self._match_publisher = self.create_publisher(PointStamped, "/place_match", RELIABLE)

@@ -8,7 +8,8 @@ from support.images import place_images, processed, revisit, route_pair
 from salience_ros.core.guard import BLEND_STEPS, ValidationSet, choose_mask, validation_summary
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
-from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore, WeightDrift
+from salience_ros.core.guard import WeightDrift
+from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
 
 PLACES = 30
 
