@@ -25,3 +25,7 @@ seqslam_node:
     map_path: ""                 # .npz template map: loaded at start, saved on request and at shutdown
     map_load_failure: refuse     # map_path exists but is unreadable: refuse (exit with the reason) or empty
     map_save_period: 0.0         # s between saves of a changed map to map_path (0 = only on request and at shutdown)
+    pose_topic: ""               # template poses (ground_truth/pose, odometry, ...), paired by stamp; "" = none
+    pose_type: pose              # pose | odometry | navsatfix
+    pose_tolerance: 0.05         # s between a frame's stamp and its pose's
+    pose_sigma_floor: 0.5        # m: place_match/pose's smallest position standard deviation

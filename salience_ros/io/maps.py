@@ -1,4 +1,10 @@
-"""SeqSLAM template maps on disk (``.npz``, no pickle), saved atomically."""
+"""SeqSLAM template maps on disk (``.npz``, no pickle), saved atomically.
+
+Optional arrays (a map without them still loads, its poses unknown): ``poses`` ((count, 7)
+float64 x, y, z, qx, qy, qz, qw; NaN rows where unknown), ``pose_frames`` ((count,) frame ids)
+and ``geo_origin`` (latitude, longitude in degrees of the NavSatFix projection, when poses came
+from fixes).
+"""
 from __future__ import annotations
 
 import zipfile
@@ -7,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.place_poses import TemplatePoses
 from .files import write_atomically
 
 FORMAT_VERSION = 1
@@ -28,6 +35,9 @@ class TemplateMap:
     rows: int
     cols: int
     stamps_ns: np.ndarray
+    poses: np.ndarray | None = None
+    pose_frames: tuple[str, ...] = ()
+    geo_origin: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.templates.ndim != 3 or self.templates.dtype != np.uint8:
@@ -35,6 +45,30 @@ class TemplateMap:
                            f"{self.templates.dtype}")
         if self.stamps_ns.shape != (self.templates.shape[0],):
             raise MapError(f"{self.stamps_ns.size} stamps for {self.templates.shape[0]} templates")
+        if self.poses is not None:
+            if self.poses.shape != (self.templates.shape[0], 7):
+                raise MapError(f'poses are {self.poses.shape}, expected ({self.templates.shape[0]}, 7)')
+            if len(self.pose_frames) != self.templates.shape[0]:
+                raise MapError(f'{len(self.pose_frames)} pose frames for {self.templates.shape[0]} templates')
+
+
+def _pose_arrays(template_map: TemplateMap) -> dict:
+    if template_map.poses is None:
+        return {}
+    arrays = {'poses': template_map.poses.astype(np.float64),
+              'pose_frames': np.array(template_map.pose_frames, dtype=np.str_).reshape(-1)}
+    if template_map.geo_origin is not None:
+        arrays['geo_origin'] = np.array(template_map.geo_origin, dtype=np.float64)
+    return arrays
+
+
+def _poses_of(archive) -> dict:
+    if 'poses' not in archive.files:
+        return {}
+    origin = tuple(float(v) for v in archive['geo_origin']) if 'geo_origin' in archive.files else None
+    TemplatePoses(archive['poses'], archive['pose_frames'])  # ValueError: not a map's poses
+    return {'poses': archive['poses'].astype(np.float64),
+            'pose_frames': tuple(str(f) for f in archive['pose_frames']), 'geo_origin': origin}
 
 
 def save_map(path, template_map: TemplateMap) -> Path:
@@ -42,7 +76,7 @@ def save_map(path, template_map: TemplateMap) -> Path:
     def write(handle) -> None:
         np.savez(handle, version=np.int64(FORMAT_VERSION), templates=template_map.templates,
                  grid=np.array([template_map.rows, template_map.cols], dtype=np.int64),
-                 stamps_ns=template_map.stamps_ns.astype(np.int64))
+                 stamps_ns=template_map.stamps_ns.astype(np.int64), **_pose_arrays(template_map))
     return write_atomically(path, write)
 
 
@@ -56,7 +90,7 @@ def load_map(path) -> TemplateMap:
             if version != FORMAT_VERSION:
                 raise MapError(f"map format version {version}, expected {FORMAT_VERSION}")
             rows, cols = (int(v) for v in archive["grid"])
-            return TemplateMap(archive["templates"], rows, cols, archive["stamps_ns"])
+            return TemplateMap(archive["templates"], rows, cols, archive["stamps_ns"], **_poses_of(archive))
     except MapError as error:
         raise MapError(f"{path}: {error}") from None
     except FileNotFoundError as error:

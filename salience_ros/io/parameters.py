@@ -35,7 +35,8 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
                      "contrast_std_floor": (0.0, 100.0), "exclusion_radius": (0, 100000),
                      "match_threshold": (0.0, 1e9), "novelty_threshold": (0.0, 100.0), "search_radius": (0, _BIG),
                      "track_threshold": (0.0, 1e9), "mask_rows": (1, 64), "mask_cols": (1, 64),
-                     "map_save_period": (0.0, 86400.0)},
+                     "map_save_period": (0.0, 86400.0),
+                     'pose_tolerance': (0.0, 60.0), 'pose_sigma_floor': (0.001, 1e6)},
     "learner_node": {"pairing_tolerance": (0.0, 60.0), "ground_truth_wait": (0.0, 600.0),
                      "reference_frames": (0, _BIG), "match_tolerance_m": (0.0, 1e6), "mask_rows": (1, 64),
                      "mask_cols": (1, 64), "update_period": (0.0, 86400.0), "min_training_frames": (1, _BIG),
@@ -49,7 +50,8 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
 #: Parameters that take one of a few words.
 CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     "camera_node": {"input_type": ("image", "compressed")},
-    "seqslam_node": {"mode": ("localise", "map"), "map_load_failure": ("refuse", "empty")},
+    "seqslam_node": {"mode": ("localise", "map"), "map_load_failure": ("refuse", "empty"),
+                     'pose_type': ('pose', 'odometry', 'navsatfix')},
     "learner_node": {"ground_truth_type": ("pose", "odometry", "navsatfix")},
 }
 #: Declared by rclpy on every node (the parameter files may set them), with a value of their type.

@@ -40,6 +40,22 @@ def position_of(message, projection: LocalProjection) -> tuple[float, float, flo
     return float(pose.position.x), float(pose.position.y), float(pose.position.z)
 
 
+#: The frame of a pose made from a NavSatFix: east, north, up metres around the projection's origin.
+GEO_FRAME = 'local_enu'
+
+
+def pose_of(message, projection: LocalProjection) -> tuple[np.ndarray, str]:
+    """Return the pose (x, y, z, qx, qy, qz, qw) and frame id of a PoseStamped, Odometry or NavSatFix.
+
+    A NavSatFix gives its projected position in :data:`GEO_FRAME` and no rotation (0, 0, 0, 1).
+    """
+    if hasattr(message, 'latitude'):
+        return np.array([*position_of(message, projection), 0.0, 0.0, 0.0, 1.0]), GEO_FRAME
+    pose = message.pose.pose if hasattr(message, 'twist') else message.pose
+    p, q = pose.position, pose.orientation
+    return np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w], dtype=np.float64), str(message.header.frame_id)
+
+
 class PositionBuffer:
     """Recent positions by stamp; a frame's position is the nearest one within a tolerance.
 
@@ -71,3 +87,29 @@ class PositionBuffer:
             return None
         best = min(near, key=lambda s: abs(s - stamp))
         return self._positions[best] if abs(best - stamp) <= self.tolerance_ns else None
+
+
+class PoseBuffer(PositionBuffer):
+    """A :class:`PositionBuffer` of poses that also keeps each pose's frame id."""
+
+    def __init__(self, *, tolerance_ns: int, capacity: int = 10_000) -> None:
+        super().__init__(tolerance_ns=tolerance_ns, capacity=capacity)
+        self._frames: dict[int, str] = {}
+
+    def add_pose(self, stamp: int, pose, frame_id: str) -> None:
+        """Keep ``pose`` in ``frame_id`` at ``stamp`` (ns)."""
+        self.add(stamp, pose)
+        self._frames[stamp] = frame_id
+        if len(self._frames) > 2 * self.capacity:  # the evicted poses' frames, now and then
+            self._frames = {s: self._frames[s] for s in self._stamps}
+
+    def lookup_pose(self, stamp: int) -> tuple[np.ndarray, str] | None:
+        """Return the pose nearest in stamp within the tolerance and its frame id, else None."""
+        k = bisect_left(self._stamps, stamp)
+        near = [self._stamps[j] for j in (k - 1, k) if 0 <= j < len(self._stamps)]
+        if not near:
+            return None
+        best = min(near, key=lambda s: abs(s - stamp))
+        if abs(best - stamp) > self.tolerance_ns:
+            return None
+        return self._positions[best], self._frames[best]

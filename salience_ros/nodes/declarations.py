@@ -11,7 +11,7 @@ from ..io.image_messages import DEFAULT_MAX_PIXELS
 from ..io.parameters import RANGES, default_parameters
 from .toolkit import descriptor, fixed
 
-__all__ = ["camera_node", "learner_node", "replay_node", "seqslam_node"]
+__all__ = ["camera_node", "learner_node", "replay_node", "seqslam_node", "seqslam_node_outputs"]
 
 
 def camera_node() -> dict:
@@ -184,4 +184,24 @@ def learner_node() -> dict:
             "(camera, seqslam) gets it before the learner (0 = as started)", integer=r["niceness"])),
         "population_path": (d["population_path"], fixed(
             ".npz population and learned mask: loaded at start, saved at shutdown; empty = none")),
+    }
+
+
+def seqslam_node_outputs() -> dict:
+    """Return seqslam_node's template-pose and match-output parameters: name -> (default, descriptor)."""
+    d = default_parameters('seqslam_node')
+    r = RANGES['seqslam_node']
+
+    return {
+        'pose_topic': (str(d['pose_topic']), fixed(
+            'poses recorded for each stored template, paired by stamp; empty = no poses (no '
+            'place_match/pose, no markers)')),
+        'pose_type': (str(d['pose_type']), fixed(
+            'pose (geometry_msgs/PoseStamped), odometry (nav_msgs/Odometry) or navsatfix '
+            '(sensor_msgs/NavSatFix, local east/north metres)', constraints='pose, odometry or navsatfix')),
+        'pose_tolerance': (float(d['pose_tolerance']), fixed(
+            "seconds between a frame's stamp and its pose's", floating=r['pose_tolerance'])),
+        'pose_sigma_floor': (float(d['pose_sigma_floor']), descriptor(
+            "place_match/pose: the smallest position standard deviation in metres (the covariance's "
+            'spread is at least this)', floating=r['pose_sigma_floor'])),
     }

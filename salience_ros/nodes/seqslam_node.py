@@ -51,6 +51,7 @@ from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_ma
 from ..io.parameters import CHOICES, SettingsError, mask_from_file, seqslam_options
 from ..io.positions import stamp_ns
 from . import declarations
+from .match_outputs import MatchOutputs
 from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, mask_message, match_message, run
 
 NAME = "seqslam_node"
@@ -74,12 +75,13 @@ class SeqSLAMNode(Node):
         self._saved_count = -1
         self._match_seconds = 0.0
         self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
-        values = self._parameter_guard.declare(declarations.seqslam_node())
+        values = self._parameter_guard.declare({**declarations.seqslam_node(), **declarations.seqslam_node_outputs()})
         self._settings = values
         self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"], values["mask_cols"])
         self._match_publisher = self.create_publisher(PointStamped, "/place_match", RELIABLE)
         self._candidate_publisher = self.create_publisher(PointStamped, "/place_match/candidates", RELIABLE)
         self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/mask", LATCHED)
+        self._outputs = MatchOutputs(self, values)
         self._load_map(values["map_path"], values["map_load_failure"])
         self._publish_mask()
         self.create_service(Trigger, "~/save_map", self._on_save_map)
@@ -105,6 +107,8 @@ class SeqSLAMNode(Node):
         return validate_mask(weights, regions=rows * cols)
 
     def _validate(self, changes: dict) -> str | None:
+        if MatchOutputs.problem(changes):
+            return MatchOutputs.problem(changes)
         if "mode" in changes and changes["mode"] not in CHOICES[NAME]["mode"]:
             return f"mode must be 'localise' or 'map', got {changes['mode']!r}"
         if "map_load_failure" in changes and changes["map_load_failure"] not in CHOICES[NAME]["map_load_failure"]:
@@ -140,7 +144,7 @@ class SeqSLAMNode(Node):
                 self._matcher.set_mask(self._mask)
             self._publish_mask()
             self.get_logger().info(f"mask updated from {source}: {np.round(self._mask, 3).tolist()}")
-        for name in ("match_threshold", "exclude_recent"):
+        for name in ("match_threshold", "exclude_recent", "pose_sigma_floor"):
             if name in changes:
                 self._settings[name] = changes[name]
 
@@ -173,6 +177,7 @@ class SeqSLAMNode(Node):
         self._matcher = self._make_matcher(*loaded.templates.shape[1:])
         self._matcher.load_templates(loaded.templates)
         self._stamps = loaded.stamps_ns.tolist()
+        self._outputs.load(loaded.poses, loaded.pose_frames, len(self._stamps), loaded.geo_origin)
         self._saved_count = loaded.templates.shape[0]
         self.get_logger().info(f"loaded {loaded.templates.shape[0]} templates from {path}")
 
@@ -184,9 +189,15 @@ class SeqSLAMNode(Node):
             raise ValueError("no frames seen yet: nothing to save")
         count = self._matcher.template_count
         save_map(path, TemplateMap(self._matcher.templates(), self._settings["mask_rows"], self._settings["mask_cols"],
-                                   np.asarray(self._stamps, dtype=np.int64)))
+                                   np.asarray(self._stamps, dtype=np.int64), **self._pose_fields()))
         self._saved_count = count
         return f"saved {count} templates to {path}"
+
+    def _pose_fields(self) -> dict:
+        """Return the map's pose fields (template poses, their frames, the NavSatFix origin)."""
+        poses = self._outputs.poses
+        return {'poses': poses.poses(), 'pose_frames': tuple(poses.frame_ids()),
+                'geo_origin': self._outputs.projection.origin}
 
     def _periodic_save(self) -> None:
         if self._matcher is None or self._matcher.template_count == self._saved_count:
@@ -250,6 +261,7 @@ class SeqSLAMNode(Node):
             if not match.partial and match.score >= self._settings["match_threshold"]:
                 self._accepted += 1
                 self._match_publisher.publish(result)
+                self._outputs.matched(message.header, frame, match, self._matcher)
         if self._settings["mode"] == "map":
             self._store(frame, stamp)
 
@@ -257,6 +269,7 @@ class SeqSLAMNode(Node):
         index, created = self._matcher.learn_template(frame)
         if created:
             self._stamps.append(stamp)
+            self._outputs.stored(stamp)
 
     def _log_statistics(self) -> None:
         final_log(self, "info", self._statistics())

@@ -186,6 +186,10 @@ class SeqSLAMMatcher:
         """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
         return self._store.templates()
 
+    def template(self, index: int) -> np.ndarray:
+        """Return template ``index`` as a (height, width) ``uint8`` image (a copy)."""
+        return self._store.template(index)
+
     @property
     def last_difference(self) -> np.ndarray | None:
         """Difference column of the latest matched frame (patch-std units, lower is more similar).

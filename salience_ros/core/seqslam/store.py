@@ -70,6 +70,12 @@ class TemplateStore:
         flat = self._templates[:self._count][:, self._pixel_of_byte]
         return flat.reshape(self._count, self.grid.height, self.grid.width)
 
+    def template(self, index: int) -> np.ndarray:
+        """Return template ``index`` as a (height, width) ``uint8`` image (a copy)."""
+        if not 0 <= index < self._count:
+            raise ValueError(f'template {index} outside 0..{self._count - 1}')
+        return self._templates[index][self._pixel_of_byte].reshape(self.grid.height, self.grid.width)
+
     def stored_rows(self, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Templates start..stop-1 as (rows, pixels) ``uint8`` in stored byte order (a read-only view)."""
         stop = self._count if stop is None else min(int(stop), self._count)

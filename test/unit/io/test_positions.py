@@ -36,3 +36,33 @@ def test_positions_of_each_ground_truth_type_in_metres():
     with pytest.raises(ValueError, match="not finite"):
         position_of(NavSatFix(latitude=float("nan"), longitude=0.0), projection)
     assert np.isfinite(position_of(NavSatFix(latitude=60.0, longitude=10.0, altitude=float("nan")), projection)[2])
+
+
+def test_pose_buffer_keeps_each_pose_with_its_frame():
+    from salience_ros.io.positions import PoseBuffer
+
+    buffer = PoseBuffer(tolerance_ns=10, capacity=3)
+    for k in range(5):
+        buffer.add_pose(100 * k, [k, 0, 0, 0, 0, 0, 1], f'frame{k}')
+    assert buffer.lookup_pose(105) is None  # evicted: the capacity keeps the newest 3
+    pose, frame = buffer.lookup_pose(298)
+    assert pose[0] == 3 and frame == 'frame3'
+    assert buffer.lookup_pose(350) is None  # beyond the tolerance
+
+
+def test_saved_map_keeps_poses_and_an_old_map_without_them_loads(tmp_path):
+    import numpy as np
+
+    from salience_ros.io.maps import TemplateMap, load_map, save_map
+
+    templates = np.zeros((2, 4, 6), dtype=np.uint8)
+    poses = np.array([[1, 2, 3, 0, 0, 0, 1], [np.nan] * 7])
+    save_map(tmp_path / 'new.npz', TemplateMap(templates, 1, 2, np.array([5, 6]), poses=poses,
+                                               pose_frames=('map', ''), geo_origin=(52.0, 4.5)))
+    loaded = load_map(tmp_path / 'new.npz')
+    assert np.array_equal(loaded.poses, poses, equal_nan=True)
+    assert loaded.pose_frames == ('map', '') and loaded.geo_origin == (52.0, 4.5)
+    np.savez(tmp_path / 'old.npz', version=np.int64(1), templates=templates, grid=np.array([1, 2]),
+             stamps_ns=np.array([5, 6]))
+    old = load_map(tmp_path / 'old.npz')
+    assert old.poses is None and old.templates.shape == (2, 4, 6)
