@@ -106,7 +106,7 @@ def check_run_parameters(params_files, overrides, nodes) -> dict:
 def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE_TOPIC,)):
     """Open ``path`` as the replay will (metadata.yaml or not, cut short or not); RunArgumentError
     naming ``option`` when it cannot be read or lacks one of ``topics``. Returns the open reader's
-    facts: (image count, cut-short file names, start ns, duration ns)."""
+    facts: (image count, cut-short file names, start ns, duration ns, topic names)."""
     from ..io.bags import BagError, open_bag
 
     if not path.exists():
@@ -118,7 +118,7 @@ def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE
                 raise RunArgumentError(f"{option} {path}: no {', '.join(missing)} topic (has: "
                                        f"{', '.join(reader.topics) or 'none'})")
             return (reader.topics[graph.IMAGE_TOPIC].count, [p.name for p, _ in reader.salvaged_files],
-                    int(reader.start_ns), int(reader.duration_ns))
+                    int(reader.start_ns), int(reader.duration_ns), tuple(reader.topics))
     except BagError as error:
         raise RunArgumentError(f"{option} {path}: {error}") from None
     except OSError as error:

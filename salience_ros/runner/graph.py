@@ -6,8 +6,10 @@ topics it publishes and subscribes (the shipped defaults), and whether it runs o
 learner. Plain data: no rclpy, no launch package (the launch file imports this module).
 
 replay -> ``/camera/image_raw`` -> camera_node -> ``/salience/frame`` -> seqslam_node ->
-``/place_match``, ``/place_match/candidates``, ``/salience/mask``; with the learner also
-``/ground_truth/pose`` -> learner_node -> seqslam_node's ``mask`` parameter.
+``/place_match``, ``/place_match/candidates``, ``/salience/mask``, ``/place_match/pose``,
+``/place_match/image``, ``/place_match/markers``; ``/ground_truth/pose`` -> seqslam_node (template
+poses); with the learner also ``/ground_truth/pose`` -> learner_node -> seqslam_node's ``mask``
+parameter.
 """
 from __future__ import annotations
 
@@ -25,11 +27,16 @@ MATCH_TOPIC = "/place_match"
 CANDIDATES_TOPIC = "/place_match/candidates"
 MASK_TOPIC = "/salience/mask"
 LEARNED_MASK_TOPIC = "/salience/learned_mask"
+MATCH_POSE_TOPIC = '/place_match/pose'
+MATCH_IMAGE_TOPIC = '/place_match/image'
+MATCH_MARKERS_TOPIC = '/place_match/markers'
 
 #: What the runner records to ``OUT/place_match``: topic -> message type.
 RECORDED = {MATCH_TOPIC: "geometry_msgs/msg/PointStamped",
             CANDIDATES_TOPIC: "geometry_msgs/msg/PointStamped",
-            MASK_TOPIC: "std_msgs/msg/Float32MultiArray"}
+            MASK_TOPIC: "std_msgs/msg/Float32MultiArray",
+            MATCH_POSE_TOPIC: 'geometry_msgs/msg/PoseWithCovarianceStamped',
+            MATCH_MARKERS_TOPIC: 'visualization_msgs/msg/MarkerArray'}
 
 
 @dataclass(frozen=True)
@@ -67,8 +74,10 @@ CAMERA = GraphNode(
     params_file="camera_node.yaml", publishes=(FRAME_TOPIC,), subscribes=(IMAGE_TOPIC,), fixed=SIM_TIME)
 SEQSLAM = GraphNode(
     name="seqslam_node", module="salience_ros.nodes.seqslam_node", executable="seqslam_node",
-    params_file="seqslam_node.yaml", publishes=(MATCH_TOPIC, CANDIDATES_TOPIC, MASK_TOPIC),
-    subscribes=(FRAME_TOPIC,), fixed=SIM_TIME, per_run=("reference_frames", "map_path"),
+    params_file="seqslam_node.yaml",
+    publishes=(MATCH_TOPIC, CANDIDATES_TOPIC, MASK_TOPIC, MATCH_POSE_TOPIC, MATCH_IMAGE_TOPIC, MATCH_MARKERS_TOPIC),
+    subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC), fixed={**SIM_TIME, 'pose_topic': GROUND_TRUTH_TOPIC},
+    per_run=("reference_frames", "map_path"),
     launch_arguments={"reference_frames": "reference_frames"})
 LEARNER = GraphNode(
     name="learner_node", module="salience_ros.nodes.learner_node", executable="learner_node",

@@ -218,9 +218,10 @@ class Recorder:
 
     def record(self) -> None:
         """Subscribe to the recorded topics and ``/clock`` (once)."""
-        from geometry_msgs.msg import PointStamped
+        from geometry_msgs.msg import PointStamped, PoseWithCovarianceStamped
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float32MultiArray
+        from visualization_msgs.msg import MarkerArray
 
         from ..nodes.toolkit import LATCHED, reliable
 
@@ -229,7 +230,9 @@ class Recorder:
         queue = reliable(1000)
         for topic, qos, kind in ((graph.MATCH_TOPIC, queue, PointStamped),
                                  (graph.CANDIDATES_TOPIC, queue, PointStamped),
-                                 (graph.MASK_TOPIC, LATCHED, Float32MultiArray)):
+                                 (graph.MASK_TOPIC, LATCHED, Float32MultiArray),
+                                 (graph.MATCH_POSE_TOPIC, queue, PoseWithCovarianceStamped),
+                                 (graph.MATCH_MARKERS_TOPIC, LATCHED, MarkerArray)):
             self._subscriptions[topic] = self.node.create_subscription(
                 kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True)
         self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))

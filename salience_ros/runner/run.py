@@ -51,13 +51,14 @@ class RunRefused(RunError):
 
 @dataclass(frozen=True)
 class BagFrames:
-    """One bag to replay: its image frames, the mcap files cut short (by name), its time span (ns)."""
+    """One bag to replay: its image frames, the mcap files cut short (by name), its time span (ns), its topics."""
 
     path: Path
     images: int
     cut_short: list[str]
     start_ns: int
     duration_ns: int
+    topics: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -142,8 +143,7 @@ def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | N
         topics = (graph.IMAGE_TOPIC,) + ((graph.GROUND_TRUTH_TOPIC,) if learn else ())
         bags = []
         for option, path in ([("--reference-bag", reference_bag)] if reference_bag else []) + [("--bag", bag)]:
-            images, cut_short, start_ns, duration_ns = check_bag(option, Path(path), topics=topics)
-            bags.append(BagFrames(Path(path), images, cut_short, start_ns, duration_ns))
+            bags.append(BagFrames(Path(path), *check_bag(option, Path(path), topics=topics)))
         if reference_bag:
             if reference_frames is not None and reference_frames != bags[0].images:
                 raise RunArgumentError(f"--reference-frames {reference_frames}: --reference-bag {reference_bag} has "
@@ -216,8 +216,9 @@ def replay_bag(processes: ProcessManager, recorder: Recorder, bag: BagFrames, *,
                queries: int, progress: bool, interruption: Interruption) -> None:
     """Play ``bag`` with the replay node, printing progress once a second; raises RunError if it fails,
     Interrupted on a stop signal (the replay is stopped by whoever stops ``processes``)."""
-    # Without the learner only the images (and /clock) are played: half the messages.
-    values = {"bag_path": bag.path, "rate": float(rate)} | ({} if learn else {"topics": [graph.IMAGE_TOPIC]})
+    # Without the learner only the images, the poses (seqslam's template poses) and /clock are played.
+    played = [graph.IMAGE_TOPIC] + [t for t in (graph.GROUND_TRUTH_TOPIC,) if t in bag.topics]
+    values = {"bag_path": bag.path, "rate": float(rate)} | ({} if learn else {"topics": played})
     recorder.recording.clock_ns = None
     replay = processes.start(python_module(graph.REPLAY.module, *graph.ros_arguments(
         graph.REPLAY, config=config_dir(), values=values)), name=graph.REPLAY.label)

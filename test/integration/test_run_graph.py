@@ -54,6 +54,10 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
         assert bag.topics["/place_match/candidates"].count == 300
         candidates = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/candidates"])]
         accepted = bag.topics["/place_match"].count if "/place_match" in bag.topics else 0
+        poses = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/pose"])]
+        markers = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/markers"])]
+    assert len(poses) == accepted and {p.header.frame_id for p in poses} == {"map"}  # the bag's poses' frame
+    assert markers and {m.ns for m in markers[-1].markers} >= {"trajectory", "matches"}
     assert [int(c.point.z) for c in candidates] == list(range(300))
     # ds 20: the first 19 candidates are partial sequences (score NaN, never accepted), the rest scored
     assert all(np.isnan(c.point.y) for c in candidates[:19]) and all(c.point.y >= 0 for c in candidates[19:])

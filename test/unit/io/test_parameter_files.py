@@ -28,13 +28,15 @@ def test_every_range_and_choice_names_a_shipped_parameter_of_its_node():
 
 def test_the_nodes_declare_the_same_ranges():
     pytest.importorskip("rclpy")
-    from salience_ros.nodes import camera_node, seqslam_node
+    from salience_ros.nodes import declarations
 
-    for module in (camera_node, seqslam_node):
-        for name, (_, info) in module._specification().items():
+    for node, specification in (("camera_node", declarations.camera_node()),
+                                ("seqslam_node", {**declarations.seqslam_node(),
+                                                  **declarations.seqslam_node_outputs()})):
+        for name, (_, info) in specification.items():
             declared = list(info.integer_range) or list(info.floating_point_range)
-            if name in RANGES[module.NAME]:
-                assert (declared[0].from_value, declared[0].to_value) == RANGES[module.NAME][name], name
+            if name in RANGES[node]:
+                assert (declared[0].from_value, declared[0].to_value) == RANGES[node][name], name
             else:
                 assert not declared, name
 

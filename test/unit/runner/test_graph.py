@@ -34,7 +34,8 @@ def test_topics_are_the_parameter_files_topics_and_connect():
     camera, seqslam, learner = (_section(n) for n in (graph.CAMERA, graph.SEQSLAM, graph.LEARNER))
     assert graph.CAMERA.subscribes == (camera["input_topic"],) == (graph.IMAGE_TOPIC,)
     assert graph.CAMERA.publishes == (camera["output_topic"],) == (graph.FRAME_TOPIC,)
-    assert graph.SEQSLAM.subscribes == (seqslam["frame_topic"],)
+    assert graph.SEQSLAM.subscribes == (seqslam["frame_topic"], graph.SEQSLAM.fixed["pose_topic"])
+    assert graph.SEQSLAM.fixed["pose_topic"] == graph.GROUND_TRUTH_TOPIC  # template poses in a run
     assert graph.LEARNER.subscribes == (learner["frame_topic"], learner["ground_truth_topic"])
     assert set(graph.RECORDED) <= set(graph.SEQSLAM.publishes)
     published = {topic for node in graph.NODES for topic in node.publishes}
@@ -54,7 +55,8 @@ def test_ros_arguments_follow_the_description(tmp_path):
     assert graph.ros_arguments(graph.SEQSLAM, config=config, values={"reference_frames": 300},
                                params_files=[extra], overrides=["ds:=10"]) == [
         "--ros-args", "--params-file", str(config / "seqslam_node.yaml"), "--params-file", str(extra),
-        "-p", "reference_frames:=300", "-p", "use_sim_time:=true", "-p", "ds:=10"]
+        "-p", "reference_frames:=300", "-p", "use_sim_time:=true", "-p", "pose_topic:=/ground_truth/pose",
+        "-p", "ds:=10"]
     assert graph.ros_arguments(graph.REPLAY, config=config, values={
         "bag_path": Path("/b"), "rate": 5.0, "topics": [graph.IMAGE_TOPIC]}) == [
         "--ros-args", "--params-file", str(config / "replay_node.yaml"), "-p", "bag_path:=/b", "-p", "rate:=5.0",
