@@ -35,7 +35,8 @@ TEST_COMMAND = "scripts/venv-run python -m pytest -q test"
 RCLPY_PARAMETERS = {"use_sim_time": False, "start_type_description_service": True}
 RCLPY_TOPICS = ("/rosout", "/parameter_events")
 #: Start-up values the test must give; their defaults are compared with config/<node>.yaml.
-OVERRIDES = {"replay_node": {"bag_path": str(REPO_ROOT / "bags" / "demo_route")}}
+OVERRIDES = {"replay_node": {"bag_path": str(REPO_ROOT / "bags" / "demo_route")},
+             "seqslam_node": {"pose_topic": "/ground_truth/pose"}}  # its subscription exists when set
 ENDPOINTS = "ENDPOINTS "
 
 

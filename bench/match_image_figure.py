@@ -1,0 +1,70 @@
+"""Write docs/match_image.png: seqslam_node's place_match/image for one match on the bundled bag.
+
+The bag's first traverse becomes the templates, as ``salience-ros run`` makes them (camera_node's
+and seqslam_node's shipped defaults), then the second traverse is matched under a mask that
+weights the lower region row less; the image is that of the strongest accepted match, drawn by
+:func:`salience_ros.core.match_image.match_image`, exactly as the node draws it.
+
+    scripts/venv-run python bench/match_image_figure.py [--out docs/match_image.png]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
+from salience_ros.core.match_image import match_image  # noqa: E402
+from salience_ros.core.preprocess import PreprocessOptions, preprocess  # noqa: E402
+from salience_ros.core.regions import RegionGrid  # noqa: E402
+from salience_ros.core.seqslam import SeqSLAMMatcher  # noqa: E402
+from salience_ros.io.bags import jazzy_typestore, open_bag  # noqa: E402
+from salience_ros.io.image_messages import image_to_array  # noqa: E402
+from salience_ros.io.parameters import default_parameters, seqslam_options  # noqa: E402
+from salience_ros.runner.run import reference_frames_of  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+BAG = ROOT / 'bags' / 'demo_route'
+MASK = [1.0] * 12 + [0.3] * 6
+
+
+def processed_frames(bag: Path) -> np.ndarray:
+    """Return the bag's camera images as camera_node's default processing makes them."""
+    camera = default_parameters('camera_node')
+    options = PreprocessOptions(width=camera['frame_width'], height=camera['frame_height'],
+                                patch_side=camera['patch_side'])
+    store = jazzy_typestore()
+    with open_bag(bag) as reader:
+        return np.stack([preprocess(image_to_array(store.deserialize_cdr(raw, kind)), options=options)
+                         for _, kind, _, raw in reader.messages([camera['input_topic']])])
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'match_image.png')
+    out = parser.parse_args().out
+    frames = processed_frames(BAG)
+    reference = reference_frames_of(BAG)
+    settings = default_parameters('seqslam_node')
+    grid = RegionGrid(*frames.shape[1:], rows=settings['mask_rows'], cols=settings['mask_cols'])
+    matcher = SeqSLAMMatcher(grid, options=seqslam_options(settings, width=grid.width), mask=MASK)
+    matcher.load_templates(frames[:reference])
+    best = None
+    for query in frames[reference:]:
+        match = matcher.match(query)
+        if not match.partial and match.score >= settings['match_threshold']:
+            if best is None or match.score > best[0].score:
+                best = (match, query)
+    match, query = best
+    image = match_image(query, matcher.template(match.template_index), grid=grid, mask=matcher.mask)
+    cv2.imwrite(str(out), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    print(f'{out}: query {match.query_index} -> template {match.template_index}, score {match.score:.2f}, '
+          f'{image.shape[1]}x{image.shape[0]} rgb8')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
