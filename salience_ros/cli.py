@@ -3,8 +3,11 @@
 A command is a module ``salience_ros.commands.<module>`` with ``HELP`` (one line),
 ``DESCRIPTION``, ``add_arguments(parser)`` and ``main(args) -> int``. A trailing
 ``--ros-args ...`` is split off before parsing and handed over as ``args.ros_args`` (list of
-str, possibly empty). ValueError and OSError are one ``salience-ros CMD: error: ...`` line and
-exit 2; Ctrl-C is exit 130.
+str, possibly empty). A command of :data:`ROS_COMMANDS` gets the project's DDS setup first, also
+when ``scripts/venv-run`` did not set it (an activated venv, any working directory): the
+localhost Fast DDS profile from the installed share folder and ``ROS_DOMAIN_ID`` as given, else
+the checkout's (:func:`salience_ros.runner.domains.apply_command_environment`). ValueError and
+OSError are one ``salience-ros CMD: error: ...`` line and exit 2; Ctrl-C is exit 130.
 """
 from __future__ import annotations
 
@@ -27,6 +30,8 @@ COMMANDS = {
     "param": "param",
     "mask": "mask",
 }
+#: Commands that start or join a ROS graph (they get the DDS environment before they run).
+ROS_COMMANDS = {"run", "replay", "demo", "topic", "param", "mask"}
 
 
 def command_module(name: str):
@@ -63,11 +68,21 @@ def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
     return argv[:cut], argv[cut + 1:]
 
 
+def _ros_environment() -> None:
+    from .runner.domains import apply_command_environment
+    try:
+        apply_command_environment()
+    except RuntimeError as error:  # no domain id left to claim
+        raise ValueError(str(error)) from None
+
+
 def main(argv: list[str] | None = None) -> int:
     argv, ros_args = split_ros_args(sys.argv[1:] if argv is None else list(argv))
     args = build_parser().parse_args(argv)
     args.ros_args = ros_args
     try:
+        if args.command in ROS_COMMANDS:
+            _ros_environment()
         return args.handler(args)
     except (ValueError, OSError) as error:
         print(f"salience-ros {args.command}: error: {error}", file=sys.stderr)

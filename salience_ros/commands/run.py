@@ -15,8 +15,11 @@ EPILOG = ("exit status: 0 every query frame answered; 1 some query frame got no 
           "failed); 2 a mistake in the arguments, files, domain or parameters (one line, nothing started "
           "or left behind); 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM, 129 by SIGHUP: the nodes are "
           "stopped, the recording is finalised and the frames answered so far are summarised. Without "
-          "ROS_DOMAIN_ID the run reserves a free domain id; with it, a domain another salience-ros run "
-          "holds or where other nodes already are is refused.")
+          "ROS_DOMAIN_ID the run is on this checkout's ROS domain (the one every 'scripts/venv-run' shell of it "
+          "and its activated venv use), so another shell attaches with 'salience-ros topic echo /place_match' or "
+          "'salience-ros param set /seqslam_node mask ...'; a domain another salience-ros run holds or where other "
+          "nodes already are is refused. With --keep-alive a stop signal after the bag is the run's normal end: "
+          "exit 0 or 1 as above.")
 
 
 def add_arguments(parser) -> None:
@@ -39,6 +42,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", metavar="PATH",
                         help="also write the run's counts and figures to this file as strict JSON (null for a figure "
                              "without a value), also when interrupted or without ground truth")
+    parser.add_argument("--keep-alive", action="store_true",
+                        help="after the bag: print the figures and write the files as usual, then keep the nodes "
+                             "up (still recording) until Ctrl-C, for other shells to attach")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -57,6 +63,11 @@ def main(args) -> int:
         return 2
     bag = Path(args.bag) if args.bag else bundled_bag()
     out = Path(args.out) if args.out else Path("out") / time.strftime("run-%Y%m%d-%H%M%S")
+    concluded = []
+
+    def conclude(result) -> None:  # the figures and --json, when the bag is done (before --keep-alive waits)
+        concluded.append(_conclude(result, args, bag, interruption))
+
     with interruptible(restore=False) as interruption:  # this process ends with the run
         try:
             plan = plan_run(bag=bag, reference_bag=Path(args.reference_bag) if args.reference_bag else None,
@@ -67,7 +78,7 @@ def main(args) -> int:
             interruption.check()
             result = run_graph(plan, rate=args.rate, out_dir=out, tolerance_m=args.tolerance_m,
                                learn_period=args.learn, progress=not args.quiet, interruption=interruption,
-                               unique_out=not args.out)
+                               unique_out=not args.out, keep_alive=conclude if args.keep_alive else None)
         except RunRefused as error:
             _error(error)
             return 2
@@ -77,17 +88,24 @@ def main(args) -> int:
         except Interrupted:  # before the graph started: nothing to summarise
             print("salience-ros run: interrupted before any node started", file=sys.stderr, flush=True)
             return interruption.exit_code
-        code = report(result, bag_name=bag.name)
+        return concluded[0] if concluded else _conclude(result, args, bag, interruption)
+
+
+def _conclude(result, args, bag: Path, interruption) -> int:
+    """Report ``result`` and write its --json file: the exit code (128 + signal when a stop signal came, but
+    for the one ending --keep-alive)."""
+    code = report(result, bag_name=bag.name)
+    if result.interrupted or not args.keep_alive:
         code = interruption.exit_code or code
-        if args.json:
-            try:
-                written = write_run_json(result, Path(args.json), bag=bag, reference_bag=args.reference_bag,
-                                         rate=args.rate, learn=args.learn, exit_status=code)
-            except OSError as error:
-                _error(f"--json {args.json}: cannot write it: {error.strerror or error}")
-                return code or 1
-            print(f"wrote {written}")
-        return code
+    if args.json:
+        try:
+            written = write_run_json(result, Path(args.json), bag=bag, reference_bag=args.reference_bag,
+                                     rate=args.rate, learn=args.learn, exit_status=code)
+        except OSError as error:
+            _error(f"--json {args.json}: cannot write it: {error.strerror or error}")
+            return code or 1
+        print(f"wrote {written}", flush=True)
+    return code
 
 
 def report(result, *, bag_name: str) -> int:

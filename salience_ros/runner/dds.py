@@ -14,6 +14,10 @@ returned by :func:`localhost_environment` (child processes) or after
   and its default 512 KiB shared-memory segment drops ~60 % of 640x480 rgb8
   frames at best effort).
 * ``ROS_DOMAIN_ID`` as given (0..101).
+
+Domain ids: tests, benches and private runs reserve ids of their own (:func:`reserve_domain_id`,
+lock files in :data:`LOCK_DIR`), never one a checkout claimed for its shells (``<id>.claim``
+beside them, :func:`claim_holder`; see :mod:`.domains`).
 """
 
 from __future__ import annotations
@@ -24,7 +28,8 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 
 from ..io.share import config_dir
@@ -100,6 +105,11 @@ def localhost_environment(domain_id: int,
     return env
 
 
+#: The variables :func:`localhost_environment` sets.
+LOCALHOST_VARIABLES = ('ROS_DOMAIN_ID', 'FASTRTPS_DEFAULT_PROFILES_FILE', 'RMW_IMPLEMENTATION',
+                       'ROS_AUTOMATIC_DISCOVERY_RANGE')
+
+
 def apply_localhost_environment(domain_id: int) -> dict[str, str | None]:
     """Set up ``os.environ`` of this process for machine-local DDS.
 
@@ -113,8 +123,7 @@ def apply_localhost_environment(domain_id: int) -> dict[str, str | None]:
     """
     new = localhost_environment(domain_id)
     previous: dict[str, str | None] = {}
-    for name in (*_CONFLICTING, 'ROS_DOMAIN_ID', 'FASTRTPS_DEFAULT_PROFILES_FILE',
-                 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
+    for name in (*_CONFLICTING, *LOCALHOST_VARIABLES):
         previous[name] = os.environ.get(name)
         if name in new:
             os.environ[name] = new[name]
@@ -132,13 +141,14 @@ def restore_environment(previous: Mapping[str, str | None]) -> None:
             os.environ[name] = value
 
 
-#: Domain ids handed out by :func:`reserve_domain_id` (0 is left to whoever forgets to set one).
+#: Domain ids handed out by :func:`reserve_domain_id` and claimed by checkouts (0 is ROS's default).
 RESERVED_DOMAIN_IDS = range(1, DOMAIN_ID_MAX + 1)
-_LOCK_DIR = Path(tempfile.gettempdir()) / 'salience_ros_domains'
+#: The lock files of the ids in use and the claims of the checkouts.
+LOCK_DIR = Path(tempfile.gettempdir()) / 'salience_ros_domains'
 _counter = itertools.count()
 _held_locks: dict[tuple[int, str], int] = {}  # (domain id, kind) -> fd of its lock file
 _lock_guard = threading.Lock()
-#: Lock kinds: ``id`` (``<id>.lock``: the id is handed out, to a test, a venv-run shell, a bench or a run)
+#: Lock kinds: ``id`` (``<id>.lock``: the id is handed out, to a test, a bench or a private run)
 #: and ``run`` (``<id>.run.lock``: a ``salience-ros run`` graph is on that domain).
 _LOCK_SUFFIX = {'id': '.lock', 'run': '.run.lock'}
 
@@ -148,11 +158,11 @@ class DomainBusyError(RuntimeError):
 
 
 def _lock_path(domain_id: int, kind: str) -> Path:
-    return _LOCK_DIR / f'{domain_id}{_LOCK_SUFFIX[kind]}'
+    return LOCK_DIR / f'{domain_id}{_LOCK_SUFFIX[kind]}'
 
 
 def _try_lock(domain_id: int, kind: str = 'id') -> bool:
-    _LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
     fd = os.open(_lock_path(domain_id, kind), os.O_RDWR | os.O_CREAT, 0o666)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -183,11 +193,12 @@ def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
 def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
     """Reserve a ROS domain id (1..101) that no other holder on this machine has.
 
-    Holders are the test processes, runs, benches and ``scripts/venv-run`` shells of this package:
-    each id is reserved with a non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock``
+    Holders are the test processes, runs and benches of this package: each id is reserved with a
+    non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock``
     (released by :func:`release_domain_id` or when the process exits). ``run``: the id must also
     be free of a ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`),
-    which is then taken too. Candidates start at ``(counter + pid * 37) % 101`` so parallel
+    which is then taken too. An id a checkout claimed (:func:`.domains.checkout_domain_id`) is never handed
+    out: a user's graph may be on it. Candidates start at ``(counter + pid * 37) % 101`` so parallel
     processes start far apart.
 
     :raises RuntimeError: if every id stays locked for ``timeout`` seconds.
@@ -200,6 +211,9 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
             for step in range(size):
                 candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
                 if (candidate, 'id') in _held_locks or not _try_lock(candidate, 'id'):
+                    continue
+                if claim_holder(candidate) is not None:  # checked after the lock (see domains.checkout_domain_id)
+                    _unlock(candidate, 'id')
                     continue
                 if not run or _try_lock(candidate, 'run'):
                     return candidate
@@ -226,8 +240,70 @@ def lock_run_domain(domain_id: int) -> int:
                           f'{f" (pid {holder})" if holder else ""}')
 
 
+def unlock_run_domain(domain_id: int) -> None:
+    """Release the ``<id>.run.lock`` of :func:`lock_run_domain` (an ``<id>.lock`` held stays held)."""
+    with _lock_guard:
+        _unlock(domain_id, 'run')
+
+
 def release_domain_id(domain_id: int) -> None:
     """Release a domain id reserved by :func:`reserve_domain_id` or locked by :func:`lock_run_domain`."""
     with _lock_guard:
         for kind in _LOCK_SUFFIX:
             _unlock(domain_id, kind)
+
+
+#: The file in a venv holding its checkout's ROS domain id (read by ``scripts/venv-run`` and the CLI).
+DOMAIN_FILE = 'ros_domain_id'
+
+
+def claim_path(domain_id: int) -> Path:
+    """``<id>.claim``: names the venv whose checkout claimed the id (:mod:`.domains`)."""
+    return LOCK_DIR / f'{domain_id}.claim'
+
+
+def read_domain_file(path: Path) -> int | None:
+    """The valid domain id in the file ``path``, else None."""
+    try:
+        return validate_domain_id(path.read_text().strip())
+    except (OSError, ValueError):
+        return None
+
+
+def claim_holder(domain_id: int) -> Path | None:
+    """The venv whose checkout claimed ``domain_id`` (``<id>.claim`` names it), None when unclaimed or
+    stale: that venv is gone, or its ``ros_domain_id`` names another id."""
+    try:
+        prefix = Path(claim_path(domain_id).read_text().strip())
+    except OSError:
+        return None
+    if not prefix.is_absolute() or not prefix.is_dir():
+        return None
+    return prefix if read_domain_file(prefix / DOMAIN_FILE) in (None, domain_id) else None
+
+
+def held_now(domain_id: int) -> bool:
+    """Whether a test, run or bench holds ``domain_id`` now (one of its lock files is locked)."""
+    for kind in _LOCK_SUFFIX:
+        if (domain_id, kind) in _held_locks:
+            return True
+        fd = os.open(_lock_path(domain_id, kind), os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        finally:
+            os.close(fd)  # releases the probe's lock
+    return False
+
+
+@contextmanager
+def claims_locked() -> Iterator[None]:
+    """One claimer at a time on this machine (``claims.lock``)."""
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    fd = os.open(LOCK_DIR / 'claims.lock', os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)

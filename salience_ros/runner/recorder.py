@@ -246,12 +246,32 @@ class Recorder:
         deadline = time.monotonic() + settle
         while True:
             check()
+            # hidden nodes (a leading _) are tools attached to a graph: salience-ros topic/param, ros2's daemon
             others = sorted({f"{namespace.rstrip('/')}/{name}" for name, namespace
-                             in self.node.get_node_names_and_namespaces()
-                             if name != own and not name.startswith("_ros2cli_daemon")})  # ros2 CLI's cache
+                             in self.node.get_node_names_and_namespaces() if name != own and not name.startswith("_")})
             if others or time.monotonic() >= deadline:
                 return others
             time.sleep(0.05)
+
+    def call_trigger(self, service: str, *, timeout: float = 10.0) -> str | None:
+        """Call the ``std_srvs/Trigger`` ``service`` (the spin thread serves the answer): None when it
+        succeeded, else why not (its message, or that it is absent or silent)."""
+        from std_srvs.srv import Trigger
+
+        client = self.node.create_client(Trigger, service)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout):
+                return f"{service} not available"
+            future = client.call_async(Trigger.Request())
+            deadline = time.monotonic() + timeout
+            while not future.done():
+                if time.monotonic() > deadline:
+                    return f"{service} did not answer within {timeout:g} s"
+                time.sleep(0.02)
+            response = future.result()
+            return None if response is not None and response.success else getattr(response, "message", "failed")
+        finally:
+            self.node.destroy_client(client)
 
     def unmatched(self, specs: Sequence[graph.GraphNode]) -> list[str]:
         """The recorded topics published by ``specs`` whose subscription here has no matched publisher yet."""

@@ -2,36 +2,39 @@
 
 :func:`run_graph` in steps: :func:`plan_run` checks every argument, bag, parameter file and the
 output folder before anything starts (:mod:`.checks`; a mistake is :class:`RunRefused`, one
-line), :func:`choose_domain` takes a ROS domain no other run uses, the recorder starts
-(streaming what it receives into ``OUT/place_match``) and, on an exported ``ROS_DOMAIN_ID``,
-refuses a domain where other nodes already are; then the nodes of :mod:`.graph` start
-(:func:`start_nodes`), the runner waits until the ROS graph shows them with their endpoints,
-replays each bag while following the candidates on ``/place_match/candidates``
-(:func:`replay_bag`), waits for the last ones (:func:`drain`), stops every process (seqslam_node
-saves its templates to ``OUT/templates.npz``), finalises the recording and scores it
-(:mod:`.scoring`). SIGINT, SIGTERM and SIGHUP (:func:`~.supervisor.interruptible`) stop the
-same way at the next safe point; the result then covers the frames answered so far. The nodes'
-warnings, errors and readiness lines are shown; ``SALIENCE_ROS_DEBUG_ECHO=1`` shows all their lines.
+line), :func:`choose_domain` takes the run's ROS domain (``ROS_DOMAIN_ID``, else the
+checkout's: another shell attaches to it, :func:`attach_lines`) unless another run is on it,
+the recorder starts (streaming what it receives into ``OUT/place_match``) and refuses a domain
+where other nodes already are; then the nodes of :mod:`.graph` start (:func:`start_nodes`), the
+runner waits until the ROS graph shows them with their endpoints, replays each bag while
+following the candidates on ``/place_match/candidates`` (:func:`replay_bag`), waits for the last
+ones (:func:`drain`), stops every process (seqslam_node saves its templates to
+``OUT/templates.npz``), finalises the recording and scores it (:mod:`.results`). SIGINT,
+SIGTERM and SIGHUP (:func:`~.supervisor.interruptible`) stop the same way at the next safe
+point; the result then covers the frames answered so far. With ``keep_alive`` the run is scored
+when the bags are done and the nodes stay up until such a signal, its normal end. The nodes'
+warnings, errors, readiness and mask-update lines are shown; ``SALIENCE_ROS_DEBUG_ECHO=1`` shows
+all their lines.
 """
 from __future__ import annotations
 
 import os
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
 
 from ..io.share import config_dir
 from . import graph
 from .checks import (RunArgumentError, check_bag, check_number, check_output_file, check_output_folder,
                      check_run_parameters)
-from .dds import (DomainBusyError, apply_localhost_environment, localhost_environment, lock_run_domain,
-                  release_domain_id, reserve_domain_id, validate_domain_id)
+from .dds import (DOMAIN_ID_MAX, DomainBusyError, apply_localhost_environment, localhost_environment, lock_holder,
+                  lock_run_domain, unlock_run_domain)
+from .domains import DOMAIN_SOURCES, attach_lines, command_domain
 from .folders import make_output_folder, remove_if_empty
 from .recorder import GraphError, NodeExited, Recorder, Recording
-from .scoring import Frames, RunScore, load_template_stamps, report_lines, score_run
+from .results import GraphResult, graph_result
 from .supervisor import Interrupted, Interruption, ManagedProcess, ProcessManager, child_environment, python_module
 
 #: Seconds the replay waits for its subscribers; the pipeline nodes get as long to come up.
@@ -75,42 +78,6 @@ class RunPlan:
     @property
     def frames(self) -> int:
         return sum(b.images for b in self.bags)
-
-
-@dataclass
-class GraphResult:
-    """What a run produced: the counts and figures (:class:`~.scoring.RunScore`), where it recorded, the
-    masks seqslam_node had in force (``/salience/mask`` as recorded, in order: the start-up one, then each
-    accepted change)."""
-
-    run: RunScore
-    output_bag: Path | None
-    tolerance_m: float
-    frames: int = 0
-    replay_seconds: float = 0.0
-    interrupted: str = ""
-    notes: list[str] = field(default_factory=list)
-    masks: list[list[float]] = field(default_factory=list)
-
-    @property
-    def queries(self) -> int:
-        return self.run.queries
-
-    @property
-    def received(self) -> int:
-        return self.run.answered
-
-    @property
-    def accepted(self) -> int:
-        return self.run.accepted
-
-    @property
-    def summary(self):
-        return self.run.summary
-
-    @property
-    def curve(self):
-        return self.run.curve
 
 
 def reference_frames_of(bag) -> int | None:
@@ -166,27 +133,26 @@ def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | N
                    list(overrides), seqslam)
 
 
-def choose_domain() -> tuple[int, bool]:
-    """This run's ROS domain and whether it was exported: ``ROS_DOMAIN_ID`` locked for this run (refused
-    when another ``salience-ros run`` holds it), else a free id reserved like the tests'."""
-    exported = os.environ.get("ROS_DOMAIN_ID", "").strip()
-    if not exported:
-        try:
-            return reserve_domain_id(timeout=10.0, run=True), False
-        except RuntimeError as error:
-            raise RunRefused(str(error)) from None
+def choose_domain() -> tuple[int, str]:
+    """This run's ROS domain, locked for its graph, and where it came from (:func:`~.dds.command_domain`:
+    ``ROS_DOMAIN_ID``, else the checkout's); refused when another ``salience-ros run`` is on it."""
     try:
-        return lock_run_domain(validate_domain_id(exported)), True
-    except ValueError as error:
-        raise RunRefused(f"ROS_DOMAIN_ID={exported}: {error}") from None
-    except DomainBusyError as error:
-        raise RunRefused(f"ROS_DOMAIN_ID={exported}: {error}; wait for it, export another id, or unset "
-                         "ROS_DOMAIN_ID to let run pick a free one") from None
+        domain, source = command_domain()
+    except (ValueError, RuntimeError, OSError) as error:  # a bad ROS_DOMAIN_ID, no id left to claim
+        raise RunRefused(str(error)) from None
+    try:
+        return lock_run_domain(domain), source
+    except DomainBusyError:
+        holder = lock_holder(domain, "run")
+        raise RunRefused(f"ROS domain {domain} ({DOMAIN_SOURCES[source]}) is in use by another salience-ros run"
+                         f"{f' (pid {holder})' if holder else ''}: attach to it, stop it first (Ctrl-C in its "
+                         f"shell), or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})"
+                         ) from None
 
 
 #: A node's output line holding one of these is shown (warnings, errors, readiness, a crash's first line).
-ECHOED = ("[WARN]", "[ERROR]", "ready:", "done:", "mask pushed", "mask push", "Traceback", "Exception",
-          "terminate called", "Fatal Python error")
+ECHOED = ("[WARN]", "[ERROR]", "ready:", "done:", "mask pushed", "mask push", "mask updated", "Traceback",
+          "Exception", "terminate called", "Fatal Python error")
 
 
 def _echo(name: str, line: str) -> None:
@@ -263,8 +229,8 @@ def drain(recording: Recording, queries: int, *, idle: float = 5.0, interruption
 
 
 def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, learn_period: float = 0.0,
-              progress: bool = True, interruption: Interruption | None = None,
-              unique_out: bool = False) -> GraphResult:
+              progress: bool = True, interruption: Interruption | None = None, unique_out: bool = False,
+              keep_alive: Callable[[GraphResult], None] | None = None) -> GraphResult:
     """Run the nodes over DDS on ``plan``'s bags, record and evaluate.
 
     ``learn_period`` > 0 also starts the learner node, pushing its mask every that many seconds.
@@ -272,28 +238,34 @@ def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, 
     or RunError (a node crashed, a replay failed). A stop signal recorded in ``interruption``
     ends the run early: the nodes are stopped, the recording finalised, the result covers what
     was answered (``GraphResult.interrupted`` names the signal).
+
+    ``keep_alive``: once the bags are played and answered, the result (scored on the templates
+    seqslam_node saves on ``~/save_map``) is handed to ``keep_alive`` and the nodes stay up, still
+    recording, until a stop signal; that ends the run normally (``interrupted`` stays empty).
     """
     interruption = interruption if interruption is not None else Interruption()
-    domain, exported = choose_domain()
+    domain, source = choose_domain()
     try:
         try:
             out_dir, created = make_output_folder(out_dir, unique=unique_out)
         except RunArgumentError as error:
             raise RunRefused(str(error)) from None
         try:
-            return _run_on_domain(plan, domain, exported, rate=rate, out_dir=out_dir, tolerance_m=tolerance_m,
-                                  learn_period=learn_period, progress=progress, interruption=interruption)
+            return _run_on_domain(plan, domain, source, rate=rate, out_dir=out_dir, tolerance_m=tolerance_m,
+                                  learn_period=learn_period, progress=progress, interruption=interruption,
+                                  keep_alive=keep_alive)
         finally:
             remove_if_empty(created, out_dir)
     finally:
-        release_domain_id(domain)
+        unlock_run_domain(domain)
 
 
-def _run_on_domain(plan: RunPlan, domain: int, exported: bool, *, rate: float, out_dir: Path, tolerance_m: float,
-                   learn_period: float, progress: bool, interruption: Interruption) -> GraphResult:
+def _run_on_domain(plan: RunPlan, domain: int, source: str, *, rate: float, out_dir: Path, tolerance_m: float,
+                   learn_period: float, progress: bool, interruption: Interruption,
+                   keep_alive: Callable[[GraphResult], None] | None) -> GraphResult:
     env = child_environment(localhost_environment(domain))
     apply_localhost_environment(domain)
-    print(f"graph on ROS domain {domain} ({'ROS_DOMAIN_ID' if exported else 'reserved'}), Fast DDS profile "
+    print(f"graph on ROS domain {domain} ({DOMAIN_SOURCES[source]}), Fast DDS profile "
           f"{env['FASTRTPS_DEFAULT_PROFILES_FILE']}", flush=True)
     learn = learn_period > 0
     output_bag, templates = out_dir / "place_match", out_dir / "templates.npz"
@@ -302,14 +274,13 @@ def _run_on_domain(plan: RunPlan, domain: int, exported: bool, *, rate: float, o
     except Exception as error:  # noqa: BLE001 - rclpy refused to start: one line, not a traceback
         raise RunError(f"cannot start the recorder on ROS domain {domain}: {' '.join(str(error).split())}") from None
     processes = ProcessManager(env=env, echo=_echo)
-    replay_seconds = 0.0
+    replay_seconds, kept = 0.0, None
     try:
-        if exported:
-            others = recorder.other_nodes(settle=DISCOVERY_SETTLE, check=interruption.check)
-            if others:
-                raise RunRefused(f"ROS domain {domain} (ROS_DOMAIN_ID) already has nodes: {', '.join(others[:8])}"
-                                 f"{' ...' if len(others) > 8 else ''}: another graph uses it; export another id "
-                                 "or unset ROS_DOMAIN_ID to let run pick a free one")
+        others = recorder.other_nodes(settle=DISCOVERY_SETTLE, check=interruption.check)
+        if others:
+            raise RunRefused(f"ROS domain {domain} ({DOMAIN_SOURCES[source]}) already has nodes: "
+                             f"{', '.join(others[:8])}{' ...' if len(others) > 8 else ''}: another graph uses it; "
+                             f"stop it, or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})")
         recorder.record()
         nodes = start_nodes(processes, plan, learn_period=learn_period, tolerance_m=tolerance_m, templates=templates)
         try:
@@ -321,60 +292,42 @@ def _run_on_domain(plan: RunPlan, domain: int, exported: bool, *, rate: float, o
             raise RunError(str(error)) from None
         except GraphError as error:
             raise RunError(str(error)) from None
+        regions = int(plan.seqslam.get("mask_rows", 3)) * int(plan.seqslam.get("mask_cols", 6))
+        print("\n".join(attach_lines(domain, source, regions=regions, keep_alive=keep_alive is not None)), flush=True)
         replay_start = time.monotonic()
         for frames in plan.bags:
             replay_bag(processes, recorder, frames, rate=rate, learn=learn, queries=plan.queries,
                        progress=progress, interruption=interruption)
         drain(recorder.recording, plan.queries, interruption=interruption)
         replay_seconds = time.monotonic() - replay_start
+        if keep_alive is not None:
+            unsaved = recorder.call_trigger(f"/{graph.SEQSLAM.name}/save_map")  # the templates, for the scores
+            kept = graph_result(recorder.recording, plan, templates=templates, tolerance_m=tolerance_m,
+                                output_bag=output_bag, written=recorder.recording.stream.count > 0,
+                                replay_seconds=replay_seconds, interrupted="",
+                                notes=[f"templates not saved for scoring: {unsaved}"] if unsaved else [])
+            keep_alive(kept)
+            _stay_up(nodes, domain, interruption)
     except Interrupted:
         pass  # stopped below like a finished run; the result covers what was answered
     finally:
         processes.stop_all(timeout=10.0)
         written = recorder.close()
-    try:
-        result = score(recorder.recording, plan, templates=templates, tolerance_m=tolerance_m,
-                       interrupted=bool(interruption))
-    except (ValueError, OSError) as error:  # the bags cannot be read again: the recording stays, unscored
-        result = RunScore(queries=plan.queries, answered=0, accepted=0,
-                          why_unscored=f"cannot read the bags' frames to count and score the answers: {error}")
-    from std_msgs.msg import Float32MultiArray
-
-    stream = recorder.recording.stream
-    masks = [[float(v) for v in m.data] for m in recorder.recording.decoded(graph.MASK_TOPIC, Float32MultiArray)]
-    return GraphResult(result, output_bag if written else None, tolerance_m, frames=plan.frames,
-                       replay_seconds=replay_seconds, interrupted=interruption.name, masks=masks,
-                       notes=report_lines(result, reference_frames=plan.reference_frames)
-                       + ([f"recording to {output_bag} failed: {stream.error}"] if stream.error else []))
+    if kept is not None:
+        print(f"{interruption.name or 'stopped'}: the nodes are stopped; recording finalised: "
+              f"{output_bag if written else 'nothing recorded'}", flush=True)
+        return kept
+    return graph_result(recorder.recording, plan, templates=templates, tolerance_m=tolerance_m,
+                        output_bag=output_bag, written=written, replay_seconds=replay_seconds,
+                        interrupted=interruption.name)
 
 
-def _frames(plan: RunPlan) -> Frames:
-    from ..io.ground_truth import frame_positions
-
-    read: dict[Path, object] = {}
-    for bag in plan.bags:
-        if bag.path not in read:
-            read[bag.path] = frame_positions(bag.path)
-    parts = [read[bag.path] for bag in plan.bags]
-    return Frames(np.concatenate([p.stamps_ns for p in parts]), np.concatenate([p.positions for p in parts]))
-
-
-def score(recording: Recording, plan: RunPlan, *, templates: Path, tolerance_m: float,
-          interrupted: bool = False) -> RunScore:
-    """The run's candidates against its frames and the bags' ground truth (:func:`~.scoring.score_run`)."""
-    from geometry_msgs.msg import PointStamped
-
-    from ..io.positions import stamp_ns
-
-    def stamps(messages):
-        return [stamp_ns(m.header) for m in messages]
-
-    candidates = recording.decoded(graph.CANDIDATES_TOPIC, PointStamped)
-    accepted = recording.decoded(graph.MATCH_TOPIC, PointStamped)
-    return score_run(candidate_stamps=stamps(candidates), matches=[int(c.point.x) for c in candidates],
-                     scores=[c.point.y for c in candidates], accepted_stamps=stamps(accepted), frames=_frames(plan),
-                     reference_frames=plan.reference_frames, template_stamps=load_template_stamps(templates),
-                     template_learning=bool(plan.seqslam.get("template_learning", False)),
-                     tolerance_m=tolerance_m, interrupted=interrupted)
-
-
+def _stay_up(nodes: dict[str, ManagedProcess], domain: int, interruption: Interruption) -> None:
+    """Keep the nodes up until a stop signal (:class:`Interrupted`); RunError when one of them exits."""
+    print(f"\nthe bag is done; the nodes stay up on ROS domain {domain} (--keep-alive) until Ctrl-C", flush=True)
+    while True:
+        interruption.check()
+        for name, process in nodes.items():
+            if not process.running():
+                raise RunError(f"{name} exited (exit {process.wait(timeout=5.0)}) while kept alive:\n{process.tail()}")
+        time.sleep(0.1)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import subprocess
 import sys
@@ -315,30 +314,3 @@ def test_a_domain_where_other_nodes_are_is_refused_naming_them(bags, tmp_path, r
     line = _refused(result, "already has nodes", "/intruder")
     assert "[seqslam]" not in result.stderr and not (tmp_path / "out").exists(), line
 
-
-@pytest.mark.slow
-def test_runs_without_ros_domain_id_reserve_domains_that_never_collide(bags, tmp_path, ros_env):
-    """Two real runs side by side on automatic ids finish with correct counts; 10 pairs of runs' domain
-    reservations (the runner's choose_domain, held at once) are 20 distinct ids."""
-    env = {k: v for k, v in ros_env.items() if k != "ROS_DOMAIN_ID"}
-    arguments = ["--reference-bag", str(bags["ref"]), "--bag", str(bags["qry"]), "--rate", "5"]
-    runs = [_start(arguments + ["--out", str(tmp_path / f"run{k}")], env) for k in range(2)]
-    outputs = [run.communicate(timeout=120) for run in runs]
-    domains = []
-    for run, (stdout, stderr) in zip(runs, outputs):
-        assert "Traceback" not in stdout + stderr, stdout + stderr
-        _correct_counts(run.returncode, stdout)
-        domains.append(int(re.search(r"graph on ROS domain (\d+) \(reserved\)", stdout).group(1)))
-    assert domains[0] != domains[1]
-    hold = ("from salience_ros.runner.run import choose_domain\nimport sys\n"
-            "print(choose_domain()[0], flush=True)\nsys.stdin.read()\n")
-    holders = [subprocess.Popen([sys.executable, "-c", hold], cwd=REPO_ROOT, env=env, stdin=subprocess.PIPE,
-                                stdout=subprocess.PIPE, text=True) for _ in range(20)]
-    try:
-        ids = [int(holder.stdout.readline()) for holder in holders]
-    finally:
-        for holder in holders:
-            holder.stdin.close()
-            holder.wait(timeout=30)
-    assert len(set(ids)) == 20, sorted(ids)
-    assert os.environ.get("ROS_DOMAIN_ID") not in {str(i) for i in ids}  # nor this session's own id
