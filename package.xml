@@ -24,8 +24,12 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- rosbags and mcap are not in rosdep's base keys: install them with pip (requirements.txt). -->
+  <!-- rosbags and mcap (and backports.zstd before Python 3.14, through rosbags) are not in rosdep's
+       base keys: install them with pip (requirements.txt). -->
 
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
