@@ -116,7 +116,7 @@ def attach_lines(domain: int, source: str, *, regions: int, keep_alive: bool = F
     """How another shell reaches a run's graph: its domain, a topic and a mask command (``regions``
     weights) as typed there."""
     prefix = ("" if source == "checkout" else f"ROS_DOMAIN_ID={domain} ") + _command_prefix()
-    until = "until Ctrl-C (--keep-alive)" if keep_alive else "while the bag plays (--keep-alive: until Ctrl-C)"
+    until = "until Ctrl-C (--keep-alive)" if keep_alive else "while the bag plays"
     return [f"attach from another shell {until}, ROS domain {domain} ({DOMAIN_SOURCES[source]}):",
             f"  {prefix}salience-ros topic echo {graph.MATCH_TOPIC}   |   {prefix}salience-ros param set "
             f"/{graph.SEQSLAM.name} mask \"[w1, ..., w{regions}]\""]
