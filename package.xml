@@ -24,6 +24,7 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <!-- rosbags and mcap (and backports.zstd before Python 3.14, through rosbags) are not in rosdep's
        base keys: install them with pip (requirements.txt). -->
 

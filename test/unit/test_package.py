@@ -13,7 +13,7 @@ from support.paths import REPO_ROOT
 ROS_PACKAGES = {"rclpy", "rcl_interfaces", "launch", "launch_ros", "ament_index_python"}
 #: Imported module -> its rosdep key.
 ROSDEP_KEYS = {"numpy": "python3-numpy", "cv2": "python3-opencv", "yaml": "python3-yaml",
-               "matplotlib": "python3-matplotlib"}
+               "matplotlib": "python3-matplotlib", "tqdm": "python3-tqdm"}
 #: Imported module -> the PyPI distribution pip installs (no rosdep key).
 PIP_ONLY = {"rosbags": "rosbags", "mcap": "mcap", "backports": "backports.zstd"}
 #: Standard library of a later Python, imported first with a fallback (compression.zstd: Python 3.14).
