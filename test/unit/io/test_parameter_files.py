@@ -28,15 +28,15 @@ def test_every_range_and_choice_names_a_shipped_parameter_of_its_node():
 
 def test_the_nodes_declare_the_same_ranges():
     pytest.importorskip("rclpy")
-    from salience_ros.nodes import camera_node, seqslam_node
+    from salience_ros.nodes import declarations
 
-    for module in (camera_node, seqslam_node):
-        for name, (_, info) in module._specification().items():
+    for node in RANGES:
+        for name, (_, info) in getattr(declarations, node)().items():
             declared = list(info.integer_range) or list(info.floating_point_range)
-            if name in RANGES[module.NAME]:
-                assert (declared[0].from_value, declared[0].to_value) == RANGES[module.NAME][name], name
-            else:
-                assert not declared, name
+            if name in RANGES[node]:
+                assert (declared[0].from_value, declared[0].to_value) == RANGES[node][name], (node, name)
+            elif info.type != 4:  # strings have no range
+                assert not declared, (node, name)
 
 
 @pytest.mark.parametrize("values, message", [
