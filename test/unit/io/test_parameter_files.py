@@ -30,15 +30,14 @@ def test_the_nodes_declare_the_same_ranges():
     pytest.importorskip("rclpy")
     from salience_ros.nodes import declarations
 
-    for node, specification in (("camera_node", declarations.camera_node()),
-                                ("seqslam_node", {**declarations.seqslam_node(),
-                                                  **declarations.seqslam_node_outputs()})):
+    for node in RANGES:
+        specification = {**getattr(declarations, node)(), **getattr(declarations, f"{node}_outputs", dict)()}
         for name, (_, info) in specification.items():
             declared = list(info.integer_range) or list(info.floating_point_range)
             if name in RANGES[node]:
-                assert (declared[0].from_value, declared[0].to_value) == RANGES[node][name], name
-            else:
-                assert not declared, name
+                assert (declared[0].from_value, declared[0].to_value) == RANGES[node][name], (node, name)
+            elif info.type != 4:  # strings have no range
+                assert not declared, (node, name)
 
 
 @pytest.mark.parametrize("values, message", [
