@@ -29,12 +29,11 @@ from __future__ import annotations
 from collections import deque
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import Image, NavSatFix
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.match_image import match_image
@@ -134,7 +133,7 @@ class MatchOutputs:
         self._buffer = PoseBuffer(tolerance_ns=int(settings['pose_tolerance'] * 1e9))
         self._pending: deque[tuple[int, int]] = deque(maxlen=POSE_DEPTH)  # (template, stamp) without a pose
         self._lines: deque[tuple[int, int]] = deque(maxlen=MATCH_LINES)  # (query stamp, template)
-        self._latest: tuple[Time, int] | None = None
+        self._latest: tuple[object, int] | None = None  # (query stamp, template)
         self._changed = False
         self.published = {'pose': 0, 'image': 0, 'markers': 0}
         self._bad_poses = ThrottledWarnings(node.get_logger())
@@ -226,7 +225,7 @@ class MatchOutputs:
         for query_stamp, template in self._lines:
             query = self._buffer.lookup_pose(query_stamp)
             lines.append((query[0][:3] if query is not None and query[1] == frame_id else None, template))
-        stamp, latest = self._latest if self._latest is not None else (Time(), None)
+        stamp, latest = self._latest if self._latest is not None else (Header().stamp, None)
         self._markers_publisher.publish(markers_message(positions, lines, frame_id=frame_id, stamp=stamp,
                                                         latest=latest))
         self.published['markers'] += 1
