@@ -19,13 +19,14 @@ Masks are scored from per-region differences (``core.guard.validation_summary``,
     scripts/venv-run python bench/mask_ceiling.py [--nordland DIR] [--direction sw|ws|both] [--folds 2]
                                                   [--levels 0,0.25,0.5,0.75,1] [--rounds 3] [--json PATH]
 """
+
 from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -34,13 +35,13 @@ sys.path.insert(0, str(ROOT))
 
 from salience_ros.commands.experiment import plan_folds  # noqa: E402
 from salience_ros.commands.options import read_folder  # noqa: E402
-from salience_ros.core.guard import ValidationSet, validation_summary  # noqa: E402
+from salience_ros.core.guard import validation_summary, ValidationSet  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import TemplateStore  # noqa: E402
 from salience_ros.io import parameters as settings  # noqa: E402
 from salience_ros.io.images import list_images  # noqa: E402
 
-DIRECTIONS = {"sw": ("summer", "winter"), "ws": ("winter", "summer")}
+DIRECTIONS = {'sw': ('summer', 'winter'), 'ws': ('winter', 'summer')}
 
 
 def segment(reference, query, rows, *, grid, options, tolerance) -> ValidationSet:
@@ -51,7 +52,9 @@ def segment(reference, query, rows, *, grid, options, tolerance) -> ValidationSe
     return ValidationSet(differences, np.abs(rows[:, None] - rows[None, :]) <= tolerance)
 
 
-def ascend(score, regions: int, *, levels, rounds: int, key) -> tuple[np.ndarray, tuple[float, float]]:
+def ascend(
+    score, regions: int, *, levels, rounds: int, key
+) -> tuple[np.ndarray, tuple[float, float]]:
     """Coordinate ascent from uniform on ``key(score(mask))`` over weights in ``levels``."""
     mask = np.ones(regions, dtype=np.float32)
     best = score(mask)
@@ -75,28 +78,38 @@ def ascend(score, regions: int, *, levels, rounds: int, key) -> tuple[np.ndarray
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--nordland", type=Path, default=ROOT.parent / "shared" / "data" / "nordland")
-    parser.add_argument("--direction", choices=("sw", "ws", "both"), default="both")
-    parser.add_argument("--folds", type=int, default=2)
-    parser.add_argument("--tolerance", type=int, default=2)
-    parser.add_argument("--levels", default="0,0.25,0.5,0.75,1")
-    parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--json", type=Path)
+    parser.add_argument(
+        '--nordland', type=Path, default=ROOT.parent / 'shared' / 'data' / 'nordland'
+    )
+    parser.add_argument('--direction', choices=('sw', 'ws', 'both'), default='both')
+    parser.add_argument('--folds', type=int, default=2)
+    parser.add_argument('--tolerance', type=int, default=2)
+    parser.add_argument('--levels', default='0,0.25,0.5,0.75,1')
+    parser.add_argument('--rounds', type=int, default=3)
+    parser.add_argument('--json', type=Path)
     args = parser.parse_args(argv)
-    if not all((args.nordland / s).is_dir() for s in ("summer", "winter")):
-        print(f"skipped: no Nordland frames at {args.nordland} (expected summer/ and winter/)")
+    if not all((args.nordland / s).is_dir() for s in ('summer', 'winter')):
+        print(f'skipped: no Nordland frames at {args.nordland} (expected summer/ and winter/)')
         return 0
     try:
-        levels = sorted({float(v) for v in args.levels.split(",")})
+        levels = sorted({float(v) for v in args.levels.split(',')})
     except ValueError:
-        print(f"mask_ceiling: error: --levels must be comma-separated numbers, got {args.levels!r}", file=sys.stderr)
+        print(
+            f'mask_ceiling: error: --levels must be comma-separated numbers, got {args.levels!r}',
+            file=sys.stderr,
+        )
         return 2
     if not levels or min(levels) < 0 or max(levels) <= 0:
-        print("mask_ceiling: error: --levels must be >= 0 with one > 0", file=sys.stderr)
+        print('mask_ceiling: error: --levels must be >= 0 with one > 0', file=sys.stderr)
         return 2
-    camera, seqslam = settings.default_parameters("camera_node"), settings.default_parameters("seqslam_node")
+    camera, seqslam = (
+        settings.default_parameters('camera_node'),
+        settings.default_parameters('seqslam_node'),
+    )
     pre = settings.preprocess_options(camera)
-    grid = RegionGrid(pre.height, pre.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
+    grid = RegionGrid(
+        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
+    )
     options = settings.seqslam_options(seqslam, width=pre.width)
 
     def figures(validation, mask) -> tuple[float, float]:
@@ -104,48 +117,97 @@ def main(argv=None) -> int:
         return float(summary.recall_at_100p), float(summary.auc)
 
     by_recall, by_auc = (lambda f: (f[0], f[1])), (lambda f: f[1])
-    document = {"levels": levels, "rounds": args.rounds, "tolerance": args.tolerance, "folds": args.folds,
-                "directions": {}}
-    names = ("sw", "ws") if args.direction == "both" else (args.direction,)
-    print("direction fold | uniform R@100P AUC | ceiling on R@100P: R@100P AUC | ceiling on AUC: R@100P AUC"
-          " | fitted on learning part: R@100P AUC")
+    document = {
+        'levels': levels,
+        'rounds': args.rounds,
+        'tolerance': args.tolerance,
+        'folds': args.folds,
+        'directions': {},
+    }
+    names = ('sw', 'ws') if args.direction == 'both' else (args.direction,)
+    print(
+        'direction fold | uniform R@100P AUC | ceiling on R@100P: R@100P AUC | ceiling on AUC: R@100P AUC'
+        ' | fitted on learning part: R@100P AUC'
+    )
     for name in names:
         ref_name, query_name = DIRECTIONS[name]
         files = list_images(args.nordland / ref_name), list_images(args.nordland / query_name)
-        reference = read_folder(args.nordland / ref_name, options=pre, progress=False, files=files[0])
-        query = read_folder(args.nordland / query_name, options=pre, progress=False, files=files[1])
+        reference = read_folder(
+            args.nordland / ref_name, options=pre, progress=False, files=files[0]
+        )
+        query = read_folder(
+            args.nordland / query_name, options=pre, progress=False, files=files[1]
+        )
         count = min(len(reference), len(query))
         rows = []
         for plan in plan_folds(count, folds=args.folds, validation_fraction=0.25, ds=options.ds):
             began = time.perf_counter()
-            test = segment(reference, query, plan["test"], grid=grid, options=options, tolerance=args.tolerance)
-            learn = segment(reference, query, plan["learn"], grid=grid, options=options, tolerance=args.tolerance)
+            test = segment(
+                reference,
+                query,
+                plan['test'],
+                grid=grid,
+                options=options,
+                tolerance=args.tolerance,
+            )
+            learn = segment(
+                reference,
+                query,
+                plan['learn'],
+                grid=grid,
+                options=options,
+                tolerance=args.tolerance,
+            )
             uniform = figures(test, np.ones(grid.size, np.float32))
             on_test = lambda mask: figures(test, mask)  # noqa: E731
-            recall_mask, recall_best = ascend(on_test, grid.size, levels=levels, rounds=args.rounds, key=by_recall)
-            auc_mask, auc_best = ascend(on_test, grid.size, levels=levels, rounds=args.rounds, key=by_auc)
-            fitted_mask, _ = ascend(lambda mask: figures(learn, mask), grid.size, levels=levels,
-                                    rounds=args.rounds, key=by_auc)
+            recall_mask, recall_best = ascend(
+                on_test, grid.size, levels=levels, rounds=args.rounds, key=by_recall
+            )
+            auc_mask, auc_best = ascend(
+                on_test, grid.size, levels=levels, rounds=args.rounds, key=by_auc
+            )
+            fitted_mask, _ = ascend(
+                lambda mask: figures(learn, mask),
+                grid.size,
+                levels=levels,
+                rounds=args.rounds,
+                key=by_auc,
+            )
             transferred = figures(test, fitted_mask)
-            row = {"fold": plan["fold"], "uniform": uniform, "ceiling_recall": recall_best, "ceiling_auc": auc_best,
-                   "fitted_on_learning_part": transferred, "masks": {
-                       "ceiling_recall": recall_mask.tolist(), "ceiling_auc": auc_mask.tolist(),
-                       "fitted_on_learning_part": fitted_mask.tolist()},
-                   "seconds": time.perf_counter() - began}
+            row = {
+                'fold': plan['fold'],
+                'uniform': uniform,
+                'ceiling_recall': recall_best,
+                'ceiling_auc': auc_best,
+                'fitted_on_learning_part': transferred,
+                'masks': {
+                    'ceiling_recall': recall_mask.tolist(),
+                    'ceiling_auc': auc_mask.tolist(),
+                    'fitted_on_learning_part': fitted_mask.tolist(),
+                },
+                'seconds': time.perf_counter() - began,
+            }
             rows.append(row)
-            print(f"{name} {plan['fold']} | {uniform[0]:.3f} {uniform[1]:.3f} | {recall_best[0]:.3f} "
-                  f"{recall_best[1]:.3f} | {auc_best[0]:.3f} {auc_best[1]:.3f} | {transferred[0]:.3f} "
-                  f"{transferred[1]:.3f}", flush=True)
-        gain = {key: float(np.mean([r[key][0] - r["uniform"][0] for r in rows]))
-                for key in ("ceiling_recall", "ceiling_auc", "fitted_on_learning_part")}
-        document["directions"][name] = {"folds": rows, "mean_recall_gain_over_uniform": gain}
-        print(f"{name} mean R@100P gain over uniform: ceiling (fitted on R@100P) {gain['ceiling_recall']:+.3f}, "
-              f"ceiling (fitted on AUC) {gain['ceiling_auc']:+.3f}, fitted on the learning part "
-              f"{gain['fitted_on_learning_part']:+.3f}")
+            print(
+                f'{name} {plan["fold"]} | {uniform[0]:.3f} {uniform[1]:.3f} | {recall_best[0]:.3f} '
+                f'{recall_best[1]:.3f} | {auc_best[0]:.3f} {auc_best[1]:.3f} | {transferred[0]:.3f} '
+                f'{transferred[1]:.3f}',
+                flush=True,
+            )
+        gain = {
+            key: float(np.mean([r[key][0] - r['uniform'][0] for r in rows]))
+            for key in ('ceiling_recall', 'ceiling_auc', 'fitted_on_learning_part')
+        }
+        document['directions'][name] = {'folds': rows, 'mean_recall_gain_over_uniform': gain}
+        print(
+            f'{name} mean R@100P gain over uniform: ceiling (fitted on R@100P) {gain["ceiling_recall"]:+.3f}, '
+            f'ceiling (fitted on AUC) {gain["ceiling_auc"]:+.3f}, fitted on the learning part '
+            f'{gain["fitted_on_learning_part"]:+.3f}'
+        )
     if args.json:
-        args.json.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
+        args.json.write_text(json.dumps(document, indent=1, allow_nan=False) + '\n')
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     raise SystemExit(main())

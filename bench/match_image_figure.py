@@ -7,18 +7,21 @@ weights the lower region row less; the image is that of the strongest accepted m
 
     scripts/venv-run python bench/match_image_figure.py [--out docs/match_image.png]
 """
+
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+import sys
 
 import cv2
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
+sys.path.insert(
+    0, str(Path(__file__).resolve().parents[1])
+)  # this checkout, not an installed copy
 from salience_ros.core.match_image import match_image  # noqa: E402
-from salience_ros.core.preprocess import PreprocessOptions, preprocess  # noqa: E402
+from salience_ros.core.preprocess import preprocess, PreprocessOptions  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import SeqSLAMMatcher  # noqa: E402
 from salience_ros.io.bags import jazzy_typestore, open_bag  # noqa: E402
@@ -34,12 +37,17 @@ MASK = [1.0] * 12 + [0.3] * 6
 def processed_frames(bag: Path) -> np.ndarray:
     """Return the bag's camera images as camera_node's default processing makes them."""
     camera = default_parameters('camera_node')
-    options = PreprocessOptions(width=camera['frame_width'], height=camera['frame_height'],
-                                patch_side=camera['patch_side'])
+    options = PreprocessOptions(
+        width=camera['frame_width'], height=camera['frame_height'], patch_side=camera['patch_side']
+    )
     store = jazzy_typestore()
     with open_bag(bag) as reader:
-        return np.stack([preprocess(image_to_array(store.deserialize_cdr(raw, kind)), options=options)
-                         for _, kind, _, raw in reader.messages([camera['input_topic']])])
+        return np.stack(
+            [
+                preprocess(image_to_array(store.deserialize_cdr(raw, kind)), options=options)
+                for _, kind, _, raw in reader.messages([camera['input_topic']])
+            ]
+        )
 
 
 def main() -> int:
@@ -59,10 +67,14 @@ def main() -> int:
             if best is None or match.score > best[0].score:
                 best = (match, query)
     match, query = best
-    image = match_image(query, matcher.template(match.template_index), grid=grid, mask=matcher.mask)
+    image = match_image(
+        query, matcher.template(match.template_index), grid=grid, mask=matcher.mask
+    )
     cv2.imwrite(str(out), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
-    print(f'{out}: query {match.query_index} -> template {match.template_index}, score {match.score:.2f}, '
-          f'{image.shape[1]}x{image.shape[0]} rgb8')
+    print(
+        f'{out}: query {match.query_index} -> template {match.template_index}, score {match.score:.2f}, '
+        f'{image.shape[1]}x{image.shape[0]} rgb8'
+    )
     return 0
 
 

@@ -17,53 +17,74 @@ the node evaluates once per wall-clock second: the guard's share of a core is it
 
     scripts/venv-run python bench/salience_training.py [--nordland DIR] [--frames 2400] [--epochs 2] [--repeats 3]
 """
+
 from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as learner_node runs (before numpy loads)
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')  # as learner_node runs (before numpy loads)
 
 import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from salience_ros.io import parameters as settings  # noqa: E402
-from salience_ros.io.images import load_frames  # noqa: E402
-from salience_ros.core.guard import ValidationSet, choose_mask, validation_summary  # noqa: E402
+from salience_ros.core.guard import choose_mask, validation_summary, ValidationSet  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.salience import SalienceLearner  # noqa: E402
 from salience_ros.core.seqslam import TemplateStore  # noqa: E402
+from salience_ros.io import parameters as settings  # noqa: E402
+from salience_ros.io.images import load_frames  # noqa: E402
 
 TARGET_SECONDS = 60.0
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--nordland", type=Path, default=ROOT.parent / "shared" / "data" / "nordland")
-    parser.add_argument("--frames", type=int, default=2400, help="frames of the route to train on (default 2400)")
-    parser.add_argument("--epochs", type=int, default=2)
-    parser.add_argument("--tolerance", type=int, default=2, help="a template within this many frames is correct")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeats", type=int, default=3, help="guard evaluations timed (the median is shown)")
+    parser.add_argument(
+        '--nordland', type=Path, default=ROOT.parent / 'shared' / 'data' / 'nordland'
+    )
+    parser.add_argument(
+        '--frames', type=int, default=2400, help='frames of the route to train on (default 2400)'
+    )
+    parser.add_argument('--epochs', type=int, default=2)
+    parser.add_argument(
+        '--tolerance', type=int, default=2, help='a template within this many frames is correct'
+    )
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument(
+        '--repeats', type=int, default=3, help='guard evaluations timed (the median is shown)'
+    )
     args = parser.parse_args(argv)
-    if not (args.nordland / "summer").is_dir() or not (args.nordland / "winter").is_dir():
-        print(f"skipped: no Nordland frames at {args.nordland} (expected summer/ and winter/)")
+    if not (args.nordland / 'summer').is_dir() or not (args.nordland / 'winter').is_dir():
+        print(f'skipped: no Nordland frames at {args.nordland} (expected summer/ and winter/)')
         return 0
-    camera, seqslam = settings.default_parameters("camera_node"), settings.default_parameters("seqslam_node")
-    window = int(settings.default_parameters("learner_node")["validation_frames"])
+    camera, seqslam = (
+        settings.default_parameters('camera_node'),
+        settings.default_parameters('seqslam_node'),
+    )
+    window = int(settings.default_parameters('learner_node')['validation_frames'])
     options = settings.preprocess_options(camera)
-    grid = RegionGrid(options.height, options.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
-    templates = load_frames(args.nordland / "summer", options=options, progress=False)[:args.frames]
-    queries = load_frames(args.nordland / "winter", options=options, progress=False)[:args.frames]
+    grid = RegionGrid(
+        options.height,
+        options.width,
+        rows=int(seqslam['mask_rows']),
+        cols=int(seqslam['mask_cols']),
+    )
+    templates = load_frames(args.nordland / 'summer', options=options, progress=False)[
+        : args.frames
+    ]
+    queries = load_frames(args.nordland / 'winter', options=options, progress=False)[: args.frames]
     count = min(len(templates), len(queries))
 
     start = time.perf_counter()
-    store = TemplateStore(grid, offsets=settings.seqslam_options(seqslam, width=options.width).offsets)
+    store = TemplateStore(
+        grid, offsets=settings.seqslam_options(seqslam, width=options.width).offsets
+    )
     store.load_templates(templates[:count])
     learner = SalienceLearner(grid, seed=args.seed)
     order = np.random.default_rng(args.seed)
@@ -81,55 +102,89 @@ def main(argv=None) -> int:
     total = time.perf_counter() - start
     training_cpu = time.process_time() - cpu_start
     weights = learner.region_weights()
-    guard = guard_cost(store, queries[count - window:count], np.arange(count - window, count), index,
-                       weights, grid=grid, options=settings.seqslam_options(seqslam, width=options.width),
-                       tolerance=args.tolerance, repeats=args.repeats)
-    print(f"salience learner on Nordland summer -> winter: {count} frames x {args.epochs} epochs, "
-          f"{learner.iterations} UCS iterations, grid {grid.rows}x{grid.cols}")
-    print(f"{'part':<28} {'seconds':>8}")
-    print(f"{'region differences (SAD)':<28} {differences_seconds:>8.2f}")
-    print(f"{'UCS updates':<28} {ucs_seconds:>8.2f}")
-    print(f"{'total':<28} {total:>8.2f}   {total / TARGET_SECONDS:.3f}x the {TARGET_SECONDS:.0f} s target")
-    print(f"learned mask: best region {int(np.argmax(weights))} ({weights.max():.2f}), "
-          f"worst region {int(np.argmin(weights))} ({weights.min():.2f})")
+    guard = guard_cost(
+        store,
+        queries[count - window : count],
+        np.arange(count - window, count),
+        index,
+        weights,
+        grid=grid,
+        options=settings.seqslam_options(seqslam, width=options.width),
+        tolerance=args.tolerance,
+        repeats=args.repeats,
+    )
+    print(
+        f'salience learner on Nordland summer -> winter: {count} frames x {args.epochs} epochs, '
+        f'{learner.iterations} UCS iterations, grid {grid.rows}x{grid.cols}'
+    )
+    print(f'{"part":<28} {"seconds":>8}')
+    print(f'{"region differences (SAD)":<28} {differences_seconds:>8.2f}')
+    print(f'{"UCS updates":<28} {ucs_seconds:>8.2f}')
+    print(
+        f'{"total":<28} {total:>8.2f}   {total / TARGET_SECONDS:.3f}x the {TARGET_SECONDS:.0f} s target'
+    )
+    print(
+        f'learned mask: best region {int(np.argmax(weights))} ({weights.max():.2f}), '
+        f'worst region {int(np.argmin(weights))} ({weights.min():.2f})'
+    )
     iterations = max(learner.iterations, 1)
     print()
-    print(f"learner_node costs, {count} templates, validation window {window} frames "
-          f"(learner_node's default validation_frames):")
-    print(f"{'part':<44} {'wall ms':>9} {'CPU ms':>9}")
-    wall_ms, cpu_ms = 1000.0 * (differences_seconds + ucs_seconds) / iterations, 1000.0 * training_cpu / iterations
-    print(f"{'training iteration (differences + UCS)':<44} {wall_ms:>9.2f} {cpu_ms:>9.2f}")
-    print(f"{'validation frame entering the window':<44} {1000.0 * guard['entry_s'] / window:>9.2f} "
-          f"{1000.0 * guard['entry_cpu_s'] / window:>9.2f}")
-    label = f"guard per push (window + {guard['masks']} masks)"
-    print(f"{label:<44} {1000.0 * guard['push_s']:>9.1f} {1000.0 * guard['push_cpu_s']:>9.1f}")
-    print(f"guard decision (cost only: these frames were trained on): {guard['reason']}")
+    print(
+        f'learner_node costs, {count} templates, validation window {window} frames '
+        f"(learner_node's default validation_frames):"
+    )
+    print(f'{"part":<44} {"wall ms":>9} {"CPU ms":>9}')
+    wall_ms, cpu_ms = (
+        1000.0 * (differences_seconds + ucs_seconds) / iterations,
+        1000.0 * training_cpu / iterations,
+    )
+    print(f'{"training iteration (differences + UCS)":<44} {wall_ms:>9.2f} {cpu_ms:>9.2f}')
+    print(
+        f'{"validation frame entering the window":<44} {1000.0 * guard["entry_s"] / window:>9.2f} '
+        f'{1000.0 * guard["entry_cpu_s"] / window:>9.2f}'
+    )
+    label = f'guard per push (window + {guard["masks"]} masks)'
+    print(f'{label:<44} {1000.0 * guard["push_s"]:>9.1f} {1000.0 * guard["push_cpu_s"]:>9.1f}')
+    print(f'guard decision (cost only: these frames were trained on): {guard["reason"]}')
     return 0
 
 
-def guard_cost(store, frames, places, template_places, weights, *, grid, options, tolerance, repeats):
+def guard_cost(
+    store, frames, places, template_places, weights, *, grid, options, tolerance, repeats
+):
     """Seconds (wall and CPU) to cache the window's per-region differences, and the median seconds of one
-    guard evaluation (build the ValidationSet, score the mask in force and every blend, decide)."""
+    guard evaluation (build the ValidationSet, score the mask in force and every blend, decide).
+    """
     began, cpu = time.perf_counter(), time.process_time()
     differences = [store.region_differences(frame) for frame in frames]
     entry_s, entry_cpu_s = time.perf_counter() - began, time.process_time() - cpu
     times, cpu_times, decision, masks = [], [], None, 0
     for _ in range(max(1, repeats)):
         began, cpu = time.perf_counter(), time.process_time()
-        validation = ValidationSet(np.stack(differences),
-                                   np.abs(places[:, None] - template_places[None, :]) <= tolerance)
+        validation = ValidationSet(
+            np.stack(differences), np.abs(places[:, None] - template_places[None, :]) <= tolerance
+        )
         scored = []
 
         def score(mask):
             scored.append(mask)
-            return validation_summary(validation, mask, grid=grid, options=options, backend=store.backend)
+            return validation_summary(
+                validation, mask, grid=grid, options=options, backend=store.backend
+            )
+
         decision = choose_mask(weights, score)
         times.append(time.perf_counter() - began)
         cpu_times.append(time.process_time() - cpu)
         masks = len(scored)
-    return {"entry_s": entry_s, "entry_cpu_s": entry_cpu_s, "push_s": float(np.median(times)),
-            "push_cpu_s": float(np.median(cpu_times)), "masks": masks, "reason": decision.reason}
+    return {
+        'entry_s': entry_s,
+        'entry_cpu_s': entry_cpu_s,
+        'push_s': float(np.median(times)),
+        'push_cpu_s': float(np.median(cpu_times)),
+        'masks': masks,
+        'reason': decision.reason,
+    }
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     raise SystemExit(main())

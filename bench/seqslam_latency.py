@@ -14,42 +14,54 @@ frame time of the last third of the frames over the first third's.
 
     scripts/venv-run python bench/seqslam_latency.py [--templates 1000 10000 100000 1000000]
 """
+
 from __future__ import annotations
 
 import argparse
-import time
-
-import sys
 from pathlib import Path
+import sys
+import time
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout, not an installed copy
+sys.path.insert(
+    0, str(Path(__file__).resolve().parents[1])
+)  # this checkout, not an installed copy
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions  # noqa: E402
 
 
-def naive_difference(templates: np.ndarray, query: np.ndarray, weights: np.ndarray, *, chunk: int = 20000):
+def naive_difference(
+    templates: np.ndarray, query: np.ndarray, weights: np.ndarray, *, chunk: int = 20000
+):
     out = np.empty(templates.shape[0], dtype=np.float32)
     for start in range(0, templates.shape[0], chunk):
-        block = templates[start:start + chunk].astype(np.float32)
-        out[start:start + chunk] = (np.abs(block - query.astype(np.float32)) * weights).sum(axis=(1, 2))
+        block = templates[start : start + chunk].astype(np.float32)
+        out[start : start + chunk] = (np.abs(block - query.astype(np.float32)) * weights).sum(
+            axis=(1, 2)
+        )
     return out / weights.sum() / 32.0
 
 
 def route_queries(templates: np.ndarray, frames: int, *, first: int, rng) -> np.ndarray:
     """A revisit of templates first.. first+frames-1: the same places with sensor noise."""
-    clean = templates[first:first + frames].astype(np.int16)
+    clean = templates[first : first + frames].astype(np.int16)
     noisy = clean + rng.integers(-20, 21, clean.shape, dtype=np.int16)
     return np.clip(noisy, 0, 255).astype(np.uint8)
 
 
-def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, words: np.ndarray, warm: int = 25,
-            bound_every: int = 4) -> tuple[float, float, float, float, float]:
+def latency(
+    matcher: SeqSLAMMatcher,
+    queries: np.ndarray,
+    words: np.ndarray,
+    warm: int = 25,
+    bound_every: int = 4,
+) -> tuple[float, float, float, float, float]:
     """Median and p95 frame time (ms), the fraction of frames tracked along the route, the
     bound (ms): one stream over the store after every ``bound_every``-th frame, so both are
     sampled over the same stretch of a noisy machine; and the drift: the median time of the
-    last third of the frames over the first third's (1 = no growth with frames processed)."""
+    last third of the frames over the first third's (1 = no growth with frames processed).
+    """
     times, bounds, found = [], [], []
     for k, query in enumerate(queries):
         start = time.perf_counter()
@@ -63,24 +75,43 @@ def latency(matcher: SeqSLAMMatcher, queries: np.ndarray, words: np.ndarray, war
                 bounds.append(1000.0 * (time.perf_counter() - start))
         found.append(match.template_index)
     third = max(len(times) // 3, 1)
-    return (float(np.median(times)), float(np.percentile(times, 95)), float(np.mean(np.diff(found) == 1)),
-            float(np.median(bounds)), float(np.median(times[-third:]) / np.median(times[:third])))
+    return (
+        float(np.median(times)),
+        float(np.percentile(times, 95)),
+        float(np.mean(np.diff(found) == 1)),
+        float(np.median(bounds)),
+        float(np.median(times[-third:]) / np.median(times[:third])),
+    )
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--templates", type=int, nargs="+", default=[1000, 10000, 100000, 1000000])
-    parser.add_argument("--sizes", nargs="+", default=["48x16", "64x32"])
-    parser.add_argument("--frames", type=int, default=225, help="query frames per row (the first 25 warm up)")
-    parser.add_argument("--search-radius", type=int, default=200, help="localised search radius at the largest count")
-    parser.add_argument("--opencv-at", type=int, default=100000, help="also time the numpy/OpenCV path at this count")
+    parser.add_argument('--templates', type=int, nargs='+', default=[1000, 10000, 100000, 1000000])
+    parser.add_argument('--sizes', nargs='+', default=['48x16', '64x32'])
+    parser.add_argument(
+        '--frames', type=int, default=225, help='query frames per row (the first 25 warm up)'
+    )
+    parser.add_argument(
+        '--search-radius',
+        type=int,
+        default=200,
+        help='localised search radius at the largest count',
+    )
+    parser.add_argument(
+        '--opencv-at',
+        type=int,
+        default=100000,
+        help='also time the numpy/OpenCV path at this count',
+    )
     args = parser.parse_args()
     rng = np.random.default_rng(0)
-    print(f"{'size':>6} {'templates':>9} {'search':>7} {'median ms':>10} {'p95 ms':>8} {'bound ms':>9} "
-          f"{'median/bound':>13} {'naive ms':>9} {'naive/ours':>11} {'tracked':>8} {'B/px':>5} {'mask/frame':>11} "
-          f"{'late/early':>10}")
+    print(
+        f'{"size":>6} {"templates":>9} {"search":>7} {"median ms":>10} {"p95 ms":>8} {"bound ms":>9} '
+        f'{"median/bound":>13} {"naive ms":>9} {"naive/ours":>11} {"tracked":>8} {"B/px":>5} {"mask/frame":>11} '
+        f'{"late/early":>10}'
+    )
     for size in args.sizes:
-        width, height = (int(v) for v in size.split("x"))
+        width, height = (int(v) for v in size.split('x'))
         grid = RegionGrid(height, width)
         mask = np.linspace(0.2, 1.0, grid.size).astype(np.float32)
         weights = grid.expand(mask)
@@ -95,13 +126,13 @@ def main() -> None:
             for query in queries[:naive_frames]:
                 naive_difference(templates, query, weights)
             naive = 1000.0 * (time.perf_counter() - start) / naive_frames
-            runs = [("full", matcher)]
-            if count == args.opencv_at and matcher.backend.name == "kernels":
-                opencv = SeqSLAMMatcher(grid, options=SeqSLAMOptions(), mask=mask, backend="numpy")
+            runs = [('full', matcher)]
+            if count == args.opencv_at and matcher.backend.name == 'kernels':
+                opencv = SeqSLAMMatcher(grid, options=SeqSLAMOptions(), mask=mask, backend='numpy')
                 opencv.load_templates(templates)
-                runs.append(("opencv", opencv))
+                runs.append(('opencv', opencv))
             if count == max(args.templates):
-                runs.append(("local", matcher.with_options(search_radius=args.search_radius)))
+                runs.append(('local', matcher.with_options(search_radius=args.search_radius)))
             per_pixel = matcher.stored_bytes / (count * height * width)
             for search, run in runs:
                 run.reset_sequence()
@@ -112,11 +143,14 @@ def main() -> None:
                     run.set_mask(mask if k % 2 else mask[::-1])
                     changes.append(1000.0 * (time.perf_counter() - start))
                 run.set_mask(mask)
-                print(f"{size:>6} {count:>9} {search:>7} {median:>10.2f} {p95:>8.2f} {bound:>9.2f} "
-                      f"{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f} "
-                      f"{per_pixel:>5.2f} {np.median(changes) / median:>10.4f}x {drift:>9.2f}x", flush=True)
+                print(
+                    f'{size:>6} {count:>9} {search:>7} {median:>10.2f} {p95:>8.2f} {bound:>9.2f} '
+                    f'{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f} '
+                    f'{per_pixel:>5.2f} {np.median(changes) / median:>10.4f}x {drift:>9.2f}x',
+                    flush=True,
+                )
             del templates, matcher, runs
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     main()

@@ -21,13 +21,14 @@ one reserved with ``salience_ros.runner.dds.reserve_domain_id``, as the tests an
     scripts/venv-run python bench/soak.py                 # 30 minutes
     scripts/venv-run python bench/soak.py --minutes 5 --json out/soak.json
 """
+
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -37,15 +38,20 @@ if str(REPO) not in sys.path:
 
 from salience_ros.reporting.outputs import write_json  # noqa: E402
 from salience_ros.runner import graph  # noqa: E402
-from salience_ros.runner.dds import (apply_localhost_environment, localhost_environment,  # noqa: E402
-                                     release_domain_id, reserve_domain_id)
+from salience_ros.runner.dds import (
+    apply_localhost_environment,
+    localhost_environment,  # noqa: E402
+    release_domain_id,
+    reserve_domain_id,
+)
 from salience_ros.runner.recorder import wait_for_nodes  # noqa: E402
-from salience_ros.runner.supervisor import ProcessManager, child_environment  # noqa: E402
+from salience_ros.runner.supervisor import child_environment, ProcessManager  # noqa: E402
 
 WIDTH, HEIGHT = 640, 480
 
 
 # -- the publisher process ------------------------------------------------------------------------
+
 
 def route_frame(places: np.ndarray, index: int) -> np.ndarray:
     """Frame ``index`` of the route: place ``index % P`` at 640 x 480, darker on later passes."""
@@ -55,7 +61,9 @@ def route_frame(places: np.ndarray, index: int) -> np.ndarray:
     image = cv2.resize(places[index % count], (WIDTH, HEIGHT), interpolation=cv2.INTER_LINEAR)
     lap = index // count
     if lap:
-        image = cv2.convertScaleAbs(image, alpha=0.85 + 0.1 * ((lap % 3) / 2), beta=float(lap % 5) * 3)
+        image = cv2.convertScaleAbs(
+            image, alpha=0.85 + 0.1 * ((lap % 3) / 2), beta=float(lap % 5) * 3
+        )
     return image
 
 
@@ -65,17 +73,16 @@ def make_places(count: int, seed: int = 7) -> np.ndarray:
 
 
 def publisher_main(args) -> int:
-    import rclpy
     from builtin_interfaces.msg import Time
+    import rclpy
+    from salience_ros.nodes.toolkit import reliable
     from sensor_msgs.msg import Image
 
-    from salience_ros.nodes.toolkit import reliable
-
     rclpy.init()
-    node = rclpy.create_node("soak_publisher")
-    publisher = node.create_publisher(Image, "/camera/image_raw", reliable(30))
+    node = rclpy.create_node('soak_publisher')
+    publisher = node.create_publisher(Image, '/camera/image_raw', reliable(30))
     places = make_places(args.places)
-    print("publisher ready", flush=True)
+    print('publisher ready', flush=True)
     deadline = time.monotonic() + 60
     while publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -84,7 +91,7 @@ def publisher_main(args) -> int:
     start = time.monotonic_ns()
     end = start + int(args.seconds * 1e9)
     index = 0
-    message = Image(height=HEIGHT, width=WIDTH, encoding="rgb8", is_bigendian=0, step=WIDTH * 3)
+    message = Image(height=HEIGHT, width=WIDTH, encoding='rgb8', is_bigendian=0, step=WIDTH * 3)
     try:
         while True:
             target = start + index * period_ns
@@ -101,7 +108,7 @@ def publisher_main(args) -> int:
             index += 1
     except KeyboardInterrupt:
         pass
-    print(f"published {index}", flush=True)
+    print(f'published {index}', flush=True)
     time.sleep(1.0)  # let the last frames go out
     node.destroy_node()
     rclpy.try_shutdown()
@@ -110,10 +117,11 @@ def publisher_main(args) -> int:
 
 # -- the observer (this process) ------------------------------------------------------------------
 
+
 def rss_kb(pid: int) -> int | None:
     try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
+        for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
                 return int(line.split()[1])
     except OSError:
         return None
@@ -121,14 +129,13 @@ def rss_kb(pid: int) -> int | None:
 
 
 def percentile(values, q: float) -> float:
-    return float(np.percentile(values, q)) if len(values) else float("nan")
+    return float(np.percentile(values, q)) if len(values) else float('nan')
 
 
 def soak(args) -> dict:
-    import rclpy
     from geometry_msgs.msg import PointStamped
+    import rclpy
     from rclpy.executors import SingleThreadedExecutor
-
     from salience_ros.nodes.toolkit import reliable
 
     reserved = None
@@ -137,7 +144,7 @@ def soak(args) -> dict:
         domain = reserved = reserve_domain_id()
     env = child_environment(localhost_environment(domain), pythonpath=[REPO])
     apply_localhost_environment(domain)
-    log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix="soak-"))
+    log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='soak-'))
     log_dir.mkdir(parents=True, exist_ok=True)
     seconds = args.minutes * 60.0
     python = sys.executable
@@ -145,18 +152,41 @@ def soak(args) -> dict:
     children = {}
 
     def start(name: str, cmd: list[str], **wait):
-        children[name] = processes.start(cmd, name=name, log=log_dir / f"{name}.log", **wait)
+        children[name] = processes.start(cmd, name=name, log=log_dir / f'{name}.log', **wait)
 
     try:
         rclpy.init(domain_id=domain)
-        node = rclpy.create_node("soak_observer")
+        node = rclpy.create_node('soak_observer')
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        start("camera_node", [python, "-m", graph.CAMERA.module, "--ros-args", "--params-file",
-                              f"config/{graph.CAMERA.params_file}", "-p", "input_depth:=30"])
-        start("seqslam_node", [python, "-m", graph.SEQSLAM.module, "--ros-args", "--params-file",
-                               f"config/{graph.SEQSLAM.params_file}", "-p", "mode:=localise", "-p",
-                               f"reference_frames:={args.places}"])
+        start(
+            'camera_node',
+            [
+                python,
+                '-m',
+                graph.CAMERA.module,
+                '--ros-args',
+                '--params-file',
+                f'config/{graph.CAMERA.params_file}',
+                '-p',
+                'input_depth:=30',
+            ],
+        )
+        start(
+            'seqslam_node',
+            [
+                python,
+                '-m',
+                graph.SEQSLAM.module,
+                '--ros-args',
+                '--params-file',
+                f'config/{graph.SEQSLAM.params_file}',
+                '-p',
+                'mode:=localise',
+                '-p',
+                f'reference_frames:={args.places}',
+            ],
+        )
         wait_for_nodes(node, (graph.CAMERA, graph.SEQSLAM), children, timeout=60.0)
         arrivals: dict[int, int] = {}  # frame index -> latency ns
         duplicates = [0]
@@ -171,47 +201,76 @@ def soak(args) -> dict:
             arrivals[index] = now - stamp
             period_latencies.append(now - stamp)
 
-        node.create_subscription(PointStamped, graph.CANDIDATES_TOPIC, on_candidate, reliable(1000))
+        node.create_subscription(
+            PointStamped, graph.CANDIDATES_TOPIC, on_candidate, reliable(1000)
+        )
         deadline = time.monotonic() + 30
         while node.count_publishers(graph.CANDIDATES_TOPIC) < 1 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-        start("publisher", [python, str(Path(__file__).resolve()), "--publisher", "--hz", str(args.hz), "--places",
-                            str(args.places), "--seconds", str(seconds)], ready="publisher ready", timeout=60.0)
+        start(
+            'publisher',
+            [
+                python,
+                str(Path(__file__).resolve()),
+                '--publisher',
+                '--hz',
+                str(args.hz),
+                '--places',
+                str(args.places),
+                '--seconds',
+                str(seconds),
+            ],
+            ready='publisher ready',
+            timeout=60.0,
+        )
         started = time.monotonic()
         rows = []
         next_sample = started + args.sample_period
-        print(f"soak: {args.minutes:g} min at {args.hz:g} Hz, {WIDTH}x{HEIGHT} rgb8, {args.places} reference "
-              f"places (localise), domain {domain}, logs in {log_dir}", flush=True)
-        header = (f"{'t (s)':>6} {'frames':>7} {'answered':>8} {'camera RSS':>11} {'seqslam RSS':>12} "
-                  f"{'publisher RSS':>14} {'p50 ms':>7} {'p95 ms':>7} {'max ms':>7}")
+        print(
+            f'soak: {args.minutes:g} min at {args.hz:g} Hz, {WIDTH}x{HEIGHT} rgb8, {args.places} reference '
+            f'places (localise), domain {domain}, logs in {log_dir}',
+            flush=True,
+        )
+        header = (
+            f'{"t (s)":>6} {"frames":>7} {"answered":>8} {"camera RSS":>11} {"seqslam RSS":>12} '
+            f'{"publisher RSS":>14} {"p50 ms":>7} {"p95 ms":>7} {"max ms":>7}'
+        )
         print(header, flush=True)
 
         def sample(t: float) -> None:
             expected = max(0, int(min(t, seconds) * args.hz) - args.places)
-            row = {"t": round(t, 1), "answered": len(arrivals), "expected_about": expected,
-                   "rss_kb": {n: rss_kb(c.proc.pid) for n, c in children.items()},
-                   "p50_ms": percentile(period_latencies, 50) / 1e6, "p95_ms": percentile(period_latencies, 95) / 1e6,
-                   "max_ms": (max(period_latencies) / 1e6) if period_latencies else float("nan"),
-                   "latencies": len(period_latencies)}
+            row = {
+                't': round(t, 1),
+                'answered': len(arrivals),
+                'expected_about': expected,
+                'rss_kb': {n: rss_kb(c.proc.pid) for n, c in children.items()},
+                'p50_ms': percentile(period_latencies, 50) / 1e6,
+                'p95_ms': percentile(period_latencies, 95) / 1e6,
+                'max_ms': (max(period_latencies) / 1e6) if period_latencies else float('nan'),
+                'latencies': len(period_latencies),
+            }
             period_latencies.clear()
             rows.append(row)
-            mb = {n: (v or 0) / 1024 for n, v in row["rss_kb"].items()}
-            print(f"{row['t']:>6.0f} {int(min(t, seconds) * args.hz):>7} {row['answered']:>8} "
-                  f"{mb['camera_node']:>8.1f} MB {mb['seqslam_node']:>9.1f} MB {mb['publisher']:>11.1f} MB "
-                  f"{row['p50_ms']:>7.1f} {row['p95_ms']:>7.1f} {row['max_ms']:>7.1f}", flush=True)
+            mb = {n: (v or 0) / 1024 for n, v in row['rss_kb'].items()}
+            print(
+                f'{row["t"]:>6.0f} {int(min(t, seconds) * args.hz):>7} {row["answered"]:>8} '
+                f'{mb["camera_node"]:>8.1f} MB {mb["seqslam_node"]:>9.1f} MB {mb["publisher"]:>11.1f} MB '
+                f'{row["p50_ms"]:>7.1f} {row["p95_ms"]:>7.1f} {row["max_ms"]:>7.1f}',
+                flush=True,
+            )
 
-        while children["publisher"].running():
+        while children['publisher'].running():
             executor.spin_once(timeout_sec=0.02)
             now = time.monotonic()
             if now >= next_sample:
                 sample(now - started)
                 next_sample += args.sample_period
-            for name in ("camera_node", "seqslam_node"):
+            for name in ('camera_node', 'seqslam_node'):
                 if not children[name].running():
-                    raise RuntimeError(f"{name} died:\n{children[name].output[-3000:]}")
-        children["publisher"].wait(10)
-        publisher_log = children["publisher"].output
-        published = int(publisher_log.split("published ")[-1].split()[0])
+                    raise RuntimeError(f'{name} died:\n{children[name].output[-3000:]}')
+        children['publisher'].wait(10)
+        publisher_log = children['publisher'].output
+        published = int(publisher_log.split('published ')[-1].split()[0])
         expected = set(range(args.places, published))
         drain = time.monotonic() + 10
         while time.monotonic() < drain and not expected <= set(arrivals):
@@ -227,63 +286,99 @@ def soak(args) -> dict:
             release_domain_id(reserved)
 
     latencies = np.array([arrivals[i] for i in sorted(arrivals)], dtype=np.float64) / 1e6
-    after = [r for r in rows if r["t"] > args.warmup + 1e-6] or rows[-1:]
-    base = [r for r in rows if r["t"] <= args.warmup + 1e-6]
+    after = [r for r in rows if r['t'] > args.warmup + 1e-6] or rows[-1:]
+    base = [r for r in rows if r['t'] <= args.warmup + 1e-6]
     base_row = base[-1] if base else rows[0]
     growth = {}
-    for name in ("camera_node", "seqslam_node"):
-        start_kb = base_row["rss_kb"][name] or 1
-        peak = max((r["rss_kb"][name] or 0) for r in after + [base_row])
-        end_kb = rows[-1]["rss_kb"][name] or 0
-        growth[name] = {"after_warmup_kb": start_kb, "end_kb": end_kb, "peak_kb": peak,
-                        "growth": (end_kb - start_kb) / start_kb, "peak_growth": (peak - start_kb) / start_kb}
-    p95_first = after[0]["p95_ms"]
-    p95_last = rows[-1]["p95_ms"]
+    for name in ('camera_node', 'seqslam_node'):
+        start_kb = base_row['rss_kb'][name] or 1
+        peak = max((r['rss_kb'][name] or 0) for r in after + [base_row])
+        end_kb = rows[-1]['rss_kb'][name] or 0
+        growth[name] = {
+            'after_warmup_kb': start_kb,
+            'end_kb': end_kb,
+            'peak_kb': peak,
+            'growth': (end_kb - start_kb) / start_kb,
+            'peak_growth': (peak - start_kb) / start_kb,
+        }
+    p95_first = after[0]['p95_ms']
+    p95_last = rows[-1]['p95_ms']
     result = {
-        "minutes": args.minutes, "hz": args.hz, "places": args.places, "published": published,
-        "queries": len(expected), "answered": len(expected & set(arrivals)), "lost": len(lost),
-        "lost_first": lost[:10], "duplicates": duplicates[0],
-        "latency_ms": {"p50": percentile(latencies, 50), "p95": percentile(latencies, 95),
-                       "p99": percentile(latencies, 99), "max": float(latencies.max()) if latencies.size else None},
-        "p95_first_after_warmup_ms": p95_first, "p95_last_ms": p95_last,
-        "memory": growth, "rows": rows, "log_dir": str(log_dir),
+        'minutes': args.minutes,
+        'hz': args.hz,
+        'places': args.places,
+        'published': published,
+        'queries': len(expected),
+        'answered': len(expected & set(arrivals)),
+        'lost': len(lost),
+        'lost_first': lost[:10],
+        'duplicates': duplicates[0],
+        'latency_ms': {
+            'p50': percentile(latencies, 50),
+            'p95': percentile(latencies, 95),
+            'p99': percentile(latencies, 99),
+            'max': float(latencies.max()) if latencies.size else None,
+        },
+        'p95_first_after_warmup_ms': p95_first,
+        'p95_last_ms': p95_last,
+        'memory': growth,
+        'rows': rows,
+        'log_dir': str(log_dir),
     }
-    result["ok"] = bool(not lost and all(g["growth"] < args.max_growth for g in growth.values()))
+    result['ok'] = bool(not lost and all(g['growth'] < args.max_growth for g in growth.values()))
     return result
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--minutes", type=float, default=30.0, help="soak duration (default 30)")
-    parser.add_argument("--hz", type=float, default=30.0, help="frame rate (default 30)")
-    parser.add_argument("--places", type=int, default=150, help="reference frames = map size (default 150)")
-    parser.add_argument("--sample-period", type=float, default=60.0, help="seconds between memory samples")
-    parser.add_argument("--warmup", type=float, default=60.0, help="seconds before the memory baseline")
-    parser.add_argument("--max-growth", type=float, default=0.05, help="allowed RSS growth after warm-up")
-    parser.add_argument("--domain-id", type=int, default=None, help="ROS domain id (default: a free one)")
-    parser.add_argument("--log-dir", default=None, help="where the node logs go (default: a temp dir)")
-    parser.add_argument("--json", default=None, help="write the result here")
-    parser.add_argument("--publisher", action="store_true", help=argparse.SUPPRESS)
-    parser.add_argument("--seconds", type=float, default=0.0, help=argparse.SUPPRESS)
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--minutes', type=float, default=30.0, help='soak duration (default 30)')
+    parser.add_argument('--hz', type=float, default=30.0, help='frame rate (default 30)')
+    parser.add_argument(
+        '--places', type=int, default=150, help='reference frames = map size (default 150)'
+    )
+    parser.add_argument(
+        '--sample-period', type=float, default=60.0, help='seconds between memory samples'
+    )
+    parser.add_argument(
+        '--warmup', type=float, default=60.0, help='seconds before the memory baseline'
+    )
+    parser.add_argument(
+        '--max-growth', type=float, default=0.05, help='allowed RSS growth after warm-up'
+    )
+    parser.add_argument(
+        '--domain-id', type=int, default=None, help='ROS domain id (default: a free one)'
+    )
+    parser.add_argument(
+        '--log-dir', default=None, help='where the node logs go (default: a temp dir)'
+    )
+    parser.add_argument('--json', default=None, help='write the result here')
+    parser.add_argument('--publisher', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--seconds', type=float, default=0.0, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.publisher:
         return publisher_main(args)
     result = soak(args)
-    print(f"\n{result['published']} frames published, {result['queries']} query frames, {result['answered']} answered, "
-          f"{result['lost']} lost, {result['duplicates']} duplicated")
-    lat = result["latency_ms"]
-    print(f"latency publication -> candidate: p50 {lat['p50']:.1f} ms, p95 {lat['p95']:.1f} ms, p99 {lat['p99']:.1f} ms, "
-          f"max {lat['max']:.1f} ms; p95 first period after warm-up {result['p95_first_after_warmup_ms']:.1f} ms, "
-          f"last {result['p95_last_ms']:.1f} ms")
-    for name, g in result["memory"].items():
-        print(f"{name}: RSS {g['after_warmup_kb'] / 1024:.1f} MB after warm-up -> {g['end_kb'] / 1024:.1f} MB at the end "
-              f"({100 * g['growth']:+.2f} %, peak {100 * g['peak_growth']:+.2f} %)")
-    print("PASS" if result["ok"] else "FAIL")
+    print(
+        f'\n{result["published"]} frames published, {result["queries"]} query frames, {result["answered"]} answered, '
+        f'{result["lost"]} lost, {result["duplicates"]} duplicated'
+    )
+    lat = result['latency_ms']
+    print(
+        f'latency publication -> candidate: p50 {lat["p50"]:.1f} ms, p95 {lat["p95"]:.1f} ms, p99 {lat["p99"]:.1f} ms, '
+        f'max {lat["max"]:.1f} ms; p95 first period after warm-up {result["p95_first_after_warmup_ms"]:.1f} ms, '
+        f'last {result["p95_last_ms"]:.1f} ms'
+    )
+    for name, g in result['memory'].items():
+        print(
+            f'{name}: RSS {g["after_warmup_kb"] / 1024:.1f} MB after warm-up -> {g["end_kb"] / 1024:.1f} MB at the end '
+            f'({100 * g["growth"]:+.2f} %, peak {100 * g["peak_growth"]:+.2f} %)'
+        )
+    print('PASS' if result['ok'] else 'FAIL')
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         write_json(result, args.json)
-    return 0 if result["ok"] else 1
+    return 0 if result['ok'] else 1
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -27,24 +27,27 @@ counts training time only.
 
 A peer that cannot be imported or fails is reported as such, never faked.
 """
+
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from salience_ros.core.ucs import UCS, UCSParameters, multiplexer_labels  # noqa: E402
+from salience_ros.core.ucs import multiplexer_labels, UCS, UCSParameters  # noqa: E402
 
-PROBLEMS = {11: dict(address=3, population=800, iterations=15_000),
-            20: dict(address=4, population=2000, iterations=60_000)}
+PROBLEMS = {
+    11: dict(address=3, population=800, iterations=15_000),
+    20: dict(address=4, population=2000, iterations=60_000),
+}
 
 
 def held_out(bits: int) -> tuple[np.ndarray, np.ndarray]:
-    address = PROBLEMS[bits]["address"]
+    address = PROBLEMS[bits]['address']
     if bits == 11:
         X = ((np.arange(2048)[:, None] >> np.arange(10, -1, -1)) & 1).astype(bool)
     else:
@@ -54,13 +57,15 @@ def held_out(bits: int) -> tuple[np.ndarray, np.ndarray]:
 
 def stream(bits: int, iterations: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     X = np.random.default_rng(1000 + seed).random((iterations, bits)) < 0.5
-    return X, multiplexer_labels(X, PROBLEMS[bits]["address"])
+    return X, multiplexer_labels(X, PROBLEMS[bits]['address'])
 
 
 def run_ours(bits, X, y, X_test, y_test, seed):
-    model = UCS(bits, 2, parameters=UCSParameters(population_size=PROBLEMS[bits]["population"]), seed=seed)
+    model = UCS(
+        bits, 2, parameters=UCSParameters(population_size=PROBLEMS[bits]['population']), seed=seed
+    )
     start = time.perf_counter()
-    model.fit(X, y, iterations=len(X), order="cycle")
+    model.fit(X, y, iterations=len(X), order='cycle')
     seconds = time.perf_counter() - start
     return seconds, float(np.mean(model.predict(X_test) == y_test))
 
@@ -68,13 +73,33 @@ def run_ours(bits, X, y, X_test, y_test, seed):
 def run_xcsf(bits, X, y, X_test, y_test, seed):
     import xcsf
 
-    model = xcsf.XCS(x_dim=bits, y_dim=1, n_actions=2, pop_size=PROBLEMS[bits]["population"], max_trials=1,
-                     perf_trials=10 ** 9, random_state=seed, omp_num_threads=1, p_explore=1.0,
-                     condition={"type": "ternary", "args": {"bits": 1, "p_dontcare": 0.33}},
-                     prediction={"type": "constant"}, action={"type": "integer"},
-                     ea={"select_type": "tournament", "select_size": 0.4, "theta_ea": 25, "subsumption": True,
-                         "p_crossover": 0.8},
-                     set_subsumption=True, theta_sub=20, beta=0.2, alpha=0.1, nu=5, e0=0.01)
+    model = xcsf.XCS(
+        x_dim=bits,
+        y_dim=1,
+        n_actions=2,
+        pop_size=PROBLEMS[bits]['population'],
+        max_trials=1,
+        perf_trials=10**9,
+        random_state=seed,
+        omp_num_threads=1,
+        p_explore=1.0,
+        condition={'type': 'ternary', 'args': {'bits': 1, 'p_dontcare': 0.33}},
+        prediction={'type': 'constant'},
+        action={'type': 'integer'},
+        ea={
+            'select_type': 'tournament',
+            'select_size': 0.4,
+            'theta_ea': 25,
+            'subsumption': True,
+            'p_crossover': 0.8,
+        },
+        set_subsumption=True,
+        theta_sub=20,
+        beta=0.2,
+        alpha=0.1,
+        nu=5,
+        e0=0.01,
+    )
     Xf, Xt = X.astype(np.float64), X_test.astype(np.float64)
     labels = y.tolist()
     start = time.perf_counter()
@@ -99,30 +124,36 @@ def run_xcsf(bits, X, y, X_test, y_test, seed):
 def run_exstracs(bits, X, y, X_test, y_test, seed):
     from skExSTraCS import ExSTraCS
 
-    model = ExSTraCS(learning_iterations=len(X), N=PROBLEMS[bits]["population"], nu=10, random_state=seed)
+    model = ExSTraCS(
+        learning_iterations=len(X), N=PROBLEMS[bits]['population'], nu=10, random_state=seed
+    )
     start = time.perf_counter()
     model.fit(X.astype(np.float64), y)
     seconds = time.perf_counter() - start
     return seconds, float(np.mean(model.predict(X_test.astype(np.float64)) == y_test))
 
 
-PEERS = {"ours (UCS)": run_ours, "xcsf (XCS, C)": run_xcsf, "scikit-ExSTraCS": run_exstracs}
+PEERS = {'ours (UCS)': run_ours, 'xcsf (XCS, C)': run_xcsf, 'scikit-ExSTraCS': run_exstracs}
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", type=int, nargs="+", default=[11, 20], choices=sorted(PROBLEMS))
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--iterations", type=int, help="override the iteration budget of every problem")
-    parser.add_argument("--skip", nargs="*", default=[], help="peers to skip: xcsf exstracs")
+    parser.add_argument(
+        '--problems', type=int, nargs='+', default=[11, 20], choices=sorted(PROBLEMS)
+    )
+    parser.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2])
+    parser.add_argument(
+        '--iterations', type=int, help='override the iteration budget of every problem'
+    )
+    parser.add_argument('--skip', nargs='*', default=[], help='peers to skip: xcsf exstracs')
     args = parser.parse_args(argv)
     results: dict = {}
     for bits in args.problems:
-        iterations = args.iterations or PROBLEMS[bits]["iterations"]
+        iterations = args.iterations or PROBLEMS[bits]['iterations']
         X_test, y_test = held_out(bits)
         for name, run in PEERS.items():
             if any(s in name.lower() for s in args.skip):
-                results[(bits, name)] = "skipped"
+                results[(bits, name)] = 'skipped'
                 continue
             rows = []
             for seed in args.seeds:
@@ -130,31 +161,38 @@ def main(argv=None) -> int:
                 try:
                     seconds, accuracy = run(bits, X, y, X_test, y_test, seed)
                 except Exception as error:  # noqa: BLE001 - report any peer failure as such
-                    rows = f"could not run here: {type(error).__name__}: {error}"
+                    rows = f'could not run here: {type(error).__name__}: {error}'
                     break
                 rows.append((iterations / seconds, accuracy))
-                print(f"  {bits}-mux {name:<16} seed {seed}: {iterations / seconds:8.0f} it/s, "
-                      f"held-out accuracy {accuracy:.4f}", flush=True)
+                print(
+                    f'  {bits}-mux {name:<16} seed {seed}: {iterations / seconds:8.0f} it/s, '
+                    f'held-out accuracy {accuracy:.4f}',
+                    flush=True,
+                )
             results[(bits, name)] = rows
     print()
-    header = f"{'problem':<8} {'learner':<18} {'iters':>7} {'it/s (mean)':>12} {'accuracy (per seed)':>28} {'ours/theirs it/s':>17}"
+    header = f'{"problem":<8} {"learner":<18} {"iters":>7} {"it/s (mean)":>12} {"accuracy (per seed)":>28} {"ours/theirs it/s":>17}'
     print(header)
-    print("-" * len(header))
+    print('-' * len(header))
     for bits in args.problems:
-        iterations = args.iterations or PROBLEMS[bits]["iterations"]
-        ours = results.get((bits, "ours (UCS)"))
+        iterations = args.iterations or PROBLEMS[bits]['iterations']
+        ours = results.get((bits, 'ours (UCS)'))
         ours_rate = np.mean([r for r, _ in ours]) if isinstance(ours, list) and ours else None
         for name in PEERS:
             rows = results[(bits, name)]
             if not isinstance(rows, list):
-                print(f"{bits}-mux   {name:<18} {iterations:>7} {rows}")
+                print(f'{bits}-mux   {name:<18} {iterations:>7} {rows}')
                 continue
             rate = float(np.mean([r for r, _ in rows]))
-            accuracy = " ".join(f"{a:.3f}" for _, a in rows)
-            ratio = "" if name.startswith("ours") or ours_rate is None else f"{ours_rate / rate:.2f}x"
-            print(f"{bits}-mux   {name:<18} {iterations:>7} {rate:>12.0f} {accuracy:>28} {ratio:>17}")
+            accuracy = ' '.join(f'{a:.3f}' for _, a in rows)
+            ratio = (
+                '' if name.startswith('ours') or ours_rate is None else f'{ours_rate / rate:.2f}x'
+            )
+            print(
+                f'{bits}-mux   {name:<18} {iterations:>7} {rate:>12.0f} {accuracy:>28} {ratio:>17}'
+            )
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     raise SystemExit(main())

@@ -5,32 +5,47 @@ too) with their parameter files and fixed parameters: camera and SeqSLAM always,
 with ``learn:=true``, the replay (publishing /clock) with ``bag:=PATH``. Without a full ROS
 install (no launch package on PyPI) use ``salience-ros run`` instead.
 """
+
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
-
 from salience_ros.runner import graph
 
 
 def _condition(node: graph.GraphNode):
     if node.replay:
-        return IfCondition(PythonExpression(["'", LaunchConfiguration("bag"), "' != ''"]))
+        return IfCondition(PythonExpression(["'", LaunchConfiguration('bag'), "' != ''"]))
     if node.learner_only:
-        return IfCondition(LaunchConfiguration("learn"))
+        return IfCondition(LaunchConfiguration('learn'))
     return None
 
 
 def generate_launch_description():
-    config = PathJoinSubstitution([FindPackageShare(graph.PACKAGE), "config"])
-    actions = [DeclareLaunchArgument(name, default_value=default, description=description)
-               for name, (default, description) in graph.LAUNCH_ARGUMENTS.items()]
+    config = PathJoinSubstitution([FindPackageShare(graph.PACKAGE), 'config'])
+    actions = [
+        DeclareLaunchArgument(name, default_value=default, description=description)
+        for name, (default, description) in graph.LAUNCH_ARGUMENTS.items()
+    ]
     for node in graph.NODES:
         parameters = [PathJoinSubstitution([config, node.params_file]), dict(node.fixed)]
         if node.launch_arguments:
-            parameters.append({name: LaunchConfiguration(argument) for name, argument in node.launch_arguments.items()})
-        actions.append(Node(package=graph.PACKAGE, executable=node.executable, name=node.name, output="screen",
-                            condition=_condition(node), parameters=parameters))
+            parameters.append(
+                {
+                    name: LaunchConfiguration(argument)
+                    for name, argument in node.launch_arguments.items()
+                }
+            )
+        actions.append(
+            Node(
+                package=graph.PACKAGE,
+                executable=node.executable,
+                name=node.name,
+                output='screen',
+                condition=_condition(node),
+                parameters=parameters,
+            )
+        )
     return LaunchDescription(actions)

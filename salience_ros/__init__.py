@@ -6,4 +6,4 @@ messages, files), ``reporting`` (figures, tables, progress), ``nodes`` (the rclp
 subcommands, registered by ``cli``). ``demo`` holds the synthetic route of the bundled bag.
 """
 
-__version__ = "0.1.0"
+__version__ = '0.1.0'

@@ -9,6 +9,7 @@ localhost Fast DDS profile from the installed share folder and ``ROS_DOMAIN_ID``
 the checkout's (:func:`salience_ros.runner.domains.apply_command_environment`). ValueError and
 OSError are one ``salience-ros CMD: error: ...`` line and exit 2; Ctrl-C is exit 130.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,41 +18,42 @@ import sys
 
 #: command name -> module of salience_ros.commands, in the order of ``--help``.
 COMMANDS = {
-    "evaluate": "evaluate",
-    "run": "run",
-    "replay": "replay",
-    "make-demo-bag": "make_demo_bag",
-    "bag-from-images": "bag_from_images",
-    "experiment": "experiment",
-    "bag": "bag",
-    "demo": "demo",
-    "nordland": "nordland",
-    "topic": "topic",
-    "param": "param",
-    "mask": "mask",
+    'evaluate': 'evaluate',
+    'run': 'run',
+    'replay': 'replay',
+    'make-demo-bag': 'make_demo_bag',
+    'bag-from-images': 'bag_from_images',
+    'experiment': 'experiment',
+    'bag': 'bag',
+    'demo': 'demo',
+    'nordland': 'nordland',
+    'topic': 'topic',
+    'param': 'param',
+    'mask': 'mask',
 }
 #: Commands that start or join a ROS graph (they get the DDS environment before they run).
-ROS_COMMANDS = {"run", "replay", "demo", "topic", "param", "mask"}
+ROS_COMMANDS = {'run', 'replay', 'demo', 'topic', 'param', 'mask'}
 
 
 def command_module(name: str):
     """The module implementing command ``name``."""
-    return importlib.import_module(f"{__package__}.commands.{COMMANDS[name]}")
+    return importlib.import_module(f'{__package__}.commands.{COMMANDS[name]}')
 
 
 class _Parser(argparse.ArgumentParser):
     """An argument mistake is one line (``PROG: error: ...``), not the usage block too."""
 
     def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(2, f'{self.prog}: error: {message} (see {self.prog} --help)\n')
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
-        prog="salience-ros",
-        description="Online SeqSLAM place recognition with learned image-region salience (ROS 2 Jazzy).",
-        epilog="Run 'salience-ros COMMAND --help' for a command's options.")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+        prog='salience-ros',
+        description='Online SeqSLAM place recognition with learned image-region salience (ROS 2 Jazzy).',
+        epilog="Run 'salience-ros COMMAND --help' for a command's options.",
+    )
+    commands = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
     for name in COMMANDS:
         module = command_module(name)
         command = commands.add_parser(name, help=module.HELP, description=module.DESCRIPTION)
@@ -62,14 +64,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
     """``argv`` before a ``--ros-args`` and the ROS arguments after it (empty without one)."""
-    if "--ros-args" not in argv:
+    if '--ros-args' not in argv:
         return argv, []
-    cut = argv.index("--ros-args")
-    return argv[:cut], argv[cut + 1:]
+    cut = argv.index('--ros-args')
+    return argv[:cut], argv[cut + 1 :]
 
 
 def _ros_environment() -> None:
     from .runner.domains import apply_command_environment
+
     try:
         apply_command_environment()
     except RuntimeError as error:  # no domain id left to claim
@@ -85,12 +88,12 @@ def main(argv: list[str] | None = None) -> int:
             _ros_environment()
         return args.handler(args)
     except (ValueError, OSError) as error:
-        print(f"salience-ros {args.command}: error: {error}", file=sys.stderr)
+        print(f'salience-ros {args.command}: error: {error}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"salience-ros {args.command}: interrupted", file=sys.stderr)
+        print(f'salience-ros {args.command}: interrupted', file=sys.stderr)
         return 130
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -40,11 +40,14 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
-
-from support.dds import acquire_domain_id, child_environment, open_session_domain, release_domain_id
-from support.paths import REPO_ROOT, require_shared_data
-
 from salience_ros.runner.dds import apply_localhost_environment  # after support: this checkout's
+from support.dds import (
+    acquire_domain_id,
+    child_environment,
+    open_session_domain,
+    release_domain_id,
+)
+from support.paths import REPO_ROOT, require_shared_data
 
 # Session-wide default for in-process rclpy users who do not take a fixture.
 SESSION_DOMAIN_ID = open_session_domain()
@@ -76,7 +79,8 @@ def ros_env(ros_domain_id: int) -> dict[str, str]:
 @pytest.fixture
 def shared_data_dir() -> Callable[..., Path]:
     """``shared_data_dir(*parts)``: the path ``<repo>/../shared/data/<parts>``; skips the test
-    with the reason ("needs ../shared/data/nordland (see ../shared/data/README.md)") when absent."""
+    with the reason ("needs ../shared/data/nordland (see ../shared/data/README.md)") when absent.
+    """
     return require_shared_data
 
 
@@ -99,8 +103,11 @@ def rclpy_context(ros_domain_id: int) -> Iterator[object]:
 
     apply_localhost_environment(ros_domain_id)
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=ros_domain_id,
-               signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    rclpy.init(
+        context=context,
+        domain_id=ros_domain_id,
+        signal_handler_options=rclpy.signals.SignalHandlerOptions.NO,
+    )
     try:
         yield context
     finally:
@@ -115,7 +122,8 @@ from salience_ros.runner.supervisor import ProcessManager  # noqa: E402
 @pytest.fixture
 def processes() -> Iterator[ProcessManager]:
     """A :class:`ProcessManager` (session-domain environment, the repo as working directory); all
-    its children are stopped when the test ends."""
+    its children are stopped when the test ends.
+    """
     manager = ProcessManager(env=child_environment(SESSION_DOMAIN_ID), cwd=REPO_ROOT)
     try:
         yield manager

@@ -1,21 +1,27 @@
 """``salience-ros bag info BAG``: bag tools."""
+
 from __future__ import annotations
 
 HELP = "bag tools: 'bag info BAG'"
-DESCRIPTION = "Bag tools."
+DESCRIPTION = 'Bag tools.'
 
 
 def add_arguments(parser) -> None:
-    tools = parser.add_subparsers(dest="bag_command", metavar="TOOL", required=True)
-    info = tools.add_parser("info", help="topics, types, counts, duration and storage of a bag",
-                            description="Print what a rosbag2 bag (mcap or sqlite3) holds.")
-    info.add_argument("bag", metavar="BAG", help="bag folder, or a .mcap/.db3 file")
+    tools = parser.add_subparsers(dest='bag_command', metavar='TOOL', required=True)
+    info = tools.add_parser(
+        'info',
+        help='topics, types, counts, duration and storage of a bag',
+        description='Print what a rosbag2 bag (mcap or sqlite3) holds.',
+    )
+    info.add_argument('bag', metavar='BAG', help='bag folder, or a .mcap/.db3 file')
 
 
 def main(args) -> int:
     from ..io.bags import bag_summary
     from ..reporting.tables import format_bag_info
 
-    if args.bag_command == "info":  # a bag that cannot be read: BagError, one line and exit 2 (cli)
+    if (
+        args.bag_command == 'info'
+    ):  # a bag that cannot be read: BagError, one line and exit 2 (cli)
         print(format_bag_info(bag_summary(args.bag)))
     return 0

@@ -21,18 +21,25 @@ Protocol (paper section 3.3 and Table 1, made a distribution):
 The document gives per mask the mean over the (fold, seed) runs, their standard deviation
 and worst run, and every run in ``runs``.
 """
+
 from __future__ import annotations
 
 import itertools
-import time
 from pathlib import Path
+import time
 
 import numpy as np
 
-from ..core.evaluation import Evaluation, evaluate
-from ..core.guard import (BLEND_STEPS, ValidationSet, choose_mask, discriminability_mask, region_gap,
-                          validation_summary)
-from ..core.regions import PAPER_MASKS, RegionGrid, paper_mask
+from ..core.evaluation import evaluate, Evaluation
+from ..core.guard import (
+    BLEND_STEPS,
+    choose_mask,
+    discriminability_mask,
+    region_gap,
+    validation_summary,
+    ValidationSet,
+)
+from ..core.regions import paper_mask, PAPER_MASKS, RegionGrid
 from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
@@ -41,72 +48,121 @@ from .options import frames as frame_count
 from .options import read_folder
 
 HELP = "the paper's experiment over folds and seeds: learn the mask with UCS, compare the masks"
-DESCRIPTION = ("Cut the route into --folds contiguous segments; for each fold and each of --seeds seeds learn "
-               "region salience with UCS on the other segments (reference images as templates, query images "
-               "with ground truth: same index = same place within --tolerance frames), deploy it through the "
-               "validation guard, and test the masks on the fold's own segment with the online matcher. Prints "
-               "mean, spread and worst run of recall at 100%% precision and AUC per mask.")
+DESCRIPTION = (
+    'Cut the route into --folds contiguous segments; for each fold and each of --seeds seeds learn '
+    'region salience with UCS on the other segments (reference images as templates, query images '
+    'with ground truth: same index = same place within --tolerance frames), deploy it through the '
+    "validation guard, and test the masks on the fold's own segment with the online matcher. Prints "
+    'mean, spread and worst run of recall at 100%% precision and AUC per mask.'
+)
 
 #: The masks of the table, in order: the paper's six (``ucs`` guarded), the raw weights and the d' baseline.
-MASKS = EXPERIMENT_MASKS  # ("uniform", "ucs", "ucs_raw", "discriminability", the paper's other four)
-FIGURES = ("recall_at_100p", "auc", "recall_at_1")
+MASKS = (
+    EXPERIMENT_MASKS  # ("uniform", "ucs", "ucs_raw", "discriminability", the paper's other four)
+)
+FIGURES = ('recall_at_100p', 'auc', 'recall_at_1')
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--reference", required=True, metavar="DIR")
-    parser.add_argument("--query", required=True, metavar="DIR")
-    parser.add_argument("--folds", type=int, default=2, metavar="K",
-                        help="contiguous segments of the route; each is tested once, learned on the others "
-                             "(default 2)")
-    parser.add_argument("--seeds", type=int, default=3, metavar="N", help="learner seeds per fold (default 3)")
-    parser.add_argument("--seed", type=int, default=0, help="first seed, >= 0 (default 0: seeds 0..N-1)")
-    parser.add_argument("--validation-fraction", type=float, default=0.25, metavar="F",
-                        help="share of each learning part (its end) held out to choose the deployed mask "
-                             "(default 0.25)")
-    parser.add_argument("--tolerance", type=frame_count, default=2, metavar="FRAMES", help="default 2")
-    parser.add_argument("--epochs", type=int, default=4, help="passes over the training frames (default 4)")
-    parser.add_argument("--out", metavar="DIR", help="output folder (default out/experiment-<date>-<time>)")
-    parser.add_argument("--json", metavar="PATH", help="also write the document (experiment.json) here")
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument('--reference', required=True, metavar='DIR')
+    parser.add_argument('--query', required=True, metavar='DIR')
+    parser.add_argument(
+        '--folds',
+        type=int,
+        default=2,
+        metavar='K',
+        help='contiguous segments of the route; each is tested once, learned on the others '
+        '(default 2)',
+    )
+    parser.add_argument(
+        '--seeds', type=int, default=3, metavar='N', help='learner seeds per fold (default 3)'
+    )
+    parser.add_argument(
+        '--seed', type=int, default=0, help='first seed, >= 0 (default 0: seeds 0..N-1)'
+    )
+    parser.add_argument(
+        '--validation-fraction',
+        type=float,
+        default=0.25,
+        metavar='F',
+        help='share of each learning part (its end) held out to choose the deployed mask '
+        '(default 0.25)',
+    )
+    parser.add_argument(
+        '--tolerance', type=frame_count, default=2, metavar='FRAMES', help='default 2'
+    )
+    parser.add_argument(
+        '--epochs', type=int, default=4, help='passes over the training frames (default 4)'
+    )
+    parser.add_argument(
+        '--out', metavar='DIR', help='output folder (default out/experiment-<date>-<time>)'
+    )
+    parser.add_argument(
+        '--json', metavar='PATH', help='also write the document (experiment.json) here'
+    )
+    parser.add_argument('--quiet', action='store_true', help='no progress bars')
 
 
 def main(args) -> int:
     from ..io.files import check_writable
     from ..reporting.tables import format_experiment_table
 
-    out = Path(args.out) if args.out else Path("out") / time.strftime("experiment-%Y%m%d-%H%M%S")
-    check_arguments(folds=args.folds, seeds=args.seeds, seed=args.seed, tolerance=args.tolerance,
-                    epochs=args.epochs, validation_fraction=args.validation_fraction)
-    check_writable(out, what="--out", folder=True)  # before any training: the results must have a place
+    out = Path(args.out) if args.out else Path('out') / time.strftime('experiment-%Y%m%d-%H%M%S')
+    check_arguments(
+        folds=args.folds,
+        seeds=args.seeds,
+        seed=args.seed,
+        tolerance=args.tolerance,
+        epochs=args.epochs,
+        validation_fraction=args.validation_fraction,
+    )
+    check_writable(
+        out, what='--out', folder=True
+    )  # before any training: the results must have a place
     if args.json:
-        check_writable(args.json, what="--json")
-    document = run_experiment(args.reference, args.query, folds=args.folds, seeds=args.seeds, seed=args.seed,
-                              validation_fraction=args.validation_fraction, tolerance=args.tolerance,
-                              epochs=args.epochs, out_dir=out, json_path=args.json, progress=not args.quiet)
+        check_writable(args.json, what='--json')
+    document = run_experiment(
+        args.reference,
+        args.query,
+        folds=args.folds,
+        seeds=args.seeds,
+        seed=args.seed,
+        validation_fraction=args.validation_fraction,
+        tolerance=args.tolerance,
+        epochs=args.epochs,
+        out_dir=out,
+        json_path=args.json,
+        progress=not args.quiet,
+    )
     print(format_experiment_table(document))
-    print(f"wrote {out}/ (experiment.png, runs.png, salience.png, mask.npy, masks.npz, experiment.json)"
-          + (f" and {args.json}" if args.json else ""))
+    print(
+        f'wrote {out}/ (experiment.png, runs.png, salience.png, mask.npy, masks.npz, experiment.json)'
+        + (f' and {args.json}' if args.json else '')
+    )
     return 0
 
 
-def check_arguments(*, folds: int, seeds: int, seed: int, tolerance: int, epochs: int,
-                    validation_fraction: float) -> None:
+def check_arguments(
+    *, folds: int, seeds: int, seed: int, tolerance: int, epochs: int, validation_fraction: float
+) -> None:
     """ValueError naming the first argument of the experiment that cannot be used."""
     if int(folds) != folds or folds < 2:
-        raise ValueError(f"--folds must be an integer >= 2, got {folds}")
+        raise ValueError(f'--folds must be an integer >= 2, got {folds}')
     if int(seeds) != seeds or seeds < 1:
-        raise ValueError(f"--seeds must be an integer >= 1, got {seeds}")
+        raise ValueError(f'--seeds must be an integer >= 1, got {seeds}')
     if int(seed) != seed or seed < 0:
-        raise ValueError(f"--seed must be an integer >= 0, got {seed}")
+        raise ValueError(f'--seed must be an integer >= 0, got {seed}')
     if not 0.0 < validation_fraction < 1.0:
-        raise ValueError(f"--validation-fraction must be in (0, 1), got {validation_fraction}")
+        raise ValueError(f'--validation-fraction must be in (0, 1), got {validation_fraction}')
     if int(tolerance) != tolerance or tolerance < 0:
-        raise ValueError(f"--tolerance must be a whole number of frames >= 0, got {tolerance}")
+        raise ValueError(f'--tolerance must be a whole number of frames >= 0, got {tolerance}')
     if int(epochs) != epochs or epochs < 1:
-        raise ValueError(f"--epochs must be an integer >= 1, got {epochs}")
+        raise ValueError(f'--epochs must be an integer >= 1, got {epochs}')
 
 
-def plan_folds(count: int, *, folds: int, validation_fraction: float, ds: int, stretches: int = 3) -> list[dict]:
+def plan_folds(
+    count: int, *, folds: int, validation_fraction: float, ds: int, stretches: int = 3
+) -> list[dict]:
     """Per fold the frame indices of its ``test`` segment, ``learn`` part, ``train`` frames and
     ``validation`` stretches (a list of index arrays).
 
@@ -122,22 +178,37 @@ def plan_folds(count: int, *, folds: int, validation_fraction: float, ds: int, s
         validation, train = [], []
         for piece in np.array_split(learn, stretches):
             held = int(round(validation_fraction * piece.size))
-            validation.append(piece[piece.size - held:])
-            train.append(piece[:piece.size - held])
+            validation.append(piece[piece.size - held :])
+            train.append(piece[: piece.size - held])
         train = np.concatenate(train)
         shortest = min(v.size for v in validation)
         if test.size <= ds or shortest <= ds or train.size < 2:
-            raise ValueError(f"{count} frames in {folds} folds leave fold {k} {test.size} test, {train.size} "
-                             f"training and {stretches} x {shortest} validation frames; test and each validation "
-                             f"stretch need more than ds={ds}: use a longer route, fewer --folds or a larger "
-                             "--validation-fraction")
-        plans.append({"fold": k, "test": test, "learn": learn, "train": train, "validation": validation})
+            raise ValueError(
+                f'{count} frames in {folds} folds leave fold {k} {test.size} test, {train.size} '
+                f'training and {stretches} x {shortest} validation frames; test and each validation '
+                f'stretch need more than ds={ds}: use a longer route, fewer --folds or a larger '
+                '--validation-fraction'
+            )
+        plans.append(
+            {'fold': k, 'test': test, 'learn': learn, 'train': train, 'validation': validation}
+        )
     return plans
 
 
-def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, tolerance: int = 2,
-                   epochs: int = 2, seed: int = 0, parameters: SalienceParameters = SalienceParameters(),
-                   options=None, template_index=None, query_index=None, progress=None) -> SalienceLearner:
+def learn_salience(
+    templates: np.ndarray,
+    queries: np.ndarray,
+    *,
+    grid: RegionGrid,
+    tolerance: int = 2,
+    epochs: int = 2,
+    seed: int = 0,
+    parameters: SalienceParameters = SalienceParameters(),
+    options=None,
+    template_index=None,
+    query_index=None,
+    progress=None,
+) -> SalienceLearner:
     """Train a :class:`SalienceLearner` on query frames against templates.
 
     A template is correct for a query when their places (``template_index`` / ``query_index``,
@@ -145,16 +216,22 @@ def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGr
     ``progress()`` is called after each UCS iteration.
     """
     if len(queries) == 0 or len(templates) == 0:
-        raise ValueError(f"need templates and query frames, got {len(templates)} and {len(queries)}")
+        raise ValueError(
+            f'need templates and query frames, got {len(templates)} and {len(queries)}'
+        )
     if int(epochs) != epochs or epochs < 1:
-        raise ValueError(f"epochs must be an integer >= 1, got {epochs}")
+        raise ValueError(f'epochs must be an integer >= 1, got {epochs}')
     if tolerance < 0:
-        raise ValueError(f"tolerance must be >= 0 frames, got {tolerance}")
+        raise ValueError(f'tolerance must be >= 0 frames, got {tolerance}')
     places = np.arange(len(templates)) if template_index is None else np.asarray(template_index)
     where = np.arange(len(queries)) if query_index is None else np.asarray(query_index)
     if places.shape != (len(templates),) or where.shape != (len(queries),):
-        raise ValueError("template_index and query_index must give one place per template and per query")
-    store = TemplateStore(grid) if options is None else TemplateStore(grid, offsets=options.offsets)
+        raise ValueError(
+            'template_index and query_index must give one place per template and per query'
+        )
+    store = (
+        TemplateStore(grid) if options is None else TemplateStore(grid, offsets=options.offsets)
+    )
     store.load_templates(np.asarray(templates))
     learner = SalienceLearner(grid, parameters=parameters, seed=seed)
     order_rng = np.random.default_rng(seed)
@@ -162,7 +239,10 @@ def learn_salience(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGr
     for _ in range(int(epochs)):
         for i in order_rng.permutation(len(queries)).tolist():
             if inputs[i] is None:  # the differences do not change between epochs
-                inputs[i] = (store.region_differences(queries[i]), np.abs(places - where[i]) <= tolerance)
+                inputs[i] = (
+                    store.region_differences(queries[i]),
+                    np.abs(places - where[i]) <= tolerance,
+                )
             learner.train(*inputs[i])
             if progress is not None:
                 progress()
@@ -173,12 +253,17 @@ def _steps(plans: list[dict], *, seeds: int, epochs: int) -> int:
     """The experiment's work in steps, for its progress bar: per fold a step per training and validation
     frame (their region differences) and per test frame of the two masks learned without seeds; per
     seed a step per UCS iteration, per validation frame of each mask the guard scores, and per test
-    frame of the other masks."""
+    frame of the other masks.
+    """
     total = 0
     for plan in plans:
-        validation, test = sum(v.size for v in plan["validation"]), plan["test"].size
-        total += plan["train"].size + validation + 2 * test
-        total += seeds * (epochs * plan["train"].size + (1 + len(BLEND_STEPS)) * validation + (len(MASKS) - 2) * test)
+        validation, test = sum(v.size for v in plan['validation']), plan['test'].size
+        total += plan['train'].size + validation + 2 * test
+        total += seeds * (
+            epochs * plan['train'].size
+            + (1 + len(BLEND_STEPS)) * validation
+            + (len(MASKS) - 2) * test
+        )
     return total
 
 
@@ -190,8 +275,8 @@ def _statistics(values: list[dict]) -> dict:
     """Mean of each figure at the top, ``std`` and ``worst`` (the minimum) beside it."""
     table = {name: np.array([v[name] for v in values], dtype=np.float64) for name in FIGURES}
     document = {name: float(column.mean()) for name, column in table.items()}
-    document["std"] = {name: float(column.std()) for name, column in table.items()}
-    document["worst"] = {name: float(column.min()) for name, column in table.items()}
+    document['std'] = {name: float(column.std()) for name, column in table.items()}
+    document['worst'] = {name: float(column.min()) for name, column in table.items()}
     return document
 
 
@@ -201,10 +286,22 @@ def _mean_difference(masks: list[np.ndarray]) -> float | None:
     return float(np.mean(pairs)) if pairs else None
 
 
-def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, seed: int = 0,
-                   validation_fraction: float = 0.25, tolerance: int = 2, epochs: int = 4,
-                   parameters: SalienceParameters = SalienceParameters(), out_dir=None, json_path=None,
-                   progress: bool = False, frames: tuple | None = None) -> dict:
+def run_experiment(
+    reference_dir,
+    query_dir,
+    *,
+    folds: int = 2,
+    seeds: int = 3,
+    seed: int = 0,
+    validation_fraction: float = 0.25,
+    tolerance: int = 2,
+    epochs: int = 4,
+    parameters: SalienceParameters = SalienceParameters(),
+    out_dir=None,
+    json_path=None,
+    progress: bool = False,
+    frames: tuple | None = None,
+) -> dict:
     """The experiment of the module docstring; returns its JSON document.
 
     ``frames``: optional already loaded (reference, query) arrays instead of reading the
@@ -216,15 +313,24 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
     from ..reporting.outputs import write_experiment, write_json
     from ..reporting.progress import Progress
 
-    check_arguments(folds=folds, seeds=seeds, seed=seed, tolerance=tolerance, epochs=epochs,
-                    validation_fraction=validation_fraction)
-    camera = settings.default_parameters("camera_node")
-    seqslam = settings.default_parameters("seqslam_node")
+    check_arguments(
+        folds=folds,
+        seeds=seeds,
+        seed=seed,
+        tolerance=tolerance,
+        epochs=epochs,
+        validation_fraction=validation_fraction,
+    )
+    camera = settings.default_parameters('camera_node')
+    seqslam = settings.default_parameters('seqslam_node')
     pre = settings.preprocess_options(camera)
-    grid = RegionGrid(pre.height, pre.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
+    grid = RegionGrid(
+        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
+    )
     options = settings.seqslam_options(seqslam, width=pre.width)
     if frames is None:
         from ..io.images import list_images
+
         files = list_images(reference_dir), list_images(query_dir)
         count = min(len(f) for f in files)
     else:
@@ -236,45 +342,76 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
     else:
         reference, query = (np.asarray(f) for f in frames)
     seed_list = list(range(int(seed), int(seed) + int(seeds)))
-    bar = Progress(_steps(plans, seeds=len(seed_list), epochs=epochs), label="experiment", unit="steps",
-                   enabled=progress)
+    bar = Progress(
+        _steps(plans, seeds=len(seed_list), epochs=epochs),
+        label='experiment',
+        unit='steps',
+        enabled=progress,
+    )
 
     def test(plan, mask) -> Evaluation:
-        rows = plan["test"]
-        return evaluate(reference[rows], query[rows], grid=grid, options=options, mask=mask, tolerance=tolerance,
-                        keep_matrix=False, progress=bar.update)
+        rows = plan['test']
+        return evaluate(
+            reference[rows],
+            query[rows],
+            grid=grid,
+            options=options,
+            mask=mask,
+            tolerance=tolerance,
+            keep_matrix=False,
+            progress=bar.update,
+        )
 
     runs, first = [], None
     for plan in plans:
-        train, learn = plan["train"], plan["learn"]
-        where = f"fold {plan['fold'] + 1}/{len(plans)}"
-        bar.stage(f"{where}: region differences")
+        train, learn = plan['train'], plan['learn']
+        where = f'fold {plan["fold"] + 1}/{len(plans)}'
+        bar.stage(f'{where}: region differences')
         store = TemplateStore(grid, offsets=options.offsets)
         store.load_templates(reference[learn])
-        gaps = [region_gap(store.region_differences(query[i]), np.abs(learn - i) <= tolerance) for i in train]
+        gaps = [
+            region_gap(store.region_differences(query[i]), np.abs(learn - i) <= tolerance)
+            for i in train
+        ]
         gaps = np.array([g for g in gaps if g is not None])
         d_prime = discriminability_mask(gaps)
-        validation = [ValidationSet(np.stack([store.region_differences(query[i]) for i in stretch]),
-                                    np.abs(stretch[:, None] - learn[None, :]) <= tolerance)
-                      for stretch in plan["validation"]]
-        validation_frames = sum(v.size for v in plan["validation"])
+        validation = [
+            ValidationSet(
+                np.stack([store.region_differences(query[i]) for i in stretch]),
+                np.abs(stretch[:, None] - learn[None, :]) <= tolerance,
+            )
+            for stretch in plan['validation']
+        ]
+        validation_frames = sum(v.size for v in plan['validation'])
         bar.update(train.size + validation_frames)
-        bar.stage(f"{where}: matching uniform, discriminability")
-        fold_tests = {"uniform": test(plan, None), "discriminability": test(plan, d_prime)}
+        bar.stage(f'{where}: matching uniform, discriminability')
+        fold_tests = {'uniform': test(plan, None), 'discriminability': test(plan, d_prime)}
         for run_seed in seed_list:
-            bar.stage(f"{where}, seed {run_seed}: learning")
+            bar.stage(f'{where}, seed {run_seed}: learning')
             start = time.perf_counter()
-            learner = learn_salience(reference[learn], query[train], grid=grid, tolerance=tolerance, epochs=epochs,
-                                     seed=run_seed, parameters=parameters, options=options, template_index=learn,
-                                     query_index=train, progress=bar.update)
+            learner = learn_salience(
+                reference[learn],
+                query[train],
+                grid=grid,
+                tolerance=tolerance,
+                epochs=epochs,
+                seed=run_seed,
+                parameters=parameters,
+                options=options,
+                template_index=learn,
+                query_index=train,
+                progress=bar.update,
+            )
             training_seconds = time.perf_counter() - start
             raw = learner.region_weights()
             if np.ptp(raw) == 0:
-                raise ValueError(f"the learned mask is uniform after {train.size} training frames x {epochs} "
-                                 f"epochs ({learner.iterations} iterations) in fold {plan['fold']}: too few training "
-                                 "frames for UCS to tell the regions apart; use a longer route, fewer --folds or "
-                                 "more --epochs")
-            bar.stage(f"{where}, seed {run_seed}: guard")
+                raise ValueError(
+                    f'the learned mask is uniform after {train.size} training frames x {epochs} '
+                    f'epochs ({learner.iterations} iterations) in fold {plan["fold"]}: too few training '
+                    'frames for UCS to tell the regions apart; use a longer route, fewer --folds or '
+                    'more --epochs'
+                )
+            bar.stage(f'{where}, seed {run_seed}: guard')
             scored = []
 
             def score(mask):
@@ -285,11 +422,23 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
             start = time.perf_counter()
             decision = choose_mask(raw, score, positives=sum(v.positives for v in validation))
             guard_seconds = time.perf_counter() - start
-            bar.update(validation_frames * (1 + len(BLEND_STEPS)) - sum(scored))  # blends the guard did not need
-            bar.stage(f"{where}, seed {run_seed}: matching the masks")
-            masks = {"uniform": np.ones(grid.size, np.float32), "ucs": decision.mask, "ucs_raw": paper_mask("ucs", raw),
-                     "discriminability": d_prime}
-            masks.update({name: paper_mask(name, raw) for name in PAPER_MASKS if name not in ("uniform", "ucs")})
+            bar.update(
+                validation_frames * (1 + len(BLEND_STEPS)) - sum(scored)
+            )  # blends the guard did not need
+            bar.stage(f'{where}, seed {run_seed}: matching the masks')
+            masks = {
+                'uniform': np.ones(grid.size, np.float32),
+                'ucs': decision.mask,
+                'ucs_raw': paper_mask('ucs', raw),
+                'discriminability': d_prime,
+            }
+            masks.update(
+                {
+                    name: paper_mask(name, raw)
+                    for name in PAPER_MASKS
+                    if name not in ('uniform', 'ucs')
+                }
+            )
             tests = dict(fold_tests)
             for name in MASKS:
                 if name in tests:
@@ -297,37 +446,76 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
                 same = next((n for n in tests if np.array_equal(masks[n], masks[name])), None)
                 tests[name] = tests[same] if same is not None else test(plan, masks[name])
                 if same is not None:
-                    bar.update(plan["test"].size)
-            runs.append({
-                "fold": plan["fold"], "seed": run_seed,
-                "test_frames": [int(plan["test"][0]), int(plan["test"][-1])],
-                **{name: _summary(tests[name]) for name in MASKS},
-                "top_region_index": int(np.argmax(raw)), "worst_region_index": int(np.argmin(raw)),
-                "mask_raw": [float(w) for w in masks["ucs_raw"]], "mask": [float(w) for w in decision.mask],
-                "guard": {"alpha": decision.alpha, "reason": decision.reason,
-                          "validation_uniform": {n: float(getattr(decision.baseline, n)) for n in FIGURES},
-                          "validation_chosen": {n: float(getattr(decision.chosen, n)) for n in FIGURES},
-                          "seconds": guard_seconds},
-                "training_frames": int(train.size), "validation_frames": int(sum(v.size for v in plan["validation"])),
-                "training_seconds": training_seconds, "iterations": learner.iterations,
-                "frames_matched": learner.frames_matched, "macro_classifiers": learner.macro_classifiers,
-            })
+                    bar.update(plan['test'].size)
+            runs.append(
+                {
+                    'fold': plan['fold'],
+                    'seed': run_seed,
+                    'test_frames': [int(plan['test'][0]), int(plan['test'][-1])],
+                    **{name: _summary(tests[name]) for name in MASKS},
+                    'top_region_index': int(np.argmax(raw)),
+                    'worst_region_index': int(np.argmin(raw)),
+                    'mask_raw': [float(w) for w in masks['ucs_raw']],
+                    'mask': [float(w) for w in decision.mask],
+                    'guard': {
+                        'alpha': decision.alpha,
+                        'reason': decision.reason,
+                        'validation_uniform': {
+                            n: float(getattr(decision.baseline, n)) for n in FIGURES
+                        },
+                        'validation_chosen': {
+                            n: float(getattr(decision.chosen, n)) for n in FIGURES
+                        },
+                        'seconds': guard_seconds,
+                    },
+                    'training_frames': int(train.size),
+                    'validation_frames': int(sum(v.size for v in plan['validation'])),
+                    'training_seconds': training_seconds,
+                    'iterations': learner.iterations,
+                    'frames_matched': learner.frames_matched,
+                    'macro_classifiers': learner.macro_classifiers,
+                }
+            )
             if first is None:
-                first = {"plan": plan, "masks": masks, "curves": {n: tests[n].curve for n in MASKS},
-                         "learner": learner, "raw": raw}
+                first = {
+                    'plan': plan,
+                    'masks': masks,
+                    'curves': {n: tests[n].curve for n in MASKS},
+                    'learner': learner,
+                    'raw': raw,
+                }
     bar.close()
     document = summarise(runs, grid=grid)
-    document.update({
-        "folds": int(folds), "seeds": seed_list, "epochs": int(epochs), "tolerance": int(tolerance),
-        "validation_fraction": float(validation_fraction), "frames": int(count),
-        "threshold": {"mode": parameters.threshold_mode, "value": parameters.threshold},
-    })
+    document.update(
+        {
+            'folds': int(folds),
+            'seeds': seed_list,
+            'epochs': int(epochs),
+            'tolerance': int(tolerance),
+            'validation_fraction': float(validation_fraction),
+            'frames': int(count),
+            'threshold': {'mode': parameters.threshold_mode, 'value': parameters.threshold},
+        }
+    )
     if out_dir is not None:
-        plan = first["plan"]
-        document["written"] = [str(p) for p in write_experiment(
-            out_dir, curves=first["curves"], masks=first["masks"], grid=grid, learned=first["raw"],
-            deployed=first["masks"]["ucs"], frame=query[plan["test"][0]], learner_state=first["learner"].state(),
-            document=document, runs=runs, test=(int(plan["test"][0]), int(plan["test"][-1])), tolerance=tolerance)]
+        plan = first['plan']
+        document['written'] = [
+            str(p)
+            for p in write_experiment(
+                out_dir,
+                curves=first['curves'],
+                masks=first['masks'],
+                grid=grid,
+                learned=first['raw'],
+                deployed=first['masks']['ucs'],
+                frame=query[plan['test'][0]],
+                learner_state=first['learner'].state(),
+                document=document,
+                runs=runs,
+                test=(int(plan['test'][0]), int(plan['test'][-1])),
+                tolerance=tolerance,
+            )
+        ]
     if json_path is not None:
         write_json(document, json_path)
     return document
@@ -336,25 +524,37 @@ def run_experiment(reference_dir, query_dir, *, folds: int = 2, seeds: int = 3, 
 def summarise(runs: list[dict], *, grid: RegionGrid) -> dict:
     """The document's top level: per mask mean/std/worst over ``runs``, gains, ratios, mask stability."""
     document: dict = {name: _statistics([run[name] for run in runs]) for name in MASKS}
-    gains = {name: [run["ucs"][name] - run["uniform"][name] for run in runs] for name in FIGURES}
-    document["ucs_gain"] = {name: {"mean": float(np.mean(v)), "worst": float(np.min(v))} for name, v in gains.items()}
-    ratios = [run["top_region"]["auc"] / run["worst_region"]["auc"] if run["worst_region"]["auc"] > 0 else None
-              for run in runs]
-    document["top_over_worst_auc"] = {
-        "worst": None if any(r is None for r in ratios) or not ratios else float(min(ratios)),
-        "runs": ratios}  # None: the worst region's AUC is 0 (an infinite ratio; strict JSON has no Infinity)
+    gains = {name: [run['ucs'][name] - run['uniform'][name] for run in runs] for name in FIGURES}
+    document['ucs_gain'] = {
+        name: {'mean': float(np.mean(v)), 'worst': float(np.min(v))} for name, v in gains.items()
+    }
+    ratios = [
+        run['top_region']['auc'] / run['worst_region']['auc']
+        if run['worst_region']['auc'] > 0
+        else None
+        for run in runs
+    ]
+    document['top_over_worst_auc'] = {
+        'worst': None if any(r is None for r in ratios) or not ratios else float(min(ratios)),
+        'runs': ratios,
+    }  # None: the worst region's AUC is 0 (an infinite ratio; strict JSON has no Infinity)
     by_fold: dict[int, list[dict]] = {}
     for run in runs:
-        by_fold.setdefault(run["fold"], []).append(run)
-    raw = [_mean_difference([np.array(r["mask_raw"]) for r in group]) for group in by_fold.values()]
-    deployed = [_mean_difference([np.array(r["mask"]) for r in group]) for group in by_fold.values()]
-    document["mask_difference"] = {
-        "raw": None if None in raw else float(np.mean(raw)),
-        "deployed": None if None in deployed else float(np.mean(deployed)),
-        "note": "mean absolute difference per region between masks of the same fold learned with different seeds"}
-    document["grid"] = [grid.rows, grid.cols]
-    document["mask"] = runs[0]["mask"]
-    document["mask_raw"] = runs[0]["mask_raw"]
-    document["runs"] = runs
-    document["training_seconds"] = float(np.mean([run["training_seconds"] for run in runs]))
+        by_fold.setdefault(run['fold'], []).append(run)
+    raw = [
+        _mean_difference([np.array(r['mask_raw']) for r in group]) for group in by_fold.values()
+    ]
+    deployed = [
+        _mean_difference([np.array(r['mask']) for r in group]) for group in by_fold.values()
+    ]
+    document['mask_difference'] = {
+        'raw': None if None in raw else float(np.mean(raw)),
+        'deployed': None if None in deployed else float(np.mean(deployed)),
+        'note': 'mean absolute difference per region between masks of the same fold learned with different seeds',
+    }
+    document['grid'] = [grid.rows, grid.cols]
+    document['mask'] = runs[0]['mask']
+    document['mask_raw'] = runs[0]['mask_raw']
+    document['runs'] = runs
+    document['training_seconds'] = float(np.mean([run['training_seconds'] for run in runs]))
     return document

@@ -1,27 +1,39 @@
 """``salience-ros make-demo-bag``: write the bundled synthetic route bag (bit for bit reproducible)."""
+
 from __future__ import annotations
 
 from pathlib import Path
 
-HELP = "generate the synthetic two-traverse route bag"
-DESCRIPTION = "Write the bundled demo bag (bit for bit reproducible)."
+HELP = 'generate the synthetic two-traverse route bag'
+DESCRIPTION = 'Write the bundled demo bag (bit for bit reproducible).'
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--out", default="bags/demo_route", metavar="DIR", help="bag folder (default bags/demo_route)")
-    parser.add_argument("--seed", type=int, default=3, help="world seed, >= 0 (default 3, the bundled bag)")
-    parser.add_argument("--frames", type=int, default=300, help="frames per traverse, >= 2 (default 300)")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    parser.add_argument(
+        '--out',
+        default='bags/demo_route',
+        metavar='DIR',
+        help='bag folder (default bags/demo_route)',
+    )
+    parser.add_argument(
+        '--seed', type=int, default=3, help='world seed, >= 0 (default 3, the bundled bag)'
+    )
+    parser.add_argument(
+        '--frames', type=int, default=300, help='frames per traverse, >= 2 (default 300)'
+    )
+    parser.add_argument('--overwrite', action='store_true', help='replace an existing bag')
 
 
 def main(args) -> int:
     from ..demo.bag import make_demo_bag
 
     if args.frames < 2:
-        raise ValueError(f"--frames must be >= 2 frames per traverse, got {args.frames}")
+        raise ValueError(f'--frames must be >= 2 frames per traverse, got {args.frames}')
     if args.seed < 0:
-        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+        raise ValueError(f'--seed must be >= 0, got {args.seed}')
     # make_demo_bag checks the output folder (and its arguments again) before it renders anything
-    path = make_demo_bag(Path(args.out), seed=args.seed, frames_per_traverse=args.frames, overwrite=args.overwrite)
-    print(f"wrote {path}")
+    path = make_demo_bag(
+        Path(args.out), seed=args.seed, frames_per_traverse=args.frames, overwrite=args.overwrite
+    )
+    print(f'wrote {path}')
     return 0

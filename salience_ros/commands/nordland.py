@@ -1,46 +1,70 @@
 """``salience-ros nordland``: ``salience-ros evaluate`` on Nordland summer <-> winter, both ways."""
+
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
 
 def _default_nordland() -> Path:
     """``../shared/data/nordland`` beside the working directory (the project root), else beside the source."""
     for root in (Path.cwd(), Path(__file__).resolve().parents[2]):
-        candidate = root.parent / "shared" / "data" / "nordland"
+        candidate = root.parent / 'shared' / 'data' / 'nordland'
         if candidate.is_dir():
             return candidate
-    return Path.cwd().parent / "shared" / "data" / "nordland"
+    return Path.cwd().parent / 'shared' / 'data' / 'nordland'
 
 
 SHARED_NORDLAND = _default_nordland()
 
-HELP = "evaluate Nordland summer<->winter both ways"
-DESCRIPTION = "Evaluate both directions on the Nordland frames and write the figures under --out."
+HELP = 'evaluate Nordland summer<->winter both ways'
+DESCRIPTION = 'Evaluate both directions on the Nordland frames and write the figures under --out.'
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--nordland", default=str(SHARED_NORDLAND), metavar="DIR",
-                        help=f"folder with summer/ and winter/ (default {SHARED_NORDLAND})")
-    parser.add_argument("--out", default="out/nordland", metavar="DIR", help="output folder (default out/nordland)")
+    parser.add_argument(
+        '--nordland',
+        default=str(SHARED_NORDLAND),
+        metavar='DIR',
+        help=f'folder with summer/ and winter/ (default {SHARED_NORDLAND})',
+    )
+    parser.add_argument(
+        '--out', default='out/nordland', metavar='DIR', help='output folder (default out/nordland)'
+    )
 
 
 def main(args) -> int:
     from ..cli import main as salience_ros
-
     from ..io.files import check_writable
 
     nordland = Path(args.nordland)
-    if not (nordland / "summer").is_dir() or not (nordland / "winter").is_dir():
-        print(f"salience-ros nordland: error: no Nordland frames at {nordland} (expected summer/ and winter/); "
-              f"pass --nordland DIR", file=sys.stderr)
+    if not (nordland / 'summer').is_dir() or not (nordland / 'winter').is_dir():
+        print(
+            f'salience-ros nordland: error: no Nordland frames at {nordland} (expected summer/ and winter/); '
+            f'pass --nordland DIR',
+            file=sys.stderr,
+        )
         return 2
-    out = check_writable(args.out, what="--out", folder=True)
+    out = check_writable(args.out, what='--out', folder=True)
     status = 0
-    for reference, query in (("summer", "winter"), ("winter", "summer")):
-        print(f"== {reference} -> {query}", flush=True)
-        status |= salience_ros(["evaluate", "--reference", str(nordland / reference), "--query", str(nordland / query),
-                                "--tolerance", "2", "0", "5", "10", "--out", str(out / f"{reference}_to_{query}"),
-                                "--json", str(out / f"{reference}_to_{query}.json")])
+    for reference, query in (('summer', 'winter'), ('winter', 'summer')):
+        print(f'== {reference} -> {query}', flush=True)
+        status |= salience_ros(
+            [
+                'evaluate',
+                '--reference',
+                str(nordland / reference),
+                '--query',
+                str(nordland / query),
+                '--tolerance',
+                '2',
+                '0',
+                '5',
+                '10',
+                '--out',
+                str(out / f'{reference}_to_{query}'),
+                '--json',
+                str(out / f'{reference}_to_{query}.json'),
+            ]
+        )
     return status

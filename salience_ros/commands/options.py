@@ -1,5 +1,7 @@
 """What several commands share: argument types, the matcher options over the shipped parameter files,
-reading an image folder with a progress line. Not a command itself."""
+reading an image folder with a progress line. Not a command itself.
+"""
+
 from __future__ import annotations
 
 import argparse
@@ -18,20 +20,24 @@ if TYPE_CHECKING:
 def floats(text: str) -> list[float]:
     """Argument type: numbers separated by commas or spaces (at least one)."""
     try:
-        values = [float(v) for v in text.replace(",", " ").split()]
+        values = [float(v) for v in text.replace(',', ' ').split()]
     except ValueError as error:
-        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from error
+        raise argparse.ArgumentTypeError(
+            f'expected numbers separated by commas, got {text!r}'
+        ) from error
     if not values:
-        raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}")
+        raise argparse.ArgumentTypeError(f'expected numbers separated by commas, got {text!r}')
     return values
 
 
 def size(text: str) -> tuple[int, int]:
     """Argument type: ``WIDTHxHEIGHT`` (or ``COLSxROWS``)."""
     try:
-        width, height = (int(v) for v in text.lower().split("x"))
+        width, height = (int(v) for v in text.lower().split('x'))
     except ValueError as error:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 64x32, got {text!r}") from error
+        raise argparse.ArgumentTypeError(
+            f'expected WIDTHxHEIGHT such as 64x32, got {text!r}'
+        ) from error
     return width, height
 
 
@@ -40,35 +46,64 @@ def frames(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of frames, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f'expected a whole number of frames, got {text!r}'
+        ) from None
     if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 frames, got {value}")
+        raise argparse.ArgumentTypeError(f'must be >= 0 frames, got {value}')
     return value
 
 
 def add_matcher_arguments(parser: argparse.ArgumentParser) -> None:
     """The matcher options (``--params-file``, ``--size``, ``--ds``, ``--mask`` ...) as one argument group."""
-    group = parser.add_argument_group("matcher (defaults: config/camera_node.yaml, config/seqslam_node.yaml)")
-    group.add_argument("--params-file", action="append", default=[], metavar="YAML",
-                       help="ROS 2 parameter file(s) overriding the shipped defaults (camera_node, seqslam_node)")
-    group.add_argument("--size", type=size, metavar="WxH", help="processed frame size in pixels, e.g. 48x16")
-    group.add_argument("--patch-side", type=int, metavar="PX", help="patch normalisation side (0 = off)")
-    group.add_argument("--ds", type=int, metavar="FRAMES", help="sequence length in frames")
-    group.add_argument("--search-radius", type=int, metavar="TEMPLATES",
-                       help="local search around the predicted place while localised (0 = always full)")
+    group = parser.add_argument_group(
+        'matcher (defaults: config/camera_node.yaml, config/seqslam_node.yaml)'
+    )
+    group.add_argument(
+        '--params-file',
+        action='append',
+        default=[],
+        metavar='YAML',
+        help='ROS 2 parameter file(s) overriding the shipped defaults (camera_node, seqslam_node)',
+    )
+    group.add_argument(
+        '--size', type=size, metavar='WxH', help='processed frame size in pixels, e.g. 48x16'
+    )
+    group.add_argument(
+        '--patch-side', type=int, metavar='PX', help='patch normalisation side (0 = off)'
+    )
+    group.add_argument('--ds', type=int, metavar='FRAMES', help='sequence length in frames')
+    group.add_argument(
+        '--search-radius',
+        type=int,
+        metavar='TEMPLATES',
+        help='local search around the predicted place while localised (0 = always full)',
+    )
     weights = group.add_mutually_exclusive_group()
-    weights.add_argument("--mask", type=floats, metavar="W,W,...",
-                         help="region weights, row-major (rows x cols numbers)")
-    weights.add_argument("--mask-file", metavar="PATH",
-                         help="region weights from .npy or .yaml (a list, or a rows x cols table)")
-    group.add_argument("--grid", type=size, metavar="COLSxROWS", help="region grid, default 6x3 (paper)")
+    weights.add_argument(
+        '--mask',
+        type=floats,
+        metavar='W,W,...',
+        help='region weights, row-major (rows x cols numbers)',
+    )
+    weights.add_argument(
+        '--mask-file',
+        metavar='PATH',
+        help='region weights from .npy or .yaml (a list, or a rows x cols table)',
+    )
+    group.add_argument(
+        '--grid', type=size, metavar='COLSxROWS', help='region grid, default 6x3 (paper)'
+    )
 
 
 #: matcher option -> the node parameters it sets (an out-of-range value names the option).
-OPTION_PARAMETERS = {"--size": ("camera_node", ("frame_width", "frame_height")),
-                     "--patch-side": ("camera_node", ("patch_side",)), "--ds": ("seqslam_node", ("ds",)),
-                     "--search-radius": ("seqslam_node", ("search_radius",)),
-                     "--grid": ("seqslam_node", ("mask_cols", "mask_rows"))}
+OPTION_PARAMETERS = {
+    '--size': ('camera_node', ('frame_width', 'frame_height')),
+    '--patch-side': ('camera_node', ('patch_side',)),
+    '--ds': ('seqslam_node', ('ds',)),
+    '--search-radius': ('seqslam_node', ('search_radius',)),
+    '--grid': ('seqslam_node', ('mask_cols', 'mask_rows')),
+}
 
 
 def matcher_parameters(args) -> tuple[dict, dict]:
@@ -76,35 +111,45 @@ def matcher_parameters(args) -> tuple[dict, dict]:
 
     Raises SettingsError (ValueError) naming the file or option for a file without a section for
     either node, a section or parameter of no node of the graph, a value of the wrong type or out of
-    the node's range, a mask file that cannot be used on the grid; nothing is read but these files."""
+    the node's range, a mask file that cannot be used on the grid; nothing is read but these files.
+    """
     from ..io import parameters
     from ..runner.graph import NODES
 
     try:
-        camera, seqslam = parameters.parameters_from_files(args.params_file, wanted=("camera_node", "seqslam_node"),
-                                                           nodes=[n.name for n in NODES], scope="the graph")
+        camera, seqslam = parameters.parameters_from_files(
+            args.params_file,
+            wanted=('camera_node', 'seqslam_node'),
+            nodes=[n.name for n in NODES],
+            scope='the graph',
+        )
     except parameters.SettingsError as error:
-        raise parameters.SettingsError(f"--params-file {error}") from None
-    chosen = {"--size": args.size, "--patch-side": None if args.patch_side is None else (args.patch_side,),
-              "--ds": None if args.ds is None else (args.ds,),
-              "--search-radius": None if args.search_radius is None else (args.search_radius,),
-              "--grid": args.grid}
+        raise parameters.SettingsError(f'--params-file {error}') from None
+    chosen = {
+        '--size': args.size,
+        '--patch-side': None if args.patch_side is None else (args.patch_side,),
+        '--ds': None if args.ds is None else (args.ds,),
+        '--search-radius': None if args.search_radius is None else (args.search_radius,),
+        '--grid': args.grid,
+    }
     for option, values in chosen.items():
         if values is None:
             continue
         node, names = OPTION_PARAMETERS[option]
         given = dict(zip(names, values))
         parameters.check_parameters(node, given, source=option)
-        (camera if node == "camera_node" else seqslam).update(given)
-    rows, cols = int(seqslam["mask_rows"]), int(seqslam["mask_cols"])
+        (camera if node == 'camera_node' else seqslam).update(given)
+    rows, cols = int(seqslam['mask_rows']), int(seqslam['mask_cols'])
     if args.grid:
-        seqslam["mask"] = [1.0] * (rows * cols)
+        seqslam['mask'] = [1.0] * (rows * cols)
     if args.mask_file:
-        seqslam["mask"] = parameters.mask_from_file(args.mask_file, rows=rows, cols=cols).tolist()
-    elif seqslam.get("mask_file"):
-        seqslam["mask"] = parameters.mask_from_file(seqslam["mask_file"], rows=rows, cols=cols).tolist()
+        seqslam['mask'] = parameters.mask_from_file(args.mask_file, rows=rows, cols=cols).tolist()
+    elif seqslam.get('mask_file'):
+        seqslam['mask'] = parameters.mask_from_file(
+            seqslam['mask_file'], rows=rows, cols=cols
+        ).tolist()
     if args.mask is not None:
-        seqslam["mask"] = args.mask
+        seqslam['mask'] = args.mask
     return camera, seqslam
 
 
@@ -125,23 +170,34 @@ def matcher_setup(args) -> MatcherSetup:
 
     camera, seqslam = matcher_parameters(args)
     pre = parameters.preprocess_options(camera)
-    grid = RegionGrid(pre.height, pre.width, rows=int(seqslam["mask_rows"]), cols=int(seqslam["mask_cols"]))
-    source = "--mask" if args.mask is not None else f"--mask-file {args.mask_file}" if args.mask_file else "mask"
+    grid = RegionGrid(
+        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
+    )
+    source = (
+        '--mask'
+        if args.mask is not None
+        else f'--mask-file {args.mask_file}'
+        if args.mask_file
+        else 'mask'
+    )
     try:
-        mask = validate_mask(seqslam["mask"], regions=grid.size)
+        mask = validate_mask(seqslam['mask'], regions=grid.size)
     except ValueError as error:
-        raise ValueError(f"{source}: {error}") from None
+        raise ValueError(f'{source}: {error}') from None
     return MatcherSetup(pre, grid, parameters.seqslam_options(seqslam, width=pre.width), mask)
 
 
 def read_folder(folder, *, options, progress: bool, files=None) -> np.ndarray:
     """:func:`salience_ros.io.images.load_frames` of ``folder`` (or its ``files``, already listed) with a
-    ``reading NAME`` progress line."""
+    ``reading NAME`` progress line.
+    """
     from ..io.images import list_images, load_frames
     from ..reporting.progress import Progress
 
     files = list_images(folder) if files is None else files
-    bar = Progress(len(files), label=f"reading {Path(folder).name}", unit="images", enabled=progress)
+    bar = Progress(
+        len(files), label=f'reading {Path(folder).name}', unit='images', enabled=progress
+    )
     frames = load_frames(files, options=options, progress=bar.update)
     bar.close()
     return frames

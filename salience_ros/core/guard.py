@@ -13,6 +13,7 @@ rounding) and scores the answers as :func:`~salience_ros.core.evaluation.evaluat
 validation AUC (:func:`objective`).
 :func:`discriminability_mask` is the plain per-region baseline (a d').
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -23,11 +24,25 @@ import numpy as np
 
 from .evaluation import Summary
 from .regions import RegionGrid, uniform_mask, validate_mask
-from .seqslam import SeqSLAMOptions, distinctiveness, select_backend
+from .seqslam import distinctiveness, select_backend, SeqSLAMOptions
 
-__all__ = ["BLEND_STEPS", "GuardDecision", "ValidationSet", "blend", "candidate_masks", "choose_mask", "decide",
-           "discriminability_mask", "mask_step", "objective", "region_gap", "step_limited_alpha",
-           "validation_summary", "WarmUp", "WeightDrift"]
+__all__ = [
+    'BLEND_STEPS',
+    'GuardDecision',
+    'ValidationSet',
+    'blend',
+    'candidate_masks',
+    'choose_mask',
+    'decide',
+    'discriminability_mask',
+    'mask_step',
+    'objective',
+    'region_gap',
+    'step_limited_alpha',
+    'validation_summary',
+    'WarmUp',
+    'WeightDrift',
+]
 
 #: Blend factors tried from the mask in force (0) to the learned weights (1).
 BLEND_STEPS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0)
@@ -39,16 +54,19 @@ def blend(weights, alpha: float, *, base=None) -> np.ndarray:
     ``alpha`` in [0, 1]: 0 gives ``base``, 1 the learned ``weights``. float32, max 1.
     """
     if not 0.0 <= float(alpha) <= 1.0:
-        raise ValueError(f"alpha must be in [0, 1], got {alpha}")
+        raise ValueError(f'alpha must be in [0, 1], got {alpha}')
     learned = validate_mask(weights, regions=np.size(weights)).astype(np.float64)
-    base = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
+    base = (
+        uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
+    )
     mixed = (1.0 - alpha) * (base / base.max()) + alpha * (learned / learned.max())
     return (mixed / mixed.max()).astype(np.float32)
 
 
 def mask_step(mask, base) -> float:
     """How far ``mask`` is from ``base``: the mean absolute difference per region, both scaled
-    to a maximum of 1 (0 = the same mask; at most 1). Lower = a smaller change."""
+    to a maximum of 1 (0 = the same mask; at most 1). Lower = a smaller change.
+    """
     a = validate_mask(mask, regions=np.size(mask)).astype(np.float64)
     b = validate_mask(base, regions=a.size).astype(np.float64)
     return float(np.abs(a / a.max() - b / b.max()).mean())
@@ -56,22 +74,28 @@ def mask_step(mask, base) -> float:
 
 def step_limited_alpha(weights, *, base, max_step: float) -> float:
     """The largest blend factor whose :func:`blend` of ``base`` towards ``weights`` moves at most
-    ``max_step`` per region (:func:`mask_step`); 1.0 when the learned weights themselves do."""
+    ``max_step`` per region (:func:`mask_step`); 1.0 when the learned weights themselves do.
+    """
     if not 0.0 < float(max_step) <= 1.0:
-        raise ValueError(f"max_step must be in (0, 1], got {max_step}")
+        raise ValueError(f'max_step must be in (0, 1], got {max_step}')
     if mask_step(blend(weights, 1.0, base=base), base) <= max_step:
         return 1.0
     low, high = 0.0, 1.0
     for _ in range(30):
         middle = 0.5 * (low + high)
-        low, high = (middle, high) if mask_step(blend(weights, middle, base=base), base) <= max_step else (low, middle)
+        low, high = (
+            (middle, high)
+            if mask_step(blend(weights, middle, base=base), base) <= max_step
+            else (low, middle)
+        )
     return low
 
 
 @dataclass(frozen=True)
 class ValidationSet:
     """Consecutive validation frames: ``region_differences`` (frames, templates, regions) float32,
-    patch-std units, lower = more similar; ``correct`` (frames, templates) bool."""
+    patch-std units, lower = more similar; ``correct`` (frames, templates) bool.
+    """
 
     region_differences: np.ndarray
     correct: np.ndarray
@@ -79,11 +103,15 @@ class ValidationSet:
     def __post_init__(self) -> None:
         D, correct = np.asarray(self.region_differences), np.asarray(self.correct)
         if D.ndim != 3 or D.shape[0] < 1 or D.shape[1] < 1:
-            raise ValueError(f"region_differences must be (frames, templates, regions), got shape {D.shape}")
+            raise ValueError(
+                f'region_differences must be (frames, templates, regions), got shape {D.shape}'
+            )
         if correct.shape != D.shape[:2] or correct.dtype != bool:
-            raise ValueError(f"correct must be {D.shape[:2]} bool, got {correct.shape} {correct.dtype}")
+            raise ValueError(
+                f'correct must be {D.shape[:2]} bool, got {correct.shape} {correct.dtype}'
+            )
         if not np.all(np.isfinite(D)):
-            raise ValueError("region_differences must be finite")
+            raise ValueError('region_differences must be finite')
 
     @property
     def frames(self) -> int:
@@ -95,7 +123,9 @@ class ValidationSet:
         return int(np.count_nonzero(self.correct.any(axis=1)))
 
 
-def validation_summary(validation, mask, *, grid: RegionGrid, options: SeqSLAMOptions, backend=None) -> Summary:
+def validation_summary(
+    validation, mask, *, grid: RegionGrid, options: SeqSLAMOptions, backend=None
+) -> Summary:
     """Recall at 100% precision, AUC and recall@1 (0..1, higher is better) of ``mask`` on ``validation``.
 
     ``validation``: a :class:`ValidationSet`, or several (stretches of the route, each matched
@@ -104,30 +134,40 @@ def validation_summary(validation, mask, *, grid: RegionGrid, options: SeqSLAMOp
     """
     stretches = [validation] if isinstance(validation, ValidationSet) else list(validation)
     if not stretches or not all(isinstance(v, ValidationSet) for v in stretches):
-        raise ValueError("validation must be a ValidationSet or a non-empty list of them")
-    if not isinstance(grid, RegionGrid) or any(v.region_differences.shape[2] != grid.size for v in stretches):
-        raise ValueError(f"validation regions do not match the grid's {getattr(grid, 'size', '?')}")
+        raise ValueError('validation must be a ValidationSet or a non-empty list of them')
+    if not isinstance(grid, RegionGrid) or any(
+        v.region_differences.shape[2] != grid.size for v in stretches
+    ):
+        raise ValueError(
+            f"validation regions do not match the grid's {getattr(grid, 'size', '?')}"
+        )
     weights = validate_mask(mask, regions=grid.size).astype(np.float64) * grid.pixel_counts
     weights = (weights / weights.sum()).astype(np.float32)
-    backend = select_backend("auto") if backend is None else backend
+    backend = select_backend('auto') if backend is None else backend
     answers = [_answers(v, weights, options, backend) for v in stretches]
     scores = np.concatenate([a[0] for a in answers])
     correct = np.concatenate([a[1] for a in answers])
     return Summary.of(scores, correct, positives=max(sum(v.positives for v in stretches), 1))
 
 
-def _answers(validation: ValidationSet, weights: np.ndarray, options: SeqSLAMOptions, backend
-             ) -> tuple[np.ndarray, np.ndarray]:
+def _answers(
+    validation: ValidationSet, weights: np.ndarray, options: SeqSLAMOptions, backend
+) -> tuple[np.ndarray, np.ndarray]:
     D = np.asarray(validation.region_differences, dtype=np.float32)
     templates = D.shape[1]
-    columns = D @ weights                                     # (frames, templates): the masked differences
+    columns = D @ weights  # (frames, templates): the masked differences
     window: list[np.ndarray] = []
     scores = np.empty(D.shape[0])
     correct = np.zeros(D.shape[0], dtype=bool)
     for k in range(D.shape[0]):
-        window.append(backend.enhance(np.ascontiguousarray(columns[k]), window=options.contrast_window,
-                                      std_floor=options.contrast_std_floor).copy())
-        window = window[-options.ds:]
+        window.append(
+            backend.enhance(
+                np.ascontiguousarray(columns[k]),
+                window=options.contrast_window,
+                std_floor=options.contrast_std_floor,
+            ).copy()
+        )
+        window = window[-options.ds :]
         sequence, _ = backend.path_scores(window, templates, vmin=options.vmin, vmax=options.vmax)
         best, margin = distinctiveness(sequence, exclusion_radius=options.exclusion_radius)
         scores[k] = margin if len(window) >= options.ds else np.nan
@@ -170,17 +210,21 @@ class GuardDecision:
         return dict(self.tried).get(self.alpha, self.baseline)
 
 
-def candidate_masks(weights, *, base=None, steps: Sequence[float] = BLEND_STEPS, max_step: float | None = None
-                    ) -> tuple[np.ndarray, list[tuple[float, np.ndarray]]]:
+def candidate_masks(
+    weights, *, base=None, steps: Sequence[float] = BLEND_STEPS, max_step: float | None = None
+) -> tuple[np.ndarray, list[tuple[float, np.ndarray]]]:
     """What :func:`choose_mask` scores: ``base`` (the mask in force, default uniform) scaled to a
     maximum of 1, and the (alpha, blend towards ``weights``) of every step, alpha ascending.
 
     With ``max_step`` the :func:`step_limited_alpha` blend is among them too (when it is not
-    already a step), so a limited push has validation figures of its own."""
+    already a step), so a limited push has validation figures of its own.
+    """
     if not steps or any(not 0.0 < float(a) <= 1.0 for a in steps):
-        raise ValueError(f"steps must be blend factors in (0, 1], got {list(steps)}")
+        raise ValueError(f'steps must be blend factors in (0, 1], got {list(steps)}')
     learned = validate_mask(weights, regions=np.size(weights))
-    base_mask = uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
+    base_mask = (
+        uniform_mask(learned.size) if base is None else validate_mask(base, regions=learned.size)
+    )
     base_mask = base_mask / base_mask.max()
     alphas = {float(a) for a in steps}
     if max_step is not None:
@@ -192,15 +236,22 @@ def candidate_masks(weights, *, base=None, steps: Sequence[float] = BLEND_STEPS,
 
 def _required_gain(margin: float, positives: int | None) -> float:
     if not 0.0 <= margin < 1.0:
-        raise ValueError(f"margin must be in [0, 1), got {margin}")
+        raise ValueError(f'margin must be in [0, 1), got {margin}')
     if positives is not None and int(positives) < 1:
-        raise ValueError(f"positives must be >= 1, got {positives}")
+        raise ValueError(f'positives must be >= 1, got {positives}')
     return max(margin, 1.0 / int(positives)) if positives is not None else margin
 
 
-def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
-                steps: Sequence[float] = BLEND_STEPS, margin: float = 0.005, positives: int | None = None,
-                max_step: float | None = None) -> GuardDecision:
+def choose_mask(
+    weights,
+    score: Callable[[np.ndarray], Summary],
+    *,
+    base=None,
+    steps: Sequence[float] = BLEND_STEPS,
+    margin: float = 0.005,
+    positives: int | None = None,
+    max_step: float | None = None,
+) -> GuardDecision:
     """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
 
     ``score(mask)`` gives a mask's validation :class:`Summary`; every mask of
@@ -208,12 +259,27 @@ def choose_mask(weights, score: Callable[[np.ndarray], Summary], *, base=None,
     """
     _required_gain(margin, positives)
     base_mask, candidates = candidate_masks(weights, base=base, steps=steps, max_step=max_step)
-    return decide(weights, base_mask, score(base_mask), [(alpha, score(mask)) for alpha, mask in candidates],
-                  margin=margin, positives=positives, max_step=max_step)
+    return decide(
+        weights,
+        base_mask,
+        score(base_mask),
+        [(alpha, score(mask)) for alpha, mask in candidates],
+        margin=margin,
+        positives=positives,
+        max_step=max_step,
+    )
 
 
-def decide(weights, base_mask, baseline: Summary, tried: Sequence[tuple[float, Summary]], *,
-           margin: float = 0.005, positives: int | None = None, max_step: float | None = None) -> GuardDecision:
+def decide(
+    weights,
+    base_mask,
+    baseline: Summary,
+    tried: Sequence[tuple[float, Summary]],
+    *,
+    margin: float = 0.005,
+    positives: int | None = None,
+    max_step: float | None = None,
+) -> GuardDecision:
     """The guard's choice from the scores of :func:`candidate_masks` (``baseline``: the base mask's;
     ``tried``: (alpha, figures) of the blends).
 
@@ -231,40 +297,60 @@ def decide(weights, base_mask, baseline: Summary, tried: Sequence[tuple[float, S
     """
     required = _required_gain(margin, positives)
     if max_step is not None and not 0.0 < float(max_step) <= 1.0:
-        raise ValueError(f"max_step must be in (0, 1], got {max_step}")
+        raise ValueError(f'max_step must be in (0, 1], got {max_step}')
     tried = [(float(alpha), summary) for alpha, summary in tried]
     floor = objective(baseline) + required
-    qualified = [(alpha, objective(summary)) for alpha, summary in tried if objective(summary) >= floor]
+    qualified = [
+        (alpha, objective(summary)) for alpha, summary in tried if objective(summary) >= floor
+    ]
     best_alpha = 0.0
-    if qualified:  # the smallest step whose gain is within margin of the best: a larger one's extra is noise
+    if (
+        qualified
+    ):  # the smallest step whose gain is within margin of the best: a larger one's extra is noise
         top = max(value for _, value in qualified)
         best_alpha = min(alpha for alpha, value in qualified if value >= top - margin)
     learned = validate_mask(weights, regions=np.size(weights))
     winner, limited = best_alpha, False
     if best_alpha > 0 and max_step is not None:
+
         def within(alpha):
             return mask_step(blend(learned, alpha, base=base_mask), base_mask) <= max_step + 1e-6
+
         if not within(best_alpha):
-            steps = [a for a, summary in tried
-                     if a < best_alpha and within(a) and objective(summary) >= objective(baseline)]
+            steps = [
+                a
+                for a, summary in tried
+                if a < best_alpha and within(a) and objective(summary) >= objective(baseline)
+            ]
             best_alpha, limited = (max(steps) if steps else 0.0), True
-    mask = blend(learned, best_alpha, base=base_mask) if best_alpha > 0 else np.asarray(base_mask, np.float32)
-    base_text = f"R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}"
+    mask = (
+        blend(learned, best_alpha, base=base_mask)
+        if best_alpha > 0
+        else np.asarray(base_mask, np.float32)
+    )
+    base_text = f'R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}'
     if best_alpha > 0:
         chosen = dict(tried)[best_alpha]
-        reason = (f"blend {best_alpha:.3g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC "
-                  f"{chosen.auc:.3f} against {base_text}")
+        reason = (
+            f'blend {best_alpha:.3g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC '
+            f'{chosen.auc:.3f} against {base_text}'
+        )
         if limited:
-            reason += f" (a step of at most {max_step:g} per region towards blend {winner:g}, the winner)"
+            reason += f' (a step of at most {max_step:g} per region towards blend {winner:g}, the winner)'
     elif limited:
-        reason = (f"blend {winner:g} wins on validation but moves the mask more than {max_step:g} per region and "
-                  f"no smaller step is as good as the mask in force ({base_text}): kept")
+        reason = (
+            f'blend {winner:g} wins on validation but moves the mask more than {max_step:g} per region and '
+            f'no smaller step is as good as the mask in force ({base_text}): kept'
+        )
     else:
-        reason = f"no blend beats the mask in force by {required:.3g} on validation ({base_text}): kept"
+        reason = (
+            f'no blend beats the mask in force by {required:.3g} on validation ({base_text}): kept'
+        )
     return GuardDecision(mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason)
 
 
 # -- the plain baseline ------------------------------------------------------------------------
+
 
 def region_gap(region_differences, correct) -> np.ndarray | None:
     """Per region: mean difference to the wrong templates minus mean difference to the correct ones.
@@ -275,8 +361,10 @@ def region_gap(region_differences, correct) -> np.ndarray | None:
     D = np.asarray(region_differences, dtype=np.float64)
     correct = np.asarray(correct, dtype=bool)
     if D.ndim != 2 or correct.shape != (D.shape[0],):
-        raise ValueError(f"region_differences must be (templates, regions) and correct (templates,), got "
-                         f"{D.shape} and {correct.shape}")
+        raise ValueError(
+            f'region_differences must be (templates, regions) and correct (templates,), got '
+            f'{D.shape} and {correct.shape}'
+        )
     if correct.all() or not correct.any():
         return None
     return D[~correct].mean(axis=0) - D[correct].mean(axis=0)
@@ -290,7 +378,7 @@ def discriminability_mask(gaps) -> np.ndarray:
     """
     gaps = np.asarray(gaps, dtype=np.float64)
     if gaps.ndim != 2 or gaps.shape[0] < 2:
-        raise ValueError(f"gaps must be (frames >= 2, regions), got shape {gaps.shape}")
+        raise ValueError(f'gaps must be (frames >= 2, regions), got shape {gaps.shape}')
     spread = gaps.std(axis=0)
     d_prime = np.where(spread > 0, gaps.mean(axis=0) / np.where(spread > 0, spread, 1.0), 0.0)
     d_prime = np.clip(d_prime, 0.0, None)
@@ -301,13 +389,15 @@ def discriminability_mask(gaps) -> np.ndarray:
 
 # -- when the guard may first run (the learner node's warm-up) --------------------------------
 
+
 class WeightDrift:
     """How far the learned weights moved over the last ``window`` training iterations: the mean
-    absolute change per region (0..1, lower = settled), from snapshots :meth:`record` keeps."""
+    absolute change per region (0..1, lower = settled), from snapshots :meth:`record` keeps.
+    """
 
     def __init__(self, window: int) -> None:
         if int(window) != window or window < 1:
-            raise ValueError(f"window must be an integer >= 1, got {window}")
+            raise ValueError(f'window must be an integer >= 1, got {window}')
         self.window = int(window)
         self._snapshots: deque[tuple[int, np.ndarray]] = deque()
 
@@ -320,7 +410,8 @@ class WeightDrift:
 
     def drift(self) -> float | None:
         """Mean |change| per region between the newest snapshot and the newest one at least
-        ``window`` iterations older; None until there is one."""
+        ``window`` iterations older; None until there is one.
+        """
         if len(self._snapshots) < 2:
             return None
         (then, old), (now, new) = self._snapshots[0], self._snapshots[-1]
@@ -329,7 +420,8 @@ class WeightDrift:
 
 class WarmUp:
     """The guard's warm-up: over once the learned weights moved at most ``limit`` per region over
-    the last ``window`` iterations (:class:`WeightDrift`); ``limit`` >= 1: no warm-up."""
+    the last ``window`` iterations (:class:`WeightDrift`); ``limit`` >= 1: no warm-up.
+    """
 
     def __init__(self, window: int, limit: float) -> None:
         self.drift = WeightDrift(window)
@@ -345,13 +437,15 @@ class WarmUp:
         if moved is not None and moved <= self.limit:
             self.over, self.announced, self.moved = True, False, moved
             return None
-        said = "not measured yet" if moved is None else f"moved {moved:.3f}"
-        return (f"warm-up: the learned weights {said} per region over the last {self.drift.window} iterations; "
-                f"the guard runs once they move at most {self.limit:g}")
+        said = 'not measured yet' if moved is None else f'moved {moved:.3f}'
+        return (
+            f'warm-up: the learned weights {said} per region over the last {self.drift.window} iterations; '
+            f'the guard runs once they move at most {self.limit:g}'
+        )
 
     def announcement(self) -> str | None:
         """The one line saying the warm-up just ended (None after it was taken)."""
         if self.announced:
             return None
         self.announced = True
-        return f"warm-up over: the learned weights moved {self.moved:.3f} per region over the last {self.drift.window}"
+        return f'warm-up over: the learned weights moved {self.moved:.3f} per region over the last {self.drift.window}'

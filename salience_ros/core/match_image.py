@@ -13,6 +13,7 @@ Layout of :func:`match_image` (``rgb8``, rows x columns x 3)::
   colour red (255, 0, 0) at weight 0 shading to green (0, 255, 0) at the mask's largest weight
   (linear in weight / largest weight), and the region borders are 1 px yellow lines.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -53,8 +54,10 @@ def match_image(query, template, *, grid: RegionGrid, mask) -> np.ndarray:
     for name, frame in (('query', query), ('template', template)):
         frame = np.asarray(frame)
         if frame.dtype != np.uint8 or frame.shape != (grid.height, grid.width):
-            raise ValueError(f'{name} must be a ({grid.height}, {grid.width}) uint8 frame, got '
-                             f'{frame.shape} {frame.dtype}')
+            raise ValueError(
+                f'{name} must be a ({grid.height}, {grid.width}) uint8 frame, got '
+                f'{frame.shape} {frame.dtype}'
+            )
         frames.append(frame)
     weights = validate_mask(mask, regions=grid.size).astype(np.float32)
     share = weights / float(weights.max())
@@ -67,4 +70,6 @@ def match_image(query, template, *, grid: RegionGrid, mask) -> np.ndarray:
     border[1:, :] |= labels[1:, :] != labels[:-1, :]
     panels = [_panel(frame, tint, border, scale) for frame in frames]
     gap = np.full((panels[0].shape[0], GAP_PX, 3), 255.0, dtype=np.float32)
-    return np.clip(np.concatenate([panels[0], gap, panels[1]], axis=1) + 0.5, 0, 255).astype(np.uint8)
+    return np.clip(np.concatenate([panels[0], gap, panels[1]], axis=1) + 0.5, 0, 255).astype(
+        np.uint8
+    )

@@ -17,6 +17,7 @@ A template-level match places the robot only to about one template's spacing alo
 (the spread: how far the route moves per query frame over the matched sequence), and a weak
 score (distinctiveness margin, higher is better) widens that.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,7 +55,9 @@ class TemplatePoses:
         if len(frame_ids) != poses.shape[0]:
             raise ValueError(f'{len(frame_ids)} frame ids for {poses.shape[0]} poses')
         known = ~np.all(np.isnan(poses), axis=1)
-        self._rows: list[np.ndarray | None] = [validate_pose(row) if k else None for row, k in zip(poses, known)]
+        self._rows: list[np.ndarray | None] = [
+            validate_pose(row) if k else None for row, k in zip(poses, known)
+        ]
         self._frames = [f if k else '' for f, k in zip(frame_ids, known)]
 
     @property
@@ -103,7 +106,9 @@ def sequence_templates(end: int, *, velocity: float, frames: int) -> np.ndarray:
     ``frames`` query frames; indices before the first template are left out.
     """
     if end < 0 or frames < 1 or not math.isfinite(velocity):
-        raise ValueError(f'need end >= 0, frames >= 1, a finite velocity; got {end}, {frames}, {velocity}')
+        raise ValueError(
+            f'need end >= 0, frames >= 1, a finite velocity; got {end}, {frames}, {velocity}'
+        )
     back = np.rint(end - velocity * np.arange(frames)).astype(np.int64)
     return back[back >= 0]
 
@@ -117,8 +122,9 @@ def sequence_spread(positions) -> float:
     return float(np.mean(np.linalg.norm(np.diff(positions, axis=0), axis=1)))
 
 
-def match_covariance(*, score: float, spread: float, min_sigma_m: float,
-                     angle_sigma_rad: float = ANGLE_SIGMA_RAD) -> np.ndarray:
+def match_covariance(
+    *, score: float, spread: float, min_sigma_m: float, angle_sigma_rad: float = ANGLE_SIGMA_RAD
+) -> np.ndarray:
     """Return the (6, 6) covariance of a match's pose; the formula is the module's."""
     if math.isnan(score) or score < 0:
         raise ValueError(f'score must be >= 0 (a full sequence), got {score}')
@@ -131,4 +137,4 @@ def match_covariance(*, score: float, spread: float, min_sigma_m: float,
     k = 1.0 + 1.0 / max(score, SCORE_FLOOR)
     sigma_p = k * max(spread, min_sigma_m)
     sigma_a = k * angle_sigma_rad
-    return np.diag([sigma_p ** 2] * 3 + [sigma_a ** 2] * 3)
+    return np.diag([sigma_p**2] * 3 + [sigma_a**2] * 3)

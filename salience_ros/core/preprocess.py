@@ -5,6 +5,7 @@ intensities: ``128 + QUANTISATION_SCALE * z`` clipped to 0..255, where ``z`` is
 the pixel's deviation from its patch mean in units of the patch standard
 deviation. One stored byte a pixel keeps the template store compact.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ def to_greyscale(image: np.ndarray) -> np.ndarray:
     elif image.dtype == np.uint16:
         scale = 1.0 / 65535.0
     else:
-        raise ValueError(f"image dtype must be uint8 or uint16, got {image.dtype}")
+        raise ValueError(f'image dtype must be uint8 or uint16, got {image.dtype}')
     if image.ndim == 3 and image.shape[2] == 1:
         image = image[:, :, 0]
     if image.ndim == 2:
@@ -41,9 +42,11 @@ def to_greyscale(image: np.ndarray) -> np.ndarray:
         code = cv2.COLOR_RGB2GRAY if image.shape[2] == 3 else cv2.COLOR_RGBA2GRAY
         grey = cv2.cvtColor(np.ascontiguousarray(image), code).astype(np.float32)
     else:
-        raise ValueError(f"image must be (H, W), (H, W, 1), (H, W, 3) or (H, W, 4), got shape {image.shape}")
+        raise ValueError(
+            f'image must be (H, W), (H, W, 1), (H, W, 3) or (H, W, 4), got shape {image.shape}'
+        )
     if grey.shape[0] == 0 or grey.shape[1] == 0:
-        raise ValueError(f"image is empty: shape {image.shape}")
+        raise ValueError(f'image is empty: shape {image.shape}')
     return grey * np.float32(scale)
 
 
@@ -55,18 +58,18 @@ def crop(image: np.ndarray, roi: tuple[int, int, int, int] | None) -> np.ndarray
     if roi is None:
         return image
     if len(roi) != 4:
-        raise ValueError(f"roi must be (x, y, width, height), got {roi!r}")
+        raise ValueError(f'roi must be (x, y, width, height), got {roi!r}')
     x, y, w, h = (int(v) for v in roi)
     height, width = image.shape[:2]
     if w <= 0 or h <= 0 or x < 0 or y < 0 or x + w > width or y + h > height:
-        raise ValueError(f"roi {roi!r} is not inside the {width}x{height} image")
-    return image[y:y + h, x:x + w]
+        raise ValueError(f'roi {roi!r} is not inside the {width}x{height} image')
+    return image[y : y + h, x : x + w]
 
 
 def resize_area(image: np.ndarray, *, width: int, height: int) -> np.ndarray:
     """Resize a 2-D float image to ``width`` x ``height`` pixels with area interpolation."""
     if width <= 0 or height <= 0:
-        raise ValueError(f"target size must be positive, got {width}x{height}")
+        raise ValueError(f'target size must be positive, got {width}x{height}')
     if image.shape[1] == width and image.shape[0] == height:
         return image.astype(np.float32, copy=False)
     return cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
@@ -82,11 +85,11 @@ def patch_normalise(image: np.ndarray, *, patch_side: int) -> np.ndarray:
     """
     image = np.asarray(image, dtype=np.float32)
     if image.ndim != 2:
-        raise ValueError(f"patch_normalise needs a 2-D image, got shape {image.shape}")
+        raise ValueError(f'patch_normalise needs a 2-D image, got shape {image.shape}')
     if patch_side < 1:
-        raise ValueError(f"patch_side must be >= 1, got {patch_side}")
+        raise ValueError(f'patch_side must be >= 1, got {patch_side}')
     if not np.all(np.isfinite(image)):
-        raise ValueError("image contains NaN or infinite values")
+        raise ValueError('image contains NaN or infinite values')
     height, width = image.shape
     rows = -(-height // patch_side)
     cols = -(-width // patch_side)
@@ -100,7 +103,7 @@ def patch_normalise(image: np.ndarray, *, patch_side: int) -> np.ndarray:
     count = tile_weight.sum(axis=(1, 3), keepdims=True)
     mean = tiles.sum(axis=(1, 3), keepdims=True) / count
     centred = (tiles - mean) * tile_weight
-    std = np.sqrt((centred ** 2).sum(axis=(1, 3), keepdims=True) / count)
+    std = np.sqrt((centred**2).sum(axis=(1, 3), keepdims=True) / count)
     flat = std <= 1e-6 * max(1.0, float(np.abs(mean).max()))
     z = np.where(flat, 0.0, centred / np.where(flat, 1.0, std))
     return z.reshape(padded_h, padded_w)[:height, :width].astype(np.float32)
@@ -127,14 +130,16 @@ class PreprocessOptions:
 
     def __post_init__(self) -> None:
         if self.width < 1 or self.height < 1:
-            raise ValueError(f"processed size must be positive, got {self.width}x{self.height}")
+            raise ValueError(f'processed size must be positive, got {self.width}x{self.height}')
         if self.patch_side < 0:
-            raise ValueError(f"patch_side must be >= 0 (0 disables), got {self.patch_side}")
+            raise ValueError(f'patch_side must be >= 0 (0 disables), got {self.patch_side}')
         if self.roi is not None and len(self.roi) != 4:
-            raise ValueError(f"roi must be (x, y, width, height), got {self.roi!r}")
+            raise ValueError(f'roi must be (x, y, width, height), got {self.roi!r}')
 
 
-def preprocess(image: np.ndarray, *, options: PreprocessOptions = PreprocessOptions()) -> np.ndarray:
+def preprocess(
+    image: np.ndarray, *, options: PreprocessOptions = PreprocessOptions()
+) -> np.ndarray:
     """Turn a camera image into a processed SeqSLAM frame (``uint8``, height x width).
 
     Greyscale, crop to ``options.roi``, area resize, patch normalisation, quantisation.

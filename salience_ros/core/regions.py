@@ -4,6 +4,7 @@ A region grid splits a processed frame into ``rows`` x ``cols`` rectangles
 (paper: 3 x 6). A mask is one non-negative weight per region, row-major; it is
 expanded to a per-pixel weight map that multiplies SeqSLAM's image differences.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -12,7 +13,7 @@ from functools import cached_property
 import numpy as np
 
 #: The six weighting masks of the paper's Table 1, in its order.
-PAPER_MASKS = ("uniform", "ucs", "inverse_ucs", "binary_inverse_ucs", "top_region", "worst_region")
+PAPER_MASKS = ('uniform', 'ucs', 'inverse_ucs', 'binary_inverse_ucs', 'top_region', 'worst_region')
 
 
 @dataclass(frozen=True)
@@ -30,10 +31,13 @@ class RegionGrid:
 
     def __post_init__(self) -> None:
         if self.rows < 1 or self.cols < 1:
-            raise ValueError(f"grid must have at least one row and column, got {self.rows}x{self.cols}")
+            raise ValueError(
+                f'grid must have at least one row and column, got {self.rows}x{self.cols}'
+            )
         if self.rows > self.height or self.cols > self.width:
             raise ValueError(
-                f"a {self.rows}x{self.cols} grid does not fit a {self.width}x{self.height} frame")
+                f'a {self.rows}x{self.cols} grid does not fit a {self.width}x{self.height} frame'
+            )
 
     @property
     def size(self) -> int:
@@ -45,8 +49,8 @@ class RegionGrid:
         """Region index (row-major) of every pixel, an ``int32`` (height, width) array."""
         row_edges = np.rint(np.linspace(0, self.height, self.rows + 1)).astype(int)
         col_edges = np.rint(np.linspace(0, self.width, self.cols + 1)).astype(int)
-        row_of = np.searchsorted(row_edges, np.arange(self.height), side="right") - 1
-        col_of = np.searchsorted(col_edges, np.arange(self.width), side="right") - 1
+        row_of = np.searchsorted(row_edges, np.arange(self.height), side='right') - 1
+        col_of = np.searchsorted(col_edges, np.arange(self.width), side='right') - 1
         return (row_of[:, None] * self.cols + col_of[None, :]).astype(np.int32)
 
     @cached_property
@@ -73,16 +77,16 @@ def validate_mask(mask, *, regions: int) -> np.ndarray:
     try:
         weights = np.asarray(mask, dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"mask must be numbers, got {mask!r}") from error
+        raise ValueError(f'mask must be numbers, got {mask!r}') from error
     if weights.size != regions:
-        raise ValueError(f"mask has {weights.size} weights, expected {regions} (one per region)")
+        raise ValueError(f'mask has {weights.size} weights, expected {regions} (one per region)')
     weights = weights.ravel()
     if not np.all(np.isfinite(weights)):
-        raise ValueError("mask contains NaN or infinite weights")
+        raise ValueError('mask contains NaN or infinite weights')
     if np.any(weights < 0):
-        raise ValueError(f"mask weights must be >= 0, got minimum {weights.min():g}")
+        raise ValueError(f'mask weights must be >= 0, got minimum {weights.min():g}')
     if not np.any(weights > 0):
-        raise ValueError("mask is all zero: no region would be compared")
+        raise ValueError('mask is all zero: no region would be compared')
     return weights.astype(np.float32)
 
 
@@ -102,17 +106,17 @@ def paper_mask(name: str, learned) -> np.ndarray:
     learned = np.asarray(learned, dtype=np.float64).ravel()
     weights = validate_mask(learned, regions=learned.size).astype(np.float64)
     weights = weights / weights.max()
-    if name == "uniform":
+    if name == 'uniform':
         return uniform_mask(weights.size)
-    if name == "ucs":
+    if name == 'ucs':
         return weights.astype(np.float32)
-    if name in ("inverse_ucs", "binary_inverse_ucs"):
+    if name in ('inverse_ucs', 'binary_inverse_ucs'):
         inverse = weights.max() - weights
         if not np.any(inverse > 0):
-            raise ValueError("learned mask is uniform: its inverse is all zero")
-        return (inverse if name == "inverse_ucs" else (inverse > 0)).astype(np.float32)
-    if name in ("top_region", "worst_region"):
+            raise ValueError('learned mask is uniform: its inverse is all zero')
+        return (inverse if name == 'inverse_ucs' else (inverse > 0)).astype(np.float32)
+    if name in ('top_region', 'worst_region'):
         single = np.zeros(weights.size, dtype=np.float32)
-        single[int(np.argmax(weights) if name == "top_region" else np.argmin(weights))] = 1.0
+        single[int(np.argmax(weights) if name == 'top_region' else np.argmin(weights))] = 1.0
         return single
-    raise ValueError(f"unknown mask name {name!r}; expected one of {', '.join(PAPER_MASKS)}")
+    raise ValueError(f'unknown mask name {name!r}; expected one of {", ".join(PAPER_MASKS)}')

@@ -49,6 +49,7 @@ and scaled to 0..1 (lowest 0, highest 1): higher = the region separates places b
 context of the rules that get frames right. The GA runs more often than UCS's default
 (theta_GA = 5) so the population visits more rules within the same iterations.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -56,9 +57,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .regions import RegionGrid
-from .ucs import ACC, EXP, FIT, ClassifierPopulation, UCSParameters, pack_bits, unpack_bits
+from .ucs import ACC, ClassifierPopulation, EXP, FIT, pack_bits, UCSParameters, unpack_bits
 
-__all__ = ["SalienceParameters", "SalienceLearner"]
+__all__ = ['SalienceParameters', 'SalienceLearner']
 
 
 def _default_ucs() -> UCSParameters:
@@ -87,7 +88,7 @@ class SalienceParameters:
 
     ucs: UCSParameters = field(default_factory=_default_ucs)
     threshold: float = 3.0
-    threshold_mode: str = "zscore"
+    threshold_mode: str = 'zscore'
     min_match_set: int = 10
     cover_candidates: int = 16
     weight_min_experience: int = 5
@@ -96,31 +97,43 @@ class SalienceParameters:
 
     def __post_init__(self) -> None:
         if not isinstance(self.ucs, UCSParameters):
-            raise ValueError(f"ucs must be UCSParameters, got {type(self.ucs).__name__}")
-        if self.threshold_mode not in ("zscore", "relative", "absolute"):
-            raise ValueError(f"threshold_mode must be 'zscore', 'relative' or 'absolute', got {self.threshold_mode!r}")
+            raise ValueError(f'ucs must be UCSParameters, got {type(self.ucs).__name__}')
+        if self.threshold_mode not in ('zscore', 'relative', 'absolute'):
+            raise ValueError(
+                f"threshold_mode must be 'zscore', 'relative' or 'absolute', got {self.threshold_mode!r}"
+            )
         if not 0.0 < self.threshold < np.inf:
-            raise ValueError(f"threshold must be finite and > 0, got {self.threshold}")
+            raise ValueError(f'threshold must be finite and > 0, got {self.threshold}')
         if int(self.min_match_set) != self.min_match_set or self.min_match_set < 1:
-            raise ValueError(f"min_match_set must be an integer >= 1, got {self.min_match_set}")
+            raise ValueError(f'min_match_set must be an integer >= 1, got {self.min_match_set}')
         if int(self.cover_candidates) != self.cover_candidates or self.cover_candidates < 1:
-            raise ValueError(f"cover_candidates must be an integer >= 1, got {self.cover_candidates}")
+            raise ValueError(
+                f'cover_candidates must be an integer >= 1, got {self.cover_candidates}'
+            )
         if self.weight_min_experience < 0:
-            raise ValueError(f"weight_min_experience must be >= 0, got {self.weight_min_experience}")
+            raise ValueError(
+                f'weight_min_experience must be >= 0, got {self.weight_min_experience}'
+            )
         if int(self.contribution_rules) != self.contribution_rules or self.contribution_rules < 1:
-            raise ValueError(f"contribution_rules must be an integer >= 1, got {self.contribution_rules}")
+            raise ValueError(
+                f'contribution_rules must be an integer >= 1, got {self.contribution_rules}'
+            )
         if int(self.weight_horizon) != self.weight_horizon or self.weight_horizon < 1:
-            raise ValueError(f"weight_horizon must be an integer >= 1, got {self.weight_horizon}")
+            raise ValueError(f'weight_horizon must be an integer >= 1, got {self.weight_horizon}')
 
 
 class SalienceLearner(ClassifierPopulation):
     """Learns which regions of ``grid`` recognise places (see the module docstring)."""
 
-    def __init__(self, grid: RegionGrid, *, parameters: SalienceParameters = SalienceParameters(), seed=0) -> None:
+    def __init__(
+        self, grid: RegionGrid, *, parameters: SalienceParameters = SalienceParameters(), seed=0
+    ) -> None:
         if not isinstance(grid, RegionGrid):
-            raise ValueError(f"grid must be a RegionGrid, got {type(grid).__name__}")
+            raise ValueError(f'grid must be a RegionGrid, got {type(grid).__name__}')
         if not isinstance(parameters, SalienceParameters):
-            raise ValueError(f"parameters must be SalienceParameters, got {type(parameters).__name__}")
+            raise ValueError(
+                f'parameters must be SalienceParameters, got {type(parameters).__name__}'
+            )
         super().__init__(grid.size, 1, parameters=parameters.ucs, seed=seed)
         self.grid = grid
         self.salience_parameters = parameters
@@ -134,35 +147,41 @@ class SalienceLearner(ClassifierPopulation):
     def _check(self, region_differences, correct_templates) -> tuple[np.ndarray, np.ndarray]:
         D = np.asarray(region_differences, dtype=np.float32)
         if D.ndim != 2 or D.shape[1] != self.grid.size or D.shape[0] < 1:
-            raise ValueError(f"region_differences must be (templates, {self.grid.size}), got shape {D.shape}")
+            raise ValueError(
+                f'region_differences must be (templates, {self.grid.size}), got shape {D.shape}'
+            )
         if not np.all(np.isfinite(D)) or np.any(D < 0):
-            raise ValueError("region_differences must be finite and >= 0")
+            raise ValueError('region_differences must be finite and >= 0')
         correct = np.asarray(correct_templates)
         if correct.shape != (D.shape[0],) or correct.dtype != bool:
-            raise ValueError(f"correct_templates must be ({D.shape[0]},) bool, got {correct.shape} {correct.dtype}")
+            raise ValueError(
+                f'correct_templates must be ({D.shape[0]},) bool, got {correct.shape} {correct.dtype}'
+            )
         return D, correct
 
     def _frame_terms(self, D: np.ndarray) -> tuple:
-        weighted = D * self._counts                       # pixel-weighted per-region sums
+        weighted = D * self._counts  # pixel-weighted per-region sums
         mean = weighted.mean(axis=0)
         centred = weighted - mean
         covariance = (centred.T @ centred) / weighted.shape[0]
         return weighted, mean, covariance
 
-    def _evaluate(self, terms: tuple, conditions: np.ndarray, correct: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _evaluate(
+        self, terms: tuple, conditions: np.ndarray, correct: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(matches, correct) flags of each row of ``conditions`` (bool (n, regions)) for one frame."""
         weighted, mean, covariance = terms
         p = self.salience_parameters
         cond = conditions.astype(np.float32)
         pixels = cond @ self._counts
-        sums = weighted @ cond.T                       # (templates, n) pixel-weighted difference sums
+        sums = weighted @ cond.T  # (templates, n) pixel-weighted difference sums
         best = np.argmin(sums, axis=0)
         best_sum = sums[best, np.arange(cond.shape[0])]
         mean_sum = cond @ mean
-        if p.threshold_mode == "zscore":
-            std_sum = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", cond, covariance, cond), 1e-12))
+        if p.threshold_mode == 'zscore':
+            std_sum = np.sqrt(np.maximum(np.einsum('ij,jk,ik->i', cond, covariance, cond), 1e-12))
             matches = (mean_sum - best_sum) >= p.threshold * std_sum
-        elif p.threshold_mode == "relative":
+        elif p.threshold_mode == 'relative':
             matches = best_sum <= p.threshold * mean_sum
         else:
             matches = best_sum <= p.threshold * pixels
@@ -200,7 +219,9 @@ class SalienceLearner(ClassifierPopulation):
         if rows.size == 0 or correct.all() or not correct.any():
             return
         fitness = self._stats[rows, FIT]
-        keep = np.argsort(-fitness, kind="stable")[:int(self.salience_parameters.contribution_rules)]
+        keep = np.argsort(-fitness, kind='stable')[
+            : int(self.salience_parameters.contribution_rules)
+        ]
         rules, weight = rows[keep], fitness[keep]
         if weight.sum() <= 0.0:
             return
@@ -213,12 +234,16 @@ class SalienceLearner(ClassifierPopulation):
         without[:, every, every] = False
         variants = np.concatenate((with_region.reshape(-1, regions), without.reshape(-1, regions)))
         separation = self._separation(terms, correct, variants)
-        gain = separation[:n * regions] - separation[n * regions:]
-        usable = without.reshape(-1, regions).any(axis=1)     # a rule of the one region alone has no "without"
+        gain = separation[: n * regions] - separation[n * regions :]
+        usable = without.reshape(-1, regions).any(
+            axis=1
+        )  # a rule of the one region alone has no "without"
         gain = np.where(usable, gain, 0.0).reshape(n, regions)
         contribution = (weight @ gain) / weight.sum()
         self._salience_samples += 1
-        rate = max(2.0 / (self._salience_samples + 1), 1.0 / self.salience_parameters.weight_horizon)
+        rate = max(
+            2.0 / (self._salience_samples + 1), 1.0 / self.salience_parameters.weight_horizon
+        )
         self._salience += min(rate, 1.0) * (contribution - self._salience)
 
     def _separation(self, terms: tuple, correct: np.ndarray, conditions: np.ndarray) -> np.ndarray:
@@ -226,7 +251,7 @@ class SalienceLearner(ClassifierPopulation):
         weighted, mean, covariance = terms
         cond = conditions.astype(np.float32)
         sums = weighted[correct] @ cond.T
-        spread = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", cond, covariance, cond), 1e-12))
+        spread = np.sqrt(np.maximum(np.einsum('ij,jk,ik->i', cond, covariance, cond), 1e-12))
         return (cond @ mean - sums.min(axis=0)) / spread
 
     def _cover(self, terms, correct) -> tuple[int, bool, bool]:
@@ -236,7 +261,9 @@ class SalienceLearner(ClassifierPopulation):
         candidates[empty, self._rng.integers(0, self.n_bits, size=int(empty.sum()))] = True
         matches, right = self._evaluate(terms, candidates, correct)
         good = matches & right
-        pick = int(np.argmax(good)) if good.any() else int(np.argmax(matches)) if matches.any() else 0
+        pick = (
+            int(np.argmax(good)) if good.any() else int(np.argmax(matches)) if matches.any() else 0
+        )
         care = pack_bits(candidates[pick], self._words)
         row = self._add(care, self._zero.copy(), 0, self.parameters.initial_fitness)
         return row, bool(matches[pick]), bool(right[pick] and matches[pick])
@@ -249,7 +276,9 @@ class SalienceLearner(ClassifierPopulation):
         value[:] = 0
         for k in range(care.shape[0]):
             if not care[k].any():
-                care[k] = pack_bits(np.arange(self.n_bits) == self._rng.integers(self.n_bits), self._words)
+                care[k] = pack_bits(
+                    np.arange(self.n_bits) == self._rng.integers(self.n_bits), self._words
+                )
 
     # -- results ---------------------------------------------------------------
     @property
@@ -260,7 +289,8 @@ class SalienceLearner(ClassifierPopulation):
     def region_weights(self) -> np.ndarray:
         """One weight per region in 0..1 (float32; higher = more salient): the running mean of the
         regions' contributions scaled from the lowest (0) to the highest (1), see the module
-        docstring; uniform ones before any contribution was measured."""
+        docstring; uniform ones before any contribution was measured.
+        """
         spread = float(np.ptp(self._salience)) if self._salience_samples else 0.0
         if spread <= 0.0:
             return np.ones(self.n_bits, dtype=np.float32)
@@ -268,7 +298,8 @@ class SalienceLearner(ClassifierPopulation):
 
     def population_weights(self) -> np.ndarray:
         """The read-out of the population now: per region the sum of fitness x accuracy of the
-        experienced classifiers using it, max 1 (uniform when none); steadier: :meth:`region_weights`."""
+        experienced classifiers using it, max 1 (uniform when none); steadier: :meth:`region_weights`.
+        """
         n = self._size
         s = self._stats[:n]
         keep = s[:, EXP] >= self.salience_parameters.weight_min_experience
@@ -282,27 +313,32 @@ class SalienceLearner(ClassifierPopulation):
     def state(self) -> dict:
         """Population, counters, grid and generator state as numpy arrays (np.savez-safe)."""
         document = self._core_state()
-        document["grid"] = np.array([self.grid.height, self.grid.width, self.grid.rows, self.grid.cols],
-                                    dtype=np.int64)
-        document["frames_matched"] = np.int64(self._frames_matched)
-        document["salience"] = self._salience.copy()
-        document["salience_samples"] = np.int64(self._salience_samples)
+        document['grid'] = np.array(
+            [self.grid.height, self.grid.width, self.grid.rows, self.grid.cols], dtype=np.int64
+        )
+        document['frames_matched'] = np.int64(self._frames_matched)
+        document['salience'] = self._salience.copy()
+        document['salience_samples'] = np.int64(self._salience_samples)
         return document
 
     @classmethod
-    def from_state(cls, state, *, parameters: SalienceParameters = SalienceParameters()) -> "SalienceLearner":
+    def from_state(
+        cls, state, *, parameters: SalienceParameters = SalienceParameters()
+    ) -> 'SalienceLearner':
         """Rebuild a learner saved with :meth:`state` (same ``parameters`` as when saved)."""
         try:
-            height, width, rows, cols = (int(v) for v in np.asarray(state["grid"]))
+            height, width, rows, cols = (int(v) for v in np.asarray(state['grid']))
         except (KeyError, ValueError, TypeError) as error:
-            raise ValueError(f"not a salience learner state: {error}") from error
+            raise ValueError(f'not a salience learner state: {error}') from error
         learner = cls(RegionGrid(height, width, rows=rows, cols=cols), parameters=parameters)
         learner._load_core_state(state)
-        learner._frames_matched = int(state["frames_matched"])
-        if "salience" in state:  # states saved before the running mean have none: it starts afresh
-            salience = np.asarray(state["salience"], dtype=np.float64)
+        learner._frames_matched = int(state['frames_matched'])
+        if 'salience' in state:  # states saved before the running mean have none: it starts afresh
+            salience = np.asarray(state['salience'], dtype=np.float64)
             if salience.shape != (learner.grid.size,) or not np.all(np.isfinite(salience)):
-                raise ValueError(f"not a salience learner state: salience has shape {salience.shape}")
+                raise ValueError(
+                    f'not a salience learner state: salience has shape {salience.shape}'
+                )
             learner._salience = salience.copy()
-            learner._salience_samples = int(state["salience_samples"])
+            learner._salience_samples = int(state['salience_samples'])
         return learner

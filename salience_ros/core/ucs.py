@@ -35,14 +35,23 @@ The same machinery (:class:`ClassifierPopulation`) serves the region-salience
 learner (:mod:`salience_ros.core.salience`), which supplies its own matching and
 covering and uses the care bits as "region used" flags.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["UCSParameters", "UCS", "ClassifierPopulation", "PopulationArrays", "pack_bits", "unpack_bits",
-           "multiplexer", "multiplexer_labels"]
+__all__ = [
+    'UCSParameters',
+    'UCS',
+    'ClassifierPopulation',
+    'PopulationArrays',
+    'pack_bits',
+    'unpack_bits',
+    'multiplexer',
+    'multiplexer_labels',
+]
 
 # Columns of the float64 statistics matrix (one gather/scatter updates a whole set).
 EXP, CORRECT, ACC, FIT, NUM, CS, TS = range(7)
@@ -86,7 +95,7 @@ class UCSParameters:
     theta_ga: float = 25.0
     tournament_fraction: float = 0.4
     crossover_probability: float = 0.8
-    crossover: str = "two_point"
+    crossover: str = 'two_point'
     mutation_probability: float = 0.04
     mutate_class: bool = False
     theta_sub: float = 20.0
@@ -101,22 +110,30 @@ class UCSParameters:
 
     def __post_init__(self) -> None:
         if int(self.population_size) != self.population_size or self.population_size < 2:
-            raise ValueError(f"population_size must be an integer >= 2, got {self.population_size}")
-        for name in ("acc0", "tournament_fraction", "crossover_probability", "mutation_probability",
-                     "delta", "p_hash"):
+            raise ValueError(
+                f'population_size must be an integer >= 2, got {self.population_size}'
+            )
+        for name in (
+            'acc0',
+            'tournament_fraction',
+            'crossover_probability',
+            'mutation_probability',
+            'delta',
+            'p_hash',
+        ):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {value}")
+                raise ValueError(f'{name} must be in [0, 1], got {value}')
         if not 0.0 < self.beta <= 1.0:
-            raise ValueError(f"beta must be in (0, 1], got {self.beta}")
+            raise ValueError(f'beta must be in (0, 1], got {self.beta}')
         if self.tournament_fraction == 0.0:
-            raise ValueError("tournament_fraction must be > 0")
-        for name in ("nu", "theta_ga", "theta_sub", "theta_del", "vote_exponent"):
+            raise ValueError('tournament_fraction must be > 0')
+        for name in ('nu', 'theta_ga', 'theta_sub', 'theta_del', 'vote_exponent'):
             if not 0.0 <= getattr(self, name) < np.inf:
-                raise ValueError(f"{name} must be finite and >= 0, got {getattr(self, name)}")
+                raise ValueError(f'{name} must be finite and >= 0, got {getattr(self, name)}')
         if not 0.0 < self.initial_fitness < np.inf:
-            raise ValueError(f"initial_fitness must be finite and > 0, got {self.initial_fitness}")
-        if self.crossover not in ("two_point", "uniform"):
+            raise ValueError(f'initial_fitness must be finite and > 0, got {self.initial_fitness}')
+        if self.crossover not in ('two_point', 'uniform'):
             raise ValueError(f"crossover must be 'two_point' or 'uniform', got {self.crossover!r}")
 
 
@@ -148,15 +165,15 @@ def pack_bits(bits: np.ndarray, words: int) -> np.ndarray:
     pad = words * 64 - bits.shape[-1]
     if pad:
         bits = np.concatenate((bits, np.zeros(bits.shape[:-1] + (pad,), dtype=bool)), axis=-1)
-    packed = np.packbits(bits, axis=-1, bitorder="little")
-    return np.ascontiguousarray(packed).view("<u8").astype(np.uint64, copy=False)
+    packed = np.packbits(bits, axis=-1, bitorder='little')
+    return np.ascontiguousarray(packed).view('<u8').astype(np.uint64, copy=False)
 
 
 def unpack_bits(words: np.ndarray, n: int) -> np.ndarray:
     """Inverse of :func:`pack_bits`: (..., words) ``uint64`` -> (..., n) bool."""
-    words = np.ascontiguousarray(np.asarray(words, dtype="<u8"))
+    words = np.ascontiguousarray(np.asarray(words, dtype='<u8'))
     as_bytes = words.view(np.uint8)
-    return np.unpackbits(as_bytes, axis=-1, bitorder="little")[..., :n].astype(bool)
+    return np.unpackbits(as_bytes, axis=-1, bitorder='little')[..., :n].astype(bool)
 
 
 class ClassifierPopulation:
@@ -169,11 +186,11 @@ class ClassifierPopulation:
 
     def __init__(self, n_bits: int, n_classes: int, *, parameters: UCSParameters, seed) -> None:
         if not isinstance(parameters, UCSParameters):
-            raise ValueError(f"parameters must be UCSParameters, got {type(parameters).__name__}")
+            raise ValueError(f'parameters must be UCSParameters, got {type(parameters).__name__}')
         if int(n_bits) != n_bits or n_bits < 1:
-            raise ValueError(f"the number of input bits must be an integer >= 1, got {n_bits}")
+            raise ValueError(f'the number of input bits must be an integer >= 1, got {n_bits}')
         if int(n_classes) != n_classes or n_classes < 1:
-            raise ValueError(f"the number of classes must be an integer >= 1, got {n_classes}")
+            raise ValueError(f'the number of classes must be an integer >= 1, got {n_classes}')
         self.parameters = parameters
         self.n_bits = int(n_bits)
         self.n_classes = int(n_classes)
@@ -214,35 +231,51 @@ class ClassifierPopulation:
         n = self._size
         s = self._stats[:n]
         return PopulationArrays(
-            care=unpack_bits(self._care[:n], self.n_bits), value=unpack_bits(self._value[:n], self.n_bits),
-            klass=self._class[:n].copy(), experience=s[:, EXP].astype(np.int64), correct=s[:, CORRECT].astype(np.int64),
-            accuracy=s[:, ACC].copy(), fitness=s[:, FIT].copy(), numerosity=s[:, NUM].astype(np.int64),
-            cs=s[:, CS].copy(), timestamp=s[:, TS].astype(np.int64))
+            care=unpack_bits(self._care[:n], self.n_bits),
+            value=unpack_bits(self._value[:n], self.n_bits),
+            klass=self._class[:n].copy(),
+            experience=s[:, EXP].astype(np.int64),
+            correct=s[:, CORRECT].astype(np.int64),
+            accuracy=s[:, ACC].copy(),
+            fitness=s[:, FIT].copy(),
+            numerosity=s[:, NUM].astype(np.int64),
+            cs=s[:, CS].copy(),
+            timestamp=s[:, TS].astype(np.int64),
+        )
 
     # -- saving ------------------------------------------------------------
     def _core_state(self) -> dict:
         n = self._size
-        return {"care": self._care[:n].copy(), "value": self._value[:n].copy(), "klass": self._class[:n].copy(),
-                "stats": self._stats[:n].copy(), "iterations": np.int64(self._iterations),
-                "rng_state": _rng_state_array(self._rng)}
+        return {
+            'care': self._care[:n].copy(),
+            'value': self._value[:n].copy(),
+            'klass': self._class[:n].copy(),
+            'stats': self._stats[:n].copy(),
+            'iterations': np.int64(self._iterations),
+            'rng_state': _rng_state_array(self._rng),
+        }
 
     def _load_core_state(self, state: dict) -> None:
-        care = np.asarray(state["care"], dtype=np.uint64)
+        care = np.asarray(state['care'], dtype=np.uint64)
         n = care.shape[0]
         if care.shape[1:] != (self._words,) or n > self._care.shape[0]:
-            raise ValueError(f"state population {care.shape} does not fit {self._words} words, "
-                             f"capacity {self._care.shape[0]}")
-        stats = np.asarray(state["stats"], dtype=np.float64)
+            raise ValueError(
+                f'state population {care.shape} does not fit {self._words} words, '
+                f'capacity {self._care.shape[0]}'
+            )
+        stats = np.asarray(state['stats'], dtype=np.float64)
         if stats.shape != (n, _STAT_COLUMNS):
-            raise ValueError(f"state stats have shape {stats.shape}, expected {(n, _STAT_COLUMNS)}")
+            raise ValueError(
+                f'state stats have shape {stats.shape}, expected {(n, _STAT_COLUMNS)}'
+            )
         self._care[:n] = care
-        self._value[:n] = np.asarray(state["value"], dtype=np.uint64)
-        self._class[:n] = np.asarray(state["klass"], dtype=np.int64)
+        self._value[:n] = np.asarray(state['value'], dtype=np.uint64)
+        self._class[:n] = np.asarray(state['klass'], dtype=np.int64)
         self._stats[:n] = stats
         self._size = n
         self._micro = int(round(stats[:, NUM].sum()))
-        self._iterations = int(state["iterations"])
-        _set_rng_state(self._rng, np.asarray(state["rng_state"]))
+        self._iterations = int(state['iterations'])
+        _set_rng_state(self._rng, np.asarray(state['rng_state']))
 
     # -- population edits ----------------------------------------------------
     def _add(self, care: np.ndarray, value: np.ndarray, klass: int, fitness: float) -> int:
@@ -275,7 +308,7 @@ class ClassifierPopulation:
         keep[rows] = False
         n = int(keep.sum())
         for array in (self._care, self._value, self._class, self._stats):
-            array[:n] = array[:self._size][keep]
+            array[:n] = array[: self._size][keep]
         self._size = n
 
     # -- update (eq. 3-6) -----------------------------------------------------
@@ -324,8 +357,9 @@ class ClassifierPopulation:
         if others.size == 0:
             return
         other_care = self._care[others]
-        covers = np.all((care & ~other_care) == 0, axis=1) & np.all(((self._value[others] ^ value) & care) == 0,
-                                                                     axis=1)
+        covers = np.all((care & ~other_care) == 0, axis=1) & np.all(
+            ((self._value[others] ^ value) & care) == 0, axis=1
+        )
         covers &= np.any(other_care != care, axis=1)
         covers &= self._class[others] == self._class[subsumer]
         if not covers.any():
@@ -338,8 +372,11 @@ class ClassifierPopulation:
         if self._class[parent] != klass or not self._could_subsume(parent):
             return False
         pc = self._care[parent]
-        return bool(np.all((pc & ~care) == 0) and np.all(((self._value[parent] ^ value) & pc) == 0)
-                    and np.any(pc != care))
+        return bool(
+            np.all((pc & ~care) == 0)
+            and np.all(((self._value[parent] ^ value) & pc) == 0)
+            and np.any(pc != care)
+        )
 
     # -- GA --------------------------------------------------------------------
     def _run_ga_if_due(self, correct_rows: np.ndarray, x_packed: np.ndarray) -> None:
@@ -368,7 +405,7 @@ class ClassifierPopulation:
         value = np.stack((self._value[a], self._value[b]))
         klass = [int(self._class[a]), int(self._class[b])]
         if rng.random() < p.crossover_probability:
-            if p.crossover == "two_point":
+            if p.crossover == 'two_point':
                 i, j = sorted(rng.integers(0, self.n_bits + 1, size=2))
                 segment = self._prefix_masks[j] & ~self._prefix_masks[i]
             else:
@@ -392,7 +429,9 @@ class ClassifierPopulation:
     def _repair_children(self, care: np.ndarray, value: np.ndarray) -> None:
         """Hook: fix (2, words) child conditions in place before insertion (UCS: nothing to fix)."""
 
-    def _insert_child(self, care: np.ndarray, value: np.ndarray, klass: int, parents: tuple[int, int]) -> None:
+    def _insert_child(
+        self, care: np.ndarray, value: np.ndarray, klass: int, parents: tuple[int, int]
+    ) -> None:
         if self.parameters.ga_subsumption:
             for parent in parents:
                 if self._subsumes(parent, care, value, klass):
@@ -412,7 +451,7 @@ class ClassifierPopulation:
     def _delete_excess(self) -> None:
         p, limit = self.parameters, int(self.parameters.population_size)
         while self._micro > limit:
-            s = self._stats[:self._size]
+            s = self._stats[: self._size]
             num, fitness = s[:, NUM], s[:, FIT]
             mean = fitness.sum() / self._micro
             per_micro = fitness / num
@@ -421,7 +460,9 @@ class ClassifierPopulation:
             if weak.any():
                 vote[weak] *= mean / np.maximum(per_micro[weak], 1e-300)
             cumulative = np.cumsum(vote)
-            pick = int(np.searchsorted(cumulative, self._rng.random() * cumulative[-1], side="right"))
+            pick = int(
+                np.searchsorted(cumulative, self._rng.random() * cumulative[-1], side='right')
+            )
             pick = min(pick, self._size - 1)
             self._micro -= 1
             if num[pick] > 1.0:
@@ -446,28 +487,35 @@ class ClassifierPopulation:
                 self._run_ga_if_due(correct_rows, x_packed)
         self._delete_excess()
 
-    def _current_correct_rows(self, x_packed: np.ndarray) -> np.ndarray:  # pragma: no cover - overridden
+    def _current_correct_rows(
+        self, x_packed: np.ndarray
+    ) -> np.ndarray:  # pragma: no cover - overridden
         raise NotImplementedError
 
 
 def _rng_state_array(rng: np.random.Generator) -> np.ndarray:
     """The PCG64 state as a uint64 vector (state hi/lo, inc hi/lo, has_uint32, uinteger) for np.savez."""
     state = rng.bit_generator.state
-    if state["bit_generator"] != "PCG64":
-        raise ValueError(f"only PCG64 generators can be saved, got {state['bit_generator']}")
+    if state['bit_generator'] != 'PCG64':
+        raise ValueError(f'only PCG64 generators can be saved, got {state["bit_generator"]}')
     mask = (1 << 64) - 1
-    s, inc = state["state"]["state"], state["state"]["inc"]
-    return np.array([s >> 64, s & mask, inc >> 64, inc & mask, state["has_uint32"], state["uinteger"]],
-                    dtype=np.uint64)
+    s, inc = state['state']['state'], state['state']['inc']
+    return np.array(
+        [s >> 64, s & mask, inc >> 64, inc & mask, state['has_uint32'], state['uinteger']],
+        dtype=np.uint64,
+    )
 
 
 def _set_rng_state(rng: np.random.Generator, words: np.ndarray) -> None:
     w = [int(v) for v in np.asarray(words, dtype=np.uint64)]
     if len(w) != 6:
-        raise ValueError(f"rng_state must have 6 words, got {len(w)}")
-    rng.bit_generator.state = {"bit_generator": "PCG64",
-                               "state": {"state": (w[0] << 64) | w[1], "inc": (w[2] << 64) | w[3]},
-                               "has_uint32": w[4], "uinteger": w[5]}
+        raise ValueError(f'rng_state must have 6 words, got {len(w)}')
+    rng.bit_generator.state = {
+        'bit_generator': 'PCG64',
+        'state': {'state': (w[0] << 64) | w[1], 'inc': (w[2] << 64) | w[3]},
+        'has_uint32': w[4],
+        'uinteger': w[5],
+    }
 
 
 class UCS(ClassifierPopulation):
@@ -479,11 +527,12 @@ class UCS(ClassifierPopulation):
     frequent training label.
     """
 
-    def __init__(self, n_inputs: int, n_classes: int, *, parameters: UCSParameters = UCSParameters(),
-                 seed=0) -> None:
+    def __init__(
+        self, n_inputs: int, n_classes: int, *, parameters: UCSParameters = UCSParameters(), seed=0
+    ) -> None:
         super().__init__(n_inputs, n_classes, parameters=parameters, seed=seed)
         if self.n_classes < 2:
-            raise ValueError(f"UCS needs at least 2 classes, got {n_classes}")
+            raise ValueError(f'UCS needs at least 2 classes, got {n_classes}')
         self._label_counts = np.zeros(self.n_classes, dtype=np.int64)
 
     @property
@@ -491,26 +540,30 @@ class UCS(ClassifierPopulation):
         return self.n_bits
 
     # -- input checks ----------------------------------------------------------
-    def _pack_inputs(self, X, *, name: str = "X") -> np.ndarray:
+    def _pack_inputs(self, X, *, name: str = 'X') -> np.ndarray:
         X = np.asarray(X)
         if X.ndim != 2 or X.shape[1] != self.n_bits:
-            raise ValueError(f"{name} must be (samples, {self.n_bits}) binary, got shape {X.shape}")
+            raise ValueError(
+                f'{name} must be (samples, {self.n_bits}) binary, got shape {X.shape}'
+            )
         if X.dtype != bool:
             if not np.all((X == 0) | (X == 1)):
-                raise ValueError(f"{name} must hold only 0/1 or bools")
+                raise ValueError(f'{name} must hold only 0/1 or bools')
             X = X.astype(bool)
         return pack_bits(X, self._words)
 
     def _check_labels(self, y, count: int) -> np.ndarray:
         y = np.asarray(y)
         if y.shape != (count,):
-            raise ValueError(f"y must be ({count},) labels, got shape {y.shape}")
+            raise ValueError(f'y must be ({count},) labels, got shape {y.shape}')
         if not np.issubdtype(y.dtype, np.integer):
             if not np.all(np.equal(np.mod(y, 1), 0)):
-                raise ValueError("labels must be integers")
+                raise ValueError('labels must be integers')
         y = y.astype(np.int64)
         if count and (y.min() < 0 or y.max() >= self.n_classes):
-            raise ValueError(f"labels must be in 0..{self.n_classes - 1}, got {y.min()}..{y.max()}")
+            raise ValueError(
+                f'labels must be in 0..{self.n_classes - 1}, got {y.min()}..{y.max()}'
+            )
         return y
 
     # -- matching / covering -----------------------------------------------------
@@ -543,10 +596,10 @@ class UCS(ClassifierPopulation):
     # -- public API --------------------------------------------------------------
     def train(self, x, label: int) -> None:
         """One explore iteration on input ``x`` (n_inputs bools or 0/1) with its class ``label``."""
-        x_packed = self._pack_inputs(np.asarray(x).reshape(1, -1), name="x")[0]
+        x_packed = self._pack_inputs(np.asarray(x).reshape(1, -1), name='x')[0]
         self._train_packed(x_packed, int(self._check_labels(np.asarray([label]), 1)[0]))
 
-    def fit(self, X, y, *, iterations: int, order: str = "random") -> "UCS":
+    def fit(self, X, y, *, iterations: int, order: str = 'random') -> 'UCS':
         """Run ``iterations`` explore iterations over the instances ``X`` with labels ``y``.
 
         ``order``: "random" draws an instance uniformly each iteration (the
@@ -555,12 +608,12 @@ class UCS(ClassifierPopulation):
         packed = self._pack_inputs(X)
         labels = self._check_labels(y, packed.shape[0])
         if int(iterations) != iterations or iterations < 0:
-            raise ValueError(f"iterations must be an integer >= 0, got {iterations}")
+            raise ValueError(f'iterations must be an integer >= 0, got {iterations}')
         if packed.shape[0] == 0:
-            raise ValueError("X has no instances")
-        if order == "random":
+            raise ValueError('X has no instances')
+        if order == 'random':
             picks = self._rng.integers(0, packed.shape[0], size=int(iterations))
-        elif order == "cycle":
+        elif order == 'cycle':
             picks = np.arange(int(iterations)) % packed.shape[0]
         else:
             raise ValueError(f"order must be 'random' or 'cycle', got {order!r}")
@@ -579,10 +632,10 @@ class UCS(ClassifierPopulation):
         votes = np.zeros((packed.shape[0], self.n_classes))
         care, value = self._care[:n], self._value[:n]
         for start in range(0, packed.shape[0], chunk):
-            block = packed[start:start + chunk]
+            block = packed[start : start + chunk]
             mismatch = (block[:, None, :] ^ value[None]) & care[None]
             matched = ~mismatch.any(axis=2)
-            votes[start:start + chunk] = matched @ onehot
+            votes[start : start + chunk] = matched @ onehot
         return votes
 
     def predict(self, X) -> np.ndarray:
@@ -596,16 +649,16 @@ class UCS(ClassifierPopulation):
     def state(self) -> dict:
         """The population, counters and generator state as numpy arrays (np.savez-safe, no pickle)."""
         document = self._core_state()
-        document["label_counts"] = self._label_counts.copy()
-        document["shape"] = np.array([self.n_bits, self.n_classes], dtype=np.int64)
+        document['label_counts'] = self._label_counts.copy()
+        document['shape'] = np.array([self.n_bits, self.n_classes], dtype=np.int64)
         return document
 
     @classmethod
-    def from_state(cls, state, *, parameters: UCSParameters = UCSParameters()) -> "UCS":
-        n_bits, n_classes = (int(v) for v in np.asarray(state["shape"]))
+    def from_state(cls, state, *, parameters: UCSParameters = UCSParameters()) -> 'UCS':
+        n_bits, n_classes = (int(v) for v in np.asarray(state['shape']))
         model = cls(n_bits, n_classes, parameters=parameters)
         model._load_core_state(state)
-        model._label_counts = np.asarray(state["label_counts"], dtype=np.int64).copy()
+        model._label_counts = np.asarray(state['label_counts'], dtype=np.int64).copy()
         return model
 
 
@@ -616,9 +669,9 @@ def multiplexer(address_bits: int, count: int, *, seed) -> tuple[np.ndarray, np.
     """
     k = int(address_bits)
     if k < 1:
-        raise ValueError(f"address_bits must be >= 1, got {address_bits}")
+        raise ValueError(f'address_bits must be >= 1, got {address_bits}')
     rng = np.random.default_rng(seed)
-    X = rng.random((int(count), k + 2 ** k)) < 0.5
+    X = rng.random((int(count), k + 2**k)) < 0.5
     return X, multiplexer_labels(X, k)
 
 

@@ -17,12 +17,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..io.image_bags import (BAG_START_NS, IMAGE_TOPIC, KEY_GENERATOR, KEY_TRAVERSE_FIRST_INDEX,
-                             KEY_TRAVERSE_START_NS, POSE_TOPIC, BagMessages, bag_output, check_bag_output,
-                             open_writer, period_ns)
-from .world import RouteWorld, render_route
+from ..io.image_bags import (
+    bag_output,
+    BAG_START_NS,
+    BagMessages,
+    check_bag_output,
+    IMAGE_TOPIC,
+    KEY_GENERATOR,
+    KEY_TRAVERSE_FIRST_INDEX,
+    KEY_TRAVERSE_START_NS,
+    open_writer,
+    period_ns,
+    POSE_TOPIC,
+)
+from .world import render_route, RouteWorld
 
-__all__ = ["DEMO_SEED", "DEMO_START_NS", "make_demo_bag"]
+__all__ = ['DEMO_SEED', 'DEMO_START_NS', 'make_demo_bag']
 
 #: Seed of the bundled demo bag (bags/demo_route).
 DEMO_SEED = 3
@@ -38,7 +48,7 @@ def make_demo_bag(
     rate_hz: float = 10.0,
     width: int = 256,
     height: int = 128,
-    storage: str = "mcap",
+    storage: str = 'mcap',
     pause_s: float = 2.0,
     start_ns: int = DEMO_START_NS,
     overwrite: bool = False,
@@ -83,42 +93,74 @@ def make_demo_bag(
     period = period_ns(rate_hz)
     n = int(frames_per_traverse)
     if n != frames_per_traverse or n < 2:
-        raise ValueError(f"frames per traverse must be an integer >= 2, got {frames_per_traverse}")
+        raise ValueError(f'frames per traverse must be an integer >= 2, got {frames_per_traverse}')
     if int(seed) != seed or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed}")
+        raise ValueError(f'seed must be an integer >= 0, got {seed}')
     if width < 8 or height < 8:
-        raise ValueError(f"image size must be at least 8 x 8 pixels, got {width} x {height}")
+        raise ValueError(f'image size must be at least 8 x 8 pixels, got {width} x {height}')
     if not pause_s >= 0:
-        raise ValueError(f"pause must be >= 0 s, got {pause_s}")
-    if storage.lower() not in ("mcap", "sqlite3"):
+        raise ValueError(f'pause must be >= 0 s, got {pause_s}')
+    if storage.lower() not in ('mcap', 'sqlite3'):
         raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
     out_dir = check_bag_output(out_dir, overwrite=overwrite)
     world = RouteWorld(seed)
-    traverses = [render_route(seed=seed, frames=n, width=width, height=height, traverse=t, world=world) for t in (1, 2)]
+    traverses = [
+        render_route(seed=seed, frames=n, width=width, height=height, traverse=t, world=world)
+        for t in (1, 2)
+    ]
     t2_start = start_ns + (n - 1) * period + int(round(pause_s * 1e9)) + period
     starts = [start_ns, t2_start]
 
     msgs = BagMessages()
     with bag_output(out_dir, overwrite=overwrite):
-        _write(open_writer(out_dir, storage), msgs, traverses, starts, period, n=n, seed=seed, width=width,
-               height=height, rate_hz=rate_hz, pause_s=pause_s)
+        _write(
+            open_writer(out_dir, storage),
+            msgs,
+            traverses,
+            starts,
+            period,
+            n=n,
+            seed=seed,
+            width=width,
+            height=height,
+            rate_hz=rate_hz,
+            pause_s=pause_s,
+        )
     return out_dir
 
 
-def _write(writer, msgs: BagMessages, traverses, starts, period: int, *, n: int, seed: int, width: int, height: int,
-           rate_hz: float, pause_s: float) -> None:
-    writer.set_custom_data(KEY_TRAVERSE_FIRST_INDEX, f"0,{n}")
-    writer.set_custom_data(KEY_TRAVERSE_START_NS, ",".join(str(s) for s in starts))
+def _write(
+    writer,
+    msgs: BagMessages,
+    traverses,
+    starts,
+    period: int,
+    *,
+    n: int,
+    seed: int,
+    width: int,
+    height: int,
+    rate_hz: float,
+    pause_s: float,
+) -> None:
+    writer.set_custom_data(KEY_TRAVERSE_FIRST_INDEX, f'0,{n}')
+    writer.set_custom_data(KEY_TRAVERSE_START_NS, ','.join(str(s) for s in starts))
     writer.set_custom_data(
         KEY_GENERATOR,
-        f"salience_ros.demo.world seed={seed} frames_per_traverse={n} width={width} height={height} "
-        f"rate_hz={rate_hz:g} pause_s={pause_s:g}",
+        f'salience_ros.demo.world seed={seed} frames_per_traverse={n} width={width} height={height} '
+        f'rate_hz={rate_hz:g} pause_s={pause_s:g}',
     )
     with writer:
-        img_conn = writer.add_connection(IMAGE_TOPIC, "sensor_msgs/msg/Image", typestore=msgs.ts)
-        pose_conn = writer.add_connection(POSE_TOPIC, "geometry_msgs/msg/PoseStamped", typestore=msgs.ts)
+        img_conn = writer.add_connection(IMAGE_TOPIC, 'sensor_msgs/msg/Image', typestore=msgs.ts)
+        pose_conn = writer.add_connection(
+            POSE_TOPIC, 'geometry_msgs/msg/PoseStamped', typestore=msgs.ts
+        )
         for trav, t0 in zip(traverses, starts):
             for k in range(len(trav)):
                 stamp = t0 + k * period
                 writer.write(img_conn, stamp, msgs.image(trav.images[k], stamp))
-                writer.write(pose_conn, stamp, msgs.pose(trav.xy[k, 0], trav.xy[k, 1], trav.heading[k], stamp))
+                writer.write(
+                    pose_conn,
+                    stamp,
+                    msgs.pose(trav.xy[k, 0], trav.xy[k, 1], trav.heading[k], stamp),
+                )

@@ -41,13 +41,13 @@ import cv2
 import numpy as np
 
 __all__ = [
-    "CAMERA_HEIGHT_M",
-    "Conditions",
-    "Frame",
-    "RouteTraverse",
-    "RouteWorld",
-    "default_conditions",
-    "render_route",
+    'CAMERA_HEIGHT_M',
+    'Conditions',
+    'Frame',
+    'RouteTraverse',
+    'RouteWorld',
+    'default_conditions',
+    'render_route',
 ]
 
 #: Camera height above the road (m).
@@ -127,7 +127,7 @@ def default_conditions(traverse: int) -> Conditions:
     profile of 0.8x .. 1.25x of traverse 1 in stretches.
     """
     if traverse < 1:
-        raise ValueError(f"traverse must be >= 1, got {traverse}")
+        raise ValueError(f'traverse must be >= 1, got {traverse}')
     if traverse == 1:
         return Conditions()
     return Conditions(
@@ -183,7 +183,9 @@ class RouteTraverse:
         return int(self.images.shape[0])
 
     def __getitem__(self, i: int) -> Frame:
-        return Frame(self.images[i], float(self.xy[i, 0]), float(self.xy[i, 1]), float(self.heading[i]))
+        return Frame(
+            self.images[i], float(self.xy[i, 0]), float(self.xy[i, 1]), float(self.heading[i])
+        )
 
     def __iter__(self) -> Iterator[Frame]:
         for i in range(len(self)):
@@ -241,10 +243,27 @@ class _Builder:
         if ranges:
             self.wprims.append((np.asarray(colour, np.float64), ranges))
 
-    def bill(self, kind: int, colour: np.ndarray, a: float = 0.0, b: float = 0.0, lift: float = 0.0,
-             dx: float = 0.0, pts=None) -> None:
-        self.bills.append((kind, np.asarray(colour, np.float64), float(a), float(b), float(lift), float(dx),
-                           None if pts is None else np.asarray(pts, np.float64)))
+    def bill(
+        self,
+        kind: int,
+        colour: np.ndarray,
+        a: float = 0.0,
+        b: float = 0.0,
+        lift: float = 0.0,
+        dx: float = 0.0,
+        pts=None,
+    ) -> None:
+        self.bills.append(
+            (
+                kind,
+                np.asarray(colour, np.float64),
+                float(a),
+                float(b),
+                float(lift),
+                float(dx),
+                None if pts is None else np.asarray(pts, np.float64),
+            )
+        )
 
     def done(self, anchor: np.ndarray, size: float) -> _Landmark:
         wv = np.concatenate(self.verts) if self.verts else np.zeros((0, 3))
@@ -253,7 +272,9 @@ class _Builder:
 
 def _vquad(p0: np.ndarray, p1: np.ndarray, z0: float, z1: float) -> np.ndarray:
     """Vertical quad between ground points p0, p1 (2,) from height z0 to z1."""
-    return np.array([[p0[0], p0[1], z0], [p1[0], p1[1], z0], [p1[0], p1[1], z1], [p0[0], p0[1], z1]])
+    return np.array(
+        [[p0[0], p0[1], z0], [p1[0], p1[1], z0], [p1[0], p1[1], z1], [p0[0], p0[1], z1]]
+    )
 
 
 class _WorldContent:
@@ -273,7 +294,7 @@ class _WorldContent:
         raise NotImplementedError
 
     def _block(self, b: int) -> list[_Landmark]:
-        cache = self.__dict__.setdefault("_blocks", {})
+        cache = self.__dict__.setdefault('_blocks', {})
         if b in cache:
             return cache[b]
         r = _rng(self.seed, _T_BLOCK, b)
@@ -303,13 +324,24 @@ class _WorldContent:
         elif kind in (1, 3):  # fence (rails) or low wall
             length = r.uniform(5.0, 22.0)
             a, e = base - 0.5 * length * t, base + 0.5 * length * t
-            col = self._colour(r, 50, 230) if kind == 1 else self._colour(r, 60, 170, (1.1, 1.0, 0.9))
+            col = (
+                self._colour(r, 50, 230)
+                if kind == 1
+                else self._colour(r, 60, 170, (1.1, 1.0, 0.9))
+            )
             if kind == 1:
                 h = r.uniform(0.9, 1.5)
                 bld.polys(col, [_vquad(a, e, 0.75 * h, h), _vquad(a, e, 0.3 * h, 0.45 * h)])
                 n_post = max(2, int(length / 2.5))
-                posts = [_vquad(a + (k / (n_post - 1) * length - 0.08) * t, a + (k / (n_post - 1) * length + 0.08) * t, 0, h)
-                         for k in range(n_post)]
+                posts = [
+                    _vquad(
+                        a + (k / (n_post - 1) * length - 0.08) * t,
+                        a + (k / (n_post - 1) * length + 0.08) * t,
+                        0,
+                        h,
+                    )
+                    for k in range(n_post)
+                ]
                 bld.polys(col * 0.8, posts)
             else:
                 h = r.uniform(0.5, 1.3)
@@ -327,7 +359,15 @@ class _WorldContent:
             elif shape == 1:
                 bld.bill(2, col, 0.45 * sw, 0.45 * sw, ph)
             else:
-                bld.bill(3, col, pts=[[-0.5 * sw, ph - 0.4 * sw], [0.5 * sw, ph - 0.4 * sw], [0.0, ph + 0.5 * sw]])
+                bld.bill(
+                    3,
+                    col,
+                    pts=[
+                        [-0.5 * sw, ph - 0.4 * sw],
+                        [0.5 * sw, ph - 0.4 * sw],
+                        [0.0, ph + 0.5 * sw],
+                    ],
+                )
             size = sw
         return bld.done(np.array([*base, 0.0]), size)
 
@@ -340,14 +380,31 @@ class _WorldContent:
         rcol = self._colour(r, 25, 130, (1.2, 0.9, 0.8))
         if roof == 1:  # gable
             m = 0.5 * (a + e)
-            bld.polys(rcol, [np.array([[*a, height], [*e, height], [*m, height + r.uniform(1.2, 3.5)]])])
+            bld.polys(
+                rcol, [np.array([[*a, height], [*e, height], [*m, height + r.uniform(1.2, 3.5)]])]
+            )
         elif roof == 2:  # pitched roof seen from the front
             rh = r.uniform(1.0, 3.0)
-            bld.polys(rcol, [np.array([[*a, height], [*e, height], [*(e + 0.4 * back), height + rh],
-                                       [*(a + 0.4 * back), height + rh]])])
+            bld.polys(
+                rcol,
+                [
+                    np.array(
+                        [
+                            [*a, height],
+                            [*e, height],
+                            [*(e + 0.4 * back), height + rh],
+                            [*(a + 0.4 * back), height + rh],
+                        ]
+                    )
+                ],
+            )
         n_fl = max(1, int(height // 3.0))
         n_col = max(1, int(length // r.uniform(2.4, 4.0)))
-        wcol = self._colour(r, 10, 80) if r.random() < 0.7 else self._colour(r, 170, 250, (1.1, 1.0, 0.8))
+        wcol = (
+            self._colour(r, 10, 80)
+            if r.random() < 0.7
+            else self._colour(r, 170, 250, (1.1, 1.0, 0.8))
+        )
         ww, wh = r.uniform(0.6, 1.3), r.uniform(0.7, 1.4)
         wins = []
         for i in range(n_fl):
@@ -356,12 +413,23 @@ class _WorldContent:
                 break
             for j in range(n_col):
                 c = (j + 0.5) / n_col * length - 0.5 * length
-                wins.append(_vquad(base + (c - 0.5 * ww) * t, base + (c + 0.5 * ww) * t, z0, z0 + wh))
+                wins.append(
+                    _vquad(base + (c - 0.5 * ww) * t, base + (c + 0.5 * ww) * t, z0, z0 + wh)
+                )
         bld.polys(wcol, wins)
 
     def _tree(self, r, bld: _Builder, height: float, dx: float = 0.0) -> None:
         trunk_h = r.uniform(0.15, 0.4) * height
-        bld.bill(3, self._colour(r, 25, 70), pts=[[dx - 0.2, 0], [dx + 0.2, 0], [dx + 0.2, trunk_h + 0.3], [dx - 0.2, trunk_h + 0.3]])
+        bld.bill(
+            3,
+            self._colour(r, 25, 70),
+            pts=[
+                [dx - 0.2, 0],
+                [dx + 0.2, 0],
+                [dx + 0.2, trunk_h + 0.3],
+                [dx - 0.2, trunk_h + 0.3],
+            ],
+        )
         col = self._colour(r, 30, 130, (0.75, 1.25, 0.7))
         crown = height - trunk_h
         if r.random() < 0.5:  # round crown
@@ -373,7 +441,11 @@ class _WorldContent:
             for k in range(tiers):
                 z0 = trunk_h + k * crown / (tiers + 1)
                 wk = w * (1 - k / (tiers + 1))
-                bld.bill(3, col * (1 + 0.07 * k), pts=[[dx - wk, z0], [dx + wk, z0], [dx, z0 + 2 * crown / (tiers + 1)]])
+                bld.bill(
+                    3,
+                    col * (1 + 0.07 * k),
+                    pts=[[dx - wk, z0], [dx + wk, z0], [dx, z0 + 2 * crown / (tiers + 1)]],
+                )
 
     # mid distance: houses, barns, trees
     def _mid(self, r: np.random.Generator, s: float, side: float) -> _Landmark:
@@ -383,12 +455,38 @@ class _WorldContent:
         kind = r.choice(3, p=[0.45, 0.15, 0.4])
         if kind == 0:
             length, height = r.uniform(6.0, 14.0), r.uniform(3.0, 6.5)
-            self._house(r, bld, base, t, right, side, length, height, r.uniform(5, 10), self._colour(r, 40, 225))
+            self._house(
+                r,
+                bld,
+                base,
+                t,
+                right,
+                side,
+                length,
+                height,
+                r.uniform(5, 10),
+                self._colour(r, 40, 225),
+            )
             size = length
         elif kind == 1:  # barn / shed in a strong colour
             length, height = r.uniform(8.0, 18.0), r.uniform(3.0, 6.0)
-            self._house(r, bld, base, t, right, side, length, height, r.uniform(6, 12),
-                        self._colour(r, 40, 160, tuple(r.choice([[1.5, 0.6, 0.5], [0.6, 0.8, 1.4], [1.2, 1.2, 0.5]]))))
+            self._house(
+                r,
+                bld,
+                base,
+                t,
+                right,
+                side,
+                length,
+                height,
+                r.uniform(6, 12),
+                self._colour(
+                    r,
+                    40,
+                    160,
+                    tuple(r.choice([[1.5, 0.6, 0.5], [0.6, 0.8, 1.4], [1.2, 1.2, 0.5]])),
+                ),
+            )
             size = length
         else:
             height = r.uniform(3.0, 8.0)
@@ -404,7 +502,18 @@ class _WorldContent:
         kind = r.choice(3, p=[0.45, 0.45, 0.1])
         if kind == 0:
             length, height = r.uniform(15.0, 40.0), r.uniform(6.0, 16.0)
-            self._house(r, bld, base, t, right, side, length, height, r.uniform(10, 20), self._colour(r, 40, 210))
+            self._house(
+                r,
+                bld,
+                base,
+                t,
+                right,
+                side,
+                length,
+                height,
+                r.uniform(10, 20),
+                self._colour(r, 40, 210),
+            )
             size = length
         elif kind == 1:  # tree line: several trees around the anchor
             n = int(r.integers(4, 10))
@@ -478,7 +587,9 @@ class RouteWorld(_WorldContent):
             out = np.where(neg[..., None], back, out)
         return out
 
-    def pose_at(self, s: np.ndarray | float, lateral_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def pose_at(
+        self, s: np.ndarray | float, lateral_m: float = 0.0
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Position ``(..., 2)`` (m) ``lateral_m`` to the right of the road centre, and road heading (rad)."""
         p = self.road_point(s)
         h = self.heading_at(s)
@@ -495,7 +606,9 @@ class RouteWorld(_WorldContent):
     def nominal_speed(self, s: np.ndarray | float) -> np.ndarray:
         """Traverse-1 distance per frame (m) as a function of arc length (m)."""
         s = np.asarray(s, dtype=np.float64)
-        return STEP_M * (1.0 + self._speed_amp * np.sin(2 * np.pi * s / self._speed_per + self._speed_phase))
+        return STEP_M * (
+            1.0 + self._speed_amp * np.sin(2 * np.pi * s / self._speed_per + self._speed_phase)
+        )
 
     def landmarks_between(self, s0: float, s1: float) -> list[_Landmark]:
         """All landmarks generated for the road blocks overlapping arc lengths [s0, s1] (m)."""
@@ -508,7 +621,9 @@ class RouteWorld(_WorldContent):
 
     # ---- traverses -------------------------------------------------------
 
-    def trajectory(self, frames: int, traverse: int, conditions: Conditions) -> tuple[np.ndarray, np.ndarray]:
+    def trajectory(
+        self, frames: int, traverse: int, conditions: Conditions
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Arc length (m) and steering wobble (rad) of each frame of a traverse."""
         ref = np.zeros(frames)
         for k in range(1, frames):
@@ -522,10 +637,12 @@ class RouteWorld(_WorldContent):
             fast = bool(r.random() < 0.5)
             while k < frames:  # alternating slower / faster stretches
                 n = int(r.integers(25, 80))
-                ratio[k : k + n] = r.uniform(min(1.08, hi), hi) if fast else r.uniform(lo, max(0.93, lo))
+                ratio[k : k + n] = (
+                    r.uniform(min(1.08, hi), hi) if fast else r.uniform(lo, max(0.93, lo))
+                )
                 fast = not fast
                 k += n
-            ratio = np.convolve(np.pad(ratio, 4, mode="edge"), np.ones(9) / 9.0, mode="valid")
+            ratio = np.convolve(np.pad(ratio, 4, mode='edge'), np.ones(9) / 9.0, mode='valid')
             target = 0.985 * ref[-1]
             for _ in range(8):  # rescale so that it covers (almost) the same stretch of road
                 s = np.zeros(frames)
@@ -548,15 +665,17 @@ class RouteWorld(_WorldContent):
     ) -> RouteTraverse:
         """Render ``frames`` frames of ``traverse``; see :func:`render_route`."""
         if frames < 1:
-            raise ValueError("frames must be >= 1")
+            raise ValueError('frames must be >= 1')
         if width < 16 or height < 8:
-            raise ValueError("image too small")
+            raise ValueError('image too small')
         cond = conditions if conditions is not None else default_conditions(traverse)
         s, wobble = self.trajectory(frames, traverse, cond)
         self._ensure_route(float(s[-1]) + _LOOKAHEAD_M + 2 * _BLOCK_M)
         xy, road_h = self.pose_at(s, cond.lateral_offset_m)
         yaw = road_h + wobble
-        renderer = _Renderer(self, width, height, cond, traverse, float(s[-1]) + _LOOKAHEAD_M + 1.8 * frames + 100.0)
+        renderer = _Renderer(
+            self, width, height, cond, traverse, float(s[-1]) + _LOOKAHEAD_M + 1.8 * frames + 100.0
+        )
         images = np.empty((frames, height, width, 3), np.uint8)
         for k in range(frames):
             images[k] = renderer.frame(k, float(s[k]), xy[k], float(yaw[k]))
@@ -585,8 +704,15 @@ def _clip_near(cam: np.ndarray, near: float) -> np.ndarray:
 class _Renderer:
     """Draws frames of one traverse (fixed image size and conditions)."""
 
-    def __init__(self, world: RouteWorld, width: int, height: int, cond: Conditions, traverse: int,
-                 car_span: float) -> None:
+    def __init__(
+        self,
+        world: RouteWorld,
+        width: int,
+        height: int,
+        cond: Conditions,
+        traverse: int,
+        car_span: float,
+    ) -> None:
         self.w, self.h = width, height
         self.world = world
         self.cond = cond
@@ -622,11 +748,23 @@ class _Renderer:
             ay = ax * r.uniform(0.25, 0.6)
             amp = r.uniform(0.4, 1.0) * (1.0 if r.random() < 0.6 else -1.0)
             for du in (-pw, 0, pw):  # wrap around
-                cv2.ellipse(cloud, (int((u + du) * _SCALE), int(v * _SCALE)), (int(ax * _SCALE), int(ay * _SCALE)),
-                            0, 0, 360, amp, -1, cv2.LINE_AA, _SHIFT)
+                cv2.ellipse(
+                    cloud,
+                    (int((u + du) * _SCALE), int(v * _SCALE)),
+                    (int(ax * _SCALE), int(ay * _SCALE)),
+                    0,
+                    0,
+                    360,
+                    amp,
+                    -1,
+                    cv2.LINE_AA,
+                    _SHIFT,
+                )
         cloud = cv2.GaussianBlur(cloud, (0, 0), sigmaX=max(1.0, 6.0 * sx))
         cloud = np.clip(cloud, -1.5, 1.5) * c.cloud_contrast
-        self.sky_pano = np.clip(sky - cloud[..., None] * np.array([1.0, 1.0, 0.6], np.float32), 0, 255)
+        self.sky_pano = np.clip(
+            sky - cloud[..., None] * np.array([1.0, 1.0, 0.6], np.float32), 0, 255
+        )
         self.pano_w = pw
 
     def _make_ground(self) -> None:
@@ -660,13 +798,22 @@ class _Renderer:
             n_on = int(r.poisson(c.oncoming_per_km * _BLOCK_M / 1000.0))
             n_pk = int(r.poisson(c.parked_per_km * _BLOCK_M / 1000.0))
             s0 += list(r.uniform(blk * _BLOCK_M, (blk + 1) * _BLOCK_M, n_on + n_pk))
-            speed += list(r.uniform(1.0, 1.7, n_on)) + [0.0] * n_pk  # m per frame, toward the camera
+            speed += (
+                list(r.uniform(1.0, 1.7, n_on)) + [0.0] * n_pk
+            )  # m per frame, toward the camera
             lat += [-1.8] * n_on + list(r.choice([-5.4, 5.4], n_pk))
             w = r.uniform(1.7, 2.5, n_on + n_pk)
             wid += list(w)
             hgt += list(w * r.uniform(0.65, 1.4, n_on + n_pk))
             col += [self.world._colour(r, 25, 235) for _ in range(n_on + n_pk)]
-        self.cars = (np.array(s0), np.array(speed), np.array(lat), np.array(wid), np.array(hgt), col)
+        self.cars = (
+            np.array(s0),
+            np.array(speed),
+            np.array(lat),
+            np.array(wid),
+            np.array(hgt),
+            col,
+        )
 
     def _cars_at(self, k: int, s: float) -> list[_Landmark]:
         s0, speed, lat, wid, hgt, col = self.cars
@@ -691,7 +838,9 @@ class _Renderer:
 
     def _fill(self, img: np.ndarray, polys: list[np.ndarray], colour) -> None:
         lim = 8.0 * max(self.w, self.h)
-        pts = [np.round(np.clip(p, -lim, lim) * _SCALE).astype(np.int32) for p in polys if len(p) >= 3]
+        pts = [
+            np.round(np.clip(p, -lim, lim) * _SCALE).astype(np.int32) for p in polys if len(p) >= 3
+        ]
         if pts:
             cv2.fillPoly(img, pts, colour, cv2.LINE_AA, _SHIFT)
 
@@ -708,7 +857,9 @@ class _Renderer:
             return np.stack([d @ rgt, CAMERA_HEIGHT_M - p[..., 2], d @ fwd], axis=-1)
 
         def project(c: np.ndarray) -> np.ndarray:
-            return np.stack([cx + f * c[..., 0] / c[..., 2], cy + f * c[..., 1] / c[..., 2]], axis=-1)
+            return np.stack(
+                [cx + f * c[..., 0] / c[..., 2], cy + f * c[..., 1] / c[..., 2]], axis=-1
+            )
 
         # 1. sky above the horizon (slice of the panorama), grass below
         img = np.empty((h, w, 3), np.uint8)
@@ -732,8 +883,14 @@ class _Renderer:
 
         self._fill(img, [band(-_ROAD_HALF_W - 1.2, _ROAD_HALF_W + 1.2)], (150, 140, 120))
         self._fill(img, [band(-_ROAD_HALF_W, _ROAD_HALF_W)], (92, 92, 96))
-        self._fill(img, [band(-_ROAD_HALF_W + 0.1, -_ROAD_HALF_W + 0.3), band(_ROAD_HALF_W - 0.3, _ROAD_HALF_W - 0.1)],
-                   (232, 232, 228))
+        self._fill(
+            img,
+            [
+                band(-_ROAD_HALF_W + 0.1, -_ROAD_HALF_W + 0.3),
+                band(_ROAD_HALF_W - 0.3, _ROAD_HALF_W - 0.1),
+            ],
+            (232, 232, 228),
+        )
         # centre dashes: identical everywhere along the route
         d0 = np.floor(s / _DASH_PERIOD_M) * _DASH_PERIOD_M
         a = d0 + _DASH_PERIOD_M * np.arange(int(150.0 / _DASH_PERIOD_M) + 2)
@@ -752,12 +909,14 @@ class _Renderer:
         if self.cond.fog_visibility_m < 1e6:
             g = img[n_sky:].astype(np.float32)
             a_r = self.row_fog[n_sky:, None, None]
-            img[n_sky:] = np.rint(g * (1 - a_r) + self.fog_rgb.astype(np.float32) * a_r).astype(np.uint8)
+            img[n_sky:] = np.rint(g * (1 - a_r) + self.fog_rgb.astype(np.float32) * a_r).astype(
+                np.uint8
+            )
 
         # 4. landmarks, far to near (painter's algorithm)
         lms = self.world.landmarks_between(s - 60.0, s + _LOOKAHEAD_M) + self._cars_at(k, s)
         ac = to_cam(np.array([lm.anchor for lm in lms]))
-        for i in np.argsort(-ac[:, 2], kind="stable"):
+        for i in np.argsort(-ac[:, 2], kind='stable'):
             lm = lms[i]
             x, z = ac[i, 0], ac[i, 2]
             if z > _LOOKAHEAD_M or z < -60.0 or (z > 1.0 and f * lm.size / z < 0.3):
@@ -772,8 +931,11 @@ class _Renderer:
                     uv = None if clip else project(cam)
                     for colour, ranges in lm.wprims:
                         if clip:
-                            polys = [project(q) for q in (_clip_near(cam[a0:a1], _NEAR_M) for a0, a1 in ranges)
-                                     if len(q) >= 3]
+                            polys = [
+                                project(q)
+                                for q in (_clip_near(cam[a0:a1], _NEAR_M) for a0, a1 in ranges)
+                                if len(q) >= 3
+                            ]
                         else:
                             polys = [uv[a0:a1] for a0, a1 in ranges]
                         self._fill(img, polys, self._fogged(colour, col_z))
@@ -787,15 +949,35 @@ class _Renderer:
                 if kind == 1:
                     uc, vc = u + sc * dx, vb - sc * lift
                     hw, hh2 = 0.5 * sc * ba, 0.5 * sc * bb
-                    self._fill(img, [np.array([[uc - hw, vc - hh2], [uc + hw, vc - hh2], [uc + hw, vc + hh2],
-                                               [uc - hw, vc + hh2]])], col)
+                    self._fill(
+                        img,
+                        [
+                            np.array(
+                                [
+                                    [uc - hw, vc - hh2],
+                                    [uc + hw, vc - hh2],
+                                    [uc + hw, vc + hh2],
+                                    [uc - hw, vc + hh2],
+                                ]
+                            )
+                        ],
+                        col,
+                    )
                 elif kind == 2:
-                    axes = (max(1, int(round(sc * ba * _SCALE))), max(1, int(round(sc * bb * _SCALE))))
+                    axes = (
+                        max(1, int(round(sc * ba * _SCALE))),
+                        max(1, int(round(sc * bb * _SCALE))),
+                    )
                     if max(axes) < 16 * max(w, h) * _SCALE:
-                        ctr = (int(round((u + sc * dx) * _SCALE)), int(round((vb - sc * lift) * _SCALE)))
+                        ctr = (
+                            int(round((u + sc * dx) * _SCALE)),
+                            int(round((vb - sc * lift) * _SCALE)),
+                        )
                         cv2.ellipse(img, ctr, axes, 0, 0, 360, col, -1, cv2.LINE_AA, _SHIFT)
                 else:
-                    self._fill(img, [np.stack([u + sc * pts[:, 0], vb - sc * pts[:, 1]], axis=1)], col)
+                    self._fill(
+                        img, [np.stack([u + sc * pts[:, 0], vb - sc * pts[:, 1]], axis=1)], col
+                    )
 
         return self._post(img)
 
@@ -857,8 +1039,10 @@ def render_route(
     if world is None:
         world = RouteWorld(seed)
     elif world.seed != int(seed):
-        raise ValueError("world was built with a different seed")
-    return world.render(frames=frames, traverse=traverse, width=width, height=height, conditions=conditions)
+        raise ValueError('world was built with a different seed')
+    return world.render(
+        frames=frames, traverse=traverse, width=width, height=height, conditions=conditions
+    )
 
 
 def with_conditions(base: Conditions, **changes) -> Conditions:

@@ -37,11 +37,11 @@ naming the bag and the cause.
 
 from __future__ import annotations
 
-import heapq
-import re
 from collections.abc import Iterable, Iterator
 from contextlib import suppress
+import heapq
 from pathlib import Path
+import re
 from typing import Any, NamedTuple
 
 __all__ = [
@@ -105,13 +105,15 @@ def _cut_short(exc: BaseException) -> bool:
 
 def _classify_open_error(exc: BaseException) -> str:
     text = _describe(exc)
-    found = re.search(r"Serialization format \{?([^}]*)\}? is not supported", text)
+    found = re.search(r'Serialization format \{?([^}]*)\}? is not supported', text)
     if found:
         fmt = found.group(1).replace("'", '')
         return f'unsupported serialization format {fmt} (only cdr can be replayed)'
     if _cut_short(exc):
-        return ('unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. a recording '
-                'that was cut short); open it with recover=True (as the replay node does) to read it up to the cut')
+        return (
+            'unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. a recording '
+            'that was cut short); open it with recover=True (as the replay node does) to read it up to the cut'
+        )
     if 'Storage plugin' in text:
         return f'unsupported storage: {text}'
     if 'not supported' in text or 'missing' in text or 'metadata' in text:
@@ -176,11 +178,13 @@ class BagReader:
                     return
                 raise self._fail(
                     'missing metadata.yaml (not a rosbag2 directory, or it needs '
-                    "'ros2 bag reindex'); a single .mcap/.db3 file can be opened directly")
+                    "'ros2 bag reindex'); a single .mcap/.db3 file can be opened directly"
+                )
         elif path.suffix not in _STORAGE_BY_SUFFIX:
             raise self._fail(
                 f'unsupported storage file type {path.suffix or "(no suffix)"!r}; '
-                'expected a bag directory, .mcap or .db3')
+                'expected a bag directory, .mcap or .db3'
+            )
         try:
             reader = Reader(path)
             reader.open()
@@ -189,8 +193,10 @@ class BagReader:
         except Exception as exc:  # rosbags, apsw, yaml, zstd and OS errors
             if self._recover and _cut_short(exc):
                 # a recording cut short: read its storage file(s) from the start
-                self._open_parts(self._split_parts() if path.is_dir() else [path],
-                                 compression_mode=self._metadata_compression_mode())
+                self._open_parts(
+                    self._split_parts() if path.is_dir() else [path],
+                    compression_mode=self._metadata_compression_mode(),
+                )
                 return
             raise self._fail(_classify_open_error(exc)) from None
         self._reader = reader
@@ -211,17 +217,21 @@ class BagReader:
 
     def _split_parts(self) -> list[Path]:
         """The storage files of a metadata-less directory, in split order, or BagError."""
-        files = sorted(p for p in self.path.iterdir()
-                       if p.is_file() and p.suffix in _STORAGE_BY_SUFFIX)
+        files = sorted(
+            p for p in self.path.iterdir() if p.is_file() and p.suffix in _STORAGE_BY_SUFFIX
+        )
         if not files:
-            raise self._fail('missing metadata.yaml and no .mcap/.db3 storage file in the '
-                             'directory (not a rosbag2 bag)')
+            raise self._fail(
+                'missing metadata.yaml and no .mcap/.db3 storage file in the '
+                'directory (not a rosbag2 bag)'
+            )
         suffixes = sorted({p.suffix for p in files})
         if len(suffixes) > 1:
             raise self._fail(
                 f'missing metadata.yaml and the directory holds both {" and ".join(suffixes)} '
                 f'files ({", ".join(p.name for p in files)}): separate bags, not one; '
-                'open each storage file directly')
+                'open each storage file directly'
+            )
         if len(files) == 1:
             return files
         parts = [re.fullmatch(r'(.*)_(\d+)', p.stem) for p in files]
@@ -230,11 +240,14 @@ class BagReader:
             raise self._fail(
                 f'missing metadata.yaml and its {len(files)} storage files '
                 f'({", ".join(p.name for p in files)}) are not the parts <name>_N of one '
-                'split bag: separate bags; open each storage file directly')
+                'split bag: separate bags; open each storage file directly'
+            )
         indices = [int(m.group(2)) for m in parts if m]
         if len(set(indices)) != len(indices):
-            raise self._fail('missing metadata.yaml and split part numbers repeat: '
-                             f'{", ".join(p.name for p in files)}')
+            raise self._fail(
+                'missing metadata.yaml and split part numbers repeat: '
+                f'{", ".join(p.name for p in files)}'
+            )
         return [p for _, p in sorted(zip(indices, files))]
 
     def _open_without_metadata(self) -> None:
@@ -246,8 +259,11 @@ class BagReader:
         """``compression_mode`` of the bag's metadata.yaml, if it has a readable one."""
         try:
             import yaml
+
             text = (self.path / 'metadata.yaml').read_text()
-            return yaml.safe_load(text)['rosbag2_bagfile_information'].get('compression_mode') or None
+            return (
+                yaml.safe_load(text)['rosbag2_bagfile_information'].get('compression_mode') or None
+            )
         except Exception:  # no metadata.yaml (a single file, a killed recording), or a damaged one
             return None
 
@@ -293,13 +309,13 @@ class BagReader:
         self._decompress = reader.compression_mode == 'message'
 
         formats = {
-            getattr(c.ext, 'serialization_format', 'cdr')
-            for s in subs for c in s.connections
+            getattr(c.ext, 'serialization_format', 'cdr') for s in subs for c in s.connections
         } | {getattr(c.ext, 'serialization_format', 'cdr') for c in reader.connections}
         if formats - {'cdr'}:
             raise self._fail(
                 f'unsupported serialization format {", ".join(sorted(formats - {"cdr"}))} '
-                '(only cdr can be replayed)')
+                '(only cdr can be replayed)'
+            )
 
         topics: dict[str, TopicInfo] = {}
         for name, info in reader.topics.items():
@@ -313,8 +329,11 @@ class BagReader:
         # duration, and an MCAP summary written by old rosbag2 misses a first
         # message stamped 0.  Use the storage files' own index (end exclusive),
         # with the start widened to metadata.yaml's starting_time if earlier.
-        spans = [(int(s.metadata.start_time), int(s.metadata.end_time))
-                 for s in subs if getattr(s, 'metadata', None) and s.metadata.message_count]
+        spans = [
+            (int(s.metadata.start_time), int(s.metadata.end_time))
+            for s in subs
+            if getattr(s, 'metadata', None) and s.metadata.message_count
+        ]
         if not spans and self.message_count:
             spans = [(int(reader.start_time), int(reader.end_time))]
         if spans:
@@ -328,8 +347,9 @@ class BagReader:
         self.duration_ns: int = self.end_ns - self.start_ns
 
     # -- reading -------------------------------------------------------------
-    def messages(self, topics: Iterable[str] | None = None,
-                 start_offset_ns: int = 0) -> Iterator[BagMessage]:
+    def messages(
+        self, topics: Iterable[str] | None = None, start_offset_ns: int = 0
+    ) -> Iterator[BagMessage]:
         """Yield ``(topic, msgtype, timestamp_ns, rawdata)`` in timestamp order.
 
         Split bags are merged by timestamp across their files (ties keep file
@@ -354,19 +374,25 @@ class BagReader:
             if unknown:
                 raise self._fail(
                     f'topic(s) not in bag: {", ".join(unknown)} '
-                    f'(bag has: {", ".join(self.topics) or "none"})')
+                    f'(bag has: {", ".join(self.topics) or "none"})'
+                )
         start = self.start_ns + int(start_offset_ns) if start_offset_ns else None
         return self._iterate(wanted, start)
 
-    def _iter_storage(self, sub: Any, wanted: set[str] | None,
-                      start: int | None) -> Iterator[BagMessage]:
-        conns = [c for c in sub.connections
-                 if c.topic in self.topics and (wanted is None or c.topic in wanted)]
+    def _iter_storage(
+        self, sub: Any, wanted: set[str] | None, start: int | None
+    ) -> Iterator[BagMessage]:
+        conns = [
+            c
+            for c in sub.connections
+            if c.topic in self.topics and (wanted is None or c.topic in wanted)
+        ]
         if not conns:
             return
         decompress = None
         if self._decompress:
             import sys
+
             if sys.version_info >= (3, 14):  # pragma: no cover
                 from compression import zstd
             else:
@@ -378,8 +404,11 @@ class BagReader:
 
     def _iterate(self, wanted: set[str] | None, start: int | None) -> Iterator[BagMessage]:
         streams = [self._iter_storage(s, wanted, start) for s in self._subs]
-        merged = streams[0] if len(streams) == 1 else heapq.merge(
-            *streams, key=lambda m: m.timestamp_ns)
+        merged = (
+            streams[0]
+            if len(streams) == 1
+            else heapq.merge(*streams, key=lambda m: m.timestamp_ns)
+        )
         try:
             yield from merged
         except BagError:
@@ -404,8 +433,10 @@ class BagReader:
     def __repr__(self) -> str:
         if self._reader is None:
             return f'BagReader({str(self.path)!r}, closed)'
-        return (f'BagReader({str(self.path)!r}, storage={self.storage}, '
-                f'messages={self.message_count}, duration_ns={self.duration_ns})')
+        return (
+            f'BagReader({str(self.path)!r}, storage={self.storage}, '
+            f'messages={self.message_count}, duration_ns={self.duration_ns})'
+        )
 
 
 class _SalvagedConnection(NamedTuple):
@@ -434,6 +465,7 @@ class _SalvagedMcap:
         counts: dict[int, int] = {}
         first = last = None
         from mcap.records import Channel, DataEnd, Message, Schema
+
         #: whether the data section ended properly (only the summary or footer is damaged)
         self.complete = False
         for record in self._records():
@@ -442,33 +474,46 @@ class _SalvagedMcap:
             elif isinstance(record, Schema):
                 schemas[record.id] = record.name
             elif isinstance(record, Channel):
-                channels[record.id] = (record.topic, schemas.get(record.schema_id, ''), record.message_encoding)
+                channels[record.id] = (
+                    record.topic,
+                    schemas.get(record.schema_id, ''),
+                    record.message_encoding,
+                )
             elif isinstance(record, Message) and record.channel_id in channels:
                 counts[record.channel_id] = counts.get(record.channel_id, 0) + 1
                 first = record.log_time if first is None else min(first, record.log_time)
                 last = record.log_time if last is None else max(last, record.log_time)
         self.message_count = sum(counts.values())
         if not self.message_count:
-            raise fail(f'{path.name}: cut short (no valid mcap footer) before its first complete message: '
-                       'nothing to recover')
-        self._by_channel = {channel: _SalvagedConnection(topic, msgtype, counts.get(channel, 0),
-                                                         _Encoding(encoding))
-                            for channel, (topic, msgtype, encoding) in channels.items()}
+            raise fail(
+                f'{path.name}: cut short (no valid mcap footer) before its first complete message: '
+                'nothing to recover'
+            )
+        self._by_channel = {
+            channel: _SalvagedConnection(
+                topic, msgtype, counts.get(channel, 0), _Encoding(encoding)
+            )
+            for channel, (topic, msgtype, encoding) in channels.items()
+        }
         self.connections = [c for c in self._by_channel.values() if c.msgcount]
         self.start_time, self.end_time = int(first), int(last) + 1
         self.metadata = _Span(self.start_time, self.end_time, self.message_count)
 
     def _records(self) -> Iterator[Any]:
         from mcap.stream_reader import StreamReader
+
         with open(self.path, 'rb') as stream:
             reader = StreamReader(stream, skip_magic=False, emit_chunks=False, validate_crcs=True)
             try:
                 yield from reader.records
-            except Exception:  # the cut (EndOfFile, a short struct, a CRC or zstd error): stop there
+            except (
+                Exception
+            ):  # the cut (EndOfFile, a short struct, a CRC or zstd error): stop there
                 return
 
     def messages(self, connections: list, start: int | None, stop: int | None) -> Iterator[tuple]:
         from mcap.records import Message
+
         wanted = {channel: c for channel, c in self._by_channel.items() if c in connections}
         read = 0
         for record in self._records():
@@ -477,9 +522,11 @@ class _SalvagedMcap:
                 if start is None or record.log_time >= start:
                     yield wanted[record.channel_id], record.log_time, record.data
         if not self.complete:
-            raise self._fail(f'{self.path.name} was cut short (no valid mcap footer, e.g. a recording that was '
-                             f'killed): read up to the cut, {read} complete messages of its topics; anything '
-                             'recorded after them is lost')
+            raise self._fail(
+                f'{self.path.name} was cut short (no valid mcap footer, e.g. a recording that was '
+                f'killed): read up to the cut, {read} complete messages of its topics; anything '
+                'recorded after them is lost'
+            )
 
     def close(self) -> None:
         pass
@@ -523,8 +570,11 @@ class _PartSet:
         result = {}
         for topic, conns in merged.items():
             types = {c.msgtype for c in conns}
-            result[topic] = _Topic(types.pop() if len(types) == 1 else None,
-                                   sum(int(c.msgcount) for c in conns), conns)
+            result[topic] = _Topic(
+                types.pop() if len(types) == 1 else None,
+                sum(int(c.msgcount) for c in conns),
+                conns,
+            )
         return result
 
     def close(self) -> None:
@@ -560,36 +610,41 @@ def bag_summary(path) -> dict:
         if bag.reindexed_files:
             files = [p.name for p in bag.reindexed_files]
         elif path.is_dir():
-            files = sorted(p.name for p in path.iterdir() if p.suffix in (".mcap", ".db3"))
+            files = sorted(p.name for p in path.iterdir() if p.suffix in ('.mcap', '.db3'))
         else:
             files = [path.name]
         return {
-            "path": str(path),
-            "storage": bag.storage,
-            "files": files,
-            "reindexed": bool(bag.reindexed_files),
-            "cut_short": {p.name: int(count) for p, count in bag.salvaged_files},
-            "message_count": int(bag.message_count),
-            "start_ns": int(bag.start_ns),
-            "end_ns": int(bag.end_ns),
-            "duration_ns": int(bag.duration_ns),
-            "topics": {name: {"type": info.msgtype, "count": int(info.count)} for name, info in bag.topics.items()},
+            'path': str(path),
+            'storage': bag.storage,
+            'files': files,
+            'reindexed': bool(bag.reindexed_files),
+            'cut_short': {p.name: int(count) for p, count in bag.salvaged_files},
+            'message_count': int(bag.message_count),
+            'start_ns': int(bag.start_ns),
+            'end_ns': int(bag.end_ns),
+            'duration_ns': int(bag.duration_ns),
+            'topics': {
+                name: {'type': info.msgtype, 'count': int(info.count)}
+                for name, info in bag.topics.items()
+            },
         }
 
 
 def jazzy_typestore() -> Any:
     """The ROS 2 Jazzy message type store of rosbags (CDR (de)serialisation, no ROS needed)."""
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import get_typestore, Stores
 
     return get_typestore(Stores.ROS2_JAZZY)
 
 
-def write_bag(path: str | Path,
-              messages: Iterable[tuple[str, str, int, bytes]],
-              *,
-              storage: str = 'mcap',
-              typestore: Any = None,
-              version: int = 9) -> Path:
+def write_bag(
+    path: str | Path,
+    messages: Iterable[tuple[str, str, int, bytes]],
+    *,
+    storage: str = 'mcap',
+    typestore: Any = None,
+    version: int = 9,
+) -> Path:
     """Write raw serialized messages to a new rosbag2 bag directory.
 
     :param path: bag directory to create (must not exist).
@@ -607,8 +662,11 @@ def write_bag(path: str | Path,
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     path = Path(path)
-    plugins = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3,
-               'db3': StoragePlugin.SQLITE3}
+    plugins = {
+        'mcap': StoragePlugin.MCAP,
+        'sqlite3': StoragePlugin.SQLITE3,
+        'db3': StoragePlugin.SQLITE3,
+    }
     if storage not in plugins:
         raise BagError(path, f'unsupported storage {storage!r} (use mcap or sqlite3)')
     if path.exists():

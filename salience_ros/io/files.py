@@ -1,19 +1,22 @@
 """Atomic file writes: a reader sees the old file or the new one, never half of either."""
+
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Callable
+import os
 from pathlib import Path
+import tempfile
 
 
 def write_atomically(path, write: Callable[[object], None]) -> Path:
     """Call ``write(binary_file)`` on a temporary file beside ``path``, fsync it, rename it over ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    descriptor, temporary = tempfile.mkstemp(
+        prefix=f'.{path.name}.', suffix='.tmp', dir=path.parent
+    )
     try:
-        with os.fdopen(descriptor, "wb") as handle:
+        with os.fdopen(descriptor, 'wb') as handle:
             write(handle)
             handle.flush()
             os.fsync(handle.fileno())
@@ -43,16 +46,18 @@ def check_writable(path, *, what: str, folder: bool = False) -> Path:
     """
     path = Path(path)
     if path.exists() and path.is_dir() != folder:
-        raise OutputError(f"{what} {path}: exists and is {'not ' if folder else ''}a folder")
+        raise OutputError(f'{what} {path}: exists and is {"not " if folder else ""}a folder')
     existing = path if folder else path.parent
     while not existing.exists():
         existing = existing.parent
     if not existing.is_dir():
-        raise OutputError(f"{what} {path}: {existing} is a file, not a folder")
+        raise OutputError(f'{what} {path}: {existing} is a file, not a folder')
     try:
-        descriptor, probe = tempfile.mkstemp(prefix=".salience-ros-write-check-", dir=existing)
+        descriptor, probe = tempfile.mkstemp(prefix='.salience-ros-write-check-', dir=existing)
         os.close(descriptor)
         os.unlink(probe)
     except OSError as error:
-        raise OutputError(f"{what} {path}: cannot write in {existing} ({error.strerror or error})") from None
+        raise OutputError(
+            f'{what} {path}: cannot write in {existing} ({error.strerror or error})'
+        ) from None
     return path

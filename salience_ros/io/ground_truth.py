@@ -5,11 +5,12 @@
   (``bag-from-images --ground-truth``);
 * :func:`frame_positions`: the position of every camera frame of a bag, paired by stamp.
 """
+
 from __future__ import annotations
 
 import csv
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from .bags import BagError, jazzy_typestore, open_bag
 from .images import ImageFolderError
 from .positions import stamp_ns
 
-POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "nav_msgs/msg/Odometry")
+POSE_TYPES = ('geometry_msgs/msg/PoseStamped', 'nav_msgs/msg/Odometry')
 
 
 @dataclass(frozen=True)
@@ -28,8 +29,13 @@ class FramePositions:
     positions: np.ndarray
 
 
-def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_topic: str = "/ground_truth/pose",
-                    pairing_tolerance_ns: int = 50_000_000) -> FramePositions:
+def frame_positions(
+    bag_path,
+    *,
+    image_topic: str = '/camera/image_raw',
+    pose_topic: str = '/ground_truth/pose',
+    pairing_tolerance_ns: int = 50_000_000,
+) -> FramePositions:
     """Stamps of every image on ``image_topic`` and the pose nearest in stamp (within the tolerance).
 
     Poses may be ``geometry_msgs/msg/PoseStamped`` or ``nav_msgs/msg/Odometry``; a
@@ -43,7 +49,9 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
     xyz: list[tuple[float, float, float]] = []
     with open_bag(bag_path, reindex=True, recover=True) as bag:
         if image_topic not in bag.topics:
-            raise BagError(bag_path, f"no {image_topic} topic (has: {', '.join(bag.topics) or 'none'})")
+            raise BagError(
+                bag_path, f'no {image_topic} topic (has: {", ".join(bag.topics) or "none"})'
+            )
         topics = [image_topic] + ([pose_topic] if pose_topic in bag.topics else [])
         try:
             for topic, msgtype, _, raw in bag.messages(topics):
@@ -51,7 +59,7 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
                 if topic == image_topic:
                     image_stamps.append(stamp_ns(message.header))
                 elif msgtype in POSE_TYPES:
-                    pose = message.pose.pose if msgtype.endswith("Odometry") else message.pose
+                    pose = message.pose.pose if msgtype.endswith('Odometry') else message.pose
                     pose_stamps.append(stamp_ns(message.header))
                     xyz.append((pose.position.x, pose.position.y, pose.position.z))
         except BagError:
@@ -65,7 +73,9 @@ def frame_positions(bag_path, *, image_topic: str = "/camera/image_raw", pose_to
         values = np.asarray(xyz)[order]
         right = np.clip(np.searchsorted(known, stamps), 0, known.size - 1)
         left = np.clip(right - 1, 0, known.size - 1)
-        nearest = np.where(np.abs(known[left] - stamps) <= np.abs(known[right] - stamps), left, right)
+        nearest = np.where(
+            np.abs(known[left] - stamps) <= np.abs(known[right] - stamps), left, right
+        )
         close = np.abs(known[nearest] - stamps) <= pairing_tolerance_ns
         positions[close] = values[nearest[close]]
     return FramePositions(stamps, positions)
@@ -78,13 +88,15 @@ class GroundTruthError(ImageFolderError):
 def _rows(path):
     """``(line number, fields)`` of a CSV, blank and ``#`` lines left out; GroundTruthError if unreadable."""
     try:
-        with open(path, newline="") as handle:
-            rows = [(n, [f.strip() for f in row]) for n, row in enumerate(csv.reader(handle), start=1)]
+        with open(path, newline='') as handle:
+            rows = [
+                (n, [f.strip() for f in row]) for n, row in enumerate(csv.reader(handle), start=1)
+            ]
     except OSError as error:
-        raise GroundTruthError(f"{path}: {error.strerror or error}") from None
+        raise GroundTruthError(f'{path}: {error.strerror or error}') from None
     except (csv.Error, UnicodeDecodeError) as error:
-        raise GroundTruthError(f"{path}: not a CSV text file ({error})") from None
-    return [(n, row) for n, row in rows if any(row) and not row[0].startswith("#")]
+        raise GroundTruthError(f'{path}: not a CSV text file ({error})') from None
+    return [(n, row) for n, row in rows if any(row) and not row[0].startswith('#')]
 
 
 def read_ground_truth(path, *, queries: int, templates: int | None = None) -> np.ndarray:
@@ -103,22 +115,30 @@ def read_ground_truth(path, *, queries: int, templates: int | None = None) -> np
         try:
             query, reference = int(row[0]), int(row[1])  # further columns are the user's
         except (ValueError, IndexError):
-            if position == 0 and not any(f.lstrip("+-").isdigit() for f in row):
+            if position == 0 and not any(f.lstrip('+-').isdigit() for f in row):
                 continue  # a header
-            raise GroundTruthError(f"{path}:{line}: expected 'query,reference' (two integers), got "
-                                   f"{','.join(row)!r}") from None
+            raise GroundTruthError(
+                f"{path}:{line}: expected 'query,reference' (two integers), got {','.join(row)!r}"
+            ) from None
         if not 0 <= query < queries:
-            raise GroundTruthError(f"{path}:{line}: query index {query} outside 0..{queries - 1} "
-                                   f"({queries} query images)")
+            raise GroundTruthError(
+                f'{path}:{line}: query index {query} outside 0..{queries - 1} '
+                f'({queries} query images)'
+            )
         if reference < 0:
-            raise GroundTruthError(f"{path}:{line}: reference index {reference} is negative (leave a query "
-                                   "out of the file when it has no true match)")
+            raise GroundTruthError(
+                f'{path}:{line}: reference index {reference} is negative (leave a query '
+                'out of the file when it has no true match)'
+            )
         if templates is not None and reference >= templates:
-            raise GroundTruthError(f"{path}:{line}: reference index {reference} outside 0..{templates - 1} "
-                                   f"({templates} reference images)")
+            raise GroundTruthError(
+                f'{path}:{line}: reference index {reference} outside 0..{templates - 1} '
+                f'({templates} reference images)'
+            )
         if query in first_line:
-            raise GroundTruthError(f"{path}:{line}: query {query} is given twice (also on line "
-                                   f"{first_line[query]})")
+            raise GroundTruthError(
+                f'{path}:{line}: query {query} is given twice (also on line {first_line[query]})'
+            )
         first_line[query] = line
         truth[query] = reference
     if not first_line:
@@ -130,9 +150,9 @@ def _finite(path, line: int, column: str, text: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise GroundTruthError(f"{path}:{line}: {column} {text!r} is not a number") from None
+        raise GroundTruthError(f'{path}:{line}: {column} {text!r} is not a number') from None
     if not math.isfinite(value):
-        raise GroundTruthError(f"{path}:{line}: {column} is {text}, not a finite number")
+        raise GroundTruthError(f'{path}:{line}: {column} is {text}, not a finite number')
     return value
 
 
@@ -145,30 +165,41 @@ def read_positions_csv(path) -> dict[int, tuple[float, float, float | None]]:
     """
     rows = _rows(path)
     if not rows:
-        raise GroundTruthError(f"{path}: empty ground-truth CSV (expected a header index,x,y and rows)")
+        raise GroundTruthError(
+            f'{path}: empty ground-truth CSV (expected a header index,x,y and rows)'
+        )
     header = [name.lower() for name in rows[0][1]]
-    for column in ("index", "x", "y"):
+    for column in ('index', 'x', 'y'):
         if column not in header:
-            raise GroundTruthError(f"{path}: ground-truth CSV needs columns index,x,y (got {','.join(rows[0][1])})")
-    where = {name: header.index(name) for name in ("index", "x", "y", "heading") if name in header}
+            raise GroundTruthError(
+                f'{path}: ground-truth CSV needs columns index,x,y (got {",".join(rows[0][1])})'
+            )
+    where = {name: header.index(name) for name in ('index', 'x', 'y', 'heading') if name in header}
     out: dict[int, tuple[float, float, float | None]] = {}
     lines: dict[int, int] = {}
     for line, row in rows[1:]:
         if len(row) < len(header):
-            raise GroundTruthError(f"{path}:{line}: {len(row)} fields, the header has {len(header)}")
-        text = row[where["index"]]
+            raise GroundTruthError(
+                f'{path}:{line}: {len(row)} fields, the header has {len(header)}'
+            )
+        text = row[where['index']]
         try:
             index = int(text)
         except ValueError:
-            raise GroundTruthError(f"{path}:{line}: index {text!r} is not an integer") from None
+            raise GroundTruthError(f'{path}:{line}: index {text!r} is not an integer') from None
         if index < 0:
-            raise GroundTruthError(f"{path}:{line}: index {index} is negative")
+            raise GroundTruthError(f'{path}:{line}: index {index} is negative')
         if index in lines:
-            raise GroundTruthError(f"{path}:{line}: index {index} is given twice (also on line {lines[index]})")
+            raise GroundTruthError(
+                f'{path}:{line}: index {index} is given twice (also on line {lines[index]})'
+            )
         lines[index] = line
-        heading = row[where["heading"]] if "heading" in where else ""
-        out[index] = (_finite(path, line, "x", row[where["x"]]), _finite(path, line, "y", row[where["y"]]),
-                      _finite(path, line, "heading", heading) if heading else None)
+        heading = row[where['heading']] if 'heading' in where else ''
+        out[index] = (
+            _finite(path, line, 'x', row[where['x']]),
+            _finite(path, line, 'y', row[where['y']]),
+            _finite(path, line, 'heading', heading) if heading else None,
+        )
     if not out:
-        raise GroundTruthError(f"{path}: no positions (a header and no rows)")
+        raise GroundTruthError(f'{path}: no positions (a header and no rows)')
     return out

@@ -17,12 +17,12 @@ pass ends.
 
 from __future__ import annotations
 
-import math
-import os
-import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
+import math
+import os
 from pathlib import Path
+import shutil
 from typing import Sequence
 
 import numpy as np
@@ -33,26 +33,26 @@ from .ground_truth import GroundTruthError, read_positions_csv
 from .images import ImageFolderError, list_images, read_image
 
 __all__ = [
-    "BAG_START_NS",
-    "IMAGE_TOPIC",
-    "POSE_TOPIC",
-    "BagMessages",
-    "bag_from_images",
-    "bag_output",
-    "check_bag_output",
-    "open_writer",
-    "period_ns",
-    "traverse_info",
+    'BAG_START_NS',
+    'IMAGE_TOPIC',
+    'POSE_TOPIC',
+    'BagMessages',
+    'bag_from_images',
+    'bag_output',
+    'check_bag_output',
+    'open_writer',
+    'period_ns',
+    'traverse_info',
 ]
 
 #: Bag time of the first message of every bag written here (2023-11-14T22:13:20Z), ns.
 BAG_START_NS = 1_700_000_000_000_000_000
-IMAGE_TOPIC = "/camera/image_raw"
-POSE_TOPIC = "/ground_truth/pose"
+IMAGE_TOPIC = '/camera/image_raw'
+POSE_TOPIC = '/ground_truth/pose'
 #: custom_data keys written into the bag metadata.
-KEY_TRAVERSE_FIRST_INDEX = "salience_ros.traverse_first_index"
-KEY_TRAVERSE_START_NS = "salience_ros.traverse_start_ns"
-KEY_GENERATOR = "salience_ros.generator"
+KEY_TRAVERSE_FIRST_INDEX = 'salience_ros.traverse_first_index'
+KEY_TRAVERSE_START_NS = 'salience_ros.traverse_start_ns'
+KEY_GENERATOR = 'salience_ros.generator'
 
 
 class BagMessages:
@@ -61,19 +61,23 @@ class BagMessages:
     def __init__(self) -> None:
         self.ts = jazzy_typestore()
         t = self.ts.types
-        self.Time = t["builtin_interfaces/msg/Time"]
-        self.Header = t["std_msgs/msg/Header"]
-        self.Image = t["sensor_msgs/msg/Image"]
-        self.PoseStamped = t["geometry_msgs/msg/PoseStamped"]
-        self.Pose = t["geometry_msgs/msg/Pose"]
-        self.Point = t["geometry_msgs/msg/Point"]
-        self.Quaternion = t["geometry_msgs/msg/Quaternion"]
+        self.Time = t['builtin_interfaces/msg/Time']
+        self.Header = t['std_msgs/msg/Header']
+        self.Image = t['sensor_msgs/msg/Image']
+        self.PoseStamped = t['geometry_msgs/msg/PoseStamped']
+        self.Pose = t['geometry_msgs/msg/Pose']
+        self.Point = t['geometry_msgs/msg/Point']
+        self.Quaternion = t['geometry_msgs/msg/Quaternion']
 
     def header(self, stamp_ns: int, frame_id: str):
-        return self.Header(stamp=self.Time(sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000)),
-                           frame_id=frame_id)
+        return self.Header(
+            stamp=self.Time(
+                sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000)
+            ),
+            frame_id=frame_id,
+        )
 
-    def image(self, img: np.ndarray, stamp_ns: int, frame_id: str = "camera") -> bytes:
+    def image(self, img: np.ndarray, stamp_ns: int, frame_id: str = 'camera') -> bytes:
         enc, step = _encoding(img)
         msg = self.Image(
             header=self.header(stamp_ns, frame_id),
@@ -84,22 +88,28 @@ class BagMessages:
             step=step,
             data=np.ascontiguousarray(img).reshape(-1).view(np.uint8),
         )
-        return bytes(self.ts.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+        return bytes(self.ts.serialize_cdr(msg, 'sensor_msgs/msg/Image'))
 
-    def pose(self, x: float, y: float, yaw: float, stamp_ns: int, frame_id: str = "map") -> bytes:
+    def pose(self, x: float, y: float, yaw: float, stamp_ns: int, frame_id: str = 'map') -> bytes:
         msg = self.PoseStamped(
             header=self.header(stamp_ns, frame_id),
             pose=self.Pose(
                 position=self.Point(x=float(x), y=float(y), z=0.0),
-                orientation=self.Quaternion(x=0.0, y=0.0, z=float(np.sin(0.5 * yaw)), w=float(np.cos(0.5 * yaw))),
+                orientation=self.Quaternion(
+                    x=0.0, y=0.0, z=float(np.sin(0.5 * yaw)), w=float(np.cos(0.5 * yaw))
+                ),
             ),
         )
-        return bytes(self.ts.serialize_cdr(msg, "geometry_msgs/msg/PoseStamped"))
+        return bytes(self.ts.serialize_cdr(msg, 'geometry_msgs/msg/PoseStamped'))
 
 
 def _mono_if_grey(img: np.ndarray) -> np.ndarray:
     """A colour image whose channels are all equal as one channel (mono8 is a third of rgb8)."""
-    if img.ndim == 3 and np.array_equal(img[..., 0], img[..., 1]) and np.array_equal(img[..., 1], img[..., 2]):
+    if (
+        img.ndim == 3
+        and np.array_equal(img[..., 0], img[..., 1])
+        and np.array_equal(img[..., 1], img[..., 2])
+    ):
         return np.ascontiguousarray(img[..., 0])
     return img
 
@@ -107,28 +117,33 @@ def _mono_if_grey(img: np.ndarray) -> np.ndarray:
 def _encoding(img: np.ndarray) -> tuple[str, int]:
     """sensor_msgs/Image encoding and row step (bytes) for an array."""
     if img.dtype == np.uint8:
-        depth = "8"
+        depth = '8'
     elif img.dtype == np.uint16:
-        depth = "16"
+        depth = '16'
     else:
-        raise ValueError(f"unsupported image dtype {img.dtype}")
+        raise ValueError(f'unsupported image dtype {img.dtype}')
     if img.ndim == 2:
-        return f"mono{depth}", img.shape[1] * img.itemsize
+        return f'mono{depth}', img.shape[1] * img.itemsize
     if img.ndim == 3 and img.shape[2] == 3:
-        return f"rgb{depth}", img.shape[1] * 3 * img.itemsize
-    raise ValueError(f"unsupported image shape {img.shape}")
+        return f'rgb{depth}', img.shape[1] * 3 * img.itemsize
+    raise ValueError(f'unsupported image shape {img.shape}')
 
 
-def check_bag_output(out_dir, *, overwrite: bool, what: str = "--out") -> Path:
+def check_bag_output(out_dir, *, overwrite: bool, what: str = '--out') -> Path:
     """Refuse, before any work, a bag folder that cannot be written: it exists without
     ``overwrite`` (the commands' ``--overwrite``), it exists and is not a bag, or its folder is
-    not writable. ``what`` names the argument in the error."""
+    not writable. ``what`` names the argument in the error.
+    """
     out_dir = Path(out_dir)
     if out_dir.exists():
         if not overwrite:
-            raise FileExistsError(f"{what} {out_dir} exists (pass --overwrite to replace it)")
-        if not out_dir.is_dir() or (not (out_dir / "metadata.yaml").exists() and any(out_dir.iterdir())):
-            raise FileExistsError(f"{what} {out_dir} exists and does not look like a rosbag2 bag; not replacing it")
+            raise FileExistsError(f'{what} {out_dir} exists (pass --overwrite to replace it)')
+        if not out_dir.is_dir() or (
+            not (out_dir / 'metadata.yaml').exists() and any(out_dir.iterdir())
+        ):
+            raise FileExistsError(
+                f'{what} {out_dir} exists and does not look like a rosbag2 bag; not replacing it'
+            )
     check_writable(out_dir.parent, what=what, folder=True)
     return out_dir
 
@@ -144,7 +159,7 @@ def bag_output(out_dir, *, overwrite: bool) -> Iterator[Path]:
     out_dir = check_bag_output(out_dir, overwrite=overwrite)
     backup = None
     if out_dir.exists():
-        backup = out_dir.with_name(f".{out_dir.name}.replaced-{os.getpid()}")
+        backup = out_dir.with_name(f'.{out_dir.name}.replaced-{os.getpid()}')
         shutil.rmtree(backup, ignore_errors=True)
         out_dir.rename(backup)
     try:
@@ -165,9 +180,9 @@ def open_writer(out_dir: Path, storage: str):
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
     storage = storage.lower()
-    if storage not in ("mcap", "sqlite3"):
+    if storage not in ('mcap', 'sqlite3'):
         raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
-    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
     writer = Writer(out_dir, version=9, storage_plugin=plugin)
     if plugin == StoragePlugin.MCAP:
         # zstd chunk compression inside the mcap file; readers decompress transparently
@@ -178,34 +193,45 @@ def open_writer(out_dir: Path, storage: str):
 def period_ns(rate_hz: float) -> int:
     """Nanoseconds between frames at ``rate_hz``; ValueError unless it is a finite rate > 0 (at most 1 GHz)."""
     if not (math.isfinite(rate_hz) and 0 < rate_hz <= 1e9):
-        raise ValueError(f"rate must be a number of frames per second > 0 (at most 1e9), got {rate_hz}")
+        raise ValueError(
+            f'rate must be a number of frames per second > 0 (at most 1e9), got {rate_hz}'
+        )
     return int(round(1e9 / rate_hz))
 
 
-def _positions(ground_truth, frames: int, images: int) -> dict[int, tuple[float, float, float | None]]:
+def _positions(
+    ground_truth, frames: int, images: int
+) -> dict[int, tuple[float, float, float | None]]:
     """Every frame's position from ``ground_truth`` (see :func:`bag_from_images`), or GroundTruthError:
-    a bag whose frames lack positions would be scored on the frames that have them only."""
+    a bag whose frames lack positions would be scored on the frames that have them only.
+    """
     if ground_truth is None:
         return {i: (float(i), 0.0, None) for i in range(frames)}
     if isinstance(ground_truth, (str, Path)):
         source = str(ground_truth)
         gt = read_positions_csv(Path(ground_truth))
     else:
-        source = "ground truth"
+        source = 'ground truth'
         gt = {}
         for i, row in enumerate(ground_truth):
             row = [float(v) for v in row]
             if len(row) not in (2, 3) or not all(math.isfinite(v) for v in row):
-                raise GroundTruthError(f"ground truth row {i}: expected finite (x, y[, heading]), got {row}")
+                raise GroundTruthError(
+                    f'ground truth row {i}: expected finite (x, y[, heading]), got {row}'
+                )
             gt[i] = (row[0], row[1], row[2] if len(row) > 2 else None)
     beyond = sorted(i for i in gt if i >= images)
     if beyond:
-        raise GroundTruthError(f"{source}: index {beyond[0]} but the folder has {images} images (0..{images - 1})")
+        raise GroundTruthError(
+            f'{source}: index {beyond[0]} but the folder has {images} images (0..{images - 1})'
+        )
     missing = [i for i in range(frames) if i not in gt]
     if missing:
-        first = ", ".join(str(i) for i in missing[:5]) + (", ..." if len(missing) > 5 else "")
-        raise GroundTruthError(f"{source}: no position for {len(missing)} of the {frames} frames (index {first}); "
-                               "every frame needs one")
+        first = ', '.join(str(i) for i in missing[:5]) + (', ...' if len(missing) > 5 else '')
+        raise GroundTruthError(
+            f'{source}: no position for {len(missing)} of the {frames} frames (index {first}); '
+            'every frame needs one'
+        )
     return gt
 
 
@@ -219,20 +245,20 @@ def traverse_info(bag_dir: str | Path) -> dict:
     """
     import yaml
 
-    metadata = Path(bag_dir) / "metadata.yaml"
+    metadata = Path(bag_dir) / 'metadata.yaml'
     if not metadata.is_file():
-        return {"traverse_first_index": [], "traverse_start_ns": [], "generator": ""}
+        return {'traverse_first_index': [], 'traverse_start_ns': [], 'generator': ''}
     meta = yaml.safe_load(metadata.read_text())
-    custom = (meta.get("rosbag2_bagfile_information", {}) or {}).get("custom_data") or {}
+    custom = (meta.get('rosbag2_bagfile_information', {}) or {}).get('custom_data') or {}
 
     def ints(key: str) -> list[int]:
-        v = custom.get(key, "")
-        return [int(x) for x in str(v).split(",") if x.strip()]
+        v = custom.get(key, '')
+        return [int(x) for x in str(v).split(',') if x.strip()]
 
     return {
-        "traverse_first_index": ints(KEY_TRAVERSE_FIRST_INDEX),
-        "traverse_start_ns": ints(KEY_TRAVERSE_START_NS),
-        "generator": custom.get(KEY_GENERATOR, ""),
+        'traverse_first_index': ints(KEY_TRAVERSE_FIRST_INDEX),
+        'traverse_start_ns': ints(KEY_TRAVERSE_START_NS),
+        'generator': custom.get(KEY_GENERATOR, ''),
     }
 
 
@@ -243,9 +269,9 @@ def bag_from_images(
     rate_hz: float = 10.0,
     ground_truth: str | Path | Sequence[Sequence[float]] | None = None,
     topic: str = IMAGE_TOPIC,
-    storage: str = "mcap",
+    storage: str = 'mcap',
     pose_topic: str = POSE_TOPIC,
-    frame_id: str = "camera",
+    frame_id: str = 'camera',
     start_ns: int = BAG_START_NS,
     limit: int | None = None,
     overwrite: bool = False,
@@ -291,7 +317,7 @@ def bag_from_images(
         The bag directory.
     """
     period = period_ns(rate_hz)
-    if storage.lower() not in ("mcap", "sqlite3"):
+    if storage.lower() not in ('mcap', 'sqlite3'):
         raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
     out_dir = check_bag_output(out_dir, overwrite=overwrite)
     files = list_images(image_dir)
@@ -299,20 +325,23 @@ def bag_from_images(
     if limit is not None:
         files = files[: int(limit)]
     if not files:
-        raise ImageFolderError(f"{image_dir}: no images left after limit={limit}")
+        raise ImageFolderError(f'{image_dir}: no images left after limit={limit}')
     gt = _positions(ground_truth, len(files), images)
 
     msgs = BagMessages()
     with bag_output(out_dir, overwrite=overwrite):
         writer = open_writer(out_dir, storage)
-        writer.set_custom_data("salience_ros.source", str(Path(image_dir).name))
+        writer.set_custom_data('salience_ros.source', str(Path(image_dir).name))
         with writer:
-            img_conn = writer.add_connection(topic, "sensor_msgs/msg/Image", typestore=msgs.ts)
-            pose_conn = writer.add_connection(pose_topic, "geometry_msgs/msg/PoseStamped", typestore=msgs.ts)
+            img_conn = writer.add_connection(topic, 'sensor_msgs/msg/Image', typestore=msgs.ts)
+            pose_conn = writer.add_connection(
+                pose_topic, 'geometry_msgs/msg/PoseStamped', typestore=msgs.ts
+            )
             for i, path in enumerate(files):
                 stamp = start_ns + i * period
-                writer.write(img_conn, stamp, msgs.image(_mono_if_grey(read_image(path)), stamp, frame_id))
+                writer.write(
+                    img_conn, stamp, msgs.image(_mono_if_grey(read_image(path)), stamp, frame_id)
+                )
                 x, y, h = gt[i]
                 writer.write(pose_conn, stamp, msgs.pose(x, y, 0.0 if h is None else h, stamp))
     return out_dir
-

@@ -9,12 +9,13 @@ token, ``/**`` any number (``/**``, ``/*``, ``/robot/seqslam_node``, ``seqslam_n
 :func:`values_for` folds settings in rcl's order: by section key in order of first appearance over
 all files (``-p`` goes into the ``/**`` entry), later files updating an entry's values.
 """
+
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+import re
 
 import yaml
 
@@ -24,7 +25,7 @@ class SettingsError(ValueError):
 
 
 #: The section key the ``-p`` overrides go into (every node of the process).
-EVERY_NODE = "/**"
+EVERY_NODE = '/**'
 
 
 @dataclass(frozen=True)
@@ -39,22 +40,34 @@ class Setting:
     @property
     def wildcard(self) -> bool:
         """A file's ``/**`` or ``/*`` section: meant for several nodes, not each of them has every name."""
-        return self.source != "-p" and "*" in self.section
+        return self.source != '-p' and '*' in self.section
 
 
 # -- values, typed as rcl types them ---------------------------------------------------------------
 
-_TRUE = {"y", "Y", "yes", "Yes", "YES", "true", "True", "TRUE", "on", "On", "ON"}
-_FALSE = {"n", "N", "no", "No", "NO", "false", "False", "FALSE", "off", "Off", "OFF"}
-_INTEGER = re.compile(r"[+-]?(0[xX][0-9a-fA-F]+|0[0-7]*|[1-9][0-9]*)")
-_YAML_SPECIAL = {".inf": float("inf"), ".Inf": float("inf"), ".INF": float("inf"),
-                 ".nan": float("nan"), ".NaN": float("nan"), ".NAN": float("nan")}
+_TRUE = {'y', 'Y', 'yes', 'Yes', 'YES', 'true', 'True', 'TRUE', 'on', 'On', 'ON'}
+_FALSE = {'n', 'N', 'no', 'No', 'NO', 'false', 'False', 'FALSE', 'off', 'Off', 'OFF'}
+_INTEGER = re.compile(r'[+-]?(0[xX][0-9a-fA-F]+|0[0-7]*|[1-9][0-9]*)')
+_YAML_SPECIAL = {
+    '.inf': float('inf'),
+    '.Inf': float('inf'),
+    '.INF': float('inf'),
+    '.nan': float('nan'),
+    '.NaN': float('nan'),
+    '.NAN': float('nan'),
+}
 
 
 def _c_integer(text: str) -> int:
-    sign = -1 if text.startswith("-") else 1
-    digits = text.lstrip("+-")
-    base = 16 if digits[:2].lower() == "0x" else 8 if digits.startswith("0") and len(digits) > 1 else 10
+    sign = -1 if text.startswith('-') else 1
+    digits = text.lstrip('+-')
+    base = (
+        16
+        if digits[:2].lower() == '0x'
+        else 8
+        if digits.startswith('0') and len(digits) > 1
+        else 10
+    )
     return sign * int(digits, base)
 
 
@@ -66,10 +79,10 @@ def _scalar(text: str, quoted: bool):
         return text in _TRUE
     if _INTEGER.fullmatch(text):
         return _c_integer(text)
-    unsigned = text.lstrip("+-")
+    unsigned = text.lstrip('+-')
     if unsigned in _YAML_SPECIAL:
-        return -_YAML_SPECIAL[unsigned] if text.startswith("-") else _YAML_SPECIAL[unsigned]
-    if "_" not in text:
+        return -_YAML_SPECIAL[unsigned] if text.startswith('-') else _YAML_SPECIAL[unsigned]
+    if '_' not in text:
         try:
             return float(text)
         except ValueError:
@@ -84,21 +97,27 @@ def _array_kind(value) -> type:
 def typed_value(node: yaml.Node):
     """A composed YAML value as rcl types it; ValueError (the reason) for what rcl refuses or cannot use."""
     if isinstance(node, yaml.ScalarNode):
-        if node.style is None and node.value == "":
-            raise ValueError("has no value")
+        if node.style is None and node.value == '':
+            raise ValueError('has no value')
         return _scalar(node.value, node.style is not None)
     if isinstance(node, yaml.SequenceNode):
         if not node.value:
-            raise ValueError("is an empty list [], which rcl gives no type (the node would get no value)")
+            raise ValueError(
+                'is an empty list [], which rcl gives no type (the node would get no value)'
+            )
         if not all(isinstance(item, yaml.ScalarNode) for item in node.value):
-            raise ValueError("is a list of lists or mappings; a parameter array holds bools, integers, doubles "
-                             "or strings")
+            raise ValueError(
+                'is a list of lists or mappings; a parameter array holds bools, integers, doubles '
+                'or strings'
+            )
         values = [_scalar(item.value, item.style is not None) for item in node.value]
         if len({_array_kind(v) for v in values}) > 1:
-            raise ValueError(f"mixes types in one array ({', '.join(item.value for item in node.value)}); rcl "
-                             "refuses it (write 1.0, not 1, in a double array)")
+            raise ValueError(
+                f'mixes types in one array ({", ".join(item.value for item in node.value)}); rcl '
+                'refuses it (write 1.0, not 1, in a double array)'
+            )
         return values
-    raise ValueError("is not a value")
+    raise ValueError('is not a value')
 
 
 def value_from_text(text: str):
@@ -116,24 +135,25 @@ def value_from_text(text: str):
 
 # -- files ------------------------------------------------------------------------------------------
 
+
 def _one_line(error: BaseException) -> str:
-    return " ".join(str(error).split())
+    return ' '.join(str(error).split())
 
 
-def _flatten(node, prefix: str = "") -> dict[str, yaml.Node]:
+def _flatten(node, prefix: str = '') -> dict[str, yaml.Node]:
     """A composed ``ros__parameters`` mapping as {dotted name: value node} (as rcl and rclpy join names)."""
     flat: dict[str, yaml.Node] = {}
     for key, value in node.value if isinstance(node, yaml.MappingNode) else ():
         if isinstance(value, yaml.MappingNode):
-            flat.update(_flatten(value, f"{prefix}{key.value}."))
+            flat.update(_flatten(value, f'{prefix}{key.value}.'))
         else:
-            flat[f"{prefix}{key.value}"] = value
+            flat[f'{prefix}{key.value}'] = value
     return flat
 
 
 def _section_mapping(section) -> yaml.Node | None:
     for key, value in section.value if isinstance(section, yaml.MappingNode) else ():
-        if key.value == "ros__parameters":
+        if key.value == 'ros__parameters':
             return value
     return None
 
@@ -150,12 +170,15 @@ def _odd_name(mapping) -> object:
 def _refusal(section: yaml.Node, loaded, error: Exception) -> str:
     """Why rclpy's parser refused a section, said for a person (after ``section 'KEY'``)."""
     if not isinstance(section, yaml.MappingNode) or _section_mapping(section) is None:
-        hint = ("; a node in a namespace is one key, e.g. '/robot/seqslam_node:'"
-                if isinstance(section, yaml.MappingNode) else "")
-        return f" has no ros__parameters mapping (rclpy: {_one_line(error)}){hint}"
-    odd = _odd_name(loaded.get("ros__parameters"))
+        hint = (
+            "; a node in a namespace is one key, e.g. '/robot/seqslam_node:'"
+            if isinstance(section, yaml.MappingNode)
+            else ''
+        )
+        return f' has no ros__parameters mapping (rclpy: {_one_line(error)}){hint}'
+    odd = _odd_name(loaded.get('ros__parameters'))
     if odd is not None:
-        return f": YAML reads the parameter name {odd!r} as a {type(odd).__name__}, not text: quote it"
+        return f': YAML reads the parameter name {odd!r} as a {type(odd).__name__}, not text: quote it'
     return f": rclpy's parser refuses it: {_one_line(error)}"
 
 
@@ -163,7 +186,8 @@ def read_parameter_file(path) -> list[Setting]:
     """Every setting of the ROS 2 parameter file ``path``, in file order. SettingsError
     ``PATH: reason`` (one line, naming the section and key) for a file that is missing, not YAML, not
     laid out as ``node_name: ros__parameters: {...}`` sections (rclpy's parser), or holds a value rcl
-    refuses."""
+    refuses.
+    """
     from rclpy.parameter import parameter_dict_from_yaml_file
 
     path = Path(path)
@@ -172,39 +196,47 @@ def read_parameter_file(path) -> list[Setting]:
         document = yaml.compose(text)
         loaded = yaml.safe_load(text)
     except OSError as error:
-        raise SettingsError(f"{path}: cannot read parameter file: {error.strerror or error}") from None
+        raise SettingsError(
+            f'{path}: cannot read parameter file: {error.strerror or error}'
+        ) from None
     except UnicodeDecodeError:
-        raise SettingsError(f"{path}: cannot read parameter file: not text (UTF-8)") from None
+        raise SettingsError(f'{path}: cannot read parameter file: not text (UTF-8)') from None
     except yaml.YAMLError as error:
-        raise SettingsError(f"{path}: cannot read parameter file: not YAML: {_one_line(error)}") from None
+        raise SettingsError(
+            f'{path}: cannot read parameter file: not YAML: {_one_line(error)}'
+        ) from None
     if document is None:
         return []  # rcl accepts an empty file
     if not isinstance(document, yaml.MappingNode) or not isinstance(loaded, dict):
-        raise SettingsError(f"{path}: expected 'node_name: ros__parameters: {{...}}' sections, got "
-                                 f"a {type(loaded).__name__}")
+        raise SettingsError(
+            f"{path}: expected 'node_name: ros__parameters: {{...}}' sections, got "
+            f'a {type(loaded).__name__}'
+        )
     keys = [key.value for key, _ in document.value]
     for key in keys:
         if keys.count(key) > 1:
-            raise SettingsError(f"{path}: section {key!r} is given twice")
+            raise SettingsError(f'{path}: section {key!r} is given twice')
     for key in loaded:
         if not isinstance(key, str):
-            raise SettingsError(f"{path}: section {key!r}: a section is named by a node name (text)")
+            raise SettingsError(
+                f'{path}: section {key!r}: a section is named by a node name (text)'
+            )
     settings = []
     for (_, section), key in zip(document.value, loaded):
-        where = f"{path}: section {key!r}"
+        where = f'{path}: section {key!r}'
         try:
             node_pattern(key)
             found = parameter_dict_from_yaml_file(str(path), target_nodes=[key])
         except re.error:
-            raise SettingsError(f"{where}: not a node name") from None
+            raise SettingsError(f'{where}: not a node name') from None
         except Exception as error:  # noqa: BLE001 - rclpy's parser: RuntimeError, TypeError, ValueError, ...
-            raise SettingsError(f"{where}{_refusal(section, loaded[key], error)}") from None
+            raise SettingsError(f'{where}{_refusal(section, loaded[key], error)}') from None
         nodes = _flatten(_section_mapping(section))
         for name in found:
             try:
                 value = typed_value(nodes[name])
             except ValueError as error:
-                raise SettingsError(f"{where}: {name} {error}") from None
+                raise SettingsError(f'{where}: {name} {error}') from None
             settings.append(Setting(str(path), key, name, value))
     return settings
 
@@ -216,22 +248,23 @@ def read_parameter_files(paths: Iterable) -> list[Setting]:
 
 def setting_from_override(text: str) -> Setting:
     """A ``-p [NODE:]NAME:=VALUE`` text as rcl reads it; SettingsError naming it when it is not one."""
-    target, separator, value = text.partition(":=")
-    section, _, name = target.rpartition(":")
+    target, separator, value = text.partition(':=')
+    section, _, name = target.rpartition(':')
     if not separator or not name.strip():
-        raise SettingsError(f"-p {text}: expected NAME:=VALUE")
+        raise SettingsError(f'-p {text}: expected NAME:=VALUE')
     try:
-        return Setting("-p", section.strip() or EVERY_NODE, name.strip(), value_from_text(value))
+        return Setting('-p', section.strip() or EVERY_NODE, name.strip(), value_from_text(value))
     except ValueError as error:
-        raise SettingsError(f"-p {text}: {name.strip()} {error}") from None
+        raise SettingsError(f'-p {text}: {name.strip()} {error}') from None
 
 
 # -- which nodes a section addresses ------------------------------------------------------------------
 
+
 def node_pattern(section: str) -> re.Pattern:
-    """rclpy's match of a section key against a node's fully qualified name (re.error: not a name)."""
-    name = section if section.startswith("/") else f"/{section}"
-    return re.compile(name.replace("/*", r"(/\w+)"))
+    """Rclpy's match of a section key against a node's fully qualified name (re.error: not a name)."""
+    name = section if section.startswith('/') else f'/{section}'
+    return re.compile(name.replace('/*', r'(/\w+)'))
 
 
 def addresses(section: str, node_fqn: str) -> bool:
@@ -244,15 +277,18 @@ def addresses(section: str, node_fqn: str) -> bool:
 
 def fully_qualified(node: str) -> str:
     """A node name without namespace as its fully qualified name (``seqslam_node`` -> ``/seqslam_node``)."""
-    return node if node.startswith("/") else f"/{node}"
+    return node if node.startswith('/') else f'/{node}'
 
 
 def values_for(settings: Sequence[Setting], node: str) -> dict:
     """The values ``settings`` (files, then ``-p``, in argument order) give the node ``node`` at start,
-    folded in rcl's order (see the module docstring)."""
+    folded in rcl's order (see the module docstring).
+    """
     entries: dict[str, int] = {}
     for setting in settings:
         entries.setdefault(setting.section, len(entries))
     fqn = fully_qualified(node)
-    chosen = sorted((s for s in settings if addresses(s.section, fqn)), key=lambda s: entries[s.section])
+    chosen = sorted(
+        (s for s in settings if addresses(s.section, fqn)), key=lambda s: entries[s.section]
+    )
     return {setting.name: setting.value for setting in chosen}

@@ -1,8 +1,9 @@
 """Ground-truth messages -> positions in metres, and pairing positions with frames by stamp."""
+
 from __future__ import annotations
 
-import math
 from bisect import bisect_left, insort
+import math
 
 import numpy as np
 
@@ -17,7 +18,7 @@ class LocalProjection:
 
     def __call__(self, latitude: float, longitude: float) -> tuple[float, float]:
         if not (math.isfinite(latitude) and math.isfinite(longitude)):
-            raise ValueError(f"fix is not finite: latitude {latitude}, longitude {longitude}")
+            raise ValueError(f'fix is not finite: latitude {latitude}, longitude {longitude}')
         if self.origin is None:
             self.origin = (latitude, longitude)
         lat0, lon0 = self.origin
@@ -33,10 +34,10 @@ def stamp_ns(header) -> int:
 
 def position_of(message, projection: LocalProjection) -> tuple[float, float, float]:
     """x, y, z in metres of a PoseStamped, Odometry or NavSatFix message."""
-    if hasattr(message, "latitude"):
+    if hasattr(message, 'latitude'):
         east, north = projection(message.latitude, message.longitude)
         return east, north, float(message.altitude) if math.isfinite(message.altitude) else 0.0
-    pose = message.pose.pose if hasattr(message, "twist") else message.pose
+    pose = message.pose.pose if hasattr(message, 'twist') else message.pose
     return float(pose.position.x), float(pose.position.y), float(pose.position.z)
 
 
@@ -53,7 +54,9 @@ def pose_of(message, projection: LocalProjection) -> tuple[np.ndarray, str]:
         return np.array([*position_of(message, projection), 0.0, 0.0, 0.0, 1.0]), GEO_FRAME
     pose = message.pose.pose if hasattr(message, 'twist') else message.pose
     p, q = pose.position, pose.orientation
-    return np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w], dtype=np.float64), str(message.header.frame_id)
+    return np.array([p.x, p.y, p.z, q.x, q.y, q.z, q.w], dtype=np.float64), str(
+        message.header.frame_id
+    )
 
 
 class PositionBuffer:

@@ -4,18 +4,20 @@ A checkout keeps them beside the ``salience_ros`` package; an install (pip or co
 ``<prefix>/share/salience_ros/``. :func:`share_dir` looks in that order: the checkout, this
 interpreter's prefix, then the ament index (``AMENT_PREFIX_PATH``).
 """
+
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
-PACKAGE_NAME = "salience_ros"
+PACKAGE_NAME = 'salience_ros'
 
 
 def _candidates() -> list[Path]:
-    found = [Path(__file__).resolve().parents[2], Path(sys.prefix) / "share" / PACKAGE_NAME]
+    found = [Path(__file__).resolve().parents[2], Path(sys.prefix) / 'share' / PACKAGE_NAME]
     try:
         from ament_index_python.packages import get_package_share_directory
+
         found.append(Path(get_package_share_directory(PACKAGE_NAME)))
     except Exception:  # noqa: BLE001 - not in the ament index: the other places decide
         pass
@@ -29,17 +31,19 @@ def share_dir() -> Path:
     """
     candidates = _candidates()
     for candidate in candidates:
-        if (candidate / "config").is_dir():
+        if (candidate / 'config').is_dir():
             return candidate
-    raise FileNotFoundError(f"{PACKAGE_NAME} data (config/) not found; looked in: "
-                            + ", ".join(str(c) for c in candidates))
+    raise FileNotFoundError(
+        f'{PACKAGE_NAME} data (config/) not found; looked in: '
+        + ', '.join(str(c) for c in candidates)
+    )
 
 
 def config_dir() -> Path:
     """The package's ``config/`` folder (parameter files, the Fast DDS profile)."""
-    return share_dir() / "config"
+    return share_dir() / 'config'
 
 
 def bundled_bag() -> Path:
     """The bundled demo bag, ``bags/demo_route``."""
-    return share_dir() / "bags" / "demo_route"
+    return share_dir() / 'bags' / 'demo_route'

@@ -1,7 +1,10 @@
 """Camera node: camera images in, processed SeqSLAM frames (mono8) out on /salience/frame."""
+
 from __future__ import annotations
 
-from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+# First: a Ctrl-C during the imports below ends the process quietly.
+from .stopping import quiet_imports
+
 quiet_imports(__name__)
 
 import sys
@@ -9,13 +12,13 @@ import sys
 from rclpy.node import Node
 from sensor_msgs.msg import CompressedImage, Image
 
-from ..core.preprocess import PreprocessOptions, preprocess
+from ..core.preprocess import preprocess, PreprocessOptions
 from ..io.image_messages import compressed_to_array, image_to_array, mono8_message
 from ..io.parameters import CHOICES, roi_from
 from . import declarations
-from .toolkit import RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, run, sensor_qos
+from .toolkit import final_log, RELIABLE, run, sensor_qos, ThrottledWarnings, ValidatedParameters
 
-NAME = "camera_node"
+NAME = 'camera_node'
 #: A kind of bad image is logged at most once per this many seconds (the first one always).
 LOG_INTERVAL_S = 5.0
 
@@ -27,68 +30,88 @@ class CameraNode(Node):
         super().__init__(NAME)
         self._rejected = ThrottledWarnings(self.get_logger(), interval_s=LOG_INTERVAL_S)
         self.published = 0
-        self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
+        self._parameter_guard = ValidatedParameters(
+            self, validate=self._validate, apply=self._apply
+        )
         values = self._parameter_guard.declare(declarations.camera_node())
         self._options = self._options_from(values)
-        self._max_pixels = values["max_pixels"]
-        self._input_type = values["input_type"]
-        self._publisher = self.create_publisher(Image, values["output_topic"], RELIABLE)
-        message_type = CompressedImage if self._input_type == "compressed" else Image
-        self._subscription = self.create_subscription(message_type, values["input_topic"], self._on_image,
-                                                      sensor_qos(values["input_depth"]))
+        self._max_pixels = values['max_pixels']
+        self._input_type = values['input_type']
+        self._publisher = self.create_publisher(Image, values['output_topic'], RELIABLE)
+        message_type = CompressedImage if self._input_type == 'compressed' else Image
+        self._subscription = self.create_subscription(
+            message_type, values['input_topic'], self._on_image, sensor_qos(values['input_depth'])
+        )
         self.get_logger().info(
-            f"ready: {values['input_topic']} ({message_type.__name__}) -> {values['output_topic']} "
-            f"{self._options.width}x{self._options.height}, patch {self._options.patch_side}, "
-            f"roi {self._options.roi}")
+            f'ready: {values["input_topic"]} ({message_type.__name__}) -> {values["output_topic"]} '
+            f'{self._options.width}x{self._options.height}, patch {self._options.patch_side}, '
+            f'roi {self._options.roi}'
+        )
 
     @staticmethod
     def _options_from(values: dict) -> PreprocessOptions:
-        return PreprocessOptions(width=int(values["frame_width"]), height=int(values["frame_height"]),
-                                 patch_side=int(values["patch_side"]), roi=roi_from(values["roi"]))
+        return PreprocessOptions(
+            width=int(values['frame_width']),
+            height=int(values['frame_height']),
+            patch_side=int(values['patch_side']),
+            roi=roi_from(values['roi']),
+        )
 
     def _current(self) -> dict:
-        names = ("frame_width", "frame_height", "patch_side", "roi")
+        names = ('frame_width', 'frame_height', 'patch_side', 'roi')
         return {n: self.get_parameter(n).value for n in names if self.has_parameter(n)}
 
     def _validate(self, changes: dict) -> str | None:
-        if "input_type" in changes and changes["input_type"] not in CHOICES[NAME]["input_type"]:
+        if 'input_type' in changes and changes['input_type'] not in CHOICES[NAME]['input_type']:
             return f"input_type must be 'image' or 'compressed', got {changes['input_type']!r}"
-        if "roi" in changes:
-            roi = list(changes["roi"])
+        if 'roi' in changes:
+            roi = list(changes['roi'])
             if len(roi) != 4 or any(int(v) < 0 for v in roi):
-                return f"roi must be 4 integers >= 0 [x, y, width, height], got {roi}"
-        merged = self._current() | {k: v for k, v in changes.items()
-                                    if k in ("frame_width", "frame_height", "patch_side", "roi")}
+                return f'roi must be 4 integers >= 0 [x, y, width, height], got {roi}'
+        merged = self._current() | {
+            k: v
+            for k, v in changes.items()
+            if k in ('frame_width', 'frame_height', 'patch_side', 'roi')
+        }
         if len(merged) == 4:
             self._options_from(merged)  # raises ValueError with the reason
         return None
 
     def _apply(self, changes: dict) -> None:
-        if {"frame_width", "frame_height", "patch_side", "roi"} & set(changes):
+        if {'frame_width', 'frame_height', 'patch_side', 'roi'} & set(changes):
             self._options = self._options_from(self._current())
-            self.get_logger().info(f"preprocessing now {self._options}")
-        if "max_pixels" in changes:
-            self._max_pixels = int(changes["max_pixels"])
+            self.get_logger().info(f'preprocessing now {self._options}')
+        if 'max_pixels' in changes:
+            self._max_pixels = int(changes['max_pixels'])
 
     def _on_image(self, message) -> None:
         try:
-            if self._input_type == "compressed":
+            if self._input_type == 'compressed':
                 image = compressed_to_array(message, max_pixels=self._max_pixels)
             else:
                 image = image_to_array(message, max_pixels=self._max_pixels)
             frame = preprocess(image, options=self._options)
         except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
             stamp = message.header.stamp
-            self._rejected.warn_error(error, lambda count, error=error: f"skipped image {stamp.sec}.{stamp.nanosec:09d} "
-                                                           f"({count} so far like it): {error}")
+            self._rejected.warn_error(
+                error,
+                lambda count, error=error: (
+                    f'skipped image {stamp.sec}.{stamp.nanosec:09d} '
+                    f'({count} so far like it): {error}'
+                ),
+            )
             return
         self._publisher.publish(mono8_message(Image, frame, header=message.header))
         self.published += 1
 
     def destroy_node(self) -> None:
         total = self._rejected.total
-        final_log(self, "info", f"published {self.published} frames, skipped {total} bad images"
-                  + (f" ({dict(self._rejected.counts)})" if total else ""))
+        final_log(
+            self,
+            'info',
+            f'published {self.published} frames, skipped {total} bad images'
+            + (f' ({dict(self._rejected.counts)})' if total else ''),
+        )
         super().destroy_node()
 
 
@@ -96,5 +119,5 @@ def main(argv=None) -> int:
     return run(CameraNode, argv, name=NAME)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -18,25 +18,28 @@ asynchronously; the target validates it, a rejection is logged. Each evaluation 
 a ``DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``.
 Training and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
+
 from __future__ import annotations
 
-from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+# First: a Ctrl-C during the imports below ends the process quietly.
+from .stopping import quiet_imports
+
 quiet_imports(__name__)
 
 import os
 
 # One BLAS thread, set before numpy loads: the node's matrix products are small (templates x 18 @ 18 x 400) and
 # OpenBLAS's own threads only spin against the other nodes on a busy machine (training measured 4x slower).
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
+from collections import deque
 import sys  # noqa: E402 - after the BLAS setting
 import time
-from collections import deque
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+import numpy as np
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -49,24 +52,41 @@ from ..core.regions import uniform_mask, validate_mask
 from ..core.seqslam import select_backend
 from ..io.image_messages import ImageMessageError, mono8_frame
 from ..io.parameters import seqslam_options
-from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
-from .learning import Experience, GuardJob, GuardResult, Lateness, load_population, save_population, target_options
+from ..io.positions import LocalProjection, position_of, PositionBuffer, stamp_ns
 from . import declarations
-from .toolkit import LATCHED, ValidatedParameters, final_log, mask_message, reliable, run
+from .learning import (
+    Experience,
+    GuardJob,
+    GuardResult,
+    Lateness,
+    load_population,
+    save_population,
+    target_options,
+)
+from .toolkit import final_log, LATCHED, mask_message, reliable, run, ValidatedParameters
 
-NAME = "learner_node"
-GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
+NAME = 'learner_node'
+GROUND_TRUTH_TYPES = {'pose': PoseStamped, 'odometry': Odometry, 'navsatfix': NavSatFix}
 #: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or a guard
 #: step (equal shares of time while one runs), then a rest: work takes WORK_DUTY of the time at most (rclpy
 #: takes one message per subscription per wait: the rests are when queued frames are taken).
 WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
 WORK_DUTY = 0.6
-TRAINING_BACKLOG_S = 0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
+TRAINING_BACKLOG_S = (
+    0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
+)
 BEHIND_S = 1.0  # frames coming this much later than usual (node clock): the queued ones are taken before any work
 INPUT_DEPTH = 1000  # frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz)
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
-SEQSLAM_OPTIONS = ("ds", "vmin", "vmax", "contrast_window", "contrast_std_floor", "exclusion_radius")
+SEQSLAM_OPTIONS = (
+    'ds',
+    'vmin',
+    'vmax',
+    'contrast_window',
+    'contrast_std_floor',
+    'exclusion_radius',
+)
 
 
 class LearnerNode(Node):
@@ -74,85 +94,114 @@ class LearnerNode(Node):
 
     def __init__(self) -> None:
         super().__init__(NAME)
-        self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
+        self._parameter_guard = ValidatedParameters(
+            self, validate=self._validate, apply=self._apply
+        )
         self._settings = self._parameter_guard.declare(declarations.learner_node())
         v = self._settings
-        if v["niceness"] > 0:
-            os.nice(v["niceness"])
-        self._positions = PositionBuffer(tolerance_ns=int(v["pairing_tolerance"] * 1e9))
+        if v['niceness'] > 0:
+            os.nice(v['niceness'])
+        self._positions = PositionBuffer(tolerance_ns=int(v['pairing_tolerance'] * 1e9))
         self._projection = LocalProjection()
         self._pending: deque[tuple[int, np.ndarray, float]] = deque(maxlen=INPUT_DEPTH)
-        self._experience = Experience(reference_frames=v["reference_frames"], validation_frames=v["validation_frames"],
-                                      replay_capacity=v["replay_capacity"], grid_shape=(v["mask_rows"], v["mask_cols"]),
-                                      seed=v["seed"], learner=self._resume(v["population_path"]))
+        self._experience = Experience(
+            reference_frames=v['reference_frames'],
+            validation_frames=v['validation_frames'],
+            replay_capacity=v['replay_capacity'],
+            grid_shape=(v['mask_rows'], v['mask_cols']),
+            seed=v['seed'],
+            learner=self._resume(v['population_path']),
+        )
         self._dropped = self._pushes = self._rejected = self._evaluations = 0
-        self._regions = v["mask_rows"] * v["mask_cols"]
+        self._regions = v['mask_rows'] * v['mask_cols']
         self._guard_seconds, self._push_in_flight = 0.0, False
         self._mask_in_force: np.ndarray | None = None  # None: not heard yet (uniform assumed)
         self._seqslam: dict | None = None  # the target's SeqSLAM options, once read
         self._options_in_flight = False
         self._last: GuardResult | None = None
-        self._warm_up = WarmUp(v["min_training_frames"], v["settle_change"])
-        self._guard_backend = select_backend("auto")
+        self._warm_up = WarmUp(v['min_training_frames'], v['settle_change'])
+        self._guard_backend = select_backend('auto')
         self._job: GuardJob | None = None
         self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
-        self._shares = [0.0, 0.0, False]  # while a guard runs: its work seconds, training's, training idle
-        self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
-        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        target = v["target_node"].rstrip("/")
-        self._client = self.create_client(SetParameters, f"{target}/set_parameters")
-        self._options_client = self.create_client(GetParameters, f"{target}/get_parameters")
-        self.create_subscription(Image, v["frame_topic"], self._on_frame, reliable(INPUT_DEPTH))
-        self.create_subscription(GROUND_TRUTH_TYPES[v["ground_truth_type"]], v["ground_truth_topic"],
-                                 self._on_ground_truth, reliable(INPUT_DEPTH))
-        self.create_subscription(Float32MultiArray, v["mask_topic"], self._on_mask_in_force, LATCHED)
-        self._timer = self.create_timer(v["update_period"], self._update) if v["update_period"] > 0 else None
+        self._shares = [
+            0.0,
+            0.0,
+            False,
+        ]  # while a guard runs: its work seconds, training's, training idle
+        self._mask_publisher = self.create_publisher(
+            Float32MultiArray, '/salience/learned_mask', LATCHED
+        )
+        self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        target = v['target_node'].rstrip('/')
+        self._client = self.create_client(SetParameters, f'{target}/set_parameters')
+        self._options_client = self.create_client(GetParameters, f'{target}/get_parameters')
+        self.create_subscription(Image, v['frame_topic'], self._on_frame, reliable(INPUT_DEPTH))
+        self.create_subscription(
+            GROUND_TRUTH_TYPES[v['ground_truth_type']],
+            v['ground_truth_topic'],
+            self._on_ground_truth,
+            reliable(INPUT_DEPTH),
+        )
+        self.create_subscription(
+            Float32MultiArray, v['mask_topic'], self._on_mask_in_force, LATCHED
+        )
+        self._timer = (
+            self.create_timer(v['update_period'], self._update) if v['update_period'] > 0 else None
+        )
         self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
-            f"ready: {v['frame_topic']} + {v['ground_truth_topic']} ({v['ground_truth_type']}) -> guarded mask of "
-            f"{v['target_node']} every {v['update_period']} s; {v['reference_frames']} reference frames, tolerance "
-            f"{v['match_tolerance_m']} m, validation window {v['validation_frames']} frames, replay "
-            f"{v['replay_capacity']} frames at {v['training_rate']:g} iterations/s")
+            f'ready: {v["frame_topic"]} + {v["ground_truth_topic"]} ({v["ground_truth_type"]}) -> guarded mask of '
+            f'{v["target_node"]} every {v["update_period"]} s; {v["reference_frames"]} reference frames, tolerance '
+            f'{v["match_tolerance_m"]} m, validation window {v["validation_frames"]} frames, replay '
+            f'{v["replay_capacity"]} frames at {v["training_rate"]:g} iterations/s'
+        )
 
     # -- parameters ------------------------------------------------------
     def _validate(self, changes: dict) -> str | None:
-        kind = changes.get("ground_truth_type")
+        kind = changes.get('ground_truth_type')
         if kind is not None and kind not in GROUND_TRUTH_TYPES:
-            return f"ground_truth_type must be one of {', '.join(GROUND_TRUTH_TYPES)}, got {kind!r}"
+            return (
+                f'ground_truth_type must be one of {", ".join(GROUND_TRUTH_TYPES)}, got {kind!r}'
+            )
         return None  # the ranges are the descriptors' (rclpy refuses a value outside them with the reason)
 
     def _apply(self, changes: dict) -> None:
         self._settings.update(changes)
-        if {"min_training_frames", "settle_change"} & changes.keys() and not self._warm_up.over:
-            self._warm_up = WarmUp(self._settings["min_training_frames"], self._settings["settle_change"])
-        if "update_period" in changes:
+        if {'min_training_frames', 'settle_change'} & changes.keys() and not self._warm_up.over:
+            self._warm_up = WarmUp(
+                self._settings['min_training_frames'], self._settings['settle_change']
+            )
+        if 'update_period' in changes:
             if self._timer is not None:
                 self.destroy_timer(self._timer)
-            period = changes["update_period"]
+            period = changes['update_period']
             self._timer = self.create_timer(period, self._update) if period > 0 else None
 
     # -- population ------------------------------------------------------
     def _resume(self, path: str):
         learner = load_population(path) if path else None
         if path:
-            self.get_logger().info(f"resumed a population of {learner.iterations} iterations from {path}" if learner
-                                   else f"no population at {path} yet: learning from scratch")
+            self.get_logger().info(
+                f'resumed a population of {learner.iterations} iterations from {path}'
+                if learner
+                else f'no population at {path} yet: learning from scratch'
+            )
         return learner
 
     def save(self) -> str:
-        path, learner = self._settings["population_path"], self._experience.learner
+        path, learner = self._settings['population_path'], self._experience.learner
         if not path or learner is None:
-            return "nothing to save"
+            return 'nothing to save'
         save_population(path, learner)
-        return f"saved the population ({learner.iterations} iterations) and learned mask to {path}"
+        return f'saved the population ({learner.iterations} iterations) and learned mask to {path}'
 
     # -- messages --------------------------------------------------------
     def _on_ground_truth(self, message) -> None:
         try:
             self._positions.add(stamp_ns(message.header), position_of(message, self._projection))
         except ValueError as error:
-            self.get_logger().warning(f"skipped ground truth: {error}", throttle_duration_sec=5.0)
+            self.get_logger().warning(f'skipped ground truth: {error}', throttle_duration_sec=5.0)
             return
         self._drain()
 
@@ -166,11 +215,13 @@ class LearnerNode(Node):
         try:
             frame = mono8_frame(message)
         except ImageMessageError as error:
-            self.get_logger().warning(f"skipped frame: {error}", throttle_duration_sec=5.0)
+            self.get_logger().warning(f'skipped frame: {error}', throttle_duration_sec=5.0)
             return
         stamp = stamp_ns(message.header)
         self._lateness.frame(self.get_clock().now().nanoseconds - stamp, time.monotonic())
-        if self._pending or self._positions.lookup(stamp) is None:  # behind the frames still waiting
+        if (
+            self._pending or self._positions.lookup(stamp) is None
+        ):  # behind the frames still waiting
             if len(self._pending) == self._pending.maxlen:
                 self._dropped += 1  # the oldest waiting frame makes room
             self._pending.append((stamp, frame, time.monotonic()))
@@ -179,35 +230,45 @@ class LearnerNode(Node):
         self._take(frame, self._positions.lookup(stamp), stamp)
 
     def _take(self, frame: np.ndarray, position: np.ndarray, stamp: int) -> None:
-        if self._experience.take(frame, position, stamp) == "wrong size":
-            self.get_logger().warning(f"skipped a {frame.shape[1]}x{frame.shape[0]} frame", throttle_duration_sec=5.0)
+        if self._experience.take(frame, position, stamp) == 'wrong size':
+            self.get_logger().warning(
+                f'skipped a {frame.shape[1]}x{frame.shape[0]} frame', throttle_duration_sec=5.0
+            )
 
     def _on_mask_in_force(self, message: Float32MultiArray) -> None:
         try:
             self._mask_in_force = validate_mask(list(message.data), regions=self._regions)
         except ValueError as error:
-            self.get_logger().warning(f"ignored the mask in force on {self._settings['mask_topic']}: {error}",
-                                      throttle_duration_sec=10.0)
+            self.get_logger().warning(
+                f'ignored the mask in force on {self._settings["mask_topic"]}: {error}',
+                throttle_duration_sec=10.0,
+            )
 
     def _housekeeping(self) -> None:
-        limit = time.monotonic() - self._settings["ground_truth_wait"]
+        limit = time.monotonic() - self._settings['ground_truth_wait']
         expired = 0
         while self._pending and self._pending[0][2] < limit:
             self._pending.popleft()
             expired += 1
         if expired:
             self._dropped += expired
-            self.get_logger().warning(f"{expired} frames had no ground truth within "
-                                      f"{self._settings['ground_truth_wait']} s: not learned from "
-                                      f"({self._dropped} so far)")
+            self.get_logger().warning(
+                f'{expired} frames had no ground truth within '
+                f'{self._settings["ground_truth_wait"]} s: not learned from '
+                f'({self._dropped} so far)'
+            )
             self._drain()
         self._request_options()
 
     # -- training (experience replay) and the guard, a slice at a time ---
     def _work(self) -> None:
         """A guard step or a training slice, the two sharing the work time equally while a guard runs (training
-        idle: the guard goes on); then a rest as WORK_DUTY asks."""
-        if time.monotonic() < self._rest_until or self._lateness.behind_s(time.monotonic()) > BEHIND_S:
+        idle: the guard goes on); then a rest as WORK_DUTY asks.
+        """
+        if (
+            time.monotonic() < self._rest_until
+            or self._lateness.behind_s(time.monotonic()) > BEHIND_S
+        ):
             return  # (behind: queued frames first)
         began = time.perf_counter()
         guard = self._job is not None and (self._shares[0] <= self._shares[1] or self._shares[2])
@@ -216,9 +277,12 @@ class LearnerNode(Node):
                 job, self._job = self._job, None
                 self._decided(job)
         else:
-            done = self._experience.train(rate=self._settings["training_rate"], slice_seconds=TRAINING_SLICE_S,
-                                          tolerance_m=self._settings["match_tolerance_m"],
-                                          backlog_seconds=TRAINING_BACKLOG_S)
+            done = self._experience.train(
+                rate=self._settings['training_rate'],
+                slice_seconds=TRAINING_SLICE_S,
+                tolerance_m=self._settings['match_tolerance_m'],
+                backlog_seconds=TRAINING_BACKLOG_S,
+            )
             self._shares[2] = done == 0
         spent = time.perf_counter() - began
         self._shares[0 if guard else 1] += spent
@@ -227,10 +291,16 @@ class LearnerNode(Node):
     # -- the guard -------------------------------------------------------
     def _request_options(self) -> None:
         """Read the target's SeqSLAM options once (the validation matches as the target does)."""
-        if self._seqslam is not None or self._options_in_flight or not self._options_client.service_is_ready():
+        if (
+            self._seqslam is not None
+            or self._options_in_flight
+            or not self._options_client.service_is_ready()
+        ):
             return
         self._options_in_flight = True
-        future = self._options_client.call_async(GetParameters.Request(names=list(SEQSLAM_OPTIONS)))
+        future = self._options_client.call_async(
+            GetParameters.Request(names=list(SEQSLAM_OPTIONS))
+        )
         future.add_done_callback(self._options_read)
 
     def _options_read(self, future) -> None:
@@ -238,117 +308,165 @@ class LearnerNode(Node):
         try:
             values = [parameter_value_to_python(v) for v in future.result().values]
         except Exception as error:  # noqa: BLE001 - asked again at the next housekeeping tick
-            self.get_logger().warning(f"could not read {self._settings['target_node']}'s SeqSLAM parameters: {error}",
-                                      throttle_duration_sec=10.0)
+            self.get_logger().warning(
+                f"could not read {self._settings['target_node']}'s SeqSLAM parameters: {error}",
+                throttle_duration_sec=10.0,
+            )
             return
         self._seqslam, missing = target_options(dict(zip(SEQSLAM_OPTIONS, values)))
-        said = ", ".join(f"{name} {self._seqslam[name]}" for name in SEQSLAM_OPTIONS)
-        self.get_logger().info(f"validation matches with {self._settings['target_node']}'s SeqSLAM parameters: "
-                               f"{said}" + (f" ({', '.join(missing)}: not set there, the defaults)" if missing else ""))
+        said = ', '.join(f'{name} {self._seqslam[name]}' for name in SEQSLAM_OPTIONS)
+        self.get_logger().info(
+            f"validation matches with {self._settings['target_node']}'s SeqSLAM parameters: "
+            f'{said}'
+            + (f' ({", ".join(missing)}: not set there, the defaults)' if missing else '')
+        )
 
     def _waiting_for(self) -> str | None:
         """Why the guard cannot run yet (None: it can)."""
         if self._seqslam is None:
             return f"waiting for {self._settings['target_node']}'s SeqSLAM parameters"
-        needed, done = self._settings["min_training_frames"], self._experience.iterations
+        needed, done = self._settings['min_training_frames'], self._experience.iterations
         if done < needed:
-            return f"training: {done} of {needed} iterations before the first validation"
+            return f'training: {done} of {needed} iterations before the first validation'
         waiting = self._warm_up.waiting()
         if waiting:
             return waiting
         if (said := self._warm_up.announcement()) is not None:
-            self.get_logger().info(f"{said} ({done} training iterations)")
-        frames, ds = self._experience.validating, int(self._seqslam["ds"])
-        return f"validation window: {frames} frames, needs more than ds {ds}" if frames <= ds else None
+            self.get_logger().info(f'{said} ({done} training iterations)')
+        frames, ds = self._experience.validating, int(self._seqslam['ds'])
+        return (
+            f'validation window: {frames} frames, needs more than ds {ds}'
+            if frames <= ds
+            else None
+        )
 
     def _update(self) -> None:
         learner = self._experience.learner
         if learner is None or self._experience.store is None:
-            self._diagnose(DiagnosticStatus.OK, "waiting for frames with ground truth")
+            self._diagnose(DiagnosticStatus.OK, 'waiting for frames with ground truth')
             return
         weights = learner.region_weights()
         self._warm_up.drift.record(learner.iterations, weights)
-        self._mask_publisher.publish(mask_message(weights, rows=self._settings["mask_rows"],
-                                                  cols=self._settings["mask_cols"]))
+        self._mask_publisher.publish(
+            mask_message(
+                weights, rows=self._settings['mask_rows'], cols=self._settings['mask_cols']
+            )
+        )
         if self._job is not None or self._push_in_flight:
             return  # one evaluation (and its push) at a time
         waiting = self._waiting_for()
         if waiting:
             self._diagnose(DiagnosticStatus.OK, waiting)
             return
-        base = uniform_mask(self._regions) if self._mask_in_force is None else self._mask_in_force.copy()
+        base = (
+            uniform_mask(self._regions)
+            if self._mask_in_force is None
+            else self._mask_in_force.copy()
+        )
         options = seqslam_options(self._seqslam, width=self._experience.store.grid.width)
         self._job_started, self._shares = time.perf_counter(), [0.0, 0.0, False]
-        self._job = self._experience.guard_job(weights, base=base, options=options,
-                                               tolerance_m=self._settings["match_tolerance_m"],
-                                               margin=self._settings["guard_margin"],
-                                               max_step=self._max_step(), backend=self._guard_backend)
+        self._job = self._experience.guard_job(
+            weights,
+            base=base,
+            options=options,
+            tolerance_m=self._settings['match_tolerance_m'],
+            margin=self._settings['guard_margin'],
+            max_step=self._max_step(),
+            backend=self._guard_backend,
+        )
 
     def _max_step(self) -> float | None:
-        step = self._settings["max_mask_step"]
+        step = self._settings['max_mask_step']
         return None if step >= 1.0 else step
 
     def _decided(self, job: GuardJob) -> None:
         self._evaluations += 1
         self._guard_seconds += job.work_seconds
-        self._last = GuardResult(job.decision, job.frames, job.work_seconds, time.perf_counter() - self._job_started)
-        self.get_logger().info(self._last.line(margin=self._settings["guard_margin"],
-                                               iterations=self._experience.iterations))
+        self._last = GuardResult(
+            job.decision, job.frames, job.work_seconds, time.perf_counter() - self._job_started
+        )
+        self.get_logger().info(
+            self._last.line(
+                margin=self._settings['guard_margin'], iterations=self._experience.iterations
+            )
+        )
         self._diagnose(DiagnosticStatus.OK, job.decision.reason)
         if job.decision.changed:
             self._push(job.decision)
 
     def _diagnose(self, level, message: str) -> None:
-        values = {"state": "validated" if self._last is not None else "waiting", **self._experience.figures(),
-                  "pushes": self._pushes, "pushes_rejected": self._rejected, "guard_runs": self._evaluations,
-                  "frames_without_ground_truth": self._dropped}
+        values = {
+            'state': 'validated' if self._last is not None else 'waiting',
+            **self._experience.figures(),
+            'pushes': self._pushes,
+            'pushes_rejected': self._rejected,
+            'guard_runs': self._evaluations,
+            'frames_without_ground_truth': self._dropped,
+        }
         if self._last is not None:
             values.update(self._last.figures())
-        status = DiagnosticStatus(level=level, name=self.get_name(), message=message, hardware_id="",
-                                  values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
-        self._diagnostics.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
-                                                  status=[status]))
+        status = DiagnosticStatus(
+            level=level,
+            name=self.get_name(),
+            message=message,
+            hardware_id='',
+            values=[KeyValue(key=key, value=str(value)) for key, value in values.items()],
+        )
+        self._diagnostics.publish(
+            DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()), status=[status])
+        )
 
     # -- pushing the mask ------------------------------------------------
     def _push(self, decision: GuardDecision) -> None:
         if not self._client.service_is_ready():
-            self.get_logger().warning(f"{self._settings['target_node']} is not reachable: mask not pushed",
-                                      throttle_duration_sec=10.0)
+            self.get_logger().warning(
+                f'{self._settings["target_node"]} is not reachable: mask not pushed',
+                throttle_duration_sec=10.0,
+            )
             return
         weights = [float(w) for w in decision.mask]
         request = SetParameters.Request(
-            parameters=[Parameter("mask", Parameter.Type.DOUBLE_ARRAY, weights).to_parameter_msg()])
+            parameters=[Parameter('mask', Parameter.Type.DOUBLE_ARRAY, weights).to_parameter_msg()]
+        )
         self._push_in_flight = True
         future = self._client.call_async(request)
-        future.add_done_callback(lambda done, w=weights, a=decision.alpha: self._pushed(done, w, a))
+        future.add_done_callback(
+            lambda done, w=weights, a=decision.alpha: self._pushed(done, w, a)
+        )
 
     def _pushed(self, future, weights, alpha) -> None:
         self._push_in_flight = False
         try:
             result = future.result().results[0]
         except Exception as error:  # noqa: BLE001 - a failed call is logged, learning goes on
-            self.get_logger().error(f"mask push failed: {error}")
+            self.get_logger().error(f'mask push failed: {error}')
             return
         if result.successful:
             self._pushes += 1
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
             e = self._experience
             self.get_logger().info(
-                f"mask pushed to {self._settings['target_node']} (accepted), blend {alpha:.3g} after {e.iterations} "
-                f"training iterations ({e.ms_per_iteration:.1f} ms CPU each): {np.round(weights, 3).tolist()}")
+                f'mask pushed to {self._settings["target_node"]} (accepted), blend {alpha:.3g} after {e.iterations} '
+                f'training iterations ({e.ms_per_iteration:.1f} ms CPU each): {np.round(weights, 3).tolist()}'
+            )
         else:
             self._rejected += 1
-            self.get_logger().warning(f"mask push rejected by {self._settings['target_node']}: {result.reason}")
+            self.get_logger().warning(
+                f'mask push rejected by {self._settings["target_node"]}: {result.reason}'
+            )
 
     def destroy_node(self) -> None:
         try:
-            final_log(self, "info", self.save())
+            final_log(self, 'info', self.save())
         except (OSError, ValueError) as error:
-            final_log(self, "error", f"population not saved: {error}")
-        final_log(self, "info",
-                  f"{self._experience.summary()}, {self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms "
-                  f"CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {self._experience.gaps} gaps "
-                  "in the validation sequence")
+            final_log(self, 'error', f'population not saved: {error}')
+        final_log(
+            self,
+            'info',
+            f'{self._experience.summary()}, {self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms '
+            f'CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {self._experience.gaps} gaps '
+            'in the validation sequence',
+        )
         super().destroy_node()
 
 
@@ -356,5 +474,5 @@ def main(argv=None) -> int:
     return run(LearnerNode, argv, name=NAME)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -9,25 +9,41 @@ replay store, at a rate of iterations per second of wall-clock time. :class:`Gua
 guard evaluation (:func:`salience_ros.core.guard.choose_mask` on the window) cut into steps short
 enough for a node's executor.
 """
+
 from __future__ import annotations
 
-import time
 from collections import deque
 from dataclasses import dataclass
+import time
 
 import numpy as np
 
 from ..core.evaluation import Summary
-from ..core.guard import (BLEND_STEPS, GuardDecision, ValidationSet, candidate_masks, decide, objective,
-                          validation_summary)
+from ..core.guard import (
+    BLEND_STEPS,
+    candidate_masks,
+    decide,
+    GuardDecision,
+    objective,
+    validation_summary,
+    ValidationSet,
+)
 from ..core.regions import RegionGrid, validate_mask
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
 from ..io.parameters import default_parameters
 
-__all__ = ["Experience", "GuardJob", "GuardResult", "Lateness", "ReplayStore", "load_population",
-           "save_population", "target_options"]
+__all__ = [
+    'Experience',
+    'GuardJob',
+    'GuardResult',
+    'Lateness',
+    'ReplayStore',
+    'load_population',
+    'save_population',
+    'target_options',
+]
 
 #: A stamp step this many times the recent median (or a step back) breaks the window's sequence.
 GAP_FACTOR = 1.75
@@ -36,10 +52,13 @@ GAP_FACTOR = 1.75
 class Lateness:
     """How late the newest frame came, beside the usual: its (clock - stamp) offset less the smallest offset of
     the last ``memory_s`` seconds, so a camera's own clock, a bag's stamps or a fixed latency all cancel.
-    0 when no frame came in the last ``flowing_s`` seconds (a queue is drained, or the input stopped)."""
+    0 when no frame came in the last ``flowing_s`` seconds (a queue is drained, or the input stopped).
+    """
 
     def __init__(self, *, memory_s: float = 30.0, flowing_s: float = 0.1) -> None:
-        self._buckets: deque[list] = deque(maxlen=max(1, int(memory_s)))  # [second, smallest offset]
+        self._buckets: deque[list] = deque(
+            maxlen=max(1, int(memory_s))
+        )  # [second, smallest offset]
         self._latest = (0, -np.inf)
         self._flowing_s = flowing_s
 
@@ -60,29 +79,31 @@ class Lateness:
 
 def target_options(values: dict) -> tuple[dict, list[str]]:
     """seqslam_node's shipped parameters with ``values`` read from the target over them (None: not set
-    there, the default stays); returns them and the names left at their defaults."""
-    options = dict(default_parameters("seqslam_node"))
+    there, the default stays); returns them and the names left at their defaults.
+    """
+    options = dict(default_parameters('seqslam_node'))
     options.update({name: value for name, value in values.items() if value is not None})
     return options, [name for name, value in values.items() if value is None]
 
 
 def load_population(path) -> SalienceLearner | None:
     """The population saved at ``path`` (.npz, no pickle), None when there is no file; ValueError when
-    it cannot be read."""
+    it cannot be read.
+    """
     try:
         with np.load(path, allow_pickle=False) as archive:
             state = {key: archive[key] for key in archive.files}
     except FileNotFoundError:
         return None
     except (OSError, ValueError, KeyError) as error:
-        raise ValueError(f"{path}: not a readable population file ({error})") from None
+        raise ValueError(f'{path}: not a readable population file ({error})') from None
     return SalienceLearner.from_state(state)
 
 
 def save_population(path, learner: SalienceLearner) -> None:
     """The population and its learned mask (``learned_mask``) to ``path``, written atomically."""
     state = dict(learner.state())
-    state["learned_mask"] = learner.region_weights().astype(np.float64)
+    state['learned_mask'] = learner.region_weights().astype(np.float64)
     write_atomically(path, lambda handle: np.savez(handle, **state))
 
 
@@ -91,7 +112,7 @@ class ReplayStore:
 
     def __init__(self, capacity: int) -> None:
         if capacity < 1:
-            raise ValueError(f"replay capacity must be >= 1, got {capacity}")
+            raise ValueError(f'replay capacity must be >= 1, got {capacity}')
         self.capacity = int(capacity)
         self._frames: np.ndarray | None = None
         self._positions: np.ndarray | None = None
@@ -110,7 +131,9 @@ class ReplayStore:
             if self._count == self._frames.shape[0]:  # grow (frames are tiny: 2 KB at 64 x 32)
                 extra = min(self.capacity, 2 * self._count) - self._count
                 self._frames = np.concatenate([self._frames, np.empty_like(self._frames[:extra])])
-                self._positions = np.concatenate([self._positions, np.empty_like(self._positions[:extra])])
+                self._positions = np.concatenate(
+                    [self._positions, np.empty_like(self._positions[:extra])]
+                )
             slot = self._count
             self._count += 1
         else:
@@ -122,7 +145,7 @@ class ReplayStore:
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """A stored frame and its position, drawn uniformly."""
         if not self._count:
-            raise ValueError("the replay store is empty")
+            raise ValueError('the replay store is empty')
         k = int(rng.integers(self._count))
         return self._frames[k], self._positions[k]
 
@@ -146,15 +169,23 @@ class Experience:
     moving to the replay store (``gaps`` counts them).
     """
 
-    def __init__(self, *, reference_frames: int, validation_frames: int, replay_capacity: int,
-                 grid_shape: tuple[int, int], seed: int, learner: SalienceLearner | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        reference_frames: int,
+        validation_frames: int,
+        replay_capacity: int,
+        grid_shape: tuple[int, int],
+        seed: int,
+        learner: SalienceLearner | None = None,
+    ) -> None:
         self.reference_frames = int(reference_frames)
         self.validation_frames = int(validation_frames)
         self.replay = ReplayStore(replay_capacity)
         self.learner = learner
         self.store: TemplateStore | None = None
-        self.frames = 0            # frames taken (with a position)
-        self.trained = 0           # training iterations of this run
+        self.frames = 0  # frames taken (with a position)
+        self.trained = 0  # training iterations of this run
         self.train_cpu_seconds = 0.0
         self._grid_shape = grid_shape
         self._seed = int(seed)
@@ -184,29 +215,34 @@ class Experience:
 
     def template_positions(self) -> np.ndarray:
         if self._templates_at is None:
-            self._templates_at = np.asarray(self._template_positions, dtype=np.float64).reshape(-1, 2)
+            self._templates_at = np.asarray(self._template_positions, dtype=np.float64).reshape(
+                -1, 2
+            )
         return self._templates_at
 
     def take(self, frame: np.ndarray, position: np.ndarray, stamp_ns: int | None = None) -> str:
         """A frame (processed uint8) with its position and stamp: ``"template"``, ``"validating"`` (the
         oldest frame of a full window moves to the replay store), ``"no templates"`` (reference_frames 0)
-        or ``"wrong size"`` (not the templates' size: skipped)."""
+        or ``"wrong size"`` (not the templates' size: skipped).
+        """
         self.frames += 1
         if self.store is None:
             if self.learner is None:
-                self.learner = SalienceLearner(RegionGrid(*frame.shape, rows=self._grid_shape[0],
-                                                          cols=self._grid_shape[1]), seed=self._seed)
+                self.learner = SalienceLearner(
+                    RegionGrid(*frame.shape, rows=self._grid_shape[0], cols=self._grid_shape[1]),
+                    seed=self._seed,
+                )
             self.store = TemplateStore(self.learner.grid)
         if frame.shape != (self.store.grid.height, self.store.grid.width):
-            return "wrong size"
+            return 'wrong size'
         position = np.asarray(position[:2], dtype=np.float64)
         if self.store.template_count < self.reference_frames:
             self.store.add_template(frame)
             self._template_positions.append(position)
             self._templates_at = None
-            return "template"
+            return 'template'
         if self.store.template_count == 0:
-            return "no templates"
+            return 'no templates'
         if stamp_ns is not None:
             self._check_sequence(int(stamp_ns))
         frame = frame.copy()
@@ -214,12 +250,14 @@ class Experience:
         while len(self._window) > self.validation_frames:
             leaving = self._window.popleft()
             self.replay.add(leaving.frame, leaving.position)
-        return "validating"
+        return 'validating'
 
     def _check_sequence(self, stamp: int) -> None:
         if self._last_stamp is not None:
             step = stamp - self._last_stamp
-            if step <= 0 or (len(self._steps) >= 3 and step > GAP_FACTOR * float(np.median(self._steps))):
+            if step <= 0 or (
+                len(self._steps) >= 3 and step > GAP_FACTOR * float(np.median(self._steps))
+            ):
                 self.gaps += 1
                 while self._window:
                     leaving = self._window.popleft()
@@ -228,10 +266,13 @@ class Experience:
                 self._steps.append(step)
         self._last_stamp = stamp
 
-    def train(self, *, rate: float, tolerance_m: float, slice_seconds: float, backlog_seconds: float) -> int:
+    def train(
+        self, *, rate: float, tolerance_m: float, slice_seconds: float, backlog_seconds: float
+    ) -> int:
         """Train on replayed frames what ``rate`` iterations per second owe since the last call (at most
         ``backlog_seconds``' worth is kept), for at most ``slice_seconds``; returns the iterations done.
-        A template within ``tolerance_m`` of the frame is a correct one."""
+        A template within ``tolerance_m`` of the frame is a correct one.
+        """
         now = time.monotonic()
         elapsed, self._last = now - self._last, now
         if self.learner is None or not len(self.replay) or rate <= 0:
@@ -247,14 +288,18 @@ class Experience:
             self._owed -= 1.0
             done += 1
         self.trained += done
-        self.train_cpu_seconds += time.thread_time() - cpu  # CPU: what an iteration costs, busy machine or not
+        self.train_cpu_seconds += (
+            time.thread_time() - cpu
+        )  # CPU: what an iteration costs, busy machine or not
         return done
 
     def summary(self) -> str:
         """The frames and training of the run, for the node's last log line."""
-        return (f"{self.frames} frames with ground truth ({self.templates} templates, {self.validating} validating, "
-                f"{len(self.replay)} in replay), trained {self.trained} iterations ({self.ms_per_iteration:.1f} ms "
-                "CPU each)")
+        return (
+            f'{self.frames} frames with ground truth ({self.templates} templates, {self.validating} validating, '
+            f'{len(self.replay)} in replay), trained {self.trained} iterations ({self.ms_per_iteration:.1f} ms '
+            'CPU each)'
+        )
 
     @property
     def ms_per_iteration(self) -> float:
@@ -263,24 +308,50 @@ class Experience:
 
     def figures(self) -> dict[str, str]:
         """Key/values for ``/diagnostics``: window and replay sizes, iterations, the training rate achieved
-        (iterations per wall-clock second, over the last second or more) and its CPU cost."""
+        (iterations per wall-clock second, over the last second or more) and its CPU cost.
+        """
         now = time.monotonic()
         then, before = self._rate_mark
         if now - then >= 1.0:
-            self._rate, self._rate_mark = (self.trained - before) / (now - then), (now, self.trained)
-        return {"validation_frames": str(self.validating), "validation_gaps": str(self.gaps),
-                "replay_size": str(len(self.replay)),
-                "trained_iterations": str(self.iterations), "training_rate": f"{self._rate:.1f}",
-                "training_ms_per_iteration": f"{self.ms_per_iteration:.3f}"}
+            self._rate, self._rate_mark = (
+                (self.trained - before) / (now - then),
+                (now, self.trained),
+            )
+        return {
+            'validation_frames': str(self.validating),
+            'validation_gaps': str(self.gaps),
+            'replay_size': str(len(self.replay)),
+            'trained_iterations': str(self.iterations),
+            'training_rate': f'{self._rate:.1f}',
+            'training_ms_per_iteration': f'{self.ms_per_iteration:.3f}',
+        }
 
-    def guard_job(self, weights, *, base, options, tolerance_m: float, margin: float, max_step: float | None = None,
-                  backend=None) -> "GuardJob":
+    def guard_job(
+        self,
+        weights,
+        *,
+        base,
+        options,
+        tolerance_m: float,
+        margin: float,
+        max_step: float | None = None,
+        backend=None,
+    ) -> 'GuardJob':
         """A :class:`GuardJob` on the validation window as it is now."""
         window = list(self._window)
-        return GuardJob(weights, base=base, differences=[w.differences for w in window],
-                        positions=[w.position for w in window], template_positions=self.template_positions(),
-                        tolerance_m=tolerance_m, grid=self.store.grid, options=options, margin=margin,
-                        max_step=max_step, backend=backend)
+        return GuardJob(
+            weights,
+            base=base,
+            differences=[w.differences for w in window],
+            positions=[w.position for w in window],
+            template_positions=self.template_positions(),
+            tolerance_m=tolerance_m,
+            grid=self.store.grid,
+            options=options,
+            margin=margin,
+            max_step=max_step,
+            backend=backend,
+        )
 
 
 class GuardJob:
@@ -295,19 +366,39 @@ class GuardJob:
     largest mean change per region a push may make (:func:`decide`; None = no limit).
     """
 
-    def __init__(self, weights, *, base, differences, positions, template_positions, tolerance_m: float,
-                 grid: RegionGrid, options, margin: float, max_step: float | None = None, backend=None) -> None:
+    def __init__(
+        self,
+        weights,
+        *,
+        base,
+        differences,
+        positions,
+        template_positions,
+        tolerance_m: float,
+        grid: RegionGrid,
+        options,
+        margin: float,
+        max_step: float | None = None,
+        backend=None,
+    ) -> None:
         self.weights = validate_mask(weights, regions=grid.size)
-        self.base, self._candidates = candidate_masks(self.weights, base=base, steps=BLEND_STEPS, max_step=max_step)
+        self.base, self._candidates = candidate_masks(
+            self.weights, base=base, steps=BLEND_STEPS, max_step=max_step
+        )
         self.frames = len(differences)
         self.margin = margin
         self.max_step = max_step
         self.decision: GuardDecision | None = None
         self.work_seconds = 0.0
-        self._inputs = (differences, np.asarray(positions, dtype=np.float64), np.asarray(template_positions),
-                        float(tolerance_m))
-        self._score = lambda validation, mask: validation_summary(validation, mask, grid=grid, options=options,
-                                                                  backend=backend)
+        self._inputs = (
+            differences,
+            np.asarray(positions, dtype=np.float64),
+            np.asarray(template_positions),
+            float(tolerance_m),
+        )
+        self._score = lambda validation, mask: validation_summary(
+            validation, mask, grid=grid, options=options, backend=backend
+        )
         self._validation: ValidationSet | None = None
         self._masks = [self.base] + [mask for _, mask in self._candidates]
         self._summaries: list[Summary] = []
@@ -322,11 +413,22 @@ class GuardJob:
                 self._validation = ValidationSet(np.stack(differences), distance <= tolerance)
                 self._inputs = None
             elif len(self._summaries) < len(self._masks):
-                self._summaries.append(self._score(self._validation, self._masks[len(self._summaries)]))
+                self._summaries.append(
+                    self._score(self._validation, self._masks[len(self._summaries)])
+                )
             else:
-                tried = [(alpha, summary) for (alpha, _), summary in zip(self._candidates, self._summaries[1:])]
-                self.decision = decide(self.weights, self.base, self._summaries[0], tried, margin=self.margin,
-                                       max_step=self.max_step)
+                tried = [
+                    (alpha, summary)
+                    for (alpha, _), summary in zip(self._candidates, self._summaries[1:])
+                ]
+                self.decision = decide(
+                    self.weights,
+                    self.base,
+                    self._summaries[0],
+                    tried,
+                    margin=self.margin,
+                    max_step=self.max_step,
+                )
                 self._validation = None
         finally:
             self.work_seconds += time.thread_time() - began
@@ -349,23 +451,34 @@ class GuardResult:
 
     def figures(self) -> dict[str, str]:
         """The evaluation's key/values for ``/diagnostics``: the mask in force's validation figures, the
-        candidate's (the pushed blend, else the best one tried), the blend factors."""
+        candidate's (the pushed blend, else the best one tried), the blend factors.
+        """
         decision = self.decision
         alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else self.best
-        return {"in_force_recall_at_100p": f"{decision.baseline.recall_at_100p:.4f}",
-                "in_force_auc": f"{decision.baseline.auc:.4f}",
-                "candidate_recall_at_100p": f"{chosen.recall_at_100p:.4f}", "candidate_auc": f"{chosen.auc:.4f}",
-                "candidate_alpha": f"{alpha:.4g}", "alpha": f"{decision.alpha:.4g}",
-                "decision": "push" if decision.changed else "kept", "guard_validation_frames": str(self.frames),
-                "guard_ms": f"{1000.0 * self.work_seconds:.1f}",
-                "guard_elapsed_ms": f"{1000.0 * self.elapsed_seconds:.1f}"}
+        return {
+            'in_force_recall_at_100p': f'{decision.baseline.recall_at_100p:.4f}',
+            'in_force_auc': f'{decision.baseline.auc:.4f}',
+            'candidate_recall_at_100p': f'{chosen.recall_at_100p:.4f}',
+            'candidate_auc': f'{chosen.auc:.4f}',
+            'candidate_alpha': f'{alpha:.4g}',
+            'alpha': f'{decision.alpha:.4g}',
+            'decision': 'push' if decision.changed else 'kept',
+            'guard_validation_frames': str(self.frames),
+            'guard_ms': f'{1000.0 * self.work_seconds:.1f}',
+            'guard_elapsed_ms': f'{1000.0 * self.elapsed_seconds:.1f}',
+        }
 
     def line(self, *, margin: float, iterations: int) -> str:
         """The evaluation as one log line."""
         base, (alpha, best) = self.decision.baseline, self.best
-        verdict = (f"pushing blend {self.decision.alpha:.3g}" if self.decision.changed
-                   else f"kept the mask in force (no blend beats it by {margin:g})")
-        return (f"mask push guard on {self.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} "
-                f"AUC {base.auc:.3f}, best blend {alpha:.3g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> "
-                f"{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in {1000.0 * self.elapsed_seconds:.0f} ms, "
-                f"{iterations} training iterations)")
+        verdict = (
+            f'pushing blend {self.decision.alpha:.3g}'
+            if self.decision.changed
+            else f'kept the mask in force (no blend beats it by {margin:g})'
+        )
+        return (
+            f'mask push guard on {self.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} '
+            f'AUC {base.auc:.3f}, best blend {alpha:.3g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> '
+            f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in {1000.0 * self.elapsed_seconds:.0f} ms, '
+            f'{iterations} training iterations)'
+        )

@@ -24,23 +24,29 @@ latest accepted query, lifetime forever, one id per namespace (each array replac
   a pose gets a vertical segment PIN_HEIGHT_M above the template instead (orange);
 * ``match`` id 0, SPHERE: the latest matched template (green).
 """
+
 from __future__ import annotations
 
 from collections import deque
 
-import numpy as np
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
+import numpy as np
 from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.match_image import match_image
-from ..core.place_poses import (TemplatePoses, match_covariance, sequence_spread,
-                                sequence_templates, validate_pose)
-from ..io.positions import LocalProjection, PoseBuffer, pose_of, stamp_ns
-from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, reliable, sensor_qos
+from ..core.place_poses import (
+    match_covariance,
+    sequence_spread,
+    sequence_templates,
+    TemplatePoses,
+    validate_pose,
+)
+from ..io.positions import LocalProjection, pose_of, PoseBuffer, stamp_ns
+from .toolkit import LATCHED, RELIABLE, reliable, sensor_qos, ThrottledWarnings
 
 POSE_TYPES = {'pose': PoseStamped, 'odometry': Odometry, 'navsatfix': NavSatFix}
 POSE_TOPIC = 'place_match/pose'
@@ -56,7 +62,9 @@ POSE_DEPTH = 1000
 COLOURS = {'trajectory': (0.2, 0.4, 1.0), 'matches': (1.0, 0.55, 0.0), 'match': (0.1, 0.9, 0.2)}
 
 
-def pose_message(stamp, pose: np.ndarray, frame_id: str, covariance: np.ndarray) -> PoseWithCovarianceStamped:
+def pose_message(
+    stamp, pose: np.ndarray, frame_id: str, covariance: np.ndarray
+) -> PoseWithCovarianceStamped:
     """Build a PoseWithCovarianceStamped of ``pose`` (x, y, z, qx, qy, qz, qw) at ``stamp``."""
     message = PoseWithCovarianceStamped()
     message.header.stamp = stamp
@@ -85,7 +93,9 @@ def _marker(namespace: str, kind: int, *, frame_id: str, stamp, scale: float) ->
     marker.header.stamp = stamp
     marker.pose.orientation.w = 1.0
     marker.scale.x = marker.scale.y = marker.scale.z = scale
-    marker.color = ColorRGBA(r=COLOURS[namespace][0], g=COLOURS[namespace][1], b=COLOURS[namespace][2], a=1.0)
+    marker.color = ColorRGBA(
+        r=COLOURS[namespace][0], g=COLOURS[namespace][1], b=COLOURS[namespace][2], a=1.0
+    )
     return marker
 
 
@@ -93,8 +103,14 @@ def _point(xyz) -> Point:
     return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
 
 
-def markers_message(positions: np.ndarray, lines: list[tuple[np.ndarray | None, int]], *, frame_id: str,
-                    stamp, latest: int | None) -> MarkerArray:
+def markers_message(
+    positions: np.ndarray,
+    lines: list[tuple[np.ndarray | None, int]],
+    *,
+    frame_id: str,
+    stamp,
+    latest: int | None,
+) -> MarkerArray:
     """Build the module's MarkerArray from template ``positions`` ((count, 3), NaN rows unknown).
 
     ``lines``: (query position or None, matched template) per accepted match; ``latest``: the
@@ -103,10 +119,14 @@ def markers_message(positions: np.ndarray, lines: list[tuple[np.ndarray | None, 
     known = ~np.isnan(positions[:, 0])
     markers = []
     if known.sum() >= 2:
-        trajectory = _marker('trajectory', Marker.LINE_STRIP, frame_id=frame_id, stamp=stamp, scale=LINE_WIDTH_M)
+        trajectory = _marker(
+            'trajectory', Marker.LINE_STRIP, frame_id=frame_id, stamp=stamp, scale=LINE_WIDTH_M
+        )
         trajectory.points = [_point(p) for p in positions[known]]
         markers.append(trajectory)
-    segments = _marker('matches', Marker.LINE_LIST, frame_id=frame_id, stamp=stamp, scale=LINE_WIDTH_M / 2)
+    segments = _marker(
+        'matches', Marker.LINE_LIST, frame_id=frame_id, stamp=stamp, scale=LINE_WIDTH_M / 2
+    )
     for query, template in lines:
         if not known[template]:
             continue
@@ -131,35 +151,49 @@ class MatchOutputs:
         self.poses = TemplatePoses()
         self.projection = LocalProjection()
         self._buffer = PoseBuffer(tolerance_ns=int(settings['pose_tolerance'] * 1e9))
-        self._pending: deque[tuple[int, int]] = deque(maxlen=POSE_DEPTH)  # (template, stamp) without a pose
+        self._pending: deque[tuple[int, int]] = deque(
+            maxlen=POSE_DEPTH
+        )  # (template, stamp) without a pose
         self._lines: deque[tuple[int, int]] = deque(maxlen=MATCH_LINES)  # (query stamp, template)
         self._latest: tuple[object, int] | None = None  # (query stamp, template)
         self._changed = False
         self.published = {'pose': 0, 'image': 0, 'markers': 0}
         self._bad_poses = ThrottledWarnings(node.get_logger())
-        self._pose_publisher = node.create_publisher(PoseWithCovarianceStamped, POSE_TOPIC, RELIABLE)
+        self._pose_publisher = node.create_publisher(
+            PoseWithCovarianceStamped, POSE_TOPIC, RELIABLE
+        )
         self._image_publisher = node.create_publisher(Image, IMAGE_TOPIC, reliable(1))
         self._markers_publisher = node.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
         if settings['pose_topic']:
-            subscription = node.create_subscription(POSE_TYPES[settings['pose_type']], settings['pose_topic'],
-                                                    self._on_pose, sensor_qos(POSE_DEPTH))
-            node.get_logger().info(f"template poses: {subscription.topic_name} ({settings['pose_type']}) -> "
-                                   f'{self._pose_publisher.topic_name}, {self._markers_publisher.topic_name}')
-        node.create_timer(MARKERS_PERIOD_S, self._publish_markers, clock=Clock(clock_type=ClockType.STEADY_TIME))
+            subscription = node.create_subscription(
+                POSE_TYPES[settings['pose_type']],
+                settings['pose_topic'],
+                self._on_pose,
+                sensor_qos(POSE_DEPTH),
+            )
+            node.get_logger().info(
+                f'template poses: {subscription.topic_name} ({settings["pose_type"]}) -> '
+                f'{self._pose_publisher.topic_name}, {self._markers_publisher.topic_name}'
+            )
+        node.create_timer(
+            MARKERS_PERIOD_S, self._publish_markers, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
 
     @staticmethod
     def problem(changes: dict) -> str | None:
         """Return why ``changes`` to this part's parameters are refused, else None."""
         kind = changes.get('pose_type')
         if kind is not None and kind not in POSE_TYPES:
-            return f"pose_type must be one of {', '.join(POSE_TYPES)}, got {kind!r}"
+            return f'pose_type must be one of {", ".join(POSE_TYPES)}, got {kind!r}'
         return None
 
     # -- template poses ------------------------------------------------------
     def load(self, poses: np.ndarray | None, frame_ids, count: int, geo_origin) -> None:
         """Take a loaded map's poses (None: a map without poses, ``count`` templates)."""
-        self.poses = TemplatePoses(np.full((count, 7), np.nan) if poses is None else poses,
-                                   [''] * count if poses is None else frame_ids)
+        self.poses = TemplatePoses(
+            np.full((count, 7), np.nan) if poses is None else poses,
+            [''] * count if poses is None else frame_ids,
+        )
         if geo_origin is not None:
             self.projection.origin = tuple(geo_origin)
         self._changed = bool(self.poses.known.any())
@@ -183,18 +217,24 @@ class MatchOutputs:
             pose, frame_id = pose_of(message, self.projection)
             validate_pose(pose)
         except ValueError as error:
-            self._bad_poses.warn('pose', lambda count: f'skipped pose message ({count} so far): {error}')
+            self._bad_poses.warn(
+                'pose', lambda count: f'skipped pose message ({count} so far): {error}'
+            )
             return
         self._buffer.add_pose(stamp_ns(message.header), pose, frame_id)
         newest, tolerance = self._buffer.newest, self._buffer.tolerance_ns
-        waiting = [(i, s) for i, s in self._pending if not self._pair(i, s) and s + tolerance >= newest]
+        waiting = [
+            (i, s) for i, s in self._pending if not self._pair(i, s) and s + tolerance >= newest
+        ]
         self._pending = deque(waiting, maxlen=POSE_DEPTH)
 
     # -- an accepted match -----------------------------------------------------
     def matched(self, header, frame: np.ndarray, match, matcher) -> None:
         """Publish what an accepted ``match`` of ``frame`` (its message ``header``) gives."""
         if self._image_publisher.get_subscription_count() > 0:
-            image = match_image(frame, matcher.template(match.template_index), grid=matcher.grid, mask=matcher.mask)
+            image = match_image(
+                frame, matcher.template(match.template_index), grid=matcher.grid, mask=matcher.mask
+            )
             self._image_publisher.publish(rgb8_message(image, header=header))
             self.published['image'] += 1
         self._lines.append((stamp_ns(header), match.template_index))
@@ -207,8 +247,9 @@ class MatchOutputs:
         path = sequence_templates(match.template_index, velocity=match.velocity, frames=match.ds)
         along = [self.poses.pose(int(i)) for i in path]
         spread = sequence_spread([p[0][:3] if p is not None else (np.nan,) * 3 for p in along])
-        covariance = match_covariance(score=match.score, spread=spread,
-                                      min_sigma_m=self._settings['pose_sigma_floor'])
+        covariance = match_covariance(
+            score=match.score, spread=spread, min_sigma_m=self._settings['pose_sigma_floor']
+        )
         self._pose_publisher.publish(pose_message(header.stamp, pose, frame_id, covariance))
         self.published['pose'] += 1
 
@@ -224,8 +265,11 @@ class MatchOutputs:
         lines = []
         for query_stamp, template in self._lines:
             query = self._buffer.lookup_pose(query_stamp)
-            lines.append((query[0][:3] if query is not None and query[1] == frame_id else None, template))
+            lines.append(
+                (query[0][:3] if query is not None and query[1] == frame_id else None, template)
+            )
         stamp, latest = self._latest if self._latest is not None else (Header().stamp, None)
-        self._markers_publisher.publish(markers_message(positions, lines, frame_id=frame_id, stamp=stamp,
-                                                        latest=latest))
+        self._markers_publisher.publish(
+            markers_message(positions, lines, frame_id=frame_id, stamp=stamp, latest=latest)
+        )
         self.published['markers'] += 1

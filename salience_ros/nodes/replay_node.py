@@ -21,17 +21,20 @@ damage is published and acknowledged, then one error line and exit 2. An mcap fi
 valid footer: a killed recording) is replayed the same way up to the cut (a warning at the start
 says how many complete messages survived); cut before its first complete message, it is refused.
 """
+
 from __future__ import annotations
 
-from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+# First: a Ctrl-C during the imports below ends the process quietly.
+from .stopping import quiet_imports
+
 quiet_imports(__name__)
 
+from collections import Counter
+from collections.abc import Sequence
 import importlib
 import sys
 import threading
 import time
-from collections import Counter
-from collections.abc import Sequence
 from typing import Any
 
 from rclpy.duration import Duration
@@ -119,7 +122,9 @@ class ReplayNode(Node):
 
     # -- setup ---------------------------------------------------------------
     def _read_parameters(self) -> None:
-        values = declare_parameters(self, declarations.replay_node())  # ranges: rate > 0, offsets >= 0, depth >= 1
+        values = declare_parameters(
+            self, declarations.replay_node()
+        )  # ranges: rate > 0, offsets >= 0, depth >= 1
         self.bag_path: str = (values['bag_path'] or '').strip()
         if not self.bag_path:
             raise ReplayError('parameter bag_path is empty; set -p bag_path:=<bag>')
@@ -138,22 +143,27 @@ class ReplayNode(Node):
         for part, count in bag.salvaged_files:
             self.get_logger().warning(
                 f'{part} was cut short (no valid mcap footer, e.g. a recording that was killed): replaying '
-                f'the {count} complete messages read before the cut')
+                f'the {count} complete messages read before the cut'
+            )
         if bag.reindexed_files:
             self.get_logger().warning(
                 f'{self.bag_path} has no metadata.yaml: reading its storage files directly as '
-                f'one bag ({", ".join(p.name for p in bag.reindexed_files)})')
+                f'one bag ({", ".join(p.name for p in bag.reindexed_files)})'
+            )
         self.get_logger().info(
             f'opened bag {self.bag_path} ({bag.storage}): {bag.message_count} messages, '
-            f'{len(bag.topics)} topics, {bag.duration_ns / 1e9:.3f} s')
+            f'{len(bag.topics)} topics, {bag.duration_ns / 1e9:.3f} s'
+        )
         for name, info in bag.topics.items():
             self.get_logger().info(f'  {name} [{info.msgtype}]: {info.count} messages')
 
         if self.topic_filter:
             missing = sorted(set(self.topic_filter) - set(bag.topics))
             if missing:
-                raise ReplayError(f'topics not in bag {self.bag_path}: {", ".join(missing)} '
-                                  f'(bag has: {", ".join(bag.topics) or "none"})')
+                raise ReplayError(
+                    f'topics not in bag {self.bag_path}: {", ".join(missing)} '
+                    f'(bag has: {", ".join(bag.topics) or "none"})'
+                )
             selected = [t for t in bag.topics if t in set(self.topic_filter)]
         else:
             selected = list(bag.topics)
@@ -163,7 +173,9 @@ class ReplayNode(Node):
         self.selected_topics: list[str] = selected
         bag_end_s = bag.duration_ns / 1e9
         if self.start_offset_s > 0 and bag.message_count and self.start_offset_s > bag_end_s:
-            raise ReplayError(f'start_offset {self.start_offset_s} s is beyond the end of the bag ({bag_end_s:.3f} s)')
+            raise ReplayError(
+                f'start_offset {self.start_offset_s} s is beyond the end of the bag ({bag_end_s:.3f} s)'
+            )
 
     def _create_publishers(self) -> None:
         qos = reliable(self.qos_depth)
@@ -175,7 +187,9 @@ class ReplayNode(Node):
             msgtype = self._bag.topics[topic].msgtype
             out = self.remaps.get(topic, topic)
             if out in outputs_seen:
-                raise ReplayError(f'topics {outputs_seen[out]} and {topic} would both be published on {out}')
+                raise ReplayError(
+                    f'topics {outputs_seen[out]} and {topic} would both be published on {out}'
+                )
             outputs_seen[out] = topic
             try:
                 msg_class = import_message_class(msgtype)
@@ -188,14 +202,20 @@ class ReplayNode(Node):
             except Exception as exc:  # invalid topic name etc.
                 if not self.context.ok():
                     raise  # shut down by a signal during start-up
-                raise ReplayError(f'cannot publish {topic} on {out!r}: {" ".join(str(exc).split())}') from None
+                raise ReplayError(
+                    f'cannot publish {topic} on {out!r}: {" ".join(str(exc).split())}'
+                ) from None
             self._publishers_by_topic[topic] = pub
             self.output_topics[topic] = pub.topic_name
-            note = f' -> {pub.topic_name}' if pub.topic_name != '/' + topic.removeprefix('/') else ''
+            note = (
+                f' -> {pub.topic_name}' if pub.topic_name != '/' + topic.removeprefix('/') else ''
+            )
             self.get_logger().info(f'publishing {topic}{note} [{msgtype}]')
         if self.selected_topics and not self._publishers_by_topic:
-            raise ReplayError(f'bag {self.bag_path!r}: none of its topics can be published here '
-                              f'(message types not installed): {", ".join(skipped)}')
+            raise ReplayError(
+                f'bag {self.bag_path!r}: none of its topics can be published here '
+                f'(message types not installed): {", ".join(skipped)}'
+            )
         self._clock_pub = None
         if self.publish_clock:
             self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, reliable(10))
@@ -227,17 +247,22 @@ class ReplayNode(Node):
                 self.get_logger().info('all topics have subscribers')
                 return True
             if time.monotonic() >= deadline:
-                self.get_logger().warning(f'no subscriber on {", ".join(lacking)} after {timeout:.1f} s; '
-                                          'starting anyway')
+                self.get_logger().warning(
+                    f'no subscriber on {", ".join(lacking)} after {timeout:.1f} s; starting anyway'
+                )
                 return False
             time.sleep(0.01)
         return False
 
-    def _sleep_until(self, target_ns: int, clock_origin: tuple[int, int], next_stamp_ns: int) -> None:
+    def _sleep_until(
+        self, target_ns: int, clock_origin: tuple[int, int], next_stamp_ns: int
+    ) -> None:
         """Sleep until ``target_ns`` (monotonic) publishing /clock every 10 ms."""
         real0, bag0 = clock_origin
         period_ns = int(CLOCK_PERIOD_S * 1e9)
-        while not self._stop.is_set() and self.context.ok():  # a signal's shutdown ends the wait too
+        while (
+            not self._stop.is_set() and self.context.ok()
+        ):  # a signal's shutdown ends the wait too
             now = time.monotonic_ns()
             remaining = target_ns - now
             if remaining <= 0:
@@ -272,8 +297,13 @@ class ReplayNode(Node):
         except BagError:
             # a damaged bag: what was published so far is delivered (acked), then the error
             # line and exit 2 (main); a clean partial replay, never a traceback
-            self._finish(counts, self._done, time.monotonic() - started, False,
-                         word='stopped by a read error after')
+            self._finish(
+                counts,
+                self._done,
+                time.monotonic() - started,
+                False,
+                word='stopped by a read error after',
+            )
             raise
         except Exception:
             if self.context.ok() and not self._stop.is_set():
@@ -319,8 +349,9 @@ class ReplayNode(Node):
                 return
             self.get_logger().info(f'loop {iteration} done ({in_iteration} messages); restarting')
 
-    def _log_progress(self, iteration: int, in_iteration: int, stamp_ns: int, first_stamp_ns: int,
-                      real_s: float) -> None:
+    def _log_progress(
+        self, iteration: int, in_iteration: int, stamp_ns: int, first_stamp_ns: int, real_s: float
+    ) -> None:
         total = self.total_messages
         rtf = ((stamp_ns - first_stamp_ns) / 1e9) / real_s if real_s > 0 else 0.0
         of = f'/{total}' if not self.start_offset_s else f' (of <= {total})'
@@ -328,10 +359,17 @@ class ReplayNode(Node):
         self.get_logger().info(
             f'progress: {loop}{in_iteration}{of} messages, bag time '
             f'{(stamp_ns - self._bag.start_ns) / 1e9:.2f}/{self._bag.duration_ns / 1e9:.2f} s, '
-            f'real-time factor {rtf:.2f}')
+            f'real-time factor {rtf:.2f}'
+        )
 
-    def _finish(self, counts: Counter[str], done: int, elapsed: float, interrupted: bool,
-                word: str | None = None) -> None:
+    def _finish(
+        self,
+        counts: Counter[str],
+        done: int,
+        elapsed: float,
+        interrupted: bool,
+        word: str | None = None,
+    ) -> None:
         if not interrupted:
             # let reliable subscribers receive everything before the publishers go away
             for pub in self._publishers_by_topic.values():
@@ -341,7 +379,9 @@ class ReplayNode(Node):
                     break
         per_topic = ', '.join(f'{t}: {counts.get(t, 0)}' for t in self.output_topics.values())
         word = word or ('interrupted' if interrupted else 'done')
-        final_log(self, 'info', f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})')  # also after a signal
+        final_log(
+            self, 'info', f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})'
+        )  # also after a signal
 
     # -- teardown ------------------------------------------------------------
     def _close_bag(self) -> None:
@@ -360,7 +400,8 @@ class ReplayNode(Node):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the replay node (``argv`` like ``sys.argv``, with ``--ros-args``); the exit code: 0 when done
-    or interrupted, 2 on a bad parameter or unreadable bag (one error line, no traceback)."""
+    or interrupted, 2 on a bad parameter or unreadable bag (one error line, no traceback).
+    """
     return run(ReplayNode, argv, name=NAME, work=ReplayNode.play, prefix='')
 
 

@@ -28,17 +28,20 @@ Persistence: with ``map_path`` the templates are saved atomically on ``~/save_ma
 shutdown and, with ``map_save_period`` > 0, every that many seconds when they changed, so a
 SIGKILL loses at most the last period's templates.
 """
+
 from __future__ import annotations
 
-from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+# First: a Ctrl-C during the imports below ends the process quietly.
+from .stopping import quiet_imports
+
 quiet_imports(__name__)
 
 import math
 import sys
 import time
 
-import numpy as np
 from geometry_msgs.msg import PointStamped
+import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float32MultiArray
@@ -46,15 +49,24 @@ from std_srvs.srv import Trigger
 
 from ..core.regions import RegionGrid, validate_mask
 from ..core.seqslam import SeqSLAMMatcher
-from ..io.image_messages import WrongSizeError, mono8_frame
-from ..io.maps import MapError, MapNotFoundError, TemplateMap, load_map, save_map
-from ..io.parameters import CHOICES, SettingsError, mask_from_file, seqslam_options
+from ..io.image_messages import mono8_frame, WrongSizeError
+from ..io.maps import load_map, MapError, MapNotFoundError, save_map, TemplateMap
+from ..io.parameters import CHOICES, mask_from_file, seqslam_options, SettingsError
 from ..io.positions import stamp_ns
 from . import declarations
 from .match_outputs import MatchOutputs
-from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, mask_message, match_message, run
+from .toolkit import (
+    final_log,
+    LATCHED,
+    mask_message,
+    match_message,
+    RELIABLE,
+    run,
+    ThrottledWarnings,
+    ValidatedParameters,
+)
 
-NAME = "seqslam_node"
+NAME = 'seqslam_node'
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
 LOG_INTERVAL_S = 5.0
 
@@ -74,25 +86,34 @@ class SeqSLAMNode(Node):
         self._stamp_warnings = ThrottledWarnings(self.get_logger(), interval_s=LOG_INTERVAL_S)
         self._saved_count = -1
         self._match_seconds = 0.0
-        self._parameter_guard = ValidatedParameters(self, validate=self._validate, apply=self._apply)
-        values = self._parameter_guard.declare({**declarations.seqslam_node(), **declarations.seqslam_node_outputs()})
+        self._parameter_guard = ValidatedParameters(
+            self, validate=self._validate, apply=self._apply
+        )
+        values = self._parameter_guard.declare(
+            {**declarations.seqslam_node(), **declarations.seqslam_node_outputs()}
+        )
         self._settings = values
-        self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"], values["mask_cols"])
-        self._match_publisher = self.create_publisher(PointStamped, "/place_match", RELIABLE)
-        self._candidate_publisher = self.create_publisher(PointStamped, "/place_match/candidates", RELIABLE)
-        self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/mask", LATCHED)
+        self._mask = self._mask_from(
+            values['mask'], values['mask_file'], values['mask_rows'], values['mask_cols']
+        )
+        self._match_publisher = self.create_publisher(PointStamped, '/place_match', RELIABLE)
+        self._candidate_publisher = self.create_publisher(
+            PointStamped, '/place_match/candidates', RELIABLE
+        )
+        self._mask_publisher = self.create_publisher(Float32MultiArray, '/salience/mask', LATCHED)
         self._outputs = MatchOutputs(self, values)
-        self._load_map(values["map_path"], values["map_load_failure"])
+        self._load_map(values['map_path'], values['map_load_failure'])
         self._publish_mask()
-        self.create_service(Trigger, "~/save_map", self._on_save_map)
-        self.create_subscription(Image, values["frame_topic"], self._on_frame, RELIABLE)
+        self.create_service(Trigger, '~/save_map', self._on_save_map)
+        self.create_subscription(Image, values['frame_topic'], self._on_frame, RELIABLE)
         self.create_timer(10.0, self._log_statistics)
-        if values["map_save_period"] > 0:
-            self.create_timer(values["map_save_period"], self._periodic_save)
+        if values['map_save_period'] > 0:
+            self.create_timer(values['map_save_period'], self._periodic_save)
         self.get_logger().info(
-            f"ready: {values['frame_topic']} -> /place_match, mode {values['mode']}, ds {values['ds']}, "
-            f"{self.template_count} templates, reference_frames {values['reference_frames']}, "
-            f"mask {values['mask_rows']}x{values['mask_cols']}")
+            f'ready: {values["frame_topic"]} -> /place_match, mode {values["mode"]}, ds {values["ds"]}, '
+            f'{self.template_count} templates, reference_frames {values["reference_frames"]}, '
+            f'mask {values["mask_rows"]}x{values["mask_cols"]}'
+        )
 
     # -- parameters ------------------------------------------------------
     def _value(self, name: str, changes: dict):
@@ -109,42 +130,55 @@ class SeqSLAMNode(Node):
     def _validate(self, changes: dict) -> str | None:
         if MatchOutputs.problem(changes):
             return MatchOutputs.problem(changes)
-        if "mode" in changes and changes["mode"] not in CHOICES[NAME]["mode"]:
+        if 'mode' in changes and changes['mode'] not in CHOICES[NAME]['mode']:
             return f"mode must be 'localise' or 'map', got {changes['mode']!r}"
-        if "map_load_failure" in changes and changes["map_load_failure"] not in CHOICES[NAME]["map_load_failure"]:
+        if (
+            'map_load_failure' in changes
+            and changes['map_load_failure'] not in CHOICES[NAME]['map_load_failure']
+        ):
             return f"map_load_failure must be 'refuse' or 'empty', got {changes['map_load_failure']!r}"
-        if "map_save_period" in changes:
-            period = changes["map_save_period"]
+        if 'map_save_period' in changes:
+            period = changes['map_save_period']
             if not math.isfinite(period) or period < 0:
-                return f"map_save_period must be a finite number of seconds >= 0, got {period}"
-            if period > 0 and not self._value("map_path", changes):
-                return "map_save_period > 0 needs a map_path to save to"
-        vmin, vmax = self._value("vmin", changes), self._value("vmax", changes)
+                return f'map_save_period must be a finite number of seconds >= 0, got {period}'
+            if period > 0 and not self._value('map_path', changes):
+                return 'map_save_period > 0 needs a map_path to save to'
+        vmin, vmax = self._value('vmin', changes), self._value('vmax', changes)
         if vmin is not None and vmax is not None and vmin > vmax:
-            return f"vmin {vmin} must not exceed vmax {vmax}"
-        rows, cols = self._value("mask_rows", changes), self._value("mask_cols", changes)
+            return f'vmin {vmin} must not exceed vmax {vmax}'
+        rows, cols = self._value('mask_rows', changes), self._value('mask_cols', changes)
         if rows is None or cols is None:
             return None
-        if "mask" in changes or ("mask_file" in changes and changes["mask_file"]):
+        if 'mask' in changes or ('mask_file' in changes and changes['mask_file']):
             try:
-                self._mask_from(changes.get("mask", self._value("mask", changes)),
-                                changes.get("mask_file", "") if "mask_file" in changes else "", rows, cols)
+                self._mask_from(
+                    changes.get('mask', self._value('mask', changes)),
+                    changes.get('mask_file', '') if 'mask_file' in changes else '',
+                    rows,
+                    cols,
+                )
             except (ValueError, SettingsError) as error:
-                guard = getattr(self, "_parameter_guard", None)
-                return f"mask rejected{'' if guard is None or guard.declaring else ', old mask kept'}: {error}"
+                guard = getattr(self, '_parameter_guard', None)
+                return f'mask rejected{"" if guard is None or guard.declaring else ", old mask kept"}: {error}'
         return None
 
     def _apply(self, changes: dict) -> None:
-        if "mask" in changes or "mask_file" in changes:
-            mask_file = self.get_parameter("mask_file").value
-            source = "mask" if "mask" in changes else "mask_file"
-            self._mask = self._mask_from(self.get_parameter("mask").value, mask_file if source == "mask_file" else "",
-                                         self._settings["mask_rows"], self._settings["mask_cols"])
+        if 'mask' in changes or 'mask_file' in changes:
+            mask_file = self.get_parameter('mask_file').value
+            source = 'mask' if 'mask' in changes else 'mask_file'
+            self._mask = self._mask_from(
+                self.get_parameter('mask').value,
+                mask_file if source == 'mask_file' else '',
+                self._settings['mask_rows'],
+                self._settings['mask_cols'],
+            )
             if self._matcher is not None:
                 self._matcher.set_mask(self._mask)
             self._publish_mask()
-            self.get_logger().info(f"mask updated from {source}: {np.round(self._mask, 3).tolist()}")
-        for name in ("match_threshold", "exclude_recent", "pose_sigma_floor"):
+            self.get_logger().info(
+                f'mask updated from {source}: {np.round(self._mask, 3).tolist()}'
+            )
+        for name in ('match_threshold', 'exclude_recent', 'pose_sigma_floor'):
             if name in changes:
                 self._settings[name] = changes[name]
 
@@ -155,7 +189,7 @@ class SeqSLAMNode(Node):
 
     def _make_matcher(self, height: int, width: int) -> SeqSLAMMatcher:
         v = self._settings
-        grid = RegionGrid(height, width, rows=v["mask_rows"], cols=v["mask_cols"])
+        grid = RegionGrid(height, width, rows=v['mask_rows'], cols=v['mask_cols'])
         return SeqSLAMMatcher(grid, options=seqslam_options(v, width=width), mask=self._mask)
 
     def _load_map(self, path: str, on_failure: str) -> None:
@@ -164,48 +198,68 @@ class SeqSLAMNode(Node):
         try:
             loaded = load_map(path)
         except MapNotFoundError:
-            self.get_logger().info(f"no map at {path} yet: starting an empty one")
+            self.get_logger().info(f'no map at {path} yet: starting an empty one')
             return
         except MapError as error:
-            if on_failure == "refuse":
-                raise ValueError(f"{error} (set map_load_failure:=empty to start a new map instead)") from None
+            if on_failure == 'refuse':
+                raise ValueError(
+                    f'{error} (set map_load_failure:=empty to start a new map instead)'
+                ) from None
             self.get_logger().error(f"{error}; map_load_failure is 'empty': starting a new map")
             return
-        if (loaded.rows, loaded.cols) != (self._settings["mask_rows"], self._settings["mask_cols"]):
-            self.get_logger().warning(f"map {path} was made with a {loaded.rows}x{loaded.cols} grid; "
-                                      f"using this node's {self._settings['mask_rows']}x{self._settings['mask_cols']}")
+        if (loaded.rows, loaded.cols) != (
+            self._settings['mask_rows'],
+            self._settings['mask_cols'],
+        ):
+            self.get_logger().warning(
+                f'map {path} was made with a {loaded.rows}x{loaded.cols} grid; '
+                f"using this node's {self._settings['mask_rows']}x{self._settings['mask_cols']}"
+            )
         self._matcher = self._make_matcher(*loaded.templates.shape[1:])
         self._matcher.load_templates(loaded.templates)
         self._stamps = loaded.stamps_ns.tolist()
         self._outputs.load(loaded.poses, loaded.pose_frames, len(self._stamps), loaded.geo_origin)
         self._saved_count = loaded.templates.shape[0]
-        self.get_logger().info(f"loaded {loaded.templates.shape[0]} templates from {path}")
+        self.get_logger().info(f'loaded {loaded.templates.shape[0]} templates from {path}')
 
     def save(self) -> str:
-        path = self._settings["map_path"]
+        path = self._settings['map_path']
         if not path:
-            raise ValueError("map_path is empty: nowhere to save")
+            raise ValueError('map_path is empty: nowhere to save')
         if self._matcher is None:
-            raise ValueError("no frames seen yet: nothing to save")
+            raise ValueError('no frames seen yet: nothing to save')
         count = self._matcher.template_count
-        save_map(path, TemplateMap(self._matcher.templates(), self._settings["mask_rows"], self._settings["mask_cols"],
-                                   np.asarray(self._stamps, dtype=np.int64), **self._pose_fields()))
+        save_map(
+            path,
+            TemplateMap(
+                self._matcher.templates(),
+                self._settings['mask_rows'],
+                self._settings['mask_cols'],
+                np.asarray(self._stamps, dtype=np.int64),
+                **self._pose_fields(),
+            ),
+        )
         self._saved_count = count
-        return f"saved {count} templates to {path}"
+        return f'saved {count} templates to {path}'
 
     def _pose_fields(self) -> dict:
         """Return the map's pose fields (template poses, their frames, the NavSatFix origin)."""
         poses = self._outputs.poses
-        return {'poses': poses.poses(), 'pose_frames': tuple(poses.frame_ids()),
-                'geo_origin': self._outputs.projection.origin}
+        return {
+            'poses': poses.poses(),
+            'pose_frames': tuple(poses.frame_ids()),
+            'geo_origin': self._outputs.projection.origin,
+        }
 
     def _periodic_save(self) -> None:
         if self._matcher is None or self._matcher.template_count == self._saved_count:
             return  # nothing new since the last save
         try:
-            self.get_logger().info(f"{self.save()} (periodic)")
+            self.get_logger().info(f'{self.save()} (periodic)')
         except (ValueError, OSError) as error:
-            self.get_logger().error(f"periodic map save failed: {error}", throttle_duration_sec=LOG_INTERVAL_S)
+            self.get_logger().error(
+                f'periodic map save failed: {error}', throttle_duration_sec=LOG_INTERVAL_S
+            )
 
     def _on_save_map(self, request, response):
         try:
@@ -213,14 +267,19 @@ class SeqSLAMNode(Node):
             response.success = True
             self.get_logger().info(response.message)
         except (ValueError, OSError) as error:
-            response.success, response.message = False, f"map not saved: {error}"
+            response.success, response.message = False, f'map not saved: {error}'
             self.get_logger().error(response.message)
         return response
 
     # -- frames ----------------------------------------------------------
     def _publish_mask(self) -> None:
-        self._mask_publisher.publish(mask_message(self._mask.astype(np.float32).tolist(),
-                                                  rows=self._settings["mask_rows"], cols=self._settings["mask_cols"]))
+        self._mask_publisher.publish(
+            mask_message(
+                self._mask.astype(np.float32).tolist(),
+                rows=self._settings['mask_rows'],
+                cols=self._settings['mask_cols'],
+            )
+        )
 
     def _on_frame(self, message: Image) -> None:
         try:
@@ -229,40 +288,59 @@ class SeqSLAMNode(Node):
                 self._matcher = self._make_matcher(*frame.shape)
             grid = self._matcher.grid
             if frame.shape != (grid.height, grid.width):
-                raise WrongSizeError(f"frame is {frame.shape[1]}x{frame.shape[0]}, the map's are "
-                                     f"{grid.width}x{grid.height}")
+                raise WrongSizeError(
+                    f"frame is {frame.shape[1]}x{frame.shape[0]}, the map's are "
+                    f'{grid.width}x{grid.height}'
+                )
         except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
             skipped = self._skipped
-            skipped.warn_error(error, lambda count, error=error: f"skipped frame ({skipped.total} so far, {count} like it): "
-                                                    f"{error}")
+            skipped.warn_error(
+                error,
+                lambda count, error=error: (
+                    f'skipped frame ({skipped.total} so far, {count} like it): {error}'
+                ),
+            )
             return
         stamp = stamp_ns(message.header)
         if self._last_stamp is not None and stamp <= self._last_stamp:
-            kind = "duplicate" if stamp == self._last_stamp else "out of order"
+            kind = 'duplicate' if stamp == self._last_stamp else 'out of order'
             previous = self._last_stamp
-            self._stamp_warnings.warn(kind, lambda count: (
-                f"frame stamp {stamp / 1e9:.9f} is {'equal to' if kind == 'duplicate' else 'older than'} the "
-                f"previous {previous / 1e9:.9f} ({kind}, {count} so far): matched in arrival order"))
+            self._stamp_warnings.warn(
+                kind,
+                lambda count: (
+                    f'frame stamp {stamp / 1e9:.9f} is {"equal to" if kind == "duplicate" else "older than"} the '
+                    f'previous {previous / 1e9:.9f} ({kind}, {count} so far): matched in arrival order'
+                ),
+            )
         self._last_stamp = stamp
         self._frames += 1
-        if self._settings["mode"] == "localise" and self._frames <= self._settings["reference_frames"]:
+        if (
+            self._settings['mode'] == 'localise'
+            and self._frames <= self._settings['reference_frames']
+        ):
             self._store(frame, stamp)
             return
         start = time.perf_counter()
-        exclude = self._settings["exclude_recent"] if self._settings["mode"] == "map" else 0
+        exclude = self._settings['exclude_recent'] if self._settings['mode'] == 'map' else 0
         match = self._matcher.match(frame, exclude_recent=exclude)
         self._match_seconds += time.perf_counter() - start
         query_index = self._queries
         self._queries += 1
         if match is not None:
-            result = match_message(message.header, template_index=match.template_index, score=match.score,
-                                   query_index=query_index)
-            self._candidate_publisher.publish(result)  # a partial match: point.y NaN, a candidate only
-            if not match.partial and match.score >= self._settings["match_threshold"]:
+            result = match_message(
+                message.header,
+                template_index=match.template_index,
+                score=match.score,
+                query_index=query_index,
+            )
+            self._candidate_publisher.publish(
+                result
+            )  # a partial match: point.y NaN, a candidate only
+            if not match.partial and match.score >= self._settings['match_threshold']:
                 self._accepted += 1
                 self._match_publisher.publish(result)
                 self._outputs.matched(message.header, frame, match, self._matcher)
-        if self._settings["mode"] == "map":
+        if self._settings['mode'] == 'map':
             self._store(frame, stamp)
 
     def _store(self, frame: np.ndarray, stamp: int) -> None:
@@ -272,21 +350,23 @@ class SeqSLAMNode(Node):
             self._outputs.stored(stamp)
 
     def _log_statistics(self) -> None:
-        final_log(self, "info", self._statistics())
+        final_log(self, 'info', self._statistics())
 
     def _statistics(self) -> str:
         ms = 1000.0 * self._match_seconds / max(self._queries, 1)
-        return (f"statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} "
-                f"frames, {self.template_count} templates, {self._queries} queries, {self._accepted} "
-                f"accepted, {self._skipped.total} skipped, {self._stamp_warnings.counts['duplicate']} duplicate "
-                f"and {self._stamp_warnings.counts['out of order']} out-of-order stamps, {ms:.2f} ms/query")
+        return (
+            f'statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} '
+            f'frames, {self.template_count} templates, {self._queries} queries, {self._accepted} '
+            f'accepted, {self._skipped.total} skipped, {self._stamp_warnings.counts["duplicate"]} duplicate '
+            f'and {self._stamp_warnings.counts["out of order"]} out-of-order stamps, {ms:.2f} ms/query'
+        )
 
     def destroy_node(self) -> None:
-        if self._settings.get("map_path") and self._matcher is not None:
+        if self._settings.get('map_path') and self._matcher is not None:
             try:
-                final_log(self, "info", self.save())
+                final_log(self, 'info', self.save())
             except (ValueError, OSError) as error:
-                final_log(self, "error", f"map not saved at shutdown: {error}")
+                final_log(self, 'error', f'map not saved at shutdown: {error}')
         self._log_statistics()  # also after SIGINT (then to stderr)
         super().destroy_node()
 
@@ -295,5 +375,5 @@ def main(argv=None) -> int:
     return run(SeqSLAMNode, argv, name=NAME)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -20,6 +20,7 @@ One handler, three phases (``salience_ros.nodes.toolkit.run`` moves between them
 
 Imports nothing heavy: the node modules import it before rclpy, numpy and OpenCV.
 """
+
 from __future__ import annotations
 
 import os
@@ -27,16 +28,16 @@ import signal
 
 #: The signals that stop a node.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-PHASES = ("starting", "running", "stopping")
+PHASES = ('starting', 'running', 'stopping')
 
-_phase = "starting"
+_phase = 'starting'
 #: Every stop signal received, in order.
 received: list[int] = []
 
 
 def _handle(signum, frame) -> None:
     received.append(signum)
-    if _phase == "starting":
+    if _phase == 'starting':
         os._exit(128 + signum)
     # running: rclpy's handler has shut the context down; stopping: the clean-up goes on
 
@@ -50,14 +51,15 @@ def set_phase(name: str) -> None:
     """Enter phase ``name`` (one of :data:`PHASES`); the handler must be installed (:func:`install`)."""
     global _phase
     if name not in PHASES:
-        raise ValueError(f"phase must be one of {', '.join(PHASES)}, got {name!r}")
+        raise ValueError(f'phase must be one of {", ".join(PHASES)}, got {name!r}')
     _phase = name
 
 
 def install(name: str) -> dict:
     """Enter phase ``name`` with this module's handler for :data:`STOP_SIGNALS` (main thread only;
     before ``rclpy.init``, which puts its handler in front). Returns the handlers it replaced, for
-    :func:`restore` (empty when it was installed already)."""
+    :func:`restore` (empty when it was installed already).
+    """
     set_phase(name)
     previous = {}
     for signum in STOP_SIGNALS:
@@ -70,7 +72,8 @@ def install(name: str) -> dict:
 
 def reinstall() -> None:
     """This module's handler again (phase unchanged), after rclpy's shutdown took its own away: rclpy
-    puts back the default action, so a late SIGTERM would kill the process in its last instants."""
+    puts back the default action, so a late SIGTERM would kill the process in its last instants.
+    """
     for signum in STOP_SIGNALS:
         signal.signal(signum, _handle)
 
@@ -79,8 +82,9 @@ def restore(previous: dict) -> None:
     """Put back the handlers :func:`install` replaced. With none (a node process that installed it at
     its imports: its work is done) ignore the signals until the process has exited: Python's
     finalisation puts back the default action of every handler it knows, and DDS takes a moment
-    to close, so a late SIGTERM would still end a clean stop as killed."""
-    set_phase("stopping")
+    to close, so a late SIGTERM would still end a clean stop as killed.
+    """
+    set_phase('stopping')
     for signum, handler in previous.items():
         signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
     if not previous:
@@ -90,6 +94,7 @@ def restore(previous: dict) -> None:
 
 def quiet_imports(module_name: str) -> None:
     """In a node module run as a program (``module_name == "__main__"``): a stop signal during the
-    imports that follow ends the process quietly (``starting``)."""
-    if module_name == "__main__":
-        install("starting")
+    imports that follow ends the process quietly (``starting``).
+    """
+    if module_name == '__main__':
+        install('starting')

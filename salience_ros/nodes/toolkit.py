@@ -1,54 +1,88 @@
 """What every node of the package shares: QoS profiles, message builders, parameter descriptors,
-declaration and validation, throttled warnings keyed by kind, main()."""
+declaration and validation, throttled warnings keyed by kind, main().
+"""
+
 from __future__ import annotations
 
+from collections import Counter
+from collections.abc import Callable, Sequence
 import os
 import sys
 import tempfile
 import threading
 import time
-from collections import Counter
-from collections.abc import Callable, Sequence
 
-import rclpy
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException, NameValidationException,
-                               ParameterException)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+import rclpy
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    NameValidationException,
+    ParameterException,
+)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    qos_profile_sensor_data,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
-from ..io.parameter_files import SettingsError, Setting, addresses, read_parameter_file, setting_from_override
+from ..io.parameter_files import (
+    addresses,
+    read_parameter_file,
+    Setting,
+    setting_from_override,
+    SettingsError,
+)
 from ..io.parameters import unknown_parameter
 from . import stopping
 
 
 def reliable(depth: int = 100) -> QoSProfile:
     """Reliable, volatile, keep-last ``depth``: frames and matches between the package's nodes."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE
+    )
 
 
 #: Frames and matches between the package's nodes.
 RELIABLE = reliable()
 #: The last value stays for late subscribers (the mask in force).
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 
 def sensor_qos(depth: int = 10) -> QoSProfile:
     """Sensor data: best effort, volatile, keep-last ``depth`` (what camera drivers publish with)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=qos_profile_sensor_data.reliability,
-                      durability=qos_profile_sensor_data.durability)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=qos_profile_sensor_data.reliability,
+        durability=qos_profile_sensor_data.durability,
+    )
 
 
 def match_message(header, *, template_index: int, score: float, query_index: int) -> PointStamped:
     """A place match as ``PointStamped``: the query frame's ``header``; ``point.x`` the matched template
     index (0-based), ``point.y`` the score (distinctiveness margin, >= 0, higher is better; NaN for a
     partial sequence, fewer than ds frames), ``point.z``
-    the query frame index (0-based)."""
+    the query frame index (0-based).
+    """
     message = PointStamped()
     message.header = header
     message.point.x = float(template_index)
@@ -59,10 +93,13 @@ def match_message(header, *, template_index: int, score: float, query_index: int
 
 def mask_message(weights, *, rows: int, cols: int) -> Float32MultiArray:
     """A region mask as ``Float32MultiArray``: dim ``rows`` (stride rows*cols), ``cols`` (stride cols),
-    the weights row-major."""
+    the weights row-major.
+    """
     message = Float32MultiArray()
-    message.layout.dim = [MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
-                          MultiArrayDimension(label="cols", size=cols, stride=cols)]
+    message.layout.dim = [
+        MultiArrayDimension(label='rows', size=rows, stride=rows * cols),
+        MultiArrayDimension(label='cols', size=cols, stride=cols),
+    ]
     message.data = [float(w) for w in weights]
     return message
 
@@ -86,11 +123,12 @@ class ThrottledWarnings:
 
     @staticmethod
     def kind_of(error: BaseException) -> str:
-        return getattr(type(error), "kind", type(error).__name__)
+        return getattr(type(error), 'kind', type(error).__name__)
 
     def warn(self, kind: str, text: Callable[[int], str]) -> bool:
         """Count one ``kind``; log ``text(count of kind)`` unless one was logged within the interval.
-        Returns whether it was logged."""
+        Returns whether it was logged.
+        """
         self.counts[kind] += 1
         now = time.monotonic()
         if now - self._last.get(kind, -self._interval_s) < self._interval_s:
@@ -106,11 +144,13 @@ class ThrottledWarnings:
 
 #: How a parameter of each type is written, for the error on a value of another type.
 _TYPE_TEXT = {
-    Parameter.Type.BOOL: "a bool (true/false)", Parameter.Type.INTEGER: "an integer",
-    Parameter.Type.DOUBLE: "a double (e.g. 2.0)", Parameter.Type.STRING: "a string",
+    Parameter.Type.BOOL: 'a bool (true/false)',
+    Parameter.Type.INTEGER: 'an integer',
+    Parameter.Type.DOUBLE: 'a double (e.g. 2.0)',
+    Parameter.Type.STRING: 'a string',
     Parameter.Type.STRING_ARRAY: "a string array (e.g. \"['/a', '/b']\")",
-    Parameter.Type.INTEGER_ARRAY: "an integer array (e.g. [0, 0, 10, 10])",
-    Parameter.Type.DOUBLE_ARRAY: "a double array (e.g. [1.0, 2.0])",
+    Parameter.Type.INTEGER_ARRAY: 'an integer array (e.g. [0, 0, 10, 10])',
+    Parameter.Type.DOUBLE_ARRAY: 'a double array (e.g. [1.0, 2.0])',
 }
 
 
@@ -120,14 +160,16 @@ _start_up: list[Setting] = []
 
 
 def _refusal(error: Exception, name: str) -> str:
-    """rclpy's text for a refused value, without its boilerplate: the reason only."""
-    text = " ".join(str(error).split())
-    if "Reason: " in text:
-        text = text.split("Reason: ", 1)[1]
-    return text.removesuffix(f": {name}")
+    """Rclpy's text for a refused value, without its boilerplate: the reason only."""
+    text = ' '.join(str(error).split())
+    if 'Reason: ' in text:
+        text = text.split('Reason: ', 1)[1]
+    return text.removesuffix(f': {name}')
 
 
-def declare_parameters(node: Node, specification: dict[str, tuple[object, ParameterDescriptor]]) -> dict:
+def declare_parameters(
+    node: Node, specification: dict[str, tuple[object, ParameterDescriptor]]
+) -> dict:
     """Declare ``{name: (default, descriptor)}`` on ``node``; return the values in force.
 
     A start-up value (params file, ``-p``) of the wrong type or refused (range, on-set callback)
@@ -141,31 +183,56 @@ def declare_parameters(node: Node, specification: dict[str, tuple[object, Parame
             node.declare_parameter(name, default, info)
         except InvalidParameterTypeException as error:
             kind = Parameter.Type.from_parameter_value(default)
-            raise ValueError(f"parameter {name} must be {_TYPE_TEXT.get(kind, kind.name.lower())}: "
-                             f"{_refusal(error, name)}") from None
+            raise ValueError(
+                f'parameter {name} must be {_TYPE_TEXT.get(kind, kind.name.lower())}: '
+                f'{_refusal(error, name)}'
+            ) from None
         except (InvalidParameterValueException, ParameterException) as error:
-            raise ValueError(f"parameter {name}: {_refusal(error, name)}") from None
+            raise ValueError(f'parameter {name}: {_refusal(error, name)}') from None
     fqn = node.get_fully_qualified_name()
     unknown = {}
     for setting in _start_up:
-        if addresses(setting.section, fqn) and not setting.wildcard and not node.has_parameter(setting.name):
-            where = "" if setting.source == "-p" else f"--params-file {setting.source}: section {setting.section!r}: "
-            unknown.setdefault(setting.name, where + unknown_parameter(node.get_name(), setting.name, specification))
+        if (
+            addresses(setting.section, fqn)
+            and not setting.wildcard
+            and not node.has_parameter(setting.name)
+        ):
+            where = (
+                ''
+                if setting.source == '-p'
+                else f'--params-file {setting.source}: section {setting.section!r}: '
+            )
+            unknown.setdefault(
+                setting.name,
+                where + unknown_parameter(node.get_name(), setting.name, specification),
+            )
     if unknown:
-        raise ValueError("; ".join(unknown.values()))
+        raise ValueError('; '.join(unknown.values()))
     return {name: node.get_parameter(name).value for name in specification}
 
 
-def descriptor(description: str, *, read_only: bool = False, floating: tuple[float, float] | None = None,
-               integer: tuple[int, int] | None = None, constraints: str = "") -> ParameterDescriptor:
+def descriptor(
+    description: str,
+    *,
+    read_only: bool = False,
+    floating: tuple[float, float] | None = None,
+    integer: tuple[int, int] | None = None,
+    constraints: str = '',
+) -> ParameterDescriptor:
     """A ParameterDescriptor with a description, optional numeric range and constraint text."""
-    result = ParameterDescriptor(description=description, read_only=read_only,
-                                 additional_constraints=constraints)
+    result = ParameterDescriptor(
+        description=description, read_only=read_only, additional_constraints=constraints
+    )
     if floating is not None:
-        result.floating_point_range = [FloatingPointRange(from_value=float(floating[0]),
-                                                          to_value=float(floating[1]), step=0.0)]
+        result.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(floating[0]), to_value=float(floating[1]), step=0.0
+            )
+        ]
     if integer is not None:
-        result.integer_range = [IntegerRange(from_value=int(integer[0]), to_value=int(integer[1]), step=1)]
+        result.integer_range = [
+            IntegerRange(from_value=int(integer[0]), to_value=int(integer[1]), step=1)
+        ]
     return result
 
 
@@ -183,7 +250,9 @@ class ValidatedParameters:
     params file or ``-p`` override is refused at start with its reason.
     """
 
-    def __init__(self, node: Node, *, validate: Callable[[dict], str | None], apply: Callable[[dict], None]):
+    def __init__(
+        self, node: Node, *, validate: Callable[[dict], str | None], apply: Callable[[dict], None]
+    ):
         self._node = node
         self._validate = validate
         self._apply = apply
@@ -210,7 +279,7 @@ class ValidatedParameters:
             reason = str(error)
         if reason:
             if not self._declaring:
-                self._node.get_logger().warning(f"rejected {', '.join(changes)}: {reason}")
+                self._node.get_logger().warning(f'rejected {", ".join(changes)}: {reason}')
             return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
@@ -221,14 +290,15 @@ class ValidatedParameters:
 
 def final_log(node: Node, level: str, text: str) -> None:
     """Log at shutdown: through the node while its context lives, else to stderr (rosout is gone, or
-    goes while logging: after a stop signal or in the clean-up, rclpy may shut it down under the call)."""
-    if node.context.ok() and not stopping.received and stopping.phase() != "stopping":
+    goes while logging: after a stop signal or in the clean-up, rclpy may shut it down under the call).
+    """
+    if node.context.ok() and not stopping.received and stopping.phase() != 'stopping':
         try:
             getattr(node.get_logger(), level)(text)
             return
         except Exception:  # noqa: BLE001 - the context went down under the call
             pass
-    print(f"[{level.upper()}] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)
+    print(f'[{level.upper()}] [{node.get_name()}]: {text}', file=sys.stderr, flush=True)
 
 
 def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threading.Thread:
@@ -244,7 +314,7 @@ def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threadi
             if node.context.ok():
                 raise
 
-    thread = threading.Thread(target=spin, name=f"{node.get_name()}_executor", daemon=True)
+    thread = threading.Thread(target=spin, name=f'{node.get_name()}_executor', daemon=True)
     thread.start()
     return thread
 
@@ -252,29 +322,30 @@ def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threadi
 def ros_argument_problem(arguments: Sequence[str]) -> str | None:
     """What rcl would refuse in ``arguments`` (after ``--ros-args``), said in one line naming it, or None:
     a ``--params-file`` that is missing, not a parameter file (rclpy's parser) or holds a value rcl
-    refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set for :func:`declare_parameters`."""
+    refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set for :func:`declare_parameters`.
+    """
     settings = []
     inside, items, k = False, list(arguments), 0
     while k < len(items):
         item = items[k]
-        if item == "--ros-args":
+        if item == '--ros-args':
             inside = True
-        elif item == "--":
+        elif item == '--':
             inside = False
-        elif inside and item in ("--params-file", "-p", "--param", "-r", "--remap"):
+        elif inside and item in ('--params-file', '-p', '--param', '-r', '--remap'):
             if k + 1 >= len(items):
-                return f"{item} needs a value"
+                return f'{item} needs a value'
             value = items[k + 1]
             k += 1
             try:
-                if item == "--params-file":
+                if item == '--params-file':
                     settings += read_parameter_file(value)
-                elif ":=" not in value or not value.split(":=", 1)[0].strip():
-                    return f"{item} {value}: expected {'NAME:=VALUE' if item in ('-p', '--param') else 'FROM:=TO'}"
-                elif item in ("-p", "--param"):
+                elif ':=' not in value or not value.split(':=', 1)[0].strip():
+                    return f'{item} {value}: expected {"NAME:=VALUE" if item in ("-p", "--param") else "FROM:=TO"}'
+                elif item in ('-p', '--param'):
                     settings.append(setting_from_override(value))
             except SettingsError as error:
-                return f"--params-file {error}" if item == "--params-file" else str(error)
+                return f'--params-file {error}' if item == '--params-file' else str(error)
         k += 1
     _start_up[:] = settings
     return None
@@ -282,7 +353,8 @@ def ros_argument_problem(arguments: Sequence[str]) -> str | None:
 
 def _init_rclpy(arguments: list[str]) -> None:
     """``rclpy.init(args=arguments)``; what rcl prints while refusing them (its own error lines) is
-    dropped, so the refusal is the one line of :func:`run`."""
+    dropped, so the refusal is the one line of :func:`run`.
+    """
     sys.stderr.flush()
     saved = os.dup(2)
     failed = True
@@ -307,7 +379,7 @@ class _Running:
         self.closed = False
 
     def close(self) -> None:
-        stopping.set_phase("stopping")  # a further signal no longer interrupts the clean-up
+        stopping.set_phase('stopping')  # a further signal no longer interrupts the clean-up
         if self.closed:
             return
         self.closed = True
@@ -326,8 +398,14 @@ class _Running:
             stopping.reinstall()  # rclpy's shutdown left the default action (a late SIGTERM: killed)
 
 
-def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, name: str,
-        work: Callable[[Node], object] | None = None, prefix: str = "cannot start: ") -> int:
+def run(
+    make_node: Callable[[], Node],
+    argv: Sequence[str] | None = None,
+    *,
+    name: str,
+    work: Callable[[Node], object] | None = None,
+    prefix: str = 'cannot start: ',
+) -> int:
     """The Jazzy main idiom around ``make_node`` (``argv`` like ``sys.argv``, with ``--ros-args``).
 
     Without ``work`` the node spins until shutdown; with it, ``work(node)`` runs in the main thread
@@ -337,12 +415,14 @@ def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, nam
     starts. SIGINT/SIGTERM at any moment: a clean stop without a traceback, exit 0 (the phases of
     :mod:`salience_ros.nodes.stopping`).
     """
-    previous = stopping.install("running")
+    previous = stopping.install('running')
     running = _Running()
     code = 0
     try:
         try:
-            code = _run(running, make_node, list(sys.argv if argv is None else argv), name, work, prefix)
+            code = _run(
+                running, make_node, list(sys.argv if argv is None else argv), name, work, prefix
+            )
         finally:
             running.close()
     except KeyboardInterrupt:  # a signal in the instant before the clean-up began: it has run now
@@ -355,12 +435,16 @@ def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, nam
 def _run(running: _Running, make_node, arguments: list[str], name: str, work, prefix: str) -> int:
     problem = ros_argument_problem(arguments)
     if problem:
-        print(f"[ERROR] [{name}]: cannot start: {problem}", file=sys.stderr, flush=True)
+        print(f'[ERROR] [{name}]: cannot start: {problem}', file=sys.stderr, flush=True)
         return 2
     try:
         _init_rclpy(arguments)
     except Exception as error:  # noqa: BLE001 - malformed --ros-args: one line, no traceback
-        print(f"[ERROR] [{name}]: cannot start: {' '.join(str(error).split())}", file=sys.stderr, flush=True)
+        print(
+            f'[ERROR] [{name}]: cannot start: {" ".join(str(error).split())}',
+            file=sys.stderr,
+            flush=True,
+        )
         return 2
     try:
         if not stopping.received:  # (a signal before rclpy's handler was there shut nothing down)
@@ -381,13 +465,15 @@ def _run(running: _Running, make_node, arguments: list[str], name: str, work, pr
         pass
     except (ValueError, InvalidParameterValueException, NameValidationException) as error:
         # a bad start-up value, or a node name, namespace or topic rcl refuses
-        if rclpy.ok() and not stopping.received:  # else a signal made the call fail: a stop, not a mistake
-            rclpy.logging.get_logger(name).error(f"{prefix}{' '.join(str(error).split())}")
+        if (
+            rclpy.ok() and not stopping.received
+        ):  # else a signal made the call fail: a stop, not a mistake
+            rclpy.logging.get_logger(name).error(f'{prefix}{" ".join(str(error).split())}')
             return 2
     except Exception:
         if rclpy.ok() and not stopping.received:
             raise  # a bug: show the traceback
         # else SIGINT/SIGTERM shut the context down under the call
     if running.node is None:
-        print(f"[INFO] [{name}]: stopped by a signal while starting", file=sys.stderr, flush=True)
+        print(f'[INFO] [{name}]: stopped by a signal while starting', file=sys.stderr, flush=True)
     return 0

@@ -6,6 +6,7 @@ would pile up in one line: a plain line in tqdm's format is printed every ``inte
 default) and one at the end.
 ``enabled=False`` (the commands' ``--quiet``) prints nothing.
 """
+
 from __future__ import annotations
 
 import os
@@ -17,7 +18,7 @@ from tqdm import tqdm
 
 def _terminal(stream) -> bool:
     """A terminal tqdm can draw on (a pseudo-terminal of 0 columns is none: tqdm would trim its bar away)."""
-    if not getattr(stream, "isatty", lambda: False)():
+    if not getattr(stream, 'isatty', lambda: False)():
         return False
     try:
         return os.get_terminal_size(stream.fileno()).columns > 0
@@ -27,24 +28,41 @@ def _terminal(stream) -> bool:
 
 class Progress:
     """Counts ``total`` work items under ``label``; ``update(count)`` per item, ``stage(text)`` to say
-    what is being done (shown after the counts), ``close()`` at the end (or use it as a context)."""
+    what is being done (shown after the counts), ``close()`` at the end (or use it as a context).
+    """
 
-    def __init__(self, total: int, *, label: str, unit: str = "frames", stream=None, interval: float = 5.0,
-                 enabled: bool = True):
+    def __init__(
+        self,
+        total: int,
+        *,
+        label: str,
+        unit: str = 'frames',
+        stream=None,
+        interval: float = 5.0,
+        enabled: bool = True,
+    ):
         if int(total) != total or total < 0:
-            raise ValueError(f"total must be a whole number >= 0, got {total!r}")
+            raise ValueError(f'total must be a whole number >= 0, got {total!r}')
         self.total = int(total)
         self.label = label
         self.unit = unit
         self.stream = stream or sys.stderr
         self.done = 0
-        self._stage = ""
+        self._stage = ''
         tty = _terminal(self.stream)
         self._plain = enabled and not tty
         self._interval = interval
         self._start = self._last = time.monotonic()
-        self._bar = tqdm(total=self.total, desc=label, unit=f" {unit}", file=self.stream, mininterval=0.5,
-                         dynamic_ncols=True, leave=True, disable=not (enabled and tty))
+        self._bar = tqdm(
+            total=self.total,
+            desc=label,
+            unit=f' {unit}',
+            file=self.stream,
+            mininterval=0.5,
+            dynamic_ncols=True,
+            leave=True,
+            disable=not (enabled and tty),
+        )
         self._closed = False
 
     def update(self, count: int = 1) -> None:
@@ -63,22 +81,29 @@ class Progress:
         self._bar.set_postfix_str(text, refresh=False)
 
     def _line(self, now: float) -> None:
-        text = tqdm.format_meter(self.done, self.total, now - self._start, ncols=0,
-                                 prefix=self.label, unit=f" {self.unit}", postfix=self._stage or None)
-        self.stream.write(text + "\n")
+        text = tqdm.format_meter(
+            self.done,
+            self.total,
+            now - self._start,
+            ncols=0,
+            prefix=self.label,
+            unit=f' {self.unit}',
+            postfix=self._stage or None,
+        )
+        self.stream.write(text + '\n')
         self.stream.flush()
 
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
-        self._stage = ""
+        self._stage = ''
         if self._plain:
             self._line(time.monotonic())
-        self._bar.set_postfix_str("", refresh=False)
+        self._bar.set_postfix_str('', refresh=False)
         self._bar.close()
 
-    def __enter__(self) -> "Progress":
+    def __enter__(self) -> 'Progress':
         return self
 
     def __exit__(self, *exc) -> None:

@@ -1,4 +1,5 @@
 """Plain-text tables the commands print: evaluation rows, the run's figures, the experiment, bag contents."""
+
 from __future__ import annotations
 
 from datetime import datetime, timezone
@@ -7,93 +8,136 @@ import numpy as np
 
 from ..core.evaluation import Evaluation, Summary
 
-
 #: The experiment's masks, in table order (as salience_ros.commands.experiment.MASKS).
-EXPERIMENT_MASKS = ("uniform", "ucs", "ucs_raw", "discriminability", "inverse_ucs", "binary_inverse_ucs",
-                    "top_region", "worst_region")
+EXPERIMENT_MASKS = (
+    'uniform',
+    'ucs',
+    'ucs_raw',
+    'discriminability',
+    'inverse_ucs',
+    'binary_inverse_ucs',
+    'top_region',
+    'worst_region',
+)
 
 
 def format_evaluation_table(rows: list[tuple[str, Evaluation]]) -> str:
     """A table of recall@100%P, AUC, recall@1 (fractions, higher is better), tolerance and ms per frame."""
-    header = f"{'run':<24} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9} {'tol':>4} {'frames':>7} {'ms/frame':>9}"
-    lines = [header, "-" * len(header)]
+    header = f'{"run":<24} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"tol":>4} {"frames":>7} {"ms/frame":>9}'
+    lines = [header, '-' * len(header)]
     for name, ev in rows:
         s = ev.summary
-        lines.append(f"{name:<24} {s.recall_at_100p:>12.3f} {s.auc:>7.3f} {s.recall_at_1:>9.3f} "
-                     f"{ev.tolerance:>4d} {ev.matches.size:>7d} {ev.ms_per_frame:>9.2f}")
-    return "\n".join(lines)
+        lines.append(
+            f'{name:<24} {s.recall_at_100p:>12.3f} {s.auc:>7.3f} {s.recall_at_1:>9.3f} '
+            f'{ev.tolerance:>4d} {ev.matches.size:>7d} {ev.ms_per_frame:>9.2f}'
+        )
+    return '\n'.join(lines)
 
 
 def format_run_table(name: str, summary: Summary, *, tolerance_m: float, queries: int) -> str:
     """The figures of a run over DDS: one row for bag ``name`` (tolerance in metres)."""
-    header = f"{'bag':<28} {'recall@100%P':>12} {'AUC':>7} {'recall@1':>9} {'tolerance':>10} {'queries':>8}"
-    return (header + "\n" + "-" * len(header) + "\n"
-            + f"{name:<28} {summary.recall_at_100p:>12.3f} {summary.auc:>7.3f} {summary.recall_at_1:>9.3f} "
-              f"{tolerance_m:>8.1f} m {queries:>8d}")
+    header = f'{"bag":<28} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"tolerance":>10} {"queries":>8}'
+    return (
+        header
+        + '\n'
+        + '-' * len(header)
+        + '\n'
+        + f'{name:<28} {summary.recall_at_100p:>12.3f} {summary.auc:>7.3f} {summary.recall_at_1:>9.3f} '
+        f'{tolerance_m:>8.1f} m {queries:>8d}'
+    )
 
 
 def format_experiment_table(document: dict) -> str:
     """Per mask the mean, spread and worst run of recall@100%P and AUC, then the gains, the
-    region ratio, the masks' seed-to-seed difference and the first run's weights."""
-    runs = document["runs"]
-    header = (f"{'mask':<20} {'recall@100%P mean ± sd':>22} {'worst':>6} {'AUC mean ± sd':>15} {'worst':>6} "
-              f"{'recall@1':>8}")
-    lines = [f"{len(runs)} runs: {document['folds']} folds x {len(document['seeds'])} seeds "
-             f"(seeds {document['seeds'][0]}..{document['seeds'][-1]})", header, "-" * len(header)]
+    region ratio, the masks' seed-to-seed difference and the first run's weights.
+    """
+    runs = document['runs']
+    header = (
+        f'{"mask":<20} {"recall@100%P mean ± sd":>22} {"worst":>6} {"AUC mean ± sd":>15} {"worst":>6} '
+        f'{"recall@1":>8}'
+    )
+    lines = [
+        f'{len(runs)} runs: {document["folds"]} folds x {len(document["seeds"])} seeds '
+        f'(seeds {document["seeds"][0]}..{document["seeds"][-1]})',
+        header,
+        '-' * len(header),
+    ]
     for name in EXPERIMENT_MASKS:
         row = document[name]
-        lines.append(f"{name:<20} {row['recall_at_100p']:>14.3f} ± {row['std']['recall_at_100p']:.3f} "
-                     f"{row['worst']['recall_at_100p']:>6.3f} {row['auc']:>7.3f} ± {row['std']['auc']:.3f} "
-                     f"{row['worst']['auc']:>6.3f} {row['recall_at_1']:>8.3f}")
-    gain = document["ucs_gain"]
-    lines.append(f"ucs - uniform per run: recall@100%P {gain['recall_at_100p']['mean']:+.3f} mean, "
-                 f"{gain['recall_at_100p']['worst']:+.3f} worst; AUC {gain['auc']['mean']:+.3f} mean, "
-                 f"{gain['auc']['worst']:+.3f} worst")
-    alphas = [run["guard"]["alpha"] for run in runs]
-    lines.append("guard (blend uniform -> learned chosen on validation frames): "
-                 + ", ".join(f"f{run['fold']}s{run['seed']} {a:g}" for run, a in zip(runs, alphas)))
-    ratio = document["top_over_worst_auc"]["worst"]
-    lines.append("top / worst single region AUC, worst run: "
-                 + (f"{ratio:.1f}x" if ratio is not None else "unbounded (a worst region's AUC is 0)"))
-    difference = document["mask_difference"]
-    if difference["raw"] is not None:
-        lines.append(f"seed-to-seed mask difference (mean |delta| per region): learned {difference['raw']:.3f}, "
-                     f"deployed {difference['deployed']:.3f}")
-    rows, cols = document["grid"]
-    lines.append(f"learned weights of fold {runs[0]['fold']}, seed {runs[0]['seed']} ({rows}x{cols}, row-major):")
-    lines.extend("  " + " ".join(f"{w:.2f}" for w in row) for row in np.asarray(runs[0]["mask_raw"]).reshape(rows, cols))
-    lines.append(f"training: {runs[0]['training_frames']} frames x {document['epochs']} epochs, "
-                 f"{document['training_seconds']:.1f} s a run on average; validation {runs[0]['validation_frames']} "
-                 "frames; each fold tested on its own segment")
-    return "\n".join(lines)
+        lines.append(
+            f'{name:<20} {row["recall_at_100p"]:>14.3f} ± {row["std"]["recall_at_100p"]:.3f} '
+            f'{row["worst"]["recall_at_100p"]:>6.3f} {row["auc"]:>7.3f} ± {row["std"]["auc"]:.3f} '
+            f'{row["worst"]["auc"]:>6.3f} {row["recall_at_1"]:>8.3f}'
+        )
+    gain = document['ucs_gain']
+    lines.append(
+        f'ucs - uniform per run: recall@100%P {gain["recall_at_100p"]["mean"]:+.3f} mean, '
+        f'{gain["recall_at_100p"]["worst"]:+.3f} worst; AUC {gain["auc"]["mean"]:+.3f} mean, '
+        f'{gain["auc"]["worst"]:+.3f} worst'
+    )
+    alphas = [run['guard']['alpha'] for run in runs]
+    lines.append(
+        'guard (blend uniform -> learned chosen on validation frames): '
+        + ', '.join(f'f{run["fold"]}s{run["seed"]} {a:g}' for run, a in zip(runs, alphas))
+    )
+    ratio = document['top_over_worst_auc']['worst']
+    lines.append(
+        'top / worst single region AUC, worst run: '
+        + (f'{ratio:.1f}x' if ratio is not None else "unbounded (a worst region's AUC is 0)")
+    )
+    difference = document['mask_difference']
+    if difference['raw'] is not None:
+        lines.append(
+            f'seed-to-seed mask difference (mean |delta| per region): learned {difference["raw"]:.3f}, '
+            f'deployed {difference["deployed"]:.3f}'
+        )
+    rows, cols = document['grid']
+    lines.append(
+        f'learned weights of fold {runs[0]["fold"]}, seed {runs[0]["seed"]} ({rows}x{cols}, row-major):'
+    )
+    lines.extend(
+        '  ' + ' '.join(f'{w:.2f}' for w in row)
+        for row in np.asarray(runs[0]['mask_raw']).reshape(rows, cols)
+    )
+    lines.append(
+        f'training: {runs[0]["training_frames"]} frames x {document["epochs"]} epochs, '
+        f'{document["training_seconds"]:.1f} s a run on average; validation {runs[0]["validation_frames"]} '
+        'frames; each fold tested on its own segment'
+    )
+    return '\n'.join(lines)
 
 
 def _time(ns: int) -> str:
     stamp = datetime.fromtimestamp(ns / 1e9, tz=timezone.utc)
-    return f"{stamp:%Y-%m-%d %H:%M:%S}.{ns % 1_000_000_000:09d} UTC ({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})"
+    return f'{stamp:%Y-%m-%d %H:%M:%S}.{ns % 1_000_000_000:09d} UTC ({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
 
 
 def format_bag_info(info: dict) -> str:
     """Multi-line text of a :func:`salience_ros.io.bags.bag_summary` dict (like ``ros2 bag info``)."""
     lines = [
-        f"bag:        {info['path']}",
-        f"storage:    {info['storage']} ({len(info['files'])} file{'s' if len(info['files']) != 1 else ''}: "
-        f"{', '.join(info['files']) or '-'})"
-        + ("  [no metadata.yaml: storage files read directly]" if info.get("reindexed") else ""),
-        *[f"cut short:  {name} has no valid mcap footer (a killed recording?): {count} complete messages "
-          "read up to the cut" for name, count in info.get("cut_short", {}).items()],
-        f"messages:   {info['message_count']}",
-        f"duration:   {info['duration_ns'] / 1e9:.3f} s",
+        f'bag:        {info["path"]}',
+        f'storage:    {info["storage"]} ({len(info["files"])} file{"s" if len(info["files"]) != 1 else ""}: '
+        f'{", ".join(info["files"]) or "-"})'
+        + ('  [no metadata.yaml: storage files read directly]' if info.get('reindexed') else ''),
+        *[
+            f'cut short:  {name} has no valid mcap footer (a killed recording?): {count} complete messages '
+            'read up to the cut'
+            for name, count in info.get('cut_short', {}).items()
+        ],
+        f'messages:   {info["message_count"]}',
+        f'duration:   {info["duration_ns"] / 1e9:.3f} s',
     ]
-    if info["message_count"]:
-        lines += [f"start:      {_time(info['start_ns'])}", f"end:        {_time(info['end_ns'])}"]
-    topics = info["topics"]
-    lines.append(f"topics:     {len(topics)}")
+    if info['message_count']:
+        lines += [f'start:      {_time(info["start_ns"])}', f'end:        {_time(info["end_ns"])}']
+    topics = info['topics']
+    lines.append(f'topics:     {len(topics)}')
     if topics:
         name_width = max(len(name) for name in topics)
-        type_width = max(len(str(t["type"])) for t in topics.values())
-        count_width = max(len(str(t["count"])) for t in topics.values())
+        type_width = max(len(str(t['type'])) for t in topics.values())
+        count_width = max(len(str(t['count'])) for t in topics.values())
         for name, topic in topics.items():
-            lines.append(f"  {name:<{name_width}}  {str(topic['type']):<{type_width}}  "
-                         f"{topic['count']:>{count_width}} messages")
-    return "\n".join(lines)
+            lines.append(
+                f'  {name:<{name_width}}  {str(topic["type"]):<{type_width}}  '
+                f'{topic["count"]:>{count_width}} messages'
+            )
+    return '\n'.join(lines)

@@ -7,14 +7,28 @@ nodes' parameters by the one checker of :mod:`salience_ros.io.parameters` (names
 choices; a section that addresses no node of the run); what ``run`` sets itself (:data:`RUN_OWNED`)
 is refused with what to use instead.
 """
+
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-from ..io.parameter_files import (Setting, SettingsError, addresses, fully_qualified, read_parameter_file,
-                                  setting_from_override, values_for)
-from ..io.parameters import check_settings, known_parameters, shipped_settings, unknown_parameter, value_problem
+from ..io.parameter_files import (
+    addresses,
+    fully_qualified,
+    read_parameter_file,
+    Setting,
+    setting_from_override,
+    SettingsError,
+    values_for,
+)
+from ..io.parameters import (
+    check_settings,
+    known_parameters,
+    shipped_settings,
+    unknown_parameter,
+    value_problem,
+)
 from . import graph
 
 
@@ -24,33 +38,35 @@ class RunArgumentError(ValueError):
 
 #: seqslam_node parameters ``run`` sets itself, with what to use instead.
 RUN_OWNED = {
-    "reference_frames": "run sets it: use --reference-frames N or --reference-bag",
-    "map_path": "run saves the templates to OUT/templates.npz itself (load a map with seqslam_node directly)",
-    "use_sim_time": "run replays with /clock and sets it to true",
-    "frame_topic": "run wires the graph's topics",
-    "mode": "run matches a query pass against a reference pass (localise); for map mode start seqslam_node "
-            "yourself",
+    'reference_frames': 'run sets it: use --reference-frames N or --reference-bag',
+    'map_path': 'run saves the templates to OUT/templates.npz itself (load a map with seqslam_node directly)',
+    'use_sim_time': 'run replays with /clock and sets it to true',
+    'frame_topic': "run wires the graph's topics",
+    'mode': 'run matches a query pass against a reference pass (localise); for map mode start seqslam_node '
+    'yourself',
 }
 #: The run output files: a folder holding one of them has a previous recording.
-OUTPUTS = ("place_match", "templates.npz", "pr_curve.png")
+OUTPUTS = ('place_match', 'templates.npz', 'pr_curve.png')
 
 
 # -- numbers -----------------------------------------------------------------------------------------
+
 
 def check_number(option: str, value, *, minimum: float = 0.0, strict: bool = False) -> None:
     """``value`` finite and >= ``minimum`` (> with ``strict``), else RunArgumentError naming ``option``."""
     if value is None:
         return
-    bound = f"> {minimum:g}" if strict else f">= {minimum:g}"
+    bound = f'> {minimum:g}' if strict else f'>= {minimum:g}'
     if not math.isfinite(value) or value < minimum or (strict and value == minimum):
-        raise RunArgumentError(f"{option} must be a finite number {bound}, got {value:g}")
+        raise RunArgumentError(f'{option} must be a finite number {bound}, got {value:g}')
 
 
 # -- parameters: io.parameters' checker, and what run sets itself ------------------------------------
 
+
 def _owned(setting: Setting) -> str | None:
     """Why ``run`` refuses a seqslam_node ``setting`` it sets itself, or None."""
-    if setting.name not in RUN_OWNED or (setting.name == "use_sim_time" and setting.value is True):
+    if setting.name not in RUN_OWNED or (setting.name == 'use_sim_time' and setting.value is True):
         return None
     return RUN_OWNED[setting.name]
 
@@ -59,22 +75,25 @@ def check_overrides(overrides, node: str = graph.SEQSLAM.name) -> list[Setting]:
     """The ``-p NAME:=VALUE`` texts (``run`` passes them to seqslam_node) held to its parameters."""
     settings = []
     for text in overrides:
-        where = f"-p {text}"
+        where = f'-p {text}'
         try:
             setting = setting_from_override(text)
         except SettingsError as error:
-            raise RunArgumentError(f"{error}" + (f" (a {node} parameter, e.g. -p ds:=10)" if ":=" not in text
-                                                 else "")) from None
+            raise RunArgumentError(
+                f'{error}' + (f' (a {node} parameter, e.g. -p ds:=10)' if ':=' not in text else '')
+            ) from None
         if not addresses(setting.section, fully_qualified(node)):
-            raise RunArgumentError(f"{where}: run passes -p to {node} only; set other nodes' parameters with "
-                                   "--params-file")
+            raise RunArgumentError(
+                f"{where}: run passes -p to {node} only; set other nodes' parameters with "
+                '--params-file'
+            )
         known = known_parameters(node)
         if setting.name not in known:
-            raise RunArgumentError(f"{where}: {unknown_parameter(node, setting.name, known)}")
+            raise RunArgumentError(f'{where}: {unknown_parameter(node, setting.name, known)}')
         reason = _owned(setting)
         problem = reason or value_problem(node, setting.name, setting.value)
         if problem:
-            raise RunArgumentError(f"{where}: {problem}")
+            raise RunArgumentError(f'{where}: {problem}')
         settings.append(setting)
     return settings
 
@@ -83,69 +102,99 @@ def check_run_parameters(params_files, overrides, nodes) -> dict:
     """Every ``--params-file`` of a run read (rclpy's parser) and held to the run's ``nodes`` (names) by
     :func:`salience_ros.io.parameters.check_settings`, none setting what ``run`` sets itself, and the ``-p``
     ``overrides``; RunArgumentError naming the file, section and key. Returns seqslam_node's values in force
-    (its shipped file, the files, the overrides, folded as rcl folds them)."""
+    (its shipped file, the files, the overrides, folded as rcl folds them).
+    """
     seqslam = graph.SEQSLAM.name
     settings = []
     try:
         for path in params_files:
             settings += read_parameter_file(path)
-        check_settings(settings, list(nodes), scope="the run", elsewhere={
-            graph.LEARNER.name: "runs with --learn", graph.REPLAY.name: "takes run's own options (--rate)"})
+        check_settings(
+            settings,
+            list(nodes),
+            scope='the run',
+            elsewhere={
+                graph.LEARNER.name: 'runs with --learn',
+                graph.REPLAY.name: "takes run's own options (--rate)",
+            },
+        )
     except SettingsError as error:
-        raise RunArgumentError(f"--params-file {error}") from None
+        raise RunArgumentError(f'--params-file {error}') from None
     for setting in settings:
         reason = _owned(setting) if addresses(setting.section, fully_qualified(seqslam)) else None
         if reason:
-            raise RunArgumentError(f"--params-file {setting.source}: section {setting.section!r}: "
-                                   f"{setting.name}: {reason}")
-    return values_for(shipped_settings(seqslam) + settings + check_overrides(overrides, seqslam), seqslam)
+            raise RunArgumentError(
+                f'--params-file {setting.source}: section {setting.section!r}: '
+                f'{setting.name}: {reason}'
+            )
+    return values_for(
+        shipped_settings(seqslam) + settings + check_overrides(overrides, seqslam), seqslam
+    )
 
 
 # -- bags and the output folder --------------------------------------------------------------------
 
+
 def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE_TOPIC,)):
     """Open ``path`` as the replay will (metadata.yaml or not, cut short or not); RunArgumentError
     naming ``option`` when it cannot be read or lacks one of ``topics``. Returns the open reader's
-    facts: (image count, cut-short file names, start ns, duration ns, topic names)."""
+    facts: (image count, cut-short file names, start ns, duration ns, topic names).
+    """
     from ..io.bags import BagError, open_bag
 
     if not path.exists():
-        raise RunArgumentError(f"{option} {path}: no such bag")
+        raise RunArgumentError(f'{option} {path}: no such bag')
     try:
         with open_bag(path, reindex=True, recover=True) as reader:
             missing = [t for t in topics if t not in reader.topics]
             if missing:
-                raise RunArgumentError(f"{option} {path}: no {', '.join(missing)} topic (has: "
-                                       f"{', '.join(reader.topics) or 'none'})")
-            return (reader.topics[graph.IMAGE_TOPIC].count, [p.name for p, _ in reader.salvaged_files],
-                    int(reader.start_ns), int(reader.duration_ns), tuple(reader.topics))
+                raise RunArgumentError(
+                    f'{option} {path}: no {", ".join(missing)} topic (has: '
+                    f'{", ".join(reader.topics) or "none"})'
+                )
+            return (
+                reader.topics[graph.IMAGE_TOPIC].count,
+                [p.name for p, _ in reader.salvaged_files],
+                int(reader.start_ns),
+                int(reader.duration_ns),
+                tuple(reader.topics),
+            )
     except BagError as error:
-        raise RunArgumentError(f"{option} {path}: {error}") from None
+        raise RunArgumentError(f'{option} {path}: {error}') from None
     except OSError as error:
-        raise RunArgumentError(f"{option} {path}: cannot read it: {error.strerror or error}") from None
+        raise RunArgumentError(
+            f'{option} {path}: cannot read it: {error.strerror or error}'
+        ) from None
 
 
 def check_output_folder(out: Path) -> None:
     """``out`` is a folder this process can write (or can be created) and holds no previous recording."""
-    from ..io.files import OutputError, check_writable
+    from ..io.files import check_writable, OutputError
 
     try:
-        check_writable(out, what="--out", folder=True)
+        check_writable(out, what='--out', folder=True)
     except OutputError as error:
         raise RunArgumentError(str(error)) from None
     previous = [name for name in OUTPUTS if (out / name).exists()]
     if previous:
-        raise RunArgumentError(f"--out {out}: holds a previous recording ({', '.join(previous)}): choose another --out")
+        raise RunArgumentError(
+            f'--out {out}: holds a previous recording ({", ".join(previous)}): choose another --out'
+        )
 
 
 def check_output_file(path: Path, *, what: str, out: Path | None = None) -> None:
     """``path`` a file this process can write (it may exist and is replaced), and none of the run's own
-    outputs in the output folder ``out``; RunArgumentError naming ``what`` otherwise."""
-    from ..io.files import OutputError, check_writable
+    outputs in the output folder ``out``; RunArgumentError naming ``what`` otherwise.
+    """
+    from ..io.files import check_writable, OutputError
 
     try:
         check_writable(path, what=what)
     except OutputError as error:
         raise RunArgumentError(str(error)) from None
-    if out is not None and Path(path).resolve() in {(Path(out) / name).resolve() for name in OUTPUTS}:
-        raise RunArgumentError(f"{what} {path}: is one of the run's own outputs: choose another file")
+    if out is not None and Path(path).resolve() in {
+        (Path(out) / name).resolve() for name in OUTPUTS
+    }:
+        raise RunArgumentError(
+            f"{what} {path}: is one of the run's own outputs: choose another file"
+        )

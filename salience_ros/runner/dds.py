@@ -22,15 +22,15 @@ beside them, :func:`claim_holder`; see :mod:`.domains`).
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 import fcntl
 import itertools
 import os
+from pathlib import Path
 import tempfile
 import threading
 import time
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
-from pathlib import Path
 
 from ..io.share import config_dir
 
@@ -41,8 +41,8 @@ DOMAIN_ID_MAX = 101
 
 #: Variables that, if inherited, could undo the localhost setup; removed.
 _CONFLICTING = (
-    'ROS_LOCALHOST_ONLY',          # deprecated in Jazzy, overrides the range
-    'ROS_STATIC_PEERS',            # would add non-local peers
+    'ROS_LOCALHOST_ONLY',  # deprecated in Jazzy, overrides the range
+    'ROS_STATIC_PEERS',  # would add non-local peers
     'FASTDDS_DEFAULT_PROFILES_FILE',  # Fast DDS 3 name; avoid two profiles
     'RMW_FASTRTPS_USE_QOS_FROM_XML',
     'FASTDDS_BUILTIN_TRANSPORTS',
@@ -56,7 +56,9 @@ def profile_path() -> Path:
     """
     candidate = config_dir() / PROFILE_FILENAME
     if not candidate.is_file():
-        raise FileNotFoundError(f'Fast DDS profile {PROFILE_FILENAME} not found in {candidate.parent}')
+        raise FileNotFoundError(
+            f'Fast DDS profile {PROFILE_FILENAME} not found in {candidate.parent}'
+        )
     return candidate.resolve()
 
 
@@ -71,17 +73,18 @@ def validate_domain_id(domain_id: int) -> int:
         except ValueError:
             raise ValueError(
                 f'ROS domain id must be an integer in {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX}, '
-                f'got {domain_id!r}') from None
+                f'got {domain_id!r}'
+            ) from None
         domain_id = as_int
     if not DOMAIN_ID_MIN <= domain_id <= DOMAIN_ID_MAX:
         raise ValueError(
             f'ROS domain id must be in {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX} '
-            f'(the range Fast DDS maps to valid UDP ports on Linux), got {domain_id}')
+            f'(the range Fast DDS maps to valid UDP ports on Linux), got {domain_id}'
+        )
     return domain_id
 
 
-def localhost_environment(domain_id: int,
-                          base: Mapping[str, str] | None = None) -> dict[str, str]:
+def localhost_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
     """Return a copy of an environment set up for machine-local DDS.
 
     :param domain_id: ROS domain id, 0..101.
@@ -106,8 +109,12 @@ def localhost_environment(domain_id: int,
 
 
 #: The variables :func:`localhost_environment` sets.
-LOCALHOST_VARIABLES = ('ROS_DOMAIN_ID', 'FASTRTPS_DEFAULT_PROFILES_FILE', 'RMW_IMPLEMENTATION',
-                       'ROS_AUTOMATIC_DISCOVERY_RANGE')
+LOCALHOST_VARIABLES = (
+    'ROS_DOMAIN_ID',
+    'FASTRTPS_DEFAULT_PROFILES_FILE',
+    'RMW_IMPLEMENTATION',
+    'ROS_AUTOMATIC_DISCOVERY_RANGE',
+)
 
 
 def apply_localhost_environment(domain_id: int) -> dict[str, str | None]:
@@ -212,7 +219,9 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
                 candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
                 if (candidate, 'id') in _held_locks or not _try_lock(candidate, 'id'):
                     continue
-                if claim_holder(candidate) is not None:  # checked after the lock (see domains.checkout_domain_id)
+                if (
+                    claim_holder(candidate) is not None
+                ):  # checked after the lock (see domains.checkout_domain_id)
                     _unlock(candidate, 'id')
                     continue
                 if not run or _try_lock(candidate, 'run'):
@@ -236,8 +245,10 @@ def lock_run_domain(domain_id: int) -> int:
         if (domain_id, 'run') in _held_locks or _try_lock(domain_id, 'run'):
             return domain_id
     holder = lock_holder(domain_id, 'run')
-    raise DomainBusyError(f'ROS domain {domain_id} is in use by another salience-ros run'
-                          f'{f" (pid {holder})" if holder else ""}')
+    raise DomainBusyError(
+        f'ROS domain {domain_id} is in use by another salience-ros run'
+        f'{f" (pid {holder})" if holder else ""}'
+    )
 
 
 def unlock_run_domain(domain_id: int) -> None:
@@ -272,7 +283,8 @@ def read_domain_file(path: Path) -> int | None:
 
 def claim_holder(domain_id: int) -> Path | None:
     """The venv whose checkout claimed ``domain_id`` (``<id>.claim`` names it), None when unclaimed or
-    stale: that venv is gone, or its ``ros_domain_id`` names another id."""
+    stale: that venv is gone, or its ``ros_domain_id`` names another id.
+    """
     try:
         prefix = Path(claim_path(domain_id).read_text().strip())
     except OSError:

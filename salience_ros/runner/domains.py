@@ -8,25 +8,41 @@ the user always wins (:func:`command_domain`). :func:`attach_lines` tells a user
 shell reaches a run's graph. ``python -m salience_ros.runner.domains environment VENV`` prints
 what ``scripts/venv-run`` exports (:func:`shell_environment`).
 """
+
 from __future__ import annotations
 
+from collections.abc import Mapping
 import os
+from pathlib import Path
 import sys
 import zlib
-from collections.abc import Mapping
-from pathlib import Path
 
 from . import graph
-from .dds import (DOMAIN_FILE, DOMAIN_ID_MAX, LOCALHOST_VARIABLES, RESERVED_DOMAIN_IDS, apply_localhost_environment,
-                  claim_holder, claim_path, claims_locked, held_now, localhost_environment, read_domain_file,
-                  validate_domain_id)
+from .dds import (
+    apply_localhost_environment,
+    claim_holder,
+    claim_path,
+    claims_locked,
+    DOMAIN_FILE,
+    DOMAIN_ID_MAX,
+    held_now,
+    localhost_environment,
+    LOCALHOST_VARIABLES,
+    read_domain_file,
+    RESERVED_DOMAIN_IDS,
+    validate_domain_id,
+)
 
 #: Where a command's domain came from (:func:`command_domain`) -> how the run's lines name it.
-DOMAIN_SOURCES = {"checkout": "this checkout's", "ROS_DOMAIN_ID": "ROS_DOMAIN_ID", "default": "ROS's default"}
+DOMAIN_SOURCES = {
+    'checkout': "this checkout's",
+    'ROS_DOMAIN_ID': 'ROS_DOMAIN_ID',
+    'default': "ROS's default",
+}
 
 
 def _write_atomically(path: Path, text: str) -> None:
-    partial = path.with_name(f".{path.name}.{os.getpid()}")
+    partial = path.with_name(f'.{path.name}.{os.getpid()}')
     partial.write_text(text)
     os.replace(partial, path)
 
@@ -48,14 +64,18 @@ def checkout_domain_id(prefix: str | os.PathLike[str] | None = None) -> int:
     domain_file = prefix / DOMAIN_FILE
     with claims_locked():
         kept = read_domain_file(domain_file)
-        if kept is not None and kept in RESERVED_DOMAIN_IDS and claim_holder(kept) in (None, prefix):
+        if (
+            kept is not None
+            and kept in RESERVED_DOMAIN_IDS
+            and claim_holder(kept) in (None, prefix)
+        ):
             if claim_holder(kept) is None:  # the registry was cleared (a reboot): claim it again
-                _write_atomically(claim_path(kept), f"{prefix}\n")
+                _write_atomically(claim_path(kept), f'{prefix}\n')
             return kept
         registered = next((i for i in RESERVED_DOMAIN_IDS if claim_holder(i) == prefix), None)
         chosen = registered if registered is not None else _claim_new(prefix)
     try:
-        _write_atomically(domain_file, f"{chosen}\n")
+        _write_atomically(domain_file, f'{chosen}\n')
     except OSError:
         pass  # a read-only prefix: the registry keeps the claim
     return chosen
@@ -70,12 +90,14 @@ def _claim_new(prefix: Path) -> int:
             continue
         # Claimed first, then checked for holders: a reservation locks first, then checks the claim,
         # so of two at once at least one sees the other.
-        _write_atomically(claim_path(candidate), f"{prefix}\n")
+        _write_atomically(claim_path(candidate), f'{prefix}\n')
         if not held_now(candidate):
             return candidate
         claim_path(candidate).unlink(missing_ok=True)
-    raise RuntimeError(f"no ROS domain id in 1..{DOMAIN_ID_MAX} left for {prefix}: all are claimed by other "
-                       "checkouts or held by tests and runs; set ROS_DOMAIN_ID")
+    raise RuntimeError(
+        f'no ROS domain id in 1..{DOMAIN_ID_MAX} left for {prefix}: all are claimed by other '
+        'checkouts or held by tests and runs; set ROS_DOMAIN_ID'
+    )
 
 
 def in_venv() -> bool:
@@ -90,23 +112,24 @@ def command_domain(environ: Mapping[str, str] | None = None) -> tuple[int, str]:
 
     :raises ValueError: naming ``ROS_DOMAIN_ID`` when it is not an id in 0..101.
     """
-    text = (os.environ if environ is None else environ).get("ROS_DOMAIN_ID", "").strip()
+    text = (os.environ if environ is None else environ).get('ROS_DOMAIN_ID', '').strip()
     if text:
         try:
             domain_id = validate_domain_id(text)
         except ValueError as error:
-            raise ValueError(f"ROS_DOMAIN_ID={text}: {error}") from None
+            raise ValueError(f'ROS_DOMAIN_ID={text}: {error}') from None
         ours = in_venv() and read_domain_file(Path(sys.prefix) / DOMAIN_FILE) == domain_id
-        return domain_id, "checkout" if ours else "ROS_DOMAIN_ID"
+        return domain_id, 'checkout' if ours else 'ROS_DOMAIN_ID'
     if in_venv():
-        return checkout_domain_id(), "checkout"
-    return 0, "default"
+        return checkout_domain_id(), 'checkout'
+    return 0, 'default'
 
 
 def apply_command_environment() -> tuple[int, str]:
     """:func:`command_domain` exported as ``ROS_DOMAIN_ID`` with the localhost DDS setup
     (:func:`apply_localhost_environment`), for this process and the nodes it starts; the domain and its
-    source. What ``scripts/venv-run`` sets, for a command started without it."""
+    source. What ``scripts/venv-run`` sets, for a command started without it.
+    """
     domain_id, source = command_domain()
     apply_localhost_environment(domain_id)
     return domain_id, source
@@ -114,53 +137,60 @@ def apply_command_environment() -> tuple[int, str]:
 
 def attach_lines(domain: int, source: str, *, regions: int, keep_alive: bool = False) -> list[str]:
     """How another shell reaches a run's graph: its domain, a topic and a mask command (``regions``
-    weights) as typed there."""
-    prefix = ("" if source == "checkout" else f"ROS_DOMAIN_ID={domain} ") + _command_prefix()
-    until = "until Ctrl-C (--keep-alive)" if keep_alive else "while the bag plays"
-    return [f"attach from another shell {until}, ROS domain {domain} ({DOMAIN_SOURCES[source]}):",
-            f"  {prefix}salience-ros topic echo {graph.MATCH_TOPIC}   |   {prefix}salience-ros param set "
-            f"/{graph.SEQSLAM.name} mask \"[w1, ..., w{regions}]\""]
+    weights) as typed there.
+    """
+    prefix = ('' if source == 'checkout' else f'ROS_DOMAIN_ID={domain} ') + _command_prefix()
+    until = 'until Ctrl-C (--keep-alive)' if keep_alive else 'while the bag plays'
+    return [
+        f'attach from another shell {until}, ROS domain {domain} ({DOMAIN_SOURCES[source]}):',
+        f'  {prefix}salience-ros topic echo {graph.MATCH_TOPIC}   |   {prefix}salience-ros param set '
+        f'/{graph.SEQSLAM.name} mask "[w1, ..., w{regions}]"',
+    ]
 
 
 def _command_prefix() -> str:
     """``scripts/venv-run `` of the checkout whose venv runs this (relative in the checkout's folder), ''
-    outside such a venv (an activated venv or an install runs ``salience-ros`` as is)."""
-    script = Path(sys.prefix).parent / "scripts" / "venv-run"
+    outside such a venv (an activated venv or an install runs ``salience-ros`` as is).
+    """
+    script = Path(sys.prefix).parent / 'scripts' / 'venv-run'
     if not in_venv() or not script.is_file():
-        return ""
+        return ''
     try:
-        return f"{script.relative_to(Path.cwd())} "
+        return f'{script.relative_to(Path.cwd())} '
     except ValueError:
-        return f"{script} "
+        return f'{script} '
 
 
-
-def shell_environment(venv: str | os.PathLike[str], environ: Mapping[str, str] | None = None) -> dict[str, str]:
+def shell_environment(
+    venv: str | os.PathLike[str], environ: Mapping[str, str] | None = None
+) -> dict[str, str]:
     """The DDS variables ``scripts/venv-run`` exports for ``venv``'s checkout: the localhost setup with the
     installed Fast DDS profile (:func:`.dds.profile_path`, the lookup every command uses) and
-    ``ROS_DOMAIN_ID``, the checkout's unless ``environ`` has one (that one stays, checked by the commands)."""
-    given = (os.environ if environ is None else environ).get("ROS_DOMAIN_ID", "").strip()
+    ``ROS_DOMAIN_ID``, the checkout's unless ``environ`` has one (that one stays, checked by the commands).
+    """
+    given = (os.environ if environ is None else environ).get('ROS_DOMAIN_ID', '').strip()
     domain = checkout_domain_id(venv) if not given else 0
     variables = {name: localhost_environment(domain, {})[name] for name in LOCALHOST_VARIABLES}
     if given:
-        del variables["ROS_DOMAIN_ID"]
+        del variables['ROS_DOMAIN_ID']
     return variables
 
 
 def _main(argv: list[str]) -> int:
     """``python -m salience_ros.runner.domains environment VENV``: :func:`shell_environment` as ``NAME=value``
-    lines (scripts/venv-run exports them)."""
-    if len(argv) != 2 or argv[0] != "environment":
-        print("usage: python -m salience_ros.runner.domains environment VENV", file=sys.stderr)
+    lines (scripts/venv-run exports them).
+    """
+    if len(argv) != 2 or argv[0] != 'environment':
+        print('usage: python -m salience_ros.runner.domains environment VENV', file=sys.stderr)
         return 2
     try:
         variables = shell_environment(argv[1])
     except (RuntimeError, OSError) as error:
-        print(f"cannot set up DDS for {argv[1]}: {error}", file=sys.stderr)
+        print(f'cannot set up DDS for {argv[1]}: {error}', file=sys.stderr)
         return 2
-    print("".join(f"{name}={value}\n" for name, value in variables.items()), end="")
+    print(''.join(f'{name}={value}\n' for name, value in variables.items()), end='')
     return 0
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(_main(sys.argv[1:]))

@@ -1,5 +1,7 @@
 """A run's output folder: created (a free name of its own when asked), and removed again when the run
-leaves it empty (refused, or nothing recorded), up to the outermost folder the run created."""
+leaves it empty (refused, or nothing recorded), up to the outermost folder the run created.
+"""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,17 +11,18 @@ from .checks import RunArgumentError
 
 def make_output_folder(out_dir: Path, *, unique: bool) -> tuple[Path, Path | None]:
     """Create ``out_dir`` (with ``unique``, ``out_dir-2``, ... when it exists): the folder, and the
-    outermost folder this created (None if it existed), removed again if the run leaves it empty."""
+    outermost folder this created (None if it existed), removed again if the run leaves it empty.
+    """
     first_new = next((p for p in reversed([out_dir, *out_dir.parents]) if not p.exists()), None)
     for attempt in range(1, 1000):
-        folder = out_dir if attempt == 1 else out_dir.with_name(f"{out_dir.name}-{attempt}")
+        folder = out_dir if attempt == 1 else out_dir.with_name(f'{out_dir.name}-{attempt}')
         try:
             folder.parent.mkdir(parents=True, exist_ok=True)
             folder.mkdir(exist_ok=not unique)
             return folder, (first_new if attempt == 1 else folder)
         except FileExistsError:
             continue
-    raise RunArgumentError(f"--out {out_dir}: no free folder name")
+    raise RunArgumentError(f'--out {out_dir}: no free folder name')
 
 
 def remove_if_empty(created: Path | None, folder: Path) -> None:

@@ -11,6 +11,7 @@ replay -> ``/camera/image_raw`` -> camera_node -> ``/salience/frame`` -> seqslam
 poses); with the learner also ``/ground_truth/pose`` -> learner_node -> seqslam_node's ``mask``
 parameter.
 """
+
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
@@ -19,24 +20,26 @@ from pathlib import Path
 
 from ..io.share import PACKAGE_NAME as PACKAGE  # noqa: F401 - the launch file reads it here
 
-IMAGE_TOPIC = "/camera/image_raw"
-GROUND_TRUTH_TOPIC = "/ground_truth/pose"
-CLOCK_TOPIC = "/clock"
-FRAME_TOPIC = "/salience/frame"
-MATCH_TOPIC = "/place_match"
-CANDIDATES_TOPIC = "/place_match/candidates"
-MASK_TOPIC = "/salience/mask"
-LEARNED_MASK_TOPIC = "/salience/learned_mask"
+IMAGE_TOPIC = '/camera/image_raw'
+GROUND_TRUTH_TOPIC = '/ground_truth/pose'
+CLOCK_TOPIC = '/clock'
+FRAME_TOPIC = '/salience/frame'
+MATCH_TOPIC = '/place_match'
+CANDIDATES_TOPIC = '/place_match/candidates'
+MASK_TOPIC = '/salience/mask'
+LEARNED_MASK_TOPIC = '/salience/learned_mask'
 MATCH_POSE_TOPIC = '/place_match/pose'
 MATCH_IMAGE_TOPIC = '/place_match/image'
 MATCH_MARKERS_TOPIC = '/place_match/markers'
 
 #: What the runner records to ``OUT/place_match``: topic -> message type.
-RECORDED = {MATCH_TOPIC: "geometry_msgs/msg/PointStamped",
-            CANDIDATES_TOPIC: "geometry_msgs/msg/PointStamped",
-            MASK_TOPIC: "std_msgs/msg/Float32MultiArray",
-            MATCH_POSE_TOPIC: 'geometry_msgs/msg/PoseWithCovarianceStamped',
-            MATCH_MARKERS_TOPIC: 'visualization_msgs/msg/MarkerArray'}
+RECORDED = {
+    MATCH_TOPIC: 'geometry_msgs/msg/PointStamped',
+    CANDIDATES_TOPIC: 'geometry_msgs/msg/PointStamped',
+    MASK_TOPIC: 'std_msgs/msg/Float32MultiArray',
+    MATCH_POSE_TOPIC: 'geometry_msgs/msg/PoseWithCovarianceStamped',
+    MATCH_MARKERS_TOPIC: 'visualization_msgs/msg/MarkerArray',
+}
 
 
 @dataclass(frozen=True)
@@ -64,31 +67,62 @@ class GraphNode:
     @property
     def label(self) -> str:
         """Short name for log prefixes and messages (``seqslam`` for ``seqslam_node``)."""
-        return self.name.removesuffix("_node")
+        return self.name.removesuffix('_node')
 
 
-SIM_TIME = {"use_sim_time": True}
+SIM_TIME = {'use_sim_time': True}
 
 CAMERA = GraphNode(
-    name="camera_node", module="salience_ros.nodes.camera_node", executable="camera_node",
-    params_file="camera_node.yaml", publishes=(FRAME_TOPIC,), subscribes=(IMAGE_TOPIC,), fixed=SIM_TIME)
+    name='camera_node',
+    module='salience_ros.nodes.camera_node',
+    executable='camera_node',
+    params_file='camera_node.yaml',
+    publishes=(FRAME_TOPIC,),
+    subscribes=(IMAGE_TOPIC,),
+    fixed=SIM_TIME,
+)
 SEQSLAM = GraphNode(
-    name="seqslam_node", module="salience_ros.nodes.seqslam_node", executable="seqslam_node",
-    params_file="seqslam_node.yaml",
-    publishes=(MATCH_TOPIC, CANDIDATES_TOPIC, MASK_TOPIC, MATCH_POSE_TOPIC, MATCH_IMAGE_TOPIC, MATCH_MARKERS_TOPIC),
-    subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC), fixed={**SIM_TIME, 'pose_topic': GROUND_TRUTH_TOPIC},
-    per_run=("reference_frames", "map_path"),
-    launch_arguments={"reference_frames": "reference_frames"})
+    name='seqslam_node',
+    module='salience_ros.nodes.seqslam_node',
+    executable='seqslam_node',
+    params_file='seqslam_node.yaml',
+    publishes=(
+        MATCH_TOPIC,
+        CANDIDATES_TOPIC,
+        MASK_TOPIC,
+        MATCH_POSE_TOPIC,
+        MATCH_IMAGE_TOPIC,
+        MATCH_MARKERS_TOPIC,
+    ),
+    subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC),
+    fixed={**SIM_TIME, 'pose_topic': GROUND_TRUTH_TOPIC},
+    per_run=('reference_frames', 'map_path'),
+    launch_arguments={'reference_frames': 'reference_frames'},
+)
 LEARNER = GraphNode(
-    name="learner_node", module="salience_ros.nodes.learner_node", executable="learner_node",
-    params_file="learner_node.yaml", publishes=(LEARNED_MASK_TOPIC,), subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC),
-    fixed=SIM_TIME, per_run=("reference_frames", "match_tolerance_m", "update_period"),
-    launch_arguments={"reference_frames": "reference_frames"}, learner_only=True)
+    name='learner_node',
+    module='salience_ros.nodes.learner_node',
+    executable='learner_node',
+    params_file='learner_node.yaml',
+    publishes=(LEARNED_MASK_TOPIC,),
+    subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC),
+    fixed=SIM_TIME,
+    per_run=('reference_frames', 'match_tolerance_m', 'update_period'),
+    launch_arguments={'reference_frames': 'reference_frames'},
+    learner_only=True,
+)
 REPLAY = GraphNode(
-    name="replay_node", module="salience_ros.nodes.replay_node", executable="replay_node",
-    params_file="replay_node.yaml", publishes=(IMAGE_TOPIC, GROUND_TRUTH_TOPIC, CLOCK_TOPIC), subscribes=(),
-    fixed={"wait_for_subscribers": 30.0, "publish_clock": True}, per_run=("bag_path", "rate", "topics"),
-    launch_arguments={"bag_path": "bag", "rate": "rate"}, replay=True)
+    name='replay_node',
+    module='salience_ros.nodes.replay_node',
+    executable='replay_node',
+    params_file='replay_node.yaml',
+    publishes=(IMAGE_TOPIC, GROUND_TRUTH_TOPIC, CLOCK_TOPIC),
+    subscribes=(),
+    fixed={'wait_for_subscribers': 30.0, 'publish_clock': True},
+    per_run=('bag_path', 'rate', 'topics'),
+    launch_arguments={'bag_path': 'bag', 'rate': 'rate'},
+    replay=True,
+)
 
 #: Every node, in start order.
 NODES = (CAMERA, SEQSLAM, LEARNER, REPLAY)
@@ -96,10 +130,10 @@ NODES = (CAMERA, SEQSLAM, LEARNER, REPLAY)
 #: Launch file arguments: name -> (default, description). ``bag`` empty: no replay;
 #: ``learn`` true: the learner runs too.
 LAUNCH_ARGUMENTS = {
-    "bag": ("", "rosbag2 bag to replay (empty: none)"),
-    "reference_frames": ("0", "the first N frames become the map (localise mode)"),
-    "rate": ("1.0", "replay speed factor"),
-    "learn": ("false", "also run the UCS learner node"),
+    'bag': ('', 'rosbag2 bag to replay (empty: none)'),
+    'reference_frames': ('0', 'the first N frames become the map (localise mode)'),
+    'rate': ('1.0', 'replay speed factor'),
+    'learn': ('false', 'also run the UCS learner node'),
 }
 
 
@@ -111,14 +145,24 @@ def pipeline(*, learn: bool) -> tuple[GraphNode, ...]:
 def parameter_text(value) -> str:
     """A parameter value as written after ``-p name:=`` (YAML: ``true``, ``5.0``, ``['/a']``)."""
     if isinstance(value, bool):
-        return "true" if value else "false"
+        return 'true' if value else 'false'
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(f"'{v}'" if isinstance(v, str) else parameter_text(v) for v in value) + "]"
+        return (
+            '['
+            + ', '.join(f"'{v}'" if isinstance(v, str) else parameter_text(v) for v in value)
+            + ']'
+        )
     return str(value)
 
 
-def ros_arguments(node: GraphNode, *, config: Path, values: Mapping[str, object] | None = None,
-                  params_files: Iterable[Path] = (), overrides: Sequence[str] = ()) -> list[str]:
+def ros_arguments(
+    node: GraphNode,
+    *,
+    config: Path,
+    values: Mapping[str, object] | None = None,
+    params_files: Iterable[Path] = (),
+    overrides: Sequence[str] = (),
+) -> list[str]:
     """``--ros-args`` of ``node``: its parameter file, ``params_files``, ``values``, ``fixed``, ``overrides``.
 
     ``values``: per-run parameters (a subset of ``node.per_run``; others stay as in the files).
@@ -128,16 +172,18 @@ def ros_arguments(node: GraphNode, *, config: Path, values: Mapping[str, object]
     values = dict(values or {})
     unknown = sorted(set(values) - set(node.per_run))
     if unknown:
-        raise ValueError(f"{node.name}: {', '.join(unknown)} not among its per-run parameters "
-                         f"({', '.join(node.per_run) or 'none'})")
-    arguments = ["--ros-args", "--params-file", str(Path(config) / node.params_file)]
+        raise ValueError(
+            f'{node.name}: {", ".join(unknown)} not among its per-run parameters '
+            f'({", ".join(node.per_run) or "none"})'
+        )
+    arguments = ['--ros-args', '--params-file', str(Path(config) / node.params_file)]
     for path in params_files:
-        arguments += ["--params-file", str(path)]
+        arguments += ['--params-file', str(path)]
     for name in node.per_run:
         if name in values:
-            arguments += ["-p", f"{name}:={parameter_text(values[name])}"]
+            arguments += ['-p', f'{name}:={parameter_text(values[name])}']
     for name, value in node.fixed.items():
-        arguments += ["-p", f"{name}:={parameter_text(value)}"]
+        arguments += ['-p', f'{name}:={parameter_text(value)}']
     for override in overrides:
-        arguments += ["-p", override]
+        arguments += ['-p', override]
     return arguments

@@ -10,14 +10,15 @@ each of its publishers and subscriptions), :meth:`Recorder.wait_for_nodes` waits
 missing and the recorder's subscriptions are matched to their publishers, and
 :meth:`Recorder.other_nodes` names the nodes another graph already has on the domain.
 """
+
 from __future__ import annotations
 
-import os
-import threading
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
+import threading
+import time
 
 from . import graph
 from .supervisor import ManagedProcess
@@ -31,14 +32,18 @@ class NodeExited(GraphError):
     """A node exited while the graph came up: ``label``, its exit ``code`` and output ``lines``."""
 
     def __init__(self, label: str, code: int | None, lines: list[str], tail: str) -> None:
-        super().__init__(f"{label} node did not start (exit {code}):\n{tail}")
+        super().__init__(f'{label} node did not start (exit {code}):\n{tail}')
         self.label, self.code, self.lines = label, code, lines
 
     @property
     def reason(self) -> str:
         """The node's last error line without its log prefix (``cannot start: ...``), else ''."""
-        errors = [line for line in self.lines if "[ERROR]" in line]
-        return errors[-1].rsplit("]: ", 1)[-1].strip().removeprefix("cannot start: ") if errors else ""
+        errors = [line for line in self.lines if '[ERROR]' in line]
+        return (
+            errors[-1].rsplit(']: ', 1)[-1].strip().removeprefix('cannot start: ')
+            if errors
+            else ''
+        )
 
 
 def graph_missing(node, specs: Sequence[graph.GraphNode]) -> list[str]:
@@ -49,15 +54,27 @@ def graph_missing(node, specs: Sequence[graph.GraphNode]) -> list[str]:
         if spec.name not in present:
             missing.append(spec.name)
             continue
-        for kind, topics, info in (("publisher", spec.publishes, node.get_publishers_info_by_topic),
-                                   ("subscription", spec.subscribes, node.get_subscriptions_info_by_topic)):
-            missing += [f"{spec.name} {kind} on {topic}" for topic in topics
-                        if not any(endpoint.node_name == spec.name for endpoint in info(topic))]
+        for kind, topics, info in (
+            ('publisher', spec.publishes, node.get_publishers_info_by_topic),
+            ('subscription', spec.subscribes, node.get_subscriptions_info_by_topic),
+        ):
+            missing += [
+                f'{spec.name} {kind} on {topic}'
+                for topic in topics
+                if not any(endpoint.node_name == spec.name for endpoint in info(topic))
+            ]
     return missing
 
 
-def wait_for_nodes(node, specs: Sequence[graph.GraphNode], processes: dict[str, ManagedProcess], *,
-                   timeout: float, extra=lambda: [], check: Callable[[], None] = lambda: None) -> None:
+def wait_for_nodes(
+    node,
+    specs: Sequence[graph.GraphNode],
+    processes: dict[str, ManagedProcess],
+    *,
+    timeout: float,
+    extra=lambda: [],
+    check: Callable[[], None] = lambda: None,
+) -> None:
     """Wait until ``graph_missing(node, specs)`` and ``extra()`` are empty; then mark ``processes`` ready.
 
     ``processes``: node name -> its process, watched so that one exiting ends the wait
@@ -76,7 +93,9 @@ def wait_for_nodes(node, specs: Sequence[graph.GraphNode], processes: dict[str, 
         if not missing:
             break
         if time.monotonic() > deadline:
-            raise GraphError(f"nodes not up after {timeout:g} s; missing in the ROS graph: {', '.join(missing)}")
+            raise GraphError(
+                f'nodes not up after {timeout:g} s; missing in the ROS graph: {", ".join(missing)}'
+            )
         time.sleep(0.05)
     for process in processes.values():
         process.ready = True
@@ -98,12 +117,13 @@ class BagStream:
         self._lock = threading.Lock()
         self._closed = False
         #: the first write error (the disk full, the folder gone): writing stops, the run reports it
-        self.error: str = ""
+        self.error: str = ''
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, raw: bytes) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
 
         from ..io.bags import jazzy_typestore
+
         with self._lock:
             if self._closed:
                 return
@@ -115,16 +135,17 @@ class BagStream:
                 connection = self._connections.get(topic)
                 if connection is None:
                     connection = self._connections[topic] = self._writer.add_connection(
-                        topic, msgtype, typestore=self._typestore)
+                        topic, msgtype, typestore=self._typestore
+                    )
                 self._writer.write(connection, stamp_ns, raw)
                 self.count += 1
             except Exception as error:  # noqa: BLE001 - in the spin thread: keep it, the run reports it
-                self.error = self.error or f"{type(error).__name__}: {error}"
+                self.error = self.error or f'{type(error).__name__}: {error}'
                 self._closed = True
 
     def flush(self) -> None:
         with self._lock:
-            storage = getattr(self._writer, "storage", None)
+            storage = getattr(self._writer, 'storage', None)
             if storage is None or self._closed:
                 return
             try:
@@ -132,7 +153,7 @@ class BagStream:
                     storage.close_chunk()
                 storage.bio.flush()
             except Exception as error:  # noqa: BLE001 - as in write()
-                self.error = self.error or f"{type(error).__name__}: {error}"
+                self.error = self.error or f'{type(error).__name__}: {error}'
 
     def close(self) -> bool:
         """Finalise the bag (footer, metadata.yaml); False when nothing was written (no bag)."""
@@ -144,14 +165,15 @@ class BagStream:
             try:
                 writer.close()
             except Exception as error:  # noqa: BLE001 - as in write(); what was flushed stays readable
-                self.error = self.error or f"{type(error).__name__}: {error}"
+                self.error = self.error or f'{type(error).__name__}: {error}'
             return True
 
 
 @dataclass
 class Recording:
     """Raw messages received over DDS: (topic, msgtype, receive time ns, bytes), in arrival order,
-    also written to ``stream`` (a :class:`BagStream`) as they arrive."""
+    also written to ``stream`` (a :class:`BagStream`) as they arrive.
+    """
 
     messages: list = field(default_factory=list)
     counts: dict = field(default_factory=dict)
@@ -174,6 +196,7 @@ class Recording:
     def decoded(self, topic: str, message_type) -> list:
         """The messages of ``topic`` deserialised as ``message_type``, in arrival order."""
         from rclpy.serialization import deserialize_message
+
         with self.lock:
             raw = [m[3] for m in self.messages if m[0] == topic]
         return [deserialize_message(r, message_type) for r in raw]
@@ -192,23 +215,33 @@ class Recorder:
     #: Seconds between flushes of the recording to its file.
     FLUSH_PERIOD = 0.5
 
-    def __init__(self, *, domain_id: int, output_bag: Path | None = None, record: bool = True) -> None:
+    def __init__(
+        self, *, domain_id: int, output_bag: Path | None = None, record: bool = True
+    ) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
 
-        self.recording = Recording(stream=BagStream(output_bag) if output_bag is not None else None)
+        self.recording = Recording(
+            stream=BagStream(output_bag) if output_bag is not None else None
+        )
         self._subscriptions = {}
         self._context = rclpy.Context()
         # args: none of this process's command line (a '-p x:=y' there is for seqslam_node)
-        rclpy.init(args=["salience-ros"], context=self._context, domain_id=domain_id,
-                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        rclpy.init(
+            args=['salience-ros'],
+            context=self._context,
+            domain_id=domain_id,
+            signal_handler_options=rclpy.signals.SignalHandlerOptions.NO,
+        )
         self._executor = self._thread = self.node = None
         try:
-            self.node = Node(f"salience_recorder_{os.getpid()}", context=self._context)
+            self.node = Node(f'salience_recorder_{os.getpid()}', context=self._context)
             self._executor = SingleThreadedExecutor(context=self._context)
             self._executor.add_node(self.node)
-            self._thread = threading.Thread(target=self._executor.spin, name="recorder", daemon=True)
+            self._thread = threading.Thread(
+                target=self._executor.spin, name='recorder', daemon=True
+            )
             self._thread.start()
             if record:
                 self.record()
@@ -228,13 +261,16 @@ class Recorder:
         if self._subscriptions:
             return
         queue = reliable(1000)
-        for topic, qos, kind in ((graph.MATCH_TOPIC, queue, PointStamped),
-                                 (graph.CANDIDATES_TOPIC, queue, PointStamped),
-                                 (graph.MASK_TOPIC, LATCHED, Float32MultiArray),
-                                 (graph.MATCH_POSE_TOPIC, queue, PoseWithCovarianceStamped),
-                                 (graph.MATCH_MARKERS_TOPIC, LATCHED, MarkerArray)):
+        for topic, qos, kind in (
+            (graph.MATCH_TOPIC, queue, PointStamped),
+            (graph.CANDIDATES_TOPIC, queue, PointStamped),
+            (graph.MASK_TOPIC, LATCHED, Float32MultiArray),
+            (graph.MATCH_POSE_TOPIC, queue, PoseWithCovarianceStamped),
+            (graph.MATCH_MARKERS_TOPIC, LATCHED, MarkerArray),
+        ):
             self._subscriptions[topic] = self.node.create_subscription(
-                kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True)
+                kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True
+            )
         self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))
         if self.recording.stream is not None:
             self.node.create_timer(self.FLUSH_PERIOD, self.recording.stream.flush)
@@ -242,55 +278,86 @@ class Recorder:
     def _on_clock(self, message) -> None:
         self.recording.clock_ns = message.clock.sec * 1_000_000_000 + message.clock.nanosec
 
-    def other_nodes(self, *, settle: float = 1.5, check: Callable[[], None] = lambda: None) -> list[str]:
+    def other_nodes(
+        self, *, settle: float = 1.5, check: Callable[[], None] = lambda: None
+    ) -> list[str]:
         """Nodes of the ROS graph on this domain other than this recorder, watched for ``settle`` s
-        (discovery of the participants already there); returns as soon as one shows up."""
+        (discovery of the participants already there); returns as soon as one shows up.
+        """
         own = self.node.get_name()
         deadline = time.monotonic() + settle
         while True:
             check()
             # hidden nodes (a leading _) are tools attached to a graph: salience-ros topic/param, ros2's daemon
-            others = sorted({f"{namespace.rstrip('/')}/{name}" for name, namespace
-                             in self.node.get_node_names_and_namespaces() if name != own and not name.startswith("_")})
+            others = sorted(
+                {
+                    f'{namespace.rstrip("/")}/{name}'
+                    for name, namespace in self.node.get_node_names_and_namespaces()
+                    if name != own and not name.startswith('_')
+                }
+            )
             if others or time.monotonic() >= deadline:
                 return others
             time.sleep(0.05)
 
     def call_trigger(self, service: str, *, timeout: float = 10.0) -> str | None:
         """Call the ``std_srvs/Trigger`` ``service`` (the spin thread serves the answer): None when it
-        succeeded, else why not (its message, or that it is absent or silent)."""
+        succeeded, else why not (its message, or that it is absent or silent).
+        """
         from std_srvs.srv import Trigger
 
         client = self.node.create_client(Trigger, service)
         try:
             if not client.wait_for_service(timeout_sec=timeout):
-                return f"{service} not available"
+                return f'{service} not available'
             future = client.call_async(Trigger.Request())
             deadline = time.monotonic() + timeout
             while not future.done():
                 if time.monotonic() > deadline:
-                    return f"{service} did not answer within {timeout:g} s"
+                    return f'{service} did not answer within {timeout:g} s'
                 time.sleep(0.02)
             response = future.result()
-            return None if response is not None and response.success else getattr(response, "message", "failed")
+            return (
+                None
+                if response is not None and response.success
+                else getattr(response, 'message', 'failed')
+            )
         finally:
             self.node.destroy_client(client)
 
     def unmatched(self, specs: Sequence[graph.GraphNode]) -> list[str]:
         """The recorded topics published by ``specs`` whose subscription here has no matched publisher yet."""
         published = {topic for spec in specs for topic in spec.publishes}
-        return [f"recorder subscription on {topic}" for topic, subscription in self._subscriptions.items()
-                if topic in published and subscription.get_publisher_count() < 1]
+        return [
+            f'recorder subscription on {topic}'
+            for topic, subscription in self._subscriptions.items()
+            if topic in published and subscription.get_publisher_count() < 1
+        ]
 
-    def wait_for_nodes(self, specs: Sequence[graph.GraphNode], processes: dict[str, ManagedProcess], *,
-                       timeout: float = 60.0, check: Callable[[], None] = lambda: None) -> None:
+    def wait_for_nodes(
+        self,
+        specs: Sequence[graph.GraphNode],
+        processes: dict[str, ManagedProcess],
+        *,
+        timeout: float = 60.0,
+        check: Callable[[], None] = lambda: None,
+    ) -> None:
         """:func:`wait_for_nodes` through this node, until the recorded topics are matched too."""
-        wait_for_nodes(self.node, specs, processes, timeout=timeout, extra=lambda: self.unmatched(specs), check=check)
+        wait_for_nodes(
+            self.node,
+            specs,
+            processes,
+            timeout=timeout,
+            extra=lambda: self.unmatched(specs),
+            check=check,
+        )
 
     def close(self) -> bool:
         """Stop spinning, destroy the node, shut the context down (a spin thread left behind aborts the
-        interpreter at exit), then finalise the recording's bag. Returns whether a bag was written."""
+        interpreter at exit), then finalise the recording's bag. Returns whether a bag was written.
+        """
         import rclpy
+
         if self._executor is not None:
             self._executor.shutdown(timeout_sec=1.0)
         if self._thread is not None:

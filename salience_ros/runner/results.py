@@ -1,5 +1,7 @@
 """A run's result from its recording: the candidates received counted and scored against the bags'
-frames and ground truth (:mod:`.scoring`), the masks seqslam_node had in force, the notes to print."""
+frames and ground truth (:mod:`.scoring`), the masks seqslam_node had in force, the notes to print.
+"""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -10,7 +12,7 @@ import numpy as np
 
 from . import graph
 from .recorder import Recording
-from .scoring import Frames, RunScore, load_template_stamps, report_lines, score_run
+from .scoring import Frames, load_template_stamps, report_lines, RunScore, score_run
 
 if TYPE_CHECKING:
     from .run import RunPlan
@@ -20,14 +22,15 @@ if TYPE_CHECKING:
 class GraphResult:
     """What a run produced: the counts and figures (:class:`~.scoring.RunScore`), where it recorded, the
     masks seqslam_node had in force (``/salience/mask`` as recorded, in order: the start-up one, then each
-    accepted change)."""
+    accepted change).
+    """
 
     run: RunScore
     output_bag: Path | None
     tolerance_m: float
     frames: int = 0
     replay_seconds: float = 0.0
-    interrupted: str = ""
+    interrupted: str = ''
     notes: list[str] = field(default_factory=list)
     masks: list[list[float]] = field(default_factory=list)
 
@@ -52,23 +55,55 @@ class GraphResult:
         return self.run.curve
 
 
-def graph_result(recording: Recording, plan: RunPlan, *, templates: Path, tolerance_m: float, output_bag: Path,
-            written: bool, replay_seconds: float, interrupted: str, notes=()) -> GraphResult:
+def graph_result(
+    recording: Recording,
+    plan: RunPlan,
+    *,
+    templates: Path,
+    tolerance_m: float,
+    output_bag: Path,
+    written: bool,
+    replay_seconds: float,
+    interrupted: str,
+    notes=(),
+) -> GraphResult:
     """The run's :class:`GraphResult` from what ``recording`` holds so far."""
     try:
-        result = score(recording, plan, templates=templates, tolerance_m=tolerance_m,
-                       interrupted=bool(interrupted))
-    except (ValueError, OSError) as error:  # the bags cannot be read again: the recording stays, unscored
-        result = RunScore(queries=plan.queries, answered=0, accepted=0,
-                          why_unscored=f"cannot read the bags' frames to count and score the answers: {error}")
+        result = score(
+            recording,
+            plan,
+            templates=templates,
+            tolerance_m=tolerance_m,
+            interrupted=bool(interrupted),
+        )
+    except (
+        ValueError,
+        OSError,
+    ) as error:  # the bags cannot be read again: the recording stays, unscored
+        result = RunScore(
+            queries=plan.queries,
+            answered=0,
+            accepted=0,
+            why_unscored=f"cannot read the bags' frames to count and score the answers: {error}",
+        )
     from std_msgs.msg import Float32MultiArray
 
     stream = recording.stream
-    masks = [[float(v) for v in m.data] for m in recording.decoded(graph.MASK_TOPIC, Float32MultiArray)]
-    return GraphResult(result, output_bag if written else None, tolerance_m, frames=plan.frames,
-                       replay_seconds=replay_seconds, interrupted=interrupted, masks=masks,
-                       notes=report_lines(result, reference_frames=plan.reference_frames) + list(notes)
-                       + ([f"recording to {output_bag} failed: {stream.error}"] if stream.error else []))
+    masks = [
+        [float(v) for v in m.data] for m in recording.decoded(graph.MASK_TOPIC, Float32MultiArray)
+    ]
+    return GraphResult(
+        result,
+        output_bag if written else None,
+        tolerance_m,
+        frames=plan.frames,
+        replay_seconds=replay_seconds,
+        interrupted=interrupted,
+        masks=masks,
+        notes=report_lines(result, reference_frames=plan.reference_frames)
+        + list(notes)
+        + ([f'recording to {output_bag} failed: {stream.error}'] if stream.error else []),
+    )
 
 
 def _frames(plan: RunPlan) -> Frames:
@@ -79,11 +114,19 @@ def _frames(plan: RunPlan) -> Frames:
         if bag.path not in read:
             read[bag.path] = frame_positions(bag.path)
     parts = [read[bag.path] for bag in plan.bags]
-    return Frames(np.concatenate([p.stamps_ns for p in parts]), np.concatenate([p.positions for p in parts]))
+    return Frames(
+        np.concatenate([p.stamps_ns for p in parts]), np.concatenate([p.positions for p in parts])
+    )
 
 
-def score(recording: Recording, plan: RunPlan, *, templates: Path, tolerance_m: float,
-          interrupted: bool = False) -> RunScore:
+def score(
+    recording: Recording,
+    plan: RunPlan,
+    *,
+    templates: Path,
+    tolerance_m: float,
+    interrupted: bool = False,
+) -> RunScore:
     """The run's candidates against its frames and the bags' ground truth (:func:`~.scoring.score_run`)."""
     from geometry_msgs.msg import PointStamped
 
@@ -94,8 +137,15 @@ def score(recording: Recording, plan: RunPlan, *, templates: Path, tolerance_m: 
 
     candidates = recording.decoded(graph.CANDIDATES_TOPIC, PointStamped)
     accepted = recording.decoded(graph.MATCH_TOPIC, PointStamped)
-    return score_run(candidate_stamps=stamps(candidates), matches=[int(c.point.x) for c in candidates],
-                     scores=[c.point.y for c in candidates], accepted_stamps=stamps(accepted), frames=_frames(plan),
-                     reference_frames=plan.reference_frames, template_stamps=load_template_stamps(templates),
-                     template_learning=bool(plan.seqslam.get("template_learning", False)),
-                     tolerance_m=tolerance_m, interrupted=interrupted)
+    return score_run(
+        candidate_stamps=stamps(candidates),
+        matches=[int(c.point.x) for c in candidates],
+        scores=[c.point.y for c in candidates],
+        accepted_stamps=stamps(accepted),
+        frames=_frames(plan),
+        reference_frames=plan.reference_frames,
+        template_stamps=load_template_stamps(templates),
+        template_learning=bool(plan.seqslam.get('template_learning', False)),
+        tolerance_m=tolerance_m,
+        interrupted=interrupted,
+    )

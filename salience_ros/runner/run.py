@@ -16,26 +16,47 @@ when the bags are done and the nodes stay up until such a signal, its normal end
 warnings, errors, readiness and mask-update lines are shown; ``SALIENCE_ROS_DEBUG_ECHO=1`` shows
 all their lines.
 """
+
 from __future__ import annotations
 
-import os
-import sys
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
+import sys
+import time
 
 from ..io.share import config_dir
 from . import graph
-from .checks import (RunArgumentError, check_bag, check_number, check_output_file, check_output_folder,
-                     check_run_parameters)
-from .dds import (DOMAIN_ID_MAX, DomainBusyError, apply_localhost_environment, localhost_environment, lock_holder,
-                  lock_run_domain, unlock_run_domain)
-from .domains import DOMAIN_SOURCES, attach_lines, command_domain
+from .checks import (
+    check_bag,
+    check_number,
+    check_output_file,
+    check_output_folder,
+    check_run_parameters,
+    RunArgumentError,
+)
+from .dds import (
+    apply_localhost_environment,
+    DOMAIN_ID_MAX,
+    DomainBusyError,
+    localhost_environment,
+    lock_holder,
+    lock_run_domain,
+    unlock_run_domain,
+)
+from .domains import attach_lines, command_domain, DOMAIN_SOURCES
 from .folders import make_output_folder, remove_if_empty
 from .recorder import GraphError, NodeExited, Recorder, Recording
-from .results import GraphResult, graph_result
-from .supervisor import Interrupted, Interruption, ManagedProcess, ProcessManager, child_environment, python_module
+from .results import graph_result, GraphResult
+from .supervisor import (
+    child_environment,
+    Interrupted,
+    Interruption,
+    ManagedProcess,
+    ProcessManager,
+    python_module,
+)
 
 #: Seconds the replay waits for its subscribers; the pipeline nodes get as long to come up.
 NODE_START_TIMEOUT = 60.0
@@ -49,7 +70,8 @@ class RunError(RuntimeError):
 
 class RunRefused(RunError):
     """A mistake found before the work started (an argument, a file, a busy domain, a parameter a node
-    refused): one line, exit 2, nothing left behind."""
+    refused): one line, exit 2, nothing left behind.
+    """
 
 
 @dataclass(frozen=True)
@@ -67,7 +89,8 @@ class BagFrames:
 @dataclass(frozen=True)
 class RunPlan:
     """The bags in replay order, the frames of the reference pass and the query frames after it, and the
-    parameters as checked: params files, ``-p`` overrides, seqslam_node's values in force."""
+    parameters as checked: params files, ``-p`` overrides, seqslam_node's values in force.
+    """
 
     bags: list[BagFrames]
     reference_frames: int
@@ -84,138 +107,241 @@ class RunPlan:
 def reference_frames_of(bag) -> int | None:
     """The first frame index of the second traverse, from a demo bag's metadata (None if absent)."""
     from ..io.image_bags import traverse_info
+
     try:
-        first = traverse_info(bag)["traverse_first_index"]
+        first = traverse_info(bag)['traverse_first_index']
     except Exception:  # noqa: BLE001 - no metadata.yaml, a single file, unreadable metadata: not a demo bag
         return None
     return first[1] if len(first) > 1 else None
 
 
-def plan_run(*, bag: Path, reference_bag: Path | None, reference_frames: int | None, rate: float = 1.0,
-             tolerance_m: float = 0.0, learn_period: float = 0.0, params_files=(), overrides=(),
-             out_dir: Path | None = None, json_path: Path | None = None) -> RunPlan:
+def plan_run(
+    *,
+    bag: Path,
+    reference_bag: Path | None,
+    reference_frames: int | None,
+    rate: float = 1.0,
+    tolerance_m: float = 0.0,
+    learn_period: float = 0.0,
+    params_files=(),
+    overrides=(),
+    out_dir: Path | None = None,
+    json_path: Path | None = None,
+) -> RunPlan:
     """Check every argument and file of a run (``json_path``: the ``--json`` file), open the bags once;
-    raises RunRefused naming the mistake."""
+    raises RunRefused naming the mistake.
+    """
     try:
-        check_number("--rate", rate, strict=True)
-        check_number("--tolerance-m", tolerance_m)
-        check_number("--learn", learn_period)
+        check_number('--rate', rate, strict=True)
+        check_number('--tolerance-m', tolerance_m)
+        check_number('--learn', learn_period)
         if reference_frames is not None and reference_frames < 0:
-            raise RunArgumentError(f"--reference-frames must be >= 0, got {reference_frames}")
+            raise RunArgumentError(f'--reference-frames must be >= 0, got {reference_frames}')
         if out_dir is not None:
             check_output_folder(out_dir)
         if json_path is not None:
-            check_output_file(json_path, what="--json", out=out_dir)
+            check_output_file(json_path, what='--json', out=out_dir)
         learn = learn_period > 0
         topics = (graph.IMAGE_TOPIC,) + ((graph.GROUND_TRUTH_TOPIC,) if learn else ())
         bags = []
-        for option, path in ([("--reference-bag", reference_bag)] if reference_bag else []) + [("--bag", bag)]:
+        for option, path in ([('--reference-bag', reference_bag)] if reference_bag else []) + [
+            ('--bag', bag)
+        ]:
             bags.append(BagFrames(Path(path), *check_bag(option, Path(path), topics=topics)))
         if reference_bag:
             if reference_frames is not None and reference_frames != bags[0].images:
-                raise RunArgumentError(f"--reference-frames {reference_frames}: --reference-bag {reference_bag} has "
-                                       f"{bags[0].images} frames (give one of them)")
+                raise RunArgumentError(
+                    f'--reference-frames {reference_frames}: --reference-bag {reference_bag} has '
+                    f'{bags[0].images} frames (give one of them)'
+                )
             reference_frames = bags[0].images
         elif reference_frames is None:
             reference_frames = reference_frames_of(bag)
             if reference_frames is None:
-                raise RunArgumentError(f"--bag {bag}: say where the reference pass ends (--reference-frames N or "
-                                       "--reference-bag)")
+                raise RunArgumentError(
+                    f'--bag {bag}: say where the reference pass ends (--reference-frames N or '
+                    '--reference-bag)'
+                )
         total = sum(b.images for b in bags)
         if total - reference_frames <= 0:
-            raise RunArgumentError(f"--reference-frames {reference_frames}: {bag} has {total} frames, all in the "
-                                   "reference pass: nothing to match")
-        seqslam = check_run_parameters([Path(p) for p in params_files], list(overrides),
-                                       [node.name for node in graph.pipeline(learn=learn)])
+            raise RunArgumentError(
+                f'--reference-frames {reference_frames}: {bag} has {total} frames, all in the '
+                'reference pass: nothing to match'
+            )
+        seqslam = check_run_parameters(
+            [Path(p) for p in params_files],
+            list(overrides),
+            [node.name for node in graph.pipeline(learn=learn)],
+        )
     except RunArgumentError as error:
         raise RunRefused(str(error)) from None
-    return RunPlan(bags, reference_frames, total - reference_frames, [Path(p) for p in params_files],
-                   list(overrides), seqslam)
+    return RunPlan(
+        bags,
+        reference_frames,
+        total - reference_frames,
+        [Path(p) for p in params_files],
+        list(overrides),
+        seqslam,
+    )
 
 
 def choose_domain() -> tuple[int, str]:
     """This run's ROS domain, locked for its graph, and where it came from (:func:`~.dds.command_domain`:
-    ``ROS_DOMAIN_ID``, else the checkout's); refused when another ``salience-ros run`` is on it."""
+    ``ROS_DOMAIN_ID``, else the checkout's); refused when another ``salience-ros run`` is on it.
+    """
     try:
         domain, source = command_domain()
-    except (ValueError, RuntimeError, OSError) as error:  # a bad ROS_DOMAIN_ID, no id left to claim
+    except (
+        ValueError,
+        RuntimeError,
+        OSError,
+    ) as error:  # a bad ROS_DOMAIN_ID, no id left to claim
         raise RunRefused(str(error)) from None
     try:
         return lock_run_domain(domain), source
     except DomainBusyError:
-        holder = lock_holder(domain, "run")
-        raise RunRefused(f"ROS domain {domain} ({DOMAIN_SOURCES[source]}) is in use by another salience-ros run"
-                         f"{f' (pid {holder})' if holder else ''}: attach to it, stop it first (Ctrl-C in its "
-                         f"shell), or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})"
-                         ) from None
+        holder = lock_holder(domain, 'run')
+        raise RunRefused(
+            f'ROS domain {domain} ({DOMAIN_SOURCES[source]}) is in use by another salience-ros run'
+            f'{f" (pid {holder})" if holder else ""}: attach to it, stop it first (Ctrl-C in its '
+            f'shell), or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})'
+        ) from None
 
 
 #: A node's output line holding one of these is shown (warnings, errors, readiness, a crash's first line).
-ECHOED = ("[WARN]", "[ERROR]", "ready:", "done:", "mask pushed", "mask push", "mask updated", "Traceback",
-          "Exception", "terminate called", "Fatal Python error")
+ECHOED = (
+    '[WARN]',
+    '[ERROR]',
+    'ready:',
+    'done:',
+    'mask pushed',
+    'mask push',
+    'mask updated',
+    'Traceback',
+    'Exception',
+    'terminate called',
+    'Fatal Python error',
+)
 
 
 def _echo(name: str, line: str) -> None:
-    if os.environ.get("SALIENCE_ROS_DEBUG_ECHO") or any(key in line for key in ECHOED):
-        print(f"  [{name}] {line}", file=sys.stderr, flush=True)
+    if os.environ.get('SALIENCE_ROS_DEBUG_ECHO') or any(key in line for key in ECHOED):
+        print(f'  [{name}] {line}', file=sys.stderr, flush=True)
 
 
-def start_nodes(processes: ProcessManager, plan: RunPlan, *, learn_period: float, tolerance_m: float,
-                templates: Path) -> dict[str, ManagedProcess]:
+def start_nodes(
+    processes: ProcessManager,
+    plan: RunPlan,
+    *,
+    learn_period: float,
+    tolerance_m: float,
+    templates: Path,
+) -> dict[str, ManagedProcess]:
     """Start the pipeline nodes of :func:`graph.pipeline` with this run's parameters: node name -> process."""
     per_run = {
-        graph.SEQSLAM.name: {"reference_frames": plan.reference_frames, "map_path": str(templates)},
+        graph.SEQSLAM.name: {
+            'reference_frames': plan.reference_frames,
+            'map_path': str(templates),
+        },
         graph.CAMERA.name: {},
-        graph.LEARNER.name: {"reference_frames": plan.reference_frames, "match_tolerance_m": float(tolerance_m),
-                             "update_period": float(learn_period)},
+        graph.LEARNER.name: {
+            'reference_frames': plan.reference_frames,
+            'match_tolerance_m': float(tolerance_m),
+            'update_period': float(learn_period),
+        },
     }
     started = {}
     for node in graph.pipeline(learn=learn_period > 0):
-        arguments = graph.ros_arguments(node, config=config_dir(), values=per_run[node.name],
-                                        params_files=plan.params_files,
-                                        overrides=plan.overrides if node is graph.SEQSLAM else ())
-        started[node.name] = processes.start(python_module(node.module, *arguments), name=node.label)
+        arguments = graph.ros_arguments(
+            node,
+            config=config_dir(),
+            values=per_run[node.name],
+            params_files=plan.params_files,
+            overrides=plan.overrides if node is graph.SEQSLAM else (),
+        )
+        started[node.name] = processes.start(
+            python_module(node.module, *arguments), name=node.label
+        )
     return started
 
 
-def replay_bag(processes: ProcessManager, recorder: Recorder, bag: BagFrames, *, rate: float, learn: bool,
-               queries: int, progress: bool, interruption: Interruption) -> None:
+def replay_bag(
+    processes: ProcessManager,
+    recorder: Recorder,
+    bag: BagFrames,
+    *,
+    rate: float,
+    learn: bool,
+    queries: int,
+    progress: bool,
+    interruption: Interruption,
+) -> None:
     """Play ``bag`` with the replay node, printing progress once a second; raises RunError if it fails,
-    Interrupted on a stop signal (the replay is stopped by whoever stops ``processes``)."""
+    Interrupted on a stop signal (the replay is stopped by whoever stops ``processes``).
+    """
     # Without the learner only the images, the poses (seqslam's template poses) and /clock are played.
     played = [graph.IMAGE_TOPIC] + [t for t in (graph.GROUND_TRUTH_TOPIC,) if t in bag.topics]
-    values = {"bag_path": bag.path, "rate": float(rate)} | ({} if learn else {"topics": played})
+    values = {'bag_path': bag.path, 'rate': float(rate)} | ({} if learn else {'topics': played})
     recorder.recording.clock_ns = None
-    replay = processes.start(python_module(graph.REPLAY.module, *graph.ros_arguments(
-        graph.REPLAY, config=config_dir(), values=values)), name=graph.REPLAY.label)
+    replay = processes.start(
+        python_module(
+            graph.REPLAY.module,
+            *graph.ros_arguments(graph.REPLAY, config=config_dir(), values=values),
+        ),
+        name=graph.REPLAY.label,
+    )
     _follow(replay, recorder.recording, bag, queries, progress=progress, interruption=interruption)
     code = replay.wait(timeout=None)
     if code == 2 and bag.cut_short:  # replayed up to the cut, then said so
-        print(f"  {bag.path.name}: {', '.join(bag.cut_short)} cut short (no valid mcap footer): its complete "
-              "frames were replayed, the rest of the recording is lost", file=sys.stderr, flush=True)
+        print(
+            f'  {bag.path.name}: {", ".join(bag.cut_short)} cut short (no valid mcap footer): its complete '
+            'frames were replayed, the rest of the recording is lost',
+            file=sys.stderr,
+            flush=True,
+        )
     elif code != 0:
-        raise RunError(f"replay of {bag.path} failed (exit {code}):\n{replay.tail()}")
+        raise RunError(f'replay of {bag.path} failed (exit {code}):\n{replay.tail()}')
 
 
-def _follow(replay: ManagedProcess, recording: Recording, bag: BagFrames, queries: int, *, progress: bool,
-            interruption: Interruption) -> None:
+def _follow(
+    replay: ManagedProcess,
+    recording: Recording,
+    bag: BagFrames,
+    queries: int,
+    *,
+    progress: bool,
+    interruption: Interruption,
+) -> None:
     """While the replay runs: bag time from ``/clock``, candidates and matches received."""
     last = 0.0
     while replay.running():
         interruption.check()
         time.sleep(0.1)
         # up once it logged (rclpy is initialised, a SIGINT stops it cleanly); before, stop() sends SIGTERM
-        replay.ready = replay.ready or any("opened bag" in line for line in replay.lines)
+        replay.ready = replay.ready or any('opened bag' in line for line in replay.lines)
         if progress and time.monotonic() - last >= 1.0:
             last = time.monotonic()
             clock = recording.clock_ns
-            played = ("starting" if clock is None else
-                      f"bag time {(clock - bag.start_ns) / 1e9:.1f}/{bag.duration_ns / 1e9:.1f} s")
-            print(f"  {bag.path.name}: {played}; {recording.count(graph.CANDIDATES_TOPIC)}/{queries} query frames "
-                  f"matched, {recording.count(graph.MATCH_TOPIC)} accepted", file=sys.stderr, flush=True)
+            played = (
+                'starting'
+                if clock is None
+                else f'bag time {(clock - bag.start_ns) / 1e9:.1f}/{bag.duration_ns / 1e9:.1f} s'
+            )
+            print(
+                f'  {bag.path.name}: {played}; {recording.count(graph.CANDIDATES_TOPIC)}/{queries} query frames '
+                f'matched, {recording.count(graph.MATCH_TOPIC)} accepted',
+                file=sys.stderr,
+                flush=True,
+            )
 
 
-def drain(recording: Recording, queries: int, *, idle: float = 5.0, interruption: Interruption | None = None) -> None:
+def drain(
+    recording: Recording,
+    queries: int,
+    *,
+    idle: float = 5.0,
+    interruption: Interruption | None = None,
+) -> None:
     """Wait until every query frame's candidate arrived, or none came for ``idle`` seconds."""
     seen, since = -1, time.monotonic()
     while recording.count(graph.CANDIDATES_TOPIC) < queries:
@@ -229,9 +355,18 @@ def drain(recording: Recording, queries: int, *, idle: float = 5.0, interruption
         time.sleep(0.05)
 
 
-def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, learn_period: float = 0.0,
-              progress: bool = True, interruption: Interruption | None = None, unique_out: bool = False,
-              keep_alive: Callable[[GraphResult], None] | None = None) -> GraphResult:
+def run_graph(
+    plan: RunPlan,
+    *,
+    rate: float,
+    out_dir: Path,
+    tolerance_m: float,
+    learn_period: float = 0.0,
+    progress: bool = True,
+    interruption: Interruption | None = None,
+    unique_out: bool = False,
+    keep_alive: Callable[[GraphResult], None] | None = None,
+) -> GraphResult:
     """Run the nodes over DDS on ``plan``'s bags, record and evaluate.
 
     ``learn_period`` > 0 also starts the learner node, pushing its mask every that many seconds.
@@ -252,61 +387,119 @@ def run_graph(plan: RunPlan, *, rate: float, out_dir: Path, tolerance_m: float, 
         except RunArgumentError as error:
             raise RunRefused(str(error)) from None
         try:
-            return _run_on_domain(plan, domain, source, rate=rate, out_dir=out_dir, tolerance_m=tolerance_m,
-                                  learn_period=learn_period, progress=progress, interruption=interruption,
-                                  keep_alive=keep_alive)
+            return _run_on_domain(
+                plan,
+                domain,
+                source,
+                rate=rate,
+                out_dir=out_dir,
+                tolerance_m=tolerance_m,
+                learn_period=learn_period,
+                progress=progress,
+                interruption=interruption,
+                keep_alive=keep_alive,
+            )
         finally:
             remove_if_empty(created, out_dir)
     finally:
         unlock_run_domain(domain)
 
 
-def _run_on_domain(plan: RunPlan, domain: int, source: str, *, rate: float, out_dir: Path, tolerance_m: float,
-                   learn_period: float, progress: bool, interruption: Interruption,
-                   keep_alive: Callable[[GraphResult], None] | None) -> GraphResult:
+def _run_on_domain(
+    plan: RunPlan,
+    domain: int,
+    source: str,
+    *,
+    rate: float,
+    out_dir: Path,
+    tolerance_m: float,
+    learn_period: float,
+    progress: bool,
+    interruption: Interruption,
+    keep_alive: Callable[[GraphResult], None] | None,
+) -> GraphResult:
     env = child_environment(localhost_environment(domain))
     apply_localhost_environment(domain)
-    print(f"graph on ROS domain {domain} ({DOMAIN_SOURCES[source]}), Fast DDS profile "
-          f"{env['FASTRTPS_DEFAULT_PROFILES_FILE']}", flush=True)
+    print(
+        f'graph on ROS domain {domain} ({DOMAIN_SOURCES[source]}), Fast DDS profile '
+        f'{env["FASTRTPS_DEFAULT_PROFILES_FILE"]}',
+        flush=True,
+    )
     learn = learn_period > 0
-    output_bag, templates = out_dir / "place_match", out_dir / "templates.npz"
+    output_bag, templates = out_dir / 'place_match', out_dir / 'templates.npz'
     try:
         recorder = Recorder(domain_id=domain, output_bag=output_bag, record=False)
     except Exception as error:  # noqa: BLE001 - rclpy refused to start: one line, not a traceback
-        raise RunError(f"cannot start the recorder on ROS domain {domain}: {' '.join(str(error).split())}") from None
+        raise RunError(
+            f'cannot start the recorder on ROS domain {domain}: {" ".join(str(error).split())}'
+        ) from None
     processes = ProcessManager(env=env, echo=_echo)
     replay_seconds, kept = 0.0, None
     try:
         others = recorder.other_nodes(settle=DISCOVERY_SETTLE, check=interruption.check)
         if others:
-            raise RunRefused(f"ROS domain {domain} ({DOMAIN_SOURCES[source]}) already has nodes: "
-                             f"{', '.join(others[:8])}{' ...' if len(others) > 8 else ''}: another graph uses it; "
-                             f"stop it, or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})")
+            raise RunRefused(
+                f'ROS domain {domain} ({DOMAIN_SOURCES[source]}) already has nodes: '
+                f'{", ".join(others[:8])}{" ..." if len(others) > 8 else ""}: another graph uses it; '
+                f'stop it, or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})'
+            )
         recorder.record()
-        nodes = start_nodes(processes, plan, learn_period=learn_period, tolerance_m=tolerance_m, templates=templates)
+        nodes = start_nodes(
+            processes,
+            plan,
+            learn_period=learn_period,
+            tolerance_m=tolerance_m,
+            templates=templates,
+        )
         try:
-            recorder.wait_for_nodes(graph.pipeline(learn=learn), nodes, timeout=NODE_START_TIMEOUT,
-                                    check=interruption.check)
+            recorder.wait_for_nodes(
+                graph.pipeline(learn=learn),
+                nodes,
+                timeout=NODE_START_TIMEOUT,
+                check=interruption.check,
+            )
         except NodeExited as error:
             if error.code == 2 and error.reason:
-                raise RunRefused(f"{error.label}_node refused to start: {error.reason}") from None
+                raise RunRefused(f'{error.label}_node refused to start: {error.reason}') from None
             raise RunError(str(error)) from None
         except GraphError as error:
             raise RunError(str(error)) from None
-        regions = int(plan.seqslam.get("mask_rows", 3)) * int(plan.seqslam.get("mask_cols", 6))
-        print("\n".join(attach_lines(domain, source, regions=regions, keep_alive=keep_alive is not None)), flush=True)
+        regions = int(plan.seqslam.get('mask_rows', 3)) * int(plan.seqslam.get('mask_cols', 6))
+        print(
+            '\n'.join(
+                attach_lines(domain, source, regions=regions, keep_alive=keep_alive is not None)
+            ),
+            flush=True,
+        )
         replay_start = time.monotonic()
         for frames in plan.bags:
-            replay_bag(processes, recorder, frames, rate=rate, learn=learn, queries=plan.queries,
-                       progress=progress, interruption=interruption)
+            replay_bag(
+                processes,
+                recorder,
+                frames,
+                rate=rate,
+                learn=learn,
+                queries=plan.queries,
+                progress=progress,
+                interruption=interruption,
+            )
         drain(recorder.recording, plan.queries, interruption=interruption)
         replay_seconds = time.monotonic() - replay_start
         if keep_alive is not None:
-            unsaved = recorder.call_trigger(f"/{graph.SEQSLAM.name}/save_map")  # the templates, for the scores
-            kept = graph_result(recorder.recording, plan, templates=templates, tolerance_m=tolerance_m,
-                                output_bag=output_bag, written=recorder.recording.stream.count > 0,
-                                replay_seconds=replay_seconds, interrupted="",
-                                notes=[f"templates not saved for scoring: {unsaved}"] if unsaved else [])
+            unsaved = recorder.call_trigger(
+                f'/{graph.SEQSLAM.name}/save_map'
+            )  # the templates, for the scores
+            kept = graph_result(
+                recorder.recording,
+                plan,
+                templates=templates,
+                tolerance_m=tolerance_m,
+                output_bag=output_bag,
+                written=recorder.recording.stream.count > 0,
+                replay_seconds=replay_seconds,
+                interrupted='',
+                notes=[f'templates not saved for scoring: {unsaved}'] if unsaved else [],
+            )
             keep_alive(kept)
             _stay_up(nodes, domain, interruption)
     except Interrupted:
@@ -315,20 +508,35 @@ def _run_on_domain(plan: RunPlan, domain: int, source: str, *, rate: float, out_
         processes.stop_all(timeout=10.0)
         written = recorder.close()
     if kept is not None:
-        print(f"{interruption.name or 'stopped'}: the nodes are stopped; recording finalised: "
-              f"{output_bag if written else 'nothing recorded'}", flush=True)
+        print(
+            f'{interruption.name or "stopped"}: the nodes are stopped; recording finalised: '
+            f'{output_bag if written else "nothing recorded"}',
+            flush=True,
+        )
         return kept
-    return graph_result(recorder.recording, plan, templates=templates, tolerance_m=tolerance_m,
-                        output_bag=output_bag, written=written, replay_seconds=replay_seconds,
-                        interrupted=interruption.name)
+    return graph_result(
+        recorder.recording,
+        plan,
+        templates=templates,
+        tolerance_m=tolerance_m,
+        output_bag=output_bag,
+        written=written,
+        replay_seconds=replay_seconds,
+        interrupted=interruption.name,
+    )
 
 
 def _stay_up(nodes: dict[str, ManagedProcess], domain: int, interruption: Interruption) -> None:
     """Keep the nodes up until a stop signal (:class:`Interrupted`); RunError when one of them exits."""
-    print(f"\nthe bag is done; the nodes stay up on ROS domain {domain} (--keep-alive) until Ctrl-C", flush=True)
+    print(
+        f'\nthe bag is done; the nodes stay up on ROS domain {domain} (--keep-alive) until Ctrl-C',
+        flush=True,
+    )
     while True:
         interruption.check()
         for name, process in nodes.items():
             if not process.running():
-                raise RunError(f"{name} exited (exit {process.wait(timeout=5.0)}) while kept alive:\n{process.tail()}")
+                raise RunError(
+                    f'{name} exited (exit {process.wait(timeout=5.0)}) while kept alive:\n{process.tail()}'
+                )
         time.sleep(0.1)

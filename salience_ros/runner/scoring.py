@@ -11,6 +11,7 @@ many as the query frames with that stamp); one with any other stamp is not this 
 never scored. A match to a template that was a query frame is never correct (that would be the
 query traverse matched against itself).
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.evaluation import PrecisionRecall, Summary, evaluate_by_position
+from ..core.evaluation import evaluate_by_position, PrecisionRecall, Summary
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,7 @@ class RunScore:
     matches: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     scores: np.ndarray = field(default_factory=lambda: np.zeros(0))
     query_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    why_unscored: str = ""
+    why_unscored: str = ''
 
 
 def place_templates(template_stamps, frame_stamps) -> np.ndarray:
@@ -88,7 +89,8 @@ def place_templates(template_stamps, frame_stamps) -> np.ndarray:
 
 def assign_candidates(candidate_stamps, query_stamps, *, skip=()) -> np.ndarray:
     """For each candidate (arrival order) the query frame it answers (index into ``query_stamps``), -1
-    when no query frame with its stamp is left (``skip``: query indices that cannot be answered)."""
+    when no query frame with its stamp is left (``skip``: query indices that cannot be answered).
+    """
     slots: dict[int, deque] = {}
     skipped = set(int(i) for i in skip)
     for index, stamp in enumerate(np.asarray(query_stamps, dtype=np.int64).tolist()):
@@ -103,16 +105,27 @@ def assign_candidates(candidate_stamps, query_stamps, *, skip=()) -> np.ndarray:
 
 def load_template_stamps(path: Path) -> np.ndarray | None:
     """The template stamps seqslam_node saved at ``path`` (None when it saved none)."""
-    from ..io.maps import MapError, load_map
+    from ..io.maps import load_map, MapError
+
     try:
         return load_map(path).stamps_ns
     except MapError:
         return None
 
 
-def score_run(*, candidate_stamps, matches, scores, accepted_stamps, frames: Frames, reference_frames: int,
-              template_stamps: np.ndarray | None, template_learning: bool, tolerance_m: float,
-              interrupted: bool = False) -> RunScore:
+def score_run(
+    *,
+    candidate_stamps,
+    matches,
+    scores,
+    accepted_stamps,
+    frames: Frames,
+    reference_frames: int,
+    template_stamps: np.ndarray | None,
+    template_learning: bool,
+    tolerance_m: float,
+    interrupted: bool = False,
+) -> RunScore:
     """Count and score a run's candidates against its frames (see the module doc)."""
     stamps = np.asarray(frames.stamps_ns, dtype=np.int64)
     query_stamps = stamps[reference_frames:]
@@ -120,13 +133,26 @@ def score_run(*, candidate_stamps, matches, scores, accepted_stamps, frames: Fra
     matches = np.asarray(matches, dtype=np.int64)
     scores = np.asarray(scores, dtype=np.float64)
     placed = None if template_stamps is None else place_templates(template_stamps, stamps)
-    absorbed = np.zeros(0, np.int64) if placed is None else placed[placed >= reference_frames] - reference_frames
+    absorbed = (
+        np.zeros(0, np.int64)
+        if placed is None
+        else placed[placed >= reference_frames] - reference_frames
+    )
     assigned = assign_candidates(candidate_stamps, query_stamps, skip=absorbed)
     mine = assigned >= 0
-    accepted = int(np.count_nonzero(assign_candidates(accepted_stamps, query_stamps, skip=absorbed) >= 0))
-    result = RunScore(queries=queries, answered=int(np.count_nonzero(mine)), accepted=accepted,
-                      foreign=int(np.count_nonzero(~mine)), absorbed=int(absorbed.size),
-                      matches=matches[mine], scores=scores[mine], query_indices=assigned[mine])
+    accepted = int(
+        np.count_nonzero(assign_candidates(accepted_stamps, query_stamps, skip=absorbed) >= 0)
+    )
+    result = RunScore(
+        queries=queries,
+        answered=int(np.count_nonzero(mine)),
+        accepted=accepted,
+        foreign=int(np.count_nonzero(~mine)),
+        absorbed=int(absorbed.size),
+        matches=matches[mine],
+        scores=scores[mine],
+        query_indices=assigned[mine],
+    )
     if placed is not None:
         result.templates = int(placed.size)
         result.unknown_templates = int(np.count_nonzero(placed < 0))
@@ -134,31 +160,46 @@ def score_run(*, candidate_stamps, matches, scores, accepted_stamps, frames: Fra
         in_reference = int(np.count_nonzero(stored))
         # interrupted during the reference pass: the frames after the last one stored were never played
         cut_in_reference = interrupted and not absorbed.size and not np.count_nonzero(mine)
-        result.reference_played = (int(placed[stored].max()) + 1 if in_reference else 0) if cut_in_reference \
+        result.reference_played = (
+            (int(placed[stored].max()) + 1 if in_reference else 0)
+            if cut_in_reference
             else reference_frames
-        result.reference_lost = None if template_learning else result.reference_played - in_reference
+        )
+        result.reference_lost = (
+            None if template_learning else result.reference_played - in_reference
+        )
     if not result.answered:
-        result.why_unscored = "no query frame was answered: nothing to score"
+        result.why_unscored = 'no query frame was answered: nothing to score'
         return result
     if placed is None:
-        result.why_unscored = ("seqslam_node saved no templates (OUT/templates.npz), so which frames became templates "
-                               "is unknown: no scores")
+        result.why_unscored = (
+            'seqslam_node saved no templates (OUT/templates.npz), so which frames became templates '
+            'is unknown: no scores'
+        )
         return result
     scored = queries if not interrupted else int(result.query_indices.max()) + 1
     template_positions = np.full((placed.size, frames.positions.shape[1]), np.nan)
-    reference = (placed >= 0) & (placed < reference_frames)  # a template that was a query frame is never right
+    reference = (placed >= 0) & (
+        placed < reference_frames
+    )  # a template that was a query frame is never right
     template_positions[reference] = frames.positions[placed[reference]]
-    query_positions = frames.positions[reference_frames:reference_frames + scored]
-    for what, positions in (("query", query_positions), ("reference", template_positions)):
+    query_positions = frames.positions[reference_frames : reference_frames + scored]
+    for what, positions in (('query', query_positions), ('reference', template_positions)):
         if not np.isfinite(positions[:, :2]).any():
-            result.why_unscored = (f"no ground truth for the {what} frames in the bag(s) (/ground_truth/pose): "
-                                   "no evaluation")
+            result.why_unscored = (
+                f'no ground truth for the {what} frames in the bag(s) (/ground_truth/pose): '
+                'no evaluation'
+            )
             return result
     evaluated = evaluate_by_position(
-        matches=result.matches, scores=result.scores, query_stamps_ns=result.query_indices,
+        matches=result.matches,
+        scores=result.scores,
+        query_stamps_ns=result.query_indices,
         frame_stamps_ns=np.concatenate([-1 - np.arange(placed.size), np.arange(scored)]),
         frame_positions=np.concatenate([template_positions, query_positions]),
-        reference_frames=int(placed.size), tolerance_m=tolerance_m)
+        reference_frames=int(placed.size),
+        tolerance_m=tolerance_m,
+    )
     result.scored_queries = scored
     if evaluated is not None:
         result.summary, result.curve = evaluated
@@ -170,20 +211,31 @@ def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:
     lines = []
     if result.reference_lost:
         played = result.reference_played or reference_frames
-        lines.append(f"{result.reference_lost} reference frames were lost before the matcher (templates: "
-                     f"{played - result.reference_lost} of {played}"
-                     + ("" if played == reference_frames else f" played of {reference_frames}")
-                     + (f", plus {result.absorbed} query frames" if result.absorbed else "") + ")")
+        lines.append(
+            f'{result.reference_lost} reference frames were lost before the matcher (templates: '
+            f'{played - result.reference_lost} of {played}'
+            + ('' if played == reference_frames else f' played of {reference_frames}')
+            + (f', plus {result.absorbed} query frames' if result.absorbed else '')
+            + ')'
+        )
     elif result.reference_lost is None and result.templates is not None:
-        lines.append(f"templates: {result.templates} of {reference_frames} reference frames (template learning "
-                     "keeps only novel frames)")
+        lines.append(
+            f'templates: {result.templates} of {reference_frames} reference frames (template learning '
+            'keeps only novel frames)'
+        )
     if result.absorbed:
-        lines.append(f"{result.absorbed} query frames became templates (frames lost earlier moved the end of the "
-                     "reference pass): they count as unanswered, and a match to them is never correct")
+        lines.append(
+            f'{result.absorbed} query frames became templates (frames lost earlier moved the end of the '
+            'reference pass): they count as unanswered, and a match to them is never correct'
+        )
     if result.unknown_templates:
-        lines.append(f"{result.unknown_templates} templates have a stamp of none of the replayed frames (another "
-                     "graph's frames on this domain?): a match to them is never correct")
+        lines.append(
+            f'{result.unknown_templates} templates have a stamp of none of the replayed frames (another '
+            "graph's frames on this domain?): a match to them is never correct"
+        )
     if result.foreign:
-        lines.append(f"{result.foreign} candidates answer no query frame of this run (another graph on this "
-                     "domain, or repeated): not counted")
+        lines.append(
+            f'{result.foreign} candidates answer no query frame of this run (another graph on this '
+            'domain, or repeated): not counted'
+        )
     return lines

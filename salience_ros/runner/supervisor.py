@@ -13,19 +13,20 @@ so ``finally`` blocks stop the children (a signal can never land half-way throug
 child or writing a file), and the caller exits with ``128 + signal`` (130 for SIGINT, 143 for
 SIGTERM).
 """
+
 from __future__ import annotations
 
 import atexit
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 import os
+from pathlib import Path
 import re
 import signal
 import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
-from pathlib import Path
 
 #: ``echo(name, line)``: called for every output line (from a reader thread).
 Echo = Callable[[str, str], None]
@@ -40,34 +41,50 @@ class ManagedProcess:
         sets it when the ``ready`` line appeared); decides the first signal of :meth:`stop`.
     """
 
-    def __init__(self, cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
-                 cwd: str | os.PathLike[str] | None = None, name: str | None = None,
-                 echo: Echo | None = None, log: str | os.PathLike[str] | None = None) -> None:
+    def __init__(
+        self,
+        cmd: Sequence[str],
+        *,
+        env: Mapping[str, str] | None = None,
+        cwd: str | os.PathLike[str] | None = None,
+        name: str | None = None,
+        echo: Echo | None = None,
+        log: str | os.PathLike[str] | None = None,
+    ) -> None:
         self.cmd = [str(c) for c in cmd]
-        self.name = name or " ".join(self.cmd[:3])
+        self.name = name or ' '.join(self.cmd[:3])
         self.lines: list[str] = []
         self.ready = False
         self._echo = echo
-        self._log = open(log, "w") if log is not None else None
+        self._log = open(log, 'w') if log is not None else None
         self._cond = threading.Condition()
         self._closed_streams = 0
         self.proc = subprocess.Popen(
-            self.cmd, env=dict(env) if env is not None else None, cwd=cwd,
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            start_new_session=True)  # own process group: killpg reaches grandchildren
+            self.cmd,
+            env=dict(env) if env is not None else None,
+            cwd=cwd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+        )  # own process group: killpg reaches grandchildren
         _RUNNING.add(self)
-        self._threads = [threading.Thread(target=self._pump, args=(stream,), daemon=True, name=f"{self.name}-{label}")
-                         for label, stream in (("out", self.proc.stdout), ("err", self.proc.stderr))]
+        self._threads = [
+            threading.Thread(
+                target=self._pump, args=(stream,), daemon=True, name=f'{self.name}-{label}'
+            )
+            for label, stream in (('out', self.proc.stdout), ('err', self.proc.stderr))
+        ]
         for thread in self._threads:
             thread.start()
 
     def _pump(self, stream) -> None:
-        for raw in iter(stream.readline, b""):
-            line = raw.decode("utf-8", "replace").rstrip("\r\n")
+        for raw in iter(stream.readline, b''):
+            line = raw.decode('utf-8', 'replace').rstrip('\r\n')
             with self._cond:
                 self.lines.append(line)
                 if self._log is not None:
-                    self._log.write(line + "\n")
+                    self._log.write(line + '\n')
                     self._log.flush()
                 self._cond.notify_all()
             if self._echo is not None:
@@ -87,7 +104,7 @@ class ManagedProcess:
     def output(self) -> str:
         """All output so far as one string."""
         with self._cond:
-            return "\n".join(self.lines)
+            return '\n'.join(self.lines)
 
     @property
     def returncode(self) -> int | None:
@@ -100,9 +117,11 @@ class ManagedProcess:
     def tail(self, count: int = 15) -> str:
         """The last ``count`` output lines."""
         with self._cond:
-            return "\n".join(self.lines[-count:])
+            return '\n'.join(self.lines[-count:])
 
-    def wait_for_line(self, pattern: str | re.Pattern[str], timeout: float = 20.0, start: int = 0) -> str:
+    def wait_for_line(
+        self, pattern: str | re.Pattern[str], timeout: float = 20.0, start: int = 0
+    ) -> str:
         """Wait until an output line (index >= ``start``) matches ``pattern`` (regex search).
 
         :returns: the matching line.
@@ -119,12 +138,16 @@ class ManagedProcess:
                         return self.lines[index]
                     index += 1
                 if self._closed_streams == 2:
-                    raise TimeoutError(f"{self.name} exited (rc={self.proc.wait()}) before printing "
-                                       f"{regex.pattern!r}; output:\n" + "\n".join(self.lines))
+                    raise TimeoutError(
+                        f'{self.name} exited (rc={self.proc.wait()}) before printing '
+                        f'{regex.pattern!r}; output:\n' + '\n'.join(self.lines)
+                    )
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
-                    raise TimeoutError(f"{self.name}: no line matching {regex.pattern!r} within {timeout} s; "
-                                       "output:\n" + "\n".join(self.lines))
+                    raise TimeoutError(
+                        f'{self.name}: no line matching {regex.pattern!r} within {timeout} s; '
+                        'output:\n' + '\n'.join(self.lines)
+                    )
                 self._cond.wait(remaining)
 
     def wait(self, timeout: float | None = 30.0) -> int:
@@ -180,15 +203,28 @@ class ProcessManager:
             ...
     """
 
-    def __init__(self, *, env: Mapping[str, str] | None = None, cwd: str | os.PathLike[str] | None = None,
-                 echo: Echo | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        env: Mapping[str, str] | None = None,
+        cwd: str | os.PathLike[str] | None = None,
+        echo: Echo | None = None,
+    ) -> None:
         self.children: list[ManagedProcess] = []
         self._env, self._cwd, self._echo = env, cwd, echo
 
-    def start(self, cmd: Sequence[str], *, env: Mapping[str, str] | None = None,
-              ready: str | re.Pattern[str] | None = None, timeout: float = 20.0,
-              cwd: str | os.PathLike[str] | None = None, name: str | None = None,
-              echo: Echo | None = None, log: str | os.PathLike[str] | None = None) -> ManagedProcess:
+    def start(
+        self,
+        cmd: Sequence[str],
+        *,
+        env: Mapping[str, str] | None = None,
+        ready: str | re.Pattern[str] | None = None,
+        timeout: float = 20.0,
+        cwd: str | os.PathLike[str] | None = None,
+        name: str | None = None,
+        echo: Echo | None = None,
+        log: str | os.PathLike[str] | None = None,
+    ) -> ManagedProcess:
         """Start ``cmd`` and, if ``ready`` is given, wait for a matching output line.
 
         :param cmd: argv list (e.g. ``[sys.executable, '-m', 'pkg.mod', ...]``).
@@ -199,8 +235,14 @@ class ProcessManager:
         :param log: also write every output line to this file.
         :raises TimeoutError: readiness not seen in time or process exited (the child is stopped first).
         """
-        child = ManagedProcess(cmd, env=self._env if env is None else env, cwd=self._cwd if cwd is None else cwd,
-                               name=name, echo=self._echo if echo is None else echo, log=log)
+        child = ManagedProcess(
+            cmd,
+            env=self._env if env is None else env,
+            cwd=self._cwd if cwd is None else cwd,
+            name=name,
+            echo=self._echo if echo is None else echo,
+            log=log,
+        )
         self.children.append(child)
         if ready is not None:
             try:
@@ -216,7 +258,7 @@ class ProcessManager:
         for child in reversed(self.children):
             child.stop(timeout)
 
-    def __enter__(self) -> "ProcessManager":
+    def __enter__(self) -> 'ProcessManager':
         return self
 
     def __exit__(self, *exc) -> None:
@@ -226,10 +268,11 @@ class ProcessManager:
 class Interrupted(BaseException):
     """Raised by :meth:`Interruption.check` after a stop signal; ``signum`` is the signal.
 
-    A BaseException, so that ``except Exception`` on the way up does not swallow it."""
+    A BaseException, so that ``except Exception`` on the way up does not swallow it.
+    """
 
     def __init__(self, signum: int) -> None:
-        super().__init__(f"interrupted by {signal.Signals(signum).name}")
+        super().__init__(f'interrupted by {signal.Signals(signum).name}')
         self.signum = signum
 
 
@@ -254,12 +297,15 @@ class Interruption:
 
     @property
     def name(self) -> str:
-        return "" if self.signum is None else signal.Signals(self.signum).name
+        return '' if self.signum is None else signal.Signals(self.signum).name
 
 
 @contextmanager
-def interruptible(signums: Sequence[int] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP), *,
-                  restore: bool = True) -> Iterator[Interruption]:
+def interruptible(
+    signums: Sequence[int] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP),
+    *,
+    restore: bool = True,
+) -> Iterator[Interruption]:
     """While inside, ``signums`` are recorded in the yielded :class:`Interruption` instead of ending the
     process or raising where they land; poll its :meth:`~Interruption.check`. A signal this process
     inherited as ignored (``nohup``, ``cmd &`` in a script) stays ignored. ``restore=False`` keeps
@@ -289,10 +335,12 @@ def interruptible(signums: Sequence[int] = (signal.SIGINT, signal.SIGTERM, signa
 
 def python_module(module: str, *arguments: str) -> list[str]:
     """The command running ``python -m module ARGUMENTS`` with this interpreter."""
-    return [sys.executable, "-m", module, *arguments]
+    return [sys.executable, '-m', module, *arguments]
 
 
-def child_environment(base: Mapping[str, str] | None = None, *, pythonpath: Sequence[str | Path] = ()) -> dict:
+def child_environment(
+    base: Mapping[str, str] | None = None, *, pythonpath: Sequence[str | Path] = ()
+) -> dict:
     """``base`` (default os.environ) with unbuffered, uncoloured output for children.
 
     Adds ``PYTHONUNBUFFERED=1``, ``PYTHONFAULTHANDLER=1`` (a crash prints its Python stack),
@@ -300,11 +348,17 @@ def child_environment(base: Mapping[str, str] | None = None, *, pythonpath: Sequ
     in front of ``PYTHONPATH``.
     """
     env = dict(os.environ if base is None else base)
-    env.update(PYTHONUNBUFFERED="1", PYTHONFAULTHANDLER="1", RCUTILS_COLORIZED_OUTPUT="0",
-               RCUTILS_LOGGING_BUFFERED_STREAM="0")
+    env.update(
+        PYTHONUNBUFFERED='1',
+        PYTHONFAULTHANDLER='1',
+        RCUTILS_COLORIZED_OUTPUT='0',
+        RCUTILS_LOGGING_BUFFERED_STREAM='0',
+    )
     if pythonpath:
-        paths = [str(p) for p in pythonpath] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
-        env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
+        paths = [str(p) for p in pythonpath] + [
+            p for p in env.get('PYTHONPATH', '').split(os.pathsep) if p
+        ]
+        env['PYTHONPATH'] = os.pathsep.join(dict.fromkeys(paths))
     return env
 
 

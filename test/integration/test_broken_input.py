@@ -16,56 +16,79 @@ Defined behaviours checked here:
 The SeqSLAM node's broken-input tests (bad frames, odd stamps, invalid masks while frames flow) are
 in test/nodes/test_seqslam_node.py, the learner's (ground truth stops) in test_learner_node.py.
 """
+
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
+from builtin_interfaces.msg import Time
 import cv2
 import numpy as np
 import pytest
-from builtin_interfaces.msg import Time
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
+from salience_ros.core.preprocess import preprocess, PreprocessOptions
+from salience_ros.io.bags import open_bag, write_bag
+from salience_ros.io.image_messages import image_to_array
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
-
 from support.paths import needs_shared_data, shared_data
 from support.ros import Probe
 from support.ros import stamp as _stamp
-from salience_ros.core.preprocess import PreprocessOptions, preprocess
-from salience_ros.io.bags import open_bag, write_bag
-from salience_ros.io.image_messages import image_to_array
 
 pytestmark = pytest.mark.ros
-MALFORMED = shared_data("malformed_bags")
+MALFORMED = shared_data('malformed_bags')
 RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 T0 = 1_700_000_000_000_000_000
 
 
 def _raw(image: np.ndarray, encoding: str, k: int) -> Image:
-    message = Image(header=Header(frame_id="cam", stamp=_stamp(k)), height=image.shape[0], width=image.shape[1],
-                    encoding=encoding, is_bigendian=0)
+    message = Image(
+        header=Header(frame_id='cam', stamp=_stamp(k)),
+        height=image.shape[0],
+        width=image.shape[1],
+        encoding=encoding,
+        is_bigendian=0,
+    )
     rows = image.reshape(image.shape[0], -1).view(np.uint8)
     message.step, message.data = rows.shape[1], rows.tobytes()
     return message
 
 
-def _camera(processes, ros_env, *extra, name="camera_node"):
-    return processes.start([sys.executable, "-m", "salience_ros.nodes.camera_node", "--ros-args",
-                            "--params-file", "config/camera_node.yaml", "-r", f"__node:={name}",
-                            "-p", "input_depth:=500", *extra],
-                           env=ros_env, ready="ready:", timeout=60, name=name)
+def _camera(processes, ros_env, *extra, name='camera_node'):
+    return processes.start(
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.camera_node',
+            '--ros-args',
+            '--params-file',
+            'config/camera_node.yaml',
+            '-r',
+            f'__node:={name}',
+            '-p',
+            'input_depth:=500',
+            *extra,
+        ],
+        env=ros_env,
+        ready='ready:',
+        timeout=60,
+        name=name,
+    )
 
 
 # -- camera node ----------------------------------------------------------------------------------
 
-def test_camera_node_skips_every_kind_of_bad_image_and_keeps_the_good(rclpy_context, ros_env, processes):
-    camera = _camera(processes, ros_env, "-p", "max_pixels:=100000")
+
+def test_camera_node_skips_every_kind_of_bad_image_and_keeps_the_good(
+    rclpy_context, ros_env, processes
+):
+    camera = _camera(processes, ros_env, '-p', 'max_pixels:=100000')
     probe = Probe(rclpy_context)
-    frames = probe.record(Image, "/salience/frame")
-    publisher = probe.node.create_publisher(Image, "/camera/image_raw", RELIABLE)
-    probe.connected(publisher, "/salience/frame")
+    frames = probe.record(Image, '/salience/frame')
+    publisher = probe.node.create_publisher(Image, '/camera/image_raw', RELIABLE)
+    probe.connected(publisher, '/salience/frame')
     rng = np.random.default_rng(5)
     messages, good = [], []
     bad_kinds = {}
@@ -77,49 +100,92 @@ def test_camera_node_skips_every_kind_of_bad_image_and_keeps_the_good(rclpy_cont
     for k in range(40):
         if k % 3 == 0:  # a good rgb8 image
             image = rng.integers(0, 256, (120, 160, 3), dtype=np.uint8)
-            messages.append(_raw(image, "rgb8", k))
+            messages.append(_raw(image, 'rgb8', k))
             good.append((k, image))
             continue
         variant = k % 8
         if variant == 1:
-            short = _raw(rng.integers(0, 256, (120, 160, 3), dtype=np.uint8), "rgb8", k)
+            short = _raw(rng.integers(0, 256, (120, 160, 3), dtype=np.uint8), 'rgb8', k)
             short.data = short.data[:30]
-            add_bad(short, "data has 30 bytes")
+            add_bad(short, 'data has 30 bytes')
         elif variant == 2:
-            add_bad(_raw(rng.integers(0, 256, (120, 160, 2), dtype=np.uint8), "yuv422", k), "unsupported encoding 'yuv422'")
+            add_bad(
+                _raw(rng.integers(0, 256, (120, 160, 2), dtype=np.uint8), 'yuv422', k),
+                "unsupported encoding 'yuv422'",
+            )
         elif variant == 3:
-            add_bad(_raw(np.full((120, 160), np.nan, np.float32), "32FC1", k), "unsupported encoding '32FC1'")
+            add_bad(
+                _raw(np.full((120, 160), np.nan, np.float32), '32FC1', k),
+                "unsupported encoding '32FC1'",
+            )
         elif variant == 4:
-            add_bad(Image(header=Header(stamp=_stamp(k)), encoding="mono8", height=0, width=160, step=160),
-                    "zero size")
-        elif variant == 5:  # 400 x 300 = 120 000 pixels > max_pixels 100 000 (data never looked at)
-            add_bad(Image(header=Header(stamp=_stamp(k)), encoding="mono8", height=300, width=400, step=400,
-                          data=b"\0" * 16), "exceeds the limit of 100000 pixels")
+            add_bad(
+                Image(
+                    header=Header(stamp=_stamp(k)), encoding='mono8', height=0, width=160, step=160
+                ),
+                'zero size',
+            )
+        elif (
+            variant == 5
+        ):  # 400 x 300 = 120 000 pixels > max_pixels 100 000 (data never looked at)
+            add_bad(
+                Image(
+                    header=Header(stamp=_stamp(k)),
+                    encoding='mono8',
+                    height=300,
+                    width=400,
+                    step=400,
+                    data=b'\0' * 16,
+                ),
+                'exceeds the limit of 100000 pixels',
+            )
         elif variant == 6:
-            add_bad(Image(header=Header(stamp=_stamp(k)), encoding="rgb8", height=2, width=100, step=10,
-                          data=b"\0" * 20), "step 10 is shorter")
+            add_bad(
+                Image(
+                    header=Header(stamp=_stamp(k)),
+                    encoding='rgb8',
+                    height=2,
+                    width=100,
+                    step=10,
+                    data=b'\0' * 20,
+                ),
+                'step 10 is shorter',
+            )
         else:
-            add_bad(_raw(rng.integers(0, 256, (120, 160), dtype=np.uint8), "bayer_rggb8", k),
-                    "unsupported encoding 'bayer_rggb8'")
+            add_bad(
+                _raw(rng.integers(0, 256, (120, 160), dtype=np.uint8), 'bayer_rggb8', k),
+                "unsupported encoding 'bayer_rggb8'",
+            )
     probe.publish_all(publisher, messages)
     assert probe.spin_until(lambda: len(frames) == len(good), 30), camera.output
     assert [f.header.stamp.sec for f in frames] == [2000 + k for k, _ in good]
     for frame, (_, image) in zip(frames, good):
-        assert np.array_equal(image_to_array(frame), preprocess(image, options=PreprocessOptions()))
+        assert np.array_equal(
+            image_to_array(frame), preprocess(image, options=PreprocessOptions())
+        )
     # one log line per kind within 5 s (the first of its kind, with its full reason); the camera
     # node's kind is the reason's first words, so all unsupported encodings are one kind
-    warnings = [line for line in camera.output.splitlines() if "skipped image" in line]
-    kinds = ["): data has", "): unsupported encoding", "): image has zero size", "exceeds the limit", "): step"]
+    warnings = [line for line in camera.output.splitlines() if 'skipped image' in line]
+    kinds = [
+        '): data has',
+        '): unsupported encoding',
+        '): image has zero size',
+        'exceeds the limit',
+        '): step',
+    ]
     assert len(warnings) == len(kinds), warnings
     for kind in kinds:
         assert sum(kind in line for line in warnings) == 1, (kind, warnings)
-    first_encoding = next(r for r in bad_kinds if r.startswith("unsupported encoding"))
+    first_encoding = next(r for r in bad_kinds if r.startswith('unsupported encoding'))
     for reason in bad_kinds:
-        if not reason.startswith("unsupported encoding") or reason == first_encoding:
+        if not reason.startswith('unsupported encoding') or reason == first_encoding:
             assert any(reason in line for line in warnings), (reason, warnings)
     assert camera.returncode is None  # still running
     assert camera.stop() == 0
-    assert f"published {len(good)} frames, skipped {sum(bad_kinds.values())} bad images" in camera.output
+    assert (
+        f'published {len(good)} frames, skipped {sum(bad_kinds.values())} bad images'
+        in camera.output
+    )
 
 
 def _malformed_mixed_bag(source: Path, target: Path) -> tuple[Path, list[int], list[int], list]:
@@ -128,7 +194,10 @@ def _malformed_mixed_bag(source: Path, target: Path) -> tuple[Path, list[int], l
         bad = {m.msgtype: [] for m in bag.messages()}
         for m in bag.messages():
             bad[m.msgtype].append(m.rawdata)
-    bad_images, bad_compressed = bad["sensor_msgs/msg/Image"], bad["sensor_msgs/msg/CompressedImage"]
+    bad_images, bad_compressed = (
+        bad['sensor_msgs/msg/Image'],
+        bad['sensor_msgs/msg/CompressedImage'],
+    )
     assert len(bad_images) == len(bad_compressed) == 2
     rng = np.random.default_rng(9)
     records, good_raw, good_compressed, images = [], [], [], []
@@ -136,53 +205,118 @@ def _malformed_mixed_bag(source: Path, target: Path) -> tuple[Path, list[int], l
         t = T0 + k * 40_000_000
         image = rng.integers(0, 256, (96, 128, 3), dtype=np.uint8)
         images.append(image)
-        header = Header(frame_id="good", stamp=Time(sec=3000 + k, nanosec=0))
-        message = _raw(image, "rgb8", 0)
+        header = Header(frame_id='good', stamp=Time(sec=3000 + k, nanosec=0))
+        message = _raw(image, 'rgb8', 0)
         message.header = header
-        records.append(("/test/sensor_msgs/image", "sensor_msgs/msg/Image", t, bytes(serialize_message(message))))
+        records.append(
+            (
+                '/test/sensor_msgs/image',
+                'sensor_msgs/msg/Image',
+                t,
+                bytes(serialize_message(message)),
+            )
+        )
         good_raw.append(3000 + k)
-        png = CompressedImage(header=header, format="png", data=cv2.imencode(".png", image[..., ::-1])[1].tobytes())
-        records.append(("/test/sensor_msgs/compressed_image", "sensor_msgs/msg/CompressedImage", t + 1_000_000,
-                        bytes(serialize_message(png))))
+        png = CompressedImage(
+            header=header, format='png', data=cv2.imencode('.png', image[..., ::-1])[1].tobytes()
+        )
+        records.append(
+            (
+                '/test/sensor_msgs/compressed_image',
+                'sensor_msgs/msg/CompressedImage',
+                t + 1_000_000,
+                bytes(serialize_message(png)),
+            )
+        )
         good_compressed.append(3000 + k)
         if k in (2, 7):  # the malformed messages, as recorded, between good ones
             j = 0 if k == 2 else 1
-            records.append(("/test/sensor_msgs/image", "sensor_msgs/msg/Image", t + 2_000_000, bad_images[j]))
-            records.append(("/test/sensor_msgs/compressed_image", "sensor_msgs/msg/CompressedImage", t + 3_000_000,
-                            bad_compressed[j]))
+            records.append(
+                ('/test/sensor_msgs/image', 'sensor_msgs/msg/Image', t + 2_000_000, bad_images[j])
+            )
+            records.append(
+                (
+                    '/test/sensor_msgs/compressed_image',
+                    'sensor_msgs/msg/CompressedImage',
+                    t + 3_000_000,
+                    bad_compressed[j],
+                )
+            )
     return write_bag(target, records), good_raw, good_compressed, images
 
 
-@needs_shared_data("malformed_bags")
-@pytest.mark.parametrize("name", ["test_bag_mcap", "test_bag_sqlite3"])
-def test_malformed_bag_replayed_into_camera_nodes(name, tmp_path, rclpy_context, ros_env, processes):
-    bag, good_raw, good_compressed, images = _malformed_mixed_bag(MALFORMED / name, tmp_path / "mixed")
-    raw_camera = _camera(processes, ros_env, "-p", "input_topic:=/camera/image_raw")
-    compressed_camera = _camera(processes, ros_env, "-p", "input_topic:=/camera/compressed", "-p",
-                                "input_type:=compressed", "-p", "output_topic:=/salience/frame_compressed",
-                                name="camera_compressed")
+@needs_shared_data('malformed_bags')
+@pytest.mark.parametrize('name', ['test_bag_mcap', 'test_bag_sqlite3'])
+def test_malformed_bag_replayed_into_camera_nodes(
+    name, tmp_path, rclpy_context, ros_env, processes
+):
+    bag, good_raw, good_compressed, images = _malformed_mixed_bag(
+        MALFORMED / name, tmp_path / 'mixed'
+    )
+    raw_camera = _camera(processes, ros_env, '-p', 'input_topic:=/camera/image_raw')
+    compressed_camera = _camera(
+        processes,
+        ros_env,
+        '-p',
+        'input_topic:=/camera/compressed',
+        '-p',
+        'input_type:=compressed',
+        '-p',
+        'output_topic:=/salience/frame_compressed',
+        name='camera_compressed',
+    )
     probe = Probe(rclpy_context)
-    raw_frames = probe.record(Image, "/salience/frame")
-    compressed_frames = probe.record(Image, "/salience/frame_compressed")
+    raw_frames = probe.record(Image, '/salience/frame')
+    compressed_frames = probe.record(Image, '/salience/frame_compressed')
     # the replay waits for the cameras' subscriptions, not for ours to the cameras: match those first
-    assert probe.spin_until(lambda: probe.node.count_publishers("/salience/frame") >= 1
-                            and probe.node.count_publishers("/salience/frame_compressed") >= 1, 20)
+    assert probe.spin_until(
+        lambda: (
+            probe.node.count_publishers('/salience/frame') >= 1
+            and probe.node.count_publishers('/salience/frame_compressed') >= 1
+        ),
+        20,
+    )
     probe.spin_until(lambda: False, 0.5)  # let the cameras' side of the match settle too
     replay = processes.start(
-        [sys.executable, "-m", "salience_ros.cli", "replay", str(bag), "--no-clock", "--wait-for-subscribers",
-         "20", "--remap", "/test/sensor_msgs/image:=/camera/image_raw",
-         "/test/sensor_msgs/compressed_image:=/camera/compressed"], env=ros_env, name="replay")
-    assert probe.spin_until(lambda: replay.returncode is not None and len(raw_frames) == len(good_raw)
-                            and len(compressed_frames) == len(good_compressed), 40), \
-        raw_camera.output + compressed_camera.output + replay.output
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.cli',
+            'replay',
+            str(bag),
+            '--no-clock',
+            '--wait-for-subscribers',
+            '20',
+            '--remap',
+            '/test/sensor_msgs/image:=/camera/image_raw',
+            '/test/sensor_msgs/compressed_image:=/camera/compressed',
+        ],
+        env=ros_env,
+        name='replay',
+    )
+    assert probe.spin_until(
+        lambda: (
+            replay.returncode is not None
+            and len(raw_frames) == len(good_raw)
+            and len(compressed_frames) == len(good_compressed)
+        ),
+        40,
+    ), raw_camera.output + compressed_camera.output + replay.output
     assert replay.wait(10) == 0
     assert [f.header.stamp.sec for f in raw_frames] == good_raw
     assert [f.header.stamp.sec for f in compressed_frames] == good_compressed
     for frame, image in zip(raw_frames, images):
-        assert np.array_equal(image_to_array(frame), preprocess(image, options=PreprocessOptions()))
-    raw_camera.wait_for_line(r"data has 30 bytes, rgb8 640x480", timeout=5)
-    compressed_camera.wait_for_line(r"compressed data \(10 bytes, format 'jpeg'\) is not a decodable", timeout=5)
+        assert np.array_equal(
+            image_to_array(frame), preprocess(image, options=PreprocessOptions())
+        )
+    raw_camera.wait_for_line(r'data has 30 bytes, rgb8 640x480', timeout=5)
+    compressed_camera.wait_for_line(
+        r"compressed data \(10 bytes, format 'jpeg'\) is not a decodable", timeout=5
+    )
     assert raw_camera.returncode is None and compressed_camera.returncode is None
     assert raw_camera.stop() == 0 and compressed_camera.stop() == 0
-    assert f"published {len(good_raw)} frames, skipped 2 bad images" in raw_camera.output
-    assert f"published {len(good_compressed)} frames, skipped 2 bad images" in compressed_camera.output
+    assert f'published {len(good_raw)} frames, skipped 2 bad images' in raw_camera.output
+    assert (
+        f'published {len(good_compressed)} frames, skipped 2 bad images'
+        in compressed_camera.output
+    )

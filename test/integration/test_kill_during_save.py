@@ -6,24 +6,25 @@
   exactly one complete version: the last one the child reported saved, or the one it was
   writing when killed.
 """
+
 from __future__ import annotations
 
 import os
+from pathlib import Path
 import random
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-if __name__ == "__main__":  # child mode: python test/integration/test_kill_during_save.py MAP
+if __name__ == '__main__':  # child mode: python test/integration/test_kill_during_save.py MAP
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the support package
 
+from salience_ros.io.maps import load_map, save_map, TemplateMap  # noqa: E402
 from support.paths import REPO_ROOT as REPO  # noqa: E402  (first: it puts this checkout on sys.path)
-from salience_ros.io.maps import TemplateMap, load_map, save_map  # noqa: E402
 
 KILLS = 20
 
@@ -40,7 +41,7 @@ def _child(path: str) -> int:
     while True:
         version += 1
         save_map(path, version_map(version))
-        print(f"saved {version}", flush=True)
+        print(f'saved {version}', flush=True)
 
 
 def _check_one_version(path: Path) -> int:
@@ -48,19 +49,23 @@ def _check_one_version(path: Path) -> int:
     version = int(loaded.stamps_ns[0])
     expected = version_map(version)
     assert loaded.templates.shape == expected.templates.shape
-    assert np.array_equal(loaded.templates, expected.templates) and np.array_equal(loaded.stamps_ns, expected.stamps_ns)
+    assert np.array_equal(loaded.templates, expected.templates) and np.array_equal(
+        loaded.stamps_ns, expected.stamps_ns
+    )
     return version
 
 
 @pytest.mark.slow
 def test_sigkill_during_saves_leaves_the_previous_or_the_new_map(tmp_path):
     rng = random.Random(1234)
-    path = tmp_path / "map.npz"
+    path = tmp_path / 'map.npz'
     for kill in range(KILLS):
-        child = subprocess.Popen([sys.executable, __file__, str(path)], stdout=subprocess.PIPE, text=True, cwd=REPO)
+        child = subprocess.Popen(
+            [sys.executable, __file__, str(path)], stdout=subprocess.PIPE, text=True, cwd=REPO
+        )
         try:
             first = child.stdout.readline()  # one complete save before the kill
-            assert first.startswith("saved "), first
+            assert first.startswith('saved '), first
             time.sleep(rng.uniform(0.0, 0.25))
             os.kill(child.pid, signal.SIGKILL)
             rest = child.communicate(timeout=10)[0]
@@ -69,16 +74,22 @@ def test_sigkill_during_saves_leaves_the_previous_or_the_new_map(tmp_path):
                 child.kill()
                 child.wait()
         assert child.returncode == -signal.SIGKILL
-        reported = [int(line.split()[1]) for line in (first + rest).splitlines() if line.startswith("saved ")]
+        reported = [
+            int(line.split()[1])
+            for line in (first + rest).splitlines()
+            if line.startswith('saved ')
+        ]
         version = _check_one_version(path)
         # the child restarts at version 1 each time: the file holds its last reported save or the next one
         assert version in (reported[-1], reported[-1] + 1), (version, reported[-1])
     # a kill in the middle of a write leaves its temporary file (harmless; never loaded): they show
     # that kills did land during saves, not only between them
-    leftovers = list(tmp_path.glob(".map.npz.*.tmp"))
-    assert len(leftovers) >= KILLS // 4, f"only {len(leftovers)} of {KILLS} kills hit a save in progress"
+    leftovers = list(tmp_path.glob('.map.npz.*.tmp'))
+    assert len(leftovers) >= KILLS // 4, (
+        f'only {len(leftovers)} of {KILLS} kills hit a save in progress'
+    )
     assert _check_one_version(path) >= 1
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(_child(sys.argv[1]))

@@ -7,30 +7,54 @@ candidate each), no duplicate, and each node's resident memory within 5 % of its
 20 s warm-up (the full 30-minute run uses the same 5 % bound after a 60 s warm-up), latency p95
 bounded (a generous 250 ms: the point is that frames are not queueing up).
 """
+
 from __future__ import annotations
 
 import json
 import subprocess
 import sys
-import pytest
 
+import pytest
 from support.paths import REPO_ROOT as REPO
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
 def test_soak_60_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_path):
-    out = tmp_path / "soak.json"
+    out = tmp_path / 'soak.json'
     done = subprocess.run(
-        [sys.executable, str(REPO / "bench" / "soak.py"), "--minutes", "1", "--sample-period", "10", "--warmup", "20",
-         "--domain-id", str(ros_domain_id), "--log-dir", str(tmp_path / "logs"), "--json", str(out)],
-        env=ros_env, cwd=REPO, capture_output=True, text=True, timeout=150)
+        [
+            sys.executable,
+            str(REPO / 'bench' / 'soak.py'),
+            '--minutes',
+            '1',
+            '--sample-period',
+            '10',
+            '--warmup',
+            '20',
+            '--domain-id',
+            str(ros_domain_id),
+            '--log-dir',
+            str(tmp_path / 'logs'),
+            '--json',
+            str(out),
+        ],
+        env=ros_env,
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=150,
+    )
     assert out.is_file(), done.stdout + done.stderr
     result = json.loads(out.read_text())
-    assert result["published"] >= 0.95 * 60 * 30, done.stdout
-    assert result["lost"] == 0 and result["duplicates"] == 0, done.stdout
-    assert result["answered"] == result["queries"] == result["published"] - result["places"]
-    for name, memory in result["memory"].items():
-        assert memory["growth"] < 0.05 and memory["peak_growth"] < 0.05, (name, memory, done.stdout)
-    assert result["latency_ms"]["p95"] < 250, done.stdout
+    assert result['published'] >= 0.95 * 60 * 30, done.stdout
+    assert result['lost'] == 0 and result['duplicates'] == 0, done.stdout
+    assert result['answered'] == result['queries'] == result['published'] - result['places']
+    for name, memory in result['memory'].items():
+        assert memory['growth'] < 0.05 and memory['peak_growth'] < 0.05, (
+            name,
+            memory,
+            done.stdout,
+        )
+    assert result['latency_ms']['p95'] < 250, done.stdout
     assert done.returncode == 0, done.stdout + done.stderr

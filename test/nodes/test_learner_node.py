@@ -5,64 +5,85 @@ resumed, stale frames dropped.
 Processes use conftest's ros_env: own ROS_DOMAIN_ID, the localhost Fast DDS profile
 (FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT).
 """
+
 from __future__ import annotations
 
 import re
 import sys
 import time
 
-import numpy as np
-import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
+import numpy as np
+import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from salience_ros.io.image_messages import mono8_message
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Float32MultiArray, Header
-
 from support.images import place_images, processed, revisit, route_pair
 from support.ros import Probe
-from salience_ros.io.image_messages import mono8_message
 
 pytestmark = pytest.mark.ros
 RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 PLACES = 30
 
 
 def _start(processes, ros_env, *extra):
-    return processes.start([sys.executable, "-m", "salience_ros.nodes.learner_node", "--ros-args", "--params-file",
-                            "config/learner_node.yaml", "-p", f"reference_frames:={PLACES}",
-                            "-p", "match_tolerance_m:=1.5", *extra], env=ros_env, ready="ready:", timeout=60,
-                           name="learner")
+    return processes.start(
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.learner_node',
+            '--ros-args',
+            '--params-file',
+            'config/learner_node.yaml',
+            '-p',
+            f'reference_frames:={PLACES}',
+            '-p',
+            'match_tolerance_m:=1.5',
+            *extra,
+        ],
+        env=ros_env,
+        ready='ready:',
+        timeout=60,
+        name='learner',
+    )
 
 
 class Feeder:
     def __init__(self, context, ground_truth_type=PoseStamped):
-        self.node = Node("feeder", context=context)
+        self.node = Node('feeder', context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        self.frames = self.node.create_publisher(Image, "/salience/frame", RELIABLE)
-        self.truth = self.node.create_publisher(ground_truth_type, "/ground_truth/pose", RELIABLE)
+        self.frames = self.node.create_publisher(Image, '/salience/frame', RELIABLE)
+        self.truth = self.node.create_publisher(ground_truth_type, '/ground_truth/pose', RELIABLE)
 
     def wait_connected(self, frame_readers: int = 1):
         deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and (self.frames.get_subscription_count() < frame_readers
-                                               or self.truth.get_subscription_count() < 1):
+        while time.monotonic() < deadline and (
+            self.frames.get_subscription_count() < frame_readers
+            or self.truth.get_subscription_count() < 1
+        ):
             self.executor.spin_once(timeout_sec=0.05)
 
     def send(self, frames, first: int, *, with_truth=True, fix=False):
         for k, frame in enumerate(frames):
-            header = Header(frame_id="cam", stamp=Time(sec=first + k))
+            header = Header(frame_id='cam', stamp=Time(sec=first + k))
             self.frames.publish(mono8_message(Image, frame, header=header))
             if with_truth:
                 place = (first + k) % PLACES
                 if fix:
-                    message = NavSatFix(header=header, latitude=60.0 + place * 1e-5, longitude=10.0, altitude=0.0)
+                    message = NavSatFix(
+                        header=header, latitude=60.0 + place * 1e-5, longitude=10.0, altitude=0.0
+                    )
                 else:
                     message = PoseStamped(header=header)
                     message.pose.position.x = float(place)
@@ -77,7 +98,8 @@ def _route():
 def _aliased_route(passes: int = 3):
     """Templates of 30 places and ``passes`` revisits where place p shows the top region row of p and the
     lower two rows of place p + 15: the uniform mask matches the wrong place with confidence (validation
-    R@100P 0), the top row alone the right one, so a learned mask that favours it is a clear winner."""
+    R@100P 0), the top row alone the right one, so a learned mask that favours it is a clear winner.
+    """
     views = place_images(PLACES, seed=81)
     visits = []
     for k in range(passes):
@@ -88,161 +110,287 @@ def _aliased_route(passes: int = 3):
 
 
 def _final_line(output: str) -> re.Match:
-    found = re.search(r"(\d+) frames with ground truth \((\d+) templates, (\d+) validating, (\d+) in replay\), "
-                      r"trained (\d+) iterations .*?(\d+) without ground truth", output)
+    found = re.search(
+        r'(\d+) frames with ground truth \((\d+) templates, (\d+) validating, (\d+) in replay\), '
+        r'trained (\d+) iterations .*?(\d+) without ground truth',
+        output,
+    )
     assert found, output
     return found
 
 
 def test_population_is_saved_at_shutdown_and_resumed(rclpy_context, ros_env, processes, tmp_path):
-    population = tmp_path / "population.npz"
-    learner = _start(processes, ros_env, "-p", f"population_path:={population}", "-p", "validation_frames:=20",
-                     "-p", "update_period:=0.2")
+    population = tmp_path / 'population.npz'
+    learner = _start(
+        processes,
+        ros_env,
+        '-p',
+        f'population_path:={population}',
+        '-p',
+        'validation_frames:=20',
+        '-p',
+        'update_period:=0.2',
+    )
     feeder = Feeder(rclpy_context)
     probe = Probe(rclpy_context)
-    diagnostics = probe.record(DiagnosticArray, "/diagnostics")
+    diagnostics = probe.record(DiagnosticArray, '/diagnostics')
     feeder.wait_connected()
     templates, queries = _route()
     feeder.send(templates, 0)
     feeder.send(np.concatenate([queries, queries]), PLACES)
     # replay trains on the 40 frames that left the validation window (no target: no guard, the status says so)
-    assert probe.spin_until(lambda: any(int((_status(a) or {}).get("trained_iterations", 0)) >= 20
-                                        for a in diagnostics), 30)
+    assert probe.spin_until(
+        lambda: any(
+            int((_status(a) or {}).get('trained_iterations', 0)) >= 20 for a in diagnostics
+        ),
+        30,
+    )
     assert learner.stop(timeout=10) == 0
-    assert "saved the population" in learner.output, learner.output
+    assert 'saved the population' in learner.output, learner.output
     final = _final_line(learner.output)
-    assert final.group(1, 2, 3, 4) == ("90", "30", "20", "40")  # 60 after the templates: 20 validate, 40 replay
+    assert final.group(1, 2, 3, 4) == (
+        '90',
+        '30',
+        '20',
+        '40',
+    )  # 60 after the templates: 20 validate, 40 replay
     iterations = int(final.group(5))
     assert iterations >= 20  # frames drawn again and again
     with np.load(population, allow_pickle=False) as saved:
-        weights = saved["learned_mask"]
+        weights = saved['learned_mask']
     assert weights.shape == (18,) and weights.max() == 1.0
-    resumed = _start(processes, ros_env, "-p", f"population_path:={population}")
-    resumed.wait_for_line(rf"resumed a population of {iterations} iterations", timeout=10)
+    resumed = _start(processes, ros_env, '-p', f'population_path:={population}')
+    resumed.wait_for_line(rf'resumed a population of {iterations} iterations', timeout=10)
 
 
-def test_frames_without_ground_truth_are_dropped_and_learning_goes_on(rclpy_context, ros_env, processes):
-    learner = _start(processes, ros_env, "-p", "ground_truth_wait:=0.5", "-p", "ground_truth_type:=navsatfix",
-                     "-p", "match_tolerance_m:=2.0", "-p", "validation_frames:=10")
+def test_frames_without_ground_truth_are_dropped_and_learning_goes_on(
+    rclpy_context, ros_env, processes
+):
+    learner = _start(
+        processes,
+        ros_env,
+        '-p',
+        'ground_truth_wait:=0.5',
+        '-p',
+        'ground_truth_type:=navsatfix',
+        '-p',
+        'match_tolerance_m:=2.0',
+        '-p',
+        'validation_frames:=10',
+    )
     feeder = Feeder(rclpy_context, NavSatFix)
     feeder.wait_connected()
     templates, queries = _route()
     feeder.send(templates, 0, fix=True)
     feeder.send(queries[:10], PLACES, with_truth=False)  # the ground-truth topic stops
     # counted once a second: the 10 may come in one line or several, the running total says all
-    learner.wait_for_line(r"frames had no ground truth within 0\.5 s: not learned from \(10 so far\)", timeout=10)
+    learner.wait_for_line(
+        r'frames had no ground truth within 0\.5 s: not learned from \(10 so far\)', timeout=10
+    )
     feeder.send(queries[10:], PLACES + 10, fix=True)  # and comes back
     time.sleep(1.0)
     assert learner.stop(timeout=10) == 0
     final = _final_line(learner.output)
-    assert final.group(1, 2, 3, 4, 6) == ("50", "30", "10", "10", "10")  # learning went on: 10 in replay
+    assert final.group(1, 2, 3, 4, 6) == (
+        '50',
+        '30',
+        '10',
+        '10',
+        '10',
+    )  # learning went on: 10 in replay
 
 
 def test_bad_ground_truth_type_is_refused(ros_env, processes):
-    node = processes.start([sys.executable, "-m", "salience_ros.nodes.learner_node", "--ros-args",
-                            "-p", "ground_truth_type:=gps"], env=ros_env, name="learner")
+    node = processes.start(
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.learner_node',
+            '--ros-args',
+            '-p',
+            'ground_truth_type:=gps',
+        ],
+        env=ros_env,
+        name='learner',
+    )
     assert node.wait(timeout=60) == 2
-    assert "ground_truth_type must be one of pose, odometry, navsatfix" in node.output
+    assert 'ground_truth_type must be one of pose, odometry, navsatfix' in node.output
 
 
-@pytest.mark.parametrize("value, says", [
-    ("validation_frames:=1", r"parameter validation_frames: .*out of range"),
-    ("guard_margin:=1.0", r"parameter guard_margin: .*out of range"),
-])
+@pytest.mark.parametrize(
+    'value, says',
+    [
+        ('validation_frames:=1', r'parameter validation_frames: .*out of range'),
+        ('guard_margin:=1.0', r'parameter guard_margin: .*out of range'),
+    ],
+)
 def test_a_start_up_value_out_of_range_is_refused_with_its_reason(ros_env, processes, value, says):
-    node = processes.start([sys.executable, "-m", "salience_ros.nodes.learner_node", "--ros-args", "-p", value],
-                           env=ros_env, name="learner")
+    node = processes.start(
+        [sys.executable, '-m', 'salience_ros.nodes.learner_node', '--ros-args', '-p', value],
+        env=ros_env,
+        name='learner',
+    )
     assert node.wait(timeout=60) == 2
     assert re.search(says, node.output), node.output
 
 
 # -- the guard live, against a real seqslam_node --------------------------------------------------
 
+
 def _set(probe: Probe, name: str, value, kind) -> object:
     request = SetParameters.Request(parameters=[Parameter(name, kind, value).to_parameter_msg()])
-    return probe.call(SetParameters, "/learner_node/set_parameters", request).results[0]
+    return probe.call(SetParameters, '/learner_node/set_parameters', request).results[0]
 
 
 def _status(array: DiagnosticArray) -> dict | None:
     for status in array.status:
-        if status.name == "learner_node":
-            return {"message": status.message, **{kv.key: kv.value for kv in status.values}}
+        if status.name == 'learner_node':
+            return {'message': status.message, **{kv.key: kv.value for kv in status.values}}
     return None
 
 
-def test_the_guard_decides_every_push_and_reports_on_diagnostics(rclpy_context, ros_env, processes):
+def test_the_guard_decides_every_push_and_reports_on_diagnostics(
+    rclpy_context, ros_env, processes
+):
     seqslam = processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "--params-file",
-         "config/seqslam_node.yaml", "-p", f"reference_frames:={PLACES}", "-p", "ds:=5", "-p", "exclusion_radius:=3"],
-        env=ros_env, ready="ready:", timeout=60, name="seqslam")
-    learner = _start(processes, ros_env, "-p", "match_tolerance_m:=0.5", "-p", "validation_frames:=40",
-                     "-p", "min_training_frames:=100", "-p", "training_rate:=400.0", "-p", "update_period:=0.4",
-                     "-p", "guard_margin:=0.99")  # nothing can win by 0.99: every evaluation keeps the mask
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.seqslam_node',
+            '--ros-args',
+            '--params-file',
+            'config/seqslam_node.yaml',
+            '-p',
+            f'reference_frames:={PLACES}',
+            '-p',
+            'ds:=5',
+            '-p',
+            'exclusion_radius:=3',
+        ],
+        env=ros_env,
+        ready='ready:',
+        timeout=60,
+        name='seqslam',
+    )
+    learner = _start(
+        processes,
+        ros_env,
+        '-p',
+        'match_tolerance_m:=0.5',
+        '-p',
+        'validation_frames:=40',
+        '-p',
+        'min_training_frames:=100',
+        '-p',
+        'training_rate:=400.0',
+        '-p',
+        'update_period:=0.4',
+        '-p',
+        'guard_margin:=0.99',
+    )  # nothing can win by 0.99: every evaluation keeps the mask
     feeder = Feeder(rclpy_context)
     probe = Probe(rclpy_context)
-    diagnostics = probe.record(DiagnosticArray, "/diagnostics")
+    diagnostics = probe.record(DiagnosticArray, '/diagnostics')
     masks: list[list[float]] = []
-    probe.node.create_subscription(Float32MultiArray, "/salience/mask", lambda m: masks.append(list(m.data)), LATCHED)
+    probe.node.create_subscription(
+        Float32MultiArray, '/salience/mask', lambda m: masks.append(list(m.data)), LATCHED
+    )
     feeder.wait_connected(frame_readers=2)
     templates, queries = _aliased_route()
     feeder.send(templates, 0)
     feeder.send(queries, PLACES)
-    learner.wait_for_line(r"validation matches with /seqslam_node's SeqSLAM parameters: ds 5, vmin 0.8, vmax 1.25, "
-                          r"contrast_window 10, contrast_std_floor 0.1, exclusion_radius 3", timeout=10)
+    learner.wait_for_line(
+        r"validation matches with /seqslam_node's SeqSLAM parameters: ds 5, vmin 0.8, vmax 1.25, "
+        r'contrast_window 10, contrast_std_floor 0.1, exclusion_radius 3',
+        timeout=10,
+    )
 
     # The learned mask beats uniform on the window, but not by the margin: kept, never pushed.
-    kept = r"mask push guard on 40 validation frames: in force R@100P 0.000 .* -> kept the mask in force"
+    kept = r'mask push guard on 40 validation frames: in force R@100P 0.000 .* -> kept the mask in force'
     first = learner.wait_for_line(kept, timeout=20)
     learner.wait_for_line(kept, timeout=20, start=learner.output.splitlines().index(first) + 1)
-    assert probe.spin_until(lambda: any((_status(a) or {}).get("decision") == "kept" for a in diagnostics), 10)
-    status = next(_status(a) for a in diagnostics if (_status(a) or {}).get("decision") == "kept")
-    assert status["in_force_recall_at_100p"] == "0.0000" and status["alpha"] == "0"
-    assert float(status["candidate_auc"]) > float(status["in_force_auc"])  # better, not by 0.99
-    assert status["validation_frames"] == "40" and status["replay_size"] == "50"
-    assert int(status["trained_iterations"]) >= 100 and float(status["training_ms_per_iteration"]) > 0
-    assert float(status["guard_ms"]) > 0 and status["pushes"] == "0"
-    assert "mask pushed" not in learner.output and "mask updated" not in seqslam.output
+    assert probe.spin_until(
+        lambda: any((_status(a) or {}).get('decision') == 'kept' for a in diagnostics), 10
+    )
+    status = next(_status(a) for a in diagnostics if (_status(a) or {}).get('decision') == 'kept')
+    assert status['in_force_recall_at_100p'] == '0.0000' and status['alpha'] == '0'
+    assert float(status['candidate_auc']) > float(status['in_force_auc'])  # better, not by 0.99
+    assert status['validation_frames'] == '40' and status['replay_size'] == '50'
+    assert (
+        int(status['trained_iterations']) >= 100 and float(status['training_ms_per_iteration']) > 0
+    )
+    assert float(status['guard_ms']) > 0 and status['pushes'] == '0'
+    assert 'mask pushed' not in learner.output and 'mask updated' not in seqslam.output
     assert masks == [[1.0] * 18]
 
     # Out of range, read-only: refused with the reason, the old values stay.
-    refused = _set(probe, "training_rate", -1.0, Parameter.Type.DOUBLE)
-    assert not refused.successful and "out of range" in refused.reason.lower(), refused.reason
-    refused = _set(probe, "validation_frames", 100, Parameter.Type.INTEGER)
-    assert not refused.successful and "read-only" in refused.reason.lower(), refused.reason
+    refused = _set(probe, 'training_rate', -1.0, Parameter.Type.DOUBLE)
+    assert not refused.successful and 'out of range' in refused.reason.lower(), refused.reason
+    refused = _set(probe, 'validation_frames', 100, Parameter.Type.INTEGER)
+    assert not refused.successful and 'read-only' in refused.reason.lower(), refused.reason
 
     # With the shipped margin the learned blend is a clear winner: the guard pushes it, seqslam takes it.
-    assert _set(probe, "guard_margin", 0.005, Parameter.Type.DOUBLE).successful
-    pushed = learner.wait_for_line(r"mask pushed to /seqslam_node \(accepted\)", timeout=20)
+    assert _set(probe, 'guard_margin', 0.005, Parameter.Type.DOUBLE).successful
+    pushed = learner.wait_for_line(r'mask pushed to /seqslam_node \(accepted\)', timeout=20)
     lines = learner.output.splitlines()
-    guard_lines = [line for line in lines[:lines.index(pushed)] if "mask push guard" in line]
-    assert "-> pushing blend" in guard_lines[-1], guard_lines  # the push the guard's last evaluation decided
-    seqslam.wait_for_line(r"mask updated from mask", timeout=10)
-    weights = [float(v) for v in pushed.split(": [")[1].rstrip("]").split(", ")]
-    assert probe.spin_until(lambda: len(masks) >= 2 and np.allclose(masks[-1], weights, atol=1e-3), 10), masks
-    assert np.mean(weights[:6]) > np.mean(weights[6:])  # the top row, the one that tells places apart
-    assert probe.spin_until(lambda: any((_status(a) or {}).get("pushes") == "1" for a in diagnostics), 10)
-    pushes = [line for line in learner.output.splitlines() if "mask pushed" in line]
-    decided = [line for line in learner.output.splitlines() if "-> pushing blend" in line]
+    guard_lines = [line for line in lines[: lines.index(pushed)] if 'mask push guard' in line]
+    assert '-> pushing blend' in guard_lines[-1], (
+        guard_lines
+    )  # the push the guard's last evaluation decided
+    seqslam.wait_for_line(r'mask updated from mask', timeout=10)
+    weights = [float(v) for v in pushed.split(': [')[1].rstrip(']').split(', ')]
+    assert probe.spin_until(
+        lambda: len(masks) >= 2 and np.allclose(masks[-1], weights, atol=1e-3), 10
+    ), masks
+    assert np.mean(weights[:6]) > np.mean(
+        weights[6:]
+    )  # the top row, the one that tells places apart
+    assert probe.spin_until(
+        lambda: any((_status(a) or {}).get('pushes') == '1' for a in diagnostics), 10
+    )
+    pushes = [line for line in learner.output.splitlines() if 'mask pushed' in line]
+    decided = [line for line in learner.output.splitlines() if '-> pushing blend' in line]
     assert len(pushes) <= len(decided)  # every push is one the guard decided
     assert learner.stop(timeout=10) == 0
-    assert _final_line(learner.output).group(1, 2, 3, 4) == ("120", "30", "40", "50")
+    assert _final_line(learner.output).group(1, 2, 3, 4) == ('120', '30', '40', '50')
 
 
 # -- the ground-truth topic stops mid-run (was in test_broken_input.py) ---------------------------
 
-def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(rclpy_context, ros_env, processes):
+
+def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(
+    rclpy_context, ros_env, processes
+):
     learner = processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.learner_node", "--ros-args", "--params-file",
-         "config/learner_node.yaml", "-p", "reference_frames:=5", "-p", "ground_truth_wait:=0.5",
-         "-p", "update_period:=0.0"], env=ros_env, ready="ready:", timeout=60, name="learner")
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.learner_node',
+            '--ros-args',
+            '--params-file',
+            'config/learner_node.yaml',
+            '-p',
+            'reference_frames:=5',
+            '-p',
+            'ground_truth_wait:=0.5',
+            '-p',
+            'update_period:=0.0',
+        ],
+        env=ros_env,
+        ready='ready:',
+        timeout=60,
+        name='learner',
+    )
     probe = Probe(rclpy_context)
-    frames = probe.node.create_publisher(Image, "/salience/frame", RELIABLE)
-    truth = probe.node.create_publisher(PoseStamped, "/ground_truth/pose", RELIABLE)
-    assert probe.spin_until(lambda: frames.get_subscription_count() >= 1 and truth.get_subscription_count() >= 1)
+    frames = probe.node.create_publisher(Image, '/salience/frame', RELIABLE)
+    truth = probe.node.create_publisher(PoseStamped, '/ground_truth/pose', RELIABLE)
+    assert probe.spin_until(
+        lambda: frames.get_subscription_count() >= 1 and truth.get_subscription_count() >= 1
+    )
     templates, queries = _route()
 
     def send(k, image, with_truth):
-        header = Header(frame_id="map", stamp=Time(sec=700 + k))
+        header = Header(frame_id='map', stamp=Time(sec=700 + k))
         if with_truth:
             pose = PoseStamped(header=header)
             pose.pose.position.x = float(k % PLACES) * 3.0
@@ -254,12 +402,16 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(rclpy_c
         send(k, templates[k], True)
     for k in range(10, 18):  # ground truth stops: 8 frames wait 0.5 s, then are dropped
         send(k, queries[k], False)
-    learner.wait_for_line(r"frames had no ground truth within 0.5 s: not learned from \(8 so far\)", timeout=10)
+    learner.wait_for_line(
+        r'frames had no ground truth within 0.5 s: not learned from \(8 so far\)', timeout=10
+    )
     for k in range(18, 24):  # ground truth is back
         send(k, queries[k], True)
     time.sleep(1.0)
     assert learner.returncode is None  # kept running throughout
     assert learner.stop() == 0
     # 5 frames validating, then 8 without ground truth: a gap, so the 5 move to replay and 6 validate after it
-    assert _final_line(learner.output).group(1, 2, 3, 4, 6) == ("16", "5", "6", "5", "8"), learner.output
-    assert "1 gaps in the validation sequence" in learner.output
+    assert _final_line(learner.output).group(1, 2, 3, 4, 6) == ('16', '5', '6', '5', '8'), (
+        learner.output
+    )
+    assert '1 gaps in the validation sequence' in learner.output

@@ -1,15 +1,20 @@
 """The learner node's experience without ROS: replay store, validation window, replay training, the guard in steps."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from support.images import place_images, processed, revisit, route_pair
-from salience_ros.core.guard import BLEND_STEPS, ValidationSet, choose_mask, validation_summary
+from salience_ros.core.guard import (
+    BLEND_STEPS,
+    choose_mask,
+    validation_summary,
+    ValidationSet,
+    WeightDrift,
+)
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
-from salience_ros.core.guard import WeightDrift
 from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
+from support.images import place_images, processed, revisit, route_pair
 
 PLACES = 30
 
@@ -25,23 +30,37 @@ def test_the_replay_store_keeps_the_newest_frames_up_to_its_capacity():
 
 def test_frames_go_to_the_templates_then_the_window_then_replay_and_are_trained_on():
     templates, queries = route_pair(PLACES, seed=81)
-    experience = Experience(reference_frames=PLACES, validation_frames=8, replay_capacity=100, grid_shape=(3, 6),
-                            seed=0)
-    taken = [experience.take(frame, np.array([float(k), 0.0])) for k, frame in enumerate(templates)]
-    taken += [experience.take(frame, np.array([float(k), 0.0])) for k, frame in enumerate(queries[:20])]
-    assert taken == ["template"] * PLACES + ["validating"] * 20
+    experience = Experience(
+        reference_frames=PLACES,
+        validation_frames=8,
+        replay_capacity=100,
+        grid_shape=(3, 6),
+        seed=0,
+    )
+    taken = [
+        experience.take(frame, np.array([float(k), 0.0])) for k, frame in enumerate(templates)
+    ]
+    taken += [
+        experience.take(frame, np.array([float(k), 0.0])) for k, frame in enumerate(queries[:20])
+    ]
+    assert taken == ['template'] * PLACES + ['validating'] * 20
     assert (experience.templates, experience.validating, len(experience.replay)) == (PLACES, 8, 12)
-    assert experience.take(np.zeros((16, 64), np.uint8), np.zeros(2)) == "wrong size"
+    assert experience.take(np.zeros((16, 64), np.uint8), np.zeros(2)) == 'wrong size'
     assert experience.train(rate=1e6, tolerance_m=0.5, slice_seconds=0.5, backlog_seconds=1.0) > 0
     assert experience.iterations == experience.trained > 0 and experience.ms_per_iteration > 0
     figures = experience.figures()
-    assert figures["validation_frames"] == "8" and figures["replay_size"] == "12"
+    assert figures['validation_frames'] == '8' and figures['replay_size'] == '12'
 
 
 def test_a_gap_in_the_stamps_starts_the_validation_window_afresh():
     templates, queries = route_pair(PLACES, seed=81)
-    experience = Experience(reference_frames=PLACES, validation_frames=50, replay_capacity=100, grid_shape=(3, 6),
-                            seed=0)
+    experience = Experience(
+        reference_frames=PLACES,
+        validation_frames=50,
+        replay_capacity=100,
+        grid_shape=(3, 6),
+        seed=0,
+    )
     for k, frame in enumerate(templates):
         experience.take(frame, np.array([float(k), 0.0]), stamp_ns=k * 100_000_000)
     stamps = [10_000_000_000 + k * 100_000_000 for k in range(20)]
@@ -49,7 +68,9 @@ def test_a_gap_in_the_stamps_starts_the_validation_window_afresh():
     for k, stamp in enumerate(stamps):
         experience.take(queries[k], np.array([float(k), 0.0]), stamp_ns=stamp)
     assert (experience.gaps, experience.validating, len(experience.replay)) == (1, 8, 12)
-    experience.take(queries[0], np.zeros(2), stamp_ns=stamps[0])  # a step back: a new sequence (a looped bag)
+    experience.take(
+        queries[0], np.zeros(2), stamp_ns=stamps[0]
+    )  # a step back: a new sequence (a looped bag)
     assert (experience.gaps, experience.validating, len(experience.replay)) == (2, 1, 20)
 
 
@@ -66,7 +87,8 @@ def test_lateness_is_the_delay_beyond_the_usual_one_while_frames_flow():
 
 def _aliased_route():
     """30 places and a revisit where place p shows its own top region row and the lower two rows of place
-    p + 15 (as test_learner_node's): the uniform mask matches the wrong place, the top row the right one."""
+    p + 15 (as test_learner_node's): the uniform mask matches the wrong place, the top row the right one.
+    """
     views = place_images(PLACES, seed=81)
     seen = processed(revisit(views, seed=82))
     seen[:, 11:] = np.roll(seen, -PLACES // 2, axis=0)[:, 11:]
@@ -76,41 +98,56 @@ def _aliased_route():
 def test_the_guard_in_steps_decides_as_choose_mask_does():
     templates, queries = _aliased_route()
     grid = RegionGrid(32, 64, rows=3, cols=6)
-    experience = Experience(reference_frames=PLACES, validation_frames=PLACES, replay_capacity=100,
-                            grid_shape=(3, 6), seed=0)
+    experience = Experience(
+        reference_frames=PLACES,
+        validation_frames=PLACES,
+        replay_capacity=100,
+        grid_shape=(3, 6),
+        seed=0,
+    )
     for k, frame in enumerate(np.concatenate([templates, queries])):
         experience.take(frame, np.array([float(k % PLACES), 0.0]))
-    options = seqslam_options(dict(default_parameters("seqslam_node"), ds=5, exclusion_radius=3), width=64)
+    options = seqslam_options(
+        dict(default_parameters('seqslam_node'), ds=5, exclusion_radius=3), width=64
+    )
     weights = np.r_[np.ones(6), np.full(12, 0.1)]  # the top row: the one route_pair keeps
-    job = experience.guard_job(weights, base=np.ones(18), options=options, tolerance_m=0.5, margin=0.005)
+    job = experience.guard_job(
+        weights, base=np.ones(18), options=options, tolerance_m=0.5, margin=0.005
+    )
     assert isinstance(job, GuardJob)
     steps = 1
     while not job.step():
         steps += 1
-    assert steps == 1 + 1 + len(BLEND_STEPS) + 1  # the window, the mask in force and the blends, the decision
+    assert (
+        steps == 1 + 1 + len(BLEND_STEPS) + 1
+    )  # the window, the mask in force and the blends, the decision
     positions = np.arange(PLACES, dtype=float)
-    validation = ValidationSet(np.stack([experience.store.region_differences(q) for q in queries]),
-                               np.abs(positions[:, None] - positions[None, :]) <= 0.5)
-    direct = choose_mask(weights, lambda m: validation_summary(validation, m, grid=grid, options=options))
+    validation = ValidationSet(
+        np.stack([experience.store.region_differences(q) for q in queries]),
+        np.abs(positions[:, None] - positions[None, :]) <= 0.5,
+    )
+    direct = choose_mask(
+        weights, lambda m: validation_summary(validation, m, grid=grid, options=options)
+    )
     assert job.decision.alpha == direct.alpha and job.decision.baseline == direct.baseline
     assert np.allclose(job.decision.mask, direct.mask) and job.decision.changed  # the top row wins
     figures = GuardResult(job.decision, job.frames, job.work_seconds, 0.1).figures()
-    assert figures["decision"] == "push" and figures["guard_validation_frames"] == str(PLACES)
-    assert float(figures["candidate_auc"]) >= float(figures["in_force_auc"])
+    assert figures['decision'] == 'push' and figures['guard_validation_frames'] == str(PLACES)
+    assert float(figures['candidate_auc']) >= float(figures['in_force_auc'])
 
 
 def test_weight_drift_is_the_change_over_the_last_window_of_iterations():
     drift = WeightDrift(100)
     drift.record(0, np.zeros(4))
     drift.record(60, np.full(4, 0.5))
-    assert drift.drift() is None                 # no snapshot 100 iterations old yet
+    assert drift.drift() is None  # no snapshot 100 iterations old yet
     drift.record(120, np.full(4, 0.2))
-    assert drift.drift() == pytest.approx(0.2)   # against iteration 0
+    assert drift.drift() == pytest.approx(0.2)  # against iteration 0
     drift.record(170, np.full(4, 0.25))
     assert drift.drift() == pytest.approx(0.25)  # iteration 60 is not 100 old: still against 0
     drift.record(200, np.full(4, 0.3))
-    assert drift.drift() == pytest.approx(0.2)   # against iteration 60's 0.5
-    drift.record(10, np.ones(4))                 # a population replaced: start over
+    assert drift.drift() == pytest.approx(0.2)  # against iteration 60's 0.5
+    drift.record(10, np.ones(4))  # a population replaced: start over
     assert drift.drift() is None
-    with pytest.raises(ValueError, match="window"):
+    with pytest.raises(ValueError, match='window'):
         WeightDrift(0)

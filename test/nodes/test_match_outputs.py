@@ -5,31 +5,33 @@ template poses come before their frame for half the route and after it for the r
 paired by stamp); one template has no pose. Then the saved map is loaded by a second node
 without a pose topic, which still publishes the templates' poses.
 """
+
 from __future__ import annotations
 
 import math
 
-import numpy as np
-import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, PoseStamped, PoseWithCovarianceStamped
+import numpy as np
+import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Image
-from std_msgs.msg import Header
-from std_srvs.srv import Trigger
-from visualization_msgs.msg import Marker, MarkerArray
-
 from salience_ros.core.match_image import GAP_PX
 from salience_ros.io.image_messages import mono8_message
 from salience_ros.io.maps import load_map
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 from support.images import route_pair
-from support.ros import RELIABLE, Probe
+from support.ros import Probe, RELIABLE
 from support.seqslam_route import start_seqslam
+from visualization_msgs.msg import Marker, MarkerArray
 
 pytestmark = pytest.mark.ros
 PLACES = 40
 NO_POSE = 7  # the template sent without a pose
-LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 
 
 def _template_pose(k: int) -> tuple[float, ...]:
@@ -50,7 +52,9 @@ def _pose_message(sec: int, pose) -> PoseStamped:
 
 
 def _frame(image, sec: int) -> Image:
-    return mono8_message(Image, image, header=Header(frame_id='cam', stamp=Time(sec=sec, nanosec=0)))
+    return mono8_message(
+        Image, image, header=Header(frame_id='cam', stamp=Time(sec=sec, nanosec=0))
+    )
 
 
 def _send(probe, frames, poses, images, *, first_sec: int, pose_of, pose_first) -> None:
@@ -86,18 +90,29 @@ def _check_poses(probe, accepted, poses, *, floor: float) -> None:
         k = 1 + 1 / max(match.point.y, 0.01)
         diagonal = np.diag(np.reshape(pose.pose.covariance, (6, 6)))
         assert np.count_nonzero(np.reshape(pose.pose.covariance, (6, 6))) == 6
-        assert diagonal[:3] == pytest.approx([diagonal[0]] * 3) and diagonal[3:] == pytest.approx([(k * 0.1) ** 2] * 3)
+        assert diagonal[:3] == pytest.approx([diagonal[0]] * 3) and diagonal[3:] == pytest.approx(
+            [(k * 0.1) ** 2] * 3
+        )
         sigma = math.sqrt(diagonal[0]) / k
         assert sigma >= floor - 1e-9
         straight += sigma == pytest.approx(math.sqrt(10.0))  # one template step along the route
     assert straight >= 0.8 * len(expected)
 
 
-def test_template_poses_give_match_poses_image_and_markers_and_survive_the_map(rclpy_context, ros_env,
-                                                                                processes, tmp_path):
+def test_template_poses_give_match_poses_image_and_markers_and_survive_the_map(
+    rclpy_context, ros_env, processes, tmp_path
+):
     map_path = tmp_path / 'map.npz'
-    first = start_seqslam(processes, ros_env, '-p', f'reference_frames:={PLACES}', '-p',
-                          'pose_topic:=ground_truth/pose', '-p', f'map_path:={map_path}')
+    first = start_seqslam(
+        processes,
+        ros_env,
+        '-p',
+        f'reference_frames:={PLACES}',
+        '-p',
+        'pose_topic:=ground_truth/pose',
+        '-p',
+        f'map_path:={map_path}',
+    )
     assert 'template poses: /ground_truth/pose (pose)' in first.output
     probe = Probe(rclpy_context)
     frames = probe.node.create_publisher(Image, '/salience/frame', RELIABLE)
@@ -111,9 +126,24 @@ def test_template_poses_give_match_poses_image_and_markers_and_survive_the_map(r
     probe.connected(frames, '/place_match/image')
     assert probe.spin_until(lambda: poses.get_subscription_count() >= 1, 10.0)
     templates, queries = route_pair(PLACES, seed=91)
-    _send(probe, frames, poses, templates, first_sec=1000,
-          pose_of=lambda k: None if k == NO_POSE else _template_pose(k), pose_first=lambda k: k < PLACES // 2)
-    _send(probe, frames, poses, queries, first_sec=2000, pose_of=_query_position, pose_first=lambda k: False)
+    _send(
+        probe,
+        frames,
+        poses,
+        templates,
+        first_sec=1000,
+        pose_of=lambda k: None if k == NO_POSE else _template_pose(k),
+        pose_first=lambda k: k < PLACES // 2,
+    )
+    _send(
+        probe,
+        frames,
+        poses,
+        queries,
+        first_sec=2000,
+        pose_of=_query_position,
+        pose_first=lambda k: False,
+    )
     assert probe.spin_until(lambda: len(candidates) == PLACES, 30.0), first.output
 
     _check_poses(probe, accepted, match_poses, floor=0.5)
@@ -122,20 +152,35 @@ def test_template_poses_give_match_poses_image_and_markers_and_survive_the_map(r
     image = images[-1]
     assert (image.encoding, image.height, image.width, image.step) == ('rgb8', 128, 516, 516 * 3)
     assert 516 == 2 * 64 * 4 + GAP_PX
-    assert (image.header.stamp.sec, image.header.frame_id) == (accepted[-1].header.stamp.sec, 'cam')
+    assert (image.header.stamp.sec, image.header.frame_id) == (
+        accepted[-1].header.stamp.sec,
+        'cam',
+    )
 
     with_pose = [a for a in accepted if int(a.point.x) != NO_POSE]
 
     def matches_marker(array):
         found = [m for m in array.markers if m.ns == 'matches']
         return found[0] if found else None
-    assert probe.spin_until(lambda: markers and matches_marker(markers[-1]) is not None
-                            and len(matches_marker(markers[-1]).points) == 2 * len(with_pose), 5.0)
+
+    assert probe.spin_until(
+        lambda: (
+            markers
+            and matches_marker(markers[-1]) is not None
+            and len(matches_marker(markers[-1]).points) == 2 * len(with_pose)
+        ),
+        5.0,
+    )
     latest = {m.ns: m for m in markers[-1].markers}
     assert sorted(latest) == ['match', 'matches', 'trajectory']
-    assert {(m.id, m.header.frame_id, m.action) for m in latest.values()} == {(0, 'map', Marker.ADD)}
+    assert {(m.id, m.header.frame_id, m.action) for m in latest.values()} == {
+        (0, 'map', Marker.ADD)
+    }
     assert (latest['trajectory'].type, latest['matches'].type, latest['match'].type) == (
-        Marker.LINE_STRIP, Marker.LINE_LIST, Marker.SPHERE)
+        Marker.LINE_STRIP,
+        Marker.LINE_LIST,
+        Marker.SPHERE,
+    )
     trajectory = [(p.x, p.y, p.z) for p in latest['trajectory'].points]
     assert trajectory == [_template_pose(k)[:3] for k in range(PLACES) if k != NO_POSE]
     segments = latest['matches'].points
@@ -150,10 +195,13 @@ def test_template_poses_give_match_poses_image_and_markers_and_survive_the_map(r
     assert saved.pose_frames == tuple('' if k == NO_POSE else 'map' for k in range(PLACES))
     assert np.isnan(saved.poses[NO_POSE]).all()
     assert np.delete(saved.poses, NO_POSE, axis=0) == pytest.approx(
-        np.array([_template_pose(k) for k in range(PLACES) if k != NO_POSE]))
+        np.array([_template_pose(k) for k in range(PLACES) if k != NO_POSE])
+    )
 
     assert first.stop() == 0
-    start_seqslam(processes, ros_env, '-p', f'map_path:={map_path}')  # no pose topic: the map's poses
+    start_seqslam(
+        processes, ros_env, '-p', f'map_path:={map_path}'
+    )  # no pose topic: the map's poses
     accepted.clear(), candidates.clear(), match_poses.clear()
     probe.connected(frames, '/place_match/pose')
     probe.publish_all(frames, [_frame(q, 3000 + k) for k, q in enumerate(queries)])

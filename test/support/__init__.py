@@ -16,10 +16,11 @@
 Importing the package puts the repository root first on ``sys.path``, so ``salience_ros`` is
 this checkout (also in child processes started as ``python test/.../test_x.py``).
 """
+
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
 _REPO_ROOT = str(Path(__file__).resolve().parents[2])
 if _REPO_ROOT not in sys.path:

@@ -9,25 +9,35 @@ A domain id (1..101) is unique to its holder among *all* pytest processes on the
 workers and concurrent runs): candidates derive from a counter plus ``os.getpid()``, and each is
 reserved with an ``fcntl`` lock file (:func:`salience_ros.runner.dds.reserve_domain_id`).
 """
+
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
+import os
 
-from salience_ros.runner.dds import apply_localhost_environment, localhost_environment
-from salience_ros.runner.dds import release_domain_id, reserve_domain_id  # noqa: F401 - re-exported for conftest
+from salience_ros.runner.dds import (  # noqa: F401 - re-exported for conftest
+    apply_localhost_environment,
+    localhost_environment,
+    release_domain_id,
+    reserve_domain_id,
+)
 from salience_ros.runner.supervisor import child_environment as supervised_environment
 
 from .paths import REPO_ROOT
 
 # Visible here on purpose: these are the variables every ROS process must get.
-LOCALHOST_VARIABLES = ('ROS_DOMAIN_ID', 'FASTRTPS_DEFAULT_PROFILES_FILE',
-                       'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE')
+LOCALHOST_VARIABLES = (
+    'ROS_DOMAIN_ID',
+    'FASTRTPS_DEFAULT_PROFILES_FILE',
+    'RMW_IMPLEMENTATION',
+    'ROS_AUTOMATIC_DISCOVERY_RANGE',
+)
 
 
 def acquire_domain_id(timeout: float = 30.0) -> int:
     """A ROS domain id (1..101) no other test, run or bench on this machine holds
-    (:func:`salience_ros.runner.dds.reserve_domain_id`)."""
+    (:func:`salience_ros.runner.dds.reserve_domain_id`).
+    """
     return reserve_domain_id(timeout)
 
 
@@ -47,7 +57,8 @@ def open_session_domain() -> int:
 def child_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
     """``localhost_environment(domain_id)`` plus the supervisor's child settings (unbuffered,
     uncoloured, fault handler) and the repo root on ``PYTHONPATH`` (``python -m salience_ros...``
-    from a checkout)."""
+    from a checkout).
+    """
     env = supervised_environment(localhost_environment(domain_id, base), pythonpath=[REPO_ROOT])
     for name in LOCALHOST_VARIABLES:
         assert name in env, name

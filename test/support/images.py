@@ -1,9 +1,9 @@
 """Synthetic greyscale views shared by the tests (pure numpy, seeded)."""
+
 from __future__ import annotations
 
 import numpy as np
-
-from salience_ros.core.preprocess import PreprocessOptions, preprocess
+from salience_ros.core.preprocess import preprocess, PreprocessOptions
 
 
 def place_images(places: int, *, seed: int, height: int = 32, width: int = 64) -> np.ndarray:
@@ -14,8 +14,14 @@ def place_images(places: int, *, seed: int, height: int = 32, width: int = 64) -
     return (fine * 200 + 20).astype(np.uint8)
 
 
-def revisit(images: np.ndarray, *, seed: int, noise: float = 20.0, gain: float = 0.8,
-            noisy_rows: slice | None = None) -> np.ndarray:
+def revisit(
+    images: np.ndarray,
+    *,
+    seed: int,
+    noise: float = 20.0,
+    gain: float = 0.8,
+    noisy_rows: slice | None = None,
+) -> np.ndarray:
     """The same places seen again: darker, noisier; ``noisy_rows`` replaced by unrelated texture."""
     rng = np.random.default_rng(seed)
     seen = images.astype(np.float64) * gain + rng.normal(0.0, noise, images.shape)
@@ -25,12 +31,15 @@ def revisit(images: np.ndarray, *, seed: int, noise: float = 20.0, gain: float =
 
 
 def processed(images: np.ndarray, *, patch_side: int = 8) -> np.ndarray:
-    options = PreprocessOptions(width=images.shape[2], height=images.shape[1], patch_side=patch_side)
+    options = PreprocessOptions(
+        width=images.shape[2], height=images.shape[1], patch_side=patch_side
+    )
     return np.stack([preprocess(image, options=options) for image in images])
 
 
 def route_pair(places: int, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Preprocessed views of ``places`` places (``seed``) and a revisit (``seed + 1``) whose
-    lower two region rows (image rows 11..31) show unrelated texture: uint8 (places, 32, 64) each."""
+    lower two region rows (image rows 11..31) show unrelated texture: uint8 (places, 32, 64) each.
+    """
     views = place_images(places, seed=seed)
     return processed(views), processed(revisit(views, seed=seed + 1, noisy_rows=slice(11, 32)))

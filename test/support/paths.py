@@ -4,6 +4,7 @@ The shared data (Nordland frames, real rosbag2 bags, malformed bags) lives in
 ``<repo>/../shared/data`` and is never copied into the repository; a fresh clone has no
 ``../shared``, so every test that reads it skips with the reason (see ../shared/data/README.md).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
+SHARED_DATA = REPO_ROOT.parent / 'shared' / 'data'
 
 
 def shared_data(*parts: str) -> Path:
@@ -25,20 +26,24 @@ def shared_data_missing(*paths: str) -> str | None:
     The reason names the outermost missing folder below ../shared/data, e.g.
     ``needs ../shared/data/nordland (see ../shared/data/README.md)``.
     """
-    for path in paths or ("",):
+    for path in paths or ('',):
         missing = shared_data(path)
         if missing.exists():
             continue
-        while missing.parent != SHARED_DATA and missing != SHARED_DATA and not missing.parent.exists():
+        while (
+            missing.parent != SHARED_DATA
+            and missing != SHARED_DATA
+            and not missing.parent.exists()
+        ):
             missing = missing.parent
-        return f"needs ../{missing.relative_to(REPO_ROOT.parent).as_posix()} (see ../shared/data/README.md)"
+        return f'needs ../{missing.relative_to(REPO_ROOT.parent).as_posix()} (see ../shared/data/README.md)'
     return None
 
 
 def needs_shared_data(*paths: str) -> pytest.MarkDecorator:
     """Skip marker for tests that read ``paths`` under ../shared/data (all of it when none given)."""
     reason = shared_data_missing(*paths)
-    return pytest.mark.skipif(reason is not None, reason=reason or "")
+    return pytest.mark.skipif(reason is not None, reason=reason or '')
 
 
 def require_shared_data(*parts: str) -> Path:

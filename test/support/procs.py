@@ -1,4 +1,5 @@
 """Processes seen through /proc: a process's children, whether it still runs, whether a group lives."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,7 +7,7 @@ from pathlib import Path
 
 def _stat_fields(stat: Path) -> list[str] | None:
     try:
-        return stat.read_text().rsplit(")", 1)[1].split()
+        return stat.read_text().rsplit(')', 1)[1].split()
     except OSError:
         return None
 
@@ -14,7 +15,7 @@ def _stat_fields(stat: Path) -> list[str] | None:
 def children(pid: int) -> set[int]:
     """The pids whose parent is ``pid``."""
     found = set()
-    for stat in Path("/proc").glob("[0-9]*/stat"):
+    for stat in Path('/proc').glob('[0-9]*/stat'):
         fields = _stat_fields(stat)
         if fields is not None and int(fields[1]) == pid:
             found.add(int(stat.parent.name))
@@ -23,14 +24,14 @@ def children(pid: int) -> set[int]:
 
 def running(pid: int) -> bool:
     """True while ``pid`` exists and is not a zombie."""
-    fields = _stat_fields(Path(f"/proc/{pid}/stat"))
-    return fields is not None and fields[0] != "Z"
+    fields = _stat_fields(Path(f'/proc/{pid}/stat'))
+    return fields is not None and fields[0] != 'Z'
 
 
 def group_alive(pgid: int) -> bool:
     """Some process (not a zombie) still in process group ``pgid``."""
-    for stat in Path("/proc").glob("[0-9]*/stat"):
+    for stat in Path('/proc').glob('[0-9]*/stat'):
         fields = _stat_fields(stat)
-        if fields is not None and fields[0] != "Z" and int(fields[2]) == pgid:
+        if fields is not None and fields[0] != 'Z' and int(fields[2]) == pgid:
             return True
     return False

@@ -3,6 +3,7 @@
 Every ROS process of the tests gets ``ros_env`` (own ROS_DOMAIN_ID + the localhost Fast DDS
 profile) from conftest; the in-process nodes live on ``rclpy_context``.
 """
+
 from __future__ import annotations
 
 import time
@@ -13,11 +14,17 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
-                  durability=DurabilityPolicy.VOLATILE)
+DEEP = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 
 
-def spin_until(executor, condition, timeout: float, *, period: float = 0.01, drain: int = 0) -> bool:
+def spin_until(
+    executor, condition, timeout: float, *, period: float = 0.01, drain: int = 0
+) -> bool:
     """Spin ``executor`` until ``condition()`` holds or ``timeout`` s pass; returns whether it holds.
 
     Each spin waits at most ``period`` s for work.  Once the condition holds, ``drain`` more spins
@@ -42,7 +49,7 @@ def dds_padded(raw: bytes) -> bytes:
     recorded by ``ros2 bag record`` store what DDS delivered (padded), so they
     replay byte-identical.
     """
-    return raw + b"\0" * (-len(raw) % 4)
+    return raw + b'\0' * (-len(raw) % 4)
 
 
 def stamp(k: int) -> Time:
@@ -51,14 +58,14 @@ def stamp(k: int) -> Time:
 
 
 def error_lines(output: str) -> list[str]:
-    return [line for line in output.splitlines() if "[ERROR]" in line]
+    return [line for line in output.splitlines() if '[ERROR]' in line]
 
 
 class RawCollector:
     """Raw-bytes subscriptions in this process: ``received[topic]`` is the list of payloads."""
 
     def __init__(self, context, topics: dict[str, type], qos: QoSProfile = DEEP) -> None:
-        self.node = Node(f"collector_{uuid.uuid4().hex[:8]}", context=context)
+        self.node = Node(f'collector_{uuid.uuid4().hex[:8]}', context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.received: dict[str, list[bytes]] = {t: [] for t in topics}
@@ -73,26 +80,38 @@ class RawCollector:
         self.node.destroy_node()
 
 
-def endpoint_gids(node, *, subscriptions_on: str = "", publishers_on: str = "") -> set[bytes]:
+def endpoint_gids(node, *, subscriptions_on: str = '', publishers_on: str = '') -> set[bytes]:
     """GIDs of the subscriptions / publishers the graph shows on the given topics."""
     gids = set()
     if subscriptions_on:
-        gids |= {bytes(i.endpoint_gid) for i in node.get_subscriptions_info_by_topic(subscriptions_on)}
+        gids |= {
+            bytes(i.endpoint_gid) for i in node.get_subscriptions_info_by_topic(subscriptions_on)
+        }
     if publishers_on:
         gids |= {bytes(i.endpoint_gid) for i in node.get_publishers_info_by_topic(publishers_on)}
     return gids
 
 
-def wait_for_restarted_node(spin_until, node, old: set[bytes], *, subscriptions_on: str, publishers_on: str,
-                            timeout: float = 20.0) -> None:
+def wait_for_restarted_node(
+    spin_until,
+    node,
+    old: set[bytes],
+    *,
+    subscriptions_on: str,
+    publishers_on: str,
+    timeout: float = 20.0,
+) -> None:
     """After a SIGKILL the dead node's endpoints linger until their lease ends, so a subscription
     count says nothing: wait until endpoints *not* in ``old`` appear on both topics, then a moment
-    for the matching."""
+    for the matching.
+    """
+
     def fresh() -> bool:
         subs = endpoint_gids(node, subscriptions_on=subscriptions_on) - old
         pubs = endpoint_gids(node, publishers_on=publishers_on) - old
         return bool(subs) and bool(pubs)
-    assert spin_until(fresh, timeout), "restarted node not discovered"
+
+    assert spin_until(fresh, timeout), 'restarted node not discovered'
     deadline = time.monotonic() + 0.5
     spin_until(lambda: time.monotonic() > deadline, 1.0)
 
@@ -103,7 +122,7 @@ RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 class Probe:
     """This test process's node: publishers, recorders, service calls, spinning until a condition holds."""
 
-    def __init__(self, context, name: str = "probe") -> None:
+    def __init__(self, context, name: str = 'probe') -> None:
         self.node = Node(name, context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
@@ -119,8 +138,12 @@ class Probe:
 
     def connected(self, publisher, output: str) -> None:
         """Wait until ``publisher`` has a subscriber and ``output`` a publisher, then let both sides settle."""
-        assert self.spin_until(lambda: publisher.get_subscription_count() >= 1
-                               and self.node.count_publishers(output) >= 1, 30.0)
+        assert self.spin_until(
+            lambda: (
+                publisher.get_subscription_count() >= 1 and self.node.count_publishers(output) >= 1
+            ),
+            30.0,
+        )
         self.spin_until(lambda: False, 0.3)
 
     def publish_all(self, publisher, messages) -> None:
@@ -130,7 +153,7 @@ class Probe:
 
     def call(self, service_type, name: str, request):
         client = self.node.create_client(service_type, name)
-        assert client.wait_for_service(timeout_sec=10.0), f"{name} not available"
+        assert client.wait_for_service(timeout_sec=10.0), f'{name} not available'
         future = client.call_async(request)
-        assert self.spin_until(future.done, 10.0), f"{name} did not answer"
+        assert self.spin_until(future.done, 10.0), f'{name} did not answer'
         return future.result()

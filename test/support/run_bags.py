@@ -5,6 +5,7 @@ traverse is frames 0-299, the second, foggy one 300-599), with their ``/ground_t
 unless ``poses=False``; the frames listed in ``bogus`` get an unknown image encoding, so
 camera_node logs and skips them (frames lost before the matcher, at any replay rate).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,13 +14,20 @@ from salience_ros.io.bags import jazzy_typestore, open_bag, write_bag
 
 from .paths import REPO_ROOT
 
-DEMO_BAG = REPO_ROOT / "bags" / "demo_route"
-IMAGE_TOPIC = "/camera/image_raw"
-POSE_TOPIC = "/ground_truth/pose"
+DEMO_BAG = REPO_ROOT / 'bags' / 'demo_route'
+IMAGE_TOPIC = '/camera/image_raw'
+POSE_TOPIC = '/ground_truth/pose'
 
 
-def demo_slice(out: Path, first: int, count: int, *, poses: bool = True, images: bool = True,
-               bogus: tuple[int, ...] = ()) -> Path:
+def demo_slice(
+    out: Path,
+    first: int,
+    count: int,
+    *,
+    poses: bool = True,
+    images: bool = True,
+    bogus: tuple[int, ...] = (),
+) -> Path:
     """Write frames ``first`` .. ``first + count - 1`` of the demo route as a bag at ``out``; returns ``out``.
 
     ``bogus``: indices (within the slice) of frames whose encoding becomes ``bogus``.
@@ -28,14 +36,18 @@ def demo_slice(out: Path, first: int, count: int, *, poses: bool = True, images:
     with open_bag(DEMO_BAG) as bag:
         messages = list(bag.messages([IMAGE_TOPIC, POSE_TOPIC]))
     stamps = sorted({stamp for topic, _, stamp, _ in messages if topic == IMAGE_TOPIC})
-    chosen = {stamp: index for index, stamp in enumerate(stamps[first:first + count])}
+    chosen = {stamp: index for index, stamp in enumerate(stamps[first : first + count])}
     kept = []
     for topic, msgtype, stamp, raw in messages:
-        if stamp not in chosen or (topic == POSE_TOPIC and not poses) or (topic == IMAGE_TOPIC and not images):
+        if (
+            stamp not in chosen
+            or (topic == POSE_TOPIC and not poses)
+            or (topic == IMAGE_TOPIC and not images)
+        ):
             continue
         if topic == IMAGE_TOPIC and chosen[stamp] in bogus:
             message = store.deserialize_cdr(raw, msgtype)
-            message.encoding = "bogus"
+            message.encoding = 'bogus'
             raw = store.serialize_cdr(message, msgtype)
         kept.append((topic, msgtype, stamp, raw))
     return write_bag(out, kept)

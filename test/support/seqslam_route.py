@@ -5,69 +5,90 @@ of the SeqSLAM node tests.  The other names keep the names the tests had when th
 lived in ``test_broken_input.py``: the tests bind them with a local import, because the graph tests
 of the same file use a 40-place route under the same names (``PLACES``, ``_seqslam``).
 """
+
 from __future__ import annotations
 
 import random
 import sys
 from typing import NamedTuple
 
-import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
+import numpy as np
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import Image
-from std_msgs.msg import Header
-
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMMatcher, SeqSLAMOptions
 from salience_ros.io.image_messages import mono8_message
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
 
 from .images import route_pair
-from .ros import RELIABLE, Probe
+from .ros import Probe, RELIABLE
 
 PLACES = 30
 DS = 5
 
 
-def start_seqslam(processes, ros_env, *extra, ready="ready:"):
+def start_seqslam(processes, ros_env, *extra, ready='ready:'):
     """A seqslam_node child process (``config/seqslam_node.yaml``, ds 5, then ``extra`` ROS
-    arguments), returned once it printed ``ready``."""
+    arguments), returned once it printed ``ready``.
+    """
     return processes.start(
-        [sys.executable, "-m", "salience_ros.nodes.seqslam_node", "--ros-args", "--params-file",
-         "config/seqslam_node.yaml", "-p", f"ds:={DS}", *extra], env=ros_env, ready=ready, timeout=60, name="seqslam")
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.seqslam_node',
+            '--ros-args',
+            '--params-file',
+            'config/seqslam_node.yaml',
+            '-p',
+            f'ds:={DS}',
+            *extra,
+        ],
+        env=ros_env,
+        ready=ready,
+        timeout=60,
+        name='seqslam',
+    )
 
 
 def _seqslam(processes, ros_env, *extra):
     """A SeqSLAM node that takes the first ``PLACES`` frames it receives as its map."""
-    return start_seqslam(processes, ros_env, "-p", f"reference_frames:={PLACES}", *extra)
+    return start_seqslam(processes, ros_env, '-p', f'reference_frames:={PLACES}', *extra)
 
 
 def _core(templates, queries, mask=None):
-    matcher = SeqSLAMMatcher(RegionGrid(32, 64), options=SeqSLAMOptions(ds=DS),
-                             mask=np.ones(18) if mask is None else mask)
+    matcher = SeqSLAMMatcher(
+        RegionGrid(32, 64),
+        options=SeqSLAMOptions(ds=DS),
+        mask=np.ones(18) if mask is None else mask,
+    )
     matcher.load_templates(templates)
     return [matcher.match(q) for q in queries]
 
 
 def _frame(image, sec: int, nanosec: int = 0) -> Image:
-    return mono8_message(Image, image, header=Header(frame_id="cam", stamp=Time(sec=sec, nanosec=nanosec)))
+    return mono8_message(
+        Image, image, header=Header(frame_id='cam', stamp=Time(sec=sec, nanosec=nanosec))
+    )
 
 
 class MappedProbe(NamedTuple):
     probe: Probe
-    candidates: list            # PointStamped from /place_match/candidates, as they arrive
-    publisher: object           # Image publisher on /salience/frame
+    candidates: list  # PointStamped from /place_match/candidates, as they arrive
+    publisher: object  # Image publisher on /salience/frame
     templates: np.ndarray
     queries: np.ndarray
 
 
 def _send_route_map(rclpy_context, qos=RELIABLE) -> MappedProbe:
     """A probe connected to a SeqSLAM node (frames in, candidates out) that has sent it the route's
-    templates (stamps 100 on); the queries are the caller's to send."""
+    templates (stamps 100 on); the queries are the caller's to send.
+    """
     probe = Probe(rclpy_context)
-    candidates = probe.record(PointStamped, "/place_match/candidates")
-    publisher = probe.node.create_publisher(Image, "/salience/frame", qos)
-    probe.connected(publisher, "/place_match/candidates")
+    candidates = probe.record(PointStamped, '/place_match/candidates')
+    publisher = probe.node.create_publisher(Image, '/salience/frame', qos)
+    probe.connected(publisher, '/place_match/candidates')
     templates, queries = route_pair(PLACES, seed=81)
     probe.publish_all(publisher, [_frame(t, 100 + k) for k, t in enumerate(templates)])
     return MappedProbe(probe, candidates, publisher, templates, queries)
@@ -78,18 +99,27 @@ def _invalid_masks(seed: int) -> list[tuple[Parameter, str]]:
     masks = []
     for _ in range(4):
         length = rng.choice([n for n in range(0, 40) if n != 18])
-        masks.append((Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [rng.uniform(0.1, 2)] * length),
-                      f"mask has {length} weights, expected 18" if length else "mask"))
-    for bad, word in [(float("nan"), "NaN"), (float("inf"), "inf"), (-float("inf"), "inf"), (-0.5, ">= 0")]:
+        masks.append(
+            (
+                Parameter('mask', Parameter.Type.DOUBLE_ARRAY, [rng.uniform(0.1, 2)] * length),
+                f'mask has {length} weights, expected 18' if length else 'mask',
+            )
+        )
+    for bad, word in [
+        (float('nan'), 'NaN'),
+        (float('inf'), 'inf'),
+        (-float('inf'), 'inf'),
+        (-0.5, '>= 0'),
+    ]:
         for _ in range(2):
             weights = [rng.uniform(0.1, 2) for _ in range(18)]
             weights[rng.randrange(18)] = bad
-            masks.append((Parameter("mask", Parameter.Type.DOUBLE_ARRAY, weights), word))
-    masks.append((Parameter("mask", Parameter.Type.DOUBLE_ARRAY, [0.0] * 18), "all zero"))
-    masks.append((Parameter("mask", Parameter.Type.INTEGER_ARRAY, [1] * 18), "type"))
-    masks.append((Parameter("mask", Parameter.Type.STRING, "1,1,1"), "type"))
-    masks.append((Parameter("mask", Parameter.Type.DOUBLE, 1.0), "type"))
-    masks.append((Parameter("mask", Parameter.Type.BOOL_ARRAY, [True] * 18), "type"))
-    masks.append((Parameter("mask_file", Parameter.Type.STRING, "/nonexistent/mask.npy"), "mask"))
+            masks.append((Parameter('mask', Parameter.Type.DOUBLE_ARRAY, weights), word))
+    masks.append((Parameter('mask', Parameter.Type.DOUBLE_ARRAY, [0.0] * 18), 'all zero'))
+    masks.append((Parameter('mask', Parameter.Type.INTEGER_ARRAY, [1] * 18), 'type'))
+    masks.append((Parameter('mask', Parameter.Type.STRING, '1,1,1'), 'type'))
+    masks.append((Parameter('mask', Parameter.Type.DOUBLE, 1.0), 'type'))
+    masks.append((Parameter('mask', Parameter.Type.BOOL_ARRAY, [True] * 18), 'type'))
+    masks.append((Parameter('mask_file', Parameter.Type.STRING, '/nonexistent/mask.npy'), 'mask'))
     rng.shuffle(masks)
     return masks

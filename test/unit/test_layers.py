@@ -2,26 +2,26 @@
 
 Read from the sources (ast), so a forbidden import fails here even on a path no other test runs.
 """
+
 from __future__ import annotations
 
 import ast
 
 import pytest
-
 from support.paths import REPO_ROOT
 
-PACKAGE = REPO_ROOT / "salience_ros"
-LAYERS = ("core", "io", "nodes", "commands", "runner", "reporting", "demo")
+PACKAGE = REPO_ROOT / 'salience_ros'
+LAYERS = ('core', 'io', 'nodes', 'commands', 'runner', 'reporting', 'demo')
 #: layer -> layers of this package it must not import (rclpy: the ROS client library; rclpy.parameter: its
 #: parameter-file parser, which io reads parameter files with).
 FORBIDDEN = {
-    "core": {"io", "nodes", "commands", "runner", "reporting", "demo", "rclpy", "rclpy.parameter"},
-    "io": {"nodes", "commands", "runner", "reporting", "demo", "rclpy"},
-    "reporting": {"io", "nodes", "commands", "runner", "demo", "rclpy", "rclpy.parameter"},
-    "demo": {"nodes", "commands", "runner", "reporting", "rclpy", "rclpy.parameter"},
-    "nodes": {"commands", "runner", "reporting", "demo"},
-    "runner": {"commands", "demo"},
-    "commands": set(),
+    'core': {'io', 'nodes', 'commands', 'runner', 'reporting', 'demo', 'rclpy', 'rclpy.parameter'},
+    'io': {'nodes', 'commands', 'runner', 'reporting', 'demo', 'rclpy'},
+    'reporting': {'io', 'nodes', 'commands', 'runner', 'demo', 'rclpy', 'rclpy.parameter'},
+    'demo': {'nodes', 'commands', 'runner', 'reporting', 'rclpy', 'rclpy.parameter'},
+    'nodes': {'commands', 'runner', 'reporting', 'demo'},
+    'runner': {'commands', 'demo'},
+    'commands': set(),
 }
 LINE_LIMIT = 400
 
@@ -37,48 +37,57 @@ def _imports(path) -> set[str]:
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
             if node.level == 0:
-                names = [node.module or ""]
+                names = [node.module or '']
             elif node.level <= depth:
-                parents = path.relative_to(PACKAGE).parts[:depth - node.level + 1]
-                names = [".".join(("salience_ros", *parents, *([node.module] if node.module else [])))]
+                parents = path.relative_to(PACKAGE).parts[: depth - node.level + 1]
+                names = [
+                    '.'.join(('salience_ros', *parents, *([node.module] if node.module else [])))
+                ]
             else:  # from .. import x at the package root
-                names = [f"salience_ros.{node.module or alias.name}" for alias in node.names]
+                names = [f'salience_ros.{node.module or alias.name}' for alias in node.names]
         for name in names:
-            parts = name.split(".")
-            if parts[:2] == ["rclpy", "parameter"]:
-                found.add("rclpy.parameter")
-            elif parts[0] == "rclpy":
-                found.add("rclpy")
-            elif parts[0] == "salience_ros" and len(parts) > 1:
+            parts = name.split('.')
+            if parts[:2] == ['rclpy', 'parameter']:
+                found.add('rclpy.parameter')
+            elif parts[0] == 'rclpy':
+                found.add('rclpy')
+            elif parts[0] == 'salience_ros' and len(parts) > 1:
                 found.add(parts[1])
     return found
 
 
 def _modules(layer: str):
-    return sorted((PACKAGE / layer).rglob("*.py"))
+    return sorted((PACKAGE / layer).rglob('*.py'))
 
 
-@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
+@pytest.mark.parametrize('layer', sorted(FORBIDDEN))
 def test_a_layer_imports_only_what_it_may(layer):
-    wrong = {str(path.relative_to(REPO_ROOT)): sorted((_imports(path) - {layer}) & FORBIDDEN[layer])
-             for path in _modules(layer)}
+    wrong = {
+        str(path.relative_to(REPO_ROOT)): sorted((_imports(path) - {layer}) & FORBIDDEN[layer])
+        for path in _modules(layer)
+    }
     assert {k: v for k, v in wrong.items() if v} == {}
 
 
-@pytest.mark.parametrize("layer", LAYERS)
+@pytest.mark.parametrize('layer', LAYERS)
 def test_every_layer_says_what_it_holds_and_may_import(layer):
-    docstring = ast.get_docstring(ast.parse((PACKAGE / layer / "__init__.py").read_text())) or ""
-    assert len(docstring.split()) >= 10 and "import" in docstring, f"salience_ros/{layer}/__init__.py"
+    docstring = ast.get_docstring(ast.parse((PACKAGE / layer / '__init__.py').read_text())) or ''
+    assert len(docstring.split()) >= 10 and 'import' in docstring, (
+        f'salience_ros/{layer}/__init__.py'
+    )
 
 
 def test_no_module_over_the_limit_without_a_reason_at_its_top():
     long = []
-    for path in sorted(PACKAGE.rglob("*.py")) + sorted(PACKAGE.rglob("*.c")):
+    for path in sorted(PACKAGE.rglob('*.py')) + sorted(PACKAGE.rglob('*.c')):
         text = path.read_text()
-        if text.count("\n") > LINE_LIMIT and f"Over {LINE_LIMIT} lines on purpose" not in text[:2000]:
+        if (
+            text.count('\n') > LINE_LIMIT
+            and f'Over {LINE_LIMIT} lines on purpose' not in text[:2000]
+        ):
             long.append(str(path.relative_to(REPO_ROOT)))
     assert long == []
 
 
 def test_no_loose_modules_at_the_package_root():
-    assert sorted(p.name for p in PACKAGE.glob("*.py")) == ["__init__.py", "cli.py"]
+    assert sorted(p.name for p in PACKAGE.glob('*.py')) == ['__init__.py', 'cli.py']

@@ -14,11 +14,31 @@ Differences are in patch standard deviations (lower is more similar); the match 
 is a distinctiveness margin >= 0 (higher is better), NaN for a partial sequence (fewer than
 ds frames of evidence: never accepted). See :mod:`.matcher`.
 """
-from .backends import Backend, KernelBackend, NumpyBackend, kernels_available, select_backend
+
+from .backends import Backend, KernelBackend, kernels_available, NumpyBackend, select_backend
 from .matcher import Match, SeqSLAMMatcher, SeqSLAMOptions
-from .scoring import distinctiveness, enhance_contrast, path_scores, sequence_scores, velocity_offsets
+from .scoring import (
+    distinctiveness,
+    enhance_contrast,
+    path_scores,
+    sequence_scores,
+    velocity_offsets,
+)
 from .store import TemplateStore
 
-__all__ = ["Backend", "KernelBackend", "Match", "NumpyBackend", "SeqSLAMMatcher", "SeqSLAMOptions", "TemplateStore",
-           "distinctiveness", "enhance_contrast", "kernels_available", "path_scores", "select_backend",
-           "sequence_scores", "velocity_offsets"]
+__all__ = [
+    'Backend',
+    'KernelBackend',
+    'Match',
+    'NumpyBackend',
+    'SeqSLAMMatcher',
+    'SeqSLAMOptions',
+    'TemplateStore',
+    'distinctiveness',
+    'enhance_contrast',
+    'kernels_available',
+    'path_scores',
+    'select_backend',
+    'sequence_scores',
+    'velocity_offsets',
+]

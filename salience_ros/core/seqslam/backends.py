@@ -13,11 +13,12 @@ bounds[r]..bounds[r+1]-1), queries in the same order followed by ``QUERY_PADDING
 Differences are in patch-std units (lower is more similar), enhanced differences in local
 standard deviations, sequence scores their path means (lower is better).
 """
+
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 import os
 import threading
-from concurrent.futures import ThreadPoolExecutor
 
 import cv2
 import numpy as np
@@ -26,7 +27,14 @@ from . import _binding
 from ._binding import QUERY_PADDING
 from .scoring import add_newest, enhance_contrast, median_stride, offset_table, path_scores
 
-__all__ = ["QUERY_PADDING", "Backend", "NumpyBackend", "KernelBackend", "select_backend", "kernels_available"]
+__all__ = [
+    'QUERY_PADDING',
+    'Backend',
+    'NumpyBackend',
+    'KernelBackend',
+    'select_backend',
+    'kernels_available',
+]
 
 #: Templates compared per block by the numpy/OpenCV region pass, so a block stays in cache.
 _CHUNK_TEMPLATES = 1024
@@ -36,46 +44,86 @@ _THREADS = max(1, min(os.cpu_count() or 1, 4))
 
 class Backend:
     """The matcher's heavy steps. Subclasses implement :meth:`region_sad`, :meth:`enhance` and
-    :meth:`path_scores`; :meth:`difference_column` and :meth:`match_frame` compose them."""
+    :meth:`path_scores`; :meth:`difference_column` and :meth:`match_frame` compose them.
+    """
 
-    name = "abstract"
+    name = 'abstract'
 
-    def region_sad(self, stored: np.ndarray, query: np.ndarray, bounds: np.ndarray, weights: np.ndarray,
-                   sums: np.ndarray | None, difference: np.ndarray) -> None:
+    def region_sad(
+        self,
+        stored: np.ndarray,
+        query: np.ndarray,
+        bounds: np.ndarray,
+        weights: np.ndarray,
+        sums: np.ndarray | None,
+        difference: np.ndarray,
+    ) -> None:
         """One pass over ``stored`` ((rows, pixels) uint8): each row's per-region SAD to ``query``
         into ``sums`` ((rows, regions) uint16 or int32 grey levels; skipped when None) and the
-        weighted sum of them (``weights``: (regions,) float32) into ``difference`` ((rows,) float32)."""
+        weighted sum of them (``weights``: (regions,) float32) into ``difference`` ((rows,) float32).
+        """
         raise NotImplementedError
 
-    def enhance(self, column: np.ndarray, *, window: int, std_floor: float,
-                out: np.ndarray | None = None) -> np.ndarray:
+    def enhance(
+        self, column: np.ndarray, *, window: int, std_floor: float, out: np.ndarray | None = None
+    ) -> np.ndarray:
         """As :func:`.scoring.enhance_contrast`."""
         raise NotImplementedError
 
-    def path_scores(self, columns: list[np.ndarray], templates: int, *, vmin: float, vmax: float,
-                    starts: list[int] | None = None, end_range: tuple[int, int] | None = None
-                    ) -> tuple[np.ndarray, np.ndarray]:
+    def path_scores(
+        self,
+        columns: list[np.ndarray],
+        templates: int,
+        *,
+        vmin: float,
+        vmax: float,
+        starts: list[int] | None = None,
+        end_range: tuple[int, int] | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """As :func:`.scoring.path_scores`."""
         raise NotImplementedError
 
-    def difference_column(self, stored: np.ndarray, queries: list[np.ndarray], bounds: np.ndarray,
-                          weights: np.ndarray, *, sums: np.ndarray | None = None,
-                          out: np.ndarray | None = None) -> np.ndarray:
+    def difference_column(
+        self,
+        stored: np.ndarray,
+        queries: list[np.ndarray],
+        bounds: np.ndarray,
+        weights: np.ndarray,
+        *,
+        sums: np.ndarray | None = None,
+        out: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Weighted difference column of ``stored``: the minimum over ``queries`` (one per offset) of
         :meth:`region_sad`; ``sums`` ((offsets, rows, regions)) receives every offset's region sums.
-        ``out``: a (rows,) float32 buffer to write into when it fits."""
+        ``out``: a (rows,) float32 buffer to write into when it fits.
+        """
         column = None
         for k, query in enumerate(queries):
             fits = k == 0 and out is not None and out.shape == (stored.shape[0],)
             difference = out if fits else np.empty(stored.shape[0], dtype=np.float32)
-            self.region_sad(stored, query, bounds, weights, None if sums is None else sums[k], difference)
+            self.region_sad(
+                stored, query, bounds, weights, None if sums is None else sums[k], difference
+            )
             column = difference if column is None else np.minimum(column, difference, out=column)
         return column
 
-    def match_frame(self, stored: np.ndarray, queries: list[np.ndarray], bounds: np.ndarray, weights: np.ndarray, *,
-                    older: list[np.ndarray], starts: list[int], lo: int, vmin: float, vmax: float, window: int,
-                    std_floor: float, difference: np.ndarray, enhanced: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def match_frame(
+        self,
+        stored: np.ndarray,
+        queries: list[np.ndarray],
+        bounds: np.ndarray,
+        weights: np.ndarray,
+        *,
+        older: list[np.ndarray],
+        starts: list[int],
+        lo: int,
+        vmin: float,
+        vmax: float,
+        window: int,
+        std_floor: float,
+        difference: np.ndarray,
+        enhanced: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One query frame against ``stored`` (templates lo.. of the store, one query per offset).
 
         Writes the difference column into ``difference`` ((rows,) float32); returns its
@@ -88,25 +136,26 @@ class Backend:
         self.difference_column(stored, queries, bounds, weights, out=difference)
         enhanced = self.enhance(difference, window=window, std_floor=std_floor, out=enhanced)
         hi = lo + stored.shape[0]
-        best, velocity = self.path_scores([*older, enhanced], hi, vmin=vmin, vmax=vmax, starts=[*starts, lo],
-                                          end_range=(lo, hi))
+        best, velocity = self.path_scores(
+            [*older, enhanced], hi, vmin=vmin, vmax=vmax, starts=[*starts, lo], end_range=(lo, hi)
+        )
         return enhanced, best, velocity
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}()"
+        return f'{type(self).__name__}()'
 
 
 class NumpyBackend(Backend):
     """The numpy reference (:mod:`.scoring`) with OpenCV absolute differences for the region pass."""
 
-    name = "numpy"
+    name = 'numpy'
 
     def region_sad(self, stored, query, bounds, weights, sums, difference) -> None:
         chunk = _CHUNK_TEMPLATES
-        tiled = np.tile(query[:stored.shape[1]], (min(chunk, max(stored.shape[0], 1)), 1))
+        tiled = np.tile(query[: stored.shape[1]], (min(chunk, max(stored.shape[0], 1)), 1))
         for first in range(0, stored.shape[0], chunk):
             last = min(first + chunk, stored.shape[0])
-            absolute = cv2.absdiff(stored[first:last], tiled[:last - first])
+            absolute = cv2.absdiff(stored[first:last], tiled[: last - first])
             block = np.add.reduceat(absolute, bounds[:-1], axis=1, dtype=np.int32)
             if sums is not None:
                 sums[first:last] = block
@@ -116,7 +165,9 @@ class NumpyBackend(Backend):
         return enhance_contrast(column, window=window, std_floor=std_floor, out=out)
 
     def path_scores(self, columns, templates, *, vmin, vmax, starts=None, end_range=None):
-        return path_scores(columns, templates, vmin=vmin, vmax=vmax, starts=starts, end_range=end_range)
+        return path_scores(
+            columns, templates, vmin=vmin, vmax=vmax, starts=starts, end_range=end_range
+        )
 
 
 _pool: ThreadPoolExecutor | None = None
@@ -128,7 +179,7 @@ def _executor() -> ThreadPoolExecutor:
     if _pool is None:
         with _pool_lock:
             if _pool is None:
-                _pool = ThreadPoolExecutor(_THREADS, thread_name_prefix="salience-kernel")
+                _pool = ThreadPoolExecutor(_THREADS, thread_name_prefix='salience-kernel')
     return _pool
 
 
@@ -138,27 +189,32 @@ def _run_each(work, parts: list[tuple[int, int]]) -> None:
         for part, (first, last) in enumerate(parts):
             work(part, first, last)
         return
-    for future in [_executor().submit(work, part, first, last) for part, (first, last) in enumerate(parts)]:
+    for future in [
+        _executor().submit(work, part, first, last) for part, (first, last) in enumerate(parts)
+    ]:
         future.result()
 
 
 class KernelBackend(Backend):
     """The C kernels of ``_kernels.c``; a store of ``threaded_templates`` rows or more is split over
-    the process's pool of up to 4 threads (the split does not change any value)."""
+    the process's pool of up to 4 threads (the split does not change any value).
+    """
 
-    name = "kernels"
+    name = 'kernels'
 
     def __init__(self, *, threaded_templates: int = 16384) -> None:
         reason = _kernels_unavailable()
         if reason:
-            raise ValueError(f"the C kernels are not available: {reason}")
+            raise ValueError(f'the C kernels are not available: {reason}')
         if threaded_templates < 1:
-            raise ValueError(f"threaded_templates must be >= 1, got {threaded_templates}")
+            raise ValueError(f'threaded_templates must be >= 1, got {threaded_templates}')
         self.threaded_templates = int(threaded_templates)
-        self._work = threading.local()  # per-thread buffers of match_frame (mean, spread, best, velocity)
+        self._work = (
+            threading.local()
+        )  # per-thread buffers of match_frame (mean, spread, best, velocity)
 
     def __repr__(self) -> str:
-        return f"KernelBackend(threaded_templates={self.threaded_templates})"
+        return f'KernelBackend(threaded_templates={self.threaded_templates})'
 
     def _split(self, count: int) -> list[tuple[int, int]]:
         parts = _THREADS if count >= self.threaded_templates else 1
@@ -170,17 +226,32 @@ class KernelBackend(Backend):
 
     def region_sad(self, stored, query, bounds, weights, sums, difference) -> None:
         _binding.check_region_arguments(stored, query, bounds, weights, difference, sums)
-        self._run_parts(lambda first, last: _binding.region_rows(stored, query, bounds, weights, difference,
-                                                                 first, last, sums), stored.shape[0])
+        self._run_parts(
+            lambda first, last: _binding.region_rows(
+                stored, query, bounds, weights, difference, first, last, sums
+            ),
+            stored.shape[0],
+        )
 
     def enhance(self, column, *, window, std_floor, out=None) -> np.ndarray:
-        if not (isinstance(column, np.ndarray) and column.dtype == np.float32 and column.ndim == 1
-                and window > 0 and std_floor >= 0 and column.size):
+        if not (
+            isinstance(column, np.ndarray)
+            and column.dtype == np.float32
+            and column.ndim == 1
+            and window > 0
+            and std_floor >= 0
+            and column.size
+        ):
             return enhance_contrast(column, window=window, std_floor=std_floor, out=out)
         if out is not None and (out.dtype != np.float32 or out.shape != column.shape):
             out = None
-        return _binding.enhance(np.ascontiguousarray(column), window=window, std_floor=std_floor,
-                                median_stride=median_stride(column.size), out=out)
+        return _binding.enhance(
+            np.ascontiguousarray(column),
+            window=window,
+            std_floor=std_floor,
+            median_stride=median_stride(column.size),
+            out=out,
+        )
 
     def path_scores(self, columns, templates, *, vmin, vmax, starts=None, end_range=None):
         frames = len(columns)
@@ -188,49 +259,92 @@ class KernelBackend(Backend):
         lo, hi = (0, templates) if end_range is None else end_range
         slopes = offset_table(frames, vmin, vmax)
         if not all(c.dtype == np.float32 and c.flags.c_contiguous for c in columns):
-            return path_scores(columns, templates, vmin=vmin, vmax=vmax, starts=starts, end_range=end_range)
+            return path_scores(
+                columns, templates, vmin=vmin, vmax=vmax, starts=starts, end_range=end_range
+            )
         if hi < lo:
-            raise ValueError(f"need columns and an end range, got {len(columns)} columns, {lo}..{hi}")
+            raise ValueError(
+                f'need columns and an end range, got {len(columns)} columns, {lo}..{hi}'
+            )
         arguments = _binding.path_arguments(columns[:-1], starts[:-1], slopes)
         best = np.empty(hi - lo, dtype=np.float32)
         best_velocity = np.empty(hi - lo, dtype=np.float32)
 
         def work(first: int, last: int) -> None:
-            _binding.path_partial(arguments, lo + first, lo + last, best[first:last], best_velocity[first:last])
+            _binding.path_partial(
+                arguments, lo + first, lo + last, best[first:last], best_velocity[first:last]
+            )
 
         self._run_parts(work, hi - lo)
         return add_newest(best, columns[-1], starts[-1], lo, frames), best_velocity
 
     def _buffers(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """This thread's (mean, spread) float64 and (best, velocity) float32 work buffers of ``size``."""
-        work = getattr(self._work, "buffer", None)
+        work = getattr(self._work, 'buffer', None)
         if work is None or work.shape[1] < size:
             work = self._work.buffer = np.empty((4, max(size, 1024)), dtype=np.float64)
-        return work[0, :size], work[1, :size], work[2].view(np.float32)[:size], work[3].view(np.float32)[:size]
+        return (
+            work[0, :size],
+            work[1, :size],
+            work[2].view(np.float32)[:size],
+            work[3].view(np.float32)[:size],
+        )
 
-    def match_frame(self, stored, queries, bounds, weights, *, older, starts, lo, vmin, vmax, window, std_floor,
-                    difference, enhanced):
+    def match_frame(
+        self,
+        stored,
+        queries,
+        bounds,
+        weights,
+        *,
+        older,
+        starts,
+        lo,
+        vmin,
+        vmax,
+        window,
+        std_floor,
+        difference,
+        enhanced,
+    ):
         """As :meth:`Backend.match_frame`; with one offset, in one threaded C pass: each thread takes
         a stretch of templates and does both its SAD and its older frames' path sums, one thread
         starting with the path search while the other streams its SAD, so the compute hides
         behind the memory; the windows across the split, the contrast floor and the newest
-        frame are finished after the join."""
+        frame are finished after the join.
+        """
         if len(queries) != 1:
-            return super().match_frame(stored, queries, bounds, weights, older=older, starts=starts, lo=lo,
-                                       vmin=vmin, vmax=vmax, window=window, std_floor=std_floor,
-                                       difference=difference, enhanced=enhanced)
+            return super().match_frame(
+                stored,
+                queries,
+                bounds,
+                weights,
+                older=older,
+                starts=starts,
+                lo=lo,
+                vmin=vmin,
+                vmax=vmax,
+                window=window,
+                std_floor=std_floor,
+                difference=difference,
+                enhanced=enhanced,
+            )
         query = queries[0]
         _binding.check_region_arguments(stored, query, bounds, weights, difference)
         count = stored.shape[0]
-        _binding.require(enhanced, np.float32, 1, "enhanced")
+        _binding.require(enhanced, np.float32, 1, 'enhanced')
         if enhanced.size != count:
-            raise ValueError(f"enhanced must have one entry a template row ({count}), got {enhanced.size}")
+            raise ValueError(
+                f'enhanced must have one entry a template row ({count}), got {enhanced.size}'
+            )
         if window < 0 or not std_floor >= 0:
-            raise ValueError(f"need window >= 0 and std_floor >= 0, got {window}, {std_floor}")
-        arguments = _binding.path_arguments(older, starts, offset_table(len(older) + 1, vmin, vmax))
+            raise ValueError(f'need window >= 0 and std_floor >= 0, got {window}, {std_floor}')
+        arguments = _binding.path_arguments(
+            older, starts, offset_table(len(older) + 1, vmin, vmax)
+        )
         parts = self._split(count)
         if not parts:
-            raise ValueError("no template rows to match against")
+            raise ValueError('no template rows to match against')
         mean, spread, best, velocity = self._buffers(count)
         half, rest = window // 2, window - window // 2
 
@@ -241,7 +355,9 @@ class KernelBackend(Backend):
             return low, high
 
         def path(first: int, last: int) -> None:
-            _binding.path_partial(arguments, lo + first, lo + last, best[first:last], velocity[first:last])
+            _binding.path_partial(
+                arguments, lo + first, lo + last, best[first:last], velocity[first:last]
+            )
 
         def differences(first: int, last: int) -> None:
             _binding.region_rows(stored, query, bounds, weights, difference, first, last)
@@ -257,7 +373,9 @@ class KernelBackend(Backend):
             np.copyto(enhanced, difference)
         else:
             for before, after in zip(parts[:-1], parts[1:]):  # windows across two parts
-                _binding.window_stats(difference, window, own_stats(*before)[1], own_stats(*after)[0], mean, spread)
+                _binding.window_stats(
+                    difference, window, own_stats(*before)[1], own_stats(*after)[0], mean, spread
+                )
             floor = _binding.contrast_floor(difference, spread, median_stride(count), std_floor)
             _binding.contrast_apply(difference, mean, spread, floor, enhanced)
         add_newest(best, enhanced, lo, lo, len(older) + 1)
@@ -266,9 +384,9 @@ class KernelBackend(Backend):
 
 def _kernels_unavailable() -> str:
     """Why the kernels cannot be used ("" when they can)."""
-    if os.environ.get("SALIENCE_ROS_KERNELS", "1") == "0":
-        return "disabled by SALIENCE_ROS_KERNELS=0"
-    return "" if _binding.library() is not None else _binding.load_error()
+    if os.environ.get('SALIENCE_ROS_KERNELS', '1') == '0':
+        return 'disabled by SALIENCE_ROS_KERNELS=0'
+    return '' if _binding.library() is not None else _binding.load_error()
 
 
 def kernels_available() -> bool:
@@ -276,14 +394,15 @@ def kernels_available() -> bool:
     return not _kernels_unavailable()
 
 
-def select_backend(name: str = "auto") -> Backend:
+def select_backend(name: str = 'auto') -> Backend:
     """The backend called ``name``: "numpy", "kernels" (ValueError with the reason when they are not
-    available), or "auto": the kernels when available, else numpy. Call it once per matcher or store."""
-    if name == "auto":
+    available), or "auto": the kernels when available, else numpy. Call it once per matcher or store.
+    """
+    if name == 'auto':
         return KernelBackend() if kernels_available() else NumpyBackend()
-    if name == "numpy":
+    if name == 'numpy':
         return NumpyBackend()
-    if name == "kernels":
+    if name == 'kernels':
         return KernelBackend()
     raise ValueError(f"backend must be 'auto', 'numpy' or 'kernels', got {name!r}")
 
@@ -291,7 +410,9 @@ def select_backend(name: str = "auto") -> Backend:
 def resolve_backend(backend: Backend | str | None) -> Backend:
     """A backend instance from an instance, a :func:`select_backend` name, or None ("auto")."""
     if backend is None or isinstance(backend, str):
-        return select_backend("auto" if backend is None else backend)
+        return select_backend('auto' if backend is None else backend)
     if not isinstance(backend, Backend):
-        raise ValueError(f"backend must be a Backend or one of 'auto', 'numpy', 'kernels', got {backend!r}")
+        raise ValueError(
+            f"backend must be a Backend or one of 'auto', 'numpy', 'kernels', got {backend!r}"
+        )
     return backend

@@ -21,6 +21,7 @@ Units and directions used throughout:
   threshold (``NaN >= t`` is false), so a partial match is never accepted nor
   keeps the robot localised. Its template index is still the best guess.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -72,23 +73,33 @@ class SeqSLAMOptions:
 
     def __post_init__(self) -> None:
         if self.ds < 1:
-            raise ValueError(f"ds must be >= 1 frame, got {self.ds}")
+            raise ValueError(f'ds must be >= 1 frame, got {self.ds}')
         if not (0 < self.vmin <= self.vmax) or not np.isfinite(self.vmax):
-            raise ValueError(f"need 0 < vmin <= vmax, got vmin={self.vmin}, vmax={self.vmax}")
+            raise ValueError(f'need 0 < vmin <= vmax, got vmin={self.vmin}, vmax={self.vmax}')
         if self.contrast_window < 0:
-            raise ValueError(f"contrast_window must be >= 0 templates, got {self.contrast_window}")
+            raise ValueError(f'contrast_window must be >= 0 templates, got {self.contrast_window}')
         if not (0 <= self.contrast_std_floor < np.inf):
-            raise ValueError(f"contrast_std_floor must be finite and >= 0, got {self.contrast_std_floor}")
+            raise ValueError(
+                f'contrast_std_floor must be finite and >= 0, got {self.contrast_std_floor}'
+            )
         if self.exclusion_radius < 0:
-            raise ValueError(f"exclusion_radius must be >= 0 templates, got {self.exclusion_radius}")
+            raise ValueError(
+                f'exclusion_radius must be >= 0 templates, got {self.exclusion_radius}'
+            )
         if len(self.offsets) == 0:
-            raise ValueError("offsets needs at least one horizontal shift (use (0,))")
+            raise ValueError('offsets needs at least one horizontal shift (use (0,))')
         if not (0 <= self.novelty_threshold < np.inf):
-            raise ValueError(f"novelty_threshold must be finite and >= 0, got {self.novelty_threshold}")
+            raise ValueError(
+                f'novelty_threshold must be finite and >= 0, got {self.novelty_threshold}'
+            )
         if self.search_radius < 0:
-            raise ValueError(f"search_radius must be >= 0 templates (0 = full search), got {self.search_radius}")
+            raise ValueError(
+                f'search_radius must be >= 0 templates (0 = full search), got {self.search_radius}'
+            )
         if not (0 <= self.track_threshold < np.inf):
-            raise ValueError(f"track_threshold must be finite and >= 0, got {self.track_threshold}")
+            raise ValueError(
+                f'track_threshold must be finite and >= 0, got {self.track_threshold}'
+            )
 
 
 @dataclass(frozen=True)
@@ -125,10 +136,10 @@ class Match:
 
 @dataclass
 class _WindowFrame:
-    start: int                # first template compared (0 unless the search was local)
-    templates: int            # templates the frame was matched against
-    difference: np.ndarray    # (templates,) float32 masked mean absolute difference
-    enhanced: np.ndarray      # (templates,) float32
+    start: int  # first template compared (0 unless the search was local)
+    templates: int  # templates the frame was matched against
+    difference: np.ndarray  # (templates,) float32 masked mean absolute difference
+    enhanced: np.ndarray  # (templates,) float32
 
 
 class SeqSLAMMatcher:
@@ -143,23 +154,38 @@ class SeqSLAMMatcher:
     ``options.offsets`` on this grid; its backend is the matcher's.
     """
 
-    def __init__(self, grid: RegionGrid, *, options: SeqSLAMOptions = SeqSLAMOptions(), mask=None,
-                 backend: Backend | str | None = None, store: TemplateStore | None = None) -> None:
+    def __init__(
+        self,
+        grid: RegionGrid,
+        *,
+        options: SeqSLAMOptions = SeqSLAMOptions(),
+        mask=None,
+        backend: Backend | str | None = None,
+        store: TemplateStore | None = None,
+    ) -> None:
         if store is None:
             store = TemplateStore(grid, offsets=options.offsets, backend=resolve_backend(backend))
         elif store.grid != grid or store.offsets != tuple(int(s) for s in options.offsets):
-            raise ValueError(f"the store's grid and offsets {store.offsets} must be the matcher's {options.offsets}")
+            raise ValueError(
+                f"the store's grid and offsets {store.offsets} must be the matcher's {options.offsets}"
+            )
         elif backend is not None and resolve_backend(backend) is not store.backend:
             raise ValueError("backend must be the store's (or None)")
         self.grid = grid
         self.options = options
         self.backend = store.backend
         self._store = store
-        self._mask = uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
-        self._weights: np.ndarray | None = None  # the store's factors for the mask, made on first use
+        self._mask = (
+            uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
+        )
+        self._weights: np.ndarray | None = (
+            None  # the store's factors for the mask, made on first use
+        )
         self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
         self._queries = 0
-        self._predicted: int | None = None  # where the next frame's match should end, when localised
+        self._predicted: int | None = (
+            None  # where the next frame's match should end, when localised
+        )
 
     # -- templates -------------------------------------------------------
     @property
@@ -202,7 +228,7 @@ class SeqSLAMMatcher:
         if record.start == 0 and record.difference.size == record.templates:
             return record.difference.copy()
         column = np.full(record.templates, np.nan, dtype=np.float32)
-        column[record.start:record.start + record.difference.size] = record.difference
+        column[record.start : record.start + record.difference.size] = record.difference
         return column
 
     def add_template(self, frame) -> int:
@@ -245,9 +271,13 @@ class SeqSLAMMatcher:
         Patch-std units, ``float32`` (templates,), lower is more similar; the
         minimum over ``options.offsets`` (eq. 1-2) under the current mask.
         """
-        return self._store.difference_column(frame, weights=self._mask_weights(), templates=templates)
+        return self._store.difference_column(
+            frame, weights=self._mask_weights(), templates=templates
+        )
 
-    def region_differences(self, frame, *, templates: int | None = None, per_offset: bool = False) -> np.ndarray:
+    def region_differences(
+        self, frame, *, templates: int | None = None, per_offset: bool = False
+    ) -> np.ndarray:
         """Unmasked mean absolute difference of ``frame`` to each template, region by region.
 
         Patch-std units, ``float32`` (templates, regions), lower is more similar,
@@ -282,7 +312,7 @@ class SeqSLAMMatcher:
         """
         frame = self._store.validate_frame(frame)
         if exclude_recent < 0:
-            raise ValueError(f"exclude_recent must be >= 0, got {exclude_recent}")
+            raise ValueError(f'exclude_recent must be >= 0, got {exclude_recent}')
         count = self._store.template_count - exclude_recent
         query_index = self._queries
         self._queries += 1
@@ -292,43 +322,79 @@ class SeqSLAMMatcher:
         lo, hi = 0, count
         if self.localised:
             radius = self.options.search_radius
-            lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
-        spent = self._window[0] if len(self._window) == self._window.maxlen else None  # leaves on append
+            lo, hi = (
+                max(0, min(self._predicted, count - 1) - radius),
+                min(count, self._predicted + radius + 1),
+            )
+        spent = (
+            self._window[0] if len(self._window) == self._window.maxlen else None
+        )  # leaves on append
         size = hi - lo
-        reuse = spent is not None and spent.difference.shape == (size,)  # no fresh pages to fault in
+        reuse = spent is not None and spent.difference.shape == (
+            size,
+        )  # no fresh pages to fault in
         difference = spent.difference if reuse else np.empty(size, dtype=np.float32)
         enhanced = spent.enhanced if reuse else np.empty(size, dtype=np.float32)
         older = list(self._window)[1:] if spent is not None else list(self._window)
         options, store = self.options, self._store
         enhanced, scores, velocities = self.backend.match_frame(
-            store.stored_rows(lo, hi), store.offset_queries(frame), store.bounds, self._mask_weights(),
-            older=[r.enhanced for r in older], starts=[r.start for r in older], lo=lo, vmin=options.vmin,
-            vmax=options.vmax, window=options.contrast_window, std_floor=options.contrast_std_floor,
-            difference=difference, enhanced=enhanced)
+            store.stored_rows(lo, hi),
+            store.offset_queries(frame),
+            store.bounds,
+            self._mask_weights(),
+            older=[r.enhanced for r in older],
+            starts=[r.start for r in older],
+            lo=lo,
+            vmin=options.vmin,
+            vmax=options.vmax,
+            window=options.contrast_window,
+            std_floor=options.contrast_std_floor,
+            difference=difference,
+            enhanced=enhanced,
+        )
         self._window.append(_WindowFrame(lo, count, difference, enhanced))
         best, margin = distinctiveness(scores, exclusion_radius=options.exclusion_radius)
         velocity = float(velocities[best])
         frames = self._evidence(lo + best, velocity)
-        score = margin if frames >= options.ds else float("nan")  # partial: no score yet
+        score = margin if frames >= options.ds else float('nan')  # partial: no score yet
         if options.search_radius > 0:
             tracked = score >= options.track_threshold  # NaN: a partial match never localises
             self._predicted = lo + best + max(int(round(velocity)), 1) if tracked else None
-        return Match(query_index=query_index, template_index=lo + best, score=score,
-                     sequence_difference=float(scores[best]), velocity=velocity, frames=frames, ds=options.ds)
+        return Match(
+            query_index=query_index,
+            template_index=lo + best,
+            score=score,
+            sequence_difference=float(scores[best]),
+            velocity=velocity,
+            frames=frames,
+            ds=options.ds,
+        )
 
     def _evidence(self, end: int, velocity: float) -> int:
         """Frames of the window whose column has an entry on the straight path of slope ``velocity``
-        (templates per frame, as the search reports it) ending at template ``end``: O(ds)."""
+        (templates per frame, as the search reports it) ending at template ``end``: O(ds).
+        """
         window = self._window
         span = len(window) - 1
         slopes = offset_table(len(window), self.options.vmin, self.options.vmax)
-        row = int(round(velocity * span)) - int(slopes[0, 0]) if span else 0  # row k: slopes[0, 0] + k templates
-        row = min(max(row, 0), slopes.shape[0] - 1)  # always one of them (the search reports its slopes)
-        return sum(1 for record, back in zip(window, slopes[row])
-                   if record.start <= end - int(back) < record.start + record.difference.size)
+        row = (
+            int(round(velocity * span)) - int(slopes[0, 0]) if span else 0
+        )  # row k: slopes[0, 0] + k templates
+        row = min(
+            max(row, 0), slopes.shape[0] - 1
+        )  # always one of them (the search reports its slopes)
+        return sum(
+            1
+            for record, back in zip(window, slopes[row])
+            if record.start <= end - int(back) < record.start + record.difference.size
+        )
 
-    def with_options(self, **changes) -> "SeqSLAMMatcher":
+    def with_options(self, **changes) -> 'SeqSLAMMatcher':
         """A new matcher with changed options, the same templates (copied), mask and backend, and an empty window."""
         options = replace(self.options, **changes)
-        return SeqSLAMMatcher(self.grid, options=options, mask=self._mask,
-                              store=self._store.copy(offsets=options.offsets))
+        return SeqSLAMMatcher(
+            self.grid,
+            options=options,
+            mask=self._mask,
+            store=self._store.copy(offsets=options.offsets),
+        )

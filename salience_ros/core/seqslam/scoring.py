@@ -19,6 +19,7 @@ more similar) as its deviation from the local mean in local standard deviations
 difference along a path (lower is better); the *margin* of :func:`distinctiveness` is
 >= 0, **higher is better**.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,8 +33,9 @@ def median_stride(templates: int) -> int:
     return max(1, -(-int(templates) // MEDIAN_SAMPLE))
 
 
-def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float,
-                     out: np.ndarray | None = None) -> np.ndarray:
+def enhance_contrast(
+    column: np.ndarray, *, window: int, std_floor: float, out: np.ndarray | None = None
+) -> np.ndarray:
     """Local contrast enhancement of one difference column (over templates).
 
     Each entry becomes ``(d - mean) / max(std, std_floor * median_std)`` where mean
@@ -49,9 +51,9 @@ def enhance_contrast(column: np.ndarray, *, window: int, std_floor: float,
         out = None
     column = np.asarray(column, dtype=np.float64)
     if column.ndim != 1:
-        raise ValueError(f"column must be 1-D, got shape {column.shape}")
+        raise ValueError(f'column must be 1-D, got shape {column.shape}')
     if window < 0 or std_floor < 0:
-        raise ValueError("window and std_floor must be >= 0")
+        raise ValueError('window and std_floor must be >= 0')
     if window == 0 or column.size == 0:
         return column.astype(np.float32)
     valid = np.isfinite(column)
@@ -86,7 +88,7 @@ def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarra
     resolution.
     """
     if frames < 1:
-        raise ValueError(f"frames must be >= 1, got {frames}")
+        raise ValueError(f'frames must be >= 1, got {frames}')
     span = frames - 1
     if span == 0:
         return [np.zeros(1, dtype=np.int64)]
@@ -103,24 +105,35 @@ def offset_table(frames: int, vmin: float, vmax: float) -> np.ndarray:
     """:func:`velocity_offsets` as one C-contiguous (slopes, frames) int64 array, cached (do not write)."""
     key = (frames, vmin, vmax)
     if key not in _offset_tables:
-        _offset_tables[key] = np.ascontiguousarray(np.stack(velocity_offsets(frames, vmin=vmin, vmax=vmax)))
+        _offset_tables[key] = np.ascontiguousarray(
+            np.stack(velocity_offsets(frames, vmin=vmin, vmax=vmax))
+        )
     return _offset_tables[key]
 
 
-def add_newest(partial: np.ndarray, newest: np.ndarray, start: int, lo: int, frames: int) -> np.ndarray:
+def add_newest(
+    partial: np.ndarray, newest: np.ndarray, start: int, lo: int, frames: int
+) -> np.ndarray:
     """Finish the sequence search in place: partial[e - lo] += newest[e - start] where that
-    entry exists (the newest frame's offset is 0 on every slope), then / frames."""
+    entry exists (the newest frame's offset is 0 on every slope), then / frames.
+    """
     first, last = max(lo, start), min(lo + partial.size, start + newest.size)
     if last > first:
-        target = partial[first - lo:last - lo]
-        np.add(target, newest[first - start:last - start], out=target)
+        target = partial[first - lo : last - lo]
+        np.add(target, newest[first - start : last - start], out=target)
     partial /= np.float32(frames)
     return partial
 
 
-def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax: float,
-                starts: list[int] | None = None, end_range: tuple[int, int] | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
+def path_scores(
+    columns: list[np.ndarray],
+    templates: int,
+    *,
+    vmin: float,
+    vmax: float,
+    starts: list[int] | None = None,
+    end_range: tuple[int, int] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Best straight-path mean enhanced difference ending at each template.
 
     ``columns``: the enhanced difference columns of the sequence, oldest first, the
@@ -141,26 +154,32 @@ def path_scores(columns: list[np.ndarray], templates: int, *, vmin: float, vmax:
     best_velocity = np.zeros(hi - lo, dtype=np.float32)
     total = np.empty(hi - lo, dtype=np.float32)
     better = np.empty(hi - lo, dtype=bool)
-    for offsets in slopes:  # the older frames; the newest (offset 0 on every slope) cannot change the best
+    for (
+        offsets
+    ) in slopes:  # the older frames; the newest (offset 0 on every slope) cannot change the best
         total.fill(0.0)
         for column, start, back in zip(columns[:-1], starts[:-1], offsets[:-1]):
             back = int(back)
             first = max(lo - back, start)
             last = min(hi - back, start + column.size)
             if last > first:
-                target = total[first + back - lo:last + back - lo]
-                np.add(target, column[first - start:last - start], out=target)
+                target = total[first + back - lo : last + back - lo]
+                np.add(target, column[first - start : last - start], out=target)
         np.less(total, best, out=better)
         np.copyto(best, total, where=better)
         np.copyto(best_velocity, np.float32(offsets[0] / max(frames - 1, 1)), where=better)
-    return add_newest(best, np.asarray(columns[-1], dtype=np.float32), starts[-1], lo, frames), best_velocity
+    return add_newest(
+        best, np.asarray(columns[-1], dtype=np.float32), starts[-1], lo, frames
+    ), best_velocity
 
 
-def sequence_scores(enhanced: np.ndarray, *, vmin: float, vmax: float) -> tuple[np.ndarray, np.ndarray]:
+def sequence_scores(
+    enhanced: np.ndarray, *, vmin: float, vmax: float
+) -> tuple[np.ndarray, np.ndarray]:
     """:func:`path_scores` of a (templates, frames) matrix, last column the current frame, NaN = missing."""
     enhanced = np.asarray(enhanced, dtype=np.float32)
     if enhanced.ndim != 2:
-        raise ValueError(f"enhanced must be (templates, frames), got shape {enhanced.shape}")
+        raise ValueError(f'enhanced must be (templates, frames), got shape {enhanced.shape}')
     columns = [np.ascontiguousarray(np.where(np.isfinite(c), c, 0.0)) for c in enhanced.T]
     return path_scores(columns, enhanced.shape[0], vmin=vmin, vmax=vmax)
 
@@ -171,8 +190,11 @@ def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, 
     The margin (>= 0, higher is better) is infinite when no template lies outside.
     """
     best = int(np.argmin(scores))
-    before, after = scores[:max(best - exclusion_radius, 0)], scores[best + exclusion_radius + 1:]
+    before, after = (
+        scores[: max(best - exclusion_radius, 0)],
+        scores[best + exclusion_radius + 1 :],
+    )
     if before.size + after.size == 0:
-        return best, float("inf")
+        return best, float('inf')
     nearest = min(float(np.min(part)) for part in (before, after) if part.size)
     return best, nearest - float(scores[best])

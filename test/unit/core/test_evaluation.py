@@ -1,15 +1,26 @@
 import numpy as np
 import pytest
-
-from support.images import place_images, processed, revisit
-from support.paths import needs_shared_data, shared_data
-from salience_ros.core.evaluation import (Evaluation, Summary, answered, correct_by_distance, correct_by_index,
-                                          count_positives, evaluate, evaluate_by_position, pr_auc, precision_recall,
-                                          recall_at_1, recall_at_full_precision, threshold_at_full_precision)
+from salience_ros.core.evaluation import (
+    answered,
+    correct_by_distance,
+    correct_by_index,
+    count_positives,
+    evaluate,
+    evaluate_by_position,
+    Evaluation,
+    pr_auc,
+    precision_recall,
+    recall_at_1,
+    recall_at_full_precision,
+    Summary,
+    threshold_at_full_precision,
+)
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMOptions
+from support.images import place_images, processed, revisit
+from support.paths import needs_shared_data, shared_data
 
-NAN = float("nan")
+NAN = float('nan')
 
 
 def test_precision_recall_hand_computed():
@@ -43,20 +54,23 @@ def test_correct_by_index_with_tolerance_and_no_truth():
 
 
 def test_correct_by_distance_in_metres():
-    ok = correct_by_distance([[0, 0], [3, 4], [np.nan, 0]], [[0, 1], [0, 0], [0, 0]], tolerance_m=4.9)
+    ok = correct_by_distance(
+        [[0, 0], [3, 4], [np.nan, 0]], [[0, 1], [0, 0], [0, 0]], tolerance_m=4.9
+    )
     assert ok.tolist() == [True, False, False]
 
 
 def test_summary_and_validation():
     s = Summary.of([0.9, 0.1], [True, False])
     assert (s.recall_at_100p, s.recall_at_1, s.queries) == (0.5, 0.5, 2)
-    with pytest.raises(ValueError, match="1-D"):
+    with pytest.raises(ValueError, match='1-D'):
         precision_recall([1.0, 2.0], [True])
-    with pytest.raises(ValueError, match="differ in shape"):
+    with pytest.raises(ValueError, match='differ in shape'):
         recall_at_1([True], scores=[1.0, 2.0])
 
 
 # -- a NaN score (a partial sequence, fewer than ds frames) is no answer: issue 12, item 11 ----------
+
 
 def test_nan_scores_are_never_accepted_and_miss_at_recall_1_hand_computed():
     # queries: 0.9 right, NaN right (a partial sequence whose best guess is right), 0.7 wrong,
@@ -69,39 +83,66 @@ def test_nan_scores_are_never_accepted_and_miss_at_recall_1_hand_computed():
     assert np.allclose(curve.recall, [0.2, 0.2, 0.4])  # the NaN queries stay in the denominator
     assert recall_at_full_precision(curve) == pytest.approx(0.2)
     assert pr_auc(curve) == pytest.approx(0.2 * 1 + 0.0 * 0.5 + 0.2 * 2 / 3)  # 0.3333
-    assert recall_at_1(correct, scores=scores) == pytest.approx(2 / 5)  # the NaN right guess is a miss
+    assert recall_at_1(correct, scores=scores) == pytest.approx(
+        2 / 5
+    )  # the NaN right guess is a miss
     assert recall_at_1(correct) == pytest.approx(3 / 5)  # (without scores: every candidate counts)
     s = Summary.of(scores, correct)
-    assert (s.recall_at_100p, s.auc, s.recall_at_1, s.queries) == pytest.approx((0.2, 0.2 + 0.4 / 3, 0.4, 5))
+    assert (s.recall_at_100p, s.auc, s.recall_at_1, s.queries) == pytest.approx(
+        (0.2, 0.2 + 0.4 / 3, 0.4, 5)
+    )
     nothing = Summary.of([NAN, NAN], [True, True])  # no answer at all: every figure 0
-    assert (nothing.recall_at_100p, nothing.auc, nothing.recall_at_1, nothing.queries) == (0.0, 0.0, 0.0, 2)
+    assert (nothing.recall_at_100p, nothing.auc, nothing.recall_at_1, nothing.queries) == (
+        0.0,
+        0.0,
+        0.0,
+        2,
+    )
     assert np.isinf(threshold_at_full_precision(precision_recall([NAN], [True])))
-    assert Summary.of([np.inf, NAN], [True, True]).recall_at_1 == 0.5  # inf is a score (nothing outside)
+    assert (
+        Summary.of([np.inf, NAN], [True, True]).recall_at_1 == 0.5
+    )  # inf is a score (nothing outside)
 
 
 def test_an_evaluation_scores_a_partial_match_as_no_answer():
     # matches 0, 1, 9, 3, 4 against truth 0..4 at tolerance 0: right, right, wrong, right, right;
     # queries 1 and 4 partial (NaN). Ranked: 0.9 T, 0.7 F, 0.6 T: as above, recall@1 = 2 / 5.
-    ev = Evaluation.scored(np.array([0, 1, 9, 3, 4]), np.array([0.9, NAN, 0.7, 0.6, NAN]), np.arange(5),
-                           tolerance=0, ms_per_frame=1.0)
-    assert ev.correct.tolist() == [True, True, False, True, True]  # the best guess is judged as it is
+    ev = Evaluation.scored(
+        np.array([0, 1, 9, 3, 4]),
+        np.array([0.9, NAN, 0.7, 0.6, NAN]),
+        np.arange(5),
+        tolerance=0,
+        ms_per_frame=1.0,
+    )
+    assert ev.correct.tolist() == [
+        True,
+        True,
+        False,
+        True,
+        True,
+    ]  # the best guess is judged as it is
     assert ev.summary.recall_at_100p == pytest.approx(0.2)
     assert ev.summary.auc == pytest.approx(0.2 + 0.4 / 3)
     assert ev.summary.recall_at_1 == pytest.approx(0.4) and ev.summary.queries == 5
-    wide = ev.at_tolerance(7).summary  # query 2 (9 for 2) is right within 7: 0.9, 0.7, 0.6 all right
-    assert (wide.recall_at_100p, wide.recall_at_1) == pytest.approx((0.6, 0.6))  # 1 and 4 are still misses
+    wide = ev.at_tolerance(
+        7
+    ).summary  # query 2 (9 for 2) is right within 7: 0.9, 0.7, 0.6 all right
+    assert (wide.recall_at_100p, wide.recall_at_1) == pytest.approx(
+        (0.6, 0.6)
+    )  # 1 and 4 are still misses
 
 
 # -- scoring a run over DDS by position, the offline pipeline ----------------------------------------
+
 
 def test_count_positives_in_metres():
     reference = np.array([[0.0, 0.0], [10.0, 0.0], [np.nan, np.nan]])
     queries = np.array([[1.0, 0.0], [5.0, 0.0], [10.0, 4.0], [np.nan, 0.0], [30.0, 0.0]])
     assert count_positives(reference, queries, tolerance_m=4.5) == 2
     assert count_positives(reference, queries, tolerance_m=5.0) == 3
-    with pytest.raises(ValueError, match="tolerance_m"):
+    with pytest.raises(ValueError, match='tolerance_m'):
         count_positives(reference, queries, tolerance_m=-1)
-    with pytest.raises(ValueError, match=r"\(m, d\) and \(n, d\)"):
+    with pytest.raises(ValueError, match=r'\(m, d\) and \(n, d\)'):
         count_positives(reference, queries[:, :1], tolerance_m=1)
 
 
@@ -110,27 +151,67 @@ def test_evaluate_by_position_pairs_candidates_with_frames_by_stamp():
     stamps = np.arange(8) * 100
     positions = np.c_[np.r_[0, 10, 20, 30, 1, 11, 21, 31], np.zeros(8), np.zeros(8)].astype(float)
     # candidates of queries 6, 4, 5 (arrival order), and one of an unknown stamp
-    summary, curve = evaluate_by_position(matches=[2, 0, 3, 1], scores=[0.9, 0.8, 0.7, 0.6],
-                                          query_stamps_ns=[600, 400, 500, 999], frame_stamps_ns=stamps,
-                                          frame_positions=positions, reference_frames=4, tolerance_m=2.0)
+    summary, curve = evaluate_by_position(
+        matches=[2, 0, 3, 1],
+        scores=[0.9, 0.8, 0.7, 0.6],
+        query_stamps_ns=[600, 400, 500, 999],
+        frame_stamps_ns=stamps,
+        frame_positions=positions,
+        reference_frames=4,
+        tolerance_m=2.0,
+    )
     # correct: query 6 -> template 2, query 4 -> template 0; query 5 -> 3 is 19 m off; 4 positives
     assert curve.recall.tolist() == [0.25, 0.5, 0.5, 0.5]
     assert (summary.recall_at_100p, summary.recall_at_1, summary.queries) == (0.5, 0.5, 4)
     # the same with query 4's candidate partial (NaN): never accepted, a miss for recall@1
-    summary, curve = evaluate_by_position(matches=[2, 0, 3, 1], scores=[0.9, NAN, 0.7, 0.6],
-                                          query_stamps_ns=[600, 400, 500, 999], frame_stamps_ns=stamps,
-                                          frame_positions=positions, reference_frames=4, tolerance_m=2.0)
-    assert curve.recall.tolist() == [0.25, 0.25, 0.25] and curve.precision.tolist() == [1.0, 0.5, 1 / 3]
+    summary, curve = evaluate_by_position(
+        matches=[2, 0, 3, 1],
+        scores=[0.9, NAN, 0.7, 0.6],
+        query_stamps_ns=[600, 400, 500, 999],
+        frame_stamps_ns=stamps,
+        frame_positions=positions,
+        reference_frames=4,
+        tolerance_m=2.0,
+    )
+    assert curve.recall.tolist() == [0.25, 0.25, 0.25] and curve.precision.tolist() == [
+        1.0,
+        0.5,
+        1 / 3,
+    ]
     assert (summary.recall_at_100p, summary.recall_at_1, summary.queries) == (0.25, 0.25, 4)
     nowhere = np.full((8, 3), np.nan)
-    assert evaluate_by_position(matches=[1], scores=[1.0], query_stamps_ns=[400], frame_stamps_ns=stamps,
-                                frame_positions=nowhere, reference_frames=4, tolerance_m=2.0) is None
-    with pytest.raises(ValueError, match="reference_frames must be in 0..8"):
-        evaluate_by_position(matches=[1], scores=[1.0], query_stamps_ns=[400], frame_stamps_ns=stamps,
-                             frame_positions=positions, reference_frames=9, tolerance_m=2.0)
-    with pytest.raises(ValueError, match="1-D of one length"):
-        evaluate_by_position(matches=[1, 2], scores=[1.0], query_stamps_ns=[400], frame_stamps_ns=stamps,
-                             frame_positions=positions, reference_frames=4, tolerance_m=2.0)
+    assert (
+        evaluate_by_position(
+            matches=[1],
+            scores=[1.0],
+            query_stamps_ns=[400],
+            frame_stamps_ns=stamps,
+            frame_positions=nowhere,
+            reference_frames=4,
+            tolerance_m=2.0,
+        )
+        is None
+    )
+    with pytest.raises(ValueError, match='reference_frames must be in 0..8'):
+        evaluate_by_position(
+            matches=[1],
+            scores=[1.0],
+            query_stamps_ns=[400],
+            frame_stamps_ns=stamps,
+            frame_positions=positions,
+            reference_frames=9,
+            tolerance_m=2.0,
+        )
+    with pytest.raises(ValueError, match='1-D of one length'):
+        evaluate_by_position(
+            matches=[1, 2],
+            scores=[1.0],
+            query_stamps_ns=[400],
+            frame_stamps_ns=stamps,
+            frame_positions=positions,
+            reference_frames=4,
+            tolerance_m=2.0,
+        )
 
 
 def test_offline_evaluation_of_revisited_places():
@@ -138,17 +219,25 @@ def test_offline_evaluation_of_revisited_places():
     templates = processed(place_images(40, seed=5))
     queries = processed(revisit(place_images(40, seed=5), seed=6))
     calls = []
-    ev = evaluate(templates, queries, grid=grid, options=SeqSLAMOptions(ds=5), progress=lambda: calls.append(1))
+    ev = evaluate(
+        templates,
+        queries,
+        grid=grid,
+        options=SeqSLAMOptions(ds=5),
+        progress=lambda: calls.append(1),
+    )
     assert len(calls) == 40 and ev.difference_matrix.shape == (40, 40)
-    assert np.isnan(ev.scores[:4]).all() and np.all(ev.scores[4:] >= 0)  # the first ds - 1: partial
+    assert np.isnan(ev.scores[:4]).all() and np.all(
+        ev.scores[4:] >= 0
+    )  # the first ds - 1: partial
     assert ev.summary.recall_at_1 == np.sum(ev.correct[4:]) / 40 > 0.85
-    assert ev.figures()["frames"] == 40 and ev.at_tolerance(0).tolerance == 0
+    assert ev.figures()['frames'] == 40 and ev.at_tolerance(0).tolerance == 0
     assert threshold_at_full_precision(ev.curve) <= np.nanmax(ev.scores)
-    with pytest.raises(ValueError, match="one template index per query"):
+    with pytest.raises(ValueError, match='one template index per query'):
         evaluate(templates, queries, grid=grid, options=SeqSLAMOptions(ds=5), truth=[0, 1])
 
 
-@needs_shared_data("nordland/summer", "nordland/winter")
+@needs_shared_data('nordland/summer', 'nordland/winter')
 def test_the_start_up_on_the_second_half_of_nordland_accepts_no_partial_match():
     # The issue's case: the second half of the shared split alone (frames 1200-2399, as
     # `experiment` tests), shipped defaults. Queries 3 and 4 matched wrong places with scores 0.36
@@ -156,17 +245,35 @@ def test_the_start_up_on_the_second_half_of_nordland_accepts_no_partial_match():
     from salience_ros.commands.options import read_folder
     from salience_ros.io import parameters
 
-    camera, seqslam = parameters.default_parameters("camera_node"), parameters.default_parameters("seqslam_node")
+    camera, seqslam = (
+        parameters.default_parameters('camera_node'),
+        parameters.default_parameters('seqslam_node'),
+    )
     pre = parameters.preprocess_options(camera)
-    options, threshold = parameters.seqslam_options(seqslam, width=pre.width), float(seqslam["match_threshold"])
-    nordland = shared_data("nordland")
-    templates, queries = (read_folder(nordland / season, options=pre, progress=False)[1200:2400]
-                          for season in ("summer", "winter"))
-    ev = evaluate(templates, queries, grid=RegionGrid(pre.height, pre.width), options=options, keep_matrix=False)
+    options, threshold = (
+        parameters.seqslam_options(seqslam, width=pre.width),
+        float(seqslam['match_threshold']),
+    )
+    nordland = shared_data('nordland')
+    templates, queries = (
+        read_folder(nordland / season, options=pre, progress=False)[1200:2400]
+        for season in ('summer', 'winter')
+    )
+    ev = evaluate(
+        templates,
+        queries,
+        grid=RegionGrid(pre.height, pre.width),
+        options=options,
+        keep_matrix=False,
+    )
     assert options.ds == 20 and threshold == 0.3
     assert np.isnan(ev.scores[:19]).all() and not np.isnan(ev.scores[19:]).any()
-    assert not ev.correct[3] and not ev.correct[4]  # still the (wrong) best guesses, but not accepted
+    assert (
+        not ev.correct[3] and not ev.correct[4]
+    )  # still the (wrong) best guesses, but not accepted
     accepted = ev.scores >= threshold
-    assert not accepted[:19].any() and np.all(ev.correct[accepted])  # every accepted match is right
+    assert not accepted[:19].any() and np.all(
+        ev.correct[accepted]
+    )  # every accepted match is right
     assert np.nanmax(ev.scores[~ev.correct]) < threshold
     assert ev.summary.recall_at_100p > 0.85  # 0.753 when the two start-up matches were accepted

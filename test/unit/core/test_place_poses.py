@@ -1,12 +1,16 @@
 """Template poses, the match pose's covariance and the match image (numpy only)."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from salience_ros.core.match_image import GAP_PX, match_image, panel_scale
-from salience_ros.core.place_poses import (TemplatePoses, match_covariance, sequence_spread,
-                                           sequence_templates)
+from salience_ros.core.place_poses import (
+    match_covariance,
+    sequence_spread,
+    sequence_templates,
+    TemplatePoses,
+)
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import TemplateStore
 
@@ -25,8 +29,14 @@ def test_template_poses_keep_known_and_unknown_rows_in_order():
     assert again.known.tolist() == [False, True, False] and again.frame_ids() == ['', 'map', '']
 
 
-@pytest.mark.parametrize('pose, reason', [((0.0,) * 7, 'unit quaternion'), ((np.nan,) + (0.0,) * 6, 'finite'),
-                                          ((0.0,) * 3, '7 numbers')])
+@pytest.mark.parametrize(
+    'pose, reason',
+    [
+        ((0.0,) * 7, 'unit quaternion'),
+        ((np.nan,) + (0.0,) * 6, 'finite'),
+        ((0.0,) * 3, '7 numbers'),
+    ],
+)
 def test_a_bad_pose_is_refused_with_its_reason(pose, reason):
     poses = TemplatePoses()
     poses.append()
@@ -80,13 +90,13 @@ def test_match_image_layout_panels_gap_tint_and_borders():
     scale = panel_scale(64)
     assert scale == 4
     assert image.shape == (32 * scale, 2 * 64 * scale + GAP_PX, 3) and image.dtype == np.uint8
-    assert (image[:, 64 * scale:64 * scale + GAP_PX] == 255).all()
-    inside_zero = image[10, 10]         # region 0: weight 0, red tint
+    assert (image[:, 64 * scale : 64 * scale + GAP_PX] == 255).all()
+    inside_zero = image[10, 10]  # region 0: weight 0, red tint
     inside_full = image[10, 64 * scale - 10]  # region 5: full weight, green tint
     assert inside_zero[0] > inside_zero[1] and inside_full[1] > inside_full[0]
     right = image[10, 64 * scale + GAP_PX + 50]
-    assert right[1] > inside_full[1]    # the brighter template on the right
-    column = (64 // 6 + 1) * scale      # a border column between regions 0 and 1 (rounded edges)
+    assert right[1] > inside_full[1]  # the brighter template on the right
+    column = (64 // 6 + 1) * scale  # a border column between regions 0 and 1 (rounded edges)
     assert any((image[5, c] == (255, 255, 0)).all() for c in range(column - scale, column + scale))
     with pytest.raises(ValueError, match='template'):
         match_image(query, template[:, :10], grid=grid, mask=mask)

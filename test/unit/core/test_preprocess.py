@@ -1,8 +1,14 @@
 import numpy as np
 import pytest
-
-from salience_ros.core.preprocess import (PreprocessOptions, crop, patch_normalise, preprocess, quantise,
-                                          resize_area, to_greyscale)
+from salience_ros.core.preprocess import (
+    crop,
+    patch_normalise,
+    preprocess,
+    PreprocessOptions,
+    quantise,
+    resize_area,
+    to_greyscale,
+)
 
 
 def test_greyscale_accepts_grey_and_colour_uint8_uint16():
@@ -19,11 +25,14 @@ def test_greyscale_accepts_grey_and_colour_uint8_uint16():
     assert to_greyscale(grey8[..., None]).shape == (4, 6)
 
 
-@pytest.mark.parametrize("bad, reason", [
-    (np.zeros((4, 4), np.float32), "dtype"),
-    (np.zeros((4, 4, 2), np.uint8), "shape"),
-    (np.zeros((0, 4), np.uint8), "empty"),
-])
+@pytest.mark.parametrize(
+    'bad, reason',
+    [
+        (np.zeros((4, 4), np.float32), 'dtype'),
+        (np.zeros((4, 4, 2), np.uint8), 'shape'),
+        (np.zeros((0, 4), np.uint8), 'empty'),
+    ],
+)
 def test_greyscale_rejects_bad_input(bad, reason):
     with pytest.raises(ValueError, match=reason):
         to_greyscale(bad)
@@ -33,7 +42,7 @@ def test_crop_and_its_bounds():
     image = np.arange(20).reshape(4, 5)
     assert crop(image, (1, 2, 3, 2)).tolist() == [[11, 12, 13], [16, 17, 18]]
     assert crop(image, None) is image
-    with pytest.raises(ValueError, match="not inside"):
+    with pytest.raises(ValueError, match='not inside'):
         crop(image, (3, 0, 3, 1))
 
 
@@ -49,7 +58,7 @@ def test_patch_normalisation_zero_mean_unit_std_per_patch():
     z = patch_normalise(image, patch_side=8)
     for y in range(0, 16, 8):
         for x in range(0, 24, 8):
-            patch = z[y:y + 8, x:x + 8]
+            patch = z[y : y + 8, x : x + 8]
             assert abs(patch.mean()) < 1e-5 and abs(patch.std() - 1) < 1e-4
 
 
@@ -64,9 +73,9 @@ def test_patch_normalisation_flat_patches_and_ragged_edges_have_no_nan():
 
 
 def test_patch_normalisation_rejects_nan_and_bad_side():
-    with pytest.raises(ValueError, match="NaN"):
+    with pytest.raises(ValueError, match='NaN'):
         patch_normalise(np.full((8, 8), np.nan, np.float32), patch_side=4)
-    with pytest.raises(ValueError, match="patch_side"):
+    with pytest.raises(ValueError, match='patch_side'):
         patch_normalise(np.zeros((8, 8), np.float32), patch_side=0)
 
 
@@ -89,5 +98,7 @@ def test_preprocess_options_validate():
         PreprocessOptions(width=0)
     with pytest.raises(ValueError):
         PreprocessOptions(patch_side=-1)
-    cropped = preprocess(np.zeros((100, 200), np.uint8), options=PreprocessOptions(roi=(10, 10, 100, 50)))
+    cropped = preprocess(
+        np.zeros((100, 200), np.uint8), options=PreprocessOptions(roi=(10, 10, 100, 50))
+    )
     assert cropped.shape == (32, 64)

@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
-
-from salience_ros.core.regions import PAPER_MASKS, RegionGrid, paper_mask, validate_mask
+from salience_ros.core.regions import paper_mask, PAPER_MASKS, RegionGrid, validate_mask
 
 
 def test_grid_labels_cover_frame_row_major():
@@ -26,14 +25,17 @@ def test_expand_gives_per_pixel_weights():
     assert weights[0, 0] == 1 and weights[5, 5] == 6 and weights.dtype == np.float32
 
 
-@pytest.mark.parametrize("mask, reason", [
-    ([1.0] * 17, "17 weights, expected 18"),
-    ([1.0] * 17 + [np.nan], "NaN"),
-    ([1.0] * 17 + [np.inf], "infinite"),
-    ([1.0] * 17 + [-0.5], ">= 0"),
-    ([0.0] * 18, "all zero"),
-    (["a"] * 18, "numbers"),
-])
+@pytest.mark.parametrize(
+    'mask, reason',
+    [
+        ([1.0] * 17, '17 weights, expected 18'),
+        ([1.0] * 17 + [np.nan], 'NaN'),
+        ([1.0] * 17 + [np.inf], 'infinite'),
+        ([1.0] * 17 + [-0.5], '>= 0'),
+        ([0.0] * 18, 'all zero'),
+        (['a'] * 18, 'numbers'),
+    ],
+)
 def test_invalid_masks_are_rejected_with_reason(mask, reason):
     with pytest.raises(ValueError, match=reason):
         validate_mask(mask, regions=18)
@@ -49,13 +51,13 @@ def test_grid_rejects_bad_shapes():
 def test_paper_masks_from_ranking():
     learned = np.array([0.2, 1.0, 0.5, 0.0, 0.4, 0.6])
     masks = {name: paper_mask(name, learned) for name in PAPER_MASKS}
-    assert masks["uniform"].tolist() == [1] * 6
-    assert np.allclose(masks["ucs"], learned)
-    assert np.allclose(masks["inverse_ucs"], 1.0 - learned)
-    assert masks["binary_inverse_ucs"].tolist() == [1, 0, 1, 1, 1, 1]
-    assert masks["top_region"].tolist() == [0, 1, 0, 0, 0, 0]
-    assert masks["worst_region"].tolist() == [0, 0, 0, 1, 0, 0]
-    with pytest.raises(ValueError, match="uniform"):
-        paper_mask("inverse_ucs", np.ones(6))
-    with pytest.raises(ValueError, match="unknown mask"):
-        paper_mask("best", learned)
+    assert masks['uniform'].tolist() == [1] * 6
+    assert np.allclose(masks['ucs'], learned)
+    assert np.allclose(masks['inverse_ucs'], 1.0 - learned)
+    assert masks['binary_inverse_ucs'].tolist() == [1, 0, 1, 1, 1, 1]
+    assert masks['top_region'].tolist() == [0, 1, 0, 0, 0, 0]
+    assert masks['worst_region'].tolist() == [0, 0, 0, 1, 0, 0]
+    with pytest.raises(ValueError, match='uniform'):
+        paper_mask('inverse_ucs', np.ones(6))
+    with pytest.raises(ValueError, match='unknown mask'):
+        paper_mask('best', learned)

@@ -1,40 +1,44 @@
 """The region-salience learner: synthetic frames with one informative row, saving, the Nordland experiment."""
+
 import io
 import json
 import re
 
 import numpy as np
 import pytest
-
-from support.images import place_images, processed, revisit
-from support.paths import needs_shared_data, shared_data
 from salience_ros.commands.experiment import learn_salience, run_experiment
-from salience_ros.core.regions import RegionGrid, paper_mask, validate_mask
+from salience_ros.core.regions import paper_mask, RegionGrid, validate_mask
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.seqslam import SeqSLAMMatcher
 from salience_ros.io import parameters as settings
 from salience_ros.io.images import load_frames
 from salience_ros.reporting.tables import format_experiment_table as format_table
+from support.images import place_images, processed, revisit
+from support.paths import needs_shared_data, shared_data
 
 GRID = RegionGrid(32, 64)
-NORDLAND = shared_data("nordland")
+NORDLAND = shared_data('nordland')
 
 
 def _middle_row_informative(places=80, noise=70.0):
     """Reference views and revisits whose top and bottom region rows show unrelated texture."""
     images = place_images(places, seed=1)
-    seen = revisit(images, seed=2, noise=noise, noisy_rows=slice(0, 11))           # grid rows: 0-10, 11-20, 21-31
+    seen = revisit(
+        images, seed=2, noise=noise, noisy_rows=slice(0, 11)
+    )  # grid rows: 0-10, 11-20, 21-31
     seen = revisit(seen, seed=3, noise=0.0, gain=1.0, noisy_rows=slice(21, 32))
     return processed(images), processed(seen)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize('seed', [0, 1, 2])
 def test_learner_ranks_the_informative_row_highest(seed):
     templates, queries = _middle_row_informative()
     learner = learn_salience(templates, queries, grid=GRID, tolerance=0, epochs=25, seed=seed)
     weights = learner.region_weights().reshape(3, 6)
     assert np.all(weights >= 0) and weights.max() == pytest.approx(1.0)
-    assert np.unravel_index(np.argmax(weights), weights.shape)[0] == 1          # top region in the middle row
+    assert (
+        np.unravel_index(np.argmax(weights), weights.shape)[0] == 1
+    )  # top region in the middle row
     others = np.r_[weights[0], weights[2]]
     assert weights[1].mean() > 1.5 * others.mean()
     validate_mask(weights, regions=18)
@@ -62,28 +66,28 @@ def test_region_differences_are_per_region_means_in_patch_std_units():
 def test_matching_voting_and_covering_on_one_frame():
     learner = SalienceLearner(GRID, parameters=SalienceParameters(min_match_set=1), seed=0)
     D = np.ones((50, 18), dtype=np.float32)
-    D[7] = 0.1                                     # template 7 is far better than the rest in every region
+    D[7] = 0.1  # template 7 is far better than the rest in every region
     correct = np.zeros(50, dtype=bool)
     correct[7] = True
     learner.train(D, correct)
     pop = learner.population
     assert learner.macro_classifiers == 1 and pop.care[0].any()
-    assert pop.experience[0] == 1 and pop.correct[0] == 1          # covered, matched and right
-    learner.train(D, ~correct)                                          # same frame, template 7 now wrong
+    assert pop.experience[0] == 1 and pop.correct[0] == 1  # covered, matched and right
+    learner.train(D, ~correct)  # same frame, template 7 now wrong
     pop = learner.population
     assert pop.experience[0] == 2 and pop.correct[0] == 1 and pop.accuracy[0] == 0.5
 
 
 def test_invalid_training_input_is_refused():
     learner = SalienceLearner(GRID)
-    with pytest.raises(ValueError, match="region_differences"):
+    with pytest.raises(ValueError, match='region_differences'):
         learner.train(np.ones((5, 17)), np.ones(5, bool))
-    with pytest.raises(ValueError, match="correct_templates"):
+    with pytest.raises(ValueError, match='correct_templates'):
         learner.train(np.ones((5, 18)), np.ones(4, bool))
-    with pytest.raises(ValueError, match="finite"):
+    with pytest.raises(ValueError, match='finite'):
         learner.train(np.full((5, 18), np.nan), np.ones(5, bool))
-    with pytest.raises(ValueError, match="threshold_mode"):
-        SalienceParameters(threshold_mode="median")
+    with pytest.raises(ValueError, match='threshold_mode'):
+        SalienceParameters(threshold_mode='median')
 
 
 def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
@@ -99,7 +103,7 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
     assert restored.iterations == learner.iterations and restored.grid == learner.grid
     matcher = SeqSLAMMatcher(GRID)
     matcher.load_templates(templates)
-    for i in range(5):   # training continues identically (same generator state)
+    for i in range(5):  # training continues identically (same generator state)
         D, correct = matcher.region_differences(queries[i]), np.arange(40) == i
         learner.train(D, correct)
         restored.train(D, correct)
@@ -107,39 +111,50 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
 
 
 @pytest.mark.slow
-@needs_shared_data("nordland/summer", "nordland/winter")
+@needs_shared_data('nordland/summer', 'nordland/winter')
 def test_nordland_experiment_over_folds_and_seeds(tmp_path, capsys):
     # The route's first 1200 frames (the README's figures are of all 2400): 2 folds of 600, 2 seeds.
-    options = settings.preprocess_options(settings.default_parameters("camera_node"))
-    frames = tuple(load_frames(NORDLAND / season, options=options, progress=False)[:1200]
-                   for season in ("summer", "winter"))
-    document = run_experiment(None, None, frames=frames, folds=2, seeds=2, tolerance=2, epochs=4, out_dir=tmp_path,
-                              progress=True)
+    options = settings.preprocess_options(settings.default_parameters('camera_node'))
+    frames = tuple(
+        load_frames(NORDLAND / season, options=options, progress=False)[:1200]
+        for season in ('summer', 'winter')
+    )
+    document = run_experiment(
+        None,
+        None,
+        frames=frames,
+        folds=2,
+        seeds=2,
+        tolerance=2,
+        epochs=4,
+        out_dir=tmp_path,
+        progress=True,
+    )
     # the progress (stderr is no terminal: plain lines) counts all the work, learning too, and ends at its total
     lines = capsys.readouterr().err.splitlines()
-    assert re.fullmatch(r"experiment: 100%\s*(\d+)/\1 \[.* steps/s\]", lines[-1]), lines[-1]
-    assert int(lines[-1].split("/")[1].split()[0]) > 2 * 2 * 4 * 400  # the UCS iterations alone
-    runs = document["runs"]
-    assert [(r["fold"], r["seed"]) for r in runs] == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    assert re.fullmatch(r'experiment: 100%\s*(\d+)/\1 \[.* steps/s\]', lines[-1]), lines[-1]
+    assert int(lines[-1].split('/')[1].split()[0]) > 2 * 2 * 4 * 400  # the UCS iterations alone
+    runs = document['runs']
+    assert [(r['fold'], r['seed']) for r in runs] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     for run in runs:
         # Paper (Eynsham): 43% vs 2.5% recall at 100% precision; here the AUC ratio of the single regions.
-        assert run["top_region"]["auc"] >= 10 * run["worst_region"]["auc"]
+        assert run['top_region']['auc'] >= 10 * run['worst_region']['auc']
         # The guard never deploys a mask that lost to uniform on validation; on test it may lose a little.
-        assert run["ucs"]["recall_at_100p"] >= run["uniform"]["recall_at_100p"] - 0.02
-        assert run["ucs"]["auc"] >= run["uniform"]["auc"] - 0.01
-        assert run["training_seconds"] < 60
-    for name in ("uniform", "ucs", "ucs_raw", "discriminability"):
-        values = [r[name]["recall_at_100p"] for r in runs]
-        assert document[name]["recall_at_100p"] == pytest.approx(np.mean(values))
-        assert document[name]["worst"]["recall_at_100p"] == min(values)
-    assert document["mask_difference"]["raw"] < 0.08          # 0.14 with the old membership read-out
-    saved = json.loads((tmp_path / "experiment.json").read_text(), parse_constant=_no_constant)
-    assert len(saved["mask"]) == 18 and len(saved["runs"]) == 4
-    for name in ("experiment.png", "runs.png", "salience.png"):
+        assert run['ucs']['recall_at_100p'] >= run['uniform']['recall_at_100p'] - 0.02
+        assert run['ucs']['auc'] >= run['uniform']['auc'] - 0.01
+        assert run['training_seconds'] < 60
+    for name in ('uniform', 'ucs', 'ucs_raw', 'discriminability'):
+        values = [r[name]['recall_at_100p'] for r in runs]
+        assert document[name]['recall_at_100p'] == pytest.approx(np.mean(values))
+        assert document[name]['worst']['recall_at_100p'] == min(values)
+    assert document['mask_difference']['raw'] < 0.08  # 0.14 with the old membership read-out
+    saved = json.loads((tmp_path / 'experiment.json').read_text(), parse_constant=_no_constant)
+    assert len(saved['mask']) == 18 and len(saved['runs']) == 4
+    for name in ('experiment.png', 'runs.png', 'salience.png'):
         assert (tmp_path / name).stat().st_size > 5000
     table = format_table(document)
-    assert "discriminability" in table and "seed-to-seed" in table
+    assert 'discriminability' in table and 'seed-to-seed' in table
 
 
 def _no_constant(name):
-    raise AssertionError(f"not strict JSON: {name}")
+    raise AssertionError(f'not strict JSON: {name}')

@@ -1,11 +1,18 @@
 import numpy as np
 import pytest
-
-from support.images import place_images, processed, revisit
 from salience_ros.core.regions import RegionGrid
-from salience_ros.core.seqslam import (SeqSLAMMatcher, SeqSLAMOptions, TemplateStore, distinctiveness,
-                                       enhance_contrast, kernels_available, select_backend, sequence_scores,
-                                       velocity_offsets)
+from salience_ros.core.seqslam import (
+    distinctiveness,
+    enhance_contrast,
+    kernels_available,
+    select_backend,
+    SeqSLAMMatcher,
+    SeqSLAMOptions,
+    sequence_scores,
+    TemplateStore,
+    velocity_offsets,
+)
+from support.images import place_images, processed, revisit
 
 GRID = RegionGrid(32, 64)
 
@@ -24,7 +31,9 @@ def test_difference_column_is_masked_mean_absolute_difference():
     matcher = _matcher(templates)
     matcher.set_mask(mask)
     weights = GRID.expand(mask)
-    naive = [(np.abs(t.astype(float) - query) * weights).sum() / weights.sum() / 32.0 for t in templates]
+    naive = [
+        (np.abs(t.astype(float) - query) * weights).sum() / weights.sum() / 32.0 for t in templates
+    ]
     assert np.allclose(matcher.difference_column(query), naive, rtol=1e-5)
     assert np.allclose(matcher.templates(), templates)
 
@@ -65,13 +74,19 @@ def test_sequence_scores_find_the_diagonal():
     assert best == 30 and velocity[30] == pytest.approx(1.0) and margin > 2.0
 
 
-BACKENDS = [pytest.param("kernels", marks=pytest.mark.skipif(not kernels_available(), reason="no C kernels")),
-            "numpy"]
+BACKENDS = [
+    pytest.param(
+        'kernels', marks=pytest.mark.skipif(not kernels_available(), reason='no C kernels')
+    ),
+    'numpy',
+]
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("templates, frames", [(9, 6), (5, 4), (40, 12), (3, 1)])
-def test_path_scores_equal_a_brute_force_sum_where_paths_leave_the_columns(backend, templates, frames):
+@pytest.mark.parametrize('backend', BACKENDS)
+@pytest.mark.parametrize('templates, frames', [(9, 6), (5, 4), (40, 12), (3, 1)])
+def test_path_scores_equal_a_brute_force_sum_where_paths_leave_the_columns(
+    backend, templates, frames
+):
     # Short stores: most paths start before template 0, and a column overlaps a path's
     # stretch by only a few entries (once added as a scalar by OpenCV's 1-D arithmetic).
     rng = np.random.default_rng(templates * frames)
@@ -106,15 +121,18 @@ def test_synthetic_route_with_known_offset_is_recovered():
 
 def _evidence_by_brute_force(columns: list[np.ndarray], match) -> int:
     """Frames whose difference column (NaN = not compared; shorter = the store was smaller) has an
-    entry on the match's straight path, from the columns alone."""
+    entry on the match's straight path, from the columns alone.
+    """
     span = len(columns) - 1
     total = int(round(match.velocity * span))
     back = np.rint(np.arange(span, -1, -1) * total / max(span, 1)).astype(int) if span else [0]
     path = [match.template_index - b for b in back]
-    return sum(1 for column, t in zip(columns, path) if 0 <= t < column.size and np.isfinite(column[t]))
+    return sum(
+        1 for column, t in zip(columns, path) if 0 <= t < column.size and np.isfinite(column[t])
+    )
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize('backend', BACKENDS)
 def test_the_first_ds_minus_1_matches_are_partial_with_a_nan_score(backend):
     # Issue 12, item 11: a match from fewer than ds frames had a score like any other, and at
     # start-up some were wrong and confident. Now it is partial: no score (NaN), never accepted.
@@ -129,7 +147,9 @@ def test_the_first_ds_minus_1_matches_are_partial_with_a_nan_score(backend):
     assert not any(m.score >= 0.0 for m in start)  # NaN passes no threshold
     assert not any(m.partial for m in rest) and all(m.frames == 8 and m.score >= 0.0 for m in rest)
     assert np.mean([m.template_index == k for k, m in enumerate(rest, 7)]) > 0.95
-    assert all(0 <= m.template_index < 60 and np.isfinite(m.sequence_difference) for m in start)  # the best guess
+    assert all(
+        0 <= m.template_index < 60 and np.isfinite(m.sequence_difference) for m in start
+    )  # the best guess
     matcher.reset_sequence()  # a reset starts over
     again = matcher.match(queries[30])
     assert again.partial and again.frames == 1 and np.isnan(again.score)
@@ -137,7 +157,7 @@ def test_the_first_ds_minus_1_matches_are_partial_with_a_nan_score(backend):
     assert all(not m.partial and m.score >= 0 for m in (one.match(q) for q in queries[:3]))
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize('backend', BACKENDS)
 def test_a_far_full_search_winner_after_a_lost_track_is_partial(backend):
     # Tracked by the local search, then the route jumps 150 places ahead: the track is lost,
     # the matcher falls back to the full search, and the older frames' columns cover only the
@@ -147,7 +167,9 @@ def test_a_far_full_search_winner_after_a_lost_track_is_partial(backend):
     templates = processed(places)
     route = np.r_[np.arange(0, 150), np.arange(300, 400)]
     queries = processed(revisit(places[route], seed=92))
-    matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(ds=10, search_radius=30), backend=backend)
+    matcher = SeqSLAMMatcher(
+        GRID, options=SeqSLAMOptions(ds=10, search_radius=30), backend=backend
+    )
     matcher.load_templates(templates)
     columns, matches, localised = [], [], []
     for q in queries:
@@ -160,8 +182,10 @@ def test_a_far_full_search_winner_after_a_lost_track_is_partial(backend):
     assert far and 150 < far[0] < 180, far  # the first far winners after the jump are partial
     assert all(np.isnan(matches[k].score) and not localised[k] for k in far)
     assert matches[far[-1] + 1].frames == 10 and not matches[far[-1] + 1].partial
-    assert all(m.template_index == t for m, t in zip(matches[far[-1] + 1:], route[far[-1] + 1:]))
-    assert [k for k, m in enumerate(matches) if m.partial] == list(range(9)) + far  # start-up, then the jump
+    assert all(m.template_index == t for m, t in zip(matches[far[-1] + 1 :], route[far[-1] + 1 :]))
+    assert [k for k, m in enumerate(matches) if m.partial] == list(
+        range(9)
+    ) + far  # start-up, then the jump
 
 
 def test_zeroing_the_informative_region_hurts():
@@ -190,7 +214,7 @@ def test_mask_change_applies_from_the_next_frame_and_bad_masks_keep_the_old():
     for q in queries[:10]:
         matcher.match(q)
     before = matcher.mask
-    with pytest.raises(ValueError, match="all zero"):
+    with pytest.raises(ValueError, match='all zero'):
         matcher.set_mask(np.zeros(18))
     assert np.array_equal(matcher.mask, before)
     new_mask = np.r_[np.zeros(17), 1.0]
@@ -231,15 +255,16 @@ def test_map_mode_excludes_recent_templates():
     assert match.template_index < 15
 
 
-@pytest.mark.parametrize("bad", [np.zeros((32, 64), np.float32), np.zeros((16, 48), np.uint8)])
+@pytest.mark.parametrize('bad', [np.zeros((32, 64), np.float32), np.zeros((16, 48), np.uint8)])
 def test_matcher_rejects_wrong_frames(bad):
     matcher = _matcher(np.zeros((3, 32, 64), np.uint8))
     with pytest.raises(ValueError):
         matcher.match(bad)
 
 
-@pytest.mark.parametrize("options", [dict(ds=0), dict(vmin=2.0, vmax=1.0), dict(offsets=()),
-                                     dict(contrast_window=-1)])
+@pytest.mark.parametrize(
+    'options', [dict(ds=0), dict(vmin=2.0, vmax=1.0), dict(offsets=()), dict(contrast_window=-1)]
+)
 def test_options_validate(options):
     with pytest.raises(ValueError):
         SeqSLAMOptions(**options)
@@ -248,7 +273,9 @@ def test_options_validate(options):
 def test_local_search_tracks_the_route_and_relocalises_after_a_jump():
     places = place_images(400, seed=91)
     templates = processed(places)
-    route = np.r_[np.arange(0, 150), np.arange(300, 400)]  # the query route jumps ahead at frame 150
+    route = np.r_[
+        np.arange(0, 150), np.arange(300, 400)
+    ]  # the query route jumps ahead at frame 150
     queries = processed(revisit(places[route], seed=92))
     full = _matcher(templates, ds=10)
     local = _matcher(templates, ds=10, search_radius=30)
@@ -260,11 +287,13 @@ def test_local_search_tracks_the_route_and_relocalises_after_a_jump():
     b = np.array(b)
     assert local.localised
     assert np.mean(a == route) > 0.9 and np.mean(b == route) > 0.9
-    assert np.all(b[170:] == route[170:])  # found again after the jump, by the full search it fell back to
+    assert np.all(
+        b[170:] == route[170:]
+    )  # found again after the jump, by the full search it fell back to
     assert np.mean(a[10:150] == b[10:150]) > 0.95
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize('backend', BACKENDS)
 def test_the_store_gives_the_matchers_region_differences_and_with_options_copies_it(backend):
     rng = np.random.default_rng(6)
     templates = rng.integers(0, 256, (30, 32, 64), dtype=np.uint8)
@@ -273,16 +302,25 @@ def test_the_store_gives_the_matchers_region_differences_and_with_options_copies
     assert [store.add_template(t) for t in templates] == list(range(30))
     matcher = SeqSLAMMatcher(GRID, options=SeqSLAMOptions(offsets=(0, 5)), backend=backend)
     matcher.load_templates(templates)
-    assert store.grid == GRID and store.template_count == 30 and store.stored_bytes == matcher.stored_bytes
+    assert (
+        store.grid == GRID
+        and store.template_count == 30
+        and store.stored_bytes == matcher.stored_bytes
+    )
     assert np.array_equal(store.templates(), templates)
     for per_offset in (False, True):
-        assert np.array_equal(store.region_differences(query, templates=20, per_offset=per_offset),
-                              matcher.region_differences(query, templates=20, per_offset=per_offset))
-    assert store.region_differences(query).shape == (30, 18) and store.region_differences(query).dtype == np.float32
+        assert np.array_equal(
+            store.region_differences(query, templates=20, per_offset=per_offset),
+            matcher.region_differences(query, templates=20, per_offset=per_offset),
+        )
+    assert (
+        store.region_differences(query).shape == (30, 18)
+        and store.region_differences(query).dtype == np.float32
+    )
     other = matcher.with_options(offsets=(0,), ds=3)
     assert other.backend is matcher.backend and other.template_count == 30
     assert np.array_equal(other.templates(), templates)
     other.add_template(query)
     assert matcher.template_count == 30  # a copy
-    with pytest.raises(ValueError, match="offset 64 px"):
+    with pytest.raises(ValueError, match='offset 64 px'):
         TemplateStore(GRID, offsets=(64,))

@@ -7,14 +7,26 @@ from their learning curves, not a table). Here, with N = 800 / 2000 (the XCS
 population sizes of Butz & Wilson for these problems), seed 0 reaches 100% at
 about 6k (11-mux) and 35k (20-mux) iterations; the tests give 15k and 60k.
 """
+
 import io
 import time
 
 import numpy as np
 import pytest
-
-from salience_ros.core.ucs import (ACC, CORRECT, CS, EXP, FIT, NUM, UCS, UCSParameters, multiplexer,
-                                   multiplexer_labels, pack_bits, unpack_bits)
+from salience_ros.core.ucs import (
+    ACC,
+    CORRECT,
+    CS,
+    EXP,
+    FIT,
+    multiplexer,
+    multiplexer_labels,
+    NUM,
+    pack_bits,
+    UCS,
+    UCSParameters,
+    unpack_bits,
+)
 
 
 def _all_11mux():
@@ -24,8 +36,8 @@ def _all_11mux():
 
 def test_multiplexer_labels():
     X = np.zeros((2, 6), dtype=bool)
-    X[0, [0, 1, 5]] = True          # address 11 -> data bit 3 (column 5), set
-    X[1, [1, 2]] = True             # address 01 -> data bit 1 (column 3), clear
+    X[0, [0, 1, 5]] = True  # address 11 -> data bit 3 (column 5), set
+    X[1, [1, 2]] = True  # address 01 -> data bit 1 (column 3), clear
     assert multiplexer_labels(X, 2).tolist() == [1, 0]
 
 
@@ -43,12 +55,12 @@ def test_11_multiplexer_all_2048_instances_correct_within_15k_iterations():
     rng = np.random.default_rng(100)
     train = rng.random((15_000, 11)) < 0.5
     start = time.perf_counter()
-    model.fit(train, multiplexer_labels(train, 3), iterations=15_000, order="cycle")
+    model.fit(train, multiplexer_labels(train, 3), iterations=15_000, order='cycle')
     rate = 15_000 / (time.perf_counter() - start)
     assert np.array_equal(model.predict(X), y)
     assert model.iterations == 15_000 and model.micro_classifiers <= 800
-    assert model.macro_classifiers < 200          # generalised: far fewer than 2048 instances
-    assert rate > 1000, f"{rate:.0f} iterations/s"
+    assert model.macro_classifiers < 200  # generalised: far fewer than 2048 instances
+    assert rate > 1000, f'{rate:.0f} iterations/s'
 
 
 @pytest.mark.slow
@@ -57,7 +69,7 @@ def test_20_multiplexer_2000_held_out_instances_correct_within_60k_iterations():
     model = UCS(20, 2, parameters=UCSParameters(population_size=2000), seed=0)
     rng = np.random.default_rng(1000)
     train = rng.random((60_000, 20)) < 0.5
-    model.fit(train, multiplexer_labels(train, 4), iterations=60_000, order="cycle")
+    model.fit(train, multiplexer_labels(train, 4), iterations=60_000, order='cycle')
     assert np.array_equal(model.predict(X_test), y_test)
     assert model.micro_classifiers <= 2000
 
@@ -68,8 +80,12 @@ def _blank(n_inputs=4, **parameters):
 
 def _put(model, care, value, klass, *, exp=0, correct=0, fitness=0.01, num=1, cs=1.0):
     words = model._words
-    row = model._add(pack_bits(np.asarray(care, bool), words)[0] if np.ndim(care) else care,
-                     pack_bits(np.asarray(value, bool), words)[0], klass, fitness)
+    row = model._add(
+        pack_bits(np.asarray(care, bool), words)[0] if np.ndim(care) else care,
+        pack_bits(np.asarray(value, bool), words)[0],
+        klass,
+        fitness,
+    )
     s = model._stats[row]
     s[EXP], s[CORRECT], s[NUM], s[CS] = exp, correct, num, cs
     s[ACC] = correct / exp if exp else 1.0
@@ -98,7 +114,7 @@ def test_accuracy_and_shared_fitness_update_by_hand():
     assert s[c, FIT] == pytest.approx(0.2 + 0.2 * (0.0 - 0.2))
     # cs += beta (|[C]| - cs) with |[C]| = 3 micro-classifiers; untouched outside [C].
     assert s[a, CS] == pytest.approx(3.0) and s[b, CS] == pytest.approx(2.2) and s[c, CS] == 1.0
-    assert model.macro_classifiers == 3           # [C] was not empty: no covering
+    assert model.macro_classifiers == 3  # [C] was not empty: no covering
 
 
 def test_covering_creates_a_matching_classifier_of_the_true_class():
@@ -107,18 +123,20 @@ def test_covering_creates_a_matching_classifier_of_the_true_class():
     model.train(x, 2)
     pop = model.population
     assert model.macro_classifiers == 1 and pop.klass.tolist() == [2]
-    assert np.all(pop.value[0] == (x & pop.care[0]))              # matches x
-    assert 0.6 < pop.care[0].mean() < 0.74                          # P(care) = 1 - P# = 0.67
+    assert np.all(pop.value[0] == (x & pop.care[0]))  # matches x
+    assert 0.6 < pop.care[0].mean() < 0.74  # P(care) = 1 - P# = 0.67
     assert pop.experience[0] == 1 and pop.correct[0] == 1 and pop.accuracy[0] == 1.0
-    model.train(x, 2)                                                # [C] not empty now: no new cover
+    model.train(x, 2)  # [C] not empty now: no new cover
     assert model.macro_classifiers == 1
 
 
 def test_correct_set_subsumption_absorbs_more_specific_classifiers():
     model = _blank(theta_ga=1e9)
     general = _put(model, [1, 0, 0, 0], [1, 0, 0, 0], 1, exp=50, correct=50, fitness=0.5, num=2)
-    _put(model, [1, 1, 0, 0], [1, 0, 0, 0], 1, exp=5, correct=5, num=3)     # more specific, same class
-    _put(model, [0, 1, 0, 0], [0, 0, 0, 0], 1, exp=5, correct=5, num=1)     # not covered by `general`
+    _put(
+        model, [1, 1, 0, 0], [1, 0, 0, 0], 1, exp=5, correct=5, num=3
+    )  # more specific, same class
+    _put(model, [0, 1, 0, 0], [0, 0, 0, 0], 1, exp=5, correct=5, num=1)  # not covered by `general`
     model.train([1, 0, 1, 0], 1)
     pop = model.population
     assert model.macro_classifiers == 2
@@ -130,13 +148,16 @@ def test_correct_set_subsumption_absorbs_more_specific_classifiers():
 def test_ga_subsumption_needs_experience_accuracy_and_generality():
     model = _blank()
     parent = _put(model, [1, 0, 0, 0], [1, 0, 0, 0], 1, exp=30, correct=30)
-    child_care, child_value = pack_bits(np.array([1, 1, 0, 0], bool), 1)[0], pack_bits(np.array([1, 1, 0, 0], bool), 1)[0]
+    child_care, child_value = (
+        pack_bits(np.array([1, 1, 0, 0], bool), 1)[0],
+        pack_bits(np.array([1, 1, 0, 0], bool), 1)[0],
+    )
     assert model._subsumes(parent, child_care, child_value, 1)
-    assert not model._subsumes(parent, child_care, child_value, 0)          # other class
+    assert not model._subsumes(parent, child_care, child_value, 0)  # other class
     other = pack_bits(np.array([0, 1, 0, 0], bool), 1)[0]
-    assert not model._subsumes(parent, other, other, 1)                      # not more specific
+    assert not model._subsumes(parent, other, other, 1)  # not more specific
     model._stats[parent, EXP] = 10
-    assert not model._subsumes(parent, child_care, child_value, 1)          # too young
+    assert not model._subsumes(parent, child_care, child_value, 1)  # too young
 
 
 def test_deletion_keeps_numerosity_at_most_n():
@@ -162,8 +183,10 @@ def test_same_seed_same_population_and_state_round_trip():
     first, second, other = _trained(7), _trained(7), _trained(8)
     a, b = first.state(), second.state()
     assert all(np.array_equal(a[k], b[k]) for k in a)
-    assert not np.array_equal(first.population.fitness, other.population.fitness) or \
-        first.macro_classifiers != other.macro_classifiers
+    assert (
+        not np.array_equal(first.population.fitness, other.population.fitness)
+        or first.macro_classifiers != other.macro_classifiers
+    )
     buffer = io.BytesIO()
     np.savez(buffer, **a)
     buffer.seek(0)
@@ -176,19 +199,27 @@ def test_same_seed_same_population_and_state_round_trip():
     assert np.array_equal(restored.population.fitness, first.population.fitness)
 
 
-@pytest.mark.parametrize("call, message", [
-    (lambda: UCS(0, 2), "input bits"),
-    (lambda: UCS(4, 1), "at least 2 classes"),
-    (lambda: UCSParameters(beta=0.0), "beta"),
-    (lambda: UCSParameters(crossover="three_point"), "crossover"),
-    (lambda: UCSParameters(population_size=1.5), "population_size"),
-    (lambda: UCS(4, 2).train([1, 0, 1], 0), "shape"),
-    (lambda: UCS(4, 2).train([1, 0, 2, 0], 0), "0/1"),
-    (lambda: UCS(4, 2).train([1, 0, 1, 0], 2), "labels must be in"),
-    (lambda: UCS(4, 2).fit(np.zeros((3, 4), bool), [0, 1, 0], iterations=-1), "iterations"),
-    (lambda: UCS(4, 2).fit(np.zeros((3, 4), bool), [0, 1], iterations=5), "y must be"),
-    (lambda: UCS(4, 2).fit(np.zeros((3, 4), bool), [0, 1, 0], iterations=5, order="shuffle"), "order"),
-])
+@pytest.mark.parametrize(
+    'call, message',
+    [
+        (lambda: UCS(0, 2), 'input bits'),
+        (lambda: UCS(4, 1), 'at least 2 classes'),
+        (lambda: UCSParameters(beta=0.0), 'beta'),
+        (lambda: UCSParameters(crossover='three_point'), 'crossover'),
+        (lambda: UCSParameters(population_size=1.5), 'population_size'),
+        (lambda: UCS(4, 2).train([1, 0, 1], 0), 'shape'),
+        (lambda: UCS(4, 2).train([1, 0, 2, 0], 0), '0/1'),
+        (lambda: UCS(4, 2).train([1, 0, 1, 0], 2), 'labels must be in'),
+        (lambda: UCS(4, 2).fit(np.zeros((3, 4), bool), [0, 1, 0], iterations=-1), 'iterations'),
+        (lambda: UCS(4, 2).fit(np.zeros((3, 4), bool), [0, 1], iterations=5), 'y must be'),
+        (
+            lambda: UCS(4, 2).fit(
+                np.zeros((3, 4), bool), [0, 1, 0], iterations=5, order='shuffle'
+            ),
+            'order',
+        ),
+    ],
+)
 def test_invalid_inputs_are_refused_with_the_reason(call, message):
     with pytest.raises(ValueError, match=message):
         call()

@@ -8,14 +8,12 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-
-from salience_ros.io.bags import jazzy_typestore
 from salience_ros.demo.bag import DEMO_SEED, DEMO_START_NS, make_demo_bag
-from salience_ros.io.image_bags import IMAGE_TOPIC, POSE_TOPIC, bag_from_images
+from salience_ros.demo.world import default_conditions, render_route, RouteWorld
+from salience_ros.io.bags import jazzy_typestore
+from salience_ros.io.image_bags import bag_from_images, IMAGE_TOPIC, POSE_TOPIC
 from salience_ros.io.image_bags import traverse_info as demo_bag_info
-from salience_ros.demo.world import RouteWorld, default_conditions, render_route
 from support.paths import REPO_ROOT
-
 
 # --------------------------------------------------------------------------
 # helpers
@@ -26,7 +24,10 @@ def _patch_normalised(images: np.ndarray, size=(64, 32), patch: int = 8) -> np.n
     """Greyscale, area-downsample to ``size`` and normalise each patch to zero mean / unit std."""
     w, h = size
     g = np.array(
-        [cv2.resize(cv2.cvtColor(im, cv2.COLOR_RGB2GRAY), size, interpolation=cv2.INTER_AREA) for im in images],
+        [
+            cv2.resize(cv2.cvtColor(im, cv2.COLOR_RGB2GRAY), size, interpolation=cv2.INTER_AREA)
+            for im in images
+        ],
         np.float64,
     )
     p = g.reshape(len(g), h // patch, patch, w // patch, patch)
@@ -68,7 +69,7 @@ def _stamp_ns(msg) -> int:
 
 
 def _image_array(msg) -> np.ndarray:
-    ch = {"mono8": 1, "rgb8": 3}[msg.encoding]
+    ch = {'mono8': 1, 'rgb8': 3}[msg.encoding]
     a = np.asarray(msg.data, np.uint8).reshape(msg.height, msg.step)[:, : msg.width * ch]
     return a.reshape(msg.height, msg.width, ch) if ch == 3 else a
 
@@ -116,10 +117,13 @@ def test_trajectories():
     assert 0.05 < np.ptp(np.unwrap(h)) < 1.5
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def demo_traverses():
     world = RouteWorld(DEMO_SEED)
-    return tuple(render_route(seed=DEMO_SEED, frames=300, width=256, height=128, traverse=t, world=world) for t in (1, 2))
+    return tuple(
+        render_route(seed=DEMO_SEED, frames=300, width=256, height=128, traverse=t, world=world)
+        for t in (1, 2)
+    )
 
 
 @pytest.mark.slow
@@ -129,7 +133,9 @@ def test_horizon_band_is_salient(demo_traverses):
     mid = _fraction_correct(ref, qry, slice(11, 21))
     bot = _fraction_correct(ref, qry, slice(21, 32))
     whole = _fraction_correct(ref, qry, slice(0, 32))
-    print(f"fraction within 5 m: top {top:.2f} middle {mid:.2f} bottom {bot:.2f} whole {whole:.2f}")
+    print(
+        f'fraction within 5 m: top {top:.2f} middle {mid:.2f} bottom {bot:.2f} whole {whole:.2f}'
+    )
     assert mid >= 0.7
     assert mid >= top + 0.35
     assert mid >= bot + 0.5
@@ -144,35 +150,38 @@ def test_horizon_band_is_salient(demo_traverses):
 
 def test_demo_bag_reproducible_and_readable(tmp_path):
     kw = dict(seed=7, frames_per_traverse=15, width=128, height=64, rate_hz=10.0)
-    a = make_demo_bag(tmp_path / "a" / "demo", **kw)
-    b = make_demo_bag(tmp_path / "b" / "demo", **kw)
-    c = make_demo_bag(tmp_path / "c" / "demo", **{**kw, "seed": 8})
+    a = make_demo_bag(tmp_path / 'a' / 'demo', **kw)
+    b = make_demo_bag(tmp_path / 'b' / 'demo', **kw)
+    c = make_demo_bag(tmp_path / 'c' / 'demo', **{**kw, 'seed': 8})
     files_a = sorted(p.name for p in a.iterdir())
-    assert files_a == ["demo.mcap", "metadata.yaml"]
+    assert files_a == ['demo.mcap', 'metadata.yaml']
     for name in files_a:
         assert _sha256(a / name) == _sha256(b / name), name
-    assert _sha256(a / "demo.mcap") != _sha256(c / "demo.mcap")
+    assert _sha256(a / 'demo.mcap') != _sha256(c / 'demo.mcap')
     with pytest.raises(FileExistsError):
         make_demo_bag(a, **kw)
     make_demo_bag(a, overwrite=True, **kw)
-    assert _sha256(a / "demo.mcap") == _sha256(b / "demo.mcap")
+    assert _sha256(a / 'demo.mcap') == _sha256(b / 'demo.mcap')
 
     types, msgs = _read_bag(a)
-    assert types == {IMAGE_TOPIC: "sensor_msgs/msg/Image", POSE_TOPIC: "geometry_msgs/msg/PoseStamped"}
+    assert types == {
+        IMAGE_TOPIC: 'sensor_msgs/msg/Image',
+        POSE_TOPIC: 'geometry_msgs/msg/PoseStamped',
+    }
     imgs, poses = msgs[IMAGE_TOPIC], msgs[POSE_TOPIC]
     assert len(imgs) == 30 and len(poses) == 30
     for (t_img, im), (t_pose, ps) in zip(imgs, poses):
         assert t_img == t_pose == _stamp_ns(im) == _stamp_ns(ps)
-        assert (im.height, im.width, im.encoding, im.step) == (64, 128, "rgb8", 384)
-        assert im.header.frame_id == "camera" and ps.header.frame_id == "map"
+        assert (im.height, im.width, im.encoding, im.step) == (64, 128, 'rgb8', 384)
+        assert im.header.frame_id == 'camera' and ps.header.frame_id == 'map'
     stamps = np.array([t for t, _ in imgs])
     assert stamps[0] == DEMO_START_NS
     gaps = np.diff(stamps)
     assert np.all(gaps[:14] == 100_000_000) and np.all(gaps[15:] == 100_000_000)
     assert gaps[14] == 2_100_000_000  # 2 s pause between the traverses
     info = demo_bag_info(a)
-    assert info["traverse_first_index"] == [0, 15]
-    assert info["traverse_start_ns"] == [int(stamps[0]), int(stamps[15])]
+    assert info['traverse_first_index'] == [0, 15]
+    assert info['traverse_start_ns'] == [int(stamps[0]), int(stamps[15])]
 
     # contents equal the generator's output
     world = RouteWorld(7)
@@ -185,19 +194,21 @@ def test_demo_bag_reproducible_and_readable(tmp_path):
         assert np.array_equal(_image_array(im), want_img[k])
         p, q = ps.pose.position, ps.pose.orientation
         assert (p.x, p.y, p.z) == pytest.approx((want_xy[k, 0], want_xy[k, 1], 0.0))
-        assert 2 * np.arctan2(q.z, q.w) == pytest.approx(np.arctan2(np.sin(want_h[k]), np.cos(want_h[k])))
+        assert 2 * np.arctan2(q.z, q.w) == pytest.approx(
+            np.arctan2(np.sin(want_h[k]), np.cos(want_h[k]))
+        )
     # traverse 2 starts again at the route start
     assert np.linalg.norm(want_xy[15] - want_xy[0]) < 2.0
 
 
 def test_bundled_demo_bag_matches_generator_settings():
-    bag = REPO_ROOT / "bags" / "demo_route"
-    if not (bag / "metadata.yaml").exists():
-        pytest.skip(f"{bag} not generated")
+    bag = REPO_ROOT / 'bags' / 'demo_route'
+    if not (bag / 'metadata.yaml').exists():
+        pytest.skip(f'{bag} not generated')
     info = demo_bag_info(bag)
-    assert info["traverse_first_index"] == [0, 300]
-    assert f"seed={DEMO_SEED}" in info["generator"]
-    assert (bag / "demo_route.mcap").stat().st_size < 8_000_000
+    assert info['traverse_first_index'] == [0, 300]
+    assert f'seed={DEMO_SEED}' in info['generator']
+    assert (bag / 'demo_route.mcap').stat().st_size < 8_000_000
 
 
 # --------------------------------------------------------------------------
@@ -206,23 +217,25 @@ def test_bundled_demo_bag_matches_generator_settings():
 
 
 def test_bag_from_images(tmp_path):
-    src = tmp_path / "imgs"
+    src = tmp_path / 'imgs'
     src.mkdir()
     rng = np.random.default_rng(0)
     grey = rng.integers(0, 255, (32, 64), dtype=np.uint8)
     colour = rng.integers(0, 255, (32, 64, 3), dtype=np.uint8)  # RGB
-    cv2.imwrite(str(src / "img10.png"), grey)  # natural order: img2 < img10 < img11
-    cv2.imwrite(str(src / "img2.png"), cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR))  # 3 equal channels
-    cv2.imwrite(str(src / "img11.png"), cv2.cvtColor(colour, cv2.COLOR_RGB2BGR))
-    cv2.imwrite(str(src / "img12.jpg"), np.full((32, 64), 77, np.uint8))
-    (src / "notes.txt").write_text("not an image")
+    cv2.imwrite(str(src / 'img10.png'), grey)  # natural order: img2 < img10 < img11
+    cv2.imwrite(str(src / 'img2.png'), cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR))  # 3 equal channels
+    cv2.imwrite(str(src / 'img11.png'), cv2.cvtColor(colour, cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(src / 'img12.jpg'), np.full((32, 64), 77, np.uint8))
+    (src / 'notes.txt').write_text('not an image')
 
-    out = bag_from_images(src, tmp_path / "bag", rate_hz=4.0)
+    out = bag_from_images(src, tmp_path / 'bag', rate_hz=4.0)
     types, msgs = _read_bag(out)
-    assert types[IMAGE_TOPIC] == "sensor_msgs/msg/Image"
+    assert types[IMAGE_TOPIC] == 'sensor_msgs/msg/Image'
     imgs, poses = msgs[IMAGE_TOPIC], msgs[POSE_TOPIC]
-    assert [m.encoding for _, m in imgs] == ["mono8", "mono8", "rgb8", "mono8"]
-    assert np.array_equal(_image_array(imgs[0][1]), grey) and np.array_equal(_image_array(imgs[1][1]), grey)
+    assert [m.encoding for _, m in imgs] == ['mono8', 'mono8', 'rgb8', 'mono8']
+    assert np.array_equal(_image_array(imgs[0][1]), grey) and np.array_equal(
+        _image_array(imgs[1][1]), grey
+    )
     assert np.array_equal(_image_array(imgs[2][1]), colour)
     assert [(m.height, m.width) for _, m in imgs] == [(32, 64)] * 4
     stamps = [t for t, _ in imgs]
@@ -231,27 +244,33 @@ def test_bag_from_images(tmp_path):
     assert [m.pose.position.x for _, m in poses] == [0.0, 1.0, 2.0, 3.0]
     assert [t for t, _ in poses] == stamps
 
-    csv_path = tmp_path / "gt.csv"
-    csv_path.write_text("index,x,y\n0,1.5,2.5\n1,3.0,4.0\n3,9.0,-1.0\n")
-    with pytest.raises(ValueError, match=r"gt.csv: no position for 1 of the 4 frames \(index 2\)"):
-        bag_from_images(src, tmp_path / "bag2", ground_truth=csv_path, topic="/cam")  # only the rows it has: refused
-    assert not (tmp_path / "bag2").exists()
-    csv_path.write_text("index,x,y\n0,1.5,2.5\n1,3.0,4.0\n2,5.0,0.0\n3,9.0,-1.0\n")
-    out2 = bag_from_images(src, tmp_path / "bag2", ground_truth=csv_path, topic="/cam")
+    csv_path = tmp_path / 'gt.csv'
+    csv_path.write_text('index,x,y\n0,1.5,2.5\n1,3.0,4.0\n3,9.0,-1.0\n')
+    with pytest.raises(ValueError, match=r'gt.csv: no position for 1 of the 4 frames \(index 2\)'):
+        bag_from_images(
+            src, tmp_path / 'bag2', ground_truth=csv_path, topic='/cam'
+        )  # only the rows it has: refused
+    assert not (tmp_path / 'bag2').exists()
+    csv_path.write_text('index,x,y\n0,1.5,2.5\n1,3.0,4.0\n2,5.0,0.0\n3,9.0,-1.0\n')
+    out2 = bag_from_images(src, tmp_path / 'bag2', ground_truth=csv_path, topic='/cam')
     _, msgs2 = _read_bag(out2)
-    assert len(msgs2["/cam"]) == 4
+    assert len(msgs2['/cam']) == 4
     got = [(_stamp_ns(m), m.pose.position.x, m.pose.position.y) for _, m in msgs2[POSE_TOPIC]]
-    assert got == [(stamps[0], 1.5, 2.5), (DEMO_START_NS + 100_000_000, 3.0, 4.0),
-                   (DEMO_START_NS + 200_000_000, 5.0, 0.0), (DEMO_START_NS + 300_000_000, 9.0, -1.0)]
+    assert got == [
+        (stamps[0], 1.5, 2.5),
+        (DEMO_START_NS + 100_000_000, 3.0, 4.0),
+        (DEMO_START_NS + 200_000_000, 5.0, 0.0),
+        (DEMO_START_NS + 300_000_000, 9.0, -1.0),
+    ]
 
 
 def test_bag_from_nordland_frames(tmp_path, shared_data_dir):
-    summer = shared_data_dir("nordland", "summer")
-    out = bag_from_images(summer, tmp_path / "nordland_summer", limit=50)
+    summer = shared_data_dir('nordland', 'summer')
+    out = bag_from_images(summer, tmp_path / 'nordland_summer', limit=50)
     types, msgs = _read_bag(out)
     imgs, poses = msgs[IMAGE_TOPIC], msgs[POSE_TOPIC]
     assert len(imgs) == len(poses) == 50
-    assert {(m.height, m.width, m.encoding) for _, m in imgs} == {(32, 64, "mono8")}
+    assert {(m.height, m.width, m.encoding) for _, m in imgs} == {(32, 64, 'mono8')}
     assert [m.pose.position.x for _, m in poses] == [float(i) for i in range(50)]
-    first = cv2.imread(str(sorted(summer.glob("*.png"))[0]), cv2.IMREAD_GRAYSCALE)
+    first = cv2.imread(str(sorted(summer.glob('*.png'))[0]), cv2.IMREAD_GRAYSCALE)
     assert np.array_equal(_image_array(imgs[0][1]), first)

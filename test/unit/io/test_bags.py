@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 import random
 import shutil
-from pathlib import Path
 
 import pytest
-import yaml
-
-from salience_ros.io.bags import jazzy_typestore
-from salience_ros.io.bags import BagError, BagReader, TopicInfo, bag_summary, open_bag, write_bag
+from salience_ros.io.bags import (
+    bag_summary,
+    BagError,
+    BagReader,
+    jazzy_typestore,
+    open_bag,
+    TopicInfo,
+    write_bag,
+)
 from support.paths import needs_shared_data, shared_data
+import yaml
 
 DATA = shared_data()
 BAG_SUFFIXES = ('.mcap', '.db3')
@@ -23,8 +29,13 @@ T0 = 1_600_000_000_000_000_000
 def _bag_dirs() -> list[Path]:
     if not DATA.is_dir():
         return []
-    return sorted({p.parent for p in DATA.rglob('*')
-                   if p.suffix in BAG_SUFFIXES or p.name == 'metadata.yaml'})
+    return sorted(
+        {
+            p.parent
+            for p in DATA.rglob('*')
+            if p.suffix in BAG_SUFFIXES or p.name == 'metadata.yaml'
+        }
+    )
 
 
 def _storage_files() -> list[Path]:
@@ -56,6 +67,7 @@ def _read_all(bag: BagReader) -> list:
 
 # -- real bags from ../shared -------------------------------------------------------------
 
+
 @NO_SHARED
 @pytest.mark.parametrize('bag_dir', BAG_DIRS, ids=_ids(BAG_DIRS) if _bag_dirs() else None)
 def test_shared_bag_dir_read_fully_or_refused_by_name(bag_dir: Path):
@@ -73,8 +85,10 @@ def test_shared_bag_dir_read_fully_or_refused_by_name(bag_dir: Path):
         assert meta_file.is_file()
         meta = yaml.safe_load(meta_file.read_text())['rosbag2_bagfile_information']
         assert len(msgs) == meta['message_count'] == bag.message_count
-        per_topic = {t['topic_metadata']['name']: t['message_count']
-                     for t in meta['topics_with_message_count']}
+        per_topic = {
+            t['topic_metadata']['name']: t['message_count']
+            for t in meta['topics_with_message_count']
+        }
         read_counts = {t: 0 for t in per_topic}
         for m in msgs:
             read_counts[m.topic] += 1
@@ -87,8 +101,9 @@ def test_shared_bag_dir_read_fully_or_refused_by_name(bag_dir: Path):
 
 
 @NO_SHARED
-@pytest.mark.parametrize('storage_file', STORAGE_FILES,
-                         ids=_ids(STORAGE_FILES) if _storage_files() else None)
+@pytest.mark.parametrize(
+    'storage_file', STORAGE_FILES, ids=_ids(STORAGE_FILES) if _storage_files() else None
+)
 def test_shared_storage_file_opened_directly(storage_file: Path):
     """A single .mcap/.db3 file (no metadata.yaml needed) reads all its indexed messages."""
     try:
@@ -113,8 +128,11 @@ def test_shared_known_cases(storage: str):
     # split bag: 5 files merged in time order
     with open_bag(root / f'rosbag2_py/test/resources/{storage}/wbag') as bag:
         assert len(list(bag.messages())) == 6074
-    with pytest.raises(BagError, match=r"wrong_rmw_test'.*unsupported serialization format "
-                                       r'wrong_format'):
+    with pytest.raises(
+        BagError,
+        match=r"wrong_rmw_test'.*unsupported serialization format "
+        r'wrong_format',
+    ):
         open_bag(root / f'rosbag2_tests/resources/{storage}/wrong_rmw_test')
     with pytest.raises(BagError, match=r"multiple_files'.*missing metadata.yaml"):
         open_bag(root / f'rosbag2_py/test/resources/{storage}/reindex_test_bags/multiple_files')
@@ -141,6 +159,7 @@ def test_shared_malformed_image_bags_read_raw(name: str):
 
 # -- written bags -------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_write_and_read_back(tmp_path: Path, storage: str):
     msgs = [('/a' if i % 3 else '/b', STRING, T0 + i * 1000, _string(f'm{i}')) for i in range(30)]
@@ -166,8 +185,9 @@ def test_split_bag_is_merged_in_timestamp_order(tmp_path: Path, storage: str):
     suffix = '.mcap' if storage == 'mcap' else '.db3'
     evens = [('/a', STRING, T0 + 2 * i, _string(f'e{i}')) for i in range(10)]
     odds = [('/a', STRING, T0 + 2 * i + 1, _string(f'o{i}')) for i in range(10)]
-    parts = [write_bag(tmp_path / f'part{k}', m, storage=storage)
-             for k, m in enumerate((evens, odds))]
+    parts = [
+        write_bag(tmp_path / f'part{k}', m, storage=storage) for k, m in enumerate((evens, odds))
+    ]
     split = tmp_path / 'split'
     split.mkdir()
     meta = yaml.safe_load((parts[0] / 'metadata.yaml').read_text())
@@ -181,9 +201,15 @@ def test_split_bag_is_merged_in_timestamp_order(tmp_path: Path, storage: str):
     info['message_count'] = 20
     info['duration'] = {'nanoseconds': 19}
     info['topics_with_message_count'][0]['message_count'] = 20
-    info['files'] = [{'path': f, 'starting_time': {'nanoseconds_since_epoch': T0 + k},
-                      'duration': {'nanoseconds': 18}, 'message_count': 10}
-                     for k, f in enumerate(files)]
+    info['files'] = [
+        {
+            'path': f,
+            'starting_time': {'nanoseconds_since_epoch': T0 + k},
+            'duration': {'nanoseconds': 18},
+            'message_count': 10,
+        }
+        for k, f in enumerate(files)
+    ]
     (split / 'metadata.yaml').write_text(yaml.safe_dump(meta))
     with open_bag(split) as bag:
         msgs = [tuple(m) for m in bag.messages()]
@@ -236,8 +262,15 @@ def test_write_bag_refuses_existing_path_and_bad_storage(tmp_path: Path):
 
 def _chunked_bag(path: Path, count: int = 240, first: int = 0) -> tuple[Path, list]:
     """A bag of 16 kB strings, large enough for the mcap writer to close several chunks."""
-    msgs = [('/a' if i % 4 else '/b', STRING, T0 + (first + i) * 1000, _string(f'{first + i:05d}' + 'x' * 16000))
-            for i in range(count)]
+    msgs = [
+        (
+            '/a' if i % 4 else '/b',
+            STRING,
+            T0 + (first + i) * 1000,
+            _string(f'{first + i:05d}' + 'x' * 16000),
+        )
+        for i in range(count)
+    ]
     bag = write_bag(path, msgs)
     return next(bag.glob('*.mcap')), msgs
 
@@ -249,19 +282,22 @@ def test_an_mcap_cut_short_is_read_up_to_the_cut_with_recover(tmp_path: Path):
     for fraction in (0.35, 0.7, 0.95):
         cut = tmp_path / f'cut{fraction}'
         cut.mkdir()
-        (cut / storage.name).write_bytes(data[:int(len(data) * fraction)])
+        (cut / storage.name).write_bytes(data[: int(len(data) * fraction)])
         with pytest.raises(BagError, match='no valid footer'):
             open_bag(cut / storage.name)  # refused without recover, saying what can be done
         with open_bag(cut / storage.name, recover=True) as bag:
             assert [p.name for p, _ in bag.salvaged_files] == [storage.name]
             assert bag.storage == 'mcap' and bag.message_count == bag.salvaged_files[0][1]
             got = []
-            with pytest.raises(BagError, match=f'{storage.name} was cut short.*recorded after them is lost'):
+            with pytest.raises(
+                BagError, match=f'{storage.name} was cut short.*recorded after them is lost'
+            ):
                 for message in bag.messages():
                     got.append(tuple(message))
-        assert 0 < len(got) < len(msgs) and got == msgs[:len(got)]  # a prefix, bytes intact
+        assert 0 < len(got) < len(msgs) and got == msgs[: len(got)]  # a prefix, bytes intact
         assert len(got) == bag.message_count
         from salience_ros.reporting.tables import format_bag_info
+
         info = bag_summary(cut)
         assert info['cut_short'] == {storage.name: len(got)} and info['message_count'] == len(got)
         assert f'{len(got)} complete messages read up to the cut' in format_bag_info(info)
@@ -283,7 +319,7 @@ def test_a_killed_split_recording_without_metadata_is_recovered_part_by_part(tmp
     killed.mkdir()
     shutil.copy(first, killed / 'run_0.mcap')
     data = second.read_bytes()
-    (killed / 'run_1.mcap').write_bytes(data[:len(data) // 2])
+    (killed / 'run_1.mcap').write_bytes(data[: len(data) // 2])
     with pytest.raises(BagError, match='run_1.mcap: unreadable storage: truncated'):
         open_bag(killed, reindex=True)
     with open_bag(killed, reindex=True, recover=True) as bag:
@@ -293,7 +329,7 @@ def test_a_killed_split_recording_without_metadata_is_recovered_part_by_part(tmp
         with pytest.raises(BagError, match='run_1.mcap was cut short'):
             for message in bag.messages():
                 got.append(tuple(message))
-    assert got[:240] == early and 0 < len(got) - 240 < 240 and got[240:] == late[:len(got) - 240]
+    assert got[:240] == early and 0 < len(got) - 240 < 240 and got[240:] == late[: len(got) - 240]
 
 
 def test_a_cut_short_bag_with_per_message_compression_is_decompressed(tmp_path: Path):
@@ -311,10 +347,10 @@ def test_a_cut_short_bag_with_per_message_compression_is_decompressed(tmp_path: 
             writer.write(connection, T0 + i, payload)
     storage = tmp_path / 'zbag' / 'zbag.mcap'
     data = storage.read_bytes()
-    storage.write_bytes(data[:int(len(data) * 0.6)])
+    storage.write_bytes(data[: int(len(data) * 0.6)])
     with open_bag(tmp_path / 'zbag', recover=True) as bag:
         got = []
         with pytest.raises(BagError, match='cut short'):
             for message in bag.messages():
                 got.append(message.rawdata)
-    assert 0 < len(got) < len(payloads) and got == payloads[:len(got)]
+    assert 0 < len(got) < len(payloads) and got == payloads[: len(got)]

@@ -1,12 +1,11 @@
 import math
 
-import numpy as np
-import pytest
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from salience_ros.io.positions import LocalProjection, position_of, PositionBuffer
 from sensor_msgs.msg import NavSatFix
-
-from salience_ros.io.positions import LocalProjection, PositionBuffer, position_of
 
 
 def test_buffer_pairs_the_nearest_stamp_within_tolerance_out_of_order():
@@ -32,10 +31,14 @@ def test_positions_of_each_ground_truth_type_in_metres():
     east = NavSatFix(latitude=60.0, longitude=10.002, altitude=5.0)
     assert position_of(origin, projection)[:2] == (0.0, 0.0)
     assert position_of(north, projection)[1] == pytest.approx(111.19, abs=0.05)
-    assert position_of(east, projection)[0] == pytest.approx(2 * 111.19 * math.cos(math.radians(60)), abs=0.05)
-    with pytest.raises(ValueError, match="not finite"):
-        position_of(NavSatFix(latitude=float("nan"), longitude=0.0), projection)
-    assert np.isfinite(position_of(NavSatFix(latitude=60.0, longitude=10.0, altitude=float("nan")), projection)[2])
+    assert position_of(east, projection)[0] == pytest.approx(
+        2 * 111.19 * math.cos(math.radians(60)), abs=0.05
+    )
+    with pytest.raises(ValueError, match='not finite'):
+        position_of(NavSatFix(latitude=float('nan'), longitude=0.0), projection)
+    assert np.isfinite(
+        position_of(NavSatFix(latitude=60.0, longitude=10.0, altitude=float('nan')), projection)[2]
+    )
 
 
 def test_pose_buffer_keeps_each_pose_with_its_frame():
@@ -52,17 +55,31 @@ def test_pose_buffer_keeps_each_pose_with_its_frame():
 
 def test_saved_map_keeps_poses_and_an_old_map_without_them_loads(tmp_path):
     import numpy as np
-
-    from salience_ros.io.maps import TemplateMap, load_map, save_map
+    from salience_ros.io.maps import load_map, save_map, TemplateMap
 
     templates = np.zeros((2, 4, 6), dtype=np.uint8)
     poses = np.array([[1, 2, 3, 0, 0, 0, 1], [np.nan] * 7])
-    save_map(tmp_path / 'new.npz', TemplateMap(templates, 1, 2, np.array([5, 6]), poses=poses,
-                                               pose_frames=('map', ''), geo_origin=(52.0, 4.5)))
+    save_map(
+        tmp_path / 'new.npz',
+        TemplateMap(
+            templates,
+            1,
+            2,
+            np.array([5, 6]),
+            poses=poses,
+            pose_frames=('map', ''),
+            geo_origin=(52.0, 4.5),
+        ),
+    )
     loaded = load_map(tmp_path / 'new.npz')
     assert np.array_equal(loaded.poses, poses, equal_nan=True)
     assert loaded.pose_frames == ('map', '') and loaded.geo_origin == (52.0, 4.5)
-    np.savez(tmp_path / 'old.npz', version=np.int64(1), templates=templates, grid=np.array([1, 2]),
-             stamps_ns=np.array([5, 6]))
+    np.savez(
+        tmp_path / 'old.npz',
+        version=np.int64(1),
+        templates=templates,
+        grid=np.array([1, 2]),
+        stamps_ns=np.array([5, 6]),
+    )
     old = load_map(tmp_path / 'old.npz')
     assert old.poses is None and old.templates.shape == (2, 4, 6)

@@ -1,17 +1,18 @@
 """One ROS domain per checkout: claims kept in the venv and in the registry beside the lock files, never
 handed to a test; ROS_DOMAIN_ID wins. The registry is a tmp folder here (``LOCK_DIR`` patched), but for
-the test on this checkout's own claim."""
+the test on this checkout's own claim.
+"""
+
 from __future__ import annotations
 
+from pathlib import Path
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
-
 from salience_ros.runner import dds, domains
-from salience_ros.runner.dds import DOMAIN_FILE, claim_holder, release_domain_id, reserve_domain_id
+from salience_ros.runner.dds import claim_holder, DOMAIN_FILE, release_domain_id, reserve_domain_id
 from salience_ros.runner.domains import attach_lines, checkout_domain_id, command_domain
 from support.paths import REPO_ROOT
 
@@ -19,10 +20,10 @@ from support.paths import REPO_ROOT
 @pytest.fixture
 def registry(tmp_path, monkeypatch) -> Path:
     """A registry of its own, and ids 1..3 only (so a few claims fill it)."""
-    monkeypatch.setattr(dds, "LOCK_DIR", tmp_path / "registry")
-    monkeypatch.setattr(dds, "RESERVED_DOMAIN_IDS", range(1, 4))
-    monkeypatch.setattr(domains, "RESERVED_DOMAIN_IDS", range(1, 4))
-    return tmp_path / "registry"
+    monkeypatch.setattr(dds, 'LOCK_DIR', tmp_path / 'registry')
+    monkeypatch.setattr(dds, 'RESERVED_DOMAIN_IDS', range(1, 4))
+    monkeypatch.setattr(domains, 'RESERVED_DOMAIN_IDS', range(1, 4))
+    return tmp_path / 'registry'
 
 
 def _venv(root: Path, name: str) -> Path:
@@ -31,9 +32,9 @@ def _venv(root: Path, name: str) -> Path:
 
 
 def test_each_checkout_keeps_one_id_and_two_checkouts_get_two(tmp_path, registry):
-    first, second = _venv(tmp_path, "a"), _venv(tmp_path, "b")
+    first, second = _venv(tmp_path, 'a'), _venv(tmp_path, 'b')
     mine = checkout_domain_id(first)
-    assert checkout_domain_id(first) == mine and (first / DOMAIN_FILE).read_text() == f"{mine}\n"
+    assert checkout_domain_id(first) == mine and (first / DOMAIN_FILE).read_text() == f'{mine}\n'
     theirs = checkout_domain_id(second)
     assert theirs != mine and claim_holder(mine) == first and claim_holder(theirs) == second
     # the registry cleared (a reboot): the venv's file keeps the id, claimed again
@@ -45,29 +46,29 @@ def test_each_checkout_keeps_one_id_and_two_checkouts_get_two(tmp_path, registry
     first.mkdir()
     assert checkout_domain_id(first) == mine
     # a copied venv names an id another checkout claimed: it gets one of its own
-    copy = _venv(tmp_path, "copy")
+    copy = _venv(tmp_path, 'copy')
     shutil.copy(second / DOMAIN_FILE, copy / DOMAIN_FILE)
     assert checkout_domain_id(copy) not in (mine, theirs)
-    with pytest.raises(RuntimeError, match="no ROS domain id in 1..101 left .* set ROS_DOMAIN_ID"):
-        checkout_domain_id(_venv(tmp_path, "fourth"))
+    with pytest.raises(RuntimeError, match='no ROS domain id in 1..101 left .* set ROS_DOMAIN_ID'):
+        checkout_domain_id(_venv(tmp_path, 'fourth'))
     # a deleted venv's claim is stale: its id is free again
     shutil.rmtree(copy)
-    assert checkout_domain_id(tmp_path / "fourth") not in (mine, theirs)
+    assert checkout_domain_id(tmp_path / 'fourth') not in (mine, theirs)
 
 
 def test_reservations_skip_claimed_ids_and_claims_skip_held_ones(tmp_path, registry):
     held = reserve_domain_id(timeout=0.0)
     try:
-        claimed = checkout_domain_id(_venv(tmp_path, "a"))
+        claimed = checkout_domain_id(_venv(tmp_path, 'a'))
         assert claimed != held  # a test holds it now
     finally:
         release_domain_id(held)
-    other = checkout_domain_id(_venv(tmp_path, "b"))
+    other = checkout_domain_id(_venv(tmp_path, 'b'))
     free = ({1, 2, 3} - {claimed, other}).pop()
     reserved = reserve_domain_id(timeout=0.0)
     try:
         assert reserved == free
-        with pytest.raises(RuntimeError, match="no free ROS domain id"):
+        with pytest.raises(RuntimeError, match='no free ROS domain id'):
             reserve_domain_id(timeout=0.0)
     finally:
         release_domain_id(reserved)
@@ -75,36 +76,46 @@ def test_reservations_skip_claimed_ids_and_claims_skip_held_ones(tmp_path, regis
 
 def test_this_checkouts_claim_is_never_reserved(monkeypatch):
     if sys.prefix == sys.base_prefix:
-        pytest.skip("the tests run outside a venv: no checkout claim")
+        pytest.skip('the tests run outside a venv: no checkout claim')
     mine = checkout_domain_id()
     assert claim_holder(mine) == Path(sys.prefix).resolve()
-    monkeypatch.setattr(dds, "RESERVED_DOMAIN_IDS", range(mine, mine + 1))
-    with pytest.raises(RuntimeError, match="no free ROS domain id"):
+    monkeypatch.setattr(dds, 'RESERVED_DOMAIN_IDS', range(mine, mine + 1))
+    with pytest.raises(RuntimeError, match='no free ROS domain id'):
         reserve_domain_id(timeout=0.0)
 
 
 def test_ros_domain_id_wins_and_a_bad_one_is_named(registry):
-    assert command_domain({"ROS_DOMAIN_ID": " 7 "}) == (7, "ROS_DOMAIN_ID")
-    for text in ("abc", "500", "-1"):
-        with pytest.raises(ValueError, match=f"^ROS_DOMAIN_ID={text}: ROS domain id must"):
-            command_domain({"ROS_DOMAIN_ID": text})
+    assert command_domain({'ROS_DOMAIN_ID': ' 7 '}) == (7, 'ROS_DOMAIN_ID')
+    for text in ('abc', '500', '-1'):
+        with pytest.raises(ValueError, match=f'^ROS_DOMAIN_ID={text}: ROS domain id must'):
+            command_domain({'ROS_DOMAIN_ID': text})
 
 
 def test_attach_lines_name_the_domain_and_the_commands():
-    own = attach_lines(17, "checkout", regions=18)
-    assert "ROS domain 17 (this checkout's)" in own[0] and "ROS_DOMAIN_ID=" not in own[1]
-    assert "salience-ros topic echo /place_match " in own[1]
+    own = attach_lines(17, 'checkout', regions=18)
+    assert "ROS domain 17 (this checkout's)" in own[0] and 'ROS_DOMAIN_ID=' not in own[1]
+    assert 'salience-ros topic echo /place_match ' in own[1]
     assert 'salience-ros param set /seqslam_node mask "[w1, ..., w18]"' in own[1]
-    given = attach_lines(42, "ROS_DOMAIN_ID", regions=4, keep_alive=True)
-    assert "until Ctrl-C (--keep-alive)" in given[0]
-    assert given[1].count("ROS_DOMAIN_ID=42 ") == 2 and "[w1, ..., w4]" in given[1]
+    given = attach_lines(42, 'ROS_DOMAIN_ID', regions=4, keep_alive=True)
+    assert 'until Ctrl-C (--keep-alive)' in given[0]
+    assert given[1].count('ROS_DOMAIN_ID=42 ') == 2 and '[w1, ..., w4]' in given[1]
 
 
 def test_processes_reserving_at_once_get_distinct_ids_none_a_checkouts():
-    hold = ("import sys\nfrom salience_ros.runner.dds import reserve_domain_id\n"
-            "print(reserve_domain_id(), flush=True)\nsys.stdin.read()\n")
-    holders = [subprocess.Popen([sys.executable, "-c", hold], cwd=REPO_ROOT, stdin=subprocess.PIPE,
-                                stdout=subprocess.PIPE, text=True) for _ in range(8)]
+    hold = (
+        'import sys\nfrom salience_ros.runner.dds import reserve_domain_id\n'
+        'print(reserve_domain_id(), flush=True)\nsys.stdin.read()\n'
+    )
+    holders = [
+        subprocess.Popen(
+            [sys.executable, '-c', hold],
+            cwd=REPO_ROOT,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(8)
+    ]
     try:
         ids = [int(holder.stdout.readline()) for holder in holders]
     finally:

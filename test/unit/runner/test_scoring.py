@@ -1,11 +1,18 @@
 """``runner/scoring.py``: a run's candidates counted once per query frame of its own, templates placed by
-their stamps, frames lost before the matcher reported, never a wrong figure (pure numpy, no ROS)."""
+their stamps, frames lost before the matcher reported, never a wrong figure (pure numpy, no ROS).
+"""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from salience_ros.runner.scoring import Frames, assign_candidates, place_templates, report_lines, score_run
+from salience_ros.runner.scoring import (
+    assign_candidates,
+    Frames,
+    place_templates,
+    report_lines,
+    score_run,
+)
 
 #: 10 reference frames at x = 0..9 m (stamps 100..109), 10 query frames at the same places (stamps 200..209).
 STAMPS = np.r_[np.arange(100, 110), np.arange(200, 210)]
@@ -13,16 +20,32 @@ POSITIONS = np.c_[np.r_[np.arange(10.0), np.arange(10.0)], np.zeros(20), np.zero
 FRAMES = Frames(STAMPS, POSITIONS)
 
 
-def _score(candidate_stamps, matches, *, template_stamps=STAMPS[:10], accepted=(), frames=FRAMES, **kw):
-    return score_run(candidate_stamps=candidate_stamps, matches=matches, scores=np.ones(len(matches)),
-                     accepted_stamps=list(accepted), frames=frames, reference_frames=10,
-                     template_stamps=None if template_stamps is None else np.asarray(template_stamps),
-                     template_learning=kw.pop("template_learning", False), tolerance_m=0.5, **kw)
+def _score(
+    candidate_stamps, matches, *, template_stamps=STAMPS[:10], accepted=(), frames=FRAMES, **kw
+):
+    return score_run(
+        candidate_stamps=candidate_stamps,
+        matches=matches,
+        scores=np.ones(len(matches)),
+        accepted_stamps=list(accepted),
+        frames=frames,
+        reference_frames=10,
+        template_stamps=None if template_stamps is None else np.asarray(template_stamps),
+        template_learning=kw.pop('template_learning', False),
+        tolerance_m=0.5,
+        **kw,
+    )
 
 
 def test_templates_are_placed_in_replay_order_also_when_a_bag_is_played_twice():
     twice = np.r_[np.arange(5), np.arange(5)]  # the same bag as reference and query
-    assert place_templates([0, 1, 3, 4, 0], twice).tolist() == [0, 1, 3, 4, 5]  # frame 2 lost: query 0 stored
+    assert place_templates([0, 1, 3, 4, 0], twice).tolist() == [
+        0,
+        1,
+        3,
+        4,
+        5,
+    ]  # frame 2 lost: query 0 stored
     assert place_templates([0, 1, 77], twice).tolist() == [0, 1, -1]  # a stamp of no frame
 
 
@@ -34,7 +57,13 @@ def test_candidates_count_once_per_query_frame_and_foreign_ones_never():
 
 def test_a_full_run_is_scored_by_position():
     result = _score(STAMPS[10:], np.arange(10))
-    assert (result.answered, result.queries, result.foreign, result.reference_lost, result.absorbed) == (10, 10, 0, 0, 0)
+    assert (
+        result.answered,
+        result.queries,
+        result.foreign,
+        result.reference_lost,
+        result.absorbed,
+    ) == (10, 10, 0, 0, 0)
     assert result.summary.recall_at_1 == 1.0 and report_lines(result, reference_frames=10) == []
 
 
@@ -45,40 +74,66 @@ def test_another_graphs_candidates_are_not_counted_nor_scored():
     result = _score(stamps, matches, accepted=stamps)
     assert (result.answered, result.accepted, result.foreign) == (10, 10, 30)
     assert result.summary.recall_at_1 == 1.0  # the first answer of each frame, its own graph's
-    assert any("30 candidates answer no query frame of this run" in line
-               for line in report_lines(result, reference_frames=10))
+    assert any(
+        '30 candidates answer no query frame of this run' in line
+        for line in report_lines(result, reference_frames=10)
+    )
 
 
 def test_reference_frames_lost_before_the_matcher_are_reported_and_never_score():
     # frames 3 and 7 of the reference pass never reached the matcher: it stored query frames 0 and 1
     templates = np.r_[STAMPS[[0, 1, 2, 4, 5, 6, 8, 9]], STAMPS[[10, 11]]]
     # each query answered by the template at its place; queries 2, 3 matched to the absorbed templates 8, 9
-    matches = [-1, -1, 8, 9, 3, 4, 5, 1, 6, 7]  # template index per query frame 0..9 (0, 1 unanswered)
+    matches = [
+        -1,
+        -1,
+        8,
+        9,
+        3,
+        4,
+        5,
+        1,
+        6,
+        7,
+    ]  # template index per query frame 0..9 (0, 1 unanswered)
     result = _score(STAMPS[12:], matches[2:], template_stamps=templates)
-    assert (result.reference_lost, result.absorbed, result.answered, result.templates) == (2, 2, 8, 10)
+    assert (result.reference_lost, result.absorbed, result.answered, result.templates) == (
+        2,
+        2,
+        8,
+        10,
+    )
     assert result.query_indices.tolist() == list(range(2, 10))
     # correct: queries 4, 5, 6 (templates 3, 4, 5 = frames 4, 5, 6), 8, 9 (frames 8, 9); query 7 -> frame 1: wrong;
     # queries 2, 3 -> the query frames 0 and 1 (same places but the query pass): never correct;
     # positives: the 8 query places with a reference template within 0.5 m (not 3 and 7)
     assert result.summary.recall_at_1 == pytest.approx(5 / 8)
     lines = report_lines(result, reference_frames=10)
-    assert lines[0].startswith("2 reference frames were lost before the matcher (templates: 8 of 10, plus 2 query")
-    assert "2 query frames became templates" in lines[1]
+    assert lines[0].startswith(
+        '2 reference frames were lost before the matcher (templates: 8 of 10, plus 2 query'
+    )
+    assert '2 query frames became templates' in lines[1]
 
 
 def test_with_template_learning_fewer_templates_are_not_called_lost():
-    result = _score(STAMPS[10:], np.zeros(10, int), template_stamps=STAMPS[:10:3], template_learning=True)
+    result = _score(
+        STAMPS[10:], np.zeros(10, int), template_stamps=STAMPS[:10:3], template_learning=True
+    )
     assert result.reference_lost is None and result.absorbed == 0
     assert report_lines(result, reference_frames=10) == [
-        "templates: 4 of 10 reference frames (template learning keeps only novel frames)"]
+        'templates: 4 of 10 reference frames (template learning keeps only novel frames)'
+    ]
 
 
 def test_no_answer_no_template_file_no_ground_truth_each_say_why():
-    assert _score([], []).why_unscored == "no query frame was answered: nothing to score"
-    assert "saved no templates" in _score(STAMPS[10:], np.arange(10), template_stamps=None).why_unscored
+    assert _score([], []).why_unscored == 'no query frame was answered: nothing to score'
+    assert (
+        'saved no templates'
+        in _score(STAMPS[10:], np.arange(10), template_stamps=None).why_unscored
+    )
     unknown = Frames(STAMPS, np.r_[POSITIONS[:10], np.full((10, 3), np.nan)])
     result = _score(STAMPS[10:], np.arange(10), frames=unknown)
-    assert result.summary is None and "no ground truth for the query frames" in result.why_unscored
+    assert result.summary is None and 'no ground truth for the query frames' in result.why_unscored
 
 
 def test_an_interrupted_run_is_scored_over_the_frames_up_to_its_last_answer():
@@ -92,6 +147,7 @@ def test_a_run_interrupted_in_its_reference_pass_calls_only_gaps_lost():
     result = _score([], [], template_stamps=templates, interrupted=True)
     assert (result.reference_lost, result.reference_played, result.answered) == (1, 7, 0)
     assert report_lines(result, reference_frames=10)[0] == (
-        "1 reference frames were lost before the matcher (templates: 6 of 7 played of 10)")
+        '1 reference frames were lost before the matcher (templates: 6 of 7 played of 10)'
+    )
     # not interrupted, the same templates: all 4 missing reference frames were lost
     assert _score([], [], template_stamps=templates).reference_lost == 4
