@@ -1,14 +1,19 @@
-"""Throughput and latency of the node graph over DDS (separate processes, localhost Fast DDS profile).
+"""
+Throughput and latency of the node graph over DDS.
+
+Separate processes, the localhost Fast DDS profile.
 
 A. Nordland as two bags (2400 + 2400 frames, 64x32): replay -> camera -> seqslam at rising
    replay rates; for each, frames per second through the graph, the real-time factor against the
-   10 Hz source and the frames lost. The fastest rate with nothing lost is what the graph keeps up with.
+   10 Hz source and the frames lost. The fastest rate with nothing lost is what the graph keeps up
+   with.
 B. 640x480 rgb8 camera frames published by this process at 30 Hz (header stamp = wall clock at
    publication) into camera -> seqslam: frames lost, and latency from publication to the frame's
    /place_match/candidates message and, for the accepted matches, its /place_match message
    (median, p95).
 
-    scripts/venv-run python bench/graph_throughput.py [--rates 20 40 60 80] [--repeats 1] [--frames-640 900]
+    scripts/venv-run python bench/graph_throughput.py [--rates 20 40 60 80] [--repeats 1]
+    [--frames-640 900]
 """
 
 from __future__ import annotations
@@ -27,10 +32,17 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from salience_ros.runner import graph  # noqa: E402
-from salience_ros.runner.dds import apply_localhost_environment, localhost_environment  # noqa: E402
+from salience_ros.runner.dds import (  # noqa: E402
+    apply_localhost_environment,
+    localhost_environment,
+)
 from salience_ros.runner.recorder import wait_for_nodes  # noqa: E402
 from salience_ros.runner.run import run_graph  # noqa: E402
-from salience_ros.runner.supervisor import child_environment, ProcessManager, python_module  # noqa: E402
+from salience_ros.runner.supervisor import (  # noqa: E402
+    child_environment,
+    ProcessManager,
+    python_module,
+)
 
 NORDLAND = ROOT.parent / 'shared' / 'data' / 'nordland'
 
@@ -46,10 +58,12 @@ def nordland_rates(rates: list[float], work: Path, *, repeats: int = 1) -> None:
         for season in ('summer', 'winter')
     }
     print(
-        'A. Nordland bags (2400 reference + 2400 query frames, 10 Hz source) through replay -> camera -> seqslam'
+        'A. Nordland bags (2400 reference + 2400 query frames, 10 Hz source) through replay -> '
+        'camera -> seqslam'
     )
     print(
-        f'{"replay rate":>11} {"run":>4} {"replay s":>9} {"frames/s":>9} {"real-time x":>12} {"lost":>6}'
+        f'{"replay rate":>11} {"run":>4} {"replay s":>9} {"frames/s":>9} {"real-time x":>12} '
+        f'{"lost":>6}'
     )
     clean: dict[float, int] = {}
     for rate in rates:
@@ -165,7 +179,8 @@ def camera_640(frames: int, hz: float) -> None:
         rclpy.try_shutdown(context=context)
     queries = frames - reference
     print(
-        f'\nB. 640x480 rgb8 at {hz:g} Hz: {frames} frames ({reference} reference) in {elapsed:.1f} s; latency '
+        f'\nB. 640x480 rgb8 at {hz:g} Hz: {frames} frames ({reference} reference) in '
+        f'{elapsed:.1f} s; latency '
         'from publication'
     )
     print(
@@ -180,7 +195,7 @@ def camera_640(frames: int, hz: float) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--rates', type=float, nargs='+', default=[20.0, 40.0, 60.0, 80.0])
     parser.add_argument(
         '--frames-640',

@@ -1,4 +1,5 @@
-"""How much can any region mask gain on Nordland? An upper bound for `salience-ros experiment`.
+"""
+How much can any region mask gain on Nordland? An upper bound for `salience-ros experiment`.
 
 For each fold of ``salience-ros experiment`` (same folds, same matcher options, tolerance
 2 frames) this fits a 3x6 mask **on the fold's test segment itself** by coordinate ascent
@@ -16,8 +17,8 @@ transfers.
 Masks are scored from per-region differences (``core.guard.validation_summary``, equal to
 ``evaluate``), so a mask costs one sequence search, no image pass.
 
-    scripts/venv-run python bench/mask_ceiling.py [--nordland DIR] [--direction sw|ws|both] [--folds 2]
-                                                  [--levels 0,0.25,0.5,0.75,1] [--rounds 3] [--json PATH]
+    scripts/venv-run python bench/mask_ceiling.py [--nordland DIR] [--direction sw|ws|both]
+        [--folds 2] [--levels 0,0.25,0.5,0.75,1] [--rounds 3] [--json PATH]
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def ascend(
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument(
         '--nordland', type=Path, default=ROOT.parent / 'shared' / 'data' / 'nordland'
     )
@@ -126,7 +127,8 @@ def main(argv=None) -> int:
     }
     names = ('sw', 'ws') if args.direction == 'both' else (args.direction,)
     print(
-        'direction fold | uniform R@100P AUC | ceiling on R@100P: R@100P AUC | ceiling on AUC: R@100P AUC'
+        'direction fold | uniform R@100P AUC | ceiling on R@100P: R@100P AUC | ceiling on AUC: '
+        'R@100P AUC'
         ' | fitted on learning part: R@100P AUC'
     )
     for name in names:
@@ -189,8 +191,10 @@ def main(argv=None) -> int:
             }
             rows.append(row)
             print(
-                f'{name} {plan["fold"]} | {uniform[0]:.3f} {uniform[1]:.3f} | {recall_best[0]:.3f} '
-                f'{recall_best[1]:.3f} | {auc_best[0]:.3f} {auc_best[1]:.3f} | {transferred[0]:.3f} '
+                f'{name} {plan["fold"]} | {uniform[0]:.3f} {uniform[1]:.3f} | '
+                f'{recall_best[0]:.3f} '
+                f'{recall_best[1]:.3f} | {auc_best[0]:.3f} {auc_best[1]:.3f} | '
+                f'{transferred[0]:.3f} '
                 f'{transferred[1]:.3f}',
                 flush=True,
             )
@@ -200,7 +204,8 @@ def main(argv=None) -> int:
         }
         document['directions'][name] = {'folds': rows, 'mean_recall_gain_over_uniform': gain}
         print(
-            f'{name} mean R@100P gain over uniform: ceiling (fitted on R@100P) {gain["ceiling_recall"]:+.3f}, '
+            f'{name} mean R@100P gain over uniform: ceiling (fitted on R@100P) '
+            f'{gain["ceiling_recall"]:+.3f}, '
             f'ceiling (fitted on AUC) {gain["ceiling_auc"]:+.3f}, fitted on the learning part '
             f'{gain["fitted_on_learning_part"]:+.3f}'
         )

@@ -1,4 +1,5 @@
-"""Write docs/match_image.png: seqslam_node's place_match/image for one match on the bundled bag.
+"""
+Write docs/match_image.png: seqslam_node's place_match/image for one match on the bundled bag.
 
 The bag's first traverse becomes the templates, as ``salience-ros run`` makes them (camera_node's
 and seqslam_node's shipped defaults), then the second traverse is matched under a mask that
@@ -51,7 +52,7 @@ def processed_frames(bag: Path) -> np.ndarray:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'match_image.png')
     out = parser.parse_args().out
     frames = processed_frames(BAG)
@@ -72,7 +73,8 @@ def main() -> int:
     )
     cv2.imwrite(str(out), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
     print(
-        f'{out}: query {match.query_index} -> template {match.template_index}, score {match.score:.2f}, '
+        f'{out}: query {match.query_index} -> template {match.template_index}, score '
+        f'{match.score:.2f}, '
         f'{image.shape[1]}x{image.shape[0]} rgb8'
     )
     return 0

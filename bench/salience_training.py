@@ -1,4 +1,7 @@
-"""Training time of the salience learner on Nordland (issue 5: all 2400 frames, < 60 s), and the guard's cost.
+"""
+Training time of the salience learner on Nordland, and the guard's cost.
+
+Issue 5: all 2400 frames, < 60 s.
 
 The paper's learner (UCS over the 3x6 regions, section 3.3) sees every winter frame
 against the 2400 summer templates, ``--epochs`` passes in a seeded random order, as
@@ -15,7 +18,8 @@ learned weights, with seqslam_node's default options) per push, in ms (lower is 
 the training cost per iteration (differences + UCS update). At ``--rate 10`` with ``--learn 10``
 the node evaluates once per wall-clock second: the guard's share of a core is its ms / 1000.
 
-    scripts/venv-run python bench/salience_training.py [--nordland DIR] [--frames 2400] [--epochs 2] [--repeats 3]
+    scripts/venv-run python bench/salience_training.py [--nordland DIR] [--frames 2400] [--epochs
+    2] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ TARGET_SECONDS = 60.0
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument(
         '--nordland', type=Path, default=ROOT.parent / 'shared' / 'data' / 'nordland'
     )
@@ -104,7 +108,7 @@ def main(argv=None) -> int:
     weights = learner.region_weights()
     guard = guard_cost(
         store,
-        queries[count - window : count],
+        queries[count - window:count],
         np.arange(count - window, count),
         index,
         weights,
@@ -121,7 +125,8 @@ def main(argv=None) -> int:
     print(f'{"region differences (SAD)":<28} {differences_seconds:>8.2f}')
     print(f'{"UCS updates":<28} {ucs_seconds:>8.2f}')
     print(
-        f'{"total":<28} {total:>8.2f}   {total / TARGET_SECONDS:.3f}x the {TARGET_SECONDS:.0f} s target'
+        f'{"total":<28} {total:>8.2f}   {total / TARGET_SECONDS:.3f}x the {TARGET_SECONDS:.0f} s '
+        'target'
     )
     print(
         f'learned mask: best region {int(np.argmax(weights))} ({weights.max():.2f}), '
@@ -152,8 +157,12 @@ def main(argv=None) -> int:
 def guard_cost(
     store, frames, places, template_places, weights, *, grid, options, tolerance, repeats
 ):
-    """Seconds (wall and CPU) to cache the window's per-region differences, and the median seconds of one
-    guard evaluation (build the ValidationSet, score the mask in force and every blend, decide).
+    """
+    Time the caching of the window's per-region differences and one guard evaluation.
+
+    Seconds (wall and CPU) to cache the window's per-region differences, and the median seconds of
+    one guard evaluation (build the ValidationSet, score the mask in force and every blend,
+    decide).
     """
     began, cpu = time.perf_counter(), time.process_time()
     differences = [store.region_differences(frame) for frame in frames]

@@ -1,4 +1,7 @@
-"""Per-frame latency of the online SeqSLAM matcher against the memory-bandwidth bound and naive numpy.
+"""
+Per-frame latency of the online SeqSLAM matcher.
+
+Against the memory-bandwidth bound and naive numpy.
 
 For each frame size and template count: the matcher's per-frame latency (median, p95 over
 --frames query frames, with a non-uniform mask) and, measured in the same run on the same
@@ -36,16 +39,16 @@ def naive_difference(
 ):
     out = np.empty(templates.shape[0], dtype=np.float32)
     for start in range(0, templates.shape[0], chunk):
-        block = templates[start : start + chunk].astype(np.float32)
-        out[start : start + chunk] = (np.abs(block - query.astype(np.float32)) * weights).sum(
+        block = templates[start:start + chunk].astype(np.float32)
+        out[start:start + chunk] = (np.abs(block - query.astype(np.float32)) * weights).sum(
             axis=(1, 2)
         )
     return out / weights.sum() / 32.0
 
 
 def route_queries(templates: np.ndarray, frames: int, *, first: int, rng) -> np.ndarray:
-    """A revisit of templates first.. first+frames-1: the same places with sensor noise."""
-    clean = templates[first : first + frames].astype(np.int16)
+    """Return a revisit of templates first.. first+frames-1: the same places with sensor noise."""
+    clean = templates[first:first + frames].astype(np.int16)
     noisy = clean + rng.integers(-20, 21, clean.shape, dtype=np.int16)
     return np.clip(noisy, 0, 255).astype(np.uint8)
 
@@ -57,10 +60,13 @@ def latency(
     warm: int = 25,
     bound_every: int = 4,
 ) -> tuple[float, float, float, float, float]:
-    """Median and p95 frame time (ms), the fraction of frames tracked along the route, the
-    bound (ms): one stream over the store after every ``bound_every``-th frame, so both are
-    sampled over the same stretch of a noisy machine; and the drift: the median time of the
-    last third of the frames over the first third's (1 = no growth with frames processed).
+    """
+    Measure the frame times, tracking, bandwidth bound and drift of one route.
+
+    Median and p95 frame time (ms), the fraction of frames tracked along the route, the bound (ms):
+    one stream over the store after every ``bound_every``-th frame, so both are sampled over the
+    same stretch of a noisy machine; and the drift: the median time of the last third of the frames
+    over the first third's (1 = no growth with frames processed).
     """
     times, bounds, found = [], [], []
     for k, query in enumerate(queries):
@@ -85,7 +91,7 @@ def latency(
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--templates', type=int, nargs='+', default=[1000, 10000, 100000, 1000000])
     parser.add_argument('--sizes', nargs='+', default=['48x16', '64x32'])
     parser.add_argument(
@@ -106,8 +112,10 @@ def main() -> None:
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     print(
-        f'{"size":>6} {"templates":>9} {"search":>7} {"median ms":>10} {"p95 ms":>8} {"bound ms":>9} '
-        f'{"median/bound":>13} {"naive ms":>9} {"naive/ours":>11} {"tracked":>8} {"B/px":>5} {"mask/frame":>11} '
+        f'{"size":>6} {"templates":>9} {"search":>7} {"median ms":>10} {"p95 ms":>8} '
+        f'{"bound ms":>9} '
+        f'{"median/bound":>13} {"naive ms":>9} {"naive/ours":>11} {"tracked":>8} {"B/px":>5} '
+        f'{"mask/frame":>11} '
         f'{"late/early":>10}'
     )
     for size in args.sizes:
@@ -145,7 +153,8 @@ def main() -> None:
                 run.set_mask(mask)
                 print(
                     f'{size:>6} {count:>9} {search:>7} {median:>10.2f} {p95:>8.2f} {bound:>9.2f} '
-                    f'{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x {tracked:>8.2f} '
+                    f'{median / bound:>12.1f}x {naive:>9.1f} {naive / median:>10.1f}x '
+                    f'{tracked:>8.2f} '
                     f'{per_pixel:>5.2f} {np.median(changes) / median:>10.4f}x {drift:>9.2f}x',
                     flush=True,
                 )

@@ -1,10 +1,12 @@
-"""Milliseconds per query frame of the online matcher against the number of templates.
+"""
+Milliseconds per query frame of the online matcher against the number of templates.
 
 Beside it, measured in the same run on the same frames: a naive numpy baseline
 (float conversion and per-pixel weighted mean absolute difference against every
 template, the textbook eq. 2). Prints the ratio naive / ours (higher is better).
 
-    scripts/venv-run python bench/seqslam_per_frame.py [--templates 1000 10000 100000] [--size 48x16]
+    scripts/venv-run python bench/seqslam_per_frame.py [--templates 1000 10000 100000] [--size
+    48x16]
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ def timed(function, repeats: int) -> list[float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument('--templates', type=int, nargs='+', default=[1000, 10000, 100000])
     parser.add_argument('--size', default='48x16', help='frame WIDTHxHEIGHT (paper 48x16)')
     parser.add_argument('--frames', type=int, default=50, help='query frames timed per size')
@@ -51,10 +53,12 @@ def main() -> None:
     mask = rng.random(grid.size).astype(np.float32) + 0.1
     weights = grid.expand(mask)
     print(
-        f'frames {width}x{height}, 3x6 regions with a mask, ds {args.ds}, {args.frames} query frames each'
+        f'frames {width}x{height}, 3x6 regions with a mask, ds {args.ds}, {args.frames} query '
+        'frames each'
     )
     print(
-        f'{"templates":>10} {"ours diff ms":>13} {"ours match ms":>14} {"naive diff ms":>14} {"naive/ours diff":>16}'
+        f'{"templates":>10} {"ours diff ms":>13} {"ours match ms":>14} {"naive diff ms":>14} '
+        f'{"naive/ours diff":>16}'
     )
     for count in args.templates:
         templates = rng.integers(0, 256, (count, height, width), dtype=np.uint8)

@@ -1,4 +1,5 @@
-"""Soak test of the graph: a publisher process -> camera_node -> seqslam_node, for N minutes.
+"""
+Soak test of the graph: a publisher process -> camera_node -> seqslam_node, for N minutes.
 
 The publisher (a child process of this script) sends 640 x 480 rgb8 frames at 30 Hz: first one
 pass over ``--places`` places (the seqslam node's ``reference_frames``, localise mode: a fixed
@@ -14,8 +15,8 @@ memory growth of each node after the warm-up (``--warmup`` s, default 60) must s
 ``--max-growth`` (default 5 %), no frame may be lost, and the latency p95 of the last period is
 compared with the first period after warm-up.  Exit code 0 if all hold, 1 otherwise.
 
-DDS stays on this machine: every process gets ``salience_ros.runner.dds.localhost_environment`` (the
-project's localhost Fast DDS profile) with a domain id of its own (``--domain-id``; by default
+DDS stays on this machine: every process gets ``salience_ros.runner.dds.localhost_environment``
+(the project's localhost Fast DDS profile) with a domain id of its own (``--domain-id``; by default
 one reserved with ``salience_ros.runner.dds.reserve_domain_id``, as the tests and runs do).
 
     scripts/venv-run python bench/soak.py                 # 30 minutes
@@ -38,7 +39,7 @@ if str(REPO) not in sys.path:
 
 from salience_ros.reporting.outputs import write_json  # noqa: E402
 from salience_ros.runner import graph  # noqa: E402
-from salience_ros.runner.dds import (
+from salience_ros.runner.dds import (  # noqa: E402
     apply_localhost_environment,
     localhost_environment,  # noqa: E402
     release_domain_id,
@@ -227,7 +228,8 @@ def soak(args) -> dict:
         rows = []
         next_sample = started + args.sample_period
         print(
-            f'soak: {args.minutes:g} min at {args.hz:g} Hz, {WIDTH}x{HEIGHT} rgb8, {args.places} reference '
+            f'soak: {args.minutes:g} min at {args.hz:g} Hz, {WIDTH}x{HEIGHT} rgb8, {args.places} '
+            'reference '
             f'places (localise), domain {domain}, logs in {log_dir}',
             flush=True,
         )
@@ -254,7 +256,8 @@ def soak(args) -> dict:
             mb = {n: (v or 0) / 1024 for n, v in row['rss_kb'].items()}
             print(
                 f'{row["t"]:>6.0f} {int(min(t, seconds) * args.hz):>7} {row["answered"]:>8} '
-                f'{mb["camera_node"]:>8.1f} MB {mb["seqslam_node"]:>9.1f} MB {mb["publisher"]:>11.1f} MB '
+                f'{mb["camera_node"]:>8.1f} MB {mb["seqslam_node"]:>9.1f} MB '
+                f'{mb["publisher"]:>11.1f} MB '
                 f'{row["p50_ms"]:>7.1f} {row["p95_ms"]:>7.1f} {row["max_ms"]:>7.1f}',
                 flush=True,
             )
@@ -330,7 +333,7 @@ def soak(args) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().split('\n\n')[0])
     parser.add_argument('--minutes', type=float, default=30.0, help='soak duration (default 30)')
     parser.add_argument('--hz', type=float, default=30.0, help='frame rate (default 30)')
     parser.add_argument(
@@ -359,18 +362,22 @@ def main(argv=None) -> int:
         return publisher_main(args)
     result = soak(args)
     print(
-        f'\n{result["published"]} frames published, {result["queries"]} query frames, {result["answered"]} answered, '
+        f'\n{result["published"]} frames published, {result["queries"]} query frames, '
+        f'{result["answered"]} answered, '
         f'{result["lost"]} lost, {result["duplicates"]} duplicated'
     )
     lat = result['latency_ms']
     print(
-        f'latency publication -> candidate: p50 {lat["p50"]:.1f} ms, p95 {lat["p95"]:.1f} ms, p99 {lat["p99"]:.1f} ms, '
-        f'max {lat["max"]:.1f} ms; p95 first period after warm-up {result["p95_first_after_warmup_ms"]:.1f} ms, '
+        f'latency publication -> candidate: p50 {lat["p50"]:.1f} ms, p95 {lat["p95"]:.1f} ms, p99 '
+        f'{lat["p99"]:.1f} ms, '
+        f'max {lat["max"]:.1f} ms; p95 first period after warm-up '
+        f'{result["p95_first_after_warmup_ms"]:.1f} ms, '
         f'last {result["p95_last_ms"]:.1f} ms'
     )
     for name, g in result['memory'].items():
         print(
-            f'{name}: RSS {g["after_warmup_kb"] / 1024:.1f} MB after warm-up -> {g["end_kb"] / 1024:.1f} MB at the end '
+            f'{name}: RSS {g["after_warmup_kb"] / 1024:.1f} MB after warm-up -> '
+            f'{g["end_kb"] / 1024:.1f} MB at the end '
             f'({100 * g["growth"]:+.2f} %, peak {100 * g["peak_growth"]:+.2f} %)'
         )
     print('PASS' if result['ok'] else 'FAIL')

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Our UCS beside xcsf and scikit-ExSTraCS on the 11- and 20-bit multiplexers.
+"""
+Our UCS beside xcsf and scikit-ExSTraCS on the 11- and 20-bit multiplexers.
 
 Benchmark only: the peers are NOT project dependencies and must never go into
 requirements.txt. Set-up (a separate venv next to the project's):
@@ -41,8 +42,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from salience_ros.core.ucs import multiplexer_labels, UCS, UCSParameters  # noqa: E402
 
 PROBLEMS = {
-    11: dict(address=3, population=800, iterations=15_000),
-    20: dict(address=4, population=2000, iterations=60_000),
+    11: {'address': 3, 'population': 800, 'iterations': 15_000},
+    20: {'address': 4, 'population': 2000, 'iterations': 60_000},
 }
 
 
@@ -137,7 +138,7 @@ PEERS = {'ours (UCS)': run_ours, 'xcsf (XCS, C)': run_xcsf, 'scikit-ExSTraCS': r
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument(
         '--problems', type=int, nargs='+', default=[11, 20], choices=sorted(PROBLEMS)
     )
@@ -171,7 +172,10 @@ def main(argv=None) -> int:
                 )
             results[(bits, name)] = rows
     print()
-    header = f'{"problem":<8} {"learner":<18} {"iters":>7} {"it/s (mean)":>12} {"accuracy (per seed)":>28} {"ours/theirs it/s":>17}'
+    header = (
+        f'{"problem":<8} {"learner":<18} {"iters":>7} {"it/s (mean)":>12} '
+        f'{"accuracy (per seed)":>28} {"ours/theirs it/s":>17}'
+    )
     print(header)
     print('-' * len(header))
     for bits in args.problems:

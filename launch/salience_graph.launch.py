@@ -1,4 +1,7 @@
-"""ROS 2 launch file for users with a full ROS 2 Jazzy install (ros2 launch salience_ros salience_graph.launch.py).
+"""
+ROS 2 launch file for users with a full ROS 2 Jazzy install.
+
+ros2 launch salience_ros salience_graph.launch.py
 
 Starts the nodes of ``salience_ros.runner.graph`` (the description ``salience-ros run`` follows
 too) with their parameter files and fixed parameters: camera and SeqSLAM always, the learner

@@ -1,4 +1,5 @@
-"""salience_ros: online SeqSLAM place recognition with UCS-learned image-region salience.
+"""
+salience_ros: online SeqSLAM place recognition with UCS-learned image-region salience.
 
 Layers, each importing only those before it: ``core`` (algorithms, no ROS), ``io`` (bags,
 messages, files), ``reporting`` (figures, tables, progress), ``nodes`` (the rclpy nodes),

@@ -1,4 +1,7 @@
-"""The ``salience-ros`` command line: registers the commands of :mod:`salience_ros.commands` and dispatches.
+"""
+The ``salience-ros`` command line.
+
+Registers the commands of :mod:`salience_ros.commands` and dispatches.
 
 A command is a module ``salience_ros.commands.<module>`` with ``HELP`` (one line),
 ``DESCRIPTION``, ``add_arguments(parser)`` and ``main(args) -> int``. A trailing
@@ -36,7 +39,7 @@ ROS_COMMANDS = {'run', 'replay', 'demo', 'topic', 'param', 'mask'}
 
 
 def command_module(name: str):
-    """The module implementing command ``name``."""
+    """Return the module implementing command ``name``."""
     return importlib.import_module(f'{__package__}.commands.{COMMANDS[name]}')
 
 
@@ -50,7 +53,8 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog='salience-ros',
-        description='Online SeqSLAM place recognition with learned image-region salience (ROS 2 Jazzy).',
+        description='Online SeqSLAM place recognition with learned image-region salience (ROS 2 '
+        'Jazzy).',
         epilog="Run 'salience-ros COMMAND --help' for a command's options.",
     )
     commands = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
@@ -67,7 +71,7 @@ def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
     if '--ros-args' not in argv:
         return argv, []
     cut = argv.index('--ros-args')
-    return argv[:cut], argv[cut + 1 :]
+    return argv[:cut], argv[cut + 1:]
 
 
 def _ros_environment() -> None:

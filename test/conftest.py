@@ -1,4 +1,7 @@
-"""Shared pytest fixtures: per-test ROS domains that stay on localhost, child processes, shared data.
+"""
+Shared pytest fixtures.
+
+Per-test ROS domains that stay on localhost, child processes, shared data.
 
 DDS rule of this project: every process that uses ROS runs with its own
 ``ROS_DOMAIN_ID`` and the project's Fast DDS profile
@@ -40,7 +43,6 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
-from salience_ros.runner.dds import apply_localhost_environment  # after support: this checkout's
 from support.dds import (
     acquire_domain_id,
     child_environment,
@@ -49,13 +51,16 @@ from support.dds import (
 )
 from support.paths import REPO_ROOT, require_shared_data
 
+# isort: split
+from salience_ros.runner.dds import apply_localhost_environment  # noqa: I100  (after support)
+
 # Session-wide default for in-process rclpy users who do not take a fixture.
 SESSION_DOMAIN_ID = open_session_domain()
 
 
 @pytest.fixture
 def ros_domain_id() -> Iterator[int]:
-    """A ROS domain id (int, 1..101) reserved for this test only (xdist-safe)."""
+    """Yield a ROS domain id (int, 1..101) reserved for this test only (xdist-safe)."""
     domain_id = acquire_domain_id()
     try:
         yield domain_id
@@ -65,7 +70,8 @@ def ros_domain_id() -> Iterator[int]:
 
 @pytest.fixture
 def ros_env(ros_domain_id: int) -> dict[str, str]:
-    """Environment dict for ROS child processes of this test.
+    """
+    Environment dict for ROS child processes of this test.
 
     Contains ``ROS_DOMAIN_ID=<ros_domain_id>``,
     ``FASTRTPS_DEFAULT_PROFILES_FILE=<abs path of config/fastdds_localhost.xml>``,
@@ -78,7 +84,10 @@ def ros_env(ros_domain_id: int) -> dict[str, str]:
 
 @pytest.fixture
 def shared_data_dir() -> Callable[..., Path]:
-    """``shared_data_dir(*parts)``: the path ``<repo>/../shared/data/<parts>``; skips the test
+    """
+    Return the shared data lookup: called with ``*parts``, the path under shared data.
+
+    ``shared_data_dir(*parts)`` gives the path ``<repo>/../shared/data/<parts>``; it skips the test
     with the reason ("needs ../shared/data/nordland (see ../shared/data/README.md)") when absent.
     """
     return require_shared_data
@@ -86,7 +95,8 @@ def shared_data_dir() -> Callable[..., Path]:
 
 @pytest.fixture
 def rclpy_context(ros_domain_id: int) -> Iterator[object]:
-    """An initialised ``rclpy.Context`` of this process on ``ros_domain_id``.
+    """
+    Yield an initialised ``rclpy.Context`` of this process on ``ros_domain_id``.
 
     The localhost profile is applied to ``os.environ`` before ``rclpy.init``
     (Fast DDS reads the profile once per process, when the first participant
@@ -115,14 +125,17 @@ def rclpy_context(ros_domain_id: int) -> Iterator[object]:
         apply_localhost_environment(SESSION_DOMAIN_ID)
 
 
-# The process supervisor is the runner's (process groups, SIGINT -> SIGTERM -> SIGKILL, line capture).
+# The process supervisor is the runner's (process groups, SIGINT -> SIGTERM -> SIGKILL, line
+# capture).
 from salience_ros.runner.supervisor import ProcessManager  # noqa: E402
 
 
 @pytest.fixture
 def processes() -> Iterator[ProcessManager]:
-    """A :class:`ProcessManager` (session-domain environment, the repo as working directory); all
-    its children are stopped when the test ends.
+    """
+    Yield a :class:`ProcessManager`; all its children are stopped when the test ends.
+
+    Session-domain environment, the repo as working directory.
     """
     manager = ProcessManager(env=child_environment(SESSION_DOMAIN_ID), cwd=REPO_ROOT)
     try:

@@ -1,4 +1,8 @@
-"""``salience-ros bag-from-images``: an image folder as a rosbag2 bag of camera frames and positions."""
+"""
+``salience-ros bag-from-images``.
+
+An image folder as a rosbag2 bag of camera frames and positions.
+"""
 
 from __future__ import annotations
 

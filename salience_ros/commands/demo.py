@@ -1,5 +1,8 @@
-"""``salience-ros demo``: the main job, the bundled bag through the node graph twice: with the uniform mask,
-then with salience learned live (``salience-ros run --learn 2 --rate 2``), side by side.
+"""
+``salience-ros demo``: the main job, the bundled bag through the node graph twice.
+
+With the uniform mask, then with salience learned live (``salience-ros run --learn 2 --rate 2``),
+side by side.
 
 Both runs are planned (every check of ``run``) before the first node starts. Each run is a
 ``salience-ros run`` on the bundled bag in a subfolder of the output folder (``uniform/``,
@@ -16,23 +19,33 @@ from pathlib import Path
 import sys
 import time
 
-HELP = 'the main job: the bundled bag through the graph with the uniform mask, then with learned salience'
+HELP = (
+    'the main job: the bundled bag through the graph with the uniform mask, then with learned '
+    'salience'
+)
 DESCRIPTION = (
-    'Run the bundled bags/demo_route through the replay, camera and SeqSLAM nodes (separate processes '
-    'over DDS) twice: with the uniform region mask, then with the UCS learner node learning salience '
-    "live from the ground truth and pushing its mask every 2 s of bag time ('salience-ros run --learn "
-    "2 --rate 2'). Prints both rows (recall@100%P, AUC, recall@1) and writes summary.json, demo.png and each "
+    'Run the bundled bags/demo_route through the replay, camera and SeqSLAM nodes (separate '
+    'processes '
+    'over DDS) twice: with the uniform region mask, then with the UCS learner node learning '
+    'salience '
+    "live from the ground truth and pushing its mask every 2 s of bag time ('salience-ros run "
+    '--learn '
+    "2 --rate 2'). Prints both rows (recall@100%P, AUC, recall@1) and writes summary.json, "
+    'demo.png and each '
     "run's recording under --out."
 )
 EPILOG = (
-    'exit status: 0 both runs answered every query frame; 1 some query frame got no answer (or a node '
-    'failed); 2 a mistake (one line, nothing started); 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM: '
+    'exit status: 0 both runs answered every query frame; 1 some query frame got no answer (or a '
+    'node '
+    'failed); 2 a mistake (one line, nothing started); 130 interrupted by SIGINT (Ctrl-C), 143 by '
+    'SIGTERM: '
     "the run in progress is stopped as 'salience-ros run' stops, and summary.json covers what ran."
 )
 
-#: The two runs: (name, seconds of bag time between the learner's mask pushes (0: no learner), replay rate).
-#: The matcher's answers do not depend on the rate (no frame is lost at either); the learner trains on each
-#: frame as it arrives, and at 2x (20 frames/s, 50 ms a frame) it keeps up also on a machine other jobs load.
+#: The two runs: (name, seconds of bag time between the learner's mask pushes (0: no learner),
+#: replay rate). The matcher's answers do not depend on the rate (no frame is lost at either); the
+#: learner trains on each frame as it arrives, and at 2x (20 frames/s, 50 ms a frame) it keeps up
+#: also on a machine other jobs load.
 RUNS = (('uniform', 0.0, 5.0), ('learned', 2.0, 2.0))
 #: The learned run's learner parameters (config/): a validation window that fits the 300-frame bag.
 LEARNER_PARAMS = 'demo_learner.yaml'
@@ -74,12 +87,12 @@ def _check_folder(out: Path) -> None:
 
 
 def main(args) -> int:
+    from .run import report, write_run_json
     from ..io.share import bundled_bag, config_dir
     from ..runner.checks import RunArgumentError
     from ..runner.folders import make_output_folder, remove_if_empty
     from ..runner.run import plan_run, run_graph, RunError, RunRefused
     from ..runner.supervisor import Interrupted, interruptible
-    from .run import report, write_run_json
 
     if getattr(args, 'ros_args', None):
         _error(
@@ -170,7 +183,7 @@ def main(args) -> int:
 
 
 def _options(learn: float, rate: float) -> str:
-    """The ``run`` options of a demo run, as a user would type them."""
+    """Return the ``run`` options of a demo run, as a user would type them."""
     return (f'--learn {learn:g} ' if learn else '') + f'--rate {rate:g}'
 
 
@@ -223,7 +236,9 @@ def _summarise(
     }
     print('\n' + format_demo_table(document))
     curves = {
-        f'{name} (R@100%P {r.run.summary.recall_at_100p:.3f}, AUC {r.run.summary.auc:.3f})': r.run.curve
+        (
+            f'{name} (R@100%P {r.run.summary.recall_at_100p:.3f}, AUC {r.run.summary.auc:.3f})'
+        ): r.run.curve
         for name, r in results.items()
         if r.run.curve is not None
     }
@@ -247,8 +262,15 @@ def _summarise(
 
 
 def format_demo_table(document: dict) -> str:
-    """The uniform and learned rows of a summary document (``-`` for a figure without a value)."""
-    header = f'{"mask (salience-ros run ...)":<34} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"answered":>9}'
+    """
+    Return the uniform and learned rows of a summary document.
+
+    ``-`` for a figure without a value.
+    """
+    header = (
+        f'{"mask (salience-ros run ...)":<34} {"recall@100%P":>12} {"AUC":>7} '
+        f'{"recall@1":>9} {"answered":>9}'
+    )
     lines = [header, '-' * len(header)]
     for name, learn, rate in RUNS:
         row = document[name]
@@ -263,7 +285,11 @@ def format_demo_table(document: dict) -> str:
 
 
 def _frame_and_grid(bag: Path, results: dict):
-    """The region grid of the processed frames, the middle query frame of ``bag`` (greyscale) and its index."""
+    """
+    Return the region grid, the middle query frame of ``bag`` (greyscale) and its index.
+
+    The grid is the processed frames'.
+    """
     from ..core.preprocess import to_greyscale
     from ..core.regions import RegionGrid
     from ..io.bags import jazzy_typestore, open_bag

@@ -42,8 +42,11 @@ def add_arguments(parser) -> None:
 
 
 def _truth(args, *, templates: int, queries: int):
-    """The true template of every query: ``--ground-truth``, else the same index (queries beyond the
-    last template have no true match); notes on stderr say which queries have none.
+    """
+    Return the true template of every query.
+
+    ``--ground-truth``, else the same index (queries beyond the last template have no true match);
+    notes on stderr say which queries have none.
     """
     import numpy as np
 
@@ -54,7 +57,8 @@ def _truth(args, *, templates: int, queries: int):
         missing = int(np.sum(truth < 0))
         if missing:
             print(
-                f'note: {args.ground_truth} names {queries - missing} of the {queries} query frames; the other '
+                f'note: {args.ground_truth} names {queries - missing} of the {queries} query '
+                'frames; the other '
                 f'{missing} count as having no true match',
                 file=sys.stderr,
             )
@@ -110,7 +114,8 @@ def main(args) -> int:
         rows.append((f'tolerance {tolerance}', first.at_tolerance(tolerance)))
     print(
         f'reference {args.reference} ({len(templates)} templates) -> query {args.query} '
-        f'({len(queries)} frames); {pre.width}x{pre.height}, patch {pre.patch_side}, ds {options.ds}'
+        f'({len(queries)} frames); {pre.width}x{pre.height}, patch {pre.patch_side}, ds '
+        f'{options.ds}'
     )
     print(format_evaluation_table(rows))
     if args.out:

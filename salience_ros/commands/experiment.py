@@ -1,4 +1,5 @@
-"""``salience-ros experiment``: learn the region mask with UCS and test it, over folds and seeds.
+"""
+``salience-ros experiment``: learn the region mask with UCS and test it, over folds and seeds.
 
 Protocol (paper section 3.3 and Table 1, made a distribution):
 
@@ -7,9 +8,9 @@ Protocol (paper section 3.3 and Table 1, made a distribution):
 2. The route is cut into ``folds`` contiguous segments. Fold k tests on segment k; the
    other segments are its learning part, whose reference frames are the templates.
 3. The learning part is cut into three stretches and the last ``validation_fraction`` of
-   each is held out for validation; the rest are the training frames (correct templates: within ``tolerance`` frames).
-   For each seed the salience learner (:class:`SalienceLearner`) sees every training
-   frame once per epoch, in a seeded random order.
+   each is held out for validation; the rest are the training frames (correct templates: within
+   ``tolerance`` frames). For each seed the salience learner (:class:`SalienceLearner`) sees every
+   training frame once per epoch, in a seeded random order.
 4. The guard (:func:`~salience_ros.core.guard.choose_mask`) deploys the blend from uniform
    towards the learned weights that wins on the validation frames, or uniform; that is
    the ``ucs`` mask. ``ucs_raw`` is the learned weights themselves; the paper's inverse,
@@ -30,6 +31,7 @@ import time
 
 import numpy as np
 
+from .options import frames as frame_count, read_folder
 from ..core.evaluation import evaluate, Evaluation
 from ..core.guard import (
     BLEND_STEPS,
@@ -44,19 +46,20 @@ from ..core.salience import SalienceLearner, SalienceParameters
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
 from ..reporting.tables import EXPERIMENT_MASKS
-from .options import frames as frame_count
-from .options import read_folder
 
 HELP = "the paper's experiment over folds and seeds: learn the mask with UCS, compare the masks"
 DESCRIPTION = (
-    'Cut the route into --folds contiguous segments; for each fold and each of --seeds seeds learn '
+    'Cut the route into --folds contiguous segments; for each fold and each of --seeds seeds '
+    'learn '
     'region salience with UCS on the other segments (reference images as templates, query images '
     'with ground truth: same index = same place within --tolerance frames), deploy it through the '
-    "validation guard, and test the masks on the fold's own segment with the online matcher. Prints "
+    "validation guard, and test the masks on the fold's own segment with the online matcher. "
+    'Prints '
     'mean, spread and worst run of recall at 100%% precision and AUC per mask.'
 )
 
-#: The masks of the table, in order: the paper's six (``ucs`` guarded), the raw weights and the d' baseline.
+#: The masks of the table, in order: the paper's six (``ucs`` guarded), the raw weights and the d'
+#: baseline.
 MASKS = (
     EXPERIMENT_MASKS  # ("uniform", "ucs", "ucs_raw", "discriminability", the paper's other four)
 )
@@ -136,8 +139,8 @@ def main(args) -> int:
     )
     print(format_experiment_table(document))
     print(
-        f'wrote {out}/ (experiment.png, runs.png, salience.png, mask.npy, masks.npz, experiment.json)'
-        + (f' and {args.json}' if args.json else '')
+        f'wrote {out}/ (experiment.png, runs.png, salience.png, mask.npy, masks.npz, '
+        'experiment.json)' + (f' and {args.json}' if args.json else '')
     )
     return 0
 
@@ -145,7 +148,7 @@ def main(args) -> int:
 def check_arguments(
     *, folds: int, seeds: int, seed: int, tolerance: int, epochs: int, validation_fraction: float
 ) -> None:
-    """ValueError naming the first argument of the experiment that cannot be used."""
+    """Raise ValueError naming the first argument of the experiment that cannot be used."""
     if int(folds) != folds or folds < 2:
         raise ValueError(f'--folds must be an integer >= 2, got {folds}')
     if int(seeds) != seeds or seeds < 1:
@@ -163,12 +166,15 @@ def check_arguments(
 def plan_folds(
     count: int, *, folds: int, validation_fraction: float, ds: int, stretches: int = 3
 ) -> list[dict]:
-    """Per fold the frame indices of its ``test`` segment, ``learn`` part, ``train`` frames and
-    ``validation`` stretches (a list of index arrays).
+    """
+    Return per fold the frame indices of its segments and stretches.
 
-    The learning part is cut into ``stretches`` pieces; the last ``validation_fraction`` of
-    each is held out, so validation samples the whole learning part, not one end of it.
-    ValueError when a segment or stretch is too short (test and each stretch need more than ``ds``).
+    Its ``test`` segment, ``learn`` part, ``train`` frames and ``validation`` stretches (a list of
+    index arrays).
+
+    The learning part is cut into ``stretches`` pieces; the last ``validation_fraction`` of each is
+    held out, so validation samples the whole learning part, not one end of it. ValueError when a
+    segment or stretch is too short (test and each stretch need more than ``ds``).
     """
     edges = np.linspace(0, count, folds + 1).round().astype(int)
     plans = []
@@ -178,14 +184,15 @@ def plan_folds(
         validation, train = [], []
         for piece in np.array_split(learn, stretches):
             held = int(round(validation_fraction * piece.size))
-            validation.append(piece[piece.size - held :])
+            validation.append(piece[piece.size - held:])
             train.append(piece[: piece.size - held])
         train = np.concatenate(train)
         shortest = min(v.size for v in validation)
         if test.size <= ds or shortest <= ds or train.size < 2:
             raise ValueError(
                 f'{count} frames in {folds} folds leave fold {k} {test.size} test, {train.size} '
-                f'training and {stretches} x {shortest} validation frames; test and each validation '
+                f'training and {stretches} x {shortest} validation frames; test and each '
+                'validation '
                 f'stretch need more than ds={ds}: use a longer route, fewer --folds or a larger '
                 '--validation-fraction'
             )
@@ -209,7 +216,8 @@ def learn_salience(
     query_index=None,
     progress=None,
 ) -> SalienceLearner:
-    """Train a :class:`SalienceLearner` on query frames against templates.
+    """
+    Train a :class:`SalienceLearner` on query frames against templates.
 
     A template is correct for a query when their places (``template_index`` / ``query_index``,
     default the array positions: same index = same place) are within ``tolerance`` frames.
@@ -250,10 +258,12 @@ def learn_salience(
 
 
 def _steps(plans: list[dict], *, seeds: int, epochs: int) -> int:
-    """The experiment's work in steps, for its progress bar: per fold a step per training and validation
-    frame (their region differences) and per test frame of the two masks learned without seeds; per
-    seed a step per UCS iteration, per validation frame of each mask the guard scores, and per test
-    frame of the other masks.
+    """
+    Return the experiment's work in steps, for its progress bar.
+
+    Per fold a step per training and validation frame (their region differences) and per test frame
+    of the two masks learned without seeds; per seed a step per UCS iteration, per validation frame
+    of each mask the guard scores, and per test frame of the other masks.
     """
     total = 0
     for plan in plans:
@@ -281,7 +291,11 @@ def _statistics(values: list[dict]) -> dict:
 
 
 def _mean_difference(masks: list[np.ndarray]) -> float | None:
-    """Mean over pairs of the mean absolute difference per region (None for fewer than two masks)."""
+    """
+    Return the mean over pairs of the mean absolute difference per region.
+
+    None for fewer than two masks.
+    """
     pairs = [float(np.abs(a - b).mean()) for a, b in itertools.combinations(masks, 2)]
     return float(np.mean(pairs)) if pairs else None
 
@@ -302,7 +316,8 @@ def run_experiment(
     progress: bool = False,
     frames: tuple | None = None,
 ) -> dict:
-    """The experiment of the module docstring; returns its JSON document.
+    """
+    Return the experiment of the module docstring; returns its JSON document.
 
     ``frames``: optional already loaded (reference, query) arrays instead of reading the
     folders. ``out_dir``: writes ``experiment.png`` (fold 0, first seed: PR curves and
@@ -407,8 +422,10 @@ def run_experiment(
             if np.ptp(raw) == 0:
                 raise ValueError(
                     f'the learned mask is uniform after {train.size} training frames x {epochs} '
-                    f'epochs ({learner.iterations} iterations) in fold {plan["fold"]}: too few training '
-                    'frames for UCS to tell the regions apart; use a longer route, fewer --folds or '
+                    f'epochs ({learner.iterations} iterations) in fold {plan["fold"]}: too few '
+                    'training '
+                    'frames for UCS to tell the regions apart; use a longer route, fewer --folds '
+                    'or '
                     'more --epochs'
                 )
             bar.stage(f'{where}, seed {run_seed}: guard')
@@ -522,7 +539,11 @@ def run_experiment(
 
 
 def summarise(runs: list[dict], *, grid: RegionGrid) -> dict:
-    """The document's top level: per mask mean/std/worst over ``runs``, gains, ratios, mask stability."""
+    """
+    Return the document's top level.
+
+    Per mask mean/std/worst over ``runs``, gains, ratios, mask stability.
+    """
     document: dict = {name: _statistics([run[name] for run in runs]) for name in MASKS}
     gains = {name: [run['ucs'][name] - run['uniform'][name] for run in runs] for name in FIGURES}
     document['ucs_gain'] = {
@@ -550,7 +571,8 @@ def summarise(runs: list[dict], *, grid: RegionGrid) -> dict:
     document['mask_difference'] = {
         'raw': None if None in raw else float(np.mean(raw)),
         'deployed': None if None in deployed else float(np.mean(deployed)),
-        'note': 'mean absolute difference per region between masks of the same fold learned with different seeds',
+        'note': 'mean absolute difference per region between masks of the same fold learned with '
+        'different seeds',
     }
     document['grid'] = [grid.rows, grid.cols]
     document['mask'] = runs[0]['mask']

@@ -1,4 +1,5 @@
-"""What the graph commands (``topic``, ``param``, ``mask``) share: a short-lived client node.
+"""
+What the graph commands (``topic``, ``param``, ``mask``) share: a short-lived client node.
 
 :class:`ClientNode` joins the ROS graph of this shell: the project's DDS setup (the localhost
 Fast DDS profile, ``ROS_DOMAIN_ID`` of the environment as ``scripts/venv-run`` sets it, ROS's
@@ -31,12 +32,18 @@ SERVICE_TIMEOUT_S = 10.0
 
 
 class GraphError(Exception):
-    """The graph does not have what was asked for (a node, a topic, an answer): one line, exit 1."""
+    """
+    The graph does not have what was asked for: one line, exit 1.
+
+    A node, a topic, an answer.
+    """
 
 
 def graph_command(main):
-    """Wrap a command's ``main(args)``: a :class:`GraphError` is ``salience-ros CMD VERB: reason`` on
-    stderr and exit 1.
+    """
+    Wrap a command's ``main(args)``.
+
+    A :class:`GraphError` is ``salience-ros CMD VERB: reason`` on stderr and exit 1.
     """
 
     @functools.wraps(main)
@@ -55,7 +62,11 @@ def graph_command(main):
 
 
 def domain_id() -> int:
-    """The ROS domain of this shell: ``ROS_DOMAIN_ID`` (0..101), 0 when unset (ValueError when invalid)."""
+    """
+    Return the ROS domain of this shell.
+
+    ``ROS_DOMAIN_ID`` (0..101), 0 when unset (ValueError when invalid).
+    """
     text = os.environ.get('ROS_DOMAIN_ID', '').strip()
     try:
         return validate_domain_id(text) if text else 0
@@ -69,7 +80,7 @@ def absolute_node_name(name: str) -> str:
 
 
 def add_spin_time(parser, default: float, what: str) -> None:
-    """The ``--spin-time SEC`` option of the graph commands (``ros2``'s discovery wait)."""
+    """Add the ``--spin-time SEC`` option of the graph commands (``ros2``'s discovery wait)."""
     parser.add_argument(
         '--spin-time',
         type=seconds_argument,
@@ -91,7 +102,11 @@ def seconds_argument(text: str) -> float:
 
 
 class ClientNode:
-    """``with ClientNode(args) as client:`` a hidden node on this shell's domain, torn down on exit."""
+    """
+    A hidden node on this shell's domain, torn down on exit.
+
+    ``with ClientNode(args) as client:``.
+    """
 
     def __init__(self, args=None) -> None:
         self.domain = domain_id()
@@ -145,7 +160,10 @@ class ClientNode:
 
     # -- waiting ---------------------------------------------------------
     def spin_until(self, condition, timeout: float | None, *, period: float = 0.05) -> bool:
-        """Serve callbacks until ``condition()`` holds or ``timeout`` s pass (None: no end); whether it holds.
+        """
+        Serve callbacks until ``condition()`` holds or ``timeout`` s pass (None: no end).
+
+        Returns whether it holds.
 
         Each wait is at most ``period`` s, so a Ctrl-C is seen within that time.
         """
@@ -165,7 +183,11 @@ class ClientNode:
         }
 
     def wait_for_node(self, name: str, timeout: float) -> str:
-        """The full name of node ``name`` once it is discovered; GraphError naming it after ``timeout`` s."""
+        """
+        Return the full name of node ``name`` once it is discovered.
+
+        GraphError naming it after ``timeout`` s.
+        """
         full = absolute_node_name(name)
         if not self.spin_until(lambda: full in self.node_names(), timeout):
             raise GraphError(
@@ -176,7 +198,11 @@ class ClientNode:
 
     # -- services --------------------------------------------------------
     def call(self, service_type, service: str, request, *, timeout: float = SERVICE_TIMEOUT_S):
-        """The response of ``service`` to ``request``; GraphError when it is not there or does not answer."""
+        """
+        Return the response of ``service`` to ``request``.
+
+        GraphError when it is not there or does not answer.
+        """
         client = self.node.create_client(service_type, service)
         try:
             if not self.spin_until(client.service_is_ready, 5.0):
@@ -197,7 +223,11 @@ class ClientNode:
         return sorted(response.result.names)
 
     def get_parameters(self, node: str, names: list[str]) -> list:
-        """The ``ParameterValue``s of ``names`` on ``node``; GraphError naming the first that is not set."""
+        """
+        Return the ``ParameterValue``s of ``names`` on ``node``.
+
+        GraphError naming the first that is not set.
+        """
         response = self.call(
             GetParameters, f'{node}/get_parameters', GetParameters.Request(names=names)
         )
@@ -209,7 +239,11 @@ class ClientNode:
         return list(response.values)
 
     def set_parameter(self, node: str, name: str, value):
-        """Set ``name`` to ``value`` (a ``ParameterValue``) on ``node``; the node's ``SetParametersResult``."""
+        """
+        Set ``name`` to ``value`` (a ``ParameterValue``) on ``node``.
+
+        Returns the node's ``SetParametersResult``.
+        """
         request = SetParameters.Request(parameters=[ParameterMsg(name=name, value=value)])
         response = self.call(SetParameters, f'{node}/set_parameters', request)
         if len(response.results) != 1:

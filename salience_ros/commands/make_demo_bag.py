@@ -1,4 +1,8 @@
-"""``salience-ros make-demo-bag``: write the bundled synthetic route bag (bit for bit reproducible)."""
+"""
+``salience-ros make-demo-bag``.
+
+Write the bundled synthetic route bag (bit for bit reproducible).
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,7 @@
-"""``salience-ros mask get|set NODE``: a running SeqSLAM node's region mask (its ``mask`` parameter).
+"""
+``salience-ros mask get|set NODE``.
+
+A running SeqSLAM node's region mask (its ``mask`` parameter).
 
 ``get`` prints the ``mask_rows`` x ``mask_cols`` weights one row per line, top row first, as a
 YAML list of rows (so ``mask get NODE > m.yaml`` is a file ``mask set NODE --file m.yaml`` reads
@@ -12,9 +15,9 @@ from __future__ import annotations
 
 from rcl_interfaces.msg import ParameterType, ParameterValue
 
-from ..io.parameters import mask_from_file
 from .graph_client import ClientNode, graph_command, GraphError
 from .param import add_node_timeout, report_set_result
+from ..io.parameters import mask_from_file
 
 HELP = "get or set a running SeqSLAM node's region mask"
 DESCRIPTION = (
@@ -63,11 +66,15 @@ def parse_weights(text: str) -> list[float]:
 
 
 def format_mask(weights, *, rows: int, cols: int, node: str) -> str:
-    """The mask as a YAML list of ``rows`` rows of ``cols`` weights (exact: Python's shortest repr)."""
+    """
+    Return the mask as a YAML list of ``rows`` rows of ``cols`` weights.
+
+    Exact: Python's shortest repr.
+    """
     lines = [f'# {node} mask: {rows} x {cols} region weights, top row first']
     for r in range(rows):
         lines.append(
-            '- [' + ', '.join(repr(float(w)) for w in weights[r * cols : (r + 1) * cols]) + ']'
+            '- [' + ', '.join(repr(float(w)) for w in weights[r * cols:(r + 1) * cols]) + ']'
         )
     return '\n'.join(lines)
 

@@ -1,4 +1,8 @@
-"""``salience-ros nordland``: ``salience-ros evaluate`` on Nordland summer <-> winter, both ways."""
+"""
+``salience-ros nordland``: ``salience-ros evaluate`` on Nordland summer <-> winter.
+
+Both ways.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +11,11 @@ import sys
 
 
 def _default_nordland() -> Path:
-    """``../shared/data/nordland`` beside the working directory (the project root), else beside the source."""
+    """
+    Return ``../shared/data/nordland`` beside the working directory, else beside the source.
+
+    The working directory is the project root.
+    """
     for root in (Path.cwd(), Path(__file__).resolve().parents[2]):
         candidate = root.parent / 'shared' / 'data' / 'nordland'
         if candidate.is_dir():
@@ -40,7 +48,8 @@ def main(args) -> int:
     nordland = Path(args.nordland)
     if not (nordland / 'summer').is_dir() or not (nordland / 'winter').is_dir():
         print(
-            f'salience-ros nordland: error: no Nordland frames at {nordland} (expected summer/ and winter/); '
+            f'salience-ros nordland: error: no Nordland frames at {nordland} (expected summer/ '
+            'and winter/); '
             f'pass --nordland DIR',
             file=sys.stderr,
         )

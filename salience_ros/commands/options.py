@@ -1,5 +1,8 @@
-"""What several commands share: argument types, the matcher options over the shipped parameter files,
-reading an image folder with a progress line. Not a command itself.
+"""
+What several commands share.
+
+Argument types, the matcher options over the shipped parameter files, reading an image folder with
+a progress line. Not a command itself.
 """
 
 from __future__ import annotations
@@ -55,7 +58,11 @@ def frames(text: str) -> int:
 
 
 def add_matcher_arguments(parser: argparse.ArgumentParser) -> None:
-    """The matcher options (``--params-file``, ``--size``, ``--ds``, ``--mask`` ...) as one argument group."""
+    """
+    Add the matcher options as one argument group.
+
+    ``--params-file``, ``--size``, ``--ds``, ``--mask`` ...
+    """
     group = parser.add_argument_group(
         'matcher (defaults: config/camera_node.yaml, config/seqslam_node.yaml)'
     )
@@ -107,11 +114,15 @@ OPTION_PARAMETERS = {
 
 
 def matcher_parameters(args) -> tuple[dict, dict]:
-    """camera_node and seqslam_node parameters: the shipped files, ``--params-file``, then the options.
+    """
+    camera_node and seqslam_node parameters.
+
+    The shipped files, ``--params-file``, then the options.
 
     Raises SettingsError (ValueError) naming the file or option for a file without a section for
-    either node, a section or parameter of no node of the graph, a value of the wrong type or out of
-    the node's range, a mask file that cannot be used on the grid; nothing is read but these files.
+    either node, a section or parameter of no node of the graph, a value of the wrong type or out
+    of the node's range, a mask file that cannot be used on the grid; nothing is read but these
+    files.
     """
     from ..io import parameters
     from ..runner.graph import NODES
@@ -164,7 +175,11 @@ class MatcherSetup:
 
 
 def matcher_setup(args) -> MatcherSetup:
-    """:func:`matcher_parameters` as core options; raises ValueError for a bad mask or parameter."""
+    """
+    Return :func:`matcher_parameters` as core options.
+
+    Raises ValueError for a bad mask or parameter.
+    """
     from ..core.regions import RegionGrid, validate_mask
     from ..io import parameters
 
@@ -188,8 +203,10 @@ def matcher_setup(args) -> MatcherSetup:
 
 
 def read_folder(folder, *, options, progress: bool, files=None) -> np.ndarray:
-    """:func:`salience_ros.io.images.load_frames` of ``folder`` (or its ``files``, already listed) with a
-    ``reading NAME`` progress line.
+    """
+    Load the frames of ``folder`` with a ``reading NAME`` progress line.
+
+    :func:`salience_ros.io.images.load_frames` of ``folder`` (or its ``files``, already listed).
     """
     from ..io.images import list_images, load_frames
     from ..reporting.progress import Progress

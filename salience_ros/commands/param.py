@@ -1,4 +1,7 @@
-"""``salience-ros param list|get|set``: a running node's parameters, as ``ros2 param`` shows and sets them.
+"""
+``salience-ros param list|get|set``.
+
+A running node's parameters, as ``ros2 param`` shows and sets them.
 
 The same verbs, arguments and output as ``ros2 param`` of a full ROS 2 install: ``list`` prints
 the names sorted with a two-space indent, ``get`` prints ``Double value is: 1.0``, ``Double values
@@ -95,7 +98,7 @@ def add_arguments(parser) -> None:
 
 
 def value_line(value, *, hide_type: bool = False) -> str:
-    """A ``ParameterValue`` as ``ros2 param get`` prints it."""
+    """Return a ``ParameterValue`` as ``ros2 param get`` prints it."""
     if value.type == ParameterType.PARAMETER_NOT_SET:
         return 'None' if hide_type else 'Parameter not set.'
     if value.type not in _GET_LABELS:

@@ -1,4 +1,5 @@
-"""``salience-ros replay BAG [options] [--ros-args ...]``: run the replay node on a bag.
+"""
+``salience-ros replay BAG [options] [--ros-args ...]``: run the replay node on a bag.
 
 The options become the node's parameters (:func:`node_arguments`); only the options given are
 passed, so the node's defaults (``config/replay_node.yaml``) hold for the rest. Arguments after
@@ -45,7 +46,11 @@ def _depth(text: str) -> int:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``salience-ros replay``; every default is the node's (None here = not given)."""
+    """
+    Add the options of ``salience-ros replay``.
+
+    Every default is the node's (None here = not given).
+    """
     d = default_parameters(replay_node.NAME)
     parser.add_argument('bag', metavar='BAG', help='bag directory or .mcap/.db3 file')
     parser.add_argument(
@@ -85,7 +90,11 @@ def _float_text(value: float) -> str:
 
 
 def node_arguments(args: argparse.Namespace) -> list[str]:
-    """The replay node's ``--ros-args -p name:=value ...`` for the options given, then ``args.ros_args``."""
+    """
+    Return the replay node's ``--ros-args -p name:=value ...`` for the options given.
+
+    Then ``args.ros_args``.
+    """
     params = [f'bag_path:={json.dumps(args.bag)}']
     if args.rate is not None:
         params.append(f'rate:={_float_text(args.rate)}')

@@ -15,14 +15,21 @@ DESCRIPTION = (
     'Every argument, bag, parameter file and the output folder is checked before a node starts.'
 )
 EPILOG = (
-    'exit status: 0 every query frame answered; 1 some query frame got no answer (or a node or replay '
-    'failed); 2 a mistake in the arguments, files, domain or parameters (one line, nothing started '
-    'or left behind); 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM, 129 by SIGHUP: the nodes are '
+    'exit status: 0 every query frame answered; 1 some query frame got no answer (or a node or '
+    'replay '
+    'failed); 2 a mistake in the arguments, files, domain or parameters (one line, nothing '
+    'started '
+    'or left behind); 130 interrupted by SIGINT (Ctrl-C), 143 by SIGTERM, 129 by SIGHUP: the '
+    'nodes are '
     'stopped, the recording is finalised and the frames answered so far are summarised. Without '
-    "ROS_DOMAIN_ID the run is on this checkout's ROS domain (the one every 'scripts/venv-run' shell of it "
-    "and its activated venv use), so another shell attaches with 'salience-ros topic echo /place_match' or "
-    "'salience-ros param set /seqslam_node mask ...'; a domain another salience-ros run holds or where other "
-    "nodes already are is refused. With --keep-alive a stop signal after the bag is the run's normal end: "
+    "ROS_DOMAIN_ID the run is on this checkout's ROS domain (the one every 'scripts/venv-run' "
+    'shell of it '
+    "and its activated venv use), so another shell attaches with 'salience-ros topic echo "
+    "/place_match' or "
+    "'salience-ros param set /seqslam_node mask ...'; a domain another salience-ros run holds or "
+    'where other '
+    "nodes already are is refused. With --keep-alive a stop signal after the bag is the run's "
+    'normal end: '
     'exit 0 or 1 as above.'
 )
 
@@ -80,7 +87,8 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         '--json',
         metavar='PATH',
-        help="also write the run's counts and figures to this file as strict JSON (null for a figure "
+        help="also write the run's counts and figures to this file as strict JSON (null for a "
+        'figure '
         'without a value), also when interrupted or without ground truth',
     )
     parser.add_argument(
@@ -103,7 +111,8 @@ def main(args) -> int:
 
     if getattr(args, 'ros_args', None):
         _error(
-            '--ros-args: run takes no ROS arguments (-p NAME:=VALUE sets a seqslam_node parameter, '
+            '--ros-args: run takes no ROS arguments (-p NAME:=VALUE sets a seqslam_node '
+            'parameter, '
             '--params-file YAML parameters of every node)'
         )
         return 2
@@ -159,8 +168,10 @@ def main(args) -> int:
 
 
 def _conclude(result, args, bag: Path, interruption) -> int:
-    """Report ``result`` and write its --json file: the exit code (128 + signal when a stop signal came, but
-    for the one ending --keep-alive).
+    """
+    Report ``result`` and write its --json file.
+
+    The exit code (128 + signal when a stop signal came, but for the one ending --keep-alive).
     """
     code = report(result, bag_name=bag.name)
     if result.interrupted or not args.keep_alive:
@@ -184,7 +195,11 @@ def _conclude(result, args, bag: Path, interruption) -> int:
 
 
 def report(result, *, bag_name: str) -> int:
-    """Print the counts, the notes and the figures of ``result``; the exit code 0 (all answered) or 1."""
+    """
+    Print the counts, the notes and the figures of ``result``.
+
+    Returns the exit code: 0 (all answered) or 1.
+    """
     from ..reporting.figures import plot_pr_curves
     from ..reporting.tables import format_run_table
 
@@ -192,12 +207,14 @@ def report(result, *, bag_name: str) -> int:
     lost = run.queries - run.answered
     if result.interrupted:
         print(
-            f'\ninterrupted by {result.interrupted}: the nodes were stopped; summary of the frames answered so far'
+            f'\ninterrupted by {result.interrupted}: the nodes were stopped; summary of the '
+            'frames answered so far'
         )
     recorded = f'recorded to {result.output_bag}' if result.output_bag else 'nothing recorded'
     print(
         f'\n{run.answered}/{run.queries} query frames answered over DDS ({lost} '
-        f'{"not answered" if result.interrupted else "lost"}), {run.accepted} accepted matches; {recorded}'
+        f'{"not answered" if result.interrupted else "lost"}), {run.accepted} accepted matches; '
+        f'{recorded}'
     )
     for note in result.notes:
         print(note)
@@ -206,7 +223,8 @@ def report(result, *, bag_name: str) -> int:
         return 0 if lost == 0 else 1
     if run.scored_queries < run.queries:
         print(
-            f'scores over the first {run.scored_queries} of {run.queries} query frames (the run was interrupted)'
+            f'scores over the first {run.scored_queries} of {run.queries} query frames (the run '
+            'was interrupted)'
         )
     print(
         format_run_table(
@@ -226,7 +244,11 @@ def report(result, *, bag_name: str) -> int:
 def run_document(
     result, *, bag, reference_bag=None, rate: float, learn: float, exit_status: int
 ) -> dict:
-    """A run's counts and figures as a JSON document (figures None without ground truth or answers)."""
+    """
+    Return a run's counts and figures as a JSON document.
+
+    Figures are None without ground truth or answers.
+    """
     run, summary = result.run, result.run.summary
 
     def figure(name):
@@ -259,7 +281,11 @@ def run_document(
 
 
 def write_run_json(result, path: Path, **document) -> Path:
-    """Write :func:`run_document` of ``result`` to ``path`` (strict JSON: NaN and infinities as null)."""
+    """
+    Write :func:`run_document` of ``result`` to ``path``.
+
+    Strict JSON: NaN and infinities as null.
+    """
     from ..reporting.outputs import write_json
 
     return write_json(run_document(result, **document), path)

@@ -1,4 +1,7 @@
-"""``salience-ros topic list|echo``: the graph's topics and their messages, as ``ros2 topic`` shows them.
+"""
+``salience-ros topic list|echo``.
+
+The graph's topics and their messages, as ``ros2 topic`` shows them.
 
 ``list`` prints the topic names sorted (``-t`` adds the types in brackets, ``-c`` only counts
 them). ``echo TOPIC`` prints each message in the ``ros2 topic echo`` YAML layout (fields in
@@ -33,7 +36,8 @@ from .graph_client import add_spin_time, ClientNode, graph_command, GraphError
 
 HELP = "list the graph's topics, print a topic's messages (as 'ros2 topic')"
 DESCRIPTION = (
-    "The graph's topics and their messages, with the verbs, arguments and output of 'ros2 topic', on "
+    "The graph's topics and their messages, with the verbs, arguments and output of 'ros2 topic', "
+    'on '
     "this shell's ROS_DOMAIN_ID."
 )
 #: Arrays, bytes and strings longer than this are cut (``ros2 topic echo``'s default).
@@ -94,7 +98,8 @@ def add_arguments(parser) -> None:
         'message_type',
         nargs='?',
         metavar='TYPE',
-        help="type of the ROS message (e.g. 'geometry_msgs/msg/PointStamped'; default: the graph's)",
+        help="type of the ROS message (e.g. 'geometry_msgs/msg/PointStamped'; default: the "
+        "graph's)",
     )
     stop = echo.add_mutually_exclusive_group()
     stop.add_argument(
@@ -105,7 +110,8 @@ def add_arguments(parser) -> None:
         '--full-length',
         '-f',
         action='store_true',
-        help='output all elements of arrays, bytes and strings (default: cut after --truncate-length)',
+        help='output all elements of arrays, bytes and strings (default: cut after '
+        '--truncate-length)',
     )
     echo.add_argument(
         '--truncate-length',
@@ -133,7 +139,11 @@ def add_arguments(parser) -> None:
 
 # -- messages as YAML --------------------------------------------------------
 def _plain(value, limit: int | None):
-    """A message field as plain Python data for YAML: nested messages as dicts, arrays as lists."""
+    """
+    Return a message field as plain Python data for YAML.
+
+    Nested messages as dicts, arrays as lists.
+    """
     if isinstance(value, bytes):
         text = ''.join(chr(c) for c in value)
         return text[:limit] + '...' if limit is not None and len(text) > limit else text
@@ -152,7 +162,11 @@ def _plain(value, limit: int | None):
 
 
 def message_to_dict(message, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH) -> dict:
-    """A message as a dict of its fields in message order (what ``ros2 topic echo`` dumps)."""
+    """
+    Return a message as a dict of its fields in message order.
+
+    What ``ros2 topic echo`` dumps.
+    """
     return {
         name: _plain(getattr(message, name), truncate_length)
         for name in message.get_fields_and_field_types()
@@ -160,7 +174,11 @@ def message_to_dict(message, truncate_length: int | None = DEFAULT_TRUNCATE_LENG
 
 
 def message_to_yaml(message, truncate_length: int | None = DEFAULT_TRUNCATE_LENGTH) -> str:
-    """A message in the ``ros2 topic echo`` YAML layout (block style, fields in message order)."""
+    """
+    Return a message in the ``ros2 topic echo`` YAML layout.
+
+    Block style, fields in message order.
+    """
     return yaml.dump(
         message_to_dict(message, truncate_length),
         allow_unicode=True,
@@ -172,13 +190,16 @@ def message_to_yaml(message, truncate_length: int | None = DEFAULT_TRUNCATE_LENG
 
 # -- helpers -----------------------------------------------------------------
 def full_topic_name(name: str) -> str:
-    """``name`` expanded as a topic of a node in ``/`` (``place_match`` -> ``/place_match``); ValueError
-    naming it when it is not a valid topic name.
+    """
+    ``name`` expanded as a topic of a node in ``/`` (``place_match`` -> ``/place_match``).
+
+    ValueError naming it when it is not a valid topic name.
     """
     try:
         expanded = expand_topic_name(name, 'salience_ros_cli', '/')
         validate_full_topic_name(expanded)
-    except Exception as error:  # noqa: BLE001 - rclpy's name exceptions have no common ValueError base
+    # rclpy's name exceptions have no common ValueError base.
+    except Exception as error:  # noqa: BLE001
         reason = ' '.join(
             word for word in str(error).split() if word != '^'
         )  # rclpy points at the spot
@@ -187,7 +208,11 @@ def full_topic_name(name: str) -> str:
 
 
 def message_class(type_name: str):
-    """The Python class of ``pkg/msg/Name`` (or ``pkg/Name``); ValueError naming it when it is not installed."""
+    """
+    Return the Python class of ``pkg/msg/Name`` (or ``pkg/Name``).
+
+    ValueError naming it when it is not installed.
+    """
     parts = type_name.split('/')
     if len(parts) == 2:
         parts = [parts[0], 'msg', parts[1]]
@@ -202,8 +227,11 @@ def message_class(type_name: str):
 
 
 def matched_qos(node, topic: str, args) -> QoSProfile:
-    """``ros2 topic echo``'s choice: sensor data QoS, reliable / transient local when every publisher is
-    (the ``--qos-*`` options override).
+    """
+    ``ros2 topic echo``'s choice.
+
+    Sensor data QoS, reliable / transient local when every publisher is (the ``--qos-*`` options
+    override).
     """
     qos = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
@@ -221,7 +249,8 @@ def matched_qos(node, topic: str, args) -> QoSProfile:
             qos.reliability = ReliabilityPolicy.RELIABLE
         elif reliable:
             print(
-                'Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. Falling back to '
+                'Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. '
+                'Falling back to '
                 'QoSReliabilityPolicy.BEST_EFFORT as it will connect to all publishers',
                 file=sys.stderr,
             )
@@ -229,7 +258,8 @@ def matched_qos(node, topic: str, args) -> QoSProfile:
             qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
         elif latched:
             print(
-                'Some, but not all, publishers are offering QoSDurabilityPolicy.TRANSIENT_LOCAL. Falling back '
+                'Some, but not all, publishers are offering QoSDurabilityPolicy.TRANSIENT_LOCAL. '
+                'Falling back '
                 'to QoSDurabilityPolicy.VOLATILE as it will connect to all publishers',
                 file=sys.stderr,
             )
@@ -257,7 +287,11 @@ def _list(args) -> int:
 
 
 def _wait_for_publisher(client, topic: str, timeout: float) -> list[str]:
-    """The types of ``topic`` once it has a publisher (or, after ``timeout`` s, once it is known at all)."""
+    """
+    Return the types of ``topic`` once it has a publisher.
+
+    After ``timeout`` s, once it is known at all.
+    """
 
     def types() -> list[str]:
         return dict(client.node.get_topic_names_and_types()).get(topic, [])

@@ -1,4 +1,5 @@
-"""Place recognition metrics and the two ways a run is scored.
+"""
+Place recognition metrics and the two ways a run is scored.
 
 Every query frame contributes its best candidate match with a score (higher is
 more confident) and whether that candidate is correct by ground truth. A
@@ -40,7 +41,8 @@ class PrecisionRecall:
 
 
 def correct_by_index(matched, truth, *, tolerance: int) -> np.ndarray:
-    """True where a matched template index is within ``tolerance`` frames of the true one.
+    """
+    Return True where a matched template index is within ``tolerance`` frames of the true one.
 
     A negative true index means the query has no true match: never correct.
     """
@@ -54,7 +56,8 @@ def correct_by_index(matched, truth, *, tolerance: int) -> np.ndarray:
 
 
 def correct_by_distance(matched_positions, query_positions, *, tolerance_m: float) -> np.ndarray:
-    """True where the matched template lies within ``tolerance_m`` metres of the query position.
+    """
+    Return True where the matched template lies within ``tolerance_m`` metres of the query.
 
     Positions are (n, d) arrays in metres; rows with NaN are never correct.
     """
@@ -71,7 +74,8 @@ def correct_by_distance(matched_positions, query_positions, *, tolerance_m: floa
 
 
 def answered(scores) -> np.ndarray:
-    """True where a query has an answer: its score is a number (inf included), not NaN.
+    """
+    Return True where a query has an answer: its score is a number (inf included), not NaN.
 
     NaN = no answer yet (a partial sequence): never accepted, a miss for recall@1.
     """
@@ -79,7 +83,8 @@ def answered(scores) -> np.ndarray:
 
 
 def precision_recall(scores, correct, *, positives: int | None = None) -> PrecisionRecall:
-    """Precision and recall at every distinct threshold of ``scores`` (higher is better).
+    """
+    Precision and recall at every distinct threshold of ``scores`` (higher is better).
 
     ``correct``: whether each query's candidate is right. ``positives``: queries
     that have a true match (default: all, those with a NaN score included). Tied
@@ -118,7 +123,8 @@ def recall_at_full_precision(curve: PrecisionRecall) -> float:
 
 
 def pr_auc(curve: PrecisionRecall) -> float:
-    """Area under the precision-recall curve as average precision (0..1, higher is better).
+    """
+    Area under the precision-recall curve as average precision (0..1, higher is better).
 
     The sum over thresholds of precision times the recall gained there.
     """
@@ -129,7 +135,8 @@ def pr_auc(curve: PrecisionRecall) -> float:
 
 
 def recall_at_1(correct, *, scores=None, positives: int | None = None) -> float:
-    """Fraction of queries with a true match whose best candidate is correct (no threshold).
+    """
+    Fraction of queries with a true match whose best candidate is correct (no threshold).
 
     With ``scores``, a query whose score is NaN (no answer yet) is a miss.
     """
@@ -168,8 +175,11 @@ class Summary:
     def from_curve(
         cls, curve: PrecisionRecall, correct, *, scores, positives: int | None = None
     ) -> 'Summary':
-        """The figures of an already computed ``curve`` (of the same ``scores``, ``correct`` and
-        ``positives``); ``queries`` counts every query, NaN scores included.
+        """
+        Return the figures of an already computed ``curve``.
+
+        The curve is of the same ``scores``, ``correct`` and ``positives``; ``queries`` counts
+        every query, NaN scores included.
         """
         return cls(
             recall_at_full_precision(curve),
@@ -185,12 +195,14 @@ def threshold_at_full_precision(curve: PrecisionRecall) -> float:
     return float(curve.thresholds[perfect].min()) if np.any(perfect) else float('inf')
 
 
-# -- offline: the matcher over frame arrays, truth by template index ---------------------------------
+# -- offline: the matcher over frame arrays, truth by template index
+# ---------------------------------
 
 
 @dataclass
 class Evaluation:
-    """The outcome of matching every query frame once.
+    """
+    The outcome of matching every query frame once.
 
     ``matches``: best template per query; ``scores``: its distinctiveness margin
     (higher is better; NaN for a partial sequence: never accepted, a miss for
@@ -238,7 +250,7 @@ class Evaluation:
         )
 
     def at_tolerance(self, tolerance: int) -> 'Evaluation':
-        """The same matches scored at another tolerance (no difference matrix)."""
+        """Return the same matches scored at another tolerance (no difference matrix)."""
         return Evaluation.scored(
             self.matches,
             self.scores,
@@ -248,7 +260,7 @@ class Evaluation:
         )
 
     def figures(self) -> dict:
-        """The headline figures as plain numbers (the ``--json`` document)."""
+        """Return the headline figures as plain numbers (the ``--json`` document)."""
         return {
             'recall_at_100p': self.summary.recall_at_100p,
             'auc': self.summary.auc,
@@ -269,7 +281,8 @@ def run_matcher(
     keep_matrix: bool = True,
     progress: Callable[[], object] | None = None,
 ):
-    """Match every query online against ``templates``.
+    """
+    Match every query online against ``templates``.
 
     ``progress``: called after each query frame. Returns (matches, scores, ms per frame,
     difference matrix or None).
@@ -308,7 +321,8 @@ def evaluate(
     truth = np.arange(len(queries)) if truth is None else np.asarray(truth, dtype=np.int64)
     if truth.shape != (len(queries),):
         raise ValueError(
-            f'truth must hold one template index per query ({len(queries)}), got shape {truth.shape}'
+            f'truth must hold one template index per query ({len(queries)}), got shape '
+            f'{truth.shape}'
         )
     matches, scores, ms, matrix = run_matcher(
         templates,
@@ -324,11 +338,15 @@ def evaluate(
     )
 
 
-# -- over DDS: received candidates, truth by position -----------------------------------------------
+# -- over DDS: received candidates, truth by position
+# -----------------------------------------------
 
 
 def count_positives(reference: np.ndarray, queries: np.ndarray, *, tolerance_m: float) -> int:
-    """Query positions with some reference position within ``tolerance_m`` metres (NaN never counts).
+    """
+    Return the query positions with some reference position within ``tolerance_m`` metres.
+
+    NaN never counts.
 
     ``reference`` (m, d) and ``queries`` (n, d): positions in metres.
     """
@@ -336,13 +354,14 @@ def count_positives(reference: np.ndarray, queries: np.ndarray, *, tolerance_m: 
     queries = np.asarray(queries, dtype=np.float64)
     if reference.ndim != 2 or queries.ndim != 2 or reference.shape[1] != queries.shape[1]:
         raise ValueError(
-            f'positions must be (m, d) and (n, d) arrays, got {reference.shape} and {queries.shape}'
+            f'positions must be (m, d) and (n, d) arrays, got {reference.shape} and '
+            f'{queries.shape}'
         )
     if not tolerance_m >= 0:
         raise ValueError(f'tolerance_m must be >= 0 metres, got {tolerance_m}')
     count = 0
     for start in range(0, queries.shape[0], 512):
-        block = queries[start : start + 512]
+        block = queries[start:start + 512]
         distance = np.linalg.norm(block[:, None, :] - reference[None, :, :], axis=2)
         count += int(
             np.sum(
@@ -362,16 +381,16 @@ def evaluate_by_position(
     reference_frames: int,
     tolerance_m: float,
 ) -> tuple[Summary, PrecisionRecall] | None:
-    """Score the candidates a run received against the frames' positions.
+    """
+    Score the candidates a run received against the frames' positions.
 
     ``matches``, ``scores``, ``query_stamps_ns``: per received candidate, the matched template
-    index, its score (higher is better; NaN: a partial sequence, never accepted, a miss for recall@1)
-    and the query frame's stamp (ns). ``frame_stamps_ns`` (n,) and ``frame_positions`` (n, d >= 2,
-    metres, NaN = unknown): every frame in replay order; the first ``reference_frames`` are the
-    templates, the rest the queries. A candidate is correct
-    when its template lies within ``tolerance_m`` metres (x, y) of its query's position;
-    ``positives`` are the queries with some template that close. None when no frame has a
-    position or nothing was received.
+    index, its score (higher is better; NaN: a partial sequence, never accepted, a miss for
+    recall@1) and the query frame's stamp (ns). ``frame_stamps_ns`` (n,) and ``frame_positions``
+    (n, d >= 2, metres, NaN = unknown): every frame in replay order; the first ``reference_frames``
+    are the templates, the rest the queries. A candidate is correct when its template lies within
+    ``tolerance_m`` metres (x, y) of its query's position; ``positives`` are the queries with some
+    template that close. None when no frame has a position or nothing was received.
     """
     matches = np.asarray(matches, dtype=np.int64)
     scores = np.asarray(scores, dtype=np.float64)

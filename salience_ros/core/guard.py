@@ -1,4 +1,5 @@
-"""The mask guard: a learned mask is deployed only when it wins on held-out validation frames.
+"""
+The mask guard: a learned mask is deployed only when it wins on held-out validation frames.
 
 Validation frames are consecutive frames with ground truth that the learner did not train
 on. For each of them the caller keeps its per-region differences to the templates
@@ -49,7 +50,8 @@ BLEND_STEPS = (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0)
 
 
 def blend(weights, alpha: float, *, base=None) -> np.ndarray:
-    """``(1 - alpha) * base + alpha * weights``, both scaled to a maximum of 1 (``base``: uniform).
+    """
+    ``(1 - alpha) * base + alpha * weights``, both scaled to a maximum of 1 (``base``: uniform).
 
     ``alpha`` in [0, 1]: 0 gives ``base``, 1 the learned ``weights``. float32, max 1.
     """
@@ -64,8 +66,11 @@ def blend(weights, alpha: float, *, base=None) -> np.ndarray:
 
 
 def mask_step(mask, base) -> float:
-    """How far ``mask`` is from ``base``: the mean absolute difference per region, both scaled
-    to a maximum of 1 (0 = the same mask; at most 1). Lower = a smaller change.
+    """
+    How far ``mask`` is from ``base``.
+
+    The mean absolute difference per region, both scaled to a maximum of 1 (0 = the same mask; at
+    most 1). Lower = a smaller change.
     """
     a = validate_mask(mask, regions=np.size(mask)).astype(np.float64)
     b = validate_mask(base, regions=a.size).astype(np.float64)
@@ -73,8 +78,11 @@ def mask_step(mask, base) -> float:
 
 
 def step_limited_alpha(weights, *, base, max_step: float) -> float:
-    """The largest blend factor whose :func:`blend` of ``base`` towards ``weights`` moves at most
-    ``max_step`` per region (:func:`mask_step`); 1.0 when the learned weights themselves do.
+    """
+    Return the largest blend factor that moves at most ``max_step`` per region.
+
+    The :func:`blend` of ``base`` towards ``weights`` at that factor moves at most ``max_step`` per
+    region (:func:`mask_step`); 1.0 when the learned weights themselves do.
     """
     if not 0.0 < float(max_step) <= 1.0:
         raise ValueError(f'max_step must be in (0, 1], got {max_step}')
@@ -93,8 +101,11 @@ def step_limited_alpha(weights, *, base, max_step: float) -> float:
 
 @dataclass(frozen=True)
 class ValidationSet:
-    """Consecutive validation frames: ``region_differences`` (frames, templates, regions) float32,
-    patch-std units, lower = more similar; ``correct`` (frames, templates) bool.
+    """
+    Consecutive validation frames.
+
+    ``region_differences`` (frames, templates, regions) float32, patch-std units, lower = more
+    similar; ``correct`` (frames, templates) bool.
     """
 
     region_differences: np.ndarray
@@ -126,7 +137,10 @@ class ValidationSet:
 def validation_summary(
     validation, mask, *, grid: RegionGrid, options: SeqSLAMOptions, backend=None
 ) -> Summary:
-    """Recall at 100% precision, AUC and recall@1 (0..1, higher is better) of ``mask`` on ``validation``.
+    """
+    Return recall at 100% precision, AUC and recall@1 of ``mask`` on ``validation``.
+
+    0..1, higher is better.
 
     ``validation``: a :class:`ValidationSet`, or several (stretches of the route, each matched
     on its own, their answers pooled into one curve). The frames of a stretch are matched in
@@ -167,7 +181,7 @@ def _answers(
                 std_floor=options.contrast_std_floor,
             ).copy()
         )
-        window = window[-options.ds :]
+        window = window[-options.ds:]
         sequence, _ = backend.path_scores(window, templates, vmin=options.vmin, vmax=options.vmax)
         best, margin = distinctiveness(sequence, exclusion_radius=options.exclusion_radius)
         scores[k] = margin if len(window) >= options.ds else np.nan
@@ -176,7 +190,8 @@ def _answers(
 
 
 def objective(summary: Summary) -> float:
-    """The guard's validation score: the PR AUC (0..1, higher is better).
+    """
+    Return the guard's validation score: the PR AUC (0..1, higher is better).
 
     Recall at 100% precision is reported, not chosen on: it hinges on the single
     highest-scoring false match, and between neighbouring blends it jumped by tenths on
@@ -188,7 +203,8 @@ def objective(summary: Summary) -> float:
 
 @dataclass(frozen=True)
 class GuardDecision:
-    """What :func:`choose_mask` deployed and why.
+    """
+    What :func:`choose_mask` deployed and why.
 
     ``mask``: the deployed mask (float32, max 1); ``alpha``: its blend factor (0 = the mask
     in force kept); ``baseline``: the in-force mask's validation figures; ``tried``: (alpha,
@@ -213,8 +229,11 @@ class GuardDecision:
 def candidate_masks(
     weights, *, base=None, steps: Sequence[float] = BLEND_STEPS, max_step: float | None = None
 ) -> tuple[np.ndarray, list[tuple[float, np.ndarray]]]:
-    """What :func:`choose_mask` scores: ``base`` (the mask in force, default uniform) scaled to a
-    maximum of 1, and the (alpha, blend towards ``weights``) of every step, alpha ascending.
+    """
+    Return what :func:`choose_mask` scores.
+
+    ``base`` (the mask in force, default uniform) scaled to a maximum of 1, and the (alpha, blend
+    towards ``weights``) of every step, alpha ascending.
 
     With ``max_step`` the :func:`step_limited_alpha` blend is among them too (when it is not
     already a step), so a limited push has validation figures of its own.
@@ -252,7 +271,10 @@ def choose_mask(
     positives: int | None = None,
     max_step: float | None = None,
 ) -> GuardDecision:
-    """The blend of ``base`` (the mask in force, default uniform) towards ``weights`` that wins on validation.
+    """
+    Return the blend of ``base`` towards ``weights`` that wins on validation.
+
+    ``base``: the mask in force, default uniform.
 
     ``score(mask)`` gives a mask's validation :class:`Summary`; every mask of
     :func:`candidate_masks` is scored, then :func:`decide` chooses.
@@ -280,8 +302,10 @@ def decide(
     positives: int | None = None,
     max_step: float | None = None,
 ) -> GuardDecision:
-    """The guard's choice from the scores of :func:`candidate_masks` (``baseline``: the base mask's;
-    ``tried``: (alpha, figures) of the blends).
+    """
+    Return the guard's choice from the scores of :func:`candidate_masks`.
+
+    ``baseline``: the base mask's; ``tried``: (alpha, figures) of the blends.
 
     A blend qualifies when its :func:`objective` beats the base's by ``margin`` or more, and by
     at least one frame's worth (1 / ``positives``, the validation frames with a true match) when
@@ -336,10 +360,14 @@ def decide(
             f'{chosen.auc:.3f} against {base_text}'
         )
         if limited:
-            reason += f' (a step of at most {max_step:g} per region towards blend {winner:g}, the winner)'
+            reason += (
+                f' (a step of at most {max_step:g} per region towards blend {winner:g}, '
+                'the winner)'
+            )
     elif limited:
         reason = (
-            f'blend {winner:g} wins on validation but moves the mask more than {max_step:g} per region and '
+            f'blend {winner:g} wins on validation but moves the mask more than {max_step:g} per '
+            'region and '
             f'no smaller step is as good as the mask in force ({base_text}): kept'
         )
     else:
@@ -353,7 +381,10 @@ def decide(
 
 
 def region_gap(region_differences, correct) -> np.ndarray | None:
-    """Per region: mean difference to the wrong templates minus mean difference to the correct ones.
+    """
+    Return per region the gap between wrong and correct templates' mean differences.
+
+    Per region: mean difference to the wrong templates minus mean difference to the correct ones.
 
     Patch-std units, higher = the region tells this frame's place apart better. None when
     the frame has no correct or no wrong template.
@@ -371,7 +402,8 @@ def region_gap(region_differences, correct) -> np.ndarray | None:
 
 
 def discriminability_mask(gaps) -> np.ndarray:
-    """The d' mask from per-frame :func:`region_gap` rows (frames, regions).
+    """
+    Return the d' mask from per-frame :func:`region_gap` rows (frames, regions).
 
     Per region: the mean gap over frames divided by its standard deviation over frames,
     clipped at 0 and scaled to a maximum of 1 (uniform when no region separates). float32.
@@ -391,8 +423,11 @@ def discriminability_mask(gaps) -> np.ndarray:
 
 
 class WeightDrift:
-    """How far the learned weights moved over the last ``window`` training iterations: the mean
-    absolute change per region (0..1, lower = settled), from snapshots :meth:`record` keeps.
+    """
+    How far the learned weights moved over the last ``window`` training iterations.
+
+    The mean absolute change per region (0..1, lower = settled), from snapshots :meth:`record`
+    keeps.
     """
 
     def __init__(self, window: int) -> None:
@@ -406,11 +441,15 @@ class WeightDrift:
             self._snapshots.clear()  # a population replaced: start over
         self._snapshots.append((int(iterations), np.asarray(weights, dtype=np.float64).copy()))
         while len(self._snapshots) > 1 and self._snapshots[1][0] <= iterations - self.window:
-            self._snapshots.popleft()  # keep one snapshot at least ``window`` old, and the newer ones
+            # Keep one snapshot at least ``window`` old, and the newer ones.
+            self._snapshots.popleft()
 
     def drift(self) -> float | None:
-        """Mean |change| per region between the newest snapshot and the newest one at least
-        ``window`` iterations older; None until there is one.
+        """
+        Return the mean |change| per region over the last ``window`` iterations.
+
+        Between the newest snapshot and the newest one at least ``window`` iterations older; None
+        until there is one.
         """
         if len(self._snapshots) < 2:
             return None
@@ -419,8 +458,11 @@ class WeightDrift:
 
 
 class WarmUp:
-    """The guard's warm-up: over once the learned weights moved at most ``limit`` per region over
-    the last ``window`` iterations (:class:`WeightDrift`); ``limit`` >= 1: no warm-up.
+    """
+    The guard's warm-up.
+
+    Over once the learned weights moved at most ``limit`` per region over the last ``window``
+    iterations (:class:`WeightDrift`); ``limit`` >= 1: no warm-up.
     """
 
     def __init__(self, window: int, limit: float) -> None:
@@ -439,13 +481,17 @@ class WarmUp:
             return None
         said = 'not measured yet' if moved is None else f'moved {moved:.3f}'
         return (
-            f'warm-up: the learned weights {said} per region over the last {self.drift.window} iterations; '
+            f'warm-up: the learned weights {said} per region over the last {self.drift.window} '
+            'iterations; '
             f'the guard runs once they move at most {self.limit:g}'
         )
 
     def announcement(self) -> str | None:
-        """The one line saying the warm-up just ended (None after it was taken)."""
+        """Return the one line saying the warm-up just ended (None after it was taken)."""
         if self.announced:
             return None
         self.announced = True
-        return f'warm-up over: the learned weights moved {self.moved:.3f} per region over the last {self.drift.window}'
+        return (
+            f'warm-up over: the learned weights moved {self.moved:.3f} per region over the '
+            f'last {self.drift.window}'
+        )

@@ -1,4 +1,5 @@
-"""The match image: a query frame and its matched template side by side, the region mask overlaid.
+"""
+The match image: a query frame and its matched template side by side, the region mask overlaid.
 
 Layout of :func:`match_image` (``rgb8``, rows x columns x 3)::
 
@@ -45,7 +46,8 @@ def _panel(frame: np.ndarray, tint: np.ndarray, border: np.ndarray, scale: int) 
 
 
 def match_image(query, template, *, grid: RegionGrid, mask) -> np.ndarray:
-    """Draw ``query`` and ``template`` (processed uint8 frames of ``grid``'s size) with ``mask``.
+    """
+    Draw ``query`` and ``template`` (processed uint8 frames of ``grid``'s size) with ``mask``.
 
     Returns the ``rgb8`` image of the module's layout; ValueError for frames of another size or
     dtype, or an invalid mask.

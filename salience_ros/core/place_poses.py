@@ -1,4 +1,7 @@
-"""Poses of the stored templates and the pose of a place match, with its covariance (numpy, no ROS).
+"""
+Poses of the stored templates and the pose of a place match, with its covariance.
+
+numpy, no ROS.
 
 A pose is seven floats ``(x, y, z, qx, qy, qz, qw)``: a position in metres and a unit quaternion,
 in the frame its source gave (a frame id kept beside it). A template whose pose is unknown has a
@@ -45,7 +48,11 @@ def validate_pose(pose) -> np.ndarray:
 
 
 class TemplatePoses:
-    """The pose of each stored template (NaN rows where unknown) and its frame id, in template order."""
+    """
+    The pose of each stored template and its frame id, in template order.
+
+    NaN rows where unknown.
+    """
 
     def __init__(self, poses=None, frame_ids=()) -> None:
         poses = np.empty((0, 7)) if poses is None else np.array(poses, dtype=np.float64)
@@ -84,7 +91,7 @@ class TemplatePoses:
         self._frames.append('')
         return self.count - 1
 
-    def set(self, index: int, pose, frame_id: str) -> None:
+    def set(self, index: int, pose, frame_id: str) -> None:  # noqa: A003
         """Record template ``index``'s pose (validated) in ``frame_id``."""
         if not 0 <= index < self.count:
             raise ValueError(f'template {index} outside 0..{self.count - 1}')
@@ -100,7 +107,8 @@ class TemplatePoses:
 
 
 def sequence_templates(end: int, *, velocity: float, frames: int) -> np.ndarray:
-    """Return the templates of a straight sequence path, newest first.
+    """
+    Return the templates of a straight sequence path, newest first.
 
     The path ends at template ``end`` with slope ``velocity`` (templates per query frame) over
     ``frames`` query frames; indices before the first template are left out.

@@ -1,4 +1,5 @@
-"""Image preprocessing for SeqSLAM: greyscale, crop, area resize, patch normalisation.
+"""
+Image preprocessing for SeqSLAM: greyscale, crop, area resize, patch normalisation.
 
 A processed frame is a small ``uint8`` image whose pixels are patch-normalised
 intensities: ``128 + QUANTISATION_SCALE * z`` clipped to 0..255, where ``z`` is
@@ -20,7 +21,8 @@ QUANTISATION_OFFSET = 128.0
 
 
 def to_greyscale(image: np.ndarray) -> np.ndarray:
-    """Return ``image`` as a 2-D ``float32`` greyscale array with values in 0..1.
+    """
+    Return ``image`` as a 2-D ``float32`` greyscale array with values in 0..1.
 
     Accepts ``uint8`` or ``uint16`` arrays shaped (H, W), (H, W, 1), (H, W, 3)
     (RGB channel order) or (H, W, 4) (RGBA; alpha is ignored). Colour is
@@ -51,7 +53,8 @@ def to_greyscale(image: np.ndarray) -> np.ndarray:
 
 
 def crop(image: np.ndarray, roi: tuple[int, int, int, int] | None) -> np.ndarray:
-    """Cut the region of interest ``roi = (x, y, width, height)`` in pixels out of ``image``.
+    """
+    Cut the region of interest ``roi = (x, y, width, height)`` in pixels out of ``image``.
 
     ``None`` returns ``image`` unchanged. The region must lie inside the image.
     """
@@ -63,7 +66,7 @@ def crop(image: np.ndarray, roi: tuple[int, int, int, int] | None) -> np.ndarray
     height, width = image.shape[:2]
     if w <= 0 or h <= 0 or x < 0 or y < 0 or x + w > width or y + h > height:
         raise ValueError(f'roi {roi!r} is not inside the {width}x{height} image')
-    return image[y : y + h, x : x + w]
+    return image[y:y + h, x:x + w]
 
 
 def resize_area(image: np.ndarray, *, width: int, height: int) -> np.ndarray:
@@ -76,7 +79,8 @@ def resize_area(image: np.ndarray, *, width: int, height: int) -> np.ndarray:
 
 
 def patch_normalise(image: np.ndarray, *, patch_side: int) -> np.ndarray:
-    """Return the per-patch z-score of a 2-D float image (``float32``, same shape).
+    """
+    Return the per-patch z-score of a 2-D float image (``float32``, same shape).
 
     The image is tiled with ``patch_side`` x ``patch_side`` patches (edge patches
     are smaller when the side does not divide the image). Each pixel becomes its
@@ -116,7 +120,8 @@ def quantise(z: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class PreprocessOptions:
-    """How a camera image becomes a SeqSLAM frame.
+    """
+    How a camera image becomes a SeqSLAM frame.
 
     ``width`` x ``height``: processed size in pixels (paper 48x16; OpenSeqSLAM 64x32).
     ``patch_side``: patch normalisation side in processed pixels (0 disables it).
@@ -140,7 +145,8 @@ class PreprocessOptions:
 def preprocess(
     image: np.ndarray, *, options: PreprocessOptions = PreprocessOptions()
 ) -> np.ndarray:
-    """Turn a camera image into a processed SeqSLAM frame (``uint8``, height x width).
+    """
+    Turn a camera image into a processed SeqSLAM frame (``uint8``, height x width).
 
     Greyscale, crop to ``options.roi``, area resize, patch normalisation, quantisation.
     With ``patch_side == 0`` the frame is the resized grey image scaled to 0..255.

@@ -1,4 +1,5 @@
-"""Region grids and salience masks.
+"""
+Region grids and salience masks.
 
 A region grid splits a processed frame into ``rows`` x ``cols`` rectangles
 (paper: 3 x 6). A mask is one non-negative weight per region, row-major; it is
@@ -18,7 +19,8 @@ PAPER_MASKS = ('uniform', 'ucs', 'inverse_ucs', 'binary_inverse_ucs', 'top_regio
 
 @dataclass(frozen=True)
 class RegionGrid:
-    """A ``rows`` x ``cols`` grid over a ``height`` x ``width`` pixel frame.
+    """
+    A ``rows`` x ``cols`` grid over a ``height`` x ``width`` pixel frame.
 
     Boundaries are rounded evenly spaced pixel positions, so regions differ by at
     most one pixel in size when the grid does not divide the frame.
@@ -41,7 +43,7 @@ class RegionGrid:
 
     @property
     def size(self) -> int:
-        """Number of regions."""
+        """Return the number of regions."""
         return self.rows * self.cols
 
     @cached_property
@@ -69,7 +71,8 @@ class RegionGrid:
 
 
 def validate_mask(mask, *, regions: int) -> np.ndarray:
-    """Return ``mask`` as a ``float32`` vector of ``regions`` weights, or raise ValueError.
+    """
+    Return ``mask`` as a ``float32`` vector of ``regions`` weights, or raise ValueError.
 
     A valid mask has exactly ``regions`` entries (any shape with that many
     elements, read row-major), all finite and >= 0, and at least one > 0.
@@ -96,7 +99,8 @@ def uniform_mask(regions: int) -> np.ndarray:
 
 
 def paper_mask(name: str, learned) -> np.ndarray:
-    """One of the paper's six masks (Table 1) derived from learned region weights.
+    """
+    One of the paper's six masks (Table 1) derived from learned region weights.
 
     ``uniform``: all ones. ``ucs``: the learned weights scaled to a maximum of 1.
     ``inverse_ucs``: ``max - w`` (the top region gets 0). ``binary_inverse_ucs``:

@@ -1,4 +1,5 @@
-"""The paper's region-salience learner (section 3.3, Algorithm 1) on the UCS machinery.
+"""
+The paper's region-salience learner (section 3.3, Algorithm 1) on the UCS machinery.
 
 A classifier's condition is a binary mask over the grid's regions (1 = the
 region is used); there is a single class. It reuses
@@ -71,7 +72,8 @@ def _default_ucs() -> UCSParameters:
 
 @dataclass(frozen=True)
 class SalienceParameters:
-    """Options of the salience learner.
+    """
+    Options of the salience learner.
 
     ``ucs``: the shared UCS parameters (N = 400, P# = 0.5; the rest the
     literature defaults of :class:`UCSParameters`).
@@ -100,7 +102,8 @@ class SalienceParameters:
             raise ValueError(f'ucs must be UCSParameters, got {type(self.ucs).__name__}')
         if self.threshold_mode not in ('zscore', 'relative', 'absolute'):
             raise ValueError(
-                f"threshold_mode must be 'zscore', 'relative' or 'absolute', got {self.threshold_mode!r}"
+                "threshold_mode must be 'zscore', 'relative' or 'absolute', got "
+                f'{self.threshold_mode!r}'
             )
         if not 0.0 < self.threshold < np.inf:
             raise ValueError(f'threshold must be finite and > 0, got {self.threshold}')
@@ -155,7 +158,8 @@ class SalienceLearner(ClassifierPopulation):
         correct = np.asarray(correct_templates)
         if correct.shape != (D.shape[0],) or correct.dtype != bool:
             raise ValueError(
-                f'correct_templates must be ({D.shape[0]},) bool, got {correct.shape} {correct.dtype}'
+                f'correct_templates must be ({D.shape[0]},) bool, got {correct.shape} '
+                f'{correct.dtype}'
             )
         return D, correct
 
@@ -169,7 +173,11 @@ class SalienceLearner(ClassifierPopulation):
     def _evaluate(
         self, terms: tuple, conditions: np.ndarray, correct: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(matches, correct) flags of each row of ``conditions`` (bool (n, regions)) for one frame."""
+        """
+        Return the (matches, correct) flags of each row of ``conditions`` for one frame.
+
+        ``conditions``: bool (n, regions).
+        """
         weighted, mean, covariance = terms
         p = self.salience_parameters
         cond = conditions.astype(np.float32)
@@ -189,7 +197,8 @@ class SalienceLearner(ClassifierPopulation):
         return matches, correct[best]
 
     def train(self, region_differences, correct_templates) -> None:
-        """One UCS iteration on a training frame.
+        """
+        One UCS iteration on a training frame.
 
         ``region_differences``: (templates, regions) mean absolute differences of
         the frame to each template (patch-std units). ``correct_templates``:
@@ -234,7 +243,7 @@ class SalienceLearner(ClassifierPopulation):
         without[:, every, every] = False
         variants = np.concatenate((with_region.reshape(-1, regions), without.reshape(-1, regions)))
         separation = self._separation(terms, correct, variants)
-        gain = separation[: n * regions] - separation[n * regions :]
+        gain = separation[: n * regions] - separation[n * regions:]
         usable = without.reshape(-1, regions).any(
             axis=1
         )  # a rule of the one region alone has no "without"
@@ -247,7 +256,11 @@ class SalienceLearner(ClassifierPopulation):
         self._salience += min(rate, 1.0) * (contribution - self._salience)
 
     def _separation(self, terms: tuple, correct: np.ndarray, conditions: np.ndarray) -> np.ndarray:
-        """Per row of ``conditions``: (mean sum - best correct sum) / std sum over templates (higher = better)."""
+        """
+        Return the score of each row of ``conditions``.
+
+        Per row: (mean sum - best correct sum) / std sum over templates (higher = better).
+        """
         weighted, mean, covariance = terms
         cond = conditions.astype(np.float32)
         sums = weighted[correct] @ cond.T
@@ -287,9 +300,11 @@ class SalienceLearner(ClassifierPopulation):
         return self._frames_matched
 
     def region_weights(self) -> np.ndarray:
-        """One weight per region in 0..1 (float32; higher = more salient): the running mean of the
-        regions' contributions scaled from the lowest (0) to the highest (1), see the module
-        docstring; uniform ones before any contribution was measured.
+        """
+        One weight per region in 0..1 (float32; higher = more salient).
+
+        The running mean of the regions' contributions scaled from the lowest (0) to the highest
+        (1), see the module docstring; uniform ones before any contribution was measured.
         """
         spread = float(np.ptp(self._salience)) if self._salience_samples else 0.0
         if spread <= 0.0:
@@ -297,8 +312,11 @@ class SalienceLearner(ClassifierPopulation):
         return ((self._salience - self._salience.min()) / spread).astype(np.float32)
 
     def population_weights(self) -> np.ndarray:
-        """The read-out of the population now: per region the sum of fitness x accuracy of the
-        experienced classifiers using it, max 1 (uniform when none); steadier: :meth:`region_weights`.
+        """
+        Return the read-out of the population now.
+
+        Per region the sum of fitness x accuracy of the experienced classifiers using it, max 1
+        (uniform when none); steadier: :meth:`region_weights`.
         """
         n = self._size
         s = self._stats[:n]
@@ -311,7 +329,7 @@ class SalienceLearner(ClassifierPopulation):
         return (weights / weights.max()).astype(np.float32)
 
     def state(self) -> dict:
-        """Population, counters, grid and generator state as numpy arrays (np.savez-safe)."""
+        """Return the population, counters, grid and generator state as arrays (np.savez-safe)."""
         document = self._core_state()
         document['grid'] = np.array(
             [self.grid.height, self.grid.width, self.grid.rows, self.grid.cols], dtype=np.int64

@@ -1,4 +1,5 @@
-"""UCS: the supervised, accuracy-based Michigan learning classifier system.
+"""
+UCS: the supervised, accuracy-based Michigan learning classifier system.
 
 Over 400 lines on purpose: the classifier system is one algorithm whose steps (match, covering,
 updates, GA, subsumption, deletion) share the population arrays; split, each piece would need
@@ -60,32 +61,30 @@ _STAT_COLUMNS = 7
 
 @dataclass(frozen=True)
 class UCSParameters:
-    """Every UCS parameter, with its literature default and source.
+    """
+    Every UCS parameter, with its literature default and source.
 
-    ``population_size`` (N): maximum sum of numerosities. 2000 is the XCS value
-    for the 20-multiplexer [BW01]; 800 is the one for the 11-multiplexer.
-    ``acc0`` = 0.99, ``nu`` = 10, ``beta`` = 0.2: accuracy threshold, accuracy
-    exponent and learning rate of eq. 4-6 [OB08; salience paper 3.3].
-    ``theta_ga`` = 25: GA when the mean time since the last GA in [C] exceeds it [OB08, BW01].
-    ``tournament_fraction`` (tau) = 0.4: fraction of [C]'s micro-classifiers in the tournament [OB08, BSG03].
-    ``crossover_probability`` (chi) = 0.8 and ``crossover`` "two_point" (or "uniform") [OB08].
-    ``mutation_probability`` (mu) = 0.04 per bit: niche mutation, a cared bit
-    becomes don't-care and a don't-care takes the input's value [BW01, OB08].
-    ``mutate_class`` = False: the class is not mutated, so children of [C] keep its
-    class; True mutates it with probability mu to a random other class (an option of [BG03]).
-    ``theta_sub`` = 20: experience needed to subsume; a subsumer also needs acc > acc0 [OB08].
-    ``ga_subsumption``, ``correct_set_subsumption`` = True [OB08].
-    ``theta_del`` = 20, ``delta`` = 0.1: deletion vote cs * num, raised by
-    mean(F/num) / (F/num) for experienced classifiers with F/num < delta * mean [BW01, OB08].
-    ``p_hash`` (P#) = 0.33: covering don't-care probability [BW01, multiplexer runs].
-    ``initial_fitness`` = 0.01: fitness of covered and GA classifiers. With
-    fitness sharing a niche's fitness sums to about 1, so the salience paper's
-    F = 1 (section 2.5) would let an untried classifier outvote a whole niche;
-    0.01 is the XCS value F_I [BW01].
-    ``vote_exponent`` = 1: test-mode vote weight of a macro-classifier is F**exponent,
-    summed per class over [M]. F is the shared fitness, which already grows with
-    numerosity (eq. 5), so it is not multiplied by num again [OB08, sharing].
-    ``mam`` = True: moyenne adaptive modifiée for the cs estimate while exp < 1/beta [BW01].
+    ``population_size`` (N): maximum sum of numerosities. 2000 is the XCS value for the
+    20-multiplexer [BW01]; 800 is the one for the 11-multiplexer. ``acc0`` = 0.99, ``nu`` = 10,
+    ``beta`` = 0.2: accuracy threshold, accuracy exponent and learning rate of eq. 4-6 [OB08;
+    salience paper 3.3]. ``theta_ga`` = 25: GA when the mean time since the last GA in [C] exceeds
+    it [OB08, BW01]. ``tournament_fraction`` (tau) = 0.4: fraction of [C]'s micro-classifiers in
+    the tournament [OB08, BSG03]. ``crossover_probability`` (chi) = 0.8 and ``crossover``
+    "two_point" (or "uniform") [OB08]. ``mutation_probability`` (mu) = 0.04 per bit: niche
+    mutation, a cared bit becomes don't-care and a don't-care takes the input's value [BW01, OB08].
+    ``mutate_class`` = False: the class is not mutated, so children of [C] keep its class; True
+    mutates it with probability mu to a random other class (an option of [BG03]). ``theta_sub`` =
+    20: experience needed to subsume; a subsumer also needs acc > acc0 [OB08]. ``ga_subsumption``,
+    ``correct_set_subsumption`` = True [OB08]. ``theta_del`` = 20, ``delta`` = 0.1: deletion vote
+    cs * num, raised by mean(F/num) / (F/num) for experienced classifiers with F/num < delta * mean
+    [BW01, OB08]. ``p_hash`` (P#) = 0.33: covering don't-care probability [BW01, multiplexer runs].
+    ``initial_fitness`` = 0.01: fitness of covered and GA classifiers. With fitness sharing a
+    niche's fitness sums to about 1, so the salience paper's F = 1 (section 2.5) would let an
+    untried classifier outvote a whole niche; 0.01 is the XCS value F_I [BW01]. ``vote_exponent`` =
+    1: test-mode vote weight of a macro-classifier is F**exponent, summed per class over [M]. F is
+    the shared fitness, which already grows with numerosity (eq. 5), so it is not multiplied by num
+    again [OB08, sharing]. ``mam`` = True: moyenne adaptive modifiée for the cs estimate while exp
+    < 1/beta [BW01].
     """
 
     population_size: int = 2000
@@ -139,7 +138,8 @@ class UCSParameters:
 
 @dataclass(frozen=True)
 class PopulationArrays:
-    """A copy of the population, one row per macro-classifier.
+    """
+    A copy of the population, one row per macro-classifier.
 
     ``care``/``value``: (n, bits) bool conditions (value is False where not cared);
     ``klass``: predicted class; ``experience``, ``correct``: counts; ``accuracy``
@@ -177,7 +177,8 @@ def unpack_bits(words: np.ndarray, n: int) -> np.ndarray:
 
 
 class ClassifierPopulation:
-    """The UCS machinery shared by :class:`UCS` and the salience learner.
+    """
+    The UCS machinery shared by :class:`UCS` and the salience learner.
 
     Holds the struct-of-arrays population and does parameter update, correct-set
     and GA subsumption, the GA (tournament selection, crossover, niche mutation)
@@ -227,7 +228,7 @@ class ClassifierPopulation:
 
     @property
     def population(self) -> PopulationArrays:
-        """A copy of the population's arrays (see :class:`PopulationArrays`)."""
+        """Return a copy of the population's arrays (see :class:`PopulationArrays`)."""
         n = self._size
         s = self._stats[:n]
         return PopulationArrays(
@@ -389,7 +390,11 @@ class ClassifierPopulation:
         self._genetic_algorithm(correct_rows, x_packed)
 
     def _select(self, rows: np.ndarray) -> int:
-        """Tournament: each micro-classifier of [C] enters with probability tau; best fitness wins."""
+        """
+        Tournament: each micro-classifier of [C] enters with probability tau.
+
+        Best fitness wins.
+        """
         s = self._stats[rows]
         tau = self.parameters.tournament_fraction
         entered = self._rng.random(rows.size) < 1.0 - (1.0 - tau) ** s[:, NUM]
@@ -427,7 +432,7 @@ class ClassifierPopulation:
             self._insert_child(care[k], value[k], klass[k], (a, b))
 
     def _repair_children(self, care: np.ndarray, value: np.ndarray) -> None:
-        """Hook: fix (2, words) child conditions in place before insertion (UCS: nothing to fix)."""
+        """Fix (2, words) child conditions in place before insertion (UCS: nothing to fix)."""
 
     def _insert_child(
         self, care: np.ndarray, value: np.ndarray, klass: int, parents: tuple[int, int]
@@ -494,7 +499,11 @@ class ClassifierPopulation:
 
 
 def _rng_state_array(rng: np.random.Generator) -> np.ndarray:
-    """The PCG64 state as a uint64 vector (state hi/lo, inc hi/lo, has_uint32, uinteger) for np.savez."""
+    """
+    Return the PCG64 state as a uint64 vector for np.savez.
+
+    State hi/lo, inc hi/lo, has_uint32, uinteger.
+    """
     state = rng.bit_generator.state
     if state['bit_generator'] != 'PCG64':
         raise ValueError(f'only PCG64 generators can be saved, got {state["bit_generator"]}')
@@ -519,7 +528,8 @@ def _set_rng_state(rng: np.random.Generator, words: np.ndarray) -> None:
 
 
 class UCS(ClassifierPopulation):
-    """UCS over ``n_inputs`` binary inputs and ``n_classes`` classes (labels 0..n_classes-1).
+    """
+    UCS over ``n_inputs`` binary inputs and ``n_classes`` classes (labels 0..n_classes-1).
 
     ``train(x, label)`` is one explore iteration; ``fit`` runs many;
     ``predict`` is test mode (no learning): the class with the largest sum of
@@ -595,12 +605,17 @@ class UCS(ClassifierPopulation):
 
     # -- public API --------------------------------------------------------------
     def train(self, x, label: int) -> None:
-        """One explore iteration on input ``x`` (n_inputs bools or 0/1) with its class ``label``."""
+        """
+        Run one explore iteration on input ``x`` with its class ``label``.
+
+        ``x``: n_inputs bools or 0/1.
+        """
         x_packed = self._pack_inputs(np.asarray(x).reshape(1, -1), name='x')[0]
         self._train_packed(x_packed, int(self._check_labels(np.asarray([label]), 1)[0]))
 
     def fit(self, X, y, *, iterations: int, order: str = 'random') -> 'UCS':
-        """Run ``iterations`` explore iterations over the instances ``X`` with labels ``y``.
+        """
+        Run ``iterations`` explore iterations over the instances ``X`` with labels ``y``.
 
         ``order``: "random" draws an instance uniformly each iteration (the
         multiplexer protocol); "cycle" goes through them in order, repeatedly.
@@ -632,10 +647,10 @@ class UCS(ClassifierPopulation):
         votes = np.zeros((packed.shape[0], self.n_classes))
         care, value = self._care[:n], self._value[:n]
         for start in range(0, packed.shape[0], chunk):
-            block = packed[start : start + chunk]
+            block = packed[start:start + chunk]
             mismatch = (block[:, None, :] ^ value[None]) & care[None]
             matched = ~mismatch.any(axis=2)
-            votes[start : start + chunk] = matched @ onehot
+            votes[start:start + chunk] = matched @ onehot
         return votes
 
     def predict(self, X) -> np.ndarray:
@@ -647,7 +662,11 @@ class UCS(ClassifierPopulation):
         return labels.astype(np.int64)
 
     def state(self) -> dict:
-        """The population, counters and generator state as numpy arrays (np.savez-safe, no pickle)."""
+        """
+        Return the population, counters and generator state as numpy arrays.
+
+        np.savez-safe, no pickle.
+        """
         document = self._core_state()
         document['label_counts'] = self._label_counts.copy()
         document['shape'] = np.array([self.n_bits, self.n_classes], dtype=np.int64)
@@ -663,7 +682,8 @@ class UCS(ClassifierPopulation):
 
 
 def multiplexer(address_bits: int, count: int, *, seed) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` random instances of the (k + 2**k)-bit multiplexer: (X bool, y int64).
+    """
+    ``count`` random instances of the (k + 2**k)-bit multiplexer: (X bool, y int64).
 
     The first k bits address one of the 2**k data bits; the class is that bit.
     """

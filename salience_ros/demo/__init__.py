@@ -1,4 +1,5 @@
-"""Synthetic demo data: a seeded route world (pure numpy + OpenCV) and the bundled demo bag.
+"""
+Synthetic demo data: a seeded route world (pure numpy + OpenCV) and the bundled demo bag.
 
 May import ``core`` and ``io``; nothing outside ``demo`` imports it but the
 ``make-demo-bag`` command and tests.

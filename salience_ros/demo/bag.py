@@ -1,4 +1,5 @@
-"""The bundled synthetic demo bag: the route world of :mod:`.world` driven twice, as a rosbag2 bag.
+"""
+The bundled synthetic demo bag: the route world of :mod:`.world` driven twice, as a rosbag2 bag.
 
 Written with :mod:`salience_ros.io.image_bags` (topics, message layout, traverse metadata).
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .world import render_route, RouteWorld
 from ..io.image_bags import (
     bag_output,
     BAG_START_NS,
@@ -30,7 +32,6 @@ from ..io.image_bags import (
     period_ns,
     POSE_TOPIC,
 )
-from .world import render_route, RouteWorld
 
 __all__ = ['DEMO_SEED', 'DEMO_START_NS', 'make_demo_bag']
 
@@ -53,28 +54,28 @@ def make_demo_bag(
     start_ns: int = DEMO_START_NS,
     overwrite: bool = False,
 ) -> Path:
-    """Write the synthetic two-traverse demo route as a rosbag2 bag.
+    """
+    Write the synthetic two-traverse demo route as a rosbag2 bag.
 
     Traverse 1 (clear day) is followed, after ``pause_s`` seconds without
     messages, by traverse 2 (changed conditions, different speed profile) of
     the same route; see :mod:`salience_ros.demo.world`.
 
-    Args:
-        out_dir: rosbag2 directory to create (must not exist unless
-            ``overwrite``); the mcap file inside is ``<name>.mcap``.
-        seed: world seed.
-        frames_per_traverse: frames per traverse (~1.3 m of road per frame).
-        rate_hz: camera rate (Hz); stamps are spaced ``1/rate_hz`` s.
-        width, height: image size (pixels); images are ``rgb8``.  The
-            defaults (2 x 300 frames of 256x128, exactly 4x the 64x32
-            SeqSLAM resolution) are those of the bundled bag, ~6 MB; 320x160
-            gives ~8.3 MB.
-        storage: ``"mcap"`` (zstd chunk-compressed) or ``"sqlite3"``
-            (uncompressed).
-        pause_s: gap (s) between the last frame of traverse 1 and the first
-            of traverse 2.
-        start_ns: bag time (ns since the epoch) of the first frame.
-        overwrite: replace an existing bag directory.
+    :param out_dir: rosbag2 directory to create (must not exist unless
+        ``overwrite``); the mcap file inside is ``<name>.mcap``.
+    :param seed: world seed.
+    :param frames_per_traverse: frames per traverse (~1.3 m of road per frame).
+    :param rate_hz: camera rate (Hz); stamps are spaced ``1/rate_hz`` s.
+    :param width, height: image size (pixels); images are ``rgb8``.  The
+        defaults (2 x 300 frames of 256x128, exactly 4x the 64x32
+        SeqSLAM resolution) are those of the bundled bag, ~6 MB; 320x160
+        gives ~8.3 MB.
+    :param storage: ``"mcap"`` (zstd chunk-compressed) or ``"sqlite3"``
+        (uncompressed).
+    :param pause_s: gap (s) between the last frame of traverse 1 and the first
+        of traverse 2.
+    :param start_ns: bag time (ns since the epoch) of the first frame.
+    :param overwrite: replace an existing bag directory.
 
     Messages: ``/camera/image_raw`` (sensor_msgs/Image, rgb8, frame_id
     "camera") and ``/ground_truth/pose`` (geometry_msgs/PoseStamped,
@@ -87,8 +88,7 @@ def make_demo_bag(
     Every argument and the output folder are checked before the route is rendered; a failure
     while writing leaves no partial bag (and a replaced one in place).
 
-    Returns:
-        The bag directory.
+    Returns the bag directory.
     """
     period = period_ns(rate_hz)
     n = int(frames_per_traverse)
@@ -147,7 +147,8 @@ def _write(
     writer.set_custom_data(KEY_TRAVERSE_START_NS, ','.join(str(s) for s in starts))
     writer.set_custom_data(
         KEY_GENERATOR,
-        f'salience_ros.demo.world seed={seed} frames_per_traverse={n} width={width} height={height} '
+        f'salience_ros.demo.world seed={seed} frames_per_traverse={n} width={width} '
+        f'height={height} '
         f'rate_hz={rate_hz:g} pause_s={pause_s:g}',
     )
     with writer:

@@ -1,4 +1,5 @@
-"""Deterministic synthetic route world for demos and tests.
+"""
+Deterministic synthetic route world for demos and tests.
 
 Over 400 lines on purpose: one seeded world (landmarks, sky, road, camera, conditions) whose
 parts draw from one random stream in a fixed order; the bundled bag's bytes depend on it.
@@ -75,9 +76,10 @@ _SCALE = float(1 << _SHIFT)
 
 @dataclass(frozen=True)
 class Conditions:
-    """Appearance conditions of one traverse.
+    """
+    Appearance conditions of one traverse.
 
-    Attributes:
+    Fields:
         gain: global light level multiplier (1 = nominal).
         gamma: display gamma applied to [0, 1] intensities (>1 darkens mid-tones).
         cast: per-channel RGB multipliers (colour cast).
@@ -119,7 +121,8 @@ class Conditions:
 
 
 def default_conditions(traverse: int) -> Conditions:
-    """Conditions used for ``traverse`` (1 = clear reference day, >= 2 = changed).
+    """
+    Conditions used for ``traverse`` (1 = clear reference day, >= 2 = changed).
 
     Traverse 2 (and later) is a darker, warm-tinted day with haze, fog
     (visibility 60 m), drizzle specks, other clouds and traffic, the camera
@@ -159,9 +162,10 @@ class Frame(NamedTuple):
 
 @dataclass
 class RouteTraverse:
-    """All frames of one traverse.
+    """
+    All frames of one traverse.
 
-    Attributes:
+    Fields:
         images: ``(N, height, width, 3)`` RGB uint8.
         xy: ``(N, 2)`` camera position in metres (world frame).
         heading: ``(N,)`` camera yaw in radians, CCW from +x.
@@ -207,7 +211,8 @@ _T_ROUTE, _T_BLOCK, _T_SPEED, _T_CLOUD, _T_NOISE, _T_WOBBLE, _T_CARS = 11, 12, 1
 
 @dataclass
 class _Landmark:
-    """One roadside object.
+    """
+    One roadside object.
 
     ``wverts`` holds the vertices (world x, y, z_up in metres) of all its planar
     world-space polygons; ``wprims`` lists ``(colour, [(start, stop), ...])``
@@ -530,7 +535,8 @@ class _WorldContent:
 
 
 class RouteWorld(_WorldContent):
-    """A seeded, effectively infinite route with roadside landmarks.
+    """
+    A seeded, effectively infinite route with roadside landmarks.
 
     The road geometry and landmark layout depend only on ``seed`` (landmarks are
     generated per 50 m block of road), so any number of traverses of any length
@@ -590,7 +596,11 @@ class RouteWorld(_WorldContent):
     def pose_at(
         self, s: np.ndarray | float, lateral_m: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Position ``(..., 2)`` (m) ``lateral_m`` to the right of the road centre, and road heading (rad)."""
+        """
+        Return the position ``lateral_m`` to the right of the road centre, and the road heading.
+
+        Position ``(..., 2)`` (m), heading (rad).
+        """
         p = self.road_point(s)
         h = self.heading_at(s)
         right = np.stack([np.sin(h), -np.cos(h)], axis=-1)
@@ -637,7 +647,7 @@ class RouteWorld(_WorldContent):
             fast = bool(r.random() < 0.5)
             while k < frames:  # alternating slower / faster stretches
                 n = int(r.integers(25, 80))
-                ratio[k : k + n] = (
+                ratio[k:k + n] = (
                     r.uniform(min(1.08, hi), hi) if fast else r.uniform(lo, max(0.93, lo))
                 )
                 fast = not fast
@@ -786,7 +796,8 @@ class _Renderer:
         self.lut_u8 = np.clip(np.rint(lut), 0, 255).astype(np.uint8)
 
     def _make_cars(self, span: float) -> None:
-        """Traverse-specific traffic: oncoming cars (lane left of centre) and parked cars.
+        """
+        Traverse-specific traffic: oncoming cars (lane left of centre) and parked cars.
 
         Cars are generated per 50 m block of their frame-0 position, seeded by
         block, so a shorter traverse sees exactly the cars of a longer one.
@@ -1013,28 +1024,27 @@ def render_route(
     conditions: Conditions | None = None,
     world: RouteWorld | None = None,
 ) -> RouteTraverse:
-    """Render one traverse of the seeded route.
+    """
+    Render one traverse of the seeded route.
 
-    Args:
-        seed: world seed; fixes road geometry, landmarks, clouds, speed profile
-            and noise (everything is deterministic given the arguments).
-        frames: number of frames to render.  Traverse 1 moves about
-            ``STEP_M`` = 1.3 m per frame (47 km/h at 10 Hz, +-6..14 % smooth
-            variation); later traverses move 0.8x..1.25x of that in stretches
-            and cover ~98.5 % of the same distance, so every traverse-2 frame
-            has a true match in traverse 1 of the same length.
-        width, height: image size in pixels (the camera has a 60 deg
-            horizontal field of view and a level horizon at mid-height).
-        traverse: 1 = clear reference day, >= 2 = changed conditions
-            (see :func:`default_conditions`).
-        conditions: override the appearance conditions.
-        world: reuse an existing :class:`RouteWorld` (must have the same seed).
+    :param seed: world seed; fixes road geometry, landmarks, clouds, speed profile
+        and noise (everything is deterministic given the arguments).
+    :param frames: number of frames to render.  Traverse 1 moves about
+        ``STEP_M`` = 1.3 m per frame (47 km/h at 10 Hz, +-6..14 % smooth
+        variation); later traverses move 0.8x..1.25x of that in stretches
+        and cover ~98.5 % of the same distance, so every traverse-2 frame
+        has a true match in traverse 1 of the same length.
+    :param width, height: image size in pixels (the camera has a 60 deg
+        horizontal field of view and a level horizon at mid-height).
+    :param traverse: 1 = clear reference day, >= 2 = changed conditions
+        (see :func:`default_conditions`).
+    :param conditions: override the appearance conditions.
+    :param world: reuse an existing :class:`RouteWorld` (must have the same seed).
 
-    Returns:
-        A :class:`RouteTraverse` with ``images`` (N, height, width, 3) RGB
-        uint8, ``xy`` (N, 2) camera positions in metres, ``heading`` (N,) yaw
-        in radians and ``s`` (N,) arc length in metres.  Iterating it yields
-        :class:`Frame` tuples ``(image, x, y, heading)``.
+    Returns a :class:`RouteTraverse` with ``images`` (N, height, width, 3)
+    RGB uint8, ``xy`` (N, 2) camera positions in metres, ``heading`` (N,) yaw
+    in radians and ``s`` (N,) arc length in metres.  Iterating it yields
+    :class:`Frame` tuples ``(image, x, y, heading)``.
     """
     if world is None:
         world = RouteWorld(seed)

@@ -1,4 +1,5 @@
-"""Read and write rosbag2 bags (``.mcap`` and sqlite3 ``.db3``) as raw CDR bytes.
+"""
+Read and write rosbag2 bags (``.mcap`` and sqlite3 ``.db3``) as raw CDR bytes.
 
 Over 400 lines on purpose: one reader for every bag layout (metadata or not, split, cut short),
 whose recovery and reindexing paths share the reader's state; the writer is a short tail.
@@ -55,7 +56,8 @@ __all__ = [
 
 
 class BagError(ValueError):
-    """A bag cannot be opened, read or written.
+    """
+    A bag cannot be opened, read or written.
 
     ``str(err)`` is a single line: ``bag '<path>': <cause>``.
     """
@@ -74,7 +76,8 @@ class TopicInfo(NamedTuple):
 
 
 class BagMessage(NamedTuple):
-    """One recorded message.
+    """
+    One recorded message.
 
     :ivar topic: topic name as recorded.
     :ivar msgtype: ``pkg/msg/Name``.
@@ -98,7 +101,7 @@ def _describe(exc: BaseException) -> str:
 
 
 def _cut_short(exc: BaseException) -> bool:
-    """Whether rosbags refused an mcap file for its missing or damaged footer."""
+    """Return whether rosbags refused an mcap file for its missing or damaged footer."""
     text = _describe(exc)
     return 'File end magic is invalid' in text or 'Invalid MCAP footer' in text
 
@@ -111,8 +114,10 @@ def _classify_open_error(exc: BaseException) -> str:
         return f'unsupported serialization format {fmt} (only cdr can be replayed)'
     if _cut_short(exc):
         return (
-            'unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. a recording '
-            'that was cut short); open it with recover=True (as the replay node does) to read it up to the cut'
+            'unreadable storage: truncated or damaged mcap file, no valid footer at its end (e.g. '
+            'a recording '
+            'that was cut short); open it with recover=True (as the replay node does) to read it '
+            'up to the cut'
         )
     if 'Storage plugin' in text:
         return f'unsupported storage: {text}'
@@ -122,7 +127,8 @@ def _classify_open_error(exc: BaseException) -> str:
 
 
 class BagReader:
-    """Reader of one rosbag2 bag, yielding raw serialized messages.
+    """
+    Reader of one rosbag2 bag, yielding raw serialized messages.
 
     Use as a context manager (or call :meth:`close`)::
 
@@ -216,7 +222,7 @@ class BagReader:
             raise
 
     def _split_parts(self) -> list[Path]:
-        """The storage files of a metadata-less directory, in split order, or BagError."""
+        """Return the storage files of a metadata-less directory, in split order, or BagError."""
         files = sorted(
             p for p in self.path.iterdir() if p.is_file() and p.suffix in _STORAGE_BY_SUFFIX
         )
@@ -350,7 +356,8 @@ class BagReader:
     def messages(
         self, topics: Iterable[str] | None = None, start_offset_ns: int = 0
     ) -> Iterator[BagMessage]:
-        """Yield ``(topic, msgtype, timestamp_ns, rawdata)`` in timestamp order.
+        """
+        Yield ``(topic, msgtype, timestamp_ns, rawdata)`` in timestamp order.
 
         Split bags are merged by timestamp across their files (ties keep file
         order).  Messages are matched to topics by name and type only, so a
@@ -447,7 +454,8 @@ class _SalvagedConnection(NamedTuple):
 
 
 class _SalvagedMcap:
-    """The complete records of an mcap file cut short, shaped like a rosbags storage reader.
+    """
+    The complete records of an mcap file cut short, shaped like a rosbags storage reader.
 
     Read with the mcap library's stream reader, from the start up to the first record
     that is cut off or fails its CRC (twice: once here to count, once to replay), so
@@ -486,7 +494,8 @@ class _SalvagedMcap:
         self.message_count = sum(counts.values())
         if not self.message_count:
             raise fail(
-                f'{path.name}: cut short (no valid mcap footer) before its first complete message: '
+                f'{path.name}: cut short (no valid mcap footer) before its first complete '
+                'message: '
                 'nothing to recover'
             )
         self._by_channel = {
@@ -584,7 +593,8 @@ class _PartSet:
 
 
 def open_bag(path: str | Path, *, reindex: bool = False, recover: bool = False) -> BagReader:
-    """Open a bag for reading; the result is also a context manager.
+    """
+    Open a bag for reading; the result is also a context manager.
 
     :param path: bag directory (with ``metadata.yaml``) or ``.mcap``/``.db3`` file.
     :param reindex: also read a directory without ``metadata.yaml`` from its
@@ -596,7 +606,8 @@ def open_bag(path: str | Path, *, reindex: bool = False, recover: bool = False) 
 
 
 def bag_summary(path) -> dict:
-    """Summary of the bag at ``path``.
+    """
+    Summary of the bag at ``path``.
 
     :returns: ``{'path', 'storage', 'files', 'reindexed', 'cut_short', 'message_count', 'start_ns',
         'end_ns', 'duration_ns', 'topics': {name: {'type', 'count'}}}`` (times in ns since the
@@ -631,7 +642,11 @@ def bag_summary(path) -> dict:
 
 
 def jazzy_typestore() -> Any:
-    """The ROS 2 Jazzy message type store of rosbags (CDR (de)serialisation, no ROS needed)."""
+    """
+    Return the ROS 2 Jazzy message type store of rosbags.
+
+    CDR (de)serialisation, no ROS needed.
+    """
     from rosbags.typesys import get_typestore, Stores
 
     return get_typestore(Stores.ROS2_JAZZY)
@@ -645,7 +660,8 @@ def write_bag(
     typestore: Any = None,
     version: int = 9,
 ) -> Path:
-    """Write raw serialized messages to a new rosbag2 bag directory.
+    """
+    Write raw serialized messages to a new rosbag2 bag directory.
 
     :param path: bag directory to create (must not exist).
     :param messages: ``(topic, msgtype, timestamp_ns, rawdata)`` tuples;

@@ -9,7 +9,11 @@ import tempfile
 
 
 def write_atomically(path, write: Callable[[object], None]) -> Path:
-    """Call ``write(binary_file)`` on a temporary file beside ``path``, fsync it, rename it over ``path``."""
+    """
+    Call ``write(binary_file)`` on a temporary file, fsync it, rename it over ``path``.
+
+    The temporary file is beside ``path``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     descriptor, temporary = tempfile.mkstemp(
@@ -37,7 +41,10 @@ class OutputError(ValueError):
 
 
 def check_writable(path, *, what: str, folder: bool = False) -> Path:
-    """Refuse, before any work, an output ``path`` that cannot be written; ``what`` names the argument.
+    """
+    Refuse, before any work, an output ``path`` that cannot be written.
+
+    ``what`` names the argument.
 
     ``folder``: the path is a folder (it may exist, or is created with its parents), else a file
     (it may exist and is replaced, but must not be a folder). The check creates and removes a

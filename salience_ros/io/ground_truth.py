@@ -1,4 +1,5 @@
-"""Ground truth: which template is each query's place, or where each frame was.
+"""
+Ground truth: which template is each query's place, or where each frame was.
 
 * :func:`read_ground_truth`: a CSV of ``query,reference`` index pairs (image folders);
 * :func:`read_positions_csv`: a CSV of ``index,x,y[,heading]`` positions in metres
@@ -23,7 +24,11 @@ POSE_TYPES = ('geometry_msgs/msg/PoseStamped', 'nav_msgs/msg/Odometry')
 
 @dataclass(frozen=True)
 class FramePositions:
-    """Header stamps (ns) of a bag's camera frames in order, and their positions (metres; NaN = unknown)."""
+    """
+    Header stamps (ns) of a bag's camera frames in order, and their positions.
+
+    Positions in metres; NaN = unknown.
+    """
 
     stamps_ns: np.ndarray
     positions: np.ndarray
@@ -36,7 +41,10 @@ def frame_positions(
     pose_topic: str = '/ground_truth/pose',
     pairing_tolerance_ns: int = 50_000_000,
 ) -> FramePositions:
-    """Stamps of every image on ``image_topic`` and the pose nearest in stamp (within the tolerance).
+    """
+    Return the stamps of every image on ``image_topic`` and the pose nearest in stamp.
+
+    Within the tolerance.
 
     Poses may be ``geometry_msgs/msg/PoseStamped`` or ``nav_msgs/msg/Odometry``; a
     bag without ``pose_topic`` gives NaN positions. A recording cut short (an mcap file
@@ -86,7 +94,11 @@ class GroundTruthError(ImageFolderError):
 
 
 def _rows(path):
-    """``(line number, fields)`` of a CSV, blank and ``#`` lines left out; GroundTruthError if unreadable."""
+    """
+    ``(line number, fields)`` of a CSV, blank and ``#`` lines left out.
+
+    GroundTruthError if unreadable.
+    """
     try:
         with open(path, newline='') as handle:
             rows = [
@@ -100,7 +112,10 @@ def _rows(path):
 
 
 def read_ground_truth(path, *, queries: int, templates: int | None = None) -> np.ndarray:
-    """Read a CSV of ``query,reference`` index pairs (0-based, header optional, further columns ignored).
+    """
+    Read a CSV of ``query,reference`` index pairs.
+
+    0-based, header optional, further columns ignored.
 
     Returns the true reference index of each of ``queries`` query frames; -1 where the file
     names none (that query has no true match: the caller says how many). Raises
@@ -157,7 +172,10 @@ def _finite(path, line: int, column: str, text: str) -> float:
 
 
 def read_positions_csv(path) -> dict[int, tuple[float, float, float | None]]:
-    """A CSV with a header row and columns ``index, x, y`` (metres; optional ``heading`` in rad).
+    """
+    Return a CSV with a header row and columns ``index, x, y``.
+
+    Metres; an optional ``heading`` in rad.
 
     Returns ``{frame index: (x, y, heading or None)}`` for the rows it has. Raises
     GroundTruthError naming the file and line for a non-integer or negative index, an index given

@@ -1,4 +1,5 @@
-"""Write rosbag2 bags of camera frames and ground-truth poses (an image folder, or the demo route).
+"""
+Write rosbag2 bags of camera frames and ground-truth poses (an image folder, or the demo route).
 
 The writers use ``rosbags`` (no ROS installation needed) with the ROS 2 Jazzy type store and
 rosbag2 metadata version 9 (the Jazzy format).
@@ -104,7 +105,11 @@ class BagMessages:
 
 
 def _mono_if_grey(img: np.ndarray) -> np.ndarray:
-    """A colour image whose channels are all equal as one channel (mono8 is a third of rgb8)."""
+    """
+    Return a colour image whose channels are all equal as one channel.
+
+    mono8 is a third of rgb8.
+    """
     if (
         img.ndim == 3
         and np.array_equal(img[..., 0], img[..., 1])
@@ -130,9 +135,11 @@ def _encoding(img: np.ndarray) -> tuple[str, int]:
 
 
 def check_bag_output(out_dir, *, overwrite: bool, what: str = '--out') -> Path:
-    """Refuse, before any work, a bag folder that cannot be written: it exists without
-    ``overwrite`` (the commands' ``--overwrite``), it exists and is not a bag, or its folder is
-    not writable. ``what`` names the argument in the error.
+    """
+    Refuse, before any work, a bag folder that cannot be written.
+
+    It exists without ``overwrite`` (the commands' ``--overwrite``), it exists and is not a bag, or
+    its folder is not writable. ``what`` names the argument in the error.
     """
     out_dir = Path(out_dir)
     if out_dir.exists():
@@ -150,7 +157,8 @@ def check_bag_output(out_dir, *, overwrite: bool, what: str = '--out') -> Path:
 
 @contextmanager
 def bag_output(out_dir, *, overwrite: bool) -> Iterator[Path]:
-    """Write a bag into ``out_dir`` inside the block, losing nothing when it fails.
+    """
+    Write a bag into ``out_dir`` inside the block, losing nothing when it fails.
 
     :func:`check_bag_output` first. An existing bag (``overwrite``) is moved aside and removed
     only when the block succeeds; if the block raises (a bad image half-way, Ctrl-C), the
@@ -175,7 +183,11 @@ def bag_output(out_dir, *, overwrite: bool) -> Iterator[Path]:
 
 
 def open_writer(out_dir: Path, storage: str):
-    """A rosbags writer (metadata version 9) for the new bag folder ``out_dir`` (see :func:`bag_output`)."""
+    """
+    Return a rosbags writer (metadata version 9) for the new bag folder ``out_dir``.
+
+    See :func:`bag_output`.
+    """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
@@ -191,7 +203,11 @@ def open_writer(out_dir: Path, storage: str):
 
 
 def period_ns(rate_hz: float) -> int:
-    """Nanoseconds between frames at ``rate_hz``; ValueError unless it is a finite rate > 0 (at most 1 GHz)."""
+    """
+    Nanoseconds between frames at ``rate_hz``.
+
+    ValueError unless it is a finite rate > 0 (at most 1 GHz).
+    """
     if not (math.isfinite(rate_hz) and 0 < rate_hz <= 1e9):
         raise ValueError(
             f'rate must be a number of frames per second > 0 (at most 1e9), got {rate_hz}'
@@ -202,8 +218,11 @@ def period_ns(rate_hz: float) -> int:
 def _positions(
     ground_truth, frames: int, images: int
 ) -> dict[int, tuple[float, float, float | None]]:
-    """Every frame's position from ``ground_truth`` (see :func:`bag_from_images`), or GroundTruthError:
-    a bag whose frames lack positions would be scored on the frames that have them only.
+    """
+    Return every frame's position from ``ground_truth`` (see :func:`bag_from_images`).
+
+    Else GroundTruthError: a bag whose frames lack positions would be scored on the frames that
+    have them only.
     """
     if ground_truth is None:
         return {i: (float(i), 0.0, None) for i in range(frames)}
@@ -236,12 +255,12 @@ def _positions(
 
 
 def traverse_info(bag_dir: str | Path) -> dict:
-    """Traverse boundaries of a bag that holds several traverses (the demo route).
+    """
+    Traverse boundaries of a bag that holds several traverses (the demo route).
 
-    Returns:
-        ``{"traverse_first_index": [0, n], "traverse_start_ns": [t1, t2],
-        "generator": str}`` read from the bag's metadata ``custom_data``
-        (empty lists if absent: also for a single storage file or a folder without metadata.yaml).
+    Returns ``{"traverse_first_index": [0, n], "traverse_start_ns": [t1, t2],
+    "generator": str}`` read from the bag's metadata ``custom_data`` (empty lists if absent:
+    also for a single storage file or a folder without metadata.yaml).
     """
     import yaml
 
@@ -276,7 +295,8 @@ def bag_from_images(
     limit: int | None = None,
     overwrite: bool = False,
 ) -> Path:
-    """Turn a folder of images into a rosbag2 bag.
+    """
+    Turn a folder of images into a rosbag2 bag.
 
     Images (:func:`salience_ros.io.images.list_images`: its suffixes, natural name
     order) are published on ``topic`` as sensor_msgs/Image: ``mono8``
@@ -300,21 +320,19 @@ def bag_from_images(
     cannot be read stops the writing, removes the partial bag and keeps a replaced one
     (:func:`bag_output`).
 
-    Args:
-        image_dir: folder of images.
-        out_dir: rosbag2 directory to create.
-        rate_hz: frame rate (Hz).
-        ground_truth: see above.
-        topic: image topic.
-        storage: ``"mcap"`` (zstd chunk-compressed) or ``"sqlite3"``.
-        pose_topic: ground-truth topic.
-        frame_id: image ``header.frame_id``.
-        start_ns: bag time (ns) of the first frame.
-        limit: only use the first ``limit`` images.
-        overwrite: replace an existing bag directory.
+    :param image_dir: folder of images.
+    :param out_dir: rosbag2 directory to create.
+    :param rate_hz: frame rate (Hz).
+    :param ground_truth: see above.
+    :param topic: image topic.
+    :param storage: ``"mcap"`` (zstd chunk-compressed) or ``"sqlite3"``.
+    :param pose_topic: ground-truth topic.
+    :param frame_id: image ``header.frame_id``.
+    :param start_ns: bag time (ns) of the first frame.
+    :param limit: only use the first ``limit`` images.
+    :param overwrite: replace an existing bag directory.
 
-    Returns:
-        The bag directory.
+    Returns the bag directory.
     """
     period = period_ns(rate_hz)
     if storage.lower() not in ('mcap', 'sqlite3'):

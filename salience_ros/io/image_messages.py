@@ -19,7 +19,8 @@ DEFAULT_MAX_PIXELS = 8192 * 8192
 
 
 class ImageMessageError(ValueError):
-    """An image message that cannot be turned into an array (the message says why).
+    """
+    An image message that cannot be turned into an array (the message says why).
 
     Each kind of bad image is a subclass; ``kind`` names it in counts and throttled logs.
     """
@@ -85,7 +86,10 @@ def _check_size(width: int, height: int, max_pixels: int) -> None:
 
 
 def image_to_array(message, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
-    """A ``sensor_msgs/msg/Image`` as (H, W) grey or (H, W, 3|4) RGB(A) array (a view where possible).
+    """
+    Return a ``sensor_msgs/msg/Image`` as (H, W) grey or (H, W, 3|4) RGB(A) array.
+
+    A view where possible.
 
     Honours ``step`` (row padding) and ``is_bigendian`` (mono16). Raises
     an ImageMessageError subclass for unsupported encodings, zero or oversized images, a step
@@ -127,7 +131,7 @@ def image_to_array(message, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarr
 
 
 def compressed_to_array(message, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
-    """A ``sensor_msgs/msg/CompressedImage`` (jpeg/png) as a grey or RGB array."""
+    """Return a ``sensor_msgs/msg/CompressedImage`` (jpeg/png) as a grey or RGB array."""
     data = np.frombuffer(bytes(message.data), dtype=np.uint8)
     if data.size == 0:
         raise ShortDataError('compressed image has no data')
@@ -146,10 +150,14 @@ def compressed_to_array(message, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.
 
 
 def mono8_frame(message) -> np.ndarray:
-    """A processed frame (``sensor_msgs/msg/Image``, mono8) as a C-contiguous (H, W) uint8 array.
+    """
+    Return a processed frame (``sensor_msgs/msg/Image``, mono8) as a (H, W) uint8 array.
+
+    C-contiguous.
 
     Raises NotMono8Error for another encoding (a float ``32FC1``/``64FC1`` frame, the only kind
-    that can hold NaN, with its count of NaN/inf values), else the errors of :func:`image_to_array`.
+    that can hold NaN, with its count of NaN/inf values), else the errors of
+    :func:`image_to_array`.
     """
     encoding = message.encoding
     if encoding == 'mono8':
@@ -170,7 +178,7 @@ def mono8_frame(message) -> np.ndarray:
 
 
 def mono8_message(message_type, frame: np.ndarray, *, header):
-    """A ``sensor_msgs/msg/Image`` of encoding mono8 carrying ``frame`` (uint8, H x W)."""
+    """Return a ``sensor_msgs/msg/Image`` of encoding mono8 carrying ``frame`` (uint8, H x W)."""
     frame = np.ascontiguousarray(frame, dtype=np.uint8)
     if frame.ndim != 2:
         raise ValueError(f'mono8 frame must be 2-D, got shape {frame.shape}')

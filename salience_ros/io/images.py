@@ -1,4 +1,5 @@
-"""Image folders: which files are frames, in which order, and how one is read.
+"""
+Image folders: which files are frames, in which order, and how one is read.
 
 A folder's frames are its files with one of :data:`IMAGE_SUFFIXES` (any letter case), not
 recursive, in natural name order: digit runs compare as numbers, so ``img2`` comes before
@@ -32,7 +33,11 @@ def natural_key(name: str) -> list:
 
 
 def list_images(folder) -> list[Path]:
-    """Image files of ``folder`` in natural name order; raises ImageFolderError if there are none."""
+    """
+    Return the image files of ``folder`` in natural name order.
+
+    Raises ImageFolderError if there are none.
+    """
     folder = Path(folder)
     if not folder.exists():
         raise ImageFolderError(f'{folder}: no such folder')
@@ -49,7 +54,8 @@ _PNG_END = b'IEND\xaeB`\x82'
 
 
 def incomplete_reason(data: bytes) -> str | None:
-    """Why ``data`` (a whole file) is a JPEG or PNG cut short, or None.
+    """
+    Why ``data`` (a whole file) is a JPEG or PNG cut short, or None.
 
     OpenCV decodes a JPEG that lacks its end with a warning and grey rows where the data is
     missing, so the end is checked here: a JPEG's end-of-image marker (FFD9) must follow its
@@ -66,7 +72,8 @@ def incomplete_reason(data: bytes) -> str | None:
 
 
 def read_image(path) -> np.ndarray:
-    """Read one image as uint8/uint16: greyscale (H, W), or RGB (H, W, 3) in that channel order.
+    """
+    Read one image as uint8/uint16: greyscale (H, W), or RGB (H, W, 3) in that channel order.
 
     An alpha channel is dropped. Raises ImageFolderError naming the file when it cannot be read,
     is not an image, or is a JPEG/PNG cut short (:func:`incomplete_reason`).
@@ -104,7 +111,8 @@ def read_image(path) -> np.ndarray:
 def load_frames(
     images, *, options: PreprocessOptions, progress: Callable[[], object] | None = None
 ) -> np.ndarray:
-    """Read and preprocess frames: (count, height, width) uint8.
+    """
+    Read and preprocess frames: (count, height, width) uint8.
 
     ``images``: a folder (its :func:`list_images`, in natural order) or a sequence of image paths.
     ``progress``: called after each frame.

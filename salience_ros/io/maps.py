@@ -1,4 +1,5 @@
-"""SeqSLAM template maps on disk (``.npz``, no pickle), saved atomically.
+"""
+SeqSLAM template maps on disk (``.npz``, no pickle), saved atomically.
 
 Optional arrays (a map without them still loads, its poses unknown): ``poses`` ((count, 7)
 float64 x, y, z, qx, qy, qz, qw; NaN rows where unknown), ``pose_frames`` ((count,) frame ids)
@@ -14,8 +15,8 @@ import zipfile
 
 import numpy as np
 
-from ..core.place_poses import TemplatePoses
 from .files import write_atomically
+from ..core.place_poses import TemplatePoses
 
 FORMAT_VERSION = 1
 
@@ -30,7 +31,11 @@ class MapNotFoundError(MapError):
 
 @dataclass(frozen=True)
 class TemplateMap:
-    """Templates ((count, height, width) uint8 processed frames), their grid and their stamps (ns)."""
+    """
+    Templates, their grid and their stamps (ns).
+
+    Templates: (count, height, width) uint8 processed frames.
+    """
 
     templates: np.ndarray
     rows: int
@@ -102,8 +107,11 @@ def save_map(path, template_map: TemplateMap) -> Path:
 
 
 def load_map(path) -> TemplateMap:
-    """Read a map written by :func:`save_map`; raise MapNotFoundError when there is no file, MapError with
-    the reason when it is not a readable map.
+    """
+    Read a map written by :func:`save_map`.
+
+    Raise MapNotFoundError when there is no file, MapError with the reason when it is not a
+    readable map.
     """
     path = Path(path)
     try:

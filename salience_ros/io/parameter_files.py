@@ -1,11 +1,12 @@
-"""ROS 2 parameter files and ``-p`` overrides as a node's rcl reads them (no node, no DDS).
+"""
+ROS 2 parameter files and ``-p`` overrides as a node's rcl reads them (no node, no DDS).
 
 A file is read by rclpy's own parser (:func:`rclpy.parameter.parameter_dict_from_yaml_file`, one
-section at a time: the layout, the ``ros__parameters`` mapping, nested names joined with ``.``). Its
-values are typed as rcl types them, which the node gets and rclpy's parser does not quite do (it
-reads ``1e3`` as a string and a quoted ``'10'`` as an integer). A section addresses the nodes whose
-fully qualified name its key matches as rclpy matches it: a leading ``/`` added, ``/*`` one name
-token, ``/**`` any number (``/**``, ``/*``, ``/robot/seqslam_node``, ``seqslam_node``).
+section at a time: the layout, the ``ros__parameters`` mapping, nested names joined with ``.``).
+Its values are typed as rcl types them, which the node gets and rclpy's parser does not quite do
+(it reads ``1e3`` as a string and a quoted ``'10'`` as an integer). A section addresses the nodes
+whose fully qualified name its key matches as rclpy matches it: a leading ``/`` added, ``/*`` one
+name token, ``/**`` any number (``/**``, ``/*``, ``/robot/seqslam_node``, ``seqslam_node``).
 :func:`values_for` folds settings in rcl's order: by section key in order of first appearance over
 all files (``-p`` goes into the ``/**`` entry), later files updating an entry's values.
 """
@@ -21,7 +22,11 @@ import yaml
 
 
 class SettingsError(ValueError):
-    """A parameter file, ``-p`` text, parameter value or mask file that cannot be used (one line naming it)."""
+    """
+    A parameter file, ``-p`` text, parameter value or mask file that cannot be used.
+
+    One line naming it.
+    """
 
 
 #: The section key the ``-p`` overrides go into (every node of the process).
@@ -30,7 +35,11 @@ EVERY_NODE = '/**'
 
 @dataclass(frozen=True)
 class Setting:
-    """One parameter value set at start: by ``source`` (a file's path, or ``-p``) in ``section``."""
+    """
+    One parameter value set at start: by ``source`` in ``section``.
+
+    ``source``: a file's path, or ``-p``.
+    """
 
     source: str
     section: str
@@ -39,11 +48,16 @@ class Setting:
 
     @property
     def wildcard(self) -> bool:
-        """A file's ``/**`` or ``/*`` section: meant for several nodes, not each of them has every name."""
+        """
+        Return a file's ``/**`` or ``/*`` section.
+
+        Meant for several nodes, not each of them has every name.
+        """
         return self.source != '-p' and '*' in self.section
 
 
-# -- values, typed as rcl types them ---------------------------------------------------------------
+# -- values, typed as rcl types them
+# ---------------------------------------------------------------
 
 _TRUE = {'y', 'Y', 'yes', 'Yes', 'YES', 'true', 'True', 'TRUE', 'on', 'On', 'ON'}
 _FALSE = {'n', 'N', 'no', 'No', 'NO', 'false', 'False', 'FALSE', 'off', 'Off', 'OFF'}
@@ -72,7 +86,11 @@ def _c_integer(text: str) -> int:
 
 
 def _scalar(text: str, quoted: bool):
-    """A scalar as rcl reads it: quoted text stays a string; then bool words, C integers, doubles."""
+    """
+    Return a scalar as rcl reads it: quoted text stays a string.
+
+    Then bool words, C integers, doubles.
+    """
     if quoted:
         return text
     if text in _TRUE or text in _FALSE:
@@ -95,7 +113,11 @@ def _array_kind(value) -> type:
 
 
 def typed_value(node: yaml.Node):
-    """A composed YAML value as rcl types it; ValueError (the reason) for what rcl refuses or cannot use."""
+    """
+    Return a composed YAML value as rcl types it.
+
+    ValueError (the reason) for what rcl refuses or cannot use.
+    """
     if isinstance(node, yaml.ScalarNode):
         if node.style is None and node.value == '':
             raise ValueError('has no value')
@@ -121,7 +143,11 @@ def typed_value(node: yaml.Node):
 
 
 def value_from_text(text: str):
-    """A ``-p NAME:=VALUE`` value as rcl reads it (YAML, typed as in a file; text that is not YAML stays text)."""
+    """
+    Return a ``-p NAME:=VALUE`` value as rcl reads it.
+
+    YAML, typed as in a file; text that is not YAML stays text.
+    """
     try:
         node = yaml.compose(text) if text.strip() else None
     except yaml.YAMLError:
@@ -133,7 +159,8 @@ def value_from_text(text: str):
     return typed_value(node)
 
 
-# -- files ------------------------------------------------------------------------------------------
+# -- files
+# ------------------------------------------------------------------------------------------
 
 
 def _one_line(error: BaseException) -> str:
@@ -141,7 +168,11 @@ def _one_line(error: BaseException) -> str:
 
 
 def _flatten(node, prefix: str = '') -> dict[str, yaml.Node]:
-    """A composed ``ros__parameters`` mapping as {dotted name: value node} (as rcl and rclpy join names)."""
+    """
+    Return a composed ``ros__parameters`` mapping as {dotted name.
+
+    Value node} (as rcl and rclpy join names).
+    """
     flat: dict[str, yaml.Node] = {}
     for key, value in node.value if isinstance(node, yaml.MappingNode) else ():
         if isinstance(value, yaml.MappingNode):
@@ -159,7 +190,11 @@ def _section_mapping(section) -> yaml.Node | None:
 
 
 def _odd_name(mapping) -> object:
-    """A parameter name YAML reads as something other than text (``on:``, ``1:``), or None."""
+    """
+    Return a parameter name YAML reads as something other than text, or None.
+
+    Such as ``on:``, ``1:``.
+    """
     for key, value in mapping.items() if isinstance(mapping, dict) else ():
         odd = key if not isinstance(key, str) else _odd_name(value)
         if odd is not None:
@@ -178,15 +213,20 @@ def _refusal(section: yaml.Node, loaded, error: Exception) -> str:
         return f' has no ros__parameters mapping (rclpy: {_one_line(error)}){hint}'
     odd = _odd_name(loaded.get('ros__parameters'))
     if odd is not None:
-        return f': YAML reads the parameter name {odd!r} as a {type(odd).__name__}, not text: quote it'
+        return (
+            f': YAML reads the parameter name {odd!r} as a {type(odd).__name__}, not text: '
+            'quote it'
+        )
     return f": rclpy's parser refuses it: {_one_line(error)}"
 
 
 def read_parameter_file(path) -> list[Setting]:
-    """Every setting of the ROS 2 parameter file ``path``, in file order. SettingsError
-    ``PATH: reason`` (one line, naming the section and key) for a file that is missing, not YAML, not
-    laid out as ``node_name: ros__parameters: {...}`` sections (rclpy's parser), or holds a value rcl
-    refuses.
+    """
+    Every setting of the ROS 2 parameter file ``path``, in file order.
+
+    SettingsError ``PATH: reason`` (one line, naming the section and key) for a file that is
+    missing, not YAML, not laid out as ``node_name: ros__parameters: {...}`` sections (rclpy's
+    parser), or holds a value rcl refuses.
     """
     from rclpy.parameter import parameter_dict_from_yaml_file
 
@@ -229,7 +269,8 @@ def read_parameter_file(path) -> list[Setting]:
             found = parameter_dict_from_yaml_file(str(path), target_nodes=[key])
         except re.error:
             raise SettingsError(f'{where}: not a node name') from None
-        except Exception as error:  # noqa: BLE001 - rclpy's parser: RuntimeError, TypeError, ValueError, ...
+        # rclpy's parser raises RuntimeError, TypeError, ValueError, ...
+        except Exception as error:  # noqa: BLE001
             raise SettingsError(f'{where}{_refusal(section, loaded[key], error)}') from None
         nodes = _flatten(_section_mapping(section))
         for name in found:
@@ -247,7 +288,11 @@ def read_parameter_files(paths: Iterable) -> list[Setting]:
 
 
 def setting_from_override(text: str) -> Setting:
-    """A ``-p [NODE:]NAME:=VALUE`` text as rcl reads it; SettingsError naming it when it is not one."""
+    """
+    Return a ``-p [NODE:]NAME:=VALUE`` text as rcl reads it.
+
+    SettingsError naming it when it is not one.
+    """
     target, separator, value = text.partition(':=')
     section, _, name = target.rpartition(':')
     if not separator or not name.strip():
@@ -258,17 +303,26 @@ def setting_from_override(text: str) -> Setting:
         raise SettingsError(f'-p {text}: {name.strip()} {error}') from None
 
 
-# -- which nodes a section addresses ------------------------------------------------------------------
+# -- which nodes a section addresses
+# ------------------------------------------------------------------
 
 
 def node_pattern(section: str) -> re.Pattern:
-    """Rclpy's match of a section key against a node's fully qualified name (re.error: not a name)."""
+    """
+    Return rclpy's match of a section key against a node's fully qualified name.
+
+    re.error: not a name.
+    """
     name = section if section.startswith('/') else f'/{section}'
     return re.compile(name.replace('/*', r'(/\w+)'))
 
 
 def addresses(section: str, node_fqn: str) -> bool:
-    """Whether a section key sets parameters of the node ``node_fqn`` (``/seqslam_node``)."""
+    """
+    Return whether a section key sets parameters of the node ``node_fqn``.
+
+    ``node_fqn``: ``/seqslam_node``.
+    """
     try:
         return node_pattern(section).fullmatch(node_fqn) is not None
     except re.error:
@@ -276,13 +330,19 @@ def addresses(section: str, node_fqn: str) -> bool:
 
 
 def fully_qualified(node: str) -> str:
-    """A node name without namespace as its fully qualified name (``seqslam_node`` -> ``/seqslam_node``)."""
+    """
+    Return a node name without namespace as its fully qualified name.
+
+    ``seqslam_node`` -> ``/seqslam_node``.
+    """
     return node if node.startswith('/') else f'/{node}'
 
 
 def values_for(settings: Sequence[Setting], node: str) -> dict:
-    """The values ``settings`` (files, then ``-p``, in argument order) give the node ``node`` at start,
-    folded in rcl's order (see the module docstring).
+    """
+    Return the values ``settings`` give the node ``node`` at start.
+
+    Files, then ``-p``, in argument order, folded in rcl's order (see the module docstring).
     """
     entries: dict[str, int] = {}
     for setting in settings:

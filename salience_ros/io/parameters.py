@@ -1,11 +1,15 @@
-"""The nodes' parameters: their shipped defaults (``config/``), limits, the one checker of values and
-parameter files, and the conversion to core options.
+"""
+The nodes' parameters.
+
+Their shipped defaults (``config/``), limits, the one checker of values and parameter files, and
+the conversion to core options.
 
 The files are ROS 2 parameter files (``node_name: ros__parameters: {...}``, read by
-:mod:`.parameter_files`); the same names are the nodes' parameters, so a run outside ROS and a run of
-the graph use one source of defaults. :data:`RANGES` and :data:`CHOICES` are the nodes' limits, written
-once: the nodes declare them, :func:`check_parameters` (values) and :func:`check_settings` (parameter
-files, for ``run``, ``demo``, the matcher commands and the nodes) hold values to them before any work starts.
+:mod:`.parameter_files`); the same names are the nodes' parameters, so a run outside ROS and a run
+of the graph use one source of defaults. :data:`RANGES` and :data:`CHOICES` are the nodes' limits,
+written once: the nodes declare them, :func:`check_parameters` (values) and :func:`check_settings`
+(parameter files, for ``run``, ``demo``, the matcher commands and the nodes) hold values to them
+before any work starts.
 """
 
 from __future__ import annotations
@@ -20,8 +24,6 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..core.preprocess import PreprocessOptions
-from ..core.seqslam import SeqSLAMOptions
 from .parameter_files import (
     addresses,
     fully_qualified,
@@ -31,6 +33,8 @@ from .parameter_files import (
     values_for,
 )
 from .share import config_dir
+from ..core.preprocess import PreprocessOptions
+from ..core.seqslam import SeqSLAMOptions
 
 _BIG = 2**31 - 1
 #: Inclusive numeric ranges of the nodes' parameters (their descriptors use these).
@@ -101,7 +105,11 @@ ROS_PARAMETERS = {'use_sim_time': False, 'start_type_description_service': True}
 
 
 def _kind(value) -> str:
-    """How a value of this type is written (the type of a parameter is that of its shipped default)."""
+    """
+    Return how a value of this type is written.
+
+    The type of a parameter is that of its shipped default.
+    """
     if isinstance(value, bool):
         return 'a bool (true/false)'
     if isinstance(value, int):
@@ -126,17 +134,25 @@ def _shipped(node: str) -> tuple[Setting, ...]:
 
 
 def shipped_settings(node: str) -> list[Setting]:
-    """The settings of ``node``'s shipped parameter file (``config/<node>.yaml``)."""
+    """Return the settings of ``node``'s shipped parameter file (``config/<node>.yaml``)."""
     return list(_shipped(node))
 
 
 def default_parameters(node: str) -> dict:
-    """The shipped defaults of ``node`` (``config/<node>.yaml``, read as the node's rcl reads it)."""
+    """
+    Return the shipped defaults of ``node``.
+
+    ``config/<node>.yaml``, read as the node's rcl reads it.
+    """
     return copy.deepcopy(values_for(_shipped(node), node))
 
 
 def known_parameters(node: str) -> dict:
-    """``node``'s parameters and a value of each one's type: the shipped defaults and rclpy's own."""
+    """
+    Return ``node``'s parameters and a value of each one's type.
+
+    The shipped defaults and rclpy's own.
+    """
     return default_parameters(node) | ROS_PARAMETERS
 
 
@@ -149,8 +165,11 @@ def unknown_parameter(node: str, name: str, known) -> str:
 
 
 def value_problem(node: str, name: str, value) -> str | None:
-    """Why ``node`` refuses ``value`` for its parameter ``name`` at start, or None: the type of the shipped
-    default (as the node's declaration does: 5 for a double is refused), :data:`RANGES`, :data:`CHOICES`.
+    """
+    Why ``node`` refuses ``value`` for its parameter ``name`` at start, or None.
+
+    The type of the shipped default (as the node's declaration does: 5 for a double is refused),
+    :data:`RANGES`, :data:`CHOICES`.
     """
     expected = _kind(known_parameters(node)[name])
     if _kind(value) != expected:
@@ -160,13 +179,19 @@ def value_problem(node: str, name: str, value) -> str | None:
         if not (math.isfinite(value) and low <= value <= high):
             return f'{node} parameter {name} = {value} is outside {low}..{high}'
     if name in CHOICES.get(node, {}) and value not in CHOICES[node][name]:
-        return f'{node} parameter {name} must be one of {", ".join(CHOICES[node][name])}, got {value!r}'
+        return (
+            f'{node} parameter {name} must be one of {", ".join(CHOICES[node][name])}, got '
+            f'{value!r}'
+        )
     return None
 
 
 def check_parameters(node: str, values: dict, *, source: str) -> dict:
-    """Hold ``values`` (name -> value for ``node``) to the node's parameters (:func:`value_problem`, known
-    names). Raises SettingsError ``SOURCE: reason`` naming the parameter; returns ``values``.
+    """
+    Hold ``values`` (name -> value for ``node``) to the node's parameters.
+
+    :func:`value_problem`, known names. Raises SettingsError ``SOURCE: reason`` naming the
+    parameter; returns ``values``.
     """
     known = known_parameters(node)
     for name, value in values.items():
@@ -185,10 +210,13 @@ def check_settings(
     scope: str,
     elsewhere: Mapping[str, str] | None = None,
 ) -> None:
-    """Hold parameter-file ``settings`` to the nodes ``nodes`` (names, no namespace) of ``scope`` ("the run"):
-    every section addresses one of them, every name is a parameter of a node its section addresses,
-    and each value is one those nodes accept. SettingsError ``FILE: section 'KEY': reason`` otherwise.
-    ``elsewhere``: nodes outside ``scope`` -> when they run, said when a section addresses only them.
+    """
+    Hold parameter-file ``settings`` to the nodes ``nodes`` of ``scope`` ("the run").
+
+    ``nodes``: names, no namespace. Every section addresses one of them, every name is a parameter
+    of a node its section addresses, and each value is one those nodes accept. SettingsError
+    ``FILE: section 'KEY': reason`` otherwise. ``elsewhere``: nodes outside ``scope`` -> when they
+    run, said when a section addresses only them.
     """
     for setting in settings:
         where = f'{setting.source}: section {setting.section!r}'
@@ -227,9 +255,12 @@ def check_settings(
 def parameters_from_files(
     paths, *, wanted: Sequence[str], nodes: Sequence[str], scope: str
 ) -> list[dict]:
-    """The values of each node of ``wanted`` as it would start: its shipped file, then the parameter files
-    ``paths`` (rcl's order), each file addressing one of ``wanted`` and held to ``nodes`` (the nodes of
-    ``scope``) by :func:`check_settings`. SettingsError ``FILE: reason`` otherwise.
+    """
+    Return the values of each node of ``wanted`` as it would start.
+
+    Its shipped file, then the parameter files ``paths`` (rcl's order), each file addressing one of
+    ``wanted`` and held to ``nodes`` (the nodes of ``scope``) by :func:`check_settings`.
+    SettingsError ``FILE: reason`` otherwise.
     """
     settings = []
     for path in paths:
@@ -237,7 +268,8 @@ def parameters_from_files(
         sections = list(dict.fromkeys(s.section for s in found))
         if not any(addresses(key, fully_qualified(node)) for key in sections for node in wanted):
             raise SettingsError(
-                f'{path}: no section for {" or ".join(wanted)} (has: {", ".join(sections) or "none"})'
+                f'{path}: no section for {" or ".join(wanted)} (has: '
+                f'{", ".join(sections) or "none"})'
             )
         settings += found
     check_settings(settings, nodes, scope=scope)
@@ -263,13 +295,17 @@ def preprocess_options(parameters: dict) -> PreprocessOptions:
 
 
 def offsets_px(offsets_deg, *, width: int) -> tuple[int, ...]:
-    """Horizontal offsets in degrees of a 360-degree panorama -> pixel shifts of a ``width`` frame."""
+    """
+    Turn horizontal offsets in degrees of a 360-degree panorama into pixel shifts.
+
+    Shifts of a ``width`` frame.
+    """
     shifts = sorted({int(round(float(d) / 360.0 * width)) % width for d in offsets_deg})
     return tuple(shifts) or (0,)
 
 
 def seqslam_options(parameters: dict, *, width: int) -> SeqSLAMOptions:
-    """SeqSLAM node parameters -> SeqSLAMOptions for frames ``width`` pixels wide."""
+    """Return the SeqSLAMOptions of SeqSLAM node parameters for frames ``width`` pixels wide."""
     return SeqSLAMOptions(
         ds=int(parameters['ds']),
         vmin=float(parameters['vmin']),
@@ -287,7 +323,8 @@ def seqslam_options(parameters: dict, *, width: int) -> SeqSLAMOptions:
 
 
 def mask_from_file(path, *, rows: int | None = None, cols: int | None = None) -> np.ndarray:
-    """Read region weights from ``.npy`` (no pickle) or YAML (a list, or a mapping with ``mask``).
+    """
+    Read region weights from ``.npy`` (no pickle) or YAML (a list, or a mapping with ``mask``).
 
     The weights are a flat list (row-major) or a ``rows`` x ``cols`` table; a table of another
     shape (6 x 3 for the 3 x 6 grid) is refused, never flattened into the grid. Returns the

@@ -11,7 +11,11 @@ EARTH_RADIUS_M = 6_371_000.0
 
 
 class LocalProjection:
-    """Latitude/longitude (degrees) -> local east/north metres around the first fix (equirectangular)."""
+    """
+    Latitude/longitude (degrees) -> local east/north metres around the first fix.
+
+    Equirectangular.
+    """
 
     def __init__(self) -> None:
         self.origin: tuple[float, float] | None = None
@@ -28,7 +32,7 @@ class LocalProjection:
 
 
 def stamp_ns(header) -> int:
-    """A message header's stamp in nanoseconds."""
+    """Return a message header's stamp in nanoseconds."""
     return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
 
 
@@ -41,12 +45,16 @@ def position_of(message, projection: LocalProjection) -> tuple[float, float, flo
     return float(pose.position.x), float(pose.position.y), float(pose.position.z)
 
 
-#: The frame of a pose made from a NavSatFix: east, north, up metres around the projection's origin.
+#: The frame of a pose made from a NavSatFix: east, north, up metres around the projection's
+#: origin.
 GEO_FRAME = 'local_enu'
 
 
 def pose_of(message, projection: LocalProjection) -> tuple[np.ndarray, str]:
-    """Return the pose (x, y, z, qx, qy, qz, qw) and frame id of a PoseStamped, Odometry or NavSatFix.
+    """
+    Return the pose (x, y, z, qx, qy, qz, qw) and frame id of a pose or fix message.
+
+    PoseStamped, Odometry or NavSatFix.
 
     A NavSatFix gives its projected position in :data:`GEO_FRAME` and no rotation (0, 0, 0, 1).
     """
@@ -60,9 +68,11 @@ def pose_of(message, projection: LocalProjection) -> tuple[np.ndarray, str]:
 
 
 class PositionBuffer:
-    """Recent positions by stamp; a frame's position is the nearest one within a tolerance.
+    """
+    Recent positions by stamp; a frame's position is the nearest one within a tolerance.
 
-    Keeps at most ``capacity`` positions (the oldest stamps go first); stamps may arrive out of order.
+    Keeps at most ``capacity`` positions (the oldest stamps go first); stamps may arrive out of
+    order.
     """
 
     def __init__(self, *, tolerance_ns: int, capacity: int = 10_000) -> None:
@@ -83,7 +93,7 @@ class PositionBuffer:
         return self._stamps[-1] if self._stamps else None
 
     def lookup(self, stamp: int) -> np.ndarray | None:
-        """The position nearest in stamp to ``stamp`` within the tolerance, else None."""
+        """Return the position nearest in stamp to ``stamp`` within the tolerance, else None."""
         k = bisect_left(self._stamps, stamp)
         near = [self._stamps[j] for j in (k - 1, k) if 0 <= j < len(self._stamps)]
         if not near:

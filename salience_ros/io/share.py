@@ -1,4 +1,5 @@
-"""Where the package's data lives: ``config/``, ``bags/`` and ``launch/`` (one search for all).
+"""
+Where the package's data lives: ``config/``, ``bags/`` and ``launch/`` (one search for all).
 
 A checkout keeps them beside the ``salience_ros`` package; an install (pip or colcon) in
 ``<prefix>/share/salience_ros/``. :func:`share_dir` looks in that order: the checkout, this
@@ -25,7 +26,8 @@ def _candidates() -> list[Path]:
 
 
 def share_dir() -> Path:
-    """The folder holding ``config/`` (and ``bags/``, ``launch/``).
+    """
+    Return the folder holding ``config/`` (and ``bags/``, ``launch/``).
 
     Raises FileNotFoundError naming the places looked in when none has ``config/``.
     """
@@ -40,10 +42,10 @@ def share_dir() -> Path:
 
 
 def config_dir() -> Path:
-    """The package's ``config/`` folder (parameter files, the Fast DDS profile)."""
+    """Return the package's ``config/`` folder (parameter files, the Fast DDS profile)."""
     return share_dir() / 'config'
 
 
 def bundled_bag() -> Path:
-    """The bundled demo bag, ``bags/demo_route``."""
+    """Return the bundled demo bag, ``bags/demo_route``."""
     return share_dir() / 'bags' / 'demo_route'

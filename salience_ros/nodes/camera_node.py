@@ -7,16 +7,23 @@ from .stopping import quiet_imports
 
 quiet_imports(__name__)
 
-import sys
+import sys  # noqa: E402, I100
 
-from rclpy.node import Node
-from sensor_msgs.msg import CompressedImage, Image
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import CompressedImage, Image  # noqa: E402
 
-from ..core.preprocess import preprocess, PreprocessOptions
-from ..io.image_messages import compressed_to_array, image_to_array, mono8_message
-from ..io.parameters import CHOICES, roi_from
-from . import declarations
-from .toolkit import final_log, RELIABLE, run, sensor_qos, ThrottledWarnings, ValidatedParameters
+from . import declarations  # noqa: E402
+from .toolkit import (  # noqa: E402
+    final_log,
+    RELIABLE,
+    run,
+    sensor_qos,
+    ThrottledWarnings,
+    ValidatedParameters,
+)
+from ..core.preprocess import preprocess, PreprocessOptions  # noqa: E402
+from ..io.image_messages import compressed_to_array, image_to_array, mono8_message  # noqa: E402
+from ..io.parameters import CHOICES, roi_from  # noqa: E402
 
 NAME = 'camera_node'
 #: A kind of bad image is logged at most once per this many seconds (the first one always).
@@ -43,7 +50,8 @@ class CameraNode(Node):
             message_type, values['input_topic'], self._on_image, sensor_qos(values['input_depth'])
         )
         self.get_logger().info(
-            f'ready: {values["input_topic"]} ({message_type.__name__}) -> {values["output_topic"]} '
+            f'ready: {values["input_topic"]} ({message_type.__name__}) -> '
+            f'{values["output_topic"]} '
             f'{self._options.width}x{self._options.height}, patch {self._options.patch_side}, '
             f'roi {self._options.roi}'
         )

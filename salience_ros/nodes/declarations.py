@@ -1,4 +1,5 @@
-"""Every node's parameters in one place: name -> (default, ParameterDescriptor).
+"""
+Every node's parameters in one place: name -> (default, ParameterDescriptor).
 
 Defaults come from ``config/<node>.yaml`` (:func:`~salience_ros.io.parameters.default_parameters`),
 ranges and choices from :data:`~salience_ros.io.parameters.RANGES`; :func:`~.toolkit.fixed` is a
@@ -8,9 +9,9 @@ held to these (``test/integration/test_readme_tables.py``).
 
 from __future__ import annotations
 
+from .toolkit import descriptor, fixed
 from ..io.image_messages import DEFAULT_MAX_PIXELS
 from ..io.parameters import default_parameters, RANGES
-from .toolkit import descriptor, fixed
 
 __all__ = ['camera_node', 'learner_node', 'replay_node', 'seqslam_node', 'seqslam_node_outputs']
 
@@ -58,7 +59,8 @@ def camera_node() -> dict:
         'roi': (
             [int(v) for v in d['roi']],
             descriptor(
-                'crop [x, y, width, height] in input pixels before resizing; width or height 0 = no crop',
+                'crop [x, y, width, height] in input pixels before resizing; width or height 0 = '
+                'no crop',
                 constraints='4 integers >= 0',
             ),
         ),
@@ -132,7 +134,8 @@ def seqslam_node() -> dict:
         'offsets_deg': (
             [float(v) for v in d['offsets_deg']],
             fixed(
-                'horizontal comparison offsets in degrees of a panorama; [0.0] for a forward camera'
+                'horizontal comparison offsets in degrees of a panorama; [0.0] for a forward '
+                'camera'
             ),
         ),
         'match_threshold': (
@@ -156,7 +159,8 @@ def seqslam_node() -> dict:
         'search_radius': (
             int(d['search_radius']),
             fixed(
-                'while localised, compare only this many templates either side of the predicted place (0 = always '
+                'while localised, compare only this many templates either side of the predicted '
+                'place (0 = always '
                 'the whole map)',
                 integer=r['search_radius'],
             ),
@@ -174,7 +178,8 @@ def seqslam_node() -> dict:
             [float(v) for v in d['mask']],
             descriptor(
                 'region weights, row-major, mask_rows x mask_cols doubles',
-                constraints='finite, >= 0, not all zero, length mask_rows*mask_cols (write floats: 1.0 not 1)',
+                constraints='finite, >= 0, not all zero, length mask_rows*mask_cols (write '
+                'floats: 1.0 not 1)',
             ),
         ),
         'mask_file': (
@@ -191,14 +196,16 @@ def seqslam_node() -> dict:
         'map_load_failure': (
             str(d.get('map_load_failure', 'refuse')),
             fixed(
-                'a map_path that exists but cannot be read: refuse (exit with the reason) or empty (start a new map)',
+                'a map_path that exists but cannot be read: refuse (exit with the reason) or '
+                'empty (start a new map)',
                 constraints='refuse or empty',
             ),
         ),
         'map_save_period': (
             float(d.get('map_save_period', 0.0)),
             fixed(
-                'seconds between saves of the map to map_path while it changes (0 = only on ~/save_map and at '
+                'seconds between saves of the map to map_path while it changes (0 = only on '
+                '~/save_map and at '
                 'shutdown); after a SIGKILL only what was saved survives',
                 floating=r['map_save_period'],
                 constraints='needs map_path when > 0',
@@ -247,13 +254,15 @@ def replay_node() -> dict:
         'publish_clock': (
             bool(d['publish_clock']),
             fixed(
-                'publish rosgraph_msgs/Clock on /clock with the bag time (at each message and at 100 Hz between)'
+                'publish rosgraph_msgs/Clock on /clock with the bag time (at each message and at '
+                '100 Hz between)'
             ),
         ),
         'wait_for_subscribers': (
             float(d['wait_for_subscribers']),
             fixed(
-                'seconds to wait before the first message until every played topic has a subscriber; '
+                'seconds to wait before the first message until every played topic has a '
+                'subscriber; '
                 '0 = do not wait',
                 floating=r['wait_for_subscribers'],
             ),
@@ -276,7 +285,8 @@ def learner_node() -> dict:
         'ground_truth_type': (
             d['ground_truth_type'],
             fixed(
-                'pose (geometry_msgs/PoseStamped), odometry (nav_msgs/Odometry) or navsatfix (sensor_msgs/NavSatFix, '
+                'pose (geometry_msgs/PoseStamped), odometry (nav_msgs/Odometry) or navsatfix '
+                '(sensor_msgs/NavSatFix, '
                 'converted to local metres)',
                 constraints='pose, odometry or navsatfix',
             ),
@@ -305,7 +315,8 @@ def learner_node() -> dict:
         'match_tolerance_m': (
             float(d['match_tolerance_m']),
             descriptor(
-                'a template within this many metres of the frame is a correct match (training and validation)',
+                'a template within this many metres of the frame is a correct match (training and '
+                'validation)',
                 floating=r['match_tolerance_m'],
             ),
         ),
@@ -314,8 +325,10 @@ def learner_node() -> dict:
         'validation_frames': (
             int(d['validation_frames']),
             fixed(
-                "the most recent N frames with ground truth are the guard's validation window, never trained on; "
-                "leaving it, a frame joins the replay store (the guard needs more than the target's ds)",
+                "the most recent N frames with ground truth are the guard's validation window, "
+                'never trained on; '
+                'leaving it, a frame joins the replay store (the guard needs more than the '
+                "target's ds)",
                 integer=r['validation_frames'],
             ),
         ),
@@ -329,7 +342,8 @@ def learner_node() -> dict:
         'training_rate': (
             float(d['training_rate']),
             descriptor(
-                'UCS training iterations per second of wall-clock time, each on a frame drawn at random from the '
+                'UCS training iterations per second of wall-clock time, each on a frame drawn at '
+                'random from the '
                 'replay store, whatever the frame rate (0 = no training)',
                 floating=r['training_rate'],
             ),
@@ -337,7 +351,8 @@ def learner_node() -> dict:
         'update_period': (
             float(d['update_period']),
             descriptor(
-                'seconds (node clock) between guard evaluations; a clear winner is pushed to the SeqSLAM node '
+                'seconds (node clock) between guard evaluations; a clear winner is pushed to the '
+                'SeqSLAM node '
                 '(0 = never)',
                 floating=r['update_period'],
             ),
@@ -345,14 +360,16 @@ def learner_node() -> dict:
         'guard_margin': (
             float(d['guard_margin']),
             descriptor(
-                "a blend is pushed only when its validation AUC beats the mask in force's by this much",
+                "a blend is pushed only when its validation AUC beats the mask in force's by this "
+                'much',
                 floating=r['guard_margin'],
             ),
         ),
         'target_node': (
             d['target_node'],
             fixed(
-                "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters (ds, vmin, ...) are "
+                "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters "
+                '(ds, vmin, ...) are '
                 "the validation's"
             ),
         ),
@@ -363,15 +380,18 @@ def learner_node() -> dict:
         'min_training_frames': (
             int(d['min_training_frames']),
             descriptor(
-                'training iterations of the population (replayed frames, a frame may be drawn again; a resumed '
-                "population's count) before the guard first runs; also the window of settle_change",
+                'training iterations of the population (replayed frames, a frame may be drawn '
+                'again; a resumed '
+                "population's count) before the guard first runs; also the window of "
+                'settle_change',
                 integer=r['min_training_frames'],
             ),
         ),
         'settle_change': (
             float(d['settle_change']),
             descriptor(
-                'warm-up: the guard first runs once the learned weights moved at most this much per region (mean '
+                'warm-up: the guard first runs once the learned weights moved at most this much '
+                'per region (mean '
                 'absolute change) over the last min_training_frames iterations (1 = no warm-up)',
                 floating=r['settle_change'],
             ),
@@ -379,8 +399,10 @@ def learner_node() -> dict:
         'max_mask_step': (
             float(d['max_mask_step']),
             descriptor(
-                'a push changes the mask in force by at most this much per region (mean absolute change, masks '
-                'scaled to a maximum of 1): a larger winner is approached in steps, each no worse on validation '
+                'a push changes the mask in force by at most this much per region (mean absolute '
+                'change, masks '
+                'scaled to a maximum of 1): a larger winner is approached in steps, each no worse '
+                'on validation '
                 '(1 = no limit)',
                 floating=r['max_mask_step'],
             ),
@@ -389,7 +411,8 @@ def learner_node() -> dict:
         'niceness': (
             int(d['niceness']),
             fixed(
-                "added to the process's nice value at start, so that when the CPU is short the matching pipeline "
+                "added to the process's nice value at start, so that when the CPU is short the "
+                'matching pipeline '
                 '(camera, seqslam) gets it before the learner (0 = as started)',
                 integer=r['niceness'],
             ),
@@ -397,14 +420,19 @@ def learner_node() -> dict:
         'population_path': (
             d['population_path'],
             fixed(
-                '.npz population and learned mask: loaded at start, saved at shutdown; empty = none'
+                '.npz population and learned mask: loaded at start, saved at shutdown; empty = '
+                'none'
             ),
         ),
     }
 
 
 def seqslam_node_outputs() -> dict:
-    """Return seqslam_node's template-pose and match-output parameters: name -> (default, descriptor)."""
+    """
+    Return seqslam_node's template-pose and match-output parameters.
+
+    Name -> (default, descriptor).
+    """
     d = default_parameters('seqslam_node')
     r = RANGES['seqslam_node']
 
@@ -431,7 +459,8 @@ def seqslam_node_outputs() -> dict:
         'pose_sigma_floor': (
             float(d['pose_sigma_floor']),
             descriptor(
-                "place_match/pose: the smallest position standard deviation in metres (the covariance's "
+                'place_match/pose: the smallest position standard deviation in metres (the '
+                "covariance's "
                 'spread is at least this)',
                 floating=r['pose_sigma_floor'],
             ),

@@ -1,22 +1,26 @@
-"""Learner node: UCS learns region salience from ground truth; a guard pushes only masks that win on validation.
+"""
+Learner node: UCS learns region salience from ground truth.
+
+A guard pushes only masks that win on validation.
 
 Frames with a ground-truth position (paired by stamp) are the templates (the first
 ``reference_frames``), then the validation window (the most recent ``validation_frames``, never
-trained on), then the replay store (``replay_capacity``): :class:`~.learning.Experience`. UCS trains on
-frames drawn at random from the replay store, ``training_rate`` iterations per second of wall-clock
-time (a template within ``match_tolerance_m`` is correct, Algorithm 1 of the paper), whatever the
-frame rate. Every ``update_period`` s (node clock: bag time under ``use_sim_time``), once the
-population has ``min_training_frames`` iterations, its learned weights have settled (warm-up: they
-moved at most ``settle_change`` per region over the last ``min_training_frames`` iterations) and
-the window has more than ``ds`` frames, the guard
-(:func:`salience_ros.core.guard.choose_mask`) scores blends from the mask in force on ``target_node``
-(its latched ``mask_topic``; uniform until heard) towards the learned weights on the window, with
-SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and exclusion parameters
-(read from it). A push moves the mask by at most ``max_mask_step`` per region (a larger winner is
-approached in steps, each no worse on validation). Only a clear winner is pushed to the target's ``mask`` through ``set_parameters``,
-asynchronously; the target validates it, a rejection is logged. Each evaluation is one log line and
-a ``DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``.
-Training and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
+trained on), then the replay store (``replay_capacity``): :class:`~.learning.Experience`. UCS
+trains on frames drawn at random from the replay store, ``training_rate`` iterations per second of
+wall-clock time (a template within ``match_tolerance_m`` is correct, Algorithm 1 of the paper),
+whatever the frame rate. Every ``update_period`` s (node clock: bag time under ``use_sim_time``),
+once the population has ``min_training_frames`` iterations, its learned weights have settled
+(warm-up: they moved at most ``settle_change`` per region over the last ``min_training_frames``
+iterations) and the window has more than ``ds`` frames, the guard
+(:func:`salience_ros.core.guard.choose_mask`) scores blends from the mask in force on
+``target_node`` (its latched ``mask_topic``; uniform until heard) towards the learned weights on
+the window, with SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and
+exclusion parameters (read from it). A push moves the mask by at most ``max_mask_step`` per region
+(a larger winner is approached in steps, each no worse on validation). Only a clear winner is
+pushed to the target's ``mask`` through ``set_parameters``, asynchronously; the target validates
+it, a rejection is logged. Each evaluation is one log line and a ``DiagnosticStatus`` on
+``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``. Training and guard
+share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
 
 from __future__ import annotations
@@ -26,35 +30,30 @@ from .stopping import quiet_imports
 
 quiet_imports(__name__)
 
-import os
+import os  # noqa: E402, I100
 
-# One BLAS thread, set before numpy loads: the node's matrix products are small (templates x 18 @ 18 x 400) and
-# OpenBLAS's own threads only spin against the other nodes on a busy machine (training measured 4x slower).
+# One BLAS thread, set before numpy loads: the node's matrix products are small (templates x 18 @
+# 18 x 400) and OpenBLAS's own threads only spin against the other nodes on a busy machine
+# (training measured 4x slower).
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
-from collections import deque
+from collections import deque  # noqa: E402, I100
 import sys  # noqa: E402 - after the BLAS setting
-import time
+import time  # noqa: E402
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
-import numpy as np
-from rcl_interfaces.srv import GetParameters, SetParameters
-from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.parameter import Parameter, parameter_value_to_python
-from sensor_msgs.msg import Image, NavSatFix
-from std_msgs.msg import Float32MultiArray, Header
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+import numpy as np  # noqa: E402
+from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
+from rclpy.clock import Clock, ClockType  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter, parameter_value_to_python  # noqa: E402
+from sensor_msgs.msg import Image, NavSatFix  # noqa: E402
+from std_msgs.msg import Float32MultiArray, Header  # noqa: E402
 
-from ..core.guard import GuardDecision, WarmUp
-from ..core.regions import uniform_mask, validate_mask
-from ..core.seqslam import select_backend
-from ..io.image_messages import ImageMessageError, mono8_frame
-from ..io.parameters import seqslam_options
-from ..io.positions import LocalProjection, position_of, PositionBuffer, stamp_ns
-from . import declarations
-from .learning import (
+from . import declarations  # noqa: E402
+from .learning import (  # noqa: E402
     Experience,
     GuardJob,
     GuardResult,
@@ -63,21 +62,38 @@ from .learning import (
     save_population,
     target_options,
 )
-from .toolkit import final_log, LATCHED, mask_message, reliable, run, ValidatedParameters
+from .toolkit import (  # noqa: E402
+    final_log,
+    LATCHED,
+    mask_message,
+    reliable,
+    run,
+    ValidatedParameters,
+)
+from ..core.guard import GuardDecision, WarmUp  # noqa: E402
+from ..core.regions import uniform_mask, validate_mask  # noqa: E402
+from ..core.seqslam import select_backend  # noqa: E402
+from ..io.image_messages import ImageMessageError, mono8_frame  # noqa: E402
+from ..io.parameters import seqslam_options  # noqa: E402
+from ..io.positions import LocalProjection, position_of, PositionBuffer, stamp_ns  # noqa: E402
 
 NAME = 'learner_node'
 GROUND_TRUTH_TYPES = {'pose': PoseStamped, 'odometry': Odometry, 'navsatfix': NavSatFix}
-#: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S or a guard
-#: step (equal shares of time while one runs), then a rest: work takes WORK_DUTY of the time at most (rclpy
-#: takes one message per subscription per wait: the rests are when queued frames are taken).
+#: The work timer (steady clock): every WORK_PERIOD_S a training slice of at most TRAINING_SLICE_S
+#: or a guard step (equal shares of time while one runs), then a rest: work takes WORK_DUTY of the
+#: time at most (rclpy takes one message per subscription per wait: the rests are when queued
+#: frames are taken).
 WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
 WORK_DUTY = 0.6
 TRAINING_BACKLOG_S = (
     0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
 )
-BEHIND_S = 1.0  # frames coming this much later than usual (node clock): the queued ones are taken before any work
-INPUT_DEPTH = 1000  # frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz)
+#: Frames coming this much later than usual (node clock): the queued ones are taken before any
+#: work.
+BEHIND_S = 1.0
+#: Frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz).
+INPUT_DEPTH = 1000
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
 SEQSLAM_OPTIONS = (
     'ds',
@@ -90,7 +106,11 @@ SEQSLAM_OPTIONS = (
 
 
 class LearnerNode(Node):
-    """Pairs frames with ground truth, trains the salience learner by replay, pushes guarded masks."""
+    """
+    Pairs frames with ground truth, trains the salience learner, pushes guarded masks.
+
+    The learner trains by replay.
+    """
 
     def __init__(self) -> None:
         super().__init__(NAME)
@@ -151,9 +171,12 @@ class LearnerNode(Node):
         self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
-            f'ready: {v["frame_topic"]} + {v["ground_truth_topic"]} ({v["ground_truth_type"]}) -> guarded mask of '
-            f'{v["target_node"]} every {v["update_period"]} s; {v["reference_frames"]} reference frames, tolerance '
-            f'{v["match_tolerance_m"]} m, validation window {v["validation_frames"]} frames, replay '
+            f'ready: {v["frame_topic"]} + {v["ground_truth_topic"]} ({v["ground_truth_type"]}) -> '
+            'guarded mask of '
+            f'{v["target_node"]} every {v["update_period"]} s; {v["reference_frames"]} reference '
+            'frames, tolerance '
+            f'{v["match_tolerance_m"]} m, validation window {v["validation_frames"]} frames, '
+            'replay '
             f'{v["replay_capacity"]} frames at {v["training_rate"]:g} iterations/s'
         )
 
@@ -164,7 +187,8 @@ class LearnerNode(Node):
             return (
                 f'ground_truth_type must be one of {", ".join(GROUND_TRUTH_TYPES)}, got {kind!r}'
             )
-        return None  # the ranges are the descriptors' (rclpy refuses a value outside them with the reason)
+        # The ranges are the descriptors' (rclpy refuses a value outside them with the reason).
+        return None
 
     def _apply(self, changes: dict) -> None:
         self._settings.update(changes)
@@ -206,7 +230,11 @@ class LearnerNode(Node):
         self._drain()
 
     def _drain(self) -> None:
-        """Take the waiting frames whose ground truth has come, in arrival order (the window is a sequence)."""
+        """
+        Take the waiting frames whose ground truth has come, in arrival order.
+
+        The window is a sequence.
+        """
         while self._pending and self._positions.lookup(self._pending[0][0]) is not None:
             stamp, frame, _ = self._pending.popleft()
             self._take(frame, self._positions.lookup(stamp), stamp)
@@ -262,8 +290,10 @@ class LearnerNode(Node):
 
     # -- training (experience replay) and the guard, a slice at a time ---
     def _work(self) -> None:
-        """A guard step or a training slice, the two sharing the work time equally while a guard runs (training
-        idle: the guard goes on); then a rest as WORK_DUTY asks.
+        """
+        Run a guard step or a training slice, then a rest as WORK_DUTY asks.
+
+        The two share the work time equally while a guard runs (training idle: the guard goes on).
         """
         if (
             time.monotonic() < self._rest_until
@@ -446,8 +476,10 @@ class LearnerNode(Node):
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
             e = self._experience
             self.get_logger().info(
-                f'mask pushed to {self._settings["target_node"]} (accepted), blend {alpha:.3g} after {e.iterations} '
-                f'training iterations ({e.ms_per_iteration:.1f} ms CPU each): {np.round(weights, 3).tolist()}'
+                f'mask pushed to {self._settings["target_node"]} (accepted), blend {alpha:.3g} '
+                f'after {e.iterations} '
+                f'training iterations ({e.ms_per_iteration:.1f} ms CPU each): '
+                f'{np.round(weights, 3).tolist()}'
             )
         else:
             self._rejected += 1
@@ -463,8 +495,10 @@ class LearnerNode(Node):
         final_log(
             self,
             'info',
-            f'{self._experience.summary()}, {self._evaluations} guard runs ({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms '
-            f'CPU each), {self._pushes} pushes, {self._dropped} without ground truth, {self._experience.gaps} gaps '
+            f'{self._experience.summary()}, {self._evaluations} guard runs '
+            f'({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms '
+            f'CPU each), {self._pushes} pushes, {self._dropped} without ground truth, '
+            f'{self._experience.gaps} gaps '
             'in the validation sequence',
         )
         super().destroy_node()

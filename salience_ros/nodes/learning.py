@@ -1,4 +1,7 @@
-"""The learner node's experience and guard, without ROS: what ``learner_node`` keeps and does between messages.
+"""
+The learner node's experience and guard, without ROS.
+
+What ``learner_node`` keeps and does between messages.
 
 :class:`Experience` holds the templates (the first ``reference_frames`` frames with their
 positions), the validation window (the most recent ``validation_frames`` frames, never trained
@@ -50,9 +53,12 @@ GAP_FACTOR = 1.75
 
 
 class Lateness:
-    """How late the newest frame came, beside the usual: its (clock - stamp) offset less the smallest offset of
-    the last ``memory_s`` seconds, so a camera's own clock, a bag's stamps or a fixed latency all cancel.
-    0 when no frame came in the last ``flowing_s`` seconds (a queue is drained, or the input stopped).
+    """
+    How late the newest frame came, beside the usual.
+
+    Its (clock - stamp) offset less the smallest offset of the last ``memory_s`` seconds, so a
+    camera's own clock, a bag's stamps or a fixed latency all cancel. 0 when no frame came in the
+    last ``flowing_s`` seconds (a queue is drained, or the input stopped).
     """
 
     def __init__(self, *, memory_s: float = 30.0, flowing_s: float = 0.1) -> None:
@@ -63,7 +69,11 @@ class Lateness:
         self._flowing_s = flowing_s
 
     def frame(self, offset_ns: int, now_s: float) -> None:
-        """A frame came ``offset_ns`` after its stamp (node clock), at ``now_s`` (monotonic)."""
+        """
+        Record a frame that came ``offset_ns`` after its stamp (node clock), at ``now_s``.
+
+        ``now_s``: monotonic.
+        """
         if self._buckets and self._buckets[-1][0] == int(now_s):
             self._buckets[-1][1] = min(self._buckets[-1][1], offset_ns)
         else:
@@ -78,8 +88,10 @@ class Lateness:
 
 
 def target_options(values: dict) -> tuple[dict, list[str]]:
-    """seqslam_node's shipped parameters with ``values`` read from the target over them (None: not set
-    there, the default stays); returns them and the names left at their defaults.
+    """
+    Return seqslam_node's shipped parameters with ``values`` read from the target over them.
+
+    None: not set there, the default stays. Returns them and the names left at their defaults.
     """
     options = dict(default_parameters('seqslam_node'))
     options.update({name: value for name, value in values.items() if value is not None})
@@ -87,8 +99,10 @@ def target_options(values: dict) -> tuple[dict, list[str]]:
 
 
 def load_population(path) -> SalienceLearner | None:
-    """The population saved at ``path`` (.npz, no pickle), None when there is no file; ValueError when
-    it cannot be read.
+    """
+    Return the population saved at ``path`` (.npz, no pickle), None when there is no file.
+
+    ValueError when it cannot be read.
     """
     try:
         with np.load(path, allow_pickle=False) as archive:
@@ -101,14 +115,18 @@ def load_population(path) -> SalienceLearner | None:
 
 
 def save_population(path, learner: SalienceLearner) -> None:
-    """The population and its learned mask (``learned_mask``) to ``path``, written atomically."""
+    """Save the population and its learned mask (``learned_mask``) to ``path``, atomically."""
     state = dict(learner.state())
     state['learned_mask'] = learner.region_weights().astype(np.float64)
     write_atomically(path, lambda handle: np.savez(handle, **state))
 
 
 class ReplayStore:
-    """Frames and their positions for experience replay: at most ``capacity``, the oldest replaced first."""
+    """
+    Frames and their positions for experience replay.
+
+    At most ``capacity``, the oldest replaced first.
+    """
 
     def __init__(self, capacity: int) -> None:
         if capacity < 1:
@@ -143,7 +161,7 @@ class ReplayStore:
         self._positions[slot] = position
 
     def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """A stored frame and its position, drawn uniformly."""
+        """Return a stored frame and its position, drawn uniformly."""
         if not self._count:
             raise ValueError('the replay store is empty')
         k = int(rng.integers(self._count))
@@ -158,7 +176,8 @@ class _Validating:
 
 
 class Experience:
-    """Templates, validation window and replay store of one learner, and training by replay.
+    """
+    Templates, validation window and replay store of one learner, and training by replay.
 
     ``learner``: a resumed population (its grid is used), else one is made on the first frame
     with ``grid_shape`` (rows, cols) and ``seed``. ``seed`` also draws the replayed frames.
@@ -210,7 +229,7 @@ class Experience:
 
     @property
     def iterations(self) -> int:
-        """The population's training iterations (a resumed one's included)."""
+        """Return the population's training iterations, a resumed one's included."""
         return 0 if self.learner is None else self.learner.iterations
 
     def template_positions(self) -> np.ndarray:
@@ -221,9 +240,12 @@ class Experience:
         return self._templates_at
 
     def take(self, frame: np.ndarray, position: np.ndarray, stamp_ns: int | None = None) -> str:
-        """A frame (processed uint8) with its position and stamp: ``"template"``, ``"validating"`` (the
-        oldest frame of a full window moves to the replay store), ``"no templates"`` (reference_frames 0)
-        or ``"wrong size"`` (not the templates' size: skipped).
+        """
+        Return a frame (processed uint8) with its position and stamp.
+
+        ``"template"``, ``"validating"`` (the oldest frame of a full window moves to the replay
+        store), ``"no templates"`` (reference_frames 0) or ``"wrong size"`` (not the templates'
+        size: skipped).
         """
         self.frames += 1
         if self.store is None:
@@ -269,9 +291,11 @@ class Experience:
     def train(
         self, *, rate: float, tolerance_m: float, slice_seconds: float, backlog_seconds: float
     ) -> int:
-        """Train on replayed frames what ``rate`` iterations per second owe since the last call (at most
-        ``backlog_seconds``' worth is kept), for at most ``slice_seconds``; returns the iterations done.
-        A template within ``tolerance_m`` of the frame is a correct one.
+        """
+        Train on replayed frames what ``rate`` iterations per second owe since the last call.
+
+        At most ``backlog_seconds``' worth is kept, for at most ``slice_seconds``; returns the
+        iterations done. A template within ``tolerance_m`` of the frame is a correct one.
         """
         now = time.monotonic()
         elapsed, self._last = now - self._last, now
@@ -294,10 +318,12 @@ class Experience:
         return done
 
     def summary(self) -> str:
-        """The frames and training of the run, for the node's last log line."""
+        """Return the frames and training of the run, for the node's last log line."""
         return (
-            f'{self.frames} frames with ground truth ({self.templates} templates, {self.validating} validating, '
-            f'{len(self.replay)} in replay), trained {self.trained} iterations ({self.ms_per_iteration:.1f} ms '
+            f'{self.frames} frames with ground truth ({self.templates} templates, '
+            f'{self.validating} validating, '
+            f'{len(self.replay)} in replay), trained {self.trained} iterations '
+            f'({self.ms_per_iteration:.1f} ms '
             'CPU each)'
         )
 
@@ -307,8 +333,11 @@ class Experience:
         return 1000.0 * self.train_cpu_seconds / max(self.trained, 1)
 
     def figures(self) -> dict[str, str]:
-        """Key/values for ``/diagnostics``: window and replay sizes, iterations, the training rate achieved
-        (iterations per wall-clock second, over the last second or more) and its CPU cost.
+        """
+        Key/values for ``/diagnostics``.
+
+        Window and replay sizes, iterations, the training rate achieved (iterations per wall-clock
+        second, over the last second or more) and its CPU cost.
         """
         now = time.monotonic()
         then, before = self._rate_mark
@@ -337,7 +366,7 @@ class Experience:
         max_step: float | None = None,
         backend=None,
     ) -> 'GuardJob':
-        """A :class:`GuardJob` on the validation window as it is now."""
+        """Return a :class:`GuardJob` on the validation window as it is now."""
         window = list(self._window)
         return GuardJob(
             weights,
@@ -355,7 +384,8 @@ class Experience:
 
 
 class GuardJob:
-    """One guard evaluation, done a part at a time so no slice of it blocks a node for long.
+    """
+    One guard evaluation, done a part at a time so no slice of it blocks a node for long.
 
     :meth:`step` first builds the :class:`ValidationSet` of the window (``differences``: one
     (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
@@ -446,12 +476,19 @@ class GuardResult:
 
     @property
     def best(self) -> tuple[float, Summary]:
-        """(alpha, figures) of the blend that scored best on the guard's objective, qualifying or not."""
+        """
+        Return (alpha, figures) of the blend that scored best on the guard's objective.
+
+        Qualifying or not.
+        """
         return max(self.decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
 
     def figures(self) -> dict[str, str]:
-        """The evaluation's key/values for ``/diagnostics``: the mask in force's validation figures, the
-        candidate's (the pushed blend, else the best one tried), the blend factors.
+        """
+        Return the evaluation's key/values for ``/diagnostics``.
+
+        The mask in force's validation figures, the candidate's (the pushed blend, else the best
+        one tried), the blend factors.
         """
         decision = self.decision
         alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else self.best
@@ -469,7 +506,7 @@ class GuardResult:
         }
 
     def line(self, *, margin: float, iterations: int) -> str:
-        """The evaluation as one log line."""
+        """Return the evaluation as one log line."""
         base, (alpha, best) = self.decision.baseline, self.best
         verdict = (
             f'pushing blend {self.decision.alpha:.3g}'
@@ -477,8 +514,11 @@ class GuardResult:
             else f'kept the mask in force (no blend beats it by {margin:g})'
         )
         return (
-            f'mask push guard on {self.frames} validation frames: in force R@100P {base.recall_at_100p:.3f} '
-            f'AUC {base.auc:.3f}, best blend {alpha:.3g} R@100P {best.recall_at_100p:.3f} AUC {best.auc:.3f} -> '
-            f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in {1000.0 * self.elapsed_seconds:.0f} ms, '
+            f'mask push guard on {self.frames} validation frames: in force R@100P '
+            f'{base.recall_at_100p:.3f} '
+            f'AUC {base.auc:.3f}, best blend {alpha:.3g} R@100P {best.recall_at_100p:.3f} AUC '
+            f'{best.auc:.3f} -> '
+            f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in '
+            f'{1000.0 * self.elapsed_seconds:.0f} ms, '
             f'{iterations} training iterations)'
         )

@@ -1,4 +1,5 @@
-"""What seqslam_node makes of an accepted match besides ``place_match``: a pose, an image, markers.
+"""
+What seqslam_node makes of an accepted match besides ``place_match``: a pose, an image, markers.
 
 Template poses: with ``pose_topic`` set, every pose message (``pose_type``: PoseStamped, Odometry
 or NavSatFix) is kept by stamp, and each stored template takes the pose nearest its frame's stamp
@@ -37,6 +38,7 @@ from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from .toolkit import LATCHED, RELIABLE, reliable, sensor_qos, ThrottledWarnings
 from ..core.match_image import match_image
 from ..core.place_poses import (
     match_covariance,
@@ -46,7 +48,6 @@ from ..core.place_poses import (
     validate_pose,
 )
 from ..io.positions import LocalProjection, pose_of, PoseBuffer, stamp_ns
-from .toolkit import LATCHED, RELIABLE, reliable, sensor_qos, ThrottledWarnings
 
 POSE_TYPES = {'pose': PoseStamped, 'odometry': Odometry, 'navsatfix': NavSatFix}
 POSE_TOPIC = 'place_match/pose'
@@ -111,7 +112,8 @@ def markers_message(
     stamp,
     latest: int | None,
 ) -> MarkerArray:
-    """Build the module's MarkerArray from template ``positions`` ((count, 3), NaN rows unknown).
+    """
+    Build the module's MarkerArray from template ``positions`` ((count, 3), NaN rows unknown).
 
     ``lines``: (query position or None, matched template) per accepted match; ``latest``: the
     latest matched template (None: no sphere).
@@ -218,7 +220,8 @@ class MatchOutputs:
             validate_pose(pose)
         except ValueError as error:
             self._bad_poses.warn(
-                'pose', lambda count: f'skipped pose message ({count} so far): {error}'
+                'pose',
+                lambda count, error=error: f'skipped pose message ({count} so far): {error}',
             )
             return
         self._buffer.add_pose(stamp_ns(message.header), pose, frame_id)

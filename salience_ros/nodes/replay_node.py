@@ -1,6 +1,7 @@
-"""Replay node: a rosbag2 bag (mcap or sqlite3) published as its recorded CDR bytes.
+r"""
+Replay node: a rosbag2 bag (mcap or sqlite3) published as its recorded CDR bytes.
 
-    python -m salience_ros.nodes.replay_node --ros-args -p bag_path:=/data/run1 \\
+    python -m salience_ros.nodes.replay_node --ros-args -p bag_path:=/data/run1 \
         -p rate:=2.0 -p "topics:=['/camera/image_raw']" -p "remap:=['/camera/image_raw:=/image']"
 
 (``salience-ros replay BAG --rate 2 ...`` translates its options into these parameters.)
@@ -14,12 +15,12 @@ message until every data topic has a subscriber; 0 = no wait), ``qos_depth`` (pu
 reliable, keep-last, volatile).
 
 Timing: message *i* is published at ``t0 + (stamp_i - stamp_0) / rate`` on a monotonic clock
-(absolute deadlines, so lateness never accumulates).
-Exit codes: 0 done (or interrupted), 2 bad parameters / unreadable bag (one error line).  A bag that
-becomes unreadable part-way (damaged chunk or page) is a partial replay: every message before the
-damage is published and acknowledged, then one error line and exit 2. An mcap file cut short (no
-valid footer: a killed recording) is replayed the same way up to the cut (a warning at the start
-says how many complete messages survived); cut before its first complete message, it is refused.
+(absolute deadlines, so lateness never accumulates). Exit codes: 0 done (or interrupted), 2 bad
+parameters / unreadable bag (one error line).  A bag that becomes unreadable part-way (damaged
+chunk or page) is a partial replay: every message before the damage is published and acknowledged,
+then one error line and exit 2. An mcap file cut short (no valid footer: a killed recording) is
+replayed the same way up to the cut (a warning at the start says how many complete messages
+survived); cut before its first complete message, it is refused.
 """
 
 from __future__ import annotations
@@ -29,22 +30,22 @@ from .stopping import quiet_imports
 
 quiet_imports(__name__)
 
-from collections import Counter
-from collections.abc import Sequence
-import importlib
-import sys
-import threading
-import time
-from typing import Any
+from collections import Counter  # noqa: E402, I100
+from collections.abc import Sequence  # noqa: E402
+import importlib  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from typing import Any  # noqa: E402
 
-from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
+from rclpy.duration import Duration  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
 
-from ..io.bags import BagError, BagReader
-from . import declarations
-from .toolkit import declare_parameters, final_log, reliable, run
+from . import declarations  # noqa: E402
+from .toolkit import declare_parameters, final_log, reliable, run  # noqa: E402
+from ..io.bags import BagError, BagReader  # noqa: E402
 
 NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -59,7 +60,8 @@ class ReplayError(ValueError):
 
 
 def import_message_class(msgtype: str) -> Any:
-    """Return the Python class of ``pkg/msg/Name`` (also ``pkg/srv/Name_Event`` etc.).
+    """
+    Return the Python class of ``pkg/msg/Name`` (also ``pkg/srv/Name_Event`` etc.).
 
     :raises ReplayError: if the name is malformed or the package is not installed.
     """
@@ -77,7 +79,8 @@ def import_message_class(msgtype: str) -> Any:
 
 
 def parse_remaps(entries: Sequence[str]) -> dict[str, str]:
-    """Parse ``['from:=to', ...]`` into a dict.
+    """
+    Parse ``['from:=to', ...]`` into a dict.
 
     :raises ReplayError: on a malformed entry or a duplicated source.
     """
@@ -96,7 +99,8 @@ def parse_remaps(entries: Sequence[str]) -> dict[str, str]:
 
 
 class ReplayNode(Node):
-    """Publish the messages of a bag with their recorded timing.
+    """
+    Publish the messages of a bag with their recorded timing.
 
     Construction declares the parameters, opens the bag and creates one publisher per played
     topic (plus /clock); :meth:`play` then blocks until the bag is done (forever with ``loop``)
@@ -142,7 +146,8 @@ class ReplayNode(Node):
         bag = self._bag
         for part, count in bag.salvaged_files:
             self.get_logger().warning(
-                f'{part} was cut short (no valid mcap footer, e.g. a recording that was killed): replaying '
+                f'{part} was cut short (no valid mcap footer, e.g. a recording that was killed): '
+                'replaying '
                 f'the {count} complete messages read before the cut'
             )
         if bag.reindexed_files:
@@ -174,7 +179,8 @@ class ReplayNode(Node):
         bag_end_s = bag.duration_ns / 1e9
         if self.start_offset_s > 0 and bag.message_count and self.start_offset_s > bag_end_s:
             raise ReplayError(
-                f'start_offset {self.start_offset_s} s is beyond the end of the bag ({bag_end_s:.3f} s)'
+                f'start_offset {self.start_offset_s} s is beyond the end of the bag '
+                f'({bag_end_s:.3f} s)'
             )
 
     def _create_publishers(self) -> None:
@@ -276,7 +282,8 @@ class ReplayNode(Node):
             self._stop.wait(min(remaining / 1e9, 0.1))
 
     def play(self) -> Counter[str]:
-        """Play the bag (forever if ``loop``); return messages published per output topic.
+        """
+        Play the bag (forever if ``loop``); return messages published per output topic.
 
         Returns early (after logging the summary) when :meth:`stop` is called
         or the context is shut down (SIGINT / SIGTERM).
@@ -399,8 +406,11 @@ class ReplayNode(Node):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the replay node (``argv`` like ``sys.argv``, with ``--ros-args``); the exit code: 0 when done
-    or interrupted, 2 on a bad parameter or unreadable bag (one error line, no traceback).
+    """
+    Run the replay node (``argv`` like ``sys.argv``, with ``--ros-args``).
+
+    The exit code: 0 when done or interrupted, 2 on a bad parameter or unreadable bag (one error
+    line, no traceback).
     """
     return run(ReplayNode, argv, name=NAME, work=ReplayNode.play, prefix='')
 

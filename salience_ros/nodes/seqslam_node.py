@@ -1,4 +1,5 @@
-"""SeqSLAM node: processed frames in, matched template indices out on /place_match.
+"""
+SeqSLAM node: processed frames in, matched template indices out on /place_match.
 
 Output contract (geometry_msgs/msg/PointStamped, one message per query frame):
 
@@ -36,26 +37,20 @@ from .stopping import quiet_imports
 
 quiet_imports(__name__)
 
-import math
-import sys
-import time
+import math  # noqa: E402, I100
+import sys  # noqa: E402
+import time  # noqa: E402
 
-from geometry_msgs.msg import PointStamped
-import numpy as np
-from rclpy.node import Node
-from sensor_msgs.msg import Image
-from std_msgs.msg import Float32MultiArray
-from std_srvs.srv import Trigger
+from geometry_msgs.msg import PointStamped  # noqa: E402
+import numpy as np  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import Image  # noqa: E402
+from std_msgs.msg import Float32MultiArray  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
 
-from ..core.regions import RegionGrid, validate_mask
-from ..core.seqslam import SeqSLAMMatcher
-from ..io.image_messages import mono8_frame, WrongSizeError
-from ..io.maps import load_map, MapError, MapNotFoundError, save_map, TemplateMap
-from ..io.parameters import CHOICES, mask_from_file, seqslam_options, SettingsError
-from ..io.positions import stamp_ns
-from . import declarations
-from .match_outputs import MatchOutputs
-from .toolkit import (
+from . import declarations  # noqa: E402
+from .match_outputs import MatchOutputs  # noqa: E402
+from .toolkit import (  # noqa: E402
     final_log,
     LATCHED,
     mask_message,
@@ -65,6 +60,12 @@ from .toolkit import (
     ThrottledWarnings,
     ValidatedParameters,
 )
+from ..core.regions import RegionGrid, validate_mask  # noqa: E402
+from ..core.seqslam import SeqSLAMMatcher  # noqa: E402
+from ..io.image_messages import mono8_frame, WrongSizeError  # noqa: E402
+from ..io.maps import load_map, MapError, MapNotFoundError, save_map, TemplateMap  # noqa: E402
+from ..io.parameters import CHOICES, mask_from_file, seqslam_options, SettingsError  # noqa: E402
+from ..io.positions import stamp_ns  # noqa: E402
 
 NAME = 'seqslam_node'
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
@@ -72,7 +73,11 @@ LOG_INTERVAL_S = 5.0
 
 
 class SeqSLAMNode(Node):
-    """Online SeqSLAM over the frames of ``frame_topic``; see the module doc for the output contract."""
+    """
+    Online SeqSLAM over the frames of ``frame_topic``.
+
+    See the module doc for the output contract.
+    """
 
     def __init__(self) -> None:
         super().__init__(NAME)
@@ -110,7 +115,8 @@ class SeqSLAMNode(Node):
         if values['map_save_period'] > 0:
             self.create_timer(values['map_save_period'], self._periodic_save)
         self.get_logger().info(
-            f'ready: {values["frame_topic"]} -> /place_match, mode {values["mode"]}, ds {values["ds"]}, '
+            f'ready: {values["frame_topic"]} -> /place_match, mode {values["mode"]}, ds '
+            f'{values["ds"]}, '
             f'{self.template_count} templates, reference_frames {values["reference_frames"]}, '
             f'mask {values["mask_rows"]}x{values["mask_cols"]}'
         )
@@ -123,7 +129,11 @@ class SeqSLAMNode(Node):
 
     @staticmethod
     def _mask_from(mask, mask_file: str, rows: int, cols: int) -> np.ndarray:
-        """The mask in force: ``mask_file``'s (a flat list or a rows x cols table) when set, else ``mask``."""
+        """
+        Return the mask in force.
+
+        ``mask_file``'s (a flat list or a rows x cols table) when set, else ``mask``.
+        """
         weights = mask_from_file(mask_file, rows=rows, cols=cols) if mask_file else mask
         return validate_mask(weights, regions=rows * cols)
 
@@ -136,7 +146,10 @@ class SeqSLAMNode(Node):
             'map_load_failure' in changes
             and changes['map_load_failure'] not in CHOICES[NAME]['map_load_failure']
         ):
-            return f"map_load_failure must be 'refuse' or 'empty', got {changes['map_load_failure']!r}"
+            return (
+                "map_load_failure must be 'refuse' or 'empty', got "
+                f'{changes["map_load_failure"]!r}'
+            )
         if 'map_save_period' in changes:
             period = changes['map_save_period']
             if not math.isfinite(period) or period < 0:
@@ -159,7 +172,8 @@ class SeqSLAMNode(Node):
                 )
             except (ValueError, SettingsError) as error:
                 guard = getattr(self, '_parameter_guard', None)
-                return f'mask rejected{"" if guard is None or guard.declaring else ", old mask kept"}: {error}'
+                kept = '' if guard is None or guard.declaring else ', old mask kept'
+                return f'mask rejected{kept}: {error}'
         return None
 
     def _apply(self, changes: dict) -> None:
@@ -308,8 +322,10 @@ class SeqSLAMNode(Node):
             self._stamp_warnings.warn(
                 kind,
                 lambda count: (
-                    f'frame stamp {stamp / 1e9:.9f} is {"equal to" if kind == "duplicate" else "older than"} the '
-                    f'previous {previous / 1e9:.9f} ({kind}, {count} so far): matched in arrival order'
+                    f'frame stamp {stamp / 1e9:.9f} is '
+                    f'{"equal to" if kind == "duplicate" else "older than"} the '
+                    f'previous {previous / 1e9:.9f} ({kind}, {count} so far): matched in arrival '
+                    'order'
                 ),
             )
         self._last_stamp = stamp
@@ -357,8 +373,10 @@ class SeqSLAMNode(Node):
         return (
             f'statistics at t={self.get_clock().now().nanoseconds / 1e9:.1f} s: {self._frames} '
             f'frames, {self.template_count} templates, {self._queries} queries, {self._accepted} '
-            f'accepted, {self._skipped.total} skipped, {self._stamp_warnings.counts["duplicate"]} duplicate '
-            f'and {self._stamp_warnings.counts["out of order"]} out-of-order stamps, {ms:.2f} ms/query'
+            f'accepted, {self._skipped.total} skipped, {self._stamp_warnings.counts["duplicate"]} '
+            'duplicate '
+            f'and {self._stamp_warnings.counts["out of order"]} out-of-order stamps, {ms:.2f} '
+            'ms/query'
         )
 
     def destroy_node(self) -> None:

@@ -1,4 +1,5 @@
-"""SIGINT and SIGTERM end a node process quietly at any moment: never a traceback.
+"""
+SIGINT and SIGTERM end a node process quietly at any moment: never a traceback.
 
 One handler, three phases (``salience_ros.nodes.toolkit.run`` moves between them):
 
@@ -43,12 +44,16 @@ def _handle(signum, frame) -> None:
 
 
 def phase() -> str:
-    """The phase in force (one of :data:`PHASES`)."""
+    """Return the phase in force (one of :data:`PHASES`)."""
     return _phase
 
 
 def set_phase(name: str) -> None:
-    """Enter phase ``name`` (one of :data:`PHASES`); the handler must be installed (:func:`install`)."""
+    """
+    Enter phase ``name`` (one of :data:`PHASES`).
+
+    The handler must be installed (:func:`install`).
+    """
     global _phase
     if name not in PHASES:
         raise ValueError(f'phase must be one of {", ".join(PHASES)}, got {name!r}')
@@ -56,9 +61,11 @@ def set_phase(name: str) -> None:
 
 
 def install(name: str) -> dict:
-    """Enter phase ``name`` with this module's handler for :data:`STOP_SIGNALS` (main thread only;
-    before ``rclpy.init``, which puts its handler in front). Returns the handlers it replaced, for
-    :func:`restore` (empty when it was installed already).
+    """
+    Enter phase ``name`` with this module's handler for :data:`STOP_SIGNALS`.
+
+    Main thread only; before ``rclpy.init``, which puts its handler in front. Returns the handlers
+    it replaced, for :func:`restore` (empty when it was installed already).
     """
     set_phase(name)
     previous = {}
@@ -71,18 +78,24 @@ def install(name: str) -> dict:
 
 
 def reinstall() -> None:
-    """This module's handler again (phase unchanged), after rclpy's shutdown took its own away: rclpy
-    puts back the default action, so a late SIGTERM would kill the process in its last instants.
+    """
+    Install this module's handler again (phase unchanged), after rclpy's shutdown took it away.
+
+    Rclpy puts back the default action, so a late SIGTERM would kill the process in its last
+    instants.
     """
     for signum in STOP_SIGNALS:
         signal.signal(signum, _handle)
 
 
 def restore(previous: dict) -> None:
-    """Put back the handlers :func:`install` replaced. With none (a node process that installed it at
-    its imports: its work is done) ignore the signals until the process has exited: Python's
-    finalisation puts back the default action of every handler it knows, and DDS takes a moment
-    to close, so a late SIGTERM would still end a clean stop as killed.
+    """
+    Put back the handlers :func:`install` replaced.
+
+    With none (a node process that installed it at its imports: its work is done) ignore the
+    signals until the process has exited: Python's finalisation puts back the default action of
+    every handler it knows, and DDS takes a moment to close, so a late SIGTERM would still end a
+    clean stop as killed.
     """
     set_phase('stopping')
     for signum, handler in previous.items():
@@ -93,8 +106,10 @@ def restore(previous: dict) -> None:
 
 
 def quiet_imports(module_name: str) -> None:
-    """In a node module run as a program (``module_name == "__main__"``): a stop signal during the
-    imports that follow ends the process quietly (``starting``).
+    """
+    In a node module run as a program (``module_name == "__main__"``).
+
+    A stop signal during the imports that follow ends the process quietly (``starting``).
     """
     if module_name == '__main__':
         install('starting')

@@ -1,5 +1,8 @@
-"""What every node of the package shares: QoS profiles, message builders, parameter descriptors,
-declaration and validation, throttled warnings keyed by kind, main().
+"""
+What every node of the package shares.
+
+QoS profiles, message builders, parameter descriptors, declaration and validation, throttled
+warnings keyed by kind, main().
 """
 
 from __future__ import annotations
@@ -38,6 +41,7 @@ from rclpy.qos import (
 )
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension
 
+from . import stopping
 from ..io.parameter_files import (
     addresses,
     read_parameter_file,
@@ -46,7 +50,6 @@ from ..io.parameter_files import (
     SettingsError,
 )
 from ..io.parameters import unknown_parameter
-from . import stopping
 
 
 def reliable(depth: int = 100) -> QoSProfile:
@@ -68,7 +71,11 @@ LATCHED = QoSProfile(
 
 
 def sensor_qos(depth: int = 10) -> QoSProfile:
-    """Sensor data: best effort, volatile, keep-last ``depth`` (what camera drivers publish with)."""
+    """
+    Return the sensor data QoS: best effort, volatile, keep-last ``depth``.
+
+    What camera drivers publish with.
+    """
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,
@@ -78,9 +85,11 @@ def sensor_qos(depth: int = 10) -> QoSProfile:
 
 
 def match_message(header, *, template_index: int, score: float, query_index: int) -> PointStamped:
-    """A place match as ``PointStamped``: the query frame's ``header``; ``point.x`` the matched template
-    index (0-based), ``point.y`` the score (distinctiveness margin, >= 0, higher is better; NaN for a
-    partial sequence, fewer than ds frames), ``point.z``
+    """
+    Return a place match as ``PointStamped``: the query frame's ``header``.
+
+    ``point.x`` the matched template index (0-based), ``point.y`` the score (distinctiveness
+    margin, >= 0, higher is better; NaN for a partial sequence, fewer than ds frames), ``point.z``
     the query frame index (0-based).
     """
     message = PointStamped()
@@ -92,8 +101,10 @@ def match_message(header, *, template_index: int, score: float, query_index: int
 
 
 def mask_message(weights, *, rows: int, cols: int) -> Float32MultiArray:
-    """A region mask as ``Float32MultiArray``: dim ``rows`` (stride rows*cols), ``cols`` (stride cols),
-    the weights row-major.
+    """
+    Return a region mask as ``Float32MultiArray``.
+
+    Dim ``rows`` (stride rows*cols), ``cols`` (stride cols), the weights row-major.
     """
     message = Float32MultiArray()
     message.layout.dim = [
@@ -105,7 +116,10 @@ def mask_message(weights, *, rows: int, cols: int) -> Float32MultiArray:
 
 
 class ThrottledWarnings:
-    """Warnings counted per kind and logged at most once per ``interval_s`` per kind (the first always).
+    """
+    Warnings counted per kind and logged at most once per ``interval_s`` per kind.
+
+    The first always.
 
     The kind of an error is its class's ``kind`` attribute (the ImageMessageError subclasses have
     one), else the class name. ``counts`` holds every warning, logged or not.
@@ -126,8 +140,11 @@ class ThrottledWarnings:
         return getattr(type(error), 'kind', type(error).__name__)
 
     def warn(self, kind: str, text: Callable[[int], str]) -> bool:
-        """Count one ``kind``; log ``text(count of kind)`` unless one was logged within the interval.
-        Returns whether it was logged.
+        """
+        Count one ``kind``.
+
+        Log ``text(count of kind)`` unless one was logged within the interval. Returns whether it
+        was logged.
         """
         self.counts[kind] += 1
         now = time.monotonic()
@@ -154,8 +171,8 @@ _TYPE_TEXT = {
 }
 
 
-#: What this process's ROS arguments set at start (``--params-file`` files, ``-p``), as rcl reads them
-#: (recorded by :func:`ros_argument_problem`; rclpy has no public view of a node's overrides).
+#: What this process's ROS arguments set at start (``--params-file`` files, ``-p``), as rcl reads
+#: them (recorded by :func:`ros_argument_problem`; rclpy has no public view of a node's overrides).
 _start_up: list[Setting] = []
 
 
@@ -170,13 +187,14 @@ def _refusal(error: Exception, name: str) -> str:
 def declare_parameters(
     node: Node, specification: dict[str, tuple[object, ParameterDescriptor]]
 ) -> dict:
-    """Declare ``{name: (default, descriptor)}`` on ``node``; return the values in force.
+    """
+    Declare ``{name: (default, descriptor)}`` on ``node``; return the values in force.
 
     A start-up value (params file, ``-p``) of the wrong type or refused (range, on-set callback)
     raises ValueError ``parameter NAME must be KIND: ...`` / ``parameter NAME: reason``, one line.
     So does a start-up value for a parameter the node does not have (``-p no_such:=3``, ``dss:`` in
-    a section of a params file that addresses this node: rclpy keeps such overrides and ignores them),
-    except a name of a wildcard (``/**``, ``/*``) section, which is meant for several nodes.
+    a section of a params file that addresses this node: rclpy keeps such overrides and ignores
+    them), except a name of a wildcard (``/**``, ``/*``) section, which is meant for several nodes.
     """
     for name, (default, info) in specification.items():
         try:
@@ -219,7 +237,11 @@ def descriptor(
     integer: tuple[int, int] | None = None,
     constraints: str = '',
 ) -> ParameterDescriptor:
-    """A ParameterDescriptor with a description, optional numeric range and constraint text."""
+    """
+    Return a ParameterDescriptor with a description, numeric range and constraint text.
+
+    The range and constraint text are optional.
+    """
     result = ParameterDescriptor(
         description=description, read_only=read_only, additional_constraints=constraints
     )
@@ -242,7 +264,8 @@ def fixed(description: str, **ranges) -> ParameterDescriptor:
 
 
 class ValidatedParameters:
-    """Declares a node's parameters with validation that also covers the start-up values.
+    """
+    Declares a node's parameters with validation that also covers the start-up values.
 
     ``validate(changes: dict[name, value]) -> str | None`` returns the reason to
     reject (the old values stay), ``apply(changes)`` runs after acceptance. The
@@ -262,7 +285,7 @@ class ValidatedParameters:
 
     @property
     def declaring(self) -> bool:
-        """True while the start-up values are checked (there is no old value to keep yet)."""
+        """Return True while the start-up values are checked (no old value to keep yet)."""
         return self._declaring
 
     def declare(self, specification: dict[str, tuple[object, ParameterDescriptor]]) -> dict:
@@ -289,8 +312,11 @@ class ValidatedParameters:
 
 
 def final_log(node: Node, level: str, text: str) -> None:
-    """Log at shutdown: through the node while its context lives, else to stderr (rosout is gone, or
-    goes while logging: after a stop signal or in the clean-up, rclpy may shut it down under the call).
+    """
+    Log at shutdown.
+
+    Through the node while its context lives, else to stderr (rosout is gone, or goes while
+    logging: after a stop signal or in the clean-up, rclpy may shut it down under the call).
     """
     if node.context.ok() and not stopping.received and stopping.phase() != 'stopping':
         try:
@@ -302,7 +328,11 @@ def final_log(node: Node, level: str, text: str) -> None:
 
 
 def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threading.Thread:
-    """Serve the node's callbacks (services, parameters) in a thread while the main thread works."""
+    """
+    Serve the node's callbacks in a thread while the main thread works.
+
+    Services, parameters.
+    """
     executor.add_node(node)
 
     def spin() -> None:
@@ -320,9 +350,12 @@ def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threadi
 
 
 def ros_argument_problem(arguments: Sequence[str]) -> str | None:
-    """What rcl would refuse in ``arguments`` (after ``--ros-args``), said in one line naming it, or None:
-    a ``--params-file`` that is missing, not a parameter file (rclpy's parser) or holds a value rcl
-    refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set for :func:`declare_parameters`.
+    """
+    Return what rcl would refuse in ``arguments`` (after ``--ros-args``), or None.
+
+    Said in one line naming it: a ``--params-file`` that is missing, not a parameter file (rclpy's
+    parser) or holds a value rcl refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set
+    for :func:`declare_parameters`.
     """
     settings = []
     inside, items, k = False, list(arguments), 0
@@ -341,7 +374,10 @@ def ros_argument_problem(arguments: Sequence[str]) -> str | None:
                 if item == '--params-file':
                     settings += read_parameter_file(value)
                 elif ':=' not in value or not value.split(':=', 1)[0].strip():
-                    return f'{item} {value}: expected {"NAME:=VALUE" if item in ("-p", "--param") else "FROM:=TO"}'
+                    return (
+                        f'{item} {value}: expected '
+                        f'{"NAME:=VALUE" if item in ("-p", "--param") else "FROM:=TO"}'
+                    )
                 elif item in ('-p', '--param'):
                     settings.append(setting_from_override(value))
             except SettingsError as error:
@@ -352,8 +388,11 @@ def ros_argument_problem(arguments: Sequence[str]) -> str | None:
 
 
 def _init_rclpy(arguments: list[str]) -> None:
-    """``rclpy.init(args=arguments)``; what rcl prints while refusing them (its own error lines) is
-    dropped, so the refusal is the one line of :func:`run`.
+    """
+    ``rclpy.init(args=arguments)``.
+
+    What rcl prints while refusing them (its own error lines) is dropped, so the refusal is the one
+    line of :func:`run`.
     """
     sys.stderr.flush()
     saved = os.dup(2)
@@ -395,7 +434,8 @@ class _Running:
             if rclpy.ok():
                 raise
         finally:
-            stopping.reinstall()  # rclpy's shutdown left the default action (a late SIGTERM: killed)
+            # rclpy's shutdown left the default action (a late SIGTERM: killed).
+            stopping.reinstall()
 
 
 def run(
@@ -406,11 +446,14 @@ def run(
     work: Callable[[Node], object] | None = None,
     prefix: str = 'cannot start: ',
 ) -> int:
-    """The Jazzy main idiom around ``make_node`` (``argv`` like ``sys.argv``, with ``--ros-args``).
+    """
+    Run the Jazzy main idiom around ``make_node``.
+
+    ``argv`` like ``sys.argv``, with ``--ros-args``.
 
     Without ``work`` the node spins until shutdown; with it, ``work(node)`` runs in the main thread
-    while a background executor serves the node, and its return ends the process. A ValueError
-    (bad start-up parameter, or one ``work`` raises) is one error line, ``prefix`` + its text, exit 2;
+    while a background executor serves the node, and its return ends the process. A ValueError (bad
+    start-up parameter, or one ``work`` raises) is one error line, ``prefix`` + its text, exit 2;
     arguments rcl refuses (a missing params file, ``-p garbage``) are one line too, before rclpy
     starts. SIGINT/SIGTERM at any moment: a clean stop without a traceback, exit 0 (the phases of
     :mod:`salience_ros.nodes.stopping`).
@@ -448,9 +491,9 @@ def _run(running: _Running, make_node, arguments: list[str], name: str, work, pr
         return 2
     try:
         if not stopping.received:  # (a signal before rclpy's handler was there shut nothing down)
-            # The executor exists before the node logs "ready:": a stop signal from then on finds it
-            # whole (built after a shutdown, its guard conditions would fail half-made, and their
-            # __del__ print tracebacks).
+            # The executor exists before the node logs "ready:": a stop signal from then on finds
+            # it whole (built after a shutdown, its guard conditions would fail half-made, and
+            # their __del__ print tracebacks).
             running.executor = SingleThreadedExecutor()
             running.node = make_node()
         if stopping.received:

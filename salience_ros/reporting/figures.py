@@ -1,4 +1,8 @@
-"""Figures a person looks at: PR curves, difference matrices, region masks (matplotlib, headless)."""
+"""
+Figures a person looks at: PR curves, difference matrices, region masks.
+
+matplotlib, headless.
+"""
 
 from __future__ import annotations
 
@@ -17,7 +21,11 @@ from ..core.regions import RegionGrid, validate_mask  # noqa: E402
 def draw_pr_curves(
     ax, curves: dict[str, PrecisionRecall], *, title: str, fontsize: float | None = None
 ) -> None:
-    """Precision against recall of each named curve on ``ax`` (starting at recall 0, precision 1)."""
+    """
+    Plot precision against recall of each named curve on ``ax``.
+
+    Starting at recall 0, precision 1.
+    """
     for name, curve in curves.items():
         ax.plot(np.r_[0.0, curve.recall], np.r_[1.0, curve.precision], label=name, linewidth=1.6)
     ax.set_xlabel('recall')
@@ -42,7 +50,8 @@ def plot_pr_curves(curves: dict[str, PrecisionRecall], path, *, title: str) -> P
 def plot_difference_matrix(
     matrix: np.ndarray, path, *, matches=None, accepted=None, title: str, max_side: int = 1200
 ) -> Path:
-    """Write a (templates x queries) difference matrix as a PNG, darker = more similar.
+    """
+    Write a (templates x queries) difference matrix as a PNG, darker = more similar.
 
     ``matches``: the matched template of each query, drawn as dots (green where
     ``accepted``, red elsewhere). Large matrices are block-averaged to ``max_side``.
@@ -90,7 +99,8 @@ def plot_difference_matrix(
 def plot_salience(
     weights, grid: RegionGrid, frame_image, path, *, title: str = 'learned region salience'
 ) -> Path:
-    """Write the region weights as a translucent heat map over ``frame_image`` (a PNG).
+    """
+    Write the region weights as a translucent heat map over ``frame_image`` (a PNG).
 
     ``frame_image``: a greyscale (h, w) image of any size; the grid is stretched
     over it. Each region is labelled with its weight (max 1).
@@ -165,7 +175,11 @@ def plot_experiment(
 
 
 def plot_runs(runs: list[dict], masks: list[str], path, *, title: str) -> Path:
-    """Every run's recall at 100% precision (left) and AUC (right) per mask: one dot a run, a bar the mean."""
+    """
+    Every run's recall at 100% precision (left) and AUC (right) per mask.
+
+    One dot a run, a bar the mean.
+    """
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8), dpi=120, sharey=False)
     folds = sorted({run['fold'] for run in runs})
     colours = plt.rcParams['axes.prop_cycle'].by_key()['color']
@@ -203,9 +217,11 @@ def plot_runs(runs: list[dict], masks: list[str], path, *, title: str) -> Path:
 def draw_salience(
     ax, weights, grid: RegionGrid, frame_image, *, title: str, fontsize: float | None = None
 ):
-    """The region weights (scaled to a maximum of 1) as a translucent heat map over ``frame_image`` (greyscale,
-    any size: the grid is stretched over it) on ``ax``, each region labelled with its weight; returns the heat
-    map's image (for a colorbar).
+    """
+    Draw the region weights as a translucent heat map over ``frame_image`` on ``ax``.
+
+    Weights scaled to a maximum of 1; ``frame_image`` greyscale, any size (the grid is stretched
+    over it); each region labelled with its weight. Returns the heat map's image (for a colorbar).
     """
     weights = validate_mask(weights, regions=grid.size)
     weights = weights / weights.max()
@@ -250,7 +266,10 @@ def plot_demo(
     title: str,
     mask_title: str,
 ) -> Path:
-    """One figure: the PR curves of the runs (left) and the learned ``weights`` over ``frame_image`` (right;
+    """
+    One figure.
+
+    The PR curves of the runs (left) and the learned ``weights`` over ``frame_image`` (right;
     ``weights`` None: a note that no mask was learned).
     """
     fig = plt.figure(figsize=(13, 4.8), dpi=120)

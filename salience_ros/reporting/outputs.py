@@ -10,8 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.evaluation import Evaluation, PrecisionRecall, threshold_at_full_precision
-from ..core.regions import RegionGrid
 from .figures import (
     plot_difference_matrix,
     plot_experiment,
@@ -19,6 +17,8 @@ from .figures import (
     plot_runs,
     plot_salience,
 )
+from ..core.evaluation import Evaluation, PrecisionRecall, threshold_at_full_precision
+from ..core.regions import RegionGrid
 
 
 def json_default(value):
@@ -33,7 +33,9 @@ def json_default(value):
 
 
 def strict_json(value):
-    """``value`` with numpy values as plain numbers and every NaN or infinity as None (JSON null):
+    """
+    ``value`` with numpy values as plain numbers and every NaN or infinity as None (JSON null).
+
     JSON has no Infinity or NaN, and strict readers refuse them.
     """
     if isinstance(value, dict):
@@ -48,8 +50,10 @@ def strict_json(value):
 
 
 def write_json(document: dict, path) -> Path:
-    """Write ``document`` as indented, strict JSON (numpy values as plain numbers, NaN and
-    infinities as null; ``allow_nan=False`` checks it).
+    """
+    Write ``document`` as indented, strict JSON.
+
+    numpy values as plain numbers, NaN and infinities as null; ``allow_nan=False`` checks it.
     """
     path = Path(path)
     if path.parent != path:
@@ -110,7 +114,10 @@ def write_experiment(
     test: tuple[int, int],
     tolerance: int,
 ) -> list[Path]:
-    """Write ``experiment.png``, ``runs.png``, ``salience.png``, ``mask.npy``, ``masks.npz``,
+    """
+    Write the experiment's figures, masks, learner state and JSON document.
+
+    ``experiment.png``, ``runs.png``, ``salience.png``, ``mask.npy``, ``masks.npz``,
     ``salience_state.npz`` and ``experiment.json``.
 
     ``curves``/``masks``/``learned``/``deployed``/``learner_state``: of the first run, which
@@ -124,13 +131,15 @@ def write_experiment(
         masks,
         grid,
         out / 'experiment.png',
-        title=f'fold 0, seed {runs[0]["seed"]}: test frames {first}..{last} (tolerance {tolerance})',
+        title=f'fold 0, seed {runs[0]["seed"]}: test frames {first}..{last} (tolerance '
+        f'{tolerance})',
     )
     plot_runs(
         runs,
         list(masks),
         out / 'runs.png',
-        title=f'{len(runs)} runs ({document.get("folds", "?")} folds x {len(document.get("seeds", []))} seeds), '
+        title=f'{len(runs)} runs ({document.get("folds", "?")} folds x '
+        f'{len(document.get("seeds", []))} seeds), '
         'a dot per run, the bar their mean',
     )
     plot_salience(

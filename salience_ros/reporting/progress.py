@@ -1,10 +1,11 @@
-"""Progress of the commands' long steps on stderr, drawn by tqdm.
+"""
+Progress of the commands' long steps on stderr, drawn by tqdm.
 
-On a terminal tqdm redraws its bar in place (at most every 0.5 s) and leaves it when done. Elsewhere
-(a log file, a pipe, CI, a terminal of no width) tqdm's bar is off, since its carriage-return redraws
-would pile up in one line: a plain line in tqdm's format is printed every ``interval`` seconds (5 by
-default) and one at the end.
-``enabled=False`` (the commands' ``--quiet``) prints nothing.
+On a terminal tqdm redraws its bar in place (at most every 0.5 s) and leaves it when done.
+Elsewhere (a log file, a pipe, CI, a terminal of no width) tqdm's bar is off, since its
+carriage-return redraws would pile up in one line: a plain line in tqdm's format is printed every
+``interval`` seconds (5 by default) and one at the end. ``enabled=False`` (the commands'
+``--quiet``) prints nothing.
 """
 
 from __future__ import annotations
@@ -17,7 +18,11 @@ from tqdm import tqdm
 
 
 def _terminal(stream) -> bool:
-    """A terminal tqdm can draw on (a pseudo-terminal of 0 columns is none: tqdm would trim its bar away)."""
+    """
+    Return a terminal tqdm can draw on.
+
+    A pseudo-terminal of 0 columns is none: tqdm would trim its bar away.
+    """
     if not getattr(stream, 'isatty', lambda: False)():
         return False
     try:
@@ -27,8 +32,11 @@ def _terminal(stream) -> bool:
 
 
 class Progress:
-    """Counts ``total`` work items under ``label``; ``update(count)`` per item, ``stage(text)`` to say
-    what is being done (shown after the counts), ``close()`` at the end (or use it as a context).
+    """
+    Counts ``total`` work items under ``label``.
+
+    ``update(count)`` per item, ``stage(text)`` to say what is being done (shown after the counts),
+    ``close()`` at the end (or use it as a context).
     """
 
     def __init__(
@@ -76,7 +84,7 @@ class Progress:
             self._bar.update(count)
 
     def stage(self, text: str) -> None:
-        """What the work is at now (e.g. ``fold 1/2, seed 0: learning``)."""
+        """Show what the work is at now (e.g. ``fold 1/2, seed 0: learning``)."""
         self._stage = text
         self._bar.set_postfix_str(text, refresh=False)
 

@@ -1,4 +1,8 @@
-"""Plain-text tables the commands print: evaluation rows, the run's figures, the experiment, bag contents."""
+"""
+Plain-text tables the commands print.
+
+Evaluation rows, the run's figures, the experiment, bag contents.
+"""
 
 from __future__ import annotations
 
@@ -22,8 +26,15 @@ EXPERIMENT_MASKS = (
 
 
 def format_evaluation_table(rows: list[tuple[str, Evaluation]]) -> str:
-    """A table of recall@100%P, AUC, recall@1 (fractions, higher is better), tolerance and ms per frame."""
-    header = f'{"run":<24} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"tol":>4} {"frames":>7} {"ms/frame":>9}'
+    """
+    Return a table of recall@100%P, AUC, recall@1, tolerance and ms per frame.
+
+    Fractions, higher is better.
+    """
+    header = (
+        f'{"run":<24} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"tol":>4} '
+        f'{"frames":>7} {"ms/frame":>9}'
+    )
     lines = [header, '-' * len(header)]
     for name, ev in rows:
         s = ev.summary
@@ -35,25 +46,33 @@ def format_evaluation_table(rows: list[tuple[str, Evaluation]]) -> str:
 
 
 def format_run_table(name: str, summary: Summary, *, tolerance_m: float, queries: int) -> str:
-    """The figures of a run over DDS: one row for bag ``name`` (tolerance in metres)."""
-    header = f'{"bag":<28} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"tolerance":>10} {"queries":>8}'
+    """Return the figures of a run over DDS: one row for bag ``name`` (tolerance in metres)."""
+    header = (
+        f'{"bag":<28} {"recall@100%P":>12} {"AUC":>7} {"recall@1":>9} {"tolerance":>10} '
+        f'{"queries":>8}'
+    )
     return (
         header
         + '\n'
         + '-' * len(header)
         + '\n'
-        + f'{name:<28} {summary.recall_at_100p:>12.3f} {summary.auc:>7.3f} {summary.recall_at_1:>9.3f} '
+        + f'{name:<28} {summary.recall_at_100p:>12.3f} {summary.auc:>7.3f} '
+        f'{summary.recall_at_1:>9.3f} '
         f'{tolerance_m:>8.1f} m {queries:>8d}'
     )
 
 
 def format_experiment_table(document: dict) -> str:
-    """Per mask the mean, spread and worst run of recall@100%P and AUC, then the gains, the
-    region ratio, the masks' seed-to-seed difference and the first run's weights.
+    """
+    Return per mask the mean, spread and worst run of recall@100%P and AUC, and more.
+
+    Then the gains, the region ratio, the masks' seed-to-seed difference and the first run's
+    weights.
     """
     runs = document['runs']
     header = (
-        f'{"mask":<20} {"recall@100%P mean ± sd":>22} {"worst":>6} {"AUC mean ± sd":>15} {"worst":>6} '
+        f'{"mask":<20} {"recall@100%P mean ± sd":>22} {"worst":>6} {"AUC mean ± sd":>15} '
+        f'{"worst":>6} '
         f'{"recall@1":>8}'
     )
     lines = [
@@ -88,12 +107,14 @@ def format_experiment_table(document: dict) -> str:
     difference = document['mask_difference']
     if difference['raw'] is not None:
         lines.append(
-            f'seed-to-seed mask difference (mean |delta| per region): learned {difference["raw"]:.3f}, '
+            'seed-to-seed mask difference (mean |delta| per region): learned '
+            f'{difference["raw"]:.3f}, '
             f'deployed {difference["deployed"]:.3f}'
         )
     rows, cols = document['grid']
     lines.append(
-        f'learned weights of fold {runs[0]["fold"]}, seed {runs[0]["seed"]} ({rows}x{cols}, row-major):'
+        f'learned weights of fold {runs[0]["fold"]}, seed {runs[0]["seed"]} ({rows}x{cols}, '
+        'row-major):'
     )
     lines.extend(
         '  ' + ' '.join(f'{w:.2f}' for w in row)
@@ -101,7 +122,8 @@ def format_experiment_table(document: dict) -> str:
     )
     lines.append(
         f'training: {runs[0]["training_frames"]} frames x {document["epochs"]} epochs, '
-        f'{document["training_seconds"]:.1f} s a run on average; validation {runs[0]["validation_frames"]} '
+        f'{document["training_seconds"]:.1f} s a run on average; validation '
+        f'{runs[0]["validation_frames"]} '
         'frames; each fold tested on its own segment'
     )
     return '\n'.join(lines)
@@ -109,18 +131,27 @@ def format_experiment_table(document: dict) -> str:
 
 def _time(ns: int) -> str:
     stamp = datetime.fromtimestamp(ns / 1e9, tz=timezone.utc)
-    return f'{stamp:%Y-%m-%d %H:%M:%S}.{ns % 1_000_000_000:09d} UTC ({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
+    return (
+        f'{stamp:%Y-%m-%d %H:%M:%S}.{ns % 1_000_000_000:09d} UTC '
+        f'({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
+    )
 
 
 def format_bag_info(info: dict) -> str:
-    """Multi-line text of a :func:`salience_ros.io.bags.bag_summary` dict (like ``ros2 bag info``)."""
+    """
+    Return multi-line text of a :func:`salience_ros.io.bags.bag_summary` dict.
+
+    Like ``ros2 bag info``.
+    """
     lines = [
         f'bag:        {info["path"]}',
-        f'storage:    {info["storage"]} ({len(info["files"])} file{"s" if len(info["files"]) != 1 else ""}: '
+        f'storage:    {info["storage"]} ({len(info["files"])} '
+        f'file{"s" if len(info["files"]) != 1 else ""}: '
         f'{", ".join(info["files"]) or "-"})'
         + ('  [no metadata.yaml: storage files read directly]' if info.get('reindexed') else ''),
         *[
-            f'cut short:  {name} has no valid mcap footer (a killed recording?): {count} complete messages '
+            f'cut short:  {name} has no valid mcap footer (a killed recording?): {count} complete '
+            'messages '
             'read up to the cut'
             for name, count in info.get('cut_short', {}).items()
         ],

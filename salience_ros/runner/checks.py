@@ -1,5 +1,7 @@
-"""Every ``salience-ros run`` argument checked before anything starts: numbers, bags, parameter files,
-``-p`` overrides, the output folder.
+"""
+Every ``salience-ros run`` argument checked before anything starts.
+
+Numbers, bags, parameter files, ``-p`` overrides, the output folder.
 
 Each failure is a :class:`RunArgumentError` whose text names the argument or the file, one line.
 Parameter files and ``-p`` values are read and typed as the nodes' rcl reads them and held to the
@@ -13,6 +15,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from . import graph
 from ..io.parameter_files import (
     addresses,
     fully_qualified,
@@ -29,7 +32,6 @@ from ..io.parameters import (
     unknown_parameter,
     value_problem,
 )
-from . import graph
 
 
 class RunArgumentError(ValueError):
@@ -39,21 +41,28 @@ class RunArgumentError(ValueError):
 #: seqslam_node parameters ``run`` sets itself, with what to use instead.
 RUN_OWNED = {
     'reference_frames': 'run sets it: use --reference-frames N or --reference-bag',
-    'map_path': 'run saves the templates to OUT/templates.npz itself (load a map with seqslam_node directly)',
+    'map_path': 'run saves the templates to OUT/templates.npz itself (load a map with '
+    'seqslam_node directly)',
     'use_sim_time': 'run replays with /clock and sets it to true',
     'frame_topic': "run wires the graph's topics",
-    'mode': 'run matches a query pass against a reference pass (localise); for map mode start seqslam_node '
+    'mode': 'run matches a query pass against a reference pass (localise); for map mode start '
+    'seqslam_node '
     'yourself',
 }
 #: The run output files: a folder holding one of them has a previous recording.
 OUTPUTS = ('place_match', 'templates.npz', 'pr_curve.png')
 
 
-# -- numbers -----------------------------------------------------------------------------------------
+# -- numbers
+# -----------------------------------------------------------------------------------------
 
 
 def check_number(option: str, value, *, minimum: float = 0.0, strict: bool = False) -> None:
-    """``value`` finite and >= ``minimum`` (> with ``strict``), else RunArgumentError naming ``option``."""
+    """
+    Check that ``value`` is finite and >= ``minimum`` (> with ``strict``).
+
+    Else RunArgumentError naming ``option``.
+    """
     if value is None:
         return
     bound = f'> {minimum:g}' if strict else f'>= {minimum:g}'
@@ -61,7 +70,8 @@ def check_number(option: str, value, *, minimum: float = 0.0, strict: bool = Fal
         raise RunArgumentError(f'{option} must be a finite number {bound}, got {value:g}')
 
 
-# -- parameters: io.parameters' checker, and what run sets itself ------------------------------------
+# -- parameters: io.parameters' checker, and what run sets itself
+# ------------------------------------
 
 
 def _owned(setting: Setting) -> str | None:
@@ -72,7 +82,11 @@ def _owned(setting: Setting) -> str | None:
 
 
 def check_overrides(overrides, node: str = graph.SEQSLAM.name) -> list[Setting]:
-    """The ``-p NAME:=VALUE`` texts (``run`` passes them to seqslam_node) held to its parameters."""
+    """
+    Return the ``-p NAME:=VALUE`` texts held to seqslam_node's parameters.
+
+    ``run`` passes them to seqslam_node.
+    """
     settings = []
     for text in overrides:
         where = f'-p {text}'
@@ -99,10 +113,13 @@ def check_overrides(overrides, node: str = graph.SEQSLAM.name) -> list[Setting]:
 
 
 def check_run_parameters(params_files, overrides, nodes) -> dict:
-    """Every ``--params-file`` of a run read (rclpy's parser) and held to the run's ``nodes`` (names) by
-    :func:`salience_ros.io.parameters.check_settings`, none setting what ``run`` sets itself, and the ``-p``
-    ``overrides``; RunArgumentError naming the file, section and key. Returns seqslam_node's values in force
-    (its shipped file, the files, the overrides, folded as rcl folds them).
+    """
+    Read and check every ``--params-file`` of a run and the ``-p`` ``overrides``.
+
+    Each file is read with rclpy's parser and held to the run's ``nodes`` (names) by
+    :func:`salience_ros.io.parameters.check_settings`, none setting what ``run`` sets itself;
+    RunArgumentError naming the file, section and key. Returns seqslam_node's values in force (its
+    shipped file, the files, the overrides, folded as rcl folds them).
     """
     seqslam = graph.SEQSLAM.name
     settings = []
@@ -132,13 +149,17 @@ def check_run_parameters(params_files, overrides, nodes) -> dict:
     )
 
 
-# -- bags and the output folder --------------------------------------------------------------------
+# -- bags and the output folder
+# --------------------------------------------------------------------
 
 
 def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE_TOPIC,)):
-    """Open ``path`` as the replay will (metadata.yaml or not, cut short or not); RunArgumentError
-    naming ``option`` when it cannot be read or lacks one of ``topics``. Returns the open reader's
-    facts: (image count, cut-short file names, start ns, duration ns, topic names).
+    """
+    Open ``path`` as the replay will (metadata.yaml or not, cut short or not).
+
+    RunArgumentError naming ``option`` when it cannot be read or lacks one of ``topics``. Returns
+    the open reader's facts: (image count, cut-short file names, start ns, duration ns, topic
+    names).
     """
     from ..io.bags import BagError, open_bag
 
@@ -168,7 +189,11 @@ def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE
 
 
 def check_output_folder(out: Path) -> None:
-    """``out`` is a folder this process can write (or can be created) and holds no previous recording."""
+    """
+    Check that ``out`` is a writable folder that holds no previous recording.
+
+    A folder this process can write (or can be created).
+    """
     from ..io.files import check_writable, OutputError
 
     try:
@@ -178,13 +203,17 @@ def check_output_folder(out: Path) -> None:
     previous = [name for name in OUTPUTS if (out / name).exists()]
     if previous:
         raise RunArgumentError(
-            f'--out {out}: holds a previous recording ({", ".join(previous)}): choose another --out'
+            f'--out {out}: holds a previous recording ({", ".join(previous)}): choose another '
+            '--out'
         )
 
 
 def check_output_file(path: Path, *, what: str, out: Path | None = None) -> None:
-    """``path`` a file this process can write (it may exist and is replaced), and none of the run's own
-    outputs in the output folder ``out``; RunArgumentError naming ``what`` otherwise.
+    """
+    Check that ``path`` is a file this process can write, and none of the run's own outputs.
+
+    It may exist and is replaced; none of the run's own outputs in the output folder ``out``.
+    RunArgumentError naming ``what`` otherwise.
     """
     from ..io.files import check_writable, OutputError
 

@@ -1,4 +1,5 @@
-"""Keep DDS traffic on this machine.
+"""
+Keep DDS traffic on this machine.
 
 Every process of this project that talks ROS should run with the environment
 returned by :func:`localhost_environment` (child processes) or after
@@ -50,7 +51,8 @@ _CONFLICTING = (
 
 
 def profile_path() -> Path:
-    """Return the absolute path of ``fastdds_localhost.xml`` in the package's config folder.
+    """
+    Return the absolute path of ``fastdds_localhost.xml`` in the package's config folder.
 
     :raises FileNotFoundError: if it is missing there.
     """
@@ -63,7 +65,8 @@ def profile_path() -> Path:
 
 
 def validate_domain_id(domain_id: int) -> int:
-    """Return ``domain_id`` as int if it is an integer in 0..101.
+    """
+    Return ``domain_id`` as int if it is an integer in 0..101.
 
     :raises ValueError: with the reason otherwise.
     """
@@ -85,7 +88,8 @@ def validate_domain_id(domain_id: int) -> int:
 
 
 def localhost_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
-    """Return a copy of an environment set up for machine-local DDS.
+    """
+    Return a copy of an environment set up for machine-local DDS.
 
     :param domain_id: ROS domain id, 0..101.
     :param base: environment to copy (default ``os.environ``); not modified.
@@ -118,7 +122,8 @@ LOCALHOST_VARIABLES = (
 
 
 def apply_localhost_environment(domain_id: int) -> dict[str, str | None]:
-    """Set up ``os.environ`` of this process for machine-local DDS.
+    """
+    Set up ``os.environ`` of this process for machine-local DDS.
 
     Must be called before ``rclpy.init`` (the rmw reads the variables when the
     context / participant is created).
@@ -148,7 +153,8 @@ def restore_environment(previous: Mapping[str, str | None]) -> None:
             os.environ[name] = value
 
 
-#: Domain ids handed out by :func:`reserve_domain_id` and claimed by checkouts (0 is ROS's default).
+#: Domain ids handed out by :func:`reserve_domain_id` and claimed by checkouts (0 is ROS's
+#: default).
 RESERVED_DOMAIN_IDS = range(1, DOMAIN_ID_MAX + 1)
 #: The lock files of the ids in use and the claims of the checkouts.
 LOCK_DIR = Path(tempfile.gettempdir()) / 'salience_ros_domains'
@@ -190,7 +196,11 @@ def _unlock(domain_id: int, kind: str) -> None:
 
 
 def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
-    """The pid written in the lock file of ``domain_id`` (None when absent or unreadable)."""
+    """
+    Return the pid written in the lock file of ``domain_id``.
+
+    None when absent or unreadable.
+    """
     try:
         return int(_lock_path(domain_id, kind).read_text().split()[0])
     except (OSError, ValueError, IndexError):
@@ -198,14 +208,15 @@ def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
 
 
 def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
-    """Reserve a ROS domain id (1..101) that no other holder on this machine has.
+    """
+    Reserve a ROS domain id (1..101) that no other holder on this machine has.
 
     Holders are the test processes, runs and benches of this package: each id is reserved with a
-    non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock``
-    (released by :func:`release_domain_id` or when the process exits). ``run``: the id must also
-    be free of a ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`),
-    which is then taken too. An id a checkout claimed (:func:`.domains.checkout_domain_id`) is never handed
-    out: a user's graph may be on it. Candidates start at ``(counter + pid * 37) % 101`` so parallel
+    non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock`` (released by
+    :func:`release_domain_id` or when the process exits). ``run``: the id must also be free of a
+    ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`), which is then
+    taken too. An id a checkout claimed (:func:`.domains.checkout_domain_id`) is never handed out:
+    a user's graph may be on it. Candidates start at ``(counter + pid * 37) % 101`` so parallel
     processes start far apart.
 
     :raises RuntimeError: if every id stays locked for ``timeout`` seconds.
@@ -233,7 +244,8 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
 
 
 def lock_run_domain(domain_id: int) -> int:
-    """Mark ``domain_id`` (an exported ``ROS_DOMAIN_ID``) as used by this process's run graph.
+    """
+    Mark ``domain_id`` (an exported ``ROS_DOMAIN_ID``) as used by this process's run graph.
 
     Takes ``<id>.run.lock`` (whoever handed the id out may hold ``<id>.lock``: that is how an id
     is given). Released by :func:`release_domain_id` or when the process exits.
@@ -252,19 +264,28 @@ def lock_run_domain(domain_id: int) -> int:
 
 
 def unlock_run_domain(domain_id: int) -> None:
-    """Release the ``<id>.run.lock`` of :func:`lock_run_domain` (an ``<id>.lock`` held stays held)."""
+    """
+    Release the ``<id>.run.lock`` of :func:`lock_run_domain`.
+
+    An ``<id>.lock`` held stays held.
+    """
     with _lock_guard:
         _unlock(domain_id, 'run')
 
 
 def release_domain_id(domain_id: int) -> None:
-    """Release a domain id reserved by :func:`reserve_domain_id` or locked by :func:`lock_run_domain`."""
+    """
+    Release a domain id reserved or locked here.
+
+    Reserved by :func:`reserve_domain_id` or locked by :func:`lock_run_domain`.
+    """
     with _lock_guard:
         for kind in _LOCK_SUFFIX:
             _unlock(domain_id, kind)
 
 
-#: The file in a venv holding its checkout's ROS domain id (read by ``scripts/venv-run`` and the CLI).
+#: The file in a venv holding its checkout's ROS domain id (read by ``scripts/venv-run`` and the
+#: CLI).
 DOMAIN_FILE = 'ros_domain_id'
 
 
@@ -274,7 +295,7 @@ def claim_path(domain_id: int) -> Path:
 
 
 def read_domain_file(path: Path) -> int | None:
-    """The valid domain id in the file ``path``, else None."""
+    """Return the valid domain id in the file ``path``, else None."""
     try:
         return validate_domain_id(path.read_text().strip())
     except (OSError, ValueError):
@@ -282,8 +303,10 @@ def read_domain_file(path: Path) -> int | None:
 
 
 def claim_holder(domain_id: int) -> Path | None:
-    """The venv whose checkout claimed ``domain_id`` (``<id>.claim`` names it), None when unclaimed or
-    stale: that venv is gone, or its ``ros_domain_id`` names another id.
+    """
+    Return the venv whose checkout claimed ``domain_id`` (``<id>.claim`` names it).
+
+    None when unclaimed or stale: that venv is gone, or its ``ros_domain_id`` names another id.
     """
     try:
         prefix = Path(claim_path(domain_id).read_text().strip())
@@ -295,7 +318,11 @@ def claim_holder(domain_id: int) -> Path | None:
 
 
 def held_now(domain_id: int) -> bool:
-    """Whether a test, run or bench holds ``domain_id`` now (one of its lock files is locked)."""
+    """
+    Return whether a test, run or bench holds ``domain_id`` now.
+
+    One of its lock files is locked.
+    """
     for kind in _LOCK_SUFFIX:
         if (domain_id, kind) in _held_locks:
             return True

@@ -1,4 +1,5 @@
-"""The checkout's ROS domain: one id per checkout, so every shell of it meets the same graph.
+"""
+The checkout's ROS domain: one id per checkout, so every shell of it meets the same graph.
 
 A checkout's venv claims an id once (:func:`checkout_domain_id`): kept in
 ``<venv>/ros_domain_id`` (``scripts/venv-run`` and the CLI, through ``sys.prefix``, read it) and
@@ -48,7 +49,10 @@ def _write_atomically(path: Path, text: str) -> None:
 
 
 def checkout_domain_id(prefix: str | os.PathLike[str] | None = None) -> int:
-    """The ROS domain id of the checkout whose venv is ``prefix`` (default: this interpreter's ``sys.prefix``).
+    """
+    Return the ROS domain id of the checkout whose venv is ``prefix``.
+
+    ``prefix``: default this interpreter's ``sys.prefix``.
 
     The id in ``<prefix>/ros_domain_id`` when no other venv claims it; else the one the claim
     registry (``$TMPDIR/salience_ros_domains/<id>.claim``, beside the lock files) has for
@@ -88,8 +92,8 @@ def _claim_new(prefix: Path) -> int:
         candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
         if claim_holder(candidate) is not None:
             continue
-        # Claimed first, then checked for holders: a reservation locks first, then checks the claim,
-        # so of two at once at least one sees the other.
+        # Claimed first, then checked for holders: a reservation locks first, then checks the
+        # claim, so of two at once at least one sees the other.
         _write_atomically(claim_path(candidate), f'{prefix}\n')
         if not held_now(candidate):
             return candidate
@@ -101,14 +105,21 @@ def _claim_new(prefix: Path) -> int:
 
 
 def in_venv() -> bool:
-    """Whether this interpreter runs in a venv (``sys.prefix`` is not the base installation's)."""
+    """
+    Return whether this interpreter runs in a venv.
+
+    ``sys.prefix`` is not the base installation's.
+    """
     return sys.prefix != sys.base_prefix
 
 
 def command_domain(environ: Mapping[str, str] | None = None) -> tuple[int, str]:
-    """The ROS domain of a ``salience-ros`` command and where it comes from: ``ROS_DOMAIN_ID`` when set
-    (``'checkout'`` when it is this venv's checkout id, else ``'ROS_DOMAIN_ID'``), else, inside a venv, the
-    checkout's (:func:`checkout_domain_id`, ``'checkout'``), else ROS's default 0 (``'default'``).
+    """
+    Return the ROS domain of a ``salience-ros`` command and where it comes from.
+
+    ``ROS_DOMAIN_ID`` when set (``'checkout'`` when it is this venv's checkout id, else
+    ``'ROS_DOMAIN_ID'``), else, inside a venv, the checkout's (:func:`checkout_domain_id`,
+    ``'checkout'``), else ROS's default 0 (``'default'``).
 
     :raises ValueError: naming ``ROS_DOMAIN_ID`` when it is not an id in 0..101.
     """
@@ -126,9 +137,11 @@ def command_domain(environ: Mapping[str, str] | None = None) -> tuple[int, str]:
 
 
 def apply_command_environment() -> tuple[int, str]:
-    """:func:`command_domain` exported as ``ROS_DOMAIN_ID`` with the localhost DDS setup
-    (:func:`apply_localhost_environment`), for this process and the nodes it starts; the domain and its
-    source. What ``scripts/venv-run`` sets, for a command started without it.
+    """
+    Export :func:`command_domain` as ``ROS_DOMAIN_ID`` with the localhost DDS setup.
+
+    :func:`apply_localhost_environment`, for this process and the nodes it starts; returns the
+    domain and its source. What ``scripts/venv-run`` sets, for a command started without it.
     """
     domain_id, source = command_domain()
     apply_localhost_environment(domain_id)
@@ -136,21 +149,27 @@ def apply_command_environment() -> tuple[int, str]:
 
 
 def attach_lines(domain: int, source: str, *, regions: int, keep_alive: bool = False) -> list[str]:
-    """How another shell reaches a run's graph: its domain, a topic and a mask command (``regions``
-    weights) as typed there.
+    """
+    How another shell reaches a run's graph.
+
+    Its domain, a topic and a mask command (``regions`` weights) as typed there.
     """
     prefix = ('' if source == 'checkout' else f'ROS_DOMAIN_ID={domain} ') + _command_prefix()
     until = 'until Ctrl-C (--keep-alive)' if keep_alive else 'while the bag plays'
     return [
         f'attach from another shell {until}, ROS domain {domain} ({DOMAIN_SOURCES[source]}):',
-        f'  {prefix}salience-ros topic echo {graph.MATCH_TOPIC}   |   {prefix}salience-ros param set '
+        f'  {prefix}salience-ros topic echo {graph.MATCH_TOPIC}   |   {prefix}salience-ros param '
+        'set '
         f'/{graph.SEQSLAM.name} mask "[w1, ..., w{regions}]"',
     ]
 
 
 def _command_prefix() -> str:
-    """``scripts/venv-run `` of the checkout whose venv runs this (relative in the checkout's folder), ''
-    outside such a venv (an activated venv or an install runs ``salience-ros`` as is).
+    """
+    Return ``scripts/venv-run `` of the checkout whose venv runs this.
+
+    Relative in the checkout's folder; '' outside such a venv (an activated venv or an install runs
+    ``salience-ros`` as is).
     """
     script = Path(sys.prefix).parent / 'scripts' / 'venv-run'
     if not in_venv() or not script.is_file():
@@ -164,9 +183,12 @@ def _command_prefix() -> str:
 def shell_environment(
     venv: str | os.PathLike[str], environ: Mapping[str, str] | None = None
 ) -> dict[str, str]:
-    """The DDS variables ``scripts/venv-run`` exports for ``venv``'s checkout: the localhost setup with the
-    installed Fast DDS profile (:func:`.dds.profile_path`, the lookup every command uses) and
-    ``ROS_DOMAIN_ID``, the checkout's unless ``environ`` has one (that one stays, checked by the commands).
+    """
+    Return the DDS variables ``scripts/venv-run`` exports for ``venv``'s checkout.
+
+    The localhost setup with the installed Fast DDS profile (:func:`.dds.profile_path`, the lookup
+    every command uses) and ``ROS_DOMAIN_ID``, the checkout's unless ``environ`` has one (that one
+    stays, checked by the commands).
     """
     given = (os.environ if environ is None else environ).get('ROS_DOMAIN_ID', '').strip()
     domain = checkout_domain_id(venv) if not given else 0
@@ -177,8 +199,10 @@ def shell_environment(
 
 
 def _main(argv: list[str]) -> int:
-    """``python -m salience_ros.runner.domains environment VENV``: :func:`shell_environment` as ``NAME=value``
-    lines (scripts/venv-run exports them).
+    """
+    ``python -m salience_ros.runner.domains environment VENV``.
+
+    :func:`shell_environment` as ``NAME=value`` lines (scripts/venv-run exports them).
     """
     if len(argv) != 2 or argv[0] != 'environment':
         print('usage: python -m salience_ros.runner.domains environment VENV', file=sys.stderr)

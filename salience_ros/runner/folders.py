@@ -1,5 +1,8 @@
-"""A run's output folder: created (a free name of its own when asked), and removed again when the run
-leaves it empty (refused, or nothing recorded), up to the outermost folder the run created.
+"""
+A run's output folder.
+
+Created (a free name of its own when asked), and removed again when the run leaves it empty
+(refused, or nothing recorded), up to the outermost folder the run created.
 """
 
 from __future__ import annotations
@@ -10,8 +13,11 @@ from .checks import RunArgumentError
 
 
 def make_output_folder(out_dir: Path, *, unique: bool) -> tuple[Path, Path | None]:
-    """Create ``out_dir`` (with ``unique``, ``out_dir-2``, ... when it exists): the folder, and the
-    outermost folder this created (None if it existed), removed again if the run leaves it empty.
+    """
+    Create ``out_dir`` (with ``unique``, ``out_dir-2``, ... when it exists).
+
+    The folder, and the outermost folder this created (None if it existed), removed again if the
+    run leaves it empty.
     """
     first_new = next((p for p in reversed([out_dir, *out_dir.parents]) if not p.exists()), None)
     for attempt in range(1, 1000):
@@ -26,7 +32,11 @@ def make_output_folder(out_dir: Path, *, unique: bool) -> tuple[Path, Path | Non
 
 
 def remove_if_empty(created: Path | None, folder: Path) -> None:
-    """Remove ``folder`` and its parents up to ``created`` (from :func:`make_output_folder`) while empty."""
+    """
+    Remove ``folder`` and its parents up to ``created`` while empty.
+
+    ``created``: from :func:`make_output_folder`.
+    """
     if created is None:
         return
     for path in [folder, *folder.parents]:

@@ -1,4 +1,7 @@
-"""The node graph, described once: ``salience-ros run`` and ``launch/salience_graph.launch.py`` follow it.
+"""
+The node graph, described once.
+
+``salience-ros run`` and ``launch/salience_graph.launch.py`` follow it.
 
 Each :class:`GraphNode` names a node, how it is started (``python -m`` module, ``ros2 run``
 executable), its parameter file in ``config/``, the parameters set on top of that file, the
@@ -44,7 +47,8 @@ RECORDED = {
 
 @dataclass(frozen=True)
 class GraphNode:
-    """One node of the graph.
+    """
+    One node of the graph.
 
     ``fixed``: parameters set to these values wherever the graph is started (runner and launch
     file). ``per_run``: parameters the runner sets from its options, in this order.
@@ -138,12 +142,16 @@ LAUNCH_ARGUMENTS = {
 
 
 def pipeline(*, learn: bool) -> tuple[GraphNode, ...]:
-    """The nodes that run for the whole graph run (not the replay), seqslam first."""
+    """Return the nodes that run for the whole graph run (not the replay), seqslam first."""
     return tuple(n for n in (SEQSLAM, CAMERA, LEARNER) if learn or not n.learner_only)
 
 
 def parameter_text(value) -> str:
-    """A parameter value as written after ``-p name:=`` (YAML: ``true``, ``5.0``, ``['/a']``)."""
+    """
+    Return a parameter value as written after ``-p name:=``.
+
+    YAML: ``true``, ``5.0``, ``['/a']``.
+    """
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, (list, tuple)):
@@ -163,7 +171,10 @@ def ros_arguments(
     params_files: Iterable[Path] = (),
     overrides: Sequence[str] = (),
 ) -> list[str]:
-    """``--ros-args`` of ``node``: its parameter file, ``params_files``, ``values``, ``fixed``, ``overrides``.
+    """
+    ``--ros-args`` of ``node``.
+
+    Its parameter file, ``params_files``, ``values``, ``fixed``, ``overrides``.
 
     ``values``: per-run parameters (a subset of ``node.per_run``; others stay as in the files).
     ``overrides``: ``name:=value`` texts, last so they win.

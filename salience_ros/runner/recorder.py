@@ -1,4 +1,7 @@
-"""The runner's own rclpy node: records the graph's outputs as they arrive, counts them, and watches the ROS graph.
+"""
+The runner's own rclpy node.
+
+Records the graph's outputs as they arrive, counts them, and watches the ROS graph.
 
 :class:`Recorder` subscribes (raw bytes) to :data:`graph.RECORDED` and ``/clock``, counts what
 arrives per topic, writes every recorded message at once into an mcap bag (:class:`BagStream`:
@@ -37,7 +40,11 @@ class NodeExited(GraphError):
 
     @property
     def reason(self) -> str:
-        """The node's last error line without its log prefix (``cannot start: ...``), else ''."""
+        """
+        Return the node's last error line without its log prefix, else ''.
+
+        The prefix: ``cannot start: ...``.
+        """
         errors = [line for line in self.lines if '[ERROR]' in line]
         return (
             errors[-1].rsplit(']: ', 1)[-1].strip().removeprefix('cannot start: ')
@@ -47,7 +54,11 @@ class NodeExited(GraphError):
 
 
 def graph_missing(node, specs: Sequence[graph.GraphNode]) -> list[str]:
-    """What the ROS graph, as ``node`` (an rclpy Node) sees it, lacks of ``specs``; empty when all are up."""
+    """
+    Return what the ROS graph, as ``node`` (an rclpy Node) sees it, lacks of ``specs``.
+
+    Empty when all are up.
+    """
     present = {name for name, _ in node.get_node_names_and_namespaces()}
     missing = []
     for spec in specs:
@@ -75,7 +86,10 @@ def wait_for_nodes(
     extra=lambda: [],
     check: Callable[[], None] = lambda: None,
 ) -> None:
-    """Wait until ``graph_missing(node, specs)`` and ``extra()`` are empty; then mark ``processes`` ready.
+    """
+    Wait until ``graph_missing(node, specs)`` and ``extra()`` are empty.
+
+    Then mark ``processes`` ready.
 
     ``processes``: node name -> its process, watched so that one exiting ends the wait
     (:class:`NodeExited`); ``check()`` is called on every round (it may raise to stop waiting).
@@ -102,7 +116,8 @@ def wait_for_nodes(
 
 
 class BagStream:
-    """An mcap bag written as messages arrive (rosbags' writer), opened at the first message.
+    """
+    An mcap bag written as messages arrive (rosbags' writer), opened at the first message.
 
     :meth:`flush` ends the chunk in progress and hands it to the file, so what was flushed
     survives a SIGKILL (a file without footer, read up to its cut); :meth:`close` writes the
@@ -116,7 +131,8 @@ class BagStream:
         self._connections: dict[str, object] = {}
         self._lock = threading.Lock()
         self._closed = False
-        #: the first write error (the disk full, the folder gone): writing stops, the run reports it
+        #: the first write error (the disk full, the folder gone): writing stops, the run reports
+        #: it
         self.error: str = ''
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, raw: bytes) -> None:
@@ -139,7 +155,8 @@ class BagStream:
                     )
                 self._writer.write(connection, stamp_ns, raw)
                 self.count += 1
-            except Exception as error:  # noqa: BLE001 - in the spin thread: keep it, the run reports it
+            # In the spin thread: keep it, the run reports it.
+            except Exception as error:  # noqa: BLE001
                 self.error = self.error or f'{type(error).__name__}: {error}'
                 self._closed = True
 
@@ -164,15 +181,19 @@ class BagStream:
                 return False
             try:
                 writer.close()
-            except Exception as error:  # noqa: BLE001 - as in write(); what was flushed stays readable
+            # As in write(); what was flushed stays readable.
+            except Exception as error:  # noqa: BLE001
                 self.error = self.error or f'{type(error).__name__}: {error}'
             return True
 
 
 @dataclass
 class Recording:
-    """Raw messages received over DDS: (topic, msgtype, receive time ns, bytes), in arrival order,
-    also written to ``stream`` (a :class:`BagStream`) as they arrive.
+    """
+    Raw messages received over DDS.
+
+    (topic, msgtype, receive time ns, bytes), in arrival order, also written to ``stream`` (a
+    :class:`BagStream`) as they arrive.
     """
 
     messages: list = field(default_factory=list)
@@ -194,7 +215,7 @@ class Recording:
             return self.counts.get(topic, 0)
 
     def decoded(self, topic: str, message_type) -> list:
-        """The messages of ``topic`` deserialised as ``message_type``, in arrival order."""
+        """Return the messages of ``topic`` deserialised as ``message_type``, in arrival order."""
         from rclpy.serialization import deserialize_message
 
         with self.lock:
@@ -203,8 +224,11 @@ class Recording:
 
 
 class Recorder:
-    """An rclpy context and node of this process, spinning in a thread; after :meth:`record`, recording
-    into :attr:`recording` (and, with ``output_bag``, into that mcap bag as messages arrive).
+    """
+    An rclpy context and node of this process, spinning in a thread.
+
+    After :meth:`record`, recording into :attr:`recording` (and, with ``output_bag``, into that
+    mcap bag as messages arrive).
 
     It never subscribes to the topics the replay plays for the nodes (images, ground truth): the
     replay waits for one subscriber on each, and that one must be the node that needs every message
@@ -281,14 +305,18 @@ class Recorder:
     def other_nodes(
         self, *, settle: float = 1.5, check: Callable[[], None] = lambda: None
     ) -> list[str]:
-        """Nodes of the ROS graph on this domain other than this recorder, watched for ``settle`` s
-        (discovery of the participants already there); returns as soon as one shows up.
+        """
+        Return the nodes of the ROS graph on this domain other than this recorder.
+
+        Watched for ``settle`` s (discovery of the participants already there); returns as soon as
+        one shows up.
         """
         own = self.node.get_name()
         deadline = time.monotonic() + settle
         while True:
             check()
-            # hidden nodes (a leading _) are tools attached to a graph: salience-ros topic/param, ros2's daemon
+            # hidden nodes (a leading _) are tools attached to a graph: salience-ros topic/param,
+            # ros2's daemon
             others = sorted(
                 {
                     f'{namespace.rstrip("/")}/{name}'
@@ -301,8 +329,10 @@ class Recorder:
             time.sleep(0.05)
 
     def call_trigger(self, service: str, *, timeout: float = 10.0) -> str | None:
-        """Call the ``std_srvs/Trigger`` ``service`` (the spin thread serves the answer): None when it
-        succeeded, else why not (its message, or that it is absent or silent).
+        """
+        Call the ``std_srvs/Trigger`` ``service`` (the spin thread serves the answer).
+
+        None when it succeeded, else why not (its message, or that it is absent or silent).
         """
         from std_srvs.srv import Trigger
 
@@ -326,7 +356,11 @@ class Recorder:
             self.node.destroy_client(client)
 
     def unmatched(self, specs: Sequence[graph.GraphNode]) -> list[str]:
-        """The recorded topics published by ``specs`` whose subscription here has no matched publisher yet."""
+        """
+        Return the recorded topics published by ``specs`` not yet matched here.
+
+        Those whose subscription here has no matched publisher yet.
+        """
         published = {topic for spec in specs for topic in spec.publishes}
         return [
             f'recorder subscription on {topic}'
@@ -353,8 +387,11 @@ class Recorder:
         )
 
     def close(self) -> bool:
-        """Stop spinning, destroy the node, shut the context down (a spin thread left behind aborts the
-        interpreter at exit), then finalise the recording's bag. Returns whether a bag was written.
+        """
+        Stop spinning, destroy the node, shut the context down, then finalise the bag.
+
+        A spin thread left behind aborts the interpreter at exit. Returns whether a bag was
+        written.
         """
         import rclpy
 

@@ -1,5 +1,8 @@
-"""A run's result from its recording: the candidates received counted and scored against the bags'
-frames and ground truth (:mod:`.scoring`), the masks seqslam_node had in force, the notes to print.
+"""
+A run's result from its recording.
+
+The candidates received counted and scored against the bags' frames and ground truth
+(:mod:`.scoring`), the masks seqslam_node had in force, the notes to print.
 """
 
 from __future__ import annotations
@@ -20,9 +23,12 @@ if TYPE_CHECKING:
 
 @dataclass
 class GraphResult:
-    """What a run produced: the counts and figures (:class:`~.scoring.RunScore`), where it recorded, the
-    masks seqslam_node had in force (``/salience/mask`` as recorded, in order: the start-up one, then each
-    accepted change).
+    """
+    What a run produced.
+
+    The counts and figures (:class:`~.scoring.RunScore`), where it recorded, the masks seqslam_node
+    had in force (``/salience/mask`` as recorded, in order: the start-up one, then each accepted
+    change).
     """
 
     run: RunScore
@@ -67,7 +73,7 @@ def graph_result(
     interrupted: str,
     notes=(),
 ) -> GraphResult:
-    """The run's :class:`GraphResult` from what ``recording`` holds so far."""
+    """Return the run's :class:`GraphResult` from what ``recording`` holds so far."""
     try:
         result = score(
             recording,
@@ -127,7 +133,11 @@ def score(
     tolerance_m: float,
     interrupted: bool = False,
 ) -> RunScore:
-    """The run's candidates against its frames and the bags' ground truth (:func:`~.scoring.score_run`)."""
+    """
+    Return the run's candidates against its frames and the bags' ground truth.
+
+    See :func:`~.scoring.score_run`.
+    """
     from geometry_msgs.msg import PointStamped
 
     from ..io.positions import stamp_ns

@@ -1,4 +1,7 @@
-"""``salience-ros run``: replay -> camera -> seqslam (-> learner) as separate processes over DDS, recorded and scored.
+"""
+``salience-ros run``.
+
+Replay -> camera -> seqslam (-> learner) as separate processes over DDS, recorded and scored.
 
 :func:`run_graph` in steps: :func:`plan_run` checks every argument, bag, parameter file and the
 output folder before anything starts (:mod:`.checks`; a mistake is :class:`RunRefused`, one
@@ -26,7 +29,6 @@ from pathlib import Path
 import sys
 import time
 
-from ..io.share import config_dir
 from . import graph
 from .checks import (
     check_bag,
@@ -57,6 +59,7 @@ from .supervisor import (
     ProcessManager,
     python_module,
 )
+from ..io.share import config_dir
 
 #: Seconds the replay waits for its subscribers; the pipeline nodes get as long to come up.
 NODE_START_TIMEOUT = 60.0
@@ -69,14 +72,20 @@ class RunError(RuntimeError):
 
 
 class RunRefused(RunError):
-    """A mistake found before the work started (an argument, a file, a busy domain, a parameter a node
-    refused): one line, exit 2, nothing left behind.
+    """
+    A mistake found before the work started: one line, exit 2, nothing left behind.
+
+    An argument, a file, a busy domain, a parameter a node refused.
     """
 
 
 @dataclass(frozen=True)
 class BagFrames:
-    """One bag to replay: its image frames, the mcap files cut short (by name), its time span (ns), its topics."""
+    """
+    One bag to replay.
+
+    Its image frames, the mcap files cut short (by name), its time span (ns), its topics.
+    """
 
     path: Path
     images: int
@@ -88,8 +97,11 @@ class BagFrames:
 
 @dataclass(frozen=True)
 class RunPlan:
-    """The bags in replay order, the frames of the reference pass and the query frames after it, and the
-    parameters as checked: params files, ``-p`` overrides, seqslam_node's values in force.
+    """
+    The bags, the reference and query frames, and the parameters of a run, as checked.
+
+    The bags in replay order, the frames of the reference pass and the query frames after it; the
+    parameters: params files, ``-p`` overrides, seqslam_node's values in force.
     """
 
     bags: list[BagFrames]
@@ -105,12 +117,17 @@ class RunPlan:
 
 
 def reference_frames_of(bag) -> int | None:
-    """The first frame index of the second traverse, from a demo bag's metadata (None if absent)."""
+    """
+    Return the first frame index of the second traverse, from a demo bag's metadata.
+
+    None if absent.
+    """
     from ..io.image_bags import traverse_info
 
     try:
         first = traverse_info(bag)['traverse_first_index']
-    except Exception:  # noqa: BLE001 - no metadata.yaml, a single file, unreadable metadata: not a demo bag
+    # No metadata.yaml, a single file, unreadable metadata: not a demo bag.
+    except Exception:  # noqa: BLE001
         return None
     return first[1] if len(first) > 1 else None
 
@@ -128,8 +145,10 @@ def plan_run(
     out_dir: Path | None = None,
     json_path: Path | None = None,
 ) -> RunPlan:
-    """Check every argument and file of a run (``json_path``: the ``--json`` file), open the bags once;
-    raises RunRefused naming the mistake.
+    """
+    Check every argument and file of a run, open the bags once.
+
+    ``json_path``: the ``--json`` file. Raises RunRefused naming the mistake.
     """
     try:
         check_number('--rate', rate, strict=True)
@@ -186,8 +205,11 @@ def plan_run(
 
 
 def choose_domain() -> tuple[int, str]:
-    """This run's ROS domain, locked for its graph, and where it came from (:func:`~.dds.command_domain`:
-    ``ROS_DOMAIN_ID``, else the checkout's); refused when another ``salience-ros run`` is on it.
+    """
+    Return this run's ROS domain, locked for its graph, and where it came from.
+
+    :func:`~.dds.command_domain`: ``ROS_DOMAIN_ID``, else the checkout's; refused when another
+    ``salience-ros run`` is on it.
     """
     try:
         domain, source = command_domain()
@@ -208,7 +230,8 @@ def choose_domain() -> tuple[int, str]:
         ) from None
 
 
-#: A node's output line holding one of these is shown (warnings, errors, readiness, a crash's first line).
+#: A node's output line holding one of these is shown (warnings, errors, readiness, a crash's first
+#: line).
 ECHOED = (
     '[WARN]',
     '[ERROR]',
@@ -237,7 +260,11 @@ def start_nodes(
     tolerance_m: float,
     templates: Path,
 ) -> dict[str, ManagedProcess]:
-    """Start the pipeline nodes of :func:`graph.pipeline` with this run's parameters: node name -> process."""
+    """
+    Start the pipeline nodes of :func:`graph.pipeline` with this run's parameters.
+
+    Returns node name -> process.
+    """
     per_run = {
         graph.SEQSLAM.name: {
             'reference_frames': plan.reference_frames,
@@ -276,10 +303,14 @@ def replay_bag(
     progress: bool,
     interruption: Interruption,
 ) -> None:
-    """Play ``bag`` with the replay node, printing progress once a second; raises RunError if it fails,
-    Interrupted on a stop signal (the replay is stopped by whoever stops ``processes``).
     """
-    # Without the learner only the images, the poses (seqslam's template poses) and /clock are played.
+    Play ``bag`` with the replay node, printing progress once a second.
+
+    Raises RunError if it fails, Interrupted on a stop signal (the replay is stopped by whoever
+    stops ``processes``).
+    """
+    # Without the learner only the images, the poses (seqslam's template poses) and /clock are
+    # played.
     played = [graph.IMAGE_TOPIC] + [t for t in (graph.GROUND_TRUTH_TOPIC,) if t in bag.topics]
     values = {'bag_path': bag.path, 'rate': float(rate)} | ({} if learn else {'topics': played})
     recorder.recording.clock_ns = None
@@ -294,7 +325,8 @@ def replay_bag(
     code = replay.wait(timeout=None)
     if code == 2 and bag.cut_short:  # replayed up to the cut, then said so
         print(
-            f'  {bag.path.name}: {", ".join(bag.cut_short)} cut short (no valid mcap footer): its complete '
+            f'  {bag.path.name}: {", ".join(bag.cut_short)} cut short (no valid mcap footer): its '
+            'complete '
             'frames were replayed, the rest of the recording is lost',
             file=sys.stderr,
             flush=True,
@@ -317,7 +349,8 @@ def _follow(
     while replay.running():
         interruption.check()
         time.sleep(0.1)
-        # up once it logged (rclpy is initialised, a SIGINT stops it cleanly); before, stop() sends SIGTERM
+        # up once it logged (rclpy is initialised, a SIGINT stops it cleanly); before, stop() sends
+        # SIGTERM
         replay.ready = replay.ready or any('opened bag' in line for line in replay.lines)
         if progress and time.monotonic() - last >= 1.0:
             last = time.monotonic()
@@ -328,7 +361,8 @@ def _follow(
                 else f'bag time {(clock - bag.start_ns) / 1e9:.1f}/{bag.duration_ns / 1e9:.1f} s'
             )
             print(
-                f'  {bag.path.name}: {played}; {recording.count(graph.CANDIDATES_TOPIC)}/{queries} query frames '
+                f'  {bag.path.name}: {played}; '
+                f'{recording.count(graph.CANDIDATES_TOPIC)}/{queries} query frames '
                 f'matched, {recording.count(graph.MATCH_TOPIC)} accepted',
                 file=sys.stderr,
                 flush=True,
@@ -367,7 +401,8 @@ def run_graph(
     unique_out: bool = False,
     keep_alive: Callable[[GraphResult], None] | None = None,
 ) -> GraphResult:
-    """Run the nodes over DDS on ``plan``'s bags, record and evaluate.
+    """
+    Run the nodes over DDS on ``plan``'s bags, record and evaluate.
 
     ``learn_period`` > 0 also starts the learner node, pushing its mask every that many seconds.
     Raises RunRefused (a busy domain, a parameter a node refused at start; nothing left behind)
@@ -440,8 +475,10 @@ def _run_on_domain(
         if others:
             raise RunRefused(
                 f'ROS domain {domain} ({DOMAIN_SOURCES[source]}) already has nodes: '
-                f'{", ".join(others[:8])}{" ..." if len(others) > 8 else ""}: another graph uses it; '
-                f'stop it, or give this run a domain of its own: ROS_DOMAIN_ID=N (0..{DOMAIN_ID_MAX})'
+                f'{", ".join(others[:8])}{" ..." if len(others) > 8 else ""}: another graph uses '
+                'it; '
+                'stop it, or give this run a domain of its own: ROS_DOMAIN_ID=N '
+                f'(0..{DOMAIN_ID_MAX})'
             )
         recorder.record()
         nodes = start_nodes(
@@ -527,7 +564,11 @@ def _run_on_domain(
 
 
 def _stay_up(nodes: dict[str, ManagedProcess], domain: int, interruption: Interruption) -> None:
-    """Keep the nodes up until a stop signal (:class:`Interrupted`); RunError when one of them exits."""
+    """
+    Keep the nodes up until a stop signal (:class:`Interrupted`).
+
+    RunError when one of them exits.
+    """
     print(
         f'\nthe bag is done; the nodes stay up on ROS domain {domain} (--keep-alive) until Ctrl-C',
         flush=True,
@@ -537,6 +578,7 @@ def _stay_up(nodes: dict[str, ManagedProcess], domain: int, interruption: Interr
         for name, process in nodes.items():
             if not process.running():
                 raise RunError(
-                    f'{name} exited (exit {process.wait(timeout=5.0)}) while kept alive:\n{process.tail()}'
+                    f'{name} exited (exit {process.wait(timeout=5.0)}) while kept '
+                    f'alive:\n{process.tail()}'
                 )
         time.sleep(0.1)

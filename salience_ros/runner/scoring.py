@@ -1,5 +1,8 @@
-"""What a run's recording says: which received candidates answer this run's query frames, which frames
-became templates, and the figures against the bags' ground truth.
+"""
+What a run's recording says.
+
+Which received candidates answer this run's query frames, which frames became templates, and the
+figures against the bags' ground truth.
 
 The matcher (localise mode) stores the first ``reference_frames`` frames *it receives* as templates
 and matches every later one. A frame lost before it (the camera's best-effort input at a high
@@ -25,7 +28,11 @@ from ..core.evaluation import evaluate_by_position, PrecisionRecall, Summary
 
 @dataclass(frozen=True)
 class Frames:
-    """Every replayed frame in replay order: header stamps (ns) and positions ((n, 3) metres, NaN = unknown)."""
+    """
+    Every replayed frame in replay order.
+
+    Header stamps (ns) and positions ((n, 3) metres, NaN = unknown).
+    """
 
     stamps_ns: np.ndarray
     positions: np.ndarray
@@ -33,17 +40,19 @@ class Frames:
 
 @dataclass
 class RunScore:
-    """A run's recording read against its frames.
+    """
+    A run's recording read against its frames.
 
-    ``answered``: query frames with a candidate (each once); ``accepted``: of them, on ``/place_match``;
-    ``foreign``: candidates with no query frame of this run left to answer (another graph's, or
-    repeated); ``templates``: templates the matcher stored (None: unknown, no template file);
-    ``reference_lost``: reference frames that did not become templates (None when template learning
-    keeps only some by design, or unknown); ``reference_played``: the reference frames those are
-    counted among (all of them, or, when the run was interrupted during the reference pass, those up
-    to the last one stored: the rest were never played); ``absorbed``: query frames that became templates;
-    ``scored_queries``: the query frames the figures cover (all, or up to the last answered one
-    of an interrupted run); ``summary``/``curve``: None without ground truth or answers.
+    ``answered``: query frames with a candidate (each once); ``accepted``: of them, on
+    ``/place_match``; ``foreign``: candidates with no query frame of this run left to answer
+    (another graph's, or repeated); ``templates``: templates the matcher stored (None: unknown, no
+    template file); ``reference_lost``: reference frames that did not become templates (None when
+    template learning keeps only some by design, or unknown); ``reference_played``: the reference
+    frames those are counted among (all of them, or, when the run was interrupted during the
+    reference pass, those up to the last one stored: the rest were never played); ``absorbed``:
+    query frames that became templates; ``scored_queries``: the query frames the figures cover
+    (all, or up to the last answered one of an interrupted run); ``summary``/``curve``: None
+    without ground truth or answers.
     """
 
     queries: int
@@ -65,7 +74,8 @@ class RunScore:
 
 
 def place_templates(template_stamps, frame_stamps) -> np.ndarray:
-    """The replay-order index of each template (-1: none of the frames has its stamp).
+    """
+    Return the replay-order index of each template (-1: none of the frames has its stamp).
 
     The templates are the frames the matcher received first, in arrival order: a subsequence of
     the replay. Each is placed at the first frame with its stamp after the previous template's
@@ -88,11 +98,14 @@ def place_templates(template_stamps, frame_stamps) -> np.ndarray:
 
 
 def assign_candidates(candidate_stamps, query_stamps, *, skip=()) -> np.ndarray:
-    """For each candidate (arrival order) the query frame it answers (index into ``query_stamps``), -1
-    when no query frame with its stamp is left (``skip``: query indices that cannot be answered).
+    """
+    Return for each candidate (arrival order) the query frame it answers.
+
+    An index into ``query_stamps``, -1 when no query frame with its stamp is left (``skip``: query
+    indices that cannot be answered).
     """
     slots: dict[int, deque] = {}
-    skipped = set(int(i) for i in skip)
+    skipped = {int(i) for i in skip}
     for index, stamp in enumerate(np.asarray(query_stamps, dtype=np.int64).tolist()):
         if index not in skipped:
             slots.setdefault(stamp, deque()).append(index)
@@ -104,7 +117,7 @@ def assign_candidates(candidate_stamps, query_stamps, *, skip=()) -> np.ndarray:
 
 
 def load_template_stamps(path: Path) -> np.ndarray | None:
-    """The template stamps seqslam_node saved at ``path`` (None when it saved none)."""
+    """Return the template stamps seqslam_node saved at ``path`` (None when it saved none)."""
     from ..io.maps import load_map, MapError
 
     try:
@@ -158,7 +171,8 @@ def score_run(
         result.unknown_templates = int(np.count_nonzero(placed < 0))
         stored = (placed >= 0) & (placed < reference_frames)
         in_reference = int(np.count_nonzero(stored))
-        # interrupted during the reference pass: the frames after the last one stored were never played
+        # interrupted during the reference pass: the frames after the last one stored were never
+        # played
         cut_in_reference = interrupted and not absorbed.size and not np.count_nonzero(mine)
         result.reference_played = (
             (int(placed[stored].max()) + 1 if in_reference else 0)
@@ -173,7 +187,8 @@ def score_run(
         return result
     if placed is None:
         result.why_unscored = (
-            'seqslam_node saved no templates (OUT/templates.npz), so which frames became templates '
+            'seqslam_node saved no templates (OUT/templates.npz), so which frames became '
+            'templates '
             'is unknown: no scores'
         )
         return result
@@ -183,7 +198,7 @@ def score_run(
         placed < reference_frames
     )  # a template that was a query frame is never right
     template_positions[reference] = frames.positions[placed[reference]]
-    query_positions = frames.positions[reference_frames : reference_frames + scored]
+    query_positions = frames.positions[reference_frames:reference_frames + scored]
     for what, positions in (('query', query_positions), ('reference', template_positions)):
         if not np.isfinite(positions[:, :2]).any():
             result.why_unscored = (
@@ -207,7 +222,11 @@ def score_run(
 
 
 def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:
-    """One line per thing the user must know about the counts (lost reference frames, foreign answers)."""
+    """
+    Return one line per thing the user must know about the counts.
+
+    Lost reference frames, foreign answers.
+    """
     lines = []
     if result.reference_lost:
         played = result.reference_played or reference_frames
@@ -220,22 +239,26 @@ def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:
         )
     elif result.reference_lost is None and result.templates is not None:
         lines.append(
-            f'templates: {result.templates} of {reference_frames} reference frames (template learning '
+            f'templates: {result.templates} of {reference_frames} reference frames (template '
+            'learning '
             'keeps only novel frames)'
         )
     if result.absorbed:
         lines.append(
-            f'{result.absorbed} query frames became templates (frames lost earlier moved the end of the '
+            f'{result.absorbed} query frames became templates (frames lost earlier moved the end '
+            'of the '
             'reference pass): they count as unanswered, and a match to them is never correct'
         )
     if result.unknown_templates:
         lines.append(
-            f'{result.unknown_templates} templates have a stamp of none of the replayed frames (another '
+            f'{result.unknown_templates} templates have a stamp of none of the replayed frames '
+            '(another '
             "graph's frames on this domain?): a match to them is never correct"
         )
     if result.foreign:
         lines.append(
-            f'{result.foreign} candidates answer no query frame of this run (another graph on this '
+            f'{result.foreign} candidates answer no query frame of this run (another graph on '
+            'this '
             'domain, or repeated): not counted'
         )
     return lines

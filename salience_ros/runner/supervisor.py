@@ -1,4 +1,7 @@
-"""Child processes in process groups of their own: start, capture lines, wait for one, stop (no launch package).
+"""
+Child processes in process groups of their own.
+
+Start, capture lines, wait for one, stop (no launch package).
 
 Every child starts a new session (``start_new_session``), so a signal to its group reaches the
 grandchildren too and the terminal's Ctrl-C reaches only this process, which then stops its
@@ -33,7 +36,8 @@ Echo = Callable[[str, str], None]
 
 
 class ManagedProcess:
-    """A child process whose stdout and stderr are collected line by line, in arrival order.
+    """
+    A child process whose stdout and stderr are collected line by line, in arrival order.
 
     :ivar proc: the :class:`subprocess.Popen`.
     :ivar lines: output lines so far (str, without newline; stdout and stderr interleaved).
@@ -115,14 +119,15 @@ class ManagedProcess:
         return self.proc.poll() is None
 
     def tail(self, count: int = 15) -> str:
-        """The last ``count`` output lines."""
+        """Return the last ``count`` output lines."""
         with self._cond:
             return '\n'.join(self.lines[-count:])
 
     def wait_for_line(
         self, pattern: str | re.Pattern[str], timeout: float = 20.0, start: int = 0
     ) -> str:
-        """Wait until an output line (index >= ``start``) matches ``pattern`` (regex search).
+        """
+        Wait until an output line (index >= ``start``) matches ``pattern`` (regex search).
 
         :returns: the matching line.
         :raises TimeoutError: after ``timeout`` s, or if the process exits first (the message
@@ -151,7 +156,10 @@ class ManagedProcess:
                 self._cond.wait(remaining)
 
     def wait(self, timeout: float | None = 30.0) -> int:
-        """Wait for the process to exit on its own and its output to be read; returns the exit code.
+        """
+        Wait for the process to exit on its own and its output to be read.
+
+        Returns the exit code.
 
         :raises subprocess.TimeoutExpired: if it is still running after ``timeout`` s.
         """
@@ -167,7 +175,8 @@ class ManagedProcess:
             pass
 
     def stop(self, timeout: float = 5.0) -> int:
-        """Stop the process (and its process group) and return its exit code.
+        """
+        Stop the process (and its process group) and return its exit code.
 
         SIGINT if the process is :attr:`ready`, then SIGTERM, waiting up to ``timeout`` s after
         each, then SIGKILL; finally SIGKILL to the rest of the group (grandchildren).
@@ -194,12 +203,13 @@ class ManagedProcess:
 
 
 class ProcessManager:
-    """Starts child processes and stops them all (last started first) with :meth:`stop_all`.
+    """
+    Starts child processes and stops them all (last started first) with :meth:`stop_all`.
 
     ``env``, ``cwd`` and ``echo`` are the defaults of :meth:`start`. Also a context manager::
 
         with ProcessManager(env=env) as processes:
-            node = processes.start([sys.executable, "-m", "pkg.node"], name="node", ready=r"ready:")
+            node = processes.start([sys.executable, '-m', 'pkg.node'], name='node', ready='ready:')
             ...
     """
 
@@ -225,7 +235,8 @@ class ProcessManager:
         echo: Echo | None = None,
         log: str | os.PathLike[str] | None = None,
     ) -> ManagedProcess:
-        """Start ``cmd`` and, if ``ready`` is given, wait for a matching output line.
+        """
+        Start ``cmd`` and, if ``ready`` is given, wait for a matching output line.
 
         :param cmd: argv list (e.g. ``[sys.executable, '-m', 'pkg.mod', ...]``).
         :param env: environment (default: the manager's; for ROS, one from
@@ -233,7 +244,8 @@ class ProcessManager:
         :param ready: regex searched in each output line; ``None`` = don't wait.
         :param timeout: seconds to wait for ``ready``.
         :param log: also write every output line to this file.
-        :raises TimeoutError: readiness not seen in time or process exited (the child is stopped first).
+        :raises TimeoutError: readiness not seen in time or process exited (the child is stopped
+            first).
         """
         child = ManagedProcess(
             cmd,
@@ -266,7 +278,8 @@ class ProcessManager:
 
 
 class Interrupted(BaseException):
-    """Raised by :meth:`Interruption.check` after a stop signal; ``signum`` is the signal.
+    """
+    Raised by :meth:`Interruption.check` after a stop signal; ``signum`` is the signal.
 
     A BaseException, so that ``except Exception`` on the way up does not swallow it.
     """
@@ -292,7 +305,11 @@ class Interruption:
 
     @property
     def exit_code(self) -> int | None:
-        """``128 + signal`` (the shell's convention: 130 for SIGINT, 143 for SIGTERM), None without one."""
+        """
+        Return ``128 + signal``, None without one.
+
+        The shell's convention: 130 for SIGINT, 143 for SIGTERM.
+        """
         return None if self.signum is None else 128 + self.signum
 
     @property
@@ -306,11 +323,15 @@ def interruptible(
     *,
     restore: bool = True,
 ) -> Iterator[Interruption]:
-    """While inside, ``signums`` are recorded in the yielded :class:`Interruption` instead of ending the
-    process or raising where they land; poll its :meth:`~Interruption.check`. A signal this process
-    inherited as ignored (``nohup``, ``cmd &`` in a script) stays ignored. ``restore=False`` keeps
-    recording after the block (for a command whose process ends right after it: a signal in its
-    last moments then cannot kill it between its summary and its exit). No-op outside the main thread.
+    """
+    Record ``signums`` while inside instead of ending the process.
+
+    While inside, ``signums`` are recorded in the yielded :class:`Interruption` instead of ending
+    the process or raising where they land; poll its :meth:`~Interruption.check`. A signal this
+    process inherited as ignored (``nohup``, ``cmd &`` in a script) stays ignored.
+    ``restore=False`` keeps recording after the block (for a command whose process ends right after
+    it: a signal in its last moments then cannot kill it between its summary and its exit). No-op
+    outside the main thread.
     """
     state = Interruption()
     if threading.current_thread() is not threading.main_thread():
@@ -334,14 +355,15 @@ def interruptible(
 
 
 def python_module(module: str, *arguments: str) -> list[str]:
-    """The command running ``python -m module ARGUMENTS`` with this interpreter."""
+    """Return the command running ``python -m module ARGUMENTS`` with this interpreter."""
     return [sys.executable, '-m', module, *arguments]
 
 
 def child_environment(
     base: Mapping[str, str] | None = None, *, pythonpath: Sequence[str | Path] = ()
 ) -> dict:
-    """``base`` (default os.environ) with unbuffered, uncoloured output for children.
+    """
+    Return ``base`` (default os.environ) with unbuffered, uncoloured output for children.
 
     Adds ``PYTHONUNBUFFERED=1``, ``PYTHONFAULTHANDLER=1`` (a crash prints its Python stack),
     ``RCUTILS_COLORIZED_OUTPUT=0``, ``RCUTILS_LOGGING_BUFFERED_STREAM=0``, and ``pythonpath``

@@ -1,10 +1,14 @@
-"""A running graph reached from another shell, as a user does it: ``run --keep-alive`` started from the
-installed command in a folder outside the checkout with a plain environment, then ``scripts/venv-run
-salience-ros topic|param`` in a second process; one ROS domain per checkout.
+"""
+A running graph reached from another shell, as a user does it.
 
-The keep-alive graph runs on a private reserved domain (its ``ROS_DOMAIN_ID`` passed to both sides), so
-a user's graph on this checkout's domain is never disturbed. The checkout-domain path (no
-``ROS_DOMAIN_ID`` at all) runs from a throwaway venv of its own: another checkout, as far as the claims go.
+``run --keep-alive`` started from the installed command in a folder outside the checkout with a
+plain environment, then ``scripts/venv-run salience-ros topic|param`` in a second process; one ROS
+domain per checkout.
+
+The keep-alive graph runs on a private reserved domain (its ``ROS_DOMAIN_ID`` passed to both
+sides), so a user's graph on this checkout's domain is never disturbed. The checkout-domain path
+(no ``ROS_DOMAIN_ID`` at all) runs from a throwaway venv of its own: another checkout, as far as
+the claims go.
 """
 
 from __future__ import annotations
@@ -30,12 +34,17 @@ IN_VENV = sys.prefix != sys.base_prefix
 needs_venv = pytest.mark.skipif(
     not IN_VENV, reason='the tests run outside a venv (scripts/venv-run makes one)'
 )
-#: A valid 3 x 6 mask whose weights float32 holds exactly (the recorded /salience/mask message is float32).
+#: A valid 3 x 6 mask whose weights float32 holds exactly (the recorded /salience/mask message is
+#: float32).
 MASK = [0.0, 0.5, 1.0, 1.0, 0.5, 0.0, 0.25, 1.0, 2.0, 2.0, 1.0, 0.25, 0.0, 0.5, 1.0, 1.0, 0.5, 0.0]
 
 
 def _plain_env(**extra: str) -> dict[str, str]:
-    """A login shell's environment: none of venv-run's or the tests' DDS variables; the venv these tests run in."""
+    """
+    Return a login shell's environment: none of venv-run's or the tests' DDS variables.
+
+    The venv these tests run in.
+    """
     env = {
         'PATH': '/usr/bin:/bin',
         'HOME': os.environ.get('HOME', '/tmp'),
@@ -53,7 +62,11 @@ def _venv_run(env, *argv: str, timeout: float = 60.0) -> subprocess.CompletedPro
 
 @contextmanager
 def _sigint_reaches_children():
-    """Children start with SIGINT at its default, also when pytest inherited it ignored (a background job)."""
+    """
+    Start children with SIGINT at its default while inside.
+
+    Also when pytest inherited it ignored (a background job).
+    """
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
@@ -80,7 +93,11 @@ def test_venv_run_shells_of_one_checkout_share_a_domain_and_ros_domain_id_wins()
 @pytest.mark.ros
 @pytest.mark.slow
 def test_a_kept_alive_graph_is_reached_from_another_shell(tmp_path, ros_domain_id, processes):
-    """One graph for all: echo, param set/get, a refused value, the mask update shown, Ctrl-C ends it, exit 0."""
+    """
+    One graph for all.
+
+    Echo, param set/get, a refused value, the mask update shown, Ctrl-C ends it, exit 0.
+    """
     salience_ros = Path(sys.prefix) / 'bin' / 'salience-ros'
     shell = _plain_env(ROS_DOMAIN_ID=str(ros_domain_id))
     with _sigint_reaches_children():
@@ -148,8 +165,11 @@ def test_a_kept_alive_graph_is_reached_from_another_shell(tmp_path, ros_domain_i
 
 @pytest.fixture
 def other_checkout(tmp_path) -> Iterator[Path]:
-    """A throwaway venv running this checkout's code: a checkout of its own as far as domain claims go
-    (removed afterwards, so its claim is stale at once).
+    """
+    Yield a throwaway venv running this checkout's code.
+
+    A checkout of its own as far as domain claims go (removed afterwards, so its claim is stale at
+    once).
     """
     venv = tmp_path / 'venv'
     subprocess.run(
@@ -171,7 +191,11 @@ def other_checkout(tmp_path) -> Iterator[Path]:
 def test_without_ros_domain_id_a_run_is_on_its_checkouts_domain(
     tmp_path, other_checkout, ros_env, processes
 ):
-    """Its own id, not this checkout's; a second shell of it attaches, a second run there is refused."""
+    """
+    Its own id, not this checkout's.
+
+    A second shell of it attaches, a second run there is refused.
+    """
     python = str(other_checkout / 'bin' / 'python')
     env = {k: v for k, v in ros_env.items() if k != 'ROS_DOMAIN_ID'}
     bag = demo_slice(tmp_path / 'bag', 0, 40, poses=False)

@@ -1,5 +1,8 @@
-"""Broken input into real camera node processes: each bad message is logged with its reason,
-counted and skipped, the node keeps running and every good message still comes out.
+"""
+Broken input into real camera node processes.
+
+Each bad message is logged with its reason, counted and skipped, the node keeps running and every
+good message still comes out.
 
 All nodes are child processes with ``ros_env`` (own ROS_DOMAIN_ID, the localhost Fast DDS
 profile); this process publishes and observes on ``rclpy_context``.
@@ -34,8 +37,7 @@ from salience_ros.io.image_messages import image_to_array
 from sensor_msgs.msg import CompressedImage, Image
 from std_msgs.msg import Header
 from support.paths import needs_shared_data, shared_data
-from support.ros import Probe
-from support.ros import stamp as _stamp
+from support.ros import Probe, stamp as _stamp
 
 pytestmark = pytest.mark.ros
 MALFORMED = shared_data('malformed_bags')
@@ -189,7 +191,7 @@ def test_camera_node_skips_every_kind_of_bad_image_and_keeps_the_good(
 
 
 def _malformed_mixed_bag(source: Path, target: Path) -> tuple[Path, list[int], list[int], list]:
-    """The malformed bag's Image and CompressedImage messages interleaved with good ones."""
+    """Return the malformed bag's Image and CompressedImage messages interleaved with good ones."""
     with open_bag(source) as bag:
         bad = {m.msgtype: [] for m in bag.messages()}
         for m in bag.messages():
@@ -268,7 +270,8 @@ def test_malformed_bag_replayed_into_camera_nodes(
     probe = Probe(rclpy_context)
     raw_frames = probe.record(Image, '/salience/frame')
     compressed_frames = probe.record(Image, '/salience/frame_compressed')
-    # the replay waits for the cameras' subscriptions, not for ours to the cameras: match those first
+    # the replay waits for the cameras' subscriptions, not for ours to the cameras: match those
+    # first
     assert probe.spin_until(
         lambda: (
             probe.node.count_publishers('/salience/frame') >= 1

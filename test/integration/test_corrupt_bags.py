@@ -1,5 +1,7 @@
-"""Bags cut short or with flipped bytes: a clear one-line error or a clean partial replay, never a
-traceback or a hang.
+"""
+Bags cut short or with flipped bytes.
+
+A clear one-line error or a clean partial replay, never a traceback or a hang.
 
 Copies of the bundled ``bags/demo_route`` and of real rosbag2 bags (../shared, when present) are
 truncated at many offsets and get random bytes flipped (fixed seeds, bounded counts).
@@ -32,9 +34,11 @@ import pytest
 if __name__ == '__main__':  # worker mode: python test/integration/test_corrupt_bags.py CASES.json
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the support package
 
-from salience_ros.io.bags import BagError, open_bag  # noqa: E402
-from support.paths import REPO_ROOT as REPO  # noqa: E402  (first: it puts this checkout on sys.path)
-from support.paths import shared_data
+# First: it puts this checkout on sys.path.
+from support.paths import REPO_ROOT as REPO, shared_data  # noqa: E402
+
+# isort: split
+from salience_ros.io.bags import BagError, open_bag  # noqa: E402, I100
 
 ROSBAG2 = shared_data('rosbag2')
 DEMO = REPO / 'bags' / 'demo_route'
@@ -105,7 +109,7 @@ def make_cases(sources: list[Path], root: Path, seed: int) -> list[tuple[Path, s
 
 
 def read_case(bag: Path) -> dict:
-    """What the reader makes of ``bag``: messages read (and the error, if any)."""
+    """Return what the reader makes of ``bag``: messages read (and the error, if any)."""
     from salience_ros.io.bags import bag_summary as bag_info
 
     result: dict = {'bag': str(bag), 'messages': 0, 'error': None}
@@ -190,7 +194,11 @@ def _expected_prefix(bag: Path) -> tuple[dict[str, list[bytes]], str | None, int
 
 
 def _replay_cases(root: Path) -> list[tuple[Path, str]]:
-    """A bounded set of damaged bags with every outcome: refused at open, partial, complete."""
+    """
+    Return a bounded set of damaged bags with every outcome.
+
+    Refused at open, partial, complete.
+    """
     cases = []
     size = (DEMO / 'demo_route.mcap').stat().st_size
     for fraction in (0.3, 0.75):  # a flipped byte inside a zstd chunk: partial replay

@@ -1,6 +1,9 @@
-"""`salience-ros demo`: the bundled bag through the graph twice (uniform mask, then the learner node learning
-live), real nodes over DDS. Its summary.json is strict JSON with both rows as printed, demo.png is drawn,
-each run's folder holds its recording; the learner pushed masks that seqslam_node took. Ctrl-C stops it
+"""
+`salience-ros demo`.
+
+The bundled bag through the graph twice (uniform mask, then the learner node learning live), real
+nodes over DDS. Its summary.json is strict JSON with both rows as printed, demo.png is drawn, each
+run's folder holds its recording; the learner pushed masks that seqslam_node took. Ctrl-C stops it
 as it stops `run`: the nodes in order, the recording kept, the summary of what ran, exit 130.
 """
 
@@ -84,8 +87,9 @@ def test_the_demo_runs_uniform_and_learned_and_writes_both_rows(tmp_path, ros_en
             out / name / 'pr_curve.png'
         ).is_file()
     assert summary['learned']['learn'] > 0 == summary['uniform']['learn']
-    # issue 13 aims at learned >= uniform. Measured in 5 demos: R@100P 0.227 .. 0.290 against 0.197 (a frame of
-    # recall is 0.003), AUC 0.720 .. 0.732 against 0.727: recall rises every time, the AUC ties within 0.01.
+    # issue 13 aims at learned >= uniform. Measured in 5 demos: R@100P 0.227 .. 0.290 against 0.197
+    # (a frame of recall is 0.003), AUC 0.720 .. 0.732 against 0.727: recall rises every time, the
+    # AUC ties within 0.01.
     assert summary['learned']['recall_at_100p'] > summary['uniform']['recall_at_100p'], summary
     assert summary['learned']['auc'] >= summary['uniform']['auc'] - 0.01, summary
     assert (
@@ -93,7 +97,8 @@ def test_the_demo_runs_uniform_and_learned_and_writes_both_rows(tmp_path, ros_en
     )
     png = (out / 'demo.png').read_bytes()
     assert png[:8] == b'\x89PNG\r\n\x1a\n' and len(png) > 30_000
-    # the learner pushed masks seqslam_node took: recorded after the start-up mask, the last the one in summary.json
+    # the learner pushed masks seqslam_node took: recorded after the start-up mask, the last the
+    # one in summary.json
     pushes = [
         line
         for line in result.stderr.splitlines()

@@ -1,11 +1,14 @@
-"""A folder of unpadded names (img1, img10, img2, img3.bmp, ...) pairs the same frames whichever path it takes.
+"""
+A folder of unpadded names pairs the same frames whichever path it takes.
 
-``salience-ros evaluate`` reads the folders directly; ``salience-ros bag-from-images`` + ``salience-ros
-run`` replay them as bags through the nodes over DDS (``ros_env``: the localhost Fast DDS profile, a
-domain of the test's own). The reference folder has unpadded names, the query folder zero-padded
-ones (their order is the same either way), so a path that took the reference frames in plain string
-order, or dropped the .bmp, would give other template indices. Both must take them in natural
-order, so every query gets the same template index and score.
+Names such as img1, img10, img2, img3.bmp, ...
+
+``salience-ros evaluate`` reads the folders directly; ``salience-ros bag-from-images`` +
+``salience-ros run`` replay them as bags through the nodes over DDS (``ros_env``: the localhost
+Fast DDS profile, a domain of the test's own). The reference folder has unpadded names, the query
+folder zero-padded ones (their order is the same either way), so a path that took the reference
+frames in plain string order, or dropped the .bmp, would give other template indices. Both must
+take them in natural order, so every query gets the same template index and score.
 """
 
 from __future__ import annotations

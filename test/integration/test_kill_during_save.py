@@ -1,4 +1,7 @@
-"""Nothing lost: SIGKILL during map saves (a SeqSLAM node killed mid-run: test/nodes/test_seqslam_node.py).
+"""
+Nothing lost on a SIGKILL during map saves.
+
+SIGKILL during map saves (a SeqSLAM node killed mid-run: test/nodes/test_seqslam_node.py).
 
 * A child process saves a large template map in a loop (``io.maps.save_map``: temporary file,
   flush, fsync, rename); it is killed with SIGKILL at random moments (fixed seed, bounded count).
@@ -23,8 +26,11 @@ import pytest
 if __name__ == '__main__':  # child mode: python test/integration/test_kill_during_save.py MAP
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the support package
 
-from salience_ros.io.maps import load_map, save_map, TemplateMap  # noqa: E402
-from support.paths import REPO_ROOT as REPO  # noqa: E402  (first: it puts this checkout on sys.path)
+# First: it puts this checkout on sys.path.
+from support.paths import REPO_ROOT as REPO  # noqa: E402
+
+# isort: split
+from salience_ros.io.maps import load_map, save_map, TemplateMap  # noqa: E402, I100
 
 KILLS = 20
 
@@ -80,7 +86,8 @@ def test_sigkill_during_saves_leaves_the_previous_or_the_new_map(tmp_path):
             if line.startswith('saved ')
         ]
         version = _check_one_version(path)
-        # the child restarts at version 1 each time: the file holds its last reported save or the next one
+        # the child restarts at version 1 each time: the file holds its last reported save or the
+        # next one
         assert version in (reported[-1], reported[-1] + 1), (version, reported[-1])
     # a kill in the middle of a write leaves its temporary file (harmless; never loaded): they show
     # that kills did land during saves, not only between them

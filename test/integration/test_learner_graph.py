@@ -1,4 +1,7 @@
-"""`salience-ros run --learn`: the learner node in the whole graph, its guard deciding every push to seqslam_node.
+"""
+`salience-ros run --learn`.
+
+The learner node in the whole graph, its guard deciding every push to seqslam_node.
 
 Child processes get the project's localhost Fast DDS profile (FASTRTPS_DEFAULT_PROFILES_FILE,
 ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via ``ros_env``.
@@ -38,7 +41,8 @@ def test_guarded_pushes_reach_seqslam_while_frames_flow(tmp_path, ros_env):
     # happens is the guard's call, and each must be one it decided.
     params = tmp_path / 'learner.yaml'
     params.write_text(
-        'learner_node:\n  ros__parameters:\n    validation_frames: 60\n    min_training_frames: 50\n'
+        'learner_node:\n  ros__parameters:\n    validation_frames: 60\n    min_training_frames: '
+        '50\n'
         '    guard_margin: 0.0\n'
     )
     result = _run(

@@ -1,4 +1,7 @@
-"""Mistakes a new user makes, through the real commands and nodes (subprocesses, real files and bags).
+"""
+Mistakes a new user makes, through the real commands and nodes.
+
+Subprocesses, real files and bags.
 
 Every case asserts: exit 0 or 2 (never >= 128, never 1 from a traceback), no traceback, and for a
 refusal exactly one error line that names the argument or file. The silent-nonsense cases (a 6 x 3
@@ -33,8 +36,11 @@ MASK18 = ','.join(['1'] * 18)
 
 @pytest.fixture(scope='module')
 def data(tmp_path_factory):
-    """Image folders (40 places, PNG and JPEG, some cut short), masks, ground-truth and parameter files,
-    a bag, an unwritable folder; the paths by name.
+    """
+    Make the files the mistakes use; the paths by name.
+
+    Image folders (40 places, PNG and JPEG, some cut short), masks, ground-truth and parameter
+    files, a bag, an unwritable folder.
     """
     root = tmp_path_factory.mktemp('mistakes')
     images = place_images(PLACES, seed=61, height=64, width=128)
@@ -206,14 +212,16 @@ COMMANDS = [
         'params-unknown-name',
         EVALUATE + ['--params-file', '{root}/p_dss.yaml'],
         2,
-        r"--params-file .*p_dss\.yaml: section 'seqslam_node': dss is not a parameter of seqslam_node \(did you mean "
+        r"--params-file .*p_dss\.yaml: section 'seqslam_node': dss is not a parameter of "
+        r'seqslam_node \(did you mean '
         r'ds\?\)',
     ),
     (
         'params-no-section',
         EVALUATE + ['--params-file', '{root}/p_typo.yaml'],
         2,
-        r'--params-file .*p_typo\.yaml: no section for camera_node or seqslam_node \(has: seqslamnode\)',
+        r'--params-file .*p_typo\.yaml: no section for camera_node or seqslam_node \(has: '
+        r'seqslamnode\)',
     ),
     (
         'params-wrong-type',
@@ -262,7 +270,8 @@ COMMANDS = [
         'truth-half',
         EVALUATE + ['--ground-truth', '{root}/gt_half.csv', '--ds', '5'],
         0,
-        r'gt_half\.csv names 20 of the 40 query frames; the other 20 count as having no true match',
+        r'gt_half\.csv names 20 of the 40 query frames; '
+        r'the other 20 count as having no true match',
     ),
     # item 8: images cut short (index = place: refused naming the file)
     (
@@ -343,7 +352,8 @@ COMMANDS = [
         'experiment-too-few-frames',
         EXPERIMENT + ['--folds', '4'],
         2,
-        r'40 frames in 4 folds leave fold 0 10 test, 24 training and 3 x 2 validation frames; test and each '
+        r'40 frames in 4 folds leave fold 0 10 test, 24 training and 3 x 2 validation frames; '
+        r'test and each '
         r'validation stretch need more than ds=20',
     ),
     (
@@ -527,7 +537,8 @@ NODES = [
         'unknown-in-params-file',
         'seqslam_node',
         ['--params-file', '{root}/p_dss.yaml'],
-        r"cannot start: --params-file .*p_dss\.yaml: section 'seqslam_node': dss is not a parameter of seqslam_node "
+        r"cannot start: --params-file .*p_dss\.yaml: section 'seqslam_node': dss is not a "
+        r'parameter of seqslam_node '
         r'\(did you mean ds\?\)',
     ),
     (
@@ -589,8 +600,11 @@ def test_a_node_mistake_is_one_line_naming_it(data, ros_env, module, arguments, 
 
 @pytest.mark.ros
 def test_a_wildcard_section_for_the_whole_graph_starts_every_node(ros_env, processes, tmp_path):
-    """``/**`` addresses every node: a name one node lacks is another's, not a mistake (the runner
-    gives every node the user's files).
+    """
+    ``/**`` addresses every node.
+
+    A name one node lacks is another's, not a mistake (the runner gives every node the user's
+    files).
     """
     shared = tmp_path / 'graph.yaml'
     shared.write_text(

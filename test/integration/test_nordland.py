@@ -5,8 +5,7 @@ import subprocess
 import sys
 
 import pytest
-from support.paths import needs_shared_data, shared_data
-from support.paths import REPO_ROOT as ROOT
+from support.paths import needs_shared_data, REPO_ROOT as ROOT, shared_data
 
 NORDLAND = shared_data('nordland')
 

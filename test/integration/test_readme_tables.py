@@ -1,4 +1,5 @@
-"""The README's per-node tables are the nodes' own declarations, and its first screen fits.
+"""
+The README's per-node tables are the nodes' own declarations, and its first screen fits.
 
 * Each node runs in a real process (its own ``main``, here wrapped to print its endpoints' QoS
   depth, which discovery does not carry); this test process reads, over DDS on a reserved
@@ -24,7 +25,7 @@ import yaml
 if __name__ == '__main__':  # child mode: python test/integration/test_readme_tables.py NODE ...
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # test/: the support package
 
-from support.paths import REPO_ROOT  # noqa: E402  (first: it puts this checkout on sys.path)
+from support.paths import REPO_ROOT  # noqa: E402, I100  (first: it puts this checkout on sys.path)
 
 README = REPO_ROOT / 'README.md'
 DOCS = REPO_ROOT / 'docs'
@@ -70,7 +71,7 @@ def markdown_tables(text: str) -> list[list[dict[str, str]]]:
 
 
 def node_sections(text: str) -> dict[str, str]:
-    """The ``### `node` `` sections of the README's tables part: node -> its text."""
+    """Return the ``### `node` `` sections of the README's tables part: node -> its text."""
     part = text.split(TABLES_HEADING, 1)[1]
     part = re.split(r'^## ', part, flags=re.M)[0]
     found = {}
@@ -82,7 +83,7 @@ def node_sections(text: str) -> dict[str, str]:
 
 
 def code(cell: str) -> str:
-    """The first `code` span of a cell (the name, type or default it states)."""
+    """Return the first `code` span of a cell (the name, type or default it states)."""
     match = re.search(r'`([^`]*)`', cell)
     assert match, f'no `code` in {cell!r}'
     return match.group(1)
@@ -152,6 +153,8 @@ def _child(node: str, argv: list[str]) -> int:
     ]
 
     class Reporting(node_class):
+        """The node, reporting its endpoints."""
+
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             endpoints = [_endpoint('pub', p) for p in self.publishers] + [
@@ -179,8 +182,10 @@ TYPE_WORDS = {
 
 
 def declared_parameters(probe, node: str) -> dict[str, dict]:
-    """Name -> {"type", "value", "read_only", "range", "constraints"}, from the node's
-    parameter services.
+    """
+    Return name -> {"type", "value", "read_only", "range", "constraints"}.
+
+    From the node's parameter services.
     """
     from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
     from rclpy.parameter import parameter_value_to_python
@@ -207,8 +212,10 @@ def declared_parameters(probe, node: str) -> dict[str, dict]:
 
 
 def graph_topics(probe, node: str) -> dict[tuple[str, str], dict]:
-    """(topic, "pub"/"sub") -> {"type", "reliability", "durability"} of ``node``'s endpoints,
-    as discovery shows them.
+    """
+    Return (topic, "pub"/"sub") -> {"type", "reliability", "durability"} of ``node``.
+
+    ``node``'s endpoints, as discovery shows them.
     """
     graph = probe.node
     found = {}
@@ -353,7 +360,7 @@ def test_readme_tables_are_the_nodes_declarations(rclpy_context, ros_domain_id):
             }
             for node, child in children.items():
                 line = child.wait_for_line(r'^' + ENDPOINTS, timeout=60)
-                endpoints = json.loads(line[len(ENDPOINTS) :])
+                endpoints = json.loads(line[len(ENDPOINTS):])
                 probe = probes['replay' if node == 'replay_node' else 'main']
                 wanted = {(e['topic'], e['direction']) for e in endpoints}
                 discovered = probe.spin_until(
@@ -379,7 +386,7 @@ def test_readme_tables_are_the_nodes_declarations(rclpy_context, ros_domain_id):
 
 # -- without ROS: the first screen and the links ----------------------------------
 def _slug(heading: str) -> str:
-    """A heading's anchor as GitHub makes it."""
+    """Return a heading's anchor as GitHub makes it."""
     text = re.sub(r'[^\w\- ]', '', heading.strip().lower())
     return text.replace(' ', '-')
 

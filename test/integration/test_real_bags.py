@@ -1,4 +1,5 @@
-"""Every real rosbag2 test bag of ../shared replayed through the replay node, or refused by name.
+"""
+Every real rosbag2 test bag of ../shared replayed through the replay node, or refused by name.
 
 The replay node is a real child process (``ros_env``: own ROS_DOMAIN_ID, the project's localhost
 Fast DDS profile); this test process subscribes (raw bytes) to every topic it can publish,
@@ -42,7 +43,11 @@ REPLAY = [sys.executable, '-m', 'salience_ros.cli', 'replay']
 
 
 def _bags() -> list[Path]:
-    """Every bag directory, plus the storage files of metadata-less directories that are refused."""
+    """
+    Return every bag directory, and the storage files of metadata-less directories.
+
+    Those are refused.
+    """
     if not ROSBAG2.is_dir():
         return []
     dirs = sorted(

@@ -1,4 +1,7 @@
-"""``salience-ros topic|param|mask`` against a running graph, from separate processes, over real DDS.
+"""
+``salience-ros topic|param|mask`` against a running graph.
+
+From separate processes, over real DDS.
 
 A seqslam_node runs on the test's domain (``ros_env``); the commands run as ``python -m
 salience_ros.cli ...`` with the same environment, as a second ``scripts/venv-run`` shell with
@@ -32,7 +35,11 @@ def _cli(env, *argv: str, timeout: float = 30.0) -> subprocess.CompletedProcess:
 
 
 def _start_cli(env, *argv: str) -> subprocess.Popen:
-    """A command in the background; SIGINT at its default (a shell's background job would ignore it)."""
+    """
+    Return a command in the background.
+
+    SIGINT at its default (a shell's background job would ignore it).
+    """
     return subprocess.Popen(
         [*CLI, *argv],
         env=env,

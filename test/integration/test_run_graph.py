@@ -1,4 +1,5 @@
-"""`salience-ros run`: the whole graph on real bags, as separate processes over DDS.
+"""
+`salience-ros run`: the whole graph on real bags, as separate processes over DDS.
 
 Child processes get the project's localhost Fast DDS profile (FASTRTPS_DEFAULT_PROFILES_FILE,
 ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via ``ros_env``.
@@ -17,8 +18,7 @@ import time
 import numpy as np
 import pytest
 from salience_ros.io.bags import jazzy_typestore, open_bag
-from support.paths import needs_shared_data, shared_data
-from support.paths import REPO_ROOT as ROOT
+from support.paths import needs_shared_data, REPO_ROOT as ROOT, shared_data
 from support.procs import children, running
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -94,7 +94,8 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
     }  # the bag's poses' frame
     assert markers and {m.ns for m in markers[-1].markers} >= {'trajectory', 'matches'}
     assert [int(c.point.z) for c in candidates] == list(range(300))
-    # ds 20: the first 19 candidates are partial sequences (score NaN, never accepted), the rest scored
+    # ds 20: the first 19 candidates are partial sequences (score NaN, never accepted), the rest
+    # scored
     assert all(np.isnan(c.point.y) for c in candidates[:19]) and all(
         c.point.y >= 0 for c in candidates[19:]
     )

@@ -1,11 +1,14 @@
-"""Interrupting `salience-ros run`: SIGINT (to its process group, as Ctrl-C does, or to its pid) and SIGTERM
-at seeded random points, real bags and DDS.
+"""
+Interrupting `salience-ros run`.
 
-Every try: the documented exit status (130 for SIGINT, 143 for SIGTERM), no traceback or abort from the
-runner or any node (the runner shows every node line with SALIENCE_ROS_DEBUG_ECHO=1), no process left
-in the nodes' process groups, and a finalised recording that ``salience-ros bag info`` reads, holding
-every candidate and match the summary counted. A SIGKILLed runner leaves a recording cut short that
-``bag info`` still reads (it is written as messages arrive).
+SIGINT (to its process group, as Ctrl-C does, or to its pid) and SIGTERM at seeded random points,
+real bags and DDS.
+
+Every try: the documented exit status (130 for SIGINT, 143 for SIGTERM), no traceback or abort from
+the runner or any node (the runner shows every node line with SALIENCE_ROS_DEBUG_ECHO=1), no
+process left in the nodes' process groups, and a finalised recording that ``salience-ros bag info``
+reads, holding every candidate and match the summary counted. A SIGKILLed runner leaves a recording
+cut short that ``bag info`` still reads (it is written as messages arrive).
 """
 
 from __future__ import annotations
@@ -95,7 +98,8 @@ def _bag_counts(bag: Path) -> tuple[int, dict[str, int], str]:
     return info.returncode, counts, info.stdout + info.stderr
 
 
-#: Where the tries land, two each (SIGINT, then SIGTERM): after the n-th line matching, uniform seconds more.
+#: Where the tries land, two each (SIGINT, then SIGTERM): after the n-th line matching, uniform
+#: seconds more.
 PHASES = [
     ('start-up', r'graph on ROS domain', 1, (0.0, 2.5)),
     ('reference replay', r'\[replay\].*opened bag .*/ref ', 1, (0.0, 1.4)),
@@ -143,7 +147,10 @@ def test_an_interrupted_run_stops_cleanly_and_keeps_what_it_recorded(
         if runner.running():
             runner.stop(timeout=5)
     output = runner.output
-    where = f'{signum.name} to the {"group" if to_group else "pid"} {delay:.2f} s into the {phase}:\n{output}'
+    where = (
+        f'{signum.name} to the {"group" if to_group else "pid"} {delay:.2f} s into the '
+        f'{phase}:\n{output}'
+    )
     assert not [line for line in output.splitlines() if any(crash in line for crash in CRASHES)], (
         where
     )

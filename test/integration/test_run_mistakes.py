@@ -1,11 +1,13 @@
-"""`salience-ros run` against the mistakes a new user makes, through the real command (subprocesses, real
-bags cut from the demo route, real DDS).
+"""
+`salience-ros run` against the mistakes a new user makes, through the real command.
 
-Each mistake is refused before any node starts: exit 2, one line ``salience-ros run: error: ...`` naming
-the argument or file, no traceback, nothing left behind (no output folder). A parameter only the node
-can judge is the node's one line, exit 2. Runs that must work (the same bag twice, a bag folder without
-metadata.yaml) work; frames lost before the matcher are reported and never scored wrongly; two runs
-on one domain never corrupt each other's counts.
+Subprocesses, real bags cut from the demo route, real DDS.
+
+Each mistake is refused before any node starts: exit 2, one line ``salience-ros run: error: ...``
+naming the argument or file, no traceback, nothing left behind (no output folder). A parameter only
+the node can judge is the node's one line, exit 2. Runs that must work (the same bag twice, a bag
+folder without metadata.yaml) work; frames lost before the matcher are reported and never scored
+wrongly; two runs on one domain never corrupt each other's counts.
 """
 
 from __future__ import annotations
@@ -34,9 +36,13 @@ FRAMES = 60
 
 @pytest.fixture(scope='module')
 def bags(tmp_path_factory) -> dict[str, Path]:
-    """REF (frames 0-59 of the route's first traverse) and QRY (the first 60 of the foggy second one), with
-    ground truth; SKIPPY (REF with 5 frames the camera skips); BARE (QRY without ground truth); NOMETA
-    (BARE's mcap in a folder without metadata.yaml); POSES (QRY's poses only); files to refuse.
+    """
+    Cut the bags of the tests from the demo route, and the files to refuse.
+
+    REF (frames 0-59 of the route's first traverse) and QRY (the first 60 of the foggy second one),
+    with ground truth; SKIPPY (REF with 5 frames the camera skips); BARE (QRY without ground
+    truth); NOMETA (BARE's mcap in a folder without metadata.yaml); POSES (QRY's poses only); files
+    to refuse.
     """
     root = tmp_path_factory.mktemp('run_bags')
     made = {
@@ -85,7 +91,11 @@ def _run(arguments, env, *, timeout: float = 120.0) -> subprocess.CompletedProce
 
 
 def _refused(result, *naming: str) -> str:
-    """The one error line of a refused run, checked: exit 2, no traceback, naming each of ``naming``."""
+    """
+    Return the one error line of a refused run, checked.
+
+    Exit 2, no traceback, naming each of ``naming``.
+    """
     output = result.stdout + result.stderr
     assert result.returncode == 2, output
     assert 'Traceback' not in output and 'terminate called' not in output, output
@@ -113,7 +123,8 @@ def _figures(stdout: str, name: str) -> list[float]:
     return [float(v) for v in row.split()[1:4]]
 
 
-# -- refused before any node starts -----------------------------------------------------------------
+# -- refused before any node starts
+# -----------------------------------------------------------------
 
 # (id, arguments with {bag} placeholders, what the error line must name)
 BEFORE_START = [
@@ -188,7 +199,8 @@ BEFORE_START = [
         'params-file-namespaced',
         ['--params-file', '{ns_yaml}'],
         [
-            "ns.yaml: section '/robot/seqslam_node' names no node of the run (seqslam_node, camera_node)"
+            "ns.yaml: section '/robot/seqslam_node' names no node of the run (seqslam_node, "
+            'camera_node)'
         ],
     ),
     ('out-is-a-file', ['--out', '{text}'], ['--out', 'not a folder']),
@@ -278,13 +290,17 @@ def test_a_parameter_only_the_node_can_judge_is_its_one_line_and_exit_2(
     assert not out.exists(), line
 
 
-# -- runs that must work ------------------------------------------------------------------------------
+# -- runs that must work
+# ------------------------------------------------------------------------------
 
 
 @pytest.mark.slow
 def test_the_same_bag_as_reference_and_query(bags, tmp_path, ros_env):
-    """Also a ``--params-file`` of one ``/**`` section for the whole graph: ds 10 (not the shipped 20) in
-    seqslam_node, frame_width 48 in camera_node, each node taking the names it has.
+    """
+    Also a ``--params-file`` of one ``/**`` section for the whole graph.
+
+    Ds 10 (not the shipped 20) in seqslam_node, frame_width 48 in camera_node, each node taking the
+    names it has.
     """
     assert default_parameters('seqslam_node')['ds'] == 20
     result = _run(
@@ -306,15 +322,19 @@ def test_the_same_bag_as_reference_and_query(bags, tmp_path, ros_env):
     assert _answered(result.stdout) == (FRAMES, FRAMES)
     assert 'ds 10,' in result.stderr and '-> /salience/frame 48x' in result.stderr, result.stderr
     recall_at_100p, auc, recall_at_1 = _figures(result.stdout, 'qry')
-    # each frame finds itself once its sequence is whole: the first ds - 1 are partial (no score, a miss)
+    # each frame finds itself once its sequence is whole: the first ds - 1 are partial (no score, a
+    # miss)
     whole = (FRAMES - (10 - 1)) / FRAMES
     assert 0.9 * whole < recall_at_1 <= whole and recall_at_100p <= 1.0
 
 
 @pytest.mark.slow
 def test_a_bag_folder_without_metadata_yaml_and_without_ground_truth(bags, tmp_path, ros_env):
-    """Item 6: an mcap copied into a folder of its own is replayed and counted. Its frames have no ground
-    truth while REF's have: said so, no figures (not recall 0.000 from query frames without positions).
+    """
+    Item 6: an mcap copied into a folder of its own is replayed and counted.
+
+    Its frames have no ground truth while REF's have: said so, no figures (not recall 0.000 from
+    query frames without positions).
     """
     result = _run(
         [
@@ -350,7 +370,11 @@ def test_a_bag_folder_without_metadata_yaml_and_without_ground_truth(bags, tmp_p
 
 @pytest.mark.slow
 def test_no_query_frame_answered_says_so(bags, tmp_path, ros_env):
-    """Item 10: not "no ground truth in the bag" when the bag has ground truth but nothing was answered."""
+    """
+    Item 10.
+
+    Not "no ground truth in the bag" when the bag has ground truth but nothing was answered.
+    """
     result = _run(
         [
             '--bag',
@@ -371,15 +395,18 @@ def test_no_query_frame_answered_says_so(bags, tmp_path, ros_env):
     )
 
 
-# -- frames lost before the matcher -------------------------------------------------------------------
+# -- frames lost before the matcher
+# -------------------------------------------------------------------
 
 
 def _honest_figures(
     out: Path, reference: Path, query: Path, tolerance_m: float
 ) -> tuple[float, int]:
-    """recall@1 and the answered count recomputed from the recording alone: each candidate's template by the
-    stamps seqslam_node saved, positions by stamp; a template from the query pass is never correct, nor a
-    partial sequence (NaN score).
+    """
+    recall@1 and the answered count recomputed from the recording alone.
+
+    Each candidate's template by the stamps seqslam_node saved, positions by stamp; a template from
+    the query pass is never correct, nor a partial sequence (NaN score).
     """
     store = jazzy_typestore()
     with open_bag(out / 'place_match') as bag:
@@ -410,8 +437,11 @@ def _honest_figures(
 def test_reference_frames_lost_before_the_matcher_are_reported_and_scores_stay_honest(
     bags, tmp_path, ros_env
 ):
-    """Item 4: 5 reference frames the camera skips make 5 query frames templates (the matcher stores the
-    first 60 frames it gets): said in one line, and scored by the templates' true places.
+    """
+    Item 4.
+
+    5 reference frames the camera skips make 5 query frames templates (the matcher stores the first
+    60 frames it gets): said in one line, and scored by the templates' true places.
     """
     out = tmp_path / 'out'
     result = _run(
@@ -440,7 +470,8 @@ def test_reference_frames_lost_before_the_matcher_are_reported_and_scores_stay_h
     assert recall_at_1 == pytest.approx(honest, abs=0.0015), (recall_at_1, honest)
 
 
-# -- two runs, one domain -----------------------------------------------------------------------------
+# -- two runs, one domain
+# -----------------------------------------------------------------------------
 
 
 def _start(arguments, env) -> subprocess.Popen:
@@ -456,8 +487,11 @@ def _start(arguments, env) -> subprocess.Popen:
 
 
 def _correct_counts(returncode: int, stdout: str, name: str = 'qry') -> None:
-    """Counts a run of QRY after REF can have: every query frame answered at most once (a frame the loaded
-    machine's best-effort camera input dropped is reported, exit 1), figures within 0..1.
+    """
+    Check the counts a run of QRY after REF can have.
+
+    Every query frame answered at most once (a frame the loaded machine's best-effort camera input
+    dropped is reported, exit 1), figures within 0..1.
     """
     answered, queries = _answered(stdout)
     assert queries == FRAMES and FRAMES - 5 <= answered <= FRAMES, stdout

@@ -1,7 +1,10 @@
-"""The refactors keep the figures: `evaluate` on Nordland both ways and `run` on the bundled bag
-(the demo's uniform row) give the values the code gave before them (recorded in test/data/golden_figures.json), to the last digit: every figure
-exactly, the matches file byte for byte, every demo candidate ([template, score rounded to 6
-digits or None for NaN, query index]).
+"""
+The refactors keep the figures.
+
+`evaluate` on Nordland both ways and `run` on the bundled bag (the demo's uniform row) give the
+values the code gave before them (recorded in test/data/golden_figures.json), to the last digit:
+every figure exactly, the matches file byte for byte, every demo candidate ([template, score
+rounded to 6 digits or None for NaN, query index]).
 
 Regenerate the record only for a change that is meant to move the figures, and say so. Recorded
 from commit 695524b; regenerated for issue 12's start-up rule (item 11: a match from fewer than

@@ -1,5 +1,8 @@
-"""A 60-second version of ``bench/soak.py`` for CI: publisher -> camera_node -> seqslam_node at
-30 Hz with 640 x 480 rgb8 frames, localise mode on a fixed map.
+"""
+A 60-second version of ``bench/soak.py`` for CI.
+
+Publisher -> camera_node -> seqslam_node at 30 Hz with 640 x 480 rgb8 frames, localise mode on a
+fixed map.
 
 The soak runs as a child process on this test's ``ros_domain_id`` (``ros_env``: the localhost
 Fast DDS profile); it samples each node's VmRSS every 10 s.  Asserted: no query frame lost (one

@@ -1,4 +1,5 @@
-"""camera_node over DDS: every supported encoding, compressed input, bad images skipped.
+"""
+camera_node over DDS: every supported encoding, compressed input, bad images skipped.
 
 Processes run with the project's localhost profile (FASTRTPS_DEFAULT_PROFILES_FILE,
 ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and their own ROS_DOMAIN_ID via conftest.

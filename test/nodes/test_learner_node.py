@@ -1,6 +1,9 @@
-"""learner_node over DDS: frames + ground truth in, replay and a validation window, the guard deciding
-every push to a real seqslam_node, /diagnostics, parameters refused with a reason, population saved and
-resumed, stale frames dropped.
+"""
+learner_node over DDS.
+
+Frames + ground truth in, replay and a validation window, the guard deciding every push to a real
+seqslam_node, /diagnostics, parameters refused with a reason, population saved and resumed, stale
+frames dropped.
 
 Processes use conftest's ros_env: own ROS_DOMAIN_ID, the localhost Fast DDS profile
 (FASTRTPS_DEFAULT_PROFILES_FILE, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT).
@@ -59,6 +62,8 @@ def _start(processes, ros_env, *extra):
 
 
 class Feeder:
+    """Sends frames and ground truth to the learner node."""
+
     def __init__(self, context, ground_truth_type=PoseStamped):
         self.node = Node('feeder', context=context)
         self.executor = SingleThreadedExecutor(context=context)
@@ -96,9 +101,12 @@ def _route():
 
 
 def _aliased_route(passes: int = 3):
-    """Templates of 30 places and ``passes`` revisits where place p shows the top region row of p and the
-    lower two rows of place p + 15: the uniform mask matches the wrong place with confidence (validation
-    R@100P 0), the top row alone the right one, so a learned mask that favours it is a clear winner.
+    """
+    Return templates of 30 places and ``passes`` revisits where the top row tells the place.
+
+    Place p shows the top region row of p and the lower two rows of place p + 15: the uniform mask
+    matches the wrong place with confidence (validation R@100P 0), the top row alone the right one,
+    so a learned mask that favours it is a clear winner.
     """
     views = place_images(PLACES, seed=81)
     visits = []
@@ -138,7 +146,8 @@ def test_population_is_saved_at_shutdown_and_resumed(rclpy_context, ros_env, pro
     templates, queries = _route()
     feeder.send(templates, 0)
     feeder.send(np.concatenate([queries, queries]), PLACES)
-    # replay trains on the 40 frames that left the validation window (no target: no guard, the status says so)
+    # replay trains on the 40 frames that left the validation window (no target: no guard, the
+    # status says so)
     assert probe.spin_until(
         lambda: any(
             int((_status(a) or {}).get('trained_iterations', 0)) >= 20 for a in diagnostics
@@ -306,7 +315,10 @@ def test_the_guard_decides_every_push_and_reports_on_diagnostics(
     )
 
     # The learned mask beats uniform on the window, but not by the margin: kept, never pushed.
-    kept = r'mask push guard on 40 validation frames: in force R@100P 0.000 .* -> kept the mask in force'
+    kept = (
+        r'mask push guard on 40 validation frames: in force R@100P 0.000 .* -> kept the mask '
+        r'in force'
+    )
     first = learner.wait_for_line(kept, timeout=20)
     learner.wait_for_line(kept, timeout=20, start=learner.output.splitlines().index(first) + 1)
     assert probe.spin_until(
@@ -329,7 +341,8 @@ def test_the_guard_decides_every_push_and_reports_on_diagnostics(
     refused = _set(probe, 'validation_frames', 100, Parameter.Type.INTEGER)
     assert not refused.successful and 'read-only' in refused.reason.lower(), refused.reason
 
-    # With the shipped margin the learned blend is a clear winner: the guard pushes it, seqslam takes it.
+    # With the shipped margin the learned blend is a clear winner: the guard pushes it, seqslam
+    # takes it.
     assert _set(probe, 'guard_margin', 0.005, Parameter.Type.DOUBLE).successful
     pushed = learner.wait_for_line(r'mask pushed to /seqslam_node \(accepted\)', timeout=20)
     lines = learner.output.splitlines()
@@ -410,7 +423,8 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(
     time.sleep(1.0)
     assert learner.returncode is None  # kept running throughout
     assert learner.stop() == 0
-    # 5 frames validating, then 8 without ground truth: a gap, so the 5 move to replay and 6 validate after it
+    # 5 frames validating, then 8 without ground truth: a gap, so the 5 move to replay and 6
+    # validate after it
     assert _final_line(learner.output).group(1, 2, 3, 4, 6) == ('16', '5', '6', '5', '8'), (
         learner.output
     )

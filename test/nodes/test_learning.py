@@ -1,4 +1,8 @@
-"""The learner node's experience without ROS: replay store, validation window, replay training, the guard in steps."""
+"""
+The learner node's experience without ROS.
+
+Replay store, validation window, replay training, the guard in steps.
+"""
 
 from __future__ import annotations
 
@@ -86,8 +90,11 @@ def test_lateness_is_the_delay_beyond_the_usual_one_while_frames_flow():
 
 
 def _aliased_route():
-    """30 places and a revisit where place p shows its own top region row and the lower two rows of place
-    p + 15 (as test_learner_node's): the uniform mask matches the wrong place, the top row the right one.
+    """
+    Return 30 places and a revisit where the top row tells the place.
+
+    Place p shows its own top region row and the lower two rows of place p + 15 (as
+    test_learner_node's): the uniform mask matches the wrong place, the top row the right one.
     """
     views = place_images(PLACES, seed=81)
     seen = processed(revisit(views, seed=82))

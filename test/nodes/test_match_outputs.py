@@ -1,4 +1,7 @@
-"""seqslam_node's template poses, place_match/pose, place_match/image and place_match/markers over DDS.
+"""
+seqslam_node's template poses and place_match outputs over DDS.
+
+place_match/pose, place_match/image and place_match/markers.
 
 One node process (a 40-place route, ds 5), this test process as camera, pose source and viewer:
 template poses come before their frame for half the route and after it for the rest (both are
@@ -76,7 +79,11 @@ def _pose_tuple(message: PoseWithCovarianceStamped) -> tuple[float, ...]:
 
 
 def _check_poses(probe, accepted, poses, *, floor: float) -> None:
-    """Each accepted match with a template pose has its pose message: same stamp, the template's pose."""
+    """
+    Each accepted match with a template pose has its pose message.
+
+    Same stamp, the template's pose.
+    """
     probe.spin_until(lambda: False, 0.5)  # the last match and pose come after the last candidate
     expected = [a for a in accepted if int(a.point.x) != NO_POSE]
     assert len(expected) >= 0.8 * (PLACES - 5), f'only {len(expected)} accepted matches'

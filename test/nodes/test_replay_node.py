@@ -1,4 +1,5 @@
-"""End-to-end tests of the replay node: real child processes over (localhost) DDS.
+"""
+End-to-end tests of the replay node: real child processes over (localhost) DDS.
 
 The replay node runs as ``python -m salience_ros.nodes.replay_node`` in a child
 process with its own domain id (``ros_env``); the pytest process subscribes with

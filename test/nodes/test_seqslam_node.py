@@ -1,4 +1,5 @@
-"""seqslam_node over DDS: real node processes, this test process as camera and observer.
+"""
+seqslam_node over DDS: real node processes, this test process as camera and observer.
 
 Frames in and candidates out, masks over set_parameters, sim time, map mode, maps saved, loaded
 and refused; then broken input while frames flow and SIGKILL mid-run (a 30-place route from
@@ -159,9 +160,9 @@ def test_mask_change_over_set_parameters_takes_effect_on_the_next_frame(
 def test_the_first_ds_minus_1_frames_get_nan_candidates_and_nothing_on_place_match(
     rclpy_context, ros_env, processes
 ):
-    # Issue 12, item 11: a match from fewer than ds frames is never accepted. With match_threshold 0
-    # every full-sequence candidate is accepted, so the first ds - 1 (partial, point.y NaN) are the
-    # only ones missing from /place_match; they were accepted like the rest before.
+    # Issue 12, item 11: a match from fewer than ds frames is never accepted. With match_threshold
+    # 0 every full-sequence candidate is accepted, so the first ds - 1 (partial, point.y NaN) are
+    # the only ones missing from /place_match; they were accepted like the rest before.
     from support.seqslam_route import _core, _frame, _seqslam, DS, PLACES
 
     seqslam = _seqslam(processes, ros_env, '-p', 'match_threshold:=0.0')
@@ -179,7 +180,7 @@ def test_the_first_ds_minus_1_frames_get_nan_candidates_and_nothing_on_place_mat
     ), seqslam.output
     probe.spin_until(lambda: False, 0.3)  # anything else on its way arrives
     scores = [c.point.y for c in candidates]
-    assert all(math.isnan(y) for y in scores[: DS - 1]) and all(y >= 0 for y in scores[DS - 1 :])
+    assert all(math.isnan(y) for y in scores[: DS - 1]) and all(y >= 0 for y in scores[DS - 1:])
     assert [int(m.point.z) for m in accepted] == list(range(DS - 1, PLACES))
     assert not any(math.isnan(m.point.y) for m in accepted)
     expected = _core(templates, queries)  # the partial ones keep their best-guess template

@@ -1,4 +1,7 @@
-"""SIGINT and SIGTERM end every node quietly at any moment: never a traceback (salience_ros.nodes.stopping).
+"""
+SIGINT and SIGTERM end every node quietly at any moment.
+
+Never a traceback (salience_ros.nodes.stopping).
 
 Each node (camera, seqslam with a map to save, learner, replay on a small bag while it plays) is
 started as ``python -m salience_ros.nodes.X`` and signalled at seeded moments: right after the
@@ -33,8 +36,10 @@ ALLOWED = {0, 128 + signal.SIGINT, 128 + signal.SIGTERM}
 
 
 def _module_running(pid: int) -> bool:
-    """The node module runs once its first extension module (rclpy's or numpy's) is mapped: its first
-    line, the signal guard, comes before any such import.
+    """
+    Return the node module runs once its first extension module (rclpy's or numpy's) is mapped.
+
+    Its first line, the signal guard, comes before any such import.
     """
     try:
         with open(f'/proc/{pid}/maps') as maps:

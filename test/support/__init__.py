@@ -1,4 +1,5 @@
-"""Helpers shared by the tests; conftest.py holds the fixtures.
+"""
+Helpers shared by the tests; conftest.py holds the fixtures.
 
 ``paths``
     ``REPO_ROOT``, ``shared_data(*parts)`` (the real data under ``<repo>/../shared/data``) and

@@ -1,4 +1,5 @@
-"""ROS domain ids reserved per test, and the environment every ROS child process gets.
+"""
+ROS domain ids reserved per test, and the environment every ROS child process gets.
 
 DDS rule of this project: every process that uses ROS runs with its own ``ROS_DOMAIN_ID`` and
 the project's Fast DDS profile (``FASTRTPS_DEFAULT_PROFILES_FILE=config/fastdds_localhost.xml``,
@@ -35,14 +36,17 @@ LOCALHOST_VARIABLES = (
 
 
 def acquire_domain_id(timeout: float = 30.0) -> int:
-    """A ROS domain id (1..101) no other test, run or bench on this machine holds
-    (:func:`salience_ros.runner.dds.reserve_domain_id`).
+    """
+    Return a ROS domain id (1..101) no other test, run or bench on this machine holds.
+
+    See :func:`salience_ros.runner.dds.reserve_domain_id`.
     """
     return reserve_domain_id(timeout)
 
 
 def open_session_domain() -> int:
-    """Reserve a domain id for the whole pytest process and point ``os.environ`` at it.
+    """
+    Reserve a domain id for the whole pytest process and point ``os.environ`` at it.
 
     With the localhost profile applied, code that calls ``rclpy.init()`` without a fixture
     still stays on this machine.
@@ -55,9 +59,11 @@ def open_session_domain() -> int:
 
 
 def child_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
-    """``localhost_environment(domain_id)`` plus the supervisor's child settings (unbuffered,
-    uncoloured, fault handler) and the repo root on ``PYTHONPATH`` (``python -m salience_ros...``
-    from a checkout).
+    """
+    Return ``localhost_environment(domain_id)`` plus the supervisor's child settings.
+
+    Unbuffered, uncoloured, fault handler; and the repo root on ``PYTHONPATH`` (``python -m
+    salience_ros...`` from a checkout).
     """
     env = supervised_environment(localhost_environment(domain_id, base), pythonpath=[REPO_ROOT])
     for name in LOCALHOST_VARIABLES:

@@ -22,7 +22,11 @@ def revisit(
     gain: float = 0.8,
     noisy_rows: slice | None = None,
 ) -> np.ndarray:
-    """The same places seen again: darker, noisier; ``noisy_rows`` replaced by unrelated texture."""
+    """
+    Return the same places seen again: darker, noisier.
+
+    ``noisy_rows`` replaced by unrelated texture.
+    """
     rng = np.random.default_rng(seed)
     seen = images.astype(np.float64) * gain + rng.normal(0.0, noise, images.shape)
     if noisy_rows is not None:
@@ -38,8 +42,11 @@ def processed(images: np.ndarray, *, patch_side: int = 8) -> np.ndarray:
 
 
 def route_pair(places: int, *, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """Preprocessed views of ``places`` places (``seed``) and a revisit (``seed + 1``) whose
-    lower two region rows (image rows 11..31) show unrelated texture: uint8 (places, 32, 64) each.
+    """
+    Return preprocessed views of ``places`` places and a revisit with unrelated lower rows.
+
+    The places (``seed``) and a revisit (``seed + 1``) whose lower two region rows (image rows
+    11..31) show unrelated texture: uint8 (places, 32, 64) each.
     """
     views = place_images(places, seed=seed)
     return processed(views), processed(revisit(views, seed=seed + 1, noisy_rows=slice(11, 32)))

@@ -1,4 +1,5 @@
-"""Where things are: the repository root and the shared real data beside it.
+"""
+Where things are: the repository root and the shared real data beside it.
 
 The shared data (Nordland frames, real rosbag2 bags, malformed bags) lives in
 ``<repo>/../shared/data`` and is never copied into the repository; a fresh clone has no
@@ -21,7 +22,10 @@ def shared_data(*parts: str) -> Path:
 
 
 def shared_data_missing(*paths: str) -> str | None:
-    """The skip reason when one of ``paths`` (relative to ../shared/data) is absent, else None.
+    """
+    Return the skip reason when one of ``paths`` (relative to ../shared/data) is absent.
+
+    Else None.
 
     The reason names the outermost missing folder below ../shared/data, e.g.
     ``needs ../shared/data/nordland (see ../shared/data/README.md)``.
@@ -36,12 +40,19 @@ def shared_data_missing(*paths: str) -> str | None:
             and not missing.parent.exists()
         ):
             missing = missing.parent
-        return f'needs ../{missing.relative_to(REPO_ROOT.parent).as_posix()} (see ../shared/data/README.md)'
+        return (
+            f'needs ../{missing.relative_to(REPO_ROOT.parent).as_posix()} (see '
+            '../shared/data/README.md)'
+        )
     return None
 
 
 def needs_shared_data(*paths: str) -> pytest.MarkDecorator:
-    """Skip marker for tests that read ``paths`` under ../shared/data (all of it when none given)."""
+    """
+    Return a skip marker for tests that read ``paths`` under ../shared/data.
+
+    All of it when none given.
+    """
     reason = shared_data_missing(*paths)
     return pytest.mark.skipif(reason is not None, reason=reason or '')
 

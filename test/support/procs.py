@@ -1,4 +1,8 @@
-"""Processes seen through /proc: a process's children, whether it still runs, whether a group lives."""
+"""
+Processes seen through /proc.
+
+A process's children, whether it still runs, whether a group lives.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +17,7 @@ def _stat_fields(stat: Path) -> list[str] | None:
 
 
 def children(pid: int) -> set[int]:
-    """The pids whose parent is ``pid``."""
+    """Return the pids whose parent is ``pid``."""
     found = set()
     for stat in Path('/proc').glob('[0-9]*/stat'):
         fields = _stat_fields(stat)
@@ -23,13 +27,13 @@ def children(pid: int) -> set[int]:
 
 
 def running(pid: int) -> bool:
-    """True while ``pid`` exists and is not a zombie."""
+    """Return True while ``pid`` exists and is not a zombie."""
     fields = _stat_fields(Path(f'/proc/{pid}/stat'))
     return fields is not None and fields[0] != 'Z'
 
 
 def group_alive(pgid: int) -> bool:
-    """Some process (not a zombie) still in process group ``pgid``."""
+    """Return some process (not a zombie) still in process group ``pgid``."""
     for stat in Path('/proc').glob('[0-9]*/stat'):
         fields = _stat_fields(stat)
         if fields is not None and fields[0] != 'Z' and int(fields[2]) == pgid:

@@ -1,4 +1,5 @@
-"""This test process's side of the ROS graph: probes, raw collectors, spinning until a condition.
+"""
+This test process's side of the ROS graph: probes, raw collectors, spinning until a condition.
 
 Every ROS process of the tests gets ``ros_env`` (own ROS_DOMAIN_ID + the localhost Fast DDS
 profile) from conftest; the in-process nodes live on ``rclpy_context``.
@@ -25,7 +26,10 @@ DEEP = QoSProfile(
 def spin_until(
     executor, condition, timeout: float, *, period: float = 0.01, drain: int = 0
 ) -> bool:
-    """Spin ``executor`` until ``condition()`` holds or ``timeout`` s pass; returns whether it holds.
+    """
+    Spin ``executor`` until ``condition()`` holds or ``timeout`` s pass.
+
+    Returns whether it holds.
 
     Each spin waits at most ``period`` s for work.  Once the condition holds, ``drain`` more spins
     take in what is already queued (so a message too many is seen, not left behind).
@@ -41,7 +45,8 @@ def spin_until(
 
 
 def dds_padded(raw: bytes) -> bytes:
-    """``raw`` as a DDS reader delivers it: zero-padded to a multiple of 4 bytes.
+    """
+    ``raw`` as a DDS reader delivers it: zero-padded to a multiple of 4 bytes.
 
     Fast DDS pads serialized payloads on the wire to 4-byte alignment; neither
     rosbags' ``serialize_cdr`` nor rclpy's ``serialize_message`` does, so an
@@ -53,7 +58,7 @@ def dds_padded(raw: bytes) -> bytes:
 
 
 def stamp(k: int) -> Time:
-    """The header stamp of test message ``k``: 2000 + k s and 500 ns."""
+    """Return the header stamp of test message ``k``: 2000 + k s and 500 ns."""
     return Time(sec=2000 + k, nanosec=500)
 
 
@@ -81,7 +86,7 @@ class RawCollector:
 
 
 def endpoint_gids(node, *, subscriptions_on: str = '', publishers_on: str = '') -> set[bytes]:
-    """GIDs of the subscriptions / publishers the graph shows on the given topics."""
+    """Return the GIDs of the subscriptions / publishers the graph shows on the given topics."""
     gids = set()
     if subscriptions_on:
         gids |= {
@@ -101,7 +106,10 @@ def wait_for_restarted_node(
     publishers_on: str,
     timeout: float = 20.0,
 ) -> None:
-    """After a SIGKILL the dead node's endpoints linger until their lease ends, so a subscription
+    """
+    Wait until new endpoints appear on both topics, then a moment for the matching.
+
+    After a SIGKILL the dead node's endpoints linger until their lease ends, so a subscription
     count says nothing: wait until endpoints *not* in ``old`` appear on both topics, then a moment
     for the matching.
     """
@@ -120,7 +128,11 @@ RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class Probe:
-    """This test process's node: publishers, recorders, service calls, spinning until a condition holds."""
+    """
+    This test process's node.
+
+    Publishers, recorders, service calls, spinning until a condition holds.
+    """
 
     def __init__(self, context, name: str = 'probe') -> None:
         self.node = Node(name, context=context)
@@ -137,7 +149,11 @@ class Probe:
         return spin_until(self.executor, condition, timeout)
 
     def connected(self, publisher, output: str) -> None:
-        """Wait until ``publisher`` has a subscriber and ``output`` a publisher, then let both sides settle."""
+        """
+        Wait until ``publisher`` has a subscriber and ``output`` a publisher.
+
+        Then let both sides settle.
+        """
         assert self.spin_until(
             lambda: (
                 publisher.get_subscription_count() >= 1 and self.node.count_publishers(output) >= 1

@@ -1,8 +1,11 @@
-"""Small real bags for `salience-ros run` tests, cut from the bundled demo route (no shared data needed).
+"""
+Small real bags for `salience-ros run` tests, cut from the bundled demo route.
 
-:func:`demo_slice` writes ``count`` frames of ``bags/demo_route`` from frame ``first`` on (the first
-traverse is frames 0-299, the second, foggy one 300-599), with their ``/ground_truth/pose`` (metres)
-unless ``poses=False``; the frames listed in ``bogus`` get an unknown image encoding, so
+No shared data needed.
+
+:func:`demo_slice` writes ``count`` frames of ``bags/demo_route`` from frame ``first`` on (the
+first traverse is frames 0-299, the second, foggy one 300-599), with their ``/ground_truth/pose``
+(metres) unless ``poses=False``; the frames listed in ``bogus`` get an unknown image encoding, so
 camera_node logs and skips them (frames lost before the matcher, at any replay rate).
 """
 
@@ -28,7 +31,10 @@ def demo_slice(
     images: bool = True,
     bogus: tuple[int, ...] = (),
 ) -> Path:
-    """Write frames ``first`` .. ``first + count - 1`` of the demo route as a bag at ``out``; returns ``out``.
+    """
+    Write frames ``first`` .. ``first + count - 1`` of the demo route as a bag at ``out``.
+
+    Returns ``out``.
 
     ``bogus``: indices (within the slice) of frames whose encoding becomes ``bogus``.
     """
@@ -36,7 +42,7 @@ def demo_slice(
     with open_bag(DEMO_BAG) as bag:
         messages = list(bag.messages([IMAGE_TOPIC, POSE_TOPIC]))
     stamps = sorted({stamp for topic, _, stamp, _ in messages if topic == IMAGE_TOPIC})
-    chosen = {stamp: index for index, stamp in enumerate(stamps[first : first + count])}
+    chosen = {stamp: index for index, stamp in enumerate(stamps[first:first + count])}
     kept = []
     for topic, msgtype, stamp, raw in messages:
         if (

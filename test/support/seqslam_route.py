@@ -1,4 +1,5 @@
-"""A SeqSLAM node process mapped with a 30-place synthetic route (the node's robustness tests).
+"""
+A SeqSLAM node process mapped with a 30-place synthetic route (the node's robustness tests).
 
 ``start_seqslam`` starts a node on ``config/seqslam_node.yaml`` (ds 5) and is the one command line
 of the SeqSLAM node tests.  The other names keep the names the tests had when these helpers
@@ -30,8 +31,10 @@ DS = 5
 
 
 def start_seqslam(processes, ros_env, *extra, ready='ready:'):
-    """A seqslam_node child process (``config/seqslam_node.yaml``, ds 5, then ``extra`` ROS
-    arguments), returned once it printed ``ready``.
+    """
+    Return a seqslam_node child process, once it printed ``ready``.
+
+    ``config/seqslam_node.yaml``, ds 5, then ``extra`` ROS arguments.
     """
     return processes.start(
         [
@@ -53,7 +56,7 @@ def start_seqslam(processes, ros_env, *extra, ready='ready:'):
 
 
 def _seqslam(processes, ros_env, *extra):
-    """A SeqSLAM node that takes the first ``PLACES`` frames it receives as its map."""
+    """Return a SeqSLAM node that takes the first ``PLACES`` frames it receives as its map."""
     return start_seqslam(processes, ros_env, '-p', f'reference_frames:={PLACES}', *extra)
 
 
@@ -82,8 +85,11 @@ class MappedProbe(NamedTuple):
 
 
 def _send_route_map(rclpy_context, qos=RELIABLE) -> MappedProbe:
-    """A probe connected to a SeqSLAM node (frames in, candidates out) that has sent it the route's
-    templates (stamps 100 on); the queries are the caller's to send.
+    """
+    Return a probe connected to a SeqSLAM node that has sent it the route's templates.
+
+    Frames in, candidates out; the templates with stamps 100 on; the queries are the caller's to
+    send.
     """
     probe = Probe(rclpy_context)
     candidates = probe.record(PointStamped, '/place_match/candidates')

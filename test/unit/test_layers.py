@@ -1,4 +1,7 @@
-"""The package's layers: who may import whom, a docstring on every layer, modules that stay readable.
+"""
+The package's layers.
+
+Who may import whom, a docstring on every layer, modules that stay readable.
 
 Read from the sources (ast), so a forbidden import fails here even on a path no other test runs.
 """
@@ -12,8 +15,8 @@ from support.paths import REPO_ROOT
 
 PACKAGE = REPO_ROOT / 'salience_ros'
 LAYERS = ('core', 'io', 'nodes', 'commands', 'runner', 'reporting', 'demo')
-#: layer -> layers of this package it must not import (rclpy: the ROS client library; rclpy.parameter: its
-#: parameter-file parser, which io reads parameter files with).
+#: layer -> layers of this package it must not import (rclpy: the ROS client library;
+#: rclpy.parameter: its parameter-file parser, which io reads parameter files with).
 FORBIDDEN = {
     'core': {'io', 'nodes', 'commands', 'runner', 'reporting', 'demo', 'rclpy', 'rclpy.parameter'},
     'io': {'nodes', 'commands', 'runner', 'reporting', 'demo', 'rclpy'},
@@ -27,7 +30,11 @@ LINE_LIMIT = 400
 
 
 def _imports(path) -> set[str]:
-    """The package layers (or 'rclpy', 'rclpy.parameter') a module imports, absolute or relative."""
+    """
+    Return the package layers (or 'rclpy', 'rclpy.parameter') a module imports.
+
+    Absolute or relative.
+    """
     tree = ast.parse(path.read_text())
     depth = len(path.relative_to(PACKAGE).parts) - 1  # folders below salience_ros/
     found = set()

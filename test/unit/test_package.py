@@ -1,5 +1,8 @@
-"""package.xml declares every dependency the code and the launch file import (what rosdep installs), pip
-installs the rest (requirements.txt), and every declared dependency is used; LICENSE is package.xml's.
+"""
+package.xml declares every dependency the code and the launch file import.
+
+What rosdep installs; pip installs the rest (requirements.txt), and every declared dependency is
+used; LICENSE is package.xml's.
 """
 
 from __future__ import annotations
@@ -11,7 +14,8 @@ import xml.etree.ElementTree as ElementTree
 
 from support.paths import REPO_ROOT
 
-#: Imported top-level modules that are ROS packages of that name (message/service packages end in _msgs/_srvs).
+#: Imported top-level modules that are ROS packages of that name (message/service packages end in
+#: _msgs/_srvs).
 ROS_PACKAGES = {'rclpy', 'rcl_interfaces', 'launch', 'launch_ros', 'ament_index_python'}
 #: Imported module -> its rosdep key.
 ROSDEP_KEYS = {
@@ -23,7 +27,8 @@ ROSDEP_KEYS = {
 }
 #: Imported module -> the PyPI distribution pip installs (no rosdep key).
 PIP_ONLY = {'rosbags': 'rosbags', 'mcap': 'mcap', 'backports': 'backports.zstd'}
-#: Standard library of a later Python, imported first with a fallback (compression.zstd: Python 3.14).
+#: Standard library of a later Python, imported first with a fallback (compression.zstd: Python
+#: 3.14).
 LATER_STDLIB = {'compression'}
 
 

@@ -1,4 +1,5 @@
-"""Online SeqSLAM, split along its seams (pure numpy/OpenCV and optional C kernels; no ROS).
+"""
+Online SeqSLAM, split along its seams (pure numpy/OpenCV and optional C kernels; no ROS).
 
 * :mod:`.scoring`: the numpy reference scoring (contrast enhancement, the sequence
   search, the distinctiveness margin), which defines the values.

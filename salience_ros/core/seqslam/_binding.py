@@ -1,4 +1,7 @@
-"""The ctypes binding of ``_kernels.c``: loading, signatures, and the raw calls with their argument checks.
+"""
+The ctypes binding of ``_kernels.c``.
+
+Loading, signatures, and the raw calls with their argument checks.
 
 The shared object is built by ``pip install`` as the optional extension
 ``salience_ros.core.seqslam._kernels`` (no Python API; loaded with ctypes). Nothing here
@@ -65,7 +68,11 @@ def _load() -> tuple[ctypes.CDLL | None, str]:
 
 
 def library() -> ctypes.CDLL | None:
-    """The loaded kernels (loaded on first use), or None when they are missing (see :func:`load_error`)."""
+    """
+    Return the loaded kernels (loaded on first use), or None when they are missing.
+
+    See :func:`load_error`.
+    """
     global _loaded
     if _loaded is None:
         with _lock:
@@ -90,7 +97,7 @@ def require(array: np.ndarray, dtype, ndim: int, name: str) -> None:
 
 
 def check_region_arguments(templates, query, bounds, weights, difference, sums=None) -> None:
-    """Checks of a region pass (see :func:`region_rows`)."""
+    """Check the arguments of a region pass (see :func:`region_rows`)."""
     require(templates, np.uint8, 2, 'templates')
     require(query, np.uint8, 1, 'query')
     require(bounds, np.int32, 1, 'bounds')
@@ -118,7 +125,10 @@ def check_region_arguments(templates, query, bounds, weights, difference, sums=N
 def region_rows(
     templates, query, bounds, weights, difference, first: int, last: int, sums=None
 ) -> None:
-    """``salience_region_sad`` on template rows first..last-1 (arguments checked by :func:`check_region_arguments`).
+    """
+    Run ``salience_region_sad`` on template rows first..last-1.
+
+    Arguments checked by :func:`check_region_arguments`.
 
     ``templates``: (count, pixels) uint8, region r in columns bounds[r]..bounds[r+1]-1.
     ``query``: (pixels + QUERY_PADDING,) uint8. ``weights``: (regions,) float32. Writes
@@ -143,8 +153,10 @@ def region_rows(
 
 
 def path_arguments(older: list[np.ndarray], starts: list[int], offsets: np.ndarray):
-    """Checked ctypes arguments of :func:`path_partial` for the older frames' columns (all but
-    the newest of ``offsets``' frames; ``offsets``: (slopes, frames) int64).
+    """
+    Return the checked ctypes arguments of :func:`path_partial` for the older frames' columns.
+
+    All but the newest of ``offsets``' frames; ``offsets``: (slopes, frames) int64.
     """
     for column in older:
         require(column, np.float32, 1, 'column')
@@ -162,8 +174,11 @@ def path_arguments(older: list[np.ndarray], starts: list[int], offsets: np.ndarr
 
 
 def path_partial(arguments, lo: int, hi: int, partial: np.ndarray, velocity: np.ndarray) -> None:
-    """``salience_path_partial``: for end templates lo..hi-1, the best older-frame sum over the
-    slopes into ``partial`` and its slope (templates per frame) into ``velocity`` (float32, hi - lo).
+    """
+    ``salience_path_partial``.
+
+    For end templates lo..hi-1, the best older-frame sum over the slopes into ``partial`` and its
+    slope (templates per frame) into ``velocity`` (float32, hi - lo).
     """
     older, pointers, start_array, sizes, offsets = arguments
     library().salience_path_partial(
@@ -185,7 +200,11 @@ _scratch = threading.local()
 
 
 def _scratch_doubles(size: int) -> np.ndarray:
-    """A per-thread float64 work buffer of at least ``size`` (reused: no page faults per call)."""
+    """
+    Return a per-thread float64 work buffer of at least ``size``.
+
+    Reused: no page faults per call.
+    """
     buffer = getattr(_scratch, 'buffer', None)
     if buffer is None or buffer.size < size:
         buffer = _scratch.buffer = np.empty(max(size, 1024), dtype=np.float64)
@@ -200,7 +219,10 @@ def enhance(
     median_stride: int = 1,
     out: np.ndarray | None = None,
 ) -> np.ndarray:
-    """``salience_enhance`` of a float32 column (window >= 1) on this thread; see ``scoring.enhance_contrast``.
+    """
+    ``salience_enhance`` of a float32 column (window >= 1) on this thread.
+
+    See ``scoring.enhance_contrast``.
 
     The floor's median std is taken over every ``median_stride``-th template.
     """
@@ -236,7 +258,11 @@ def window_stats(
     mean: np.ndarray,
     spread: np.ndarray,
 ) -> None:
-    """``salience_window_stats``: local mean and std (float64) of entries first..last-1 of ``difference``."""
+    """
+    ``salience_window_stats``.
+
+    Local mean and std (float64) of entries first..last-1 of ``difference``.
+    """
     if last > first:
         scratch = _scratch_doubles(3 * (last - first + window + 1))
         library().salience_window_stats(
@@ -254,7 +280,11 @@ def window_stats(
 def contrast_floor(
     difference: np.ndarray, spread: np.ndarray, median_stride: int, std_floor: float
 ) -> float:
-    """``salience_contrast_floor``: std_floor x the median local std (every median_stride-th entry), >= 1e-9."""
+    """
+    ``salience_contrast_floor``.
+
+    std_floor x the median local std (every median_stride-th entry), >= 1e-9.
+    """
     scratch = _scratch_doubles(difference.size // median_stride + 2)
     return library().salience_contrast_floor(
         difference.ctypes.data,
@@ -273,7 +303,11 @@ def contrast_apply(
     floor: float,
     enhanced: np.ndarray,
 ) -> None:
-    """``salience_contrast_apply`` over the whole column: (d - mean) / max(spread, floor) into ``enhanced``."""
+    """
+    ``salience_contrast_apply`` over the whole column.
+
+    (d - mean) / max(spread, floor) into ``enhanced``.
+    """
     library().salience_contrast_apply(
         difference.ctypes.data,
         mean.ctypes.data,

@@ -1,4 +1,5 @@
-"""One interface for the matcher's heavy steps, on numpy/OpenCV or on the C kernels, chosen once.
+"""
+One interface for the matcher's heavy steps, on numpy/OpenCV or on the C kernels, chosen once.
 
 :class:`Backend`: the region SAD pass over stored template rows, contrast enhancement,
 the sequence (path) search, and :meth:`Backend.match_frame`, all three for one query
@@ -43,8 +44,11 @@ _THREADS = max(1, min(os.cpu_count() or 1, 4))
 
 
 class Backend:
-    """The matcher's heavy steps. Subclasses implement :meth:`region_sad`, :meth:`enhance` and
-    :meth:`path_scores`; :meth:`difference_column` and :meth:`match_frame` compose them.
+    """
+    The matcher's heavy steps.
+
+    Subclasses implement :meth:`region_sad`, :meth:`enhance` and :meth:`path_scores`;
+    :meth:`difference_column` and :meth:`match_frame` compose them.
     """
 
     name = 'abstract'
@@ -58,9 +62,12 @@ class Backend:
         sums: np.ndarray | None,
         difference: np.ndarray,
     ) -> None:
-        """One pass over ``stored`` ((rows, pixels) uint8): each row's per-region SAD to ``query``
-        into ``sums`` ((rows, regions) uint16 or int32 grey levels; skipped when None) and the
-        weighted sum of them (``weights``: (regions,) float32) into ``difference`` ((rows,) float32).
+        """
+        One pass over ``stored`` ((rows, pixels) uint8).
+
+        Each row's per-region SAD to ``query`` into ``sums`` ((rows, regions) uint16 or int32 grey
+        levels; skipped when None) and the weighted sum of them (``weights``: (regions,) float32)
+        into ``difference`` ((rows,) float32).
         """
         raise NotImplementedError
 
@@ -93,9 +100,12 @@ class Backend:
         sums: np.ndarray | None = None,
         out: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Weighted difference column of ``stored``: the minimum over ``queries`` (one per offset) of
-        :meth:`region_sad`; ``sums`` ((offsets, rows, regions)) receives every offset's region sums.
-        ``out``: a (rows,) float32 buffer to write into when it fits.
+        """
+        Weighted difference column of ``stored``.
+
+        The minimum over ``queries`` (one per offset) of :meth:`region_sad`; ``sums`` ((offsets,
+        rows, regions)) receives every offset's region sums. ``out``: a (rows,) float32 buffer to
+        write into when it fits.
         """
         column = None
         for k, query in enumerate(queries):
@@ -124,7 +134,8 @@ class Backend:
         difference: np.ndarray,
         enhanced: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One query frame against ``stored`` (templates lo.. of the store, one query per offset).
+        """
+        One query frame against ``stored`` (templates lo.. of the store, one query per offset).
 
         Writes the difference column into ``difference`` ((rows,) float32); returns its
         enhanced column (``enhanced`` when it could be written there), and the sequence
@@ -146,7 +157,7 @@ class Backend:
 
 
 class NumpyBackend(Backend):
-    """The numpy reference (:mod:`.scoring`) with OpenCV absolute differences for the region pass."""
+    """The numpy reference (:mod:`.scoring`), OpenCV absolute differences for the region pass."""
 
     name = 'numpy'
 
@@ -196,8 +207,11 @@ def _run_each(work, parts: list[tuple[int, int]]) -> None:
 
 
 class KernelBackend(Backend):
-    """The C kernels of ``_kernels.c``; a store of ``threaded_templates`` rows or more is split over
-    the process's pool of up to 4 threads (the split does not change any value).
+    """
+    The C kernels of ``_kernels.c``.
+
+    A store of ``threaded_templates`` rows or more is split over the process's pool of up to 4
+    threads (the split does not change any value).
     """
 
     name = 'kernels'
@@ -279,7 +293,11 @@ class KernelBackend(Backend):
         return add_newest(best, columns[-1], starts[-1], lo, frames), best_velocity
 
     def _buffers(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """This thread's (mean, spread) float64 and (best, velocity) float32 work buffers of ``size``."""
+        """
+        Return this thread's work buffers of ``size``.
+
+        (mean, spread) float64 and (best, velocity) float32.
+        """
         work = getattr(self._work, 'buffer', None)
         if work is None or work.shape[1] < size:
             work = self._work.buffer = np.empty((4, max(size, 1024)), dtype=np.float64)
@@ -307,11 +325,13 @@ class KernelBackend(Backend):
         difference,
         enhanced,
     ):
-        """As :meth:`Backend.match_frame`; with one offset, in one threaded C pass: each thread takes
-        a stretch of templates and does both its SAD and its older frames' path sums, one thread
-        starting with the path search while the other streams its SAD, so the compute hides
-        behind the memory; the windows across the split, the contrast floor and the newest
-        frame are finished after the join.
+        """
+        As :meth:`Backend.match_frame`.
+
+        With one offset, in one threaded C pass: each thread takes a stretch of templates and does
+        both its SAD and its older frames' path sums, one thread starting with the path search
+        while the other streams its SAD, so the compute hides behind the memory; the windows across
+        the split, the contrast floor and the newest frame are finished after the join.
         """
         if len(queries) != 1:
             return super().match_frame(
@@ -349,7 +369,11 @@ class KernelBackend(Backend):
         half, rest = window // 2, window - window // 2
 
         def own_stats(first: int, last: int) -> tuple[int, int]:
-            """Entries whose window lies inside this part's rows (or is clipped by the column's ends)."""
+            """
+            Return the entries whose window lies inside this part's rows.
+
+            Or is clipped by the column's ends.
+            """
             low = first if first == 0 else min(first + half, last)
             high = last if last == count else max(last - rest, low)
             return low, high
@@ -390,13 +414,20 @@ def _kernels_unavailable() -> str:
 
 
 def kernels_available() -> bool:
-    """True when the C kernels are built, load, and are not disabled with ``SALIENCE_ROS_KERNELS=0``."""
+    """
+    Return True when the C kernels are built, load, and are not disabled.
+
+    ``SALIENCE_ROS_KERNELS=0`` disables them.
+    """
     return not _kernels_unavailable()
 
 
 def select_backend(name: str = 'auto') -> Backend:
-    """The backend called ``name``: "numpy", "kernels" (ValueError with the reason when they are not
-    available), or "auto": the kernels when available, else numpy. Call it once per matcher or store.
+    """
+    Return the backend called ``name``.
+
+    "numpy", "kernels" (ValueError with the reason when they are not available), or "auto": the
+    kernels when available, else numpy. Call it once per matcher or store.
     """
     if name == 'auto':
         return KernelBackend() if kernels_available() else NumpyBackend()
@@ -408,7 +439,11 @@ def select_backend(name: str = 'auto') -> Backend:
 
 
 def resolve_backend(backend: Backend | str | None) -> Backend:
-    """A backend instance from an instance, a :func:`select_backend` name, or None ("auto")."""
+    """
+    Return a backend instance from an instance, a :func:`select_backend` name, or None.
+
+    None means "auto".
+    """
     if backend is None or isinstance(backend, str):
         return select_backend('auto' if backend is None else backend)
     if not isinstance(backend, Backend):

@@ -1,4 +1,5 @@
-"""Online SeqSLAM: the matcher over a template store and a backend, its options and its matches.
+"""
+Online SeqSLAM: the matcher over a template store and a backend, its options and its matches.
 
 Units and directions used throughout:
 
@@ -29,15 +30,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..regions import RegionGrid, uniform_mask, validate_mask
 from .backends import Backend, resolve_backend
 from .scoring import distinctiveness, offset_table
 from .store import TemplateStore
+from ..regions import RegionGrid, uniform_mask, validate_mask
 
 
 @dataclass(frozen=True)
 class SeqSLAMOptions:
-    """Parameters of the online matcher.
+    """
+    Parameters of the online matcher.
 
     ``ds``: sequence length in query frames (the current frame and ds - 1 before).
     ``vmin``, ``vmax``: range of route speed ratios searched, in templates per
@@ -104,7 +106,8 @@ class SeqSLAMOptions:
 
 @dataclass(frozen=True)
 class Match:
-    """The best sequence ending at one query frame.
+    """
+    The best sequence ending at one query frame.
 
     ``query_index``: 0-based index of the query frame. ``template_index``: the
     template the best sequence ends at (the best guess, partial or not).
@@ -130,7 +133,11 @@ class Match:
 
     @property
     def partial(self) -> bool:
-        """True when fewer than ``ds`` frames back the match: its score is NaN, it is never accepted."""
+        """
+        Return True when fewer than ``ds`` frames back the match.
+
+        Its score is NaN, it is never accepted.
+        """
         return self.frames < self.ds
 
 
@@ -143,7 +150,8 @@ class _WindowFrame:
 
 
 class SeqSLAMMatcher:
-    """Online sequence matcher over a :class:`~salience_ros.core.seqslam.store.TemplateStore`.
+    """
+    Online sequence matcher over a :class:`~salience_ros.core.seqslam.store.TemplateStore`.
 
     Frames are processed ``uint8`` images of the grid's size (see
     :func:`salience_ros.core.preprocess.preprocess`). A query costs one pass over the
@@ -167,7 +175,8 @@ class SeqSLAMMatcher:
             store = TemplateStore(grid, offsets=options.offsets, backend=resolve_backend(backend))
         elif store.grid != grid or store.offsets != tuple(int(s) for s in options.offsets):
             raise ValueError(
-                f"the store's grid and offsets {store.offsets} must be the matcher's {options.offsets}"
+                f"the store's grid and offsets {store.offsets} must be the matcher's "
+                f'{options.offsets}'
             )
         elif backend is not None and resolve_backend(backend) is not store.backend:
             raise ValueError("backend must be the store's (or None)")
@@ -190,12 +199,12 @@ class SeqSLAMMatcher:
     # -- templates -------------------------------------------------------
     @property
     def template_count(self) -> int:
-        """Number of stored templates."""
+        """Return the number of stored templates."""
         return self._store.template_count
 
     @property
     def mask(self) -> np.ndarray:
-        """Current region weights (``float32``, row-major)."""
+        """Return the current region weights (``float32``, row-major)."""
         return self._mask.copy()
 
     @property
@@ -209,7 +218,7 @@ class SeqSLAMMatcher:
         return self._store.stored_bytes
 
     def templates(self) -> np.ndarray:
-        """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
+        """Return the stored templates as (count, height, width) ``uint8`` images (a copy)."""
         return self._store.templates()
 
     def template(self, index: int) -> np.ndarray:
@@ -218,7 +227,8 @@ class SeqSLAMMatcher:
 
     @property
     def last_difference(self) -> np.ndarray | None:
-        """Difference column of the latest matched frame (patch-std units, lower is more similar).
+        """
+        Difference column of the latest matched frame (patch-std units, lower is more similar).
 
         A copy; NaN for templates a local search did not compare.
         """
@@ -228,7 +238,7 @@ class SeqSLAMMatcher:
         if record.start == 0 and record.difference.size == record.templates:
             return record.difference.copy()
         column = np.full(record.templates, np.nan, dtype=np.float32)
-        column[record.start : record.start + record.difference.size] = record.difference
+        column[record.start:record.start + record.difference.size] = record.difference
         return column
 
     def add_template(self, frame) -> int:
@@ -236,7 +246,8 @@ class SeqSLAMMatcher:
         return self._store.add_template(frame)
 
     def learn_template(self, frame) -> tuple[int, bool]:
-        """Template learning (paper, stage 1): store ``frame`` only if it is novel.
+        """
+        Template learning (paper, stage 1): store ``frame`` only if it is novel.
 
         Returns ``(index, created)``: the new template, or the nearest existing one
         when its unmasked difference is within ``options.novelty_threshold``.
@@ -250,7 +261,11 @@ class SeqSLAMMatcher:
         return self._store.add_template(frame), True
 
     def load_templates(self, frames: np.ndarray) -> None:
-        """Replace the store with ``frames`` ((count, height, width) ``uint8``) and reset the window."""
+        """
+        Replace the store with ``frames`` and reset the window.
+
+        ``frames``: (count, height, width) ``uint8``.
+        """
         self._store.load_templates(frames)
         self.reset_sequence()
 
@@ -261,12 +276,13 @@ class SeqSLAMMatcher:
 
     @property
     def localised(self) -> bool:
-        """True when the next frame will be searched near the predicted place only."""
+        """Return True when the next frame will be searched near the predicted place only."""
         return self.options.search_radius > 0 and self._predicted is not None
 
     # -- differences -----------------------------------------------------
     def difference_column(self, frame, *, templates: int | None = None) -> np.ndarray:
-        """Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
+        """
+        Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
 
         Patch-std units, ``float32`` (templates,), lower is more similar; the
         minimum over ``options.offsets`` (eq. 1-2) under the current mask.
@@ -278,7 +294,8 @@ class SeqSLAMMatcher:
     def region_differences(
         self, frame, *, templates: int | None = None, per_offset: bool = False
     ) -> np.ndarray:
-        """Unmasked mean absolute difference of ``frame`` to each template, region by region.
+        """
+        Unmasked mean absolute difference of ``frame`` to each template, region by region.
 
         Patch-std units, ``float32`` (templates, regions), lower is more similar,
         at the first of ``options.offsets`` (0 px by default); with
@@ -294,7 +311,8 @@ class SeqSLAMMatcher:
 
     # -- matching --------------------------------------------------------
     def set_mask(self, mask) -> None:
-        """Validate and apply a new region mask from the next frame on.
+        """
+        Validate and apply a new region mask from the next frame on.
 
         Raises ValueError (and keeps the old mask) when the mask is invalid. Frames
         already in the sequence window keep their enhanced columns (each a local
@@ -304,7 +322,8 @@ class SeqSLAMMatcher:
         self._mask, self._weights = validate_mask(mask, regions=self.grid.size), None
 
     def match(self, frame, *, exclude_recent: int = 0) -> Match | None:
-        """Match one query frame; the decision uses it and the ds - 1 frames before.
+        """
+        Match one query frame; the decision uses it and the ds - 1 frames before.
 
         ``exclude_recent``: the most recent templates not to compare against
         (loop closure in map mode). Returns None when no template is available; a
@@ -371,8 +390,11 @@ class SeqSLAMMatcher:
         )
 
     def _evidence(self, end: int, velocity: float) -> int:
-        """Frames of the window whose column has an entry on the straight path of slope ``velocity``
-        (templates per frame, as the search reports it) ending at template ``end``: O(ds).
+        """
+        Return the frames of the window on a straight path ending at template ``end``: O(ds).
+
+        Those whose column has an entry on the straight path of slope ``velocity`` (templates per
+        frame, as the search reports it) ending at template ``end``.
         """
         window = self._window
         span = len(window) - 1
@@ -390,7 +412,11 @@ class SeqSLAMMatcher:
         )
 
     def with_options(self, **changes) -> 'SeqSLAMMatcher':
-        """A new matcher with changed options, the same templates (copied), mask and backend, and an empty window."""
+        """
+        Return a new matcher with changed options and an empty window.
+
+        The same templates (copied), mask and backend.
+        """
         options = replace(self.options, **changes)
         return SeqSLAMMatcher(
             self.grid,

@@ -1,4 +1,5 @@
-"""The numpy reference scoring of SeqSLAM: contrast enhancement, the sequence search, the margin.
+"""
+The numpy reference scoring of SeqSLAM: contrast enhancement, the sequence search, the margin.
 
 Pure numpy, no backend switching: these functions define the values. Their C twins in
 ``_kernels.c`` compute the same values faster, and ``test/unit/core/test_kernels.py`` (the
@@ -29,14 +30,19 @@ MEDIAN_SAMPLE = 4096
 
 
 def median_stride(templates: int) -> int:
-    """Every how many templates the contrast floor's median std is sampled: ceil(templates / 4096), >= 1."""
+    """
+    Every how many templates the contrast floor's median std is sampled.
+
+    ceil(templates / 4096), >= 1.
+    """
     return max(1, -(-int(templates) // MEDIAN_SAMPLE))
 
 
 def enhance_contrast(
     column: np.ndarray, *, window: int, std_floor: float, out: np.ndarray | None = None
 ) -> np.ndarray:
-    """Local contrast enhancement of one difference column (over templates).
+    """
+    Local contrast enhancement of one difference column (over templates).
 
     Each entry becomes ``(d - mean) / max(std, std_floor * median_std)`` where mean
     and std are taken over the ``window`` templates centred on it (clipped at the
@@ -79,7 +85,8 @@ def enhance_contrast(
 
 
 def velocity_offsets(frames: int, *, vmin: float, vmax: float) -> list[np.ndarray]:
-    """Template offsets back in time of every distinct straight path over ``frames`` frames.
+    """
+    Template offsets back in time of every distinct straight path over ``frames`` frames.
 
     Returns one int array per path slope: entry ``t`` (0 = oldest frame) is how
     many templates before the path's end template the path is at frame ``t``.
@@ -102,7 +109,11 @@ _offset_tables: dict[tuple[int, float, float], np.ndarray] = {}
 
 
 def offset_table(frames: int, vmin: float, vmax: float) -> np.ndarray:
-    """:func:`velocity_offsets` as one C-contiguous (slopes, frames) int64 array, cached (do not write)."""
+    """
+    Return :func:`velocity_offsets` as one C-contiguous (slopes, frames) int64 array.
+
+    Cached: do not write.
+    """
     key = (frames, vmin, vmax)
     if key not in _offset_tables:
         _offset_tables[key] = np.ascontiguousarray(
@@ -114,13 +125,16 @@ def offset_table(frames: int, vmin: float, vmax: float) -> np.ndarray:
 def add_newest(
     partial: np.ndarray, newest: np.ndarray, start: int, lo: int, frames: int
 ) -> np.ndarray:
-    """Finish the sequence search in place: partial[e - lo] += newest[e - start] where that
-    entry exists (the newest frame's offset is 0 on every slope), then / frames.
+    """
+    Finish the sequence search in place.
+
+    Partial[e - lo] += newest[e - start] where that entry exists (the newest frame's offset is 0 on
+    every slope), then / frames.
     """
     first, last = max(lo, start), min(lo + partial.size, start + newest.size)
     if last > first:
-        target = partial[first - lo : last - lo]
-        np.add(target, newest[first - start : last - start], out=target)
+        target = partial[first - lo:last - lo]
+        np.add(target, newest[first - start:last - start], out=target)
     partial /= np.float32(frames)
     return partial
 
@@ -134,7 +148,8 @@ def path_scores(
     starts: list[int] | None = None,
     end_range: tuple[int, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Best straight-path mean enhanced difference ending at each template.
+    """
+    Best straight-path mean enhanced difference ending at each template.
 
     ``columns``: the enhanced difference columns of the sequence, oldest first, the
     last one the current frame; column ``t`` holds templates ``starts[t]`` onwards
@@ -163,8 +178,8 @@ def path_scores(
             first = max(lo - back, start)
             last = min(hi - back, start + column.size)
             if last > first:
-                target = total[first + back - lo : last + back - lo]
-                np.add(target, column[first - start : last - start], out=target)
+                target = total[first + back - lo:last + back - lo]
+                np.add(target, column[first - start:last - start], out=target)
         np.less(total, best, out=better)
         np.copyto(best, total, where=better)
         np.copyto(best_velocity, np.float32(offsets[0] / max(frames - 1, 1)), where=better)
@@ -176,7 +191,11 @@ def path_scores(
 def sequence_scores(
     enhanced: np.ndarray, *, vmin: float, vmax: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`path_scores` of a (templates, frames) matrix, last column the current frame, NaN = missing."""
+    """
+    Return :func:`path_scores` of a (templates, frames) matrix.
+
+    The last column is the current frame, NaN = missing.
+    """
     enhanced = np.asarray(enhanced, dtype=np.float32)
     if enhanced.ndim != 2:
         raise ValueError(f'enhanced must be (templates, frames), got shape {enhanced.shape}')
@@ -185,14 +204,15 @@ def sequence_scores(
 
 
 def distinctiveness(scores: np.ndarray, *, exclusion_radius: int) -> tuple[int, float]:
-    """Best template and its margin over the best outside ``exclusion_radius`` of it.
+    """
+    Best template and its margin over the best outside ``exclusion_radius`` of it.
 
     The margin (>= 0, higher is better) is infinite when no template lies outside.
     """
     best = int(np.argmin(scores))
     before, after = (
         scores[: max(best - exclusion_radius, 0)],
-        scores[best + exclusion_radius + 1 :],
+        scores[best + exclusion_radius + 1:],
     )
     if before.size + after.size == 0:
         return best, float('inf')

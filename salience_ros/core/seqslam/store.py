@@ -1,4 +1,7 @@
-"""The template store: processed frames kept once, one byte a pixel, each region's pixels contiguous.
+"""
+The template store.
+
+Processed frames kept once, one byte a pixel, each region's pixels contiguous.
 
 Frames are processed ``uint8`` images of the grid's size (see
 :func:`salience_ros.core.preprocess.preprocess`). A stored row holds a template's bytes
@@ -12,13 +15,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from .backends import Backend, QUERY_PADDING, resolve_backend
 from ..preprocess import QUANTISATION_SCALE
 from ..regions import RegionGrid, uniform_mask, validate_mask
-from .backends import Backend, QUERY_PADDING, resolve_backend
 
 
 class TemplateStore:
-    """Templates over a region grid and their differences to a query frame.
+    """
+    Templates over a region grid and their differences to a query frame.
 
     ``offsets``: horizontal shifts in pixels at which a query is compared (the minimum
     over them is taken for a difference column). ``backend``: a
@@ -60,7 +64,7 @@ class TemplateStore:
     # -- contents --------------------------------------------------------
     @property
     def template_count(self) -> int:
-        """Number of stored templates."""
+        """Return the number of stored templates."""
         return self._count
 
     @property
@@ -70,11 +74,15 @@ class TemplateStore:
 
     @property
     def bounds(self) -> np.ndarray:
-        """(regions + 1,) int32: region r holds bytes bounds[r]..bounds[r+1]-1 of a stored row (read-only)."""
+        """
+        Return the region byte bounds, (regions + 1,) int32.
+
+        Region r holds bytes bounds[r]..bounds[r+1]-1 of a stored row (read-only).
+        """
         return self._bounds
 
     def templates(self) -> np.ndarray:
-        """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
+        """Return the stored templates as (count, height, width) ``uint8`` images (a copy)."""
         flat = self._templates[: self._count][:, self._pixel_of_byte]
         return flat.reshape(self._count, self.grid.height, self.grid.width)
 
@@ -87,26 +95,37 @@ class TemplateStore:
         )
 
     def stored_rows(self, start: int = 0, stop: int | None = None) -> np.ndarray:
-        """Templates start..stop-1 as (rows, pixels) ``uint8`` in stored byte order (a read-only view)."""
+        """
+        Return templates start..stop-1 as (rows, pixels) ``uint8`` in stored byte order.
+
+        A read-only view.
+        """
         stop = self._count if stop is None else min(int(stop), self._count)
         rows = self._templates[start:stop]
         rows.flags.writeable = False
         return rows
 
     def validate_frame(self, frame) -> np.ndarray:
-        """``frame`` as an array, or ValueError unless it is a processed uint8 image of the grid's size."""
+        """
+        Return ``frame`` as an array.
+
+        ValueError unless it is a processed uint8 image of the grid's size.
+        """
         frame = np.asarray(frame)
         if frame.dtype != np.uint8:
             raise ValueError(f'frame must be a processed uint8 image, got dtype {frame.dtype}')
         if frame.shape != (self.grid.height, self.grid.width):
             raise ValueError(
-                f"frame shape {frame.shape} does not match the grid's {(self.grid.height, self.grid.width)}"
+                f"frame shape {frame.shape} does not match the grid's "
+                f'{(self.grid.height, self.grid.width)}'
             )
         return frame
 
     def query(self, frame, *, shift: int = 0) -> np.ndarray:
-        """The frame shifted left by ``shift`` px (wrapping), its bytes in stored order, then
-        ``QUERY_PADDING`` zeros (the bytes the kernels may read past the pixels).
+        """
+        Return the frame shifted left by ``shift`` px (wrapping), its bytes in stored order.
+
+        Then ``QUERY_PADDING`` zeros (the bytes the kernels may read past the pixels).
         """
         frame = self.validate_frame(frame)
         if shift:
@@ -148,7 +167,11 @@ class TemplateStore:
         self._count = frames.shape[0]
 
     def copy(self, *, offsets: tuple[int, ...] | None = None) -> 'TemplateStore':
-        """A store with the same templates (copied), grid and backend, at ``offsets`` (default the same)."""
+        """
+        Return a store with the same templates (copied), grid and backend, at ``offsets``.
+
+        ``offsets`` defaults to the same.
+        """
         other = TemplateStore(
             self.grid, offsets=self.offsets if offsets is None else offsets, backend=self.backend
         )
@@ -158,8 +181,11 @@ class TemplateStore:
 
     # -- differences -----------------------------------------------------
     def weights(self, mask) -> np.ndarray:
-        """Per-region ``float32`` factors turning grey-level SADs into the masked mean difference
-        (patch-std units) under ``mask`` (validated: ValueError when invalid).
+        """
+        Return the per-region ``float32`` factors of ``mask``.
+
+        They turn grey-level SADs into the masked mean difference (patch-std units) under ``mask``
+        (validated: ValueError when invalid).
         """
         weights = np.asarray(validate_mask(mask, regions=self.grid.size), dtype=np.float64)
         scale = float(weights @ self._pixel_counts) * QUANTISATION_SCALE
@@ -171,7 +197,8 @@ class TemplateStore:
     def difference_column(
         self, frame, *, weights: np.ndarray | None = None, templates: int | None = None
     ) -> np.ndarray:
-        """Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
+        """
+        Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
 
         Patch-std units, ``float32`` (templates,), lower is more similar; the minimum
         over ``offsets``. ``weights``: :meth:`weights` of a mask (default uniform).
@@ -188,7 +215,8 @@ class TemplateStore:
     def region_differences(
         self, frame, *, templates: int | None = None, per_offset: bool = False
     ) -> np.ndarray:
-        """Unmasked mean absolute difference of ``frame`` to each template, region by region.
+        """
+        Unmasked mean absolute difference of ``frame`` to each template, region by region.
 
         Patch-std units, ``float32`` (templates, regions), lower is more similar, at the
         first of ``offsets`` (0 px by default); with ``per_offset`` an (offsets, templates,

@@ -69,7 +69,8 @@ def test_summary_and_validation():
         recall_at_1([True], scores=[1.0, 2.0])
 
 
-# -- a NaN score (a partial sequence, fewer than ds frames) is no answer: issue 12, item 11 ----------
+# -- a NaN score (a partial sequence, fewer than ds frames) is no answer: issue 12, item 11
+# ----------
 
 
 def test_nan_scores_are_never_accepted_and_miss_at_recall_1_hand_computed():
@@ -132,7 +133,8 @@ def test_an_evaluation_scores_a_partial_match_as_no_answer():
     )  # 1 and 4 are still misses
 
 
-# -- scoring a run over DDS by position, the offline pipeline ----------------------------------------
+# -- scoring a run over DDS by position, the offline pipeline
+# ----------------------------------------
 
 
 def test_count_positives_in_metres():

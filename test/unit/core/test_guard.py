@@ -1,4 +1,9 @@
-"""The mask guard: validation scoring equals the matcher's, a noisy region is weighted down, alike regions stay uniform."""
+"""
+The mask guard.
+
+Validation scoring equals the matcher's, a noisy region is weighted down, alike regions stay
+uniform.
+"""
 
 import numpy as np
 import pytest
@@ -166,8 +171,11 @@ def test_discriminability_weights_a_pure_noise_region_down():
 
 
 def _guarded(templates, queries, *, seed: int = 0):
-    """UCS learns on the first 150 frames (1 x 4 regions), the guard chooses on the 300 others
-    with single-frame matching.
+    """
+    Return the learned weights and the guard's choice on the 300 frames UCS did not learn on.
+
+    UCS learns on the first 150 frames (1 x 4 regions), the guard chooses on the 300 others with
+    single-frame matching.
     """
     learner = learn_salience(
         templates[:150], queries[:150], grid=COARSE, tolerance=0, epochs=2, seed=seed

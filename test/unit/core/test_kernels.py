@@ -1,5 +1,8 @@
-"""The differential test: the C kernel backend computes what the numpy/OpenCV backend computes
-(the reference of ``salience_ros.core.seqslam.scoring``), and its binding rejects malformed calls.
+"""
+The differential test.
+
+The C kernel backend computes what the numpy/OpenCV backend computes (the reference of
+``salience_ros.core.seqslam.scoring``), and its binding rejects malformed calls.
 """
 
 import numpy as np
@@ -196,7 +199,7 @@ def test_random_small_stores_match_alike_on_both_paths(seed):
         templates = rng.integers(0, 256, (count, height, width), dtype=np.uint8)
         first = int(rng.integers(0, max(count - 15, 1)))
         queries = np.clip(
-            templates[first : first + 15].astype(np.int16)
+            templates[first:first + 15].astype(np.int16)
             + rng.integers(-30, 31, (min(15, count - first), height, width)),
             0,
             255,
@@ -244,17 +247,17 @@ def test_malformed_calls_raise_instead_of_reading_out_of_bounds():
         _binding.enhance(np.zeros(5, dtype=np.float32), window=0, std_floor=0.1)
     column = np.zeros(4, dtype=np.float32)
     query = [np.zeros(800, dtype=np.uint8)]
-    frame = dict(
-        older=[column],
-        starts=[0],
-        lo=0,
-        vmin=0.8,
-        vmax=1.25,
-        window=3,
-        std_floor=0.1,
-        difference=difference,
-        enhanced=column.copy(),
-    )
+    frame = {
+        'older': [column],
+        'starts': [0],
+        'lo': 0,
+        'vmin': 0.8,
+        'vmax': 1.25,
+        'window': 3,
+        'std_floor': 0.1,
+        'difference': difference,
+        'enhanced': column.copy(),
+    }
     backend.match_frame(templates, query, bounds, weights, **frame)  # well formed
     with pytest.raises(ValueError, match='enhanced must have one entry a template row'):
         backend.match_frame(

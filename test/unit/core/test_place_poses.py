@@ -90,7 +90,7 @@ def test_match_image_layout_panels_gap_tint_and_borders():
     scale = panel_scale(64)
     assert scale == 4
     assert image.shape == (32 * scale, 2 * 64 * scale + GAP_PX, 3) and image.dtype == np.uint8
-    assert (image[:, 64 * scale : 64 * scale + GAP_PX] == 255).all()
+    assert (image[:, 64 * scale:64 * scale + GAP_PX] == 255).all()
     inside_zero = image[10, 10]  # region 0: weight 0, red tint
     inside_full = image[10, 64 * scale - 10]  # region 5: full weight, green tint
     assert inside_zero[0] > inside_zero[1] and inside_full[1] > inside_full[0]

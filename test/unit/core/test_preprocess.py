@@ -58,7 +58,7 @@ def test_patch_normalisation_zero_mean_unit_std_per_patch():
     z = patch_normalise(image, patch_side=8)
     for y in range(0, 16, 8):
         for x in range(0, 24, 8):
-            patch = z[y : y + 8, x : x + 8]
+            patch = z[y:y + 8, x:x + 8]
             assert abs(patch.mean()) < 1e-5 and abs(patch.std() - 1) < 1e-4
 
 

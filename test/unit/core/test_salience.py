@@ -1,4 +1,8 @@
-"""The region-salience learner: synthetic frames with one informative row, saving, the Nordland experiment."""
+"""
+The region-salience learner.
+
+Synthetic frames with one informative row, saving, the Nordland experiment.
+"""
 
 import io
 import json
@@ -7,7 +11,7 @@ import re
 import numpy as np
 import pytest
 from salience_ros.commands.experiment import learn_salience, run_experiment
-from salience_ros.core.regions import paper_mask, RegionGrid, validate_mask
+from salience_ros.core.regions import RegionGrid, validate_mask
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.seqslam import SeqSLAMMatcher
 from salience_ros.io import parameters as settings
@@ -21,7 +25,11 @@ NORDLAND = shared_data('nordland')
 
 
 def _middle_row_informative(places=80, noise=70.0):
-    """Reference views and revisits whose top and bottom region rows show unrelated texture."""
+    """
+    Return reference views and revisits whose top and bottom region rows differ.
+
+    Those rows show unrelated texture.
+    """
     images = place_images(places, seed=1)
     seen = revisit(
         images, seed=2, noise=noise, noisy_rows=slice(0, 11)
@@ -113,7 +121,8 @@ def test_untrained_weights_are_uniform_and_state_round_trips_through_npz():
 @pytest.mark.slow
 @needs_shared_data('nordland/summer', 'nordland/winter')
 def test_nordland_experiment_over_folds_and_seeds(tmp_path, capsys):
-    # The route's first 1200 frames (the README's figures are of all 2400): 2 folds of 600, 2 seeds.
+    # The route's first 1200 frames (the README's figures are of all 2400): 2 folds of 600, 2
+    # seeds.
     options = settings.preprocess_options(settings.default_parameters('camera_node'))
     frames = tuple(
         load_frames(NORDLAND / season, options=options, progress=False)[:1200]
@@ -130,16 +139,19 @@ def test_nordland_experiment_over_folds_and_seeds(tmp_path, capsys):
         out_dir=tmp_path,
         progress=True,
     )
-    # the progress (stderr is no terminal: plain lines) counts all the work, learning too, and ends at its total
+    # the progress (stderr is no terminal: plain lines) counts all the work, learning too, and ends
+    # at its total
     lines = capsys.readouterr().err.splitlines()
     assert re.fullmatch(r'experiment: 100%\s*(\d+)/\1 \[.* steps/s\]', lines[-1]), lines[-1]
     assert int(lines[-1].split('/')[1].split()[0]) > 2 * 2 * 4 * 400  # the UCS iterations alone
     runs = document['runs']
     assert [(r['fold'], r['seed']) for r in runs] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     for run in runs:
-        # Paper (Eynsham): 43% vs 2.5% recall at 100% precision; here the AUC ratio of the single regions.
+        # Paper (Eynsham): 43% vs 2.5% recall at 100% precision; here the AUC ratio of the single
+        # regions.
         assert run['top_region']['auc'] >= 10 * run['worst_region']['auc']
-        # The guard never deploys a mask that lost to uniform on validation; on test it may lose a little.
+        # The guard never deploys a mask that lost to uniform on validation; on test it may lose a
+        # little.
         assert run['ucs']['recall_at_100p'] >= run['uniform']['recall_at_100p'] - 0.02
         assert run['ucs']['auc'] >= run['uniform']['auc'] - 0.01
         assert run['training_seconds'] < 60

@@ -120,8 +120,10 @@ def test_synthetic_route_with_known_offset_is_recovered():
 
 
 def _evidence_by_brute_force(columns: list[np.ndarray], match) -> int:
-    """Frames whose difference column (NaN = not compared; shorter = the store was smaller) has an
-    entry on the match's straight path, from the columns alone.
+    """
+    Return the frames whose difference column has an entry on the match's straight path.
+
+    From the columns alone (NaN = not compared; shorter = the store was smaller).
     """
     span = len(columns) - 1
     total = int(round(match.velocity * span))
@@ -182,7 +184,7 @@ def test_a_far_full_search_winner_after_a_lost_track_is_partial(backend):
     assert far and 150 < far[0] < 180, far  # the first far winners after the jump are partial
     assert all(np.isnan(matches[k].score) and not localised[k] for k in far)
     assert matches[far[-1] + 1].frames == 10 and not matches[far[-1] + 1].partial
-    assert all(m.template_index == t for m, t in zip(matches[far[-1] + 1 :], route[far[-1] + 1 :]))
+    assert all(m.template_index == t for m, t in zip(matches[far[-1] + 1:], route[far[-1] + 1:]))
     assert [k for k, m in enumerate(matches) if m.partial] == list(
         range(9)
     ) + far  # start-up, then the jump
@@ -263,7 +265,7 @@ def test_matcher_rejects_wrong_frames(bad):
 
 
 @pytest.mark.parametrize(
-    'options', [dict(ds=0), dict(vmin=2.0, vmax=1.0), dict(offsets=()), dict(contrast_window=-1)]
+    'options', [{'ds': 0}, {'vmin': 2.0, 'vmax': 1.0}, {'offsets': ()}, {'contrast_window': -1}]
 )
 def test_options_validate(options):
     with pytest.raises(ValueError):

@@ -1,4 +1,5 @@
-"""UCS: the pieces on hand-made cases, then the multiplexer benchmarks of the UCS literature.
+"""
+UCS: the pieces on hand-made cases, then the multiplexer benchmarks of the UCS literature.
 
 Budgets: Bernadó-Mansilla & Garrell (2003) and Orriols-Puig & Bernadó-Mansilla
 (2008) report UCS reaching 100% on the 11-multiplexer within about 10-20k and

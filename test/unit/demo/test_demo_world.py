@@ -11,8 +11,12 @@ import pytest
 from salience_ros.demo.bag import DEMO_SEED, DEMO_START_NS, make_demo_bag
 from salience_ros.demo.world import default_conditions, render_route, RouteWorld
 from salience_ros.io.bags import jazzy_typestore
-from salience_ros.io.image_bags import bag_from_images, IMAGE_TOPIC, POSE_TOPIC
-from salience_ros.io.image_bags import traverse_info as demo_bag_info
+from salience_ros.io.image_bags import (
+    bag_from_images,
+    IMAGE_TOPIC,
+    POSE_TOPIC,
+    traverse_info as demo_bag_info,
+)
 from support.paths import REPO_ROOT
 
 # --------------------------------------------------------------------------
@@ -38,7 +42,7 @@ def _patch_normalised(images: np.ndarray, size=(64, 32), patch: int = 8) -> np.n
 
 
 def _fraction_correct(ref, qry, rows: slice, tol_m: float = 5.0) -> float:
-    """Single-frame nearest-neighbour matching restricted to ``rows``; fraction within ``tol_m``."""
+    """Return the fraction of nearest-neighbour frame matches on ``rows`` within ``tol_m``."""
     a, b = _patch_normalised(ref.images), _patch_normalised(qry.images)
     d = np.abs(a[None, :, rows] - b[:, None, rows]).mean(axis=(2, 3))
     best = d.argmin(axis=1)
@@ -149,7 +153,7 @@ def test_horizon_band_is_salient(demo_traverses):
 
 
 def test_demo_bag_reproducible_and_readable(tmp_path):
-    kw = dict(seed=7, frames_per_traverse=15, width=128, height=64, rate_hz=10.0)
+    kw = {'seed': 7, 'frames_per_traverse': 15, 'width': 128, 'height': 64, 'rate_hz': 10.0}
     a = make_demo_bag(tmp_path / 'a' / 'demo', **kw)
     b = make_demo_bag(tmp_path / 'b' / 'demo', **kw)
     c = make_demo_bag(tmp_path / 'c' / 'demo', **{**kw, 'seed': 8})

@@ -261,7 +261,7 @@ def test_write_bag_refuses_existing_path_and_bad_storage(tmp_path: Path):
 
 
 def _chunked_bag(path: Path, count: int = 240, first: int = 0) -> tuple[Path, list]:
-    """A bag of 16 kB strings, large enough for the mcap writer to close several chunks."""
+    """Return a bag of 16 kB strings, large enough for the mcap writer to close several chunks."""
     msgs = [
         (
             '/a' if i % 4 else '/b',

@@ -1,5 +1,8 @@
-"""io.ground_truth: the CSV files of evaluate (query,reference) and bag-from-images (index,x,y),
-refused naming the file and line rather than scored or written as nonsense.
+"""
+io.ground_truth.
+
+The CSV files of evaluate (query,reference) and bag-from-images (index,x,y), refused naming the
+file and line rather than scored or written as nonsense.
 """
 
 from __future__ import annotations

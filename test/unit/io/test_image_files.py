@@ -1,5 +1,8 @@
-"""io.images: a file cut short is refused naming it (OpenCV decodes a partial JPEG with grey rows and
-only a warning); a missing folder says so.
+"""
+io.images.
+
+A file cut short is refused naming it (OpenCV decodes a partial JPEG with grey rows and only a
+warning); a missing folder says so.
 """
 
 from __future__ import annotations

@@ -1,5 +1,8 @@
-"""Outputs checked before any work, and written without losing the old ones: io.files.check_writable,
-io.image_bags.bag_output / bag_from_images, reporting.outputs.write_json (strict JSON).
+"""
+Outputs checked before any work, and written without losing the old ones.
+
+Io.files.check_writable, io.image_bags.bag_output / bag_from_images, reporting.outputs.write_json
+(strict JSON).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from salience_ros.reporting.outputs import write_json
 
 @pytest.fixture
 def unwritable(tmp_path):
-    """A folder nobody may write in: immutable for root (chattr +i), read-only otherwise."""
+    """Yield a folder nobody may write in: immutable for root (chattr +i), read-only otherwise."""
     folder = tmp_path / 'locked'
     folder.mkdir()
     if os.geteuid() == 0:

@@ -1,5 +1,8 @@
-"""io.parameter_files and io.parameters: parameter files read by rclpy's parser and typed as rcl types them, the
-sections matched to nodes as rclpy matches them, the one checker of values and files, mask files.
+"""
+io.parameter_files and io.parameters.
+
+Parameter files read by rclpy's parser and typed as rcl types them, the sections matched to nodes
+as rclpy matches them, the one checker of values and files, mask files.
 """
 
 from __future__ import annotations
@@ -115,7 +118,8 @@ def _values(settings) -> dict:
 
 
 def test_files_are_read_by_rclpys_parser_and_typed_as_rcl_types_them(tmp_path):
-    # what rcl gave a node for each of these (rclpy's own parser reads 1e3 and .inf as strings, '10' as 10)
+    # what rcl gave a node for each of these (rclpy's own parser reads 1e3 and .inf as strings,
+    # '10' as 10)
     path = _file(
         tmp_path,
         "/**:\n  ros__parameters:\n    exp: 1e3\n    hex: 0x10\n    octal: 010\n    quoted: '10'\n"
@@ -161,8 +165,8 @@ def test_a_section_addresses_the_nodes_rclpy_matches_it_to(section, fqn, address
 
 
 def test_values_are_folded_in_rcls_order(tmp_path):
-    # measured with a node of rclpy 7.1.6: a section key keeps the place it first had over all the files,
-    # later files update it; -p goes into the /** entry
+    # measured with a node of rclpy 7.1.6: a section key keeps the place it first had over all the
+    # files, later files update it; -p goes into the /** entry
     a = read_parameter_file(
         _file(
             tmp_path,
@@ -260,7 +264,8 @@ def test_wildcard_and_named_sections_set_the_nodes_they_address(tmp_path):
         ),
         (
             'seqslam_node:\n  ros__parameters:\n    dss: 3\n',
-            r"section 'seqslam_node': dss is not a parameter of seqslam_node \(did you mean ds\?\)",
+            r"section 'seqslam_node': dss is not a parameter of seqslam_node "
+            r'\(did you mean ds\?\)',
         ),
         (
             '/**:\n  ros__parameters:\n    bogus: 3\n',
@@ -268,7 +273,8 @@ def test_wildcard_and_named_sections_set_the_nodes_they_address(tmp_path):
         ),
         (
             'seqslam_node:\n  ros__parameters:\n    vmin: 1\n',
-            r"section 'seqslam_node': seqslam_node parameter vmin must be a double \(e\.g\. 2\.0\), got 1 \(an integer\)",
+            r"section 'seqslam_node': seqslam_node parameter vmin must be a double \(e\.g\. "
+            r'2\.0\), got 1 \(an integer\)',
         ),
         (
             "/**:\n  ros__parameters:\n    ds: '5'\n",

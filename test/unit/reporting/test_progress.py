@@ -1,4 +1,8 @@
-"""reporting.progress: tqdm's bar on a terminal, plain periodic lines elsewhere, nothing when quiet."""
+"""
+reporting.progress.
+
+Tqdm's bar on a terminal, plain periodic lines elsewhere, nothing when quiet.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,8 @@ from salience_ros.reporting.progress import Progress
 
 
 class Terminal(io.StringIO):
+    """A text stream that says it is a terminal."""
+
     def isatty(self) -> bool:
         return True
 

@@ -1,5 +1,8 @@
-"""``runner/checks.py``: run arguments refused before anything starts, ``-p`` values typed as rcl types them,
-parameter files and ``-p`` held to the run's nodes by io's one checker (no DDS), and the domain locks of
+"""
+``runner/checks.py``.
+
+Run arguments refused before anything starts, ``-p`` values typed as rcl types them, parameter
+files and ``-p`` held to the run's nodes by io's one checker (no DDS), and the domain locks of
 ``runner/dds.py``.
 """
 
@@ -78,7 +81,8 @@ RUN = ['seqslam_node', 'camera_node']
 def test_a_runs_parameter_files_are_held_to_its_nodes(tmp_path):
     good = tmp_path / 'good.yaml'
     good.write_text(
-        '/**:\n  ros__parameters:\n    use_sim_time: true\n    ds: 8\nseqslam_node:\n  ros__parameters:\n'
+        '/**:\n  ros__parameters:\n    use_sim_time: true\n    ds: 8\nseqslam_node:\n  '
+        'ros__parameters:\n'
         '    vmax: 1e0\ncamera_node:\n  ros__parameters:\n    frame_width: 48\n'
     )
     later = tmp_path / 'later.yaml'
@@ -97,7 +101,8 @@ def test_a_runs_parameter_files_are_held_to_its_nodes(tmp_path):
         ('seqslam_node:\n  ds: 3\n', "section 'seqslam_node' has no ros__parameters mapping"),
         (
             'learner_node:\n  ros__parameters:\n    seed: 3\n',
-            r"section 'learner_node' names no node of the run \(seqslam_node, camera_node\): learner_node runs "
+            r"section 'learner_node' names no node of the run \(seqslam_node, camera_node\): "
+            r'learner_node runs '
             r'with --learn$',
         ),
         (

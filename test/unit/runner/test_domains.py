@@ -1,6 +1,9 @@
-"""One ROS domain per checkout: claims kept in the venv and in the registry beside the lock files, never
-handed to a test; ROS_DOMAIN_ID wins. The registry is a tmp folder here (``LOCK_DIR`` patched), but for
-the test on this checkout's own claim.
+"""
+One ROS domain per checkout.
+
+Claims kept in the venv and in the registry beside the lock files, never handed to a test;
+ROS_DOMAIN_ID wins. The registry is a tmp folder here (``LOCK_DIR`` patched), but for the test on
+this checkout's own claim.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from support.paths import REPO_ROOT
 
 @pytest.fixture
 def registry(tmp_path, monkeypatch) -> Path:
-    """A registry of its own, and ids 1..3 only (so a few claims fill it)."""
+    """Return a registry of its own, and ids 1..3 only (so a few claims fill it)."""
     monkeypatch.setattr(dds, 'LOCK_DIR', tmp_path / 'registry')
     monkeypatch.setattr(dds, 'RESERVED_DOMAIN_IDS', range(1, 4))
     monkeypatch.setattr(domains, 'RESERVED_DOMAIN_IDS', range(1, 4))

@@ -1,5 +1,8 @@
-"""``runner/graph.py``, the one description of the node graph: it agrees with the nodes and their
-parameter files, the runner's command lines come from it, and the launch file is a loop over it.
+"""
+``runner/graph.py``, the one description of the node graph.
+
+It agrees with the nodes and their parameter files, the runner's command lines come from it, and
+the launch file is a loop over it.
 """
 
 from __future__ import annotations

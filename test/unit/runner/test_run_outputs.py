@@ -1,6 +1,8 @@
-"""What ``run --json`` and ``demo`` write, without ROS: the ``--json`` path checked before anything starts, the
-run document and the demo's summary as strict JSON (NaN, infinities and missing figures as null), the demo's
-table and figure.
+"""
+What ``run --json`` and ``demo`` write, without ROS.
+
+The ``--json`` path checked before anything starts, the run document and the demo's summary as
+strict JSON (NaN, infinities and missing figures as null), the demo's table and figure.
 """
 
 from __future__ import annotations

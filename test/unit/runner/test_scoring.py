@@ -1,5 +1,8 @@
-"""``runner/scoring.py``: a run's candidates counted once per query frame of its own, templates placed by
-their stamps, frames lost before the matcher reported, never a wrong figure (pure numpy, no ROS).
+"""
+``runner/scoring.py``.
+
+A run's candidates counted once per query frame of its own, templates placed by their stamps,
+frames lost before the matcher reported, never a wrong figure (pure numpy, no ROS).
 """
 
 from __future__ import annotations
@@ -14,7 +17,8 @@ from salience_ros.runner.scoring import (
     score_run,
 )
 
-#: 10 reference frames at x = 0..9 m (stamps 100..109), 10 query frames at the same places (stamps 200..209).
+#: 10 reference frames at x = 0..9 m (stamps 100..109), 10 query frames at the same places (stamps
+#: 200..209).
 STAMPS = np.r_[np.arange(100, 110), np.arange(200, 210)]
 POSITIONS = np.c_[np.r_[np.arange(10.0), np.arange(10.0)], np.zeros(20), np.zeros(20)]
 FRAMES = Frames(STAMPS, POSITIONS)
@@ -68,7 +72,8 @@ def test_a_full_run_is_scored_by_position():
 
 
 def test_another_graphs_candidates_are_not_counted_nor_scored():
-    # two graphs on one domain: every query answered twice, and candidates with stamps of other bags
+    # two graphs on one domain: every query answered twice, and candidates with stamps of other
+    # bags
     stamps = np.r_[STAMPS[10:], STAMPS[10:], np.arange(900, 920)]
     matches = np.r_[np.arange(10), np.zeros(10, int), np.zeros(20, int)]
     result = _score(stamps, matches, accepted=stamps)
@@ -81,9 +86,11 @@ def test_another_graphs_candidates_are_not_counted_nor_scored():
 
 
 def test_reference_frames_lost_before_the_matcher_are_reported_and_never_score():
-    # frames 3 and 7 of the reference pass never reached the matcher: it stored query frames 0 and 1
+    # frames 3 and 7 of the reference pass never reached the matcher: it stored query frames 0 and
+    # 1
     templates = np.r_[STAMPS[[0, 1, 2, 4, 5, 6, 8, 9]], STAMPS[[10, 11]]]
-    # each query answered by the template at its place; queries 2, 3 matched to the absorbed templates 8, 9
+    # each query answered by the template at its place; queries 2, 3 matched to the absorbed
+    # templates 8, 9
     matches = [
         -1,
         -1,
@@ -104,9 +111,10 @@ def test_reference_frames_lost_before_the_matcher_are_reported_and_never_score()
         10,
     )
     assert result.query_indices.tolist() == list(range(2, 10))
-    # correct: queries 4, 5, 6 (templates 3, 4, 5 = frames 4, 5, 6), 8, 9 (frames 8, 9); query 7 -> frame 1: wrong;
-    # queries 2, 3 -> the query frames 0 and 1 (same places but the query pass): never correct;
-    # positives: the 8 query places with a reference template within 0.5 m (not 3 and 7)
+    # correct: queries 4, 5, 6 (templates 3, 4, 5 = frames 4, 5, 6), 8, 9 (frames 8, 9); query 7 ->
+    # frame 1: wrong; queries 2, 3 -> the query frames 0 and 1 (same places but the query pass):
+    # never correct; positives: the 8 query places with a reference template within 0.5 m (not 3
+    # and 7)
     assert result.summary.recall_at_1 == pytest.approx(5 / 8)
     lines = report_lines(result, reference_frames=10)
     assert lines[0].startswith(

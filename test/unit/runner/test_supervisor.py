@@ -1,5 +1,8 @@
-"""``runner/supervisor.py``: children in process groups of their own, stopped with SIGINT -> SIGTERM -> SIGKILL
-(plain Python children, no ROS).
+"""
+``runner/supervisor.py``.
+
+Children in process groups of their own, stopped with SIGINT -> SIGTERM -> SIGKILL (plain Python
+children, no ROS).
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ time.sleep(120)
 
 
 def _gone(pid: int, timeout: float = 5.0) -> bool:
-    """True once ``pid`` no longer runs (absent, or a zombie nobody reaped yet)."""
+    """Return True once ``pid`` no longer runs (absent, or a zombie nobody reaped yet)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         try:
