@@ -1,3 +1,17 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """
 package.xml declares every dependency the code and the launch file import.
 
@@ -106,7 +120,7 @@ def test_the_license_file_is_the_one_package_xml_and_setup_py_name():
     license_name = ElementTree.parse(REPO_ROOT / 'package.xml').getroot().findtext('license')
     assert (
         license_name == 'Apache-2.0'
-        and 'license="Apache-2.0"' in (REPO_ROOT / 'setup.py').read_text()
+        and "license='Apache-2.0'" in (REPO_ROOT / 'setup.py').read_text()
     )
     text = (REPO_ROOT / 'LICENSE').read_text()
     assert 'Apache License' in text[:200] and 'Version 2.0, January 2004' in text[:300]
