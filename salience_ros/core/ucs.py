@@ -15,7 +15,7 @@
 """
 UCS: the supervised, accuracy-based Michigan learning classifier system.
 
-Over 400 lines on purpose: the classifier system is one algorithm whose steps (match, covering,
+Over 600 lines on purpose: the classifier system is one algorithm whose steps (match, covering,
 updates, GA, subsumption, deletion) share the population arrays; split, each piece would need
 the others' internals.
 

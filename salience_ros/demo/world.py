@@ -15,7 +15,7 @@
 """
 Deterministic synthetic route world for demos and tests.
 
-Over 400 lines on purpose: one seeded world (landmarks, sky, road, camera, conditions) whose
+Over 600 lines on purpose: one seeded world (landmarks, sky, road, camera, conditions) whose
 parts draw from one random stream in a fixed order; the bundled bag's bytes depend on it.
 
 A forward-looking pinhole camera drives along a gently curving road.  The

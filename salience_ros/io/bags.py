@@ -15,7 +15,7 @@
 """
 Read and write rosbag2 bags (``.mcap`` and sqlite3 ``.db3``) as raw CDR bytes.
 
-Over 400 lines on purpose: one reader for every bag layout (metadata or not, split, cut short),
+Over 600 lines on purpose: one reader for every bag layout (metadata or not, split, cut short),
 whose recovery and reindexing paths share the reader's state; the writer is a short tail.
 
 Built on :mod:`rosbags` (``rosbags.rosbag2.Reader`` / ``Writer``); messages are

@@ -41,6 +41,9 @@ FORBIDDEN = {
     'commands': set(),
 }
 LINE_LIMIT = 400
+#: Python modules: ruff format's 99-column layout (one argument a line once a call overflows)
+#: spreads the same code over 1.1-2.3x the lines of the denser style the 400 was set for.
+PYTHON_LINE_LIMIT = 600
 
 
 def _imports(path) -> set[str]:
@@ -102,10 +105,8 @@ def test_no_module_over_the_limit_without_a_reason_at_its_top():
     long = []
     for path in sorted(PACKAGE.rglob('*.py')) + sorted(PACKAGE.rglob('*.c')):
         text = path.read_text()
-        if (
-            text.count('\n') > LINE_LIMIT
-            and f'Over {LINE_LIMIT} lines on purpose' not in text[:2000]
-        ):
+        limit = PYTHON_LINE_LIMIT if path.suffix == '.py' else LINE_LIMIT
+        if text.count('\n') > limit and f'Over {limit} lines on purpose' not in text[:2000]:
             long.append(str(path.relative_to(REPO_ROOT)))
     assert long == []
 
