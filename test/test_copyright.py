@@ -29,7 +29,7 @@ from support.paths import REPO_ROOT
 
 HOLDER = 'The salience_ros authors'
 #: Sources ament_copyright would check (its extensions) in the folders we ship or test with.
-FOLDERS = ['salience_ros', 'test', 'launch', 'bench', 'scripts']
+FOLDERS = ['salience_ros', 'test', 'launch', 'bench', 'scripts', 'tools']
 EXTENSIONS = {'.py', '.c', '.h'}
 NOTICE = [
     'Licensed under the Apache License, Version 2.0 (the "License");',

@@ -18,9 +18,9 @@ from ament_flake8.main import main_with_errors
 import pytest
 from support.paths import REPO_ROOT
 
-#: What ament_flake8 checks: the package, its tests, the launch file, the benches and setup.py
-#: (not .venv/, build/ or out/, which hold copies and outputs).
-PATHS = ['salience_ros', 'test', 'launch', 'bench', 'setup.py']
+#: What ament_flake8 checks: the package, its tests, the launch file, the benches, the lint tools
+#: and setup.py (not .venv/, build/ or out/, which hold copies and outputs).
+PATHS = ['salience_ros', 'test', 'launch', 'bench', 'tools', 'setup.py']
 
 
 @pytest.mark.flake8
