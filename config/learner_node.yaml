@@ -2,8 +2,9 @@
 # learned mask to seqslam_node's mask only when it wins on held-out validation frames.
 learner_node:
   ros__parameters:
-    frame_topic: /salience/frame
-    ground_truth_topic: /ground_truth/pose
+    frame_topic: salience/frame
+    input_timeout: 5.0               # s (steady): /diagnostics ERROR when no frames came for this long (0 = never)
+    ground_truth_topic: ground_truth/pose
     ground_truth_type: pose          # pose | odometry | navsatfix
     pairing_tolerance: 0.05          # s between a frame's stamp and its ground truth's
     ground_truth_wait: 2.0           # s a frame waits for ground truth before it is not learned from
@@ -16,8 +17,8 @@ learner_node:
     training_rate: 100.0             # UCS iterations per second of wall-clock time on replayed frames (0 = none)
     update_period: 5.0               # s (node clock) between guard evaluations; a clear winner is pushed (0 = never)
     guard_margin: 0.005              # push a blend only when its validation AUC beats the mask in force by this
-    target_node: /seqslam_node       # receives the mask; its ds, vmin, ... are the validation's
-    mask_topic: /salience/mask       # the target's mask in force (latched)
+    target_node: seqslam_node        # receives the mask; its ds, vmin, ... are the validation's
+    mask_topic: salience/mask        # the target's mask in force (latched)
     min_training_frames: 500         # training iterations of the population before the guard first runs
     settle_change: 0.05              # warm-up: and until the learned weights move at most this per region over as many (1 = off)
     max_mask_step: 0.05              # a push changes the mask in force by at most this per region (1 = no limit)

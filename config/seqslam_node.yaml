@@ -1,8 +1,9 @@
-# SeqSLAM node: processed frames -> matched template indices on /place_match.
+# SeqSLAM node: processed frames -> matched template indices on place_match (names relative to the namespace).
 # These defaults won on Nordland summer<->winter (README, "Choosing the defaults").
 seqslam_node:
   ros__parameters:
-    frame_topic: /salience/frame
+    frame_topic: salience/frame
+    input_timeout: 5.0           # s (steady): /diagnostics ERROR when no frames came for this long (0 = never)
     mode: localise               # localise: match against the loaded map; map: loop closure (match, then add)
     reference_frames: 0          # localise without map_path: the first N frames become the map (0 = none)
     exclude_recent: 50           # map mode: the most recent templates never matched (frames)

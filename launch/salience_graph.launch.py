@@ -2,7 +2,10 @@
 
 Starts the nodes of ``salience_ros.runner.graph`` (the description ``salience-ros run`` follows
 too) with their parameter files and fixed parameters: camera and SeqSLAM always, the learner
-with ``learn:=true``, the replay (publishing /clock) with ``bag:=PATH``. Without a full ROS
+with ``learn:=true``, the replay (publishing /clock) with ``bag:=PATH``; ``use_sim_time:=true``
+makes the nodes follow that /clock (default false: wall time, for a live camera). Every name is
+relative: ``ros2 launch ... --ros-args`` is not needed, push the launch into a namespace
+(``PushRosNamespace``) and the whole graph, the replayed bag included, moves. Without a full ROS
 install (no launch package on PyPI) use ``salience-ros run`` instead.
 """
 from launch import LaunchDescription

@@ -24,12 +24,12 @@ def add_arguments(parser) -> None:
     verbs = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
     getter = verbs.add_parser("get", help="print the mask in force, one row per line",
                               description="Print the node's mask as a YAML list of rows (top row first).")
-    getter.add_argument("node_name", metavar="NODE", help="name of the SeqSLAM node, e.g. /seqslam_node")
+    getter.add_argument("node_name", metavar="NODE", help="name of the SeqSLAM node, e.g. /seqslam_node or /robot1/seqslam_node")
     add_node_timeout(getter)
     setter = verbs.add_parser("set", help="set the mask from a file or a comma list",
                               description="Send new region weights (row-major, mask_rows*mask_cols of them) to "
                                           "the node as doubles; the node keeps its old mask when it refuses.")
-    setter.add_argument("node_name", metavar="NODE", help="name of the SeqSLAM node, e.g. /seqslam_node")
+    setter.add_argument("node_name", metavar="NODE", help="name of the SeqSLAM node, e.g. /seqslam_node or /robot1/seqslam_node")
     source = setter.add_mutually_exclusive_group(required=True)
     source.add_argument("weights", nargs="?", metavar="W,W,...", help="the weights, row-major, comma separated")
     source.add_argument("--file", metavar="MASK", help="weights from a .npy or .yaml file")

@@ -1,4 +1,9 @@
-"""Camera node: camera images in, processed SeqSLAM frames (mono8) out on /salience/frame."""
+"""Camera node: camera images in (``image_raw``), processed SeqSLAM frames (mono8) out on ``salience/frame``.
+
+Names are relative: ``-r __ns:=/robot1`` moves both, ``-r image_raw:=/my/camera`` the input. The
+input is a sensor subscription (best effort unless ``qos_overrides`` say otherwise); the frame size
+is fixed while running (seqslam_node's map holds frames of one size).
+"""
 from __future__ import annotations
 
 from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
@@ -12,8 +17,10 @@ from sensor_msgs.msg import CompressedImage, Image
 from ..core.preprocess import PreprocessOptions, preprocess
 from ..io.image_messages import compressed_to_array, image_to_array, mono8_message
 from ..io.parameters import CHOICES, roi_from
+from ..io.positions import stamp_ns
 from . import declarations
-from .toolkit import RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, run, sensor_qos
+from .toolkit import (RELIABLE, NodeDiagnostics, ThrottledWarnings, ValidatedParameters, final_log,
+                      qos_text, run, sensor_subscription)
 
 NAME = "camera_node"
 #: A kind of bad image is logged at most once per this many seconds (the first one always).
@@ -34,10 +41,13 @@ class CameraNode(Node):
         self._input_type = values["input_type"]
         self._publisher = self.create_publisher(Image, values["output_topic"], RELIABLE)
         message_type = CompressedImage if self._input_type == "compressed" else Image
-        self._subscription = self.create_subscription(message_type, values["input_topic"], self._on_image,
-                                                      sensor_qos(values["input_depth"]))
+        self._subscription = sensor_subscription(self, message_type, values['input_topic'], self._on_image,
+                                                 depth=values['input_depth'])
+        self.diagnostics = NodeDiagnostics(self, expects='images', timeout_s=values['input_timeout'],
+                                           values=self._figures)
         self.get_logger().info(
-            f"ready: {values['input_topic']} ({message_type.__name__}) -> {values['output_topic']} "
+            f'ready: {self._subscription.topic_name} ({message_type.__name__}, '
+            f'{qos_text(self._subscription)}) -> {self._publisher.topic_name} '
             f"{self._options.width}x{self._options.height}, patch {self._options.patch_side}, "
             f"roi {self._options.roi}")
 
@@ -70,7 +80,13 @@ class CameraNode(Node):
         if "max_pixels" in changes:
             self._max_pixels = int(changes["max_pixels"])
 
+    def _figures(self) -> dict:
+        options = self._options
+        return {'frame_size': f'{options.width}x{options.height}', 'patch_side': options.patch_side,
+                'input': self._subscription.topic_name, 'output': self._publisher.topic_name}
+
     def _on_image(self, message) -> None:
+        self.diagnostics.received()
         try:
             if self._input_type == "compressed":
                 image = compressed_to_array(message, max_pixels=self._max_pixels)
@@ -79,11 +95,13 @@ class CameraNode(Node):
             frame = preprocess(image, options=self._options)
         except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
             stamp = message.header.stamp
+            self.diagnostics.skip(ThrottledWarnings.kind_of(error))
             self._rejected.warn_error(error, lambda count, error=error: f"skipped image {stamp.sec}.{stamp.nanosec:09d} "
                                                            f"({count} so far like it): {error}")
             return
         self._publisher.publish(mono8_message(Image, frame, header=message.header))
         self.published += 1
+        self.diagnostics.sent(stamp_ns(message.header))
 
     def destroy_node(self) -> None:
         total = self._rejected.total

@@ -19,16 +19,18 @@ def camera_node() -> dict:
     d = default_parameters("camera_node")
     r = RANGES["camera_node"]
     return {
-        "input_topic": (d["input_topic"], descriptor("camera topic to subscribe", read_only=True)),
+        "input_topic": (d["input_topic"], descriptor(
+            "camera topic to subscribe (relative: in the node's namespace)", read_only=True)),
         "input_type": (d["input_type"], descriptor(
             "image: sensor_msgs/Image; compressed: sensor_msgs/CompressedImage (jpeg/png)", read_only=True,
             constraints="image or compressed")),
         "output_topic": (d["output_topic"], descriptor("processed frame topic (mono8)", read_only=True)),
         "input_depth": (int(d.get("input_depth", 10)), descriptor(
-            "queue depth of the sensor-data (best effort) subscription", read_only=True, integer=r["input_depth"])),
-        "frame_width": (int(d["frame_width"]), descriptor("processed frame width in pixels", integer=r["frame_width"])),
-        "frame_height": (int(d["frame_height"]), descriptor("processed frame height in pixels",
-                                                            integer=r["frame_height"])),
+            "queue depth of the camera subscription (best effort; qos_overrides may change it)", read_only=True, integer=r["input_depth"])),
+        # fixed: seqslam_node's map holds frames of one size (a change would skip every frame)
+        "frame_width": (int(d["frame_width"]), fixed("processed frame width in pixels", integer=r["frame_width"])),
+        "frame_height": (int(d["frame_height"]), fixed("processed frame height in pixels",
+                                                       integer=r["frame_height"])),
         "patch_side": (int(d["patch_side"]), descriptor(
             "patch normalisation side in processed pixels; 0 = off", integer=r["patch_side"])),
         "roi": ([int(v) for v in d["roi"]], descriptor(
@@ -36,7 +38,15 @@ def camera_node() -> dict:
             constraints="4 integers >= 0")),
         "max_pixels": (int(d.get("max_pixels", DEFAULT_MAX_PIXELS)), descriptor(
             "input images larger than this many pixels are refused", integer=r["max_pixels"])),
+        **input_timeout('camera_node', 'images'),
     }
+
+
+def input_timeout(node: str, what: str) -> dict:
+    """Return ``node``'s ``input_timeout`` parameter (the ERROR rule of its /diagnostics status)."""
+    return {'input_timeout': (float(default_parameters(node)['input_timeout']), fixed(
+        f'/diagnostics: ERROR when no {what} came for this many seconds (steady clock) after some '
+        'had come; 0 = never', floating=RANGES[node]['input_timeout']))}
 
 
 def seqslam_node() -> dict:
@@ -46,6 +56,7 @@ def seqslam_node() -> dict:
 
     return {
         "frame_topic": (d["frame_topic"], fixed("processed frames (mono8) to match")),
+        **input_timeout('seqslam_node', 'frames'),
         "mode": (d["mode"], fixed("localise: match against the map; map: match earlier frames, then store",
                                   constraints="localise or map")),
         "reference_frames": (int(d["reference_frames"]), fixed(
@@ -131,14 +142,16 @@ def learner_node() -> dict:
 
     return {
         "frame_topic": (d["frame_topic"], fixed("processed frames (mono8)")),
-        "ground_truth_topic": (d["ground_truth_topic"], fixed("ground-truth positions")),
+        **input_timeout('learner_node', 'frames'),
+        "ground_truth_topic": (d["ground_truth_topic"], fixed(
+            "ground-truth positions (best effort unless qos_overrides say otherwise)")),
         "ground_truth_type": (d["ground_truth_type"], fixed(
             "pose (geometry_msgs/PoseStamped), odometry (nav_msgs/Odometry) or navsatfix (sensor_msgs/NavSatFix, "
             "converted to local metres)", constraints="pose, odometry or navsatfix")),
         "pairing_tolerance": (float(d["pairing_tolerance"]), fixed(
             "seconds between a frame's stamp and its ground truth's", floating=r["pairing_tolerance"])),
         "ground_truth_wait": (float(d["ground_truth_wait"]), fixed(
-            "seconds a frame waits for its ground truth before it is dropped from learning",
+            "seconds (node clock) a frame waits for its ground truth before it is dropped from learning",
             floating=r["ground_truth_wait"])),
         "reference_frames": (int(d["reference_frames"]), fixed(
             "the first N frames with a position become the templates", integer=r["reference_frames"])),
@@ -163,7 +176,7 @@ def learner_node() -> dict:
             "a blend is pushed only when its validation AUC beats the mask in force's by this much",
             floating=r["guard_margin"])),
         "target_node": (d["target_node"], fixed(
-            "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters (ds, vmin, ...) are "
+            "node whose 'mask' parameter receives the guarded mask (relative: in this node's namespace); its SeqSLAM parameters (ds, vmin, ...) are "
             "the validation's")),
         "mask_topic": (d["mask_topic"], fixed("the target's mask in force (latched Float32MultiArray)")),
         "min_training_frames": (int(d["min_training_frames"]), descriptor(

@@ -14,8 +14,11 @@ the window has more than ``ds`` frames, the guard
 SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and exclusion parameters
 (read from it). A push moves the mask by at most ``max_mask_step`` per region (a larger winner is
 approached in steps, each no worse on validation). Only a clear winner is pushed to the target's ``mask`` through ``set_parameters``,
-asynchronously; the target validates it, a rejection is logged. Each evaluation is one log line and
-a ``DiagnosticStatus`` on ``/diagnostics``; the raw learned weights go to ``/salience/learned_mask``.
+asynchronously; the target validates it, a rejection is logged. Each evaluation is one log line; the
+node's status on ``/diagnostics`` (every second, the toolkit's rules) carries the latest evaluation's
+figures and reason; the raw learned weights go to ``salience/learned_mask``. Names are relative (the
+target node too: in this node's namespace); the ground truth is a sensor subscription (best effort
+unless ``qos_overrides`` say otherwise). A frame waits ``ground_truth_wait`` s of the node clock.
 Training and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
 from __future__ import annotations
@@ -34,7 +37,7 @@ import time
 from collections import deque
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.srv import GetParameters, SetParameters
@@ -42,7 +45,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from sensor_msgs.msg import Image, NavSatFix
-from std_msgs.msg import Float32MultiArray, Header
+from std_msgs.msg import Float32MultiArray
 
 from ..core.guard import GuardDecision, WarmUp
 from ..core.regions import uniform_mask, validate_mask
@@ -52,7 +55,8 @@ from ..io.parameters import seqslam_options
 from ..io.positions import LocalProjection, PositionBuffer, position_of, stamp_ns
 from .learning import Experience, GuardJob, GuardResult, Lateness, load_population, save_population, target_options
 from . import declarations
-from .toolkit import LATCHED, ValidatedParameters, final_log, mask_message, reliable, run
+from .toolkit import (LATCHED, NodeDiagnostics, ValidatedParameters, final_log, mask_message, qos_text,
+                      reliable, run, sensor_subscription)
 
 NAME = "learner_node"
 GROUND_TRUTH_TYPES = {"pose": PoseStamped, "odometry": Odometry, "navsatfix": NavSatFix}
@@ -97,21 +101,26 @@ class LearnerNode(Node):
         self._job: GuardJob | None = None
         self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
         self._shares = [0.0, 0.0, False]  # while a guard runs: its work seconds, training's, training idle
-        self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/learned_mask", LATCHED)
-        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._mask_publisher = self.create_publisher(Float32MultiArray, 'salience/learned_mask', LATCHED)
+        self._guard_state = (DiagnosticStatus.OK, 'waiting for frames with ground truth')
+        self.diagnostics = NodeDiagnostics(self, expects='frames', timeout_s=v['input_timeout'],
+                                           values=self._figures, state=lambda: self._guard_state)
         target = v["target_node"].rstrip("/")
         self._client = self.create_client(SetParameters, f"{target}/set_parameters")
         self._options_client = self.create_client(GetParameters, f"{target}/get_parameters")
-        self.create_subscription(Image, v["frame_topic"], self._on_frame, reliable(INPUT_DEPTH))
-        self.create_subscription(GROUND_TRUTH_TYPES[v["ground_truth_type"]], v["ground_truth_topic"],
-                                 self._on_ground_truth, reliable(INPUT_DEPTH))
+        self._target = self.resolve_service_name(target, only_expand=True)  # /robot1/seqslam_node
+        frames = self.create_subscription(Image, v["frame_topic"], self._on_frame, reliable(INPUT_DEPTH))
+        truth = sensor_subscription(self, GROUND_TRUTH_TYPES[v['ground_truth_type']], v['ground_truth_topic'],
+                                    self._on_ground_truth, depth=INPUT_DEPTH)
+        self.ground_truth_count = 0
         self.create_subscription(Float32MultiArray, v["mask_topic"], self._on_mask_in_force, LATCHED)
         self._timer = self.create_timer(v["update_period"], self._update) if v["update_period"] > 0 else None
         self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
-            f"ready: {v['frame_topic']} + {v['ground_truth_topic']} ({v['ground_truth_type']}) -> guarded mask of "
-            f"{v['target_node']} every {v['update_period']} s; {v['reference_frames']} reference frames, tolerance "
+            f'ready: {frames.topic_name} + {truth.topic_name} ({v["ground_truth_type"]}, {qos_text(truth)}) -> '
+            f'guarded mask of {self._target} every '
+            f"{v['update_period']} s; {v['reference_frames']} reference frames, tolerance "
             f"{v['match_tolerance_m']} m, validation window {v['validation_frames']} frames, replay "
             f"{v['replay_capacity']} frames at {v['training_rate']:g} iterations/s")
 
@@ -149,6 +158,7 @@ class LearnerNode(Node):
 
     # -- messages --------------------------------------------------------
     def _on_ground_truth(self, message) -> None:
+        self.ground_truth_count += 1
         try:
             self._positions.add(stamp_ns(message.header), position_of(message, self._projection))
         except ValueError as error:
@@ -163,9 +173,11 @@ class LearnerNode(Node):
             self._take(frame, self._positions.lookup(stamp), stamp)
 
     def _on_frame(self, message: Image) -> None:
+        self.diagnostics.received()
         try:
             frame = mono8_frame(message)
         except ImageMessageError as error:
+            self.diagnostics.skip(type(error).kind if hasattr(type(error), 'kind') else 'bad frame')
             self.get_logger().warning(f"skipped frame: {error}", throttle_duration_sec=5.0)
             return
         stamp = stamp_ns(message.header)
@@ -173,13 +185,16 @@ class LearnerNode(Node):
         if self._pending or self._positions.lookup(stamp) is None:  # behind the frames still waiting
             if len(self._pending) == self._pending.maxlen:
                 self._dropped += 1  # the oldest waiting frame makes room
-            self._pending.append((stamp, frame, time.monotonic()))
+            self._pending.append((stamp, frame, self.get_clock().now().nanoseconds))
             self._drain()
             return
         self._take(frame, self._positions.lookup(stamp), stamp)
 
     def _take(self, frame: np.ndarray, position: np.ndarray, stamp: int) -> None:
-        if self._experience.take(frame, position, stamp) == "wrong size":
+        if self._experience.take(frame, position, stamp) != "wrong size":
+            self.diagnostics.sent(stamp)
+        else:
+            self.diagnostics.skip('wrong size')
             self.get_logger().warning(f"skipped a {frame.shape[1]}x{frame.shape[0]} frame", throttle_duration_sec=5.0)
 
     def _on_mask_in_force(self, message: Float32MultiArray) -> None:
@@ -190,7 +205,7 @@ class LearnerNode(Node):
                                       throttle_duration_sec=10.0)
 
     def _housekeeping(self) -> None:
-        limit = time.monotonic() - self._settings["ground_truth_wait"]
+        limit = self.get_clock().now().nanoseconds - int(self._settings["ground_truth_wait"] * 1e9)
         expired = 0
         while self._pending and self._pending[0][2] < limit:
             self._pending.popleft()
@@ -238,18 +253,18 @@ class LearnerNode(Node):
         try:
             values = [parameter_value_to_python(v) for v in future.result().values]
         except Exception as error:  # noqa: BLE001 - asked again at the next housekeeping tick
-            self.get_logger().warning(f"could not read {self._settings['target_node']}'s SeqSLAM parameters: {error}",
+            self.get_logger().warning(f"could not read {self._target}'s SeqSLAM parameters: {error}",
                                       throttle_duration_sec=10.0)
             return
         self._seqslam, missing = target_options(dict(zip(SEQSLAM_OPTIONS, values)))
         said = ", ".join(f"{name} {self._seqslam[name]}" for name in SEQSLAM_OPTIONS)
-        self.get_logger().info(f"validation matches with {self._settings['target_node']}'s SeqSLAM parameters: "
+        self.get_logger().info(f"validation matches with {self._target}'s SeqSLAM parameters: "
                                f"{said}" + (f" ({', '.join(missing)}: not set there, the defaults)" if missing else ""))
 
     def _waiting_for(self) -> str | None:
         """Why the guard cannot run yet (None: it can)."""
         if self._seqslam is None:
-            return f"waiting for {self._settings['target_node']}'s SeqSLAM parameters"
+            return f"waiting for {self._target}'s SeqSLAM parameters"
         needed, done = self._settings["min_training_frames"], self._experience.iterations
         if done < needed:
             return f"training: {done} of {needed} iterations before the first validation"
@@ -299,20 +314,21 @@ class LearnerNode(Node):
             self._push(job.decision)
 
     def _diagnose(self, level, message: str) -> None:
+        self._guard_state = (level, message)
+
+    def _figures(self) -> dict:
         values = {"state": "validated" if self._last is not None else "waiting", **self._experience.figures(),
                   "pushes": self._pushes, "pushes_rejected": self._rejected, "guard_runs": self._evaluations,
-                  "frames_without_ground_truth": self._dropped}
+                  "frames_without_ground_truth": self._dropped, 'ground_truth_in': self.ground_truth_count,
+                  'waiting_for_ground_truth': len(self._pending)}
         if self._last is not None:
             values.update(self._last.figures())
-        status = DiagnosticStatus(level=level, name=self.get_name(), message=message, hardware_id="",
-                                  values=[KeyValue(key=key, value=str(value)) for key, value in values.items()])
-        self._diagnostics.publish(DiagnosticArray(header=Header(stamp=self.get_clock().now().to_msg()),
-                                                  status=[status]))
+        return values
 
     # -- pushing the mask ------------------------------------------------
     def _push(self, decision: GuardDecision) -> None:
         if not self._client.service_is_ready():
-            self.get_logger().warning(f"{self._settings['target_node']} is not reachable: mask not pushed",
+            self.get_logger().warning(f"{self._target} is not reachable: mask not pushed",
                                       throttle_duration_sec=10.0)
             return
         weights = [float(w) for w in decision.mask]
@@ -334,11 +350,11 @@ class LearnerNode(Node):
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
             e = self._experience
             self.get_logger().info(
-                f"mask pushed to {self._settings['target_node']} (accepted), blend {alpha:.3g} after {e.iterations} "
+                f"mask pushed to {self._target} (accepted), blend {alpha:.3g} after {e.iterations} "
                 f"training iterations ({e.ms_per_iteration:.1f} ms CPU each): {np.round(weights, 3).tolist()}")
         else:
             self._rejected += 1
-            self.get_logger().warning(f"mask push rejected by {self._settings['target_node']}: {result.reason}")
+            self.get_logger().warning(f"mask push rejected by {self._target}: {result.reason}")
 
     def destroy_node(self) -> None:
         try:

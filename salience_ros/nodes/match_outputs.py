@@ -40,7 +40,7 @@ from ..core.match_image import match_image
 from ..core.place_poses import (TemplatePoses, match_covariance, sequence_spread,
                                 sequence_templates, validate_pose)
 from ..io.positions import LocalProjection, PoseBuffer, pose_of, stamp_ns
-from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, reliable, sensor_qos
+from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, reliable, sensor_subscription
 
 POSE_TYPES = {'pose': PoseStamped, 'odometry': Odometry, 'navsatfix': NavSatFix}
 POSE_TOPIC = 'place_match/pose'
@@ -141,8 +141,8 @@ class MatchOutputs:
         self._image_publisher = node.create_publisher(Image, IMAGE_TOPIC, reliable(1))
         self._markers_publisher = node.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
         if settings['pose_topic']:
-            subscription = node.create_subscription(POSE_TYPES[settings['pose_type']], settings['pose_topic'],
-                                                    self._on_pose, sensor_qos(POSE_DEPTH))
+            subscription = sensor_subscription(node, POSE_TYPES[settings['pose_type']], settings['pose_topic'],
+                                               self._on_pose, depth=POSE_DEPTH)
             node.get_logger().info(f"template poses: {subscription.topic_name} ({settings['pose_type']}) -> "
                                    f'{self._pose_publisher.topic_name}, {self._markers_publisher.topic_name}')
         node.create_timer(MARKERS_PERIOD_S, self._publish_markers, clock=Clock(clock_type=ClockType.STEADY_TIME))

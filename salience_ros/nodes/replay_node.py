@@ -13,6 +13,10 @@ message and at 100 Hz wall time in between), ``wait_for_subscribers`` (s to wait
 message until every data topic has a subscriber; 0 = no wait), ``qos_depth`` (publishers are
 reliable, keep-last, volatile).
 
+Namespaces: in ``/`` the topics are published as recorded (``/camera/image_raw``); a namespaced
+replay (``-r __ns:=/robot1``) publishes them in its namespace (``/robot1/camera/image_raw``), a
+``remap`` target as given; ``/clock`` stays global. ``/diagnostics``: progress every second.
+
 Timing: message *i* is published at ``t0 + (stamp_i - stamp_0) / rate`` on a monotonic clock
 (absolute deadlines, so lateness never accumulates).
 Exit codes: 0 done (or interrupted), 2 bad parameters / unreadable bag (one error line).  A bag that
@@ -41,7 +45,9 @@ from rosgraph_msgs.msg import Clock
 
 from ..io.bags import BagError, BagReader
 from . import declarations
-from .toolkit import declare_parameters, final_log, reliable, run
+from diagnostic_msgs.msg import DiagnosticStatus
+
+from .toolkit import NodeDiagnostics, declare_parameters, final_log, reliable, run
 
 NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -109,10 +115,12 @@ class ReplayNode(Node):
         super().__init__(node_name, **kwargs)
         self._bag: BagReader | None = None
         self._stop = threading.Event()
+        self._state, self._bag_time_ns = 'starting', None  # (_done: set when play begins)
         try:
             self._read_parameters()
             self._open_bag()
             self._create_publishers()
+            self.diagnostics = NodeDiagnostics(self, values=self._figures, state=self._status)
         except BaseException:
             self._close_bag()
             raise
@@ -173,7 +181,7 @@ class ReplayNode(Node):
         outputs_seen: dict[str, str] = {}
         for topic in self.selected_topics:
             msgtype = self._bag.topics[topic].msgtype
-            out = self.remaps.get(topic, topic)
+            out = self.remaps.get(topic, self.in_namespace(topic))
             if out in outputs_seen:
                 raise ReplayError(f'topics {outputs_seen[out]} and {topic} would both be published on {out}')
             outputs_seen[out] = topic
@@ -200,6 +208,24 @@ class ReplayNode(Node):
         if self.publish_clock:
             self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, reliable(10))
         self.total_messages = sum(self._bag.topics[t].count for t in self._publishers_by_topic)
+
+    def in_namespace(self, topic: str) -> str:
+        """Return ``topic`` as published: as recorded in ``/``, else inside the node's namespace."""
+        return topic if self.get_namespace() == '/' else topic.lstrip('/')
+
+    def _figures(self) -> dict:
+        bag = self._bag
+        if bag is None:
+            return {'state': self._state}
+        time_s = '' if self._bag_time_ns is None else f'{(self._bag_time_ns - bag.start_ns) / 1e9:.2f}'
+        done, total = getattr(self, '_done', 0), self.total_messages
+        return {'state': self._state, 'messages_published': done, 'messages_total': total,
+                'progress_percent': f'{100.0 * done / total if total else 100.0:.1f}', 'bag_time_s': time_s,
+                'bag_duration_s': f'{bag.duration_ns / 1e9:.2f}', 'rate': self.rate, 'loop': self.loop}
+
+    def _status(self) -> tuple[int, str]:
+        levels = {'read error': DiagnosticStatus.ERROR, 'waiting for subscribers': DiagnosticStatus.WARN}
+        return levels.get(self._state, DiagnosticStatus.OK), self._state
 
     # -- playback ------------------------------------------------------------
     def stop(self) -> None:
@@ -265,11 +291,14 @@ class ReplayNode(Node):
         started = time.monotonic()
         interrupted = False
         try:
+            self._state = 'waiting for subscribers'
             self._wait_for_subscribers()
+            self._state = 'playing'
             self._play_iterations(counts)
         except (KeyboardInterrupt, ExternalShutdownException):
             interrupted = True  # SIGINT: summary below, then main() shuts down
         except BagError:
+            self._state = 'read error'
             # a damaged bag: what was published so far is delivered (acked), then the error
             # line and exit 2 (main); a clean partial replay, never a traceback
             self._finish(counts, self._done, time.monotonic() - started, False,
@@ -280,6 +309,7 @@ class ReplayNode(Node):
                 raise
             interrupted = True  # publish raced with a shutdown (SIGINT / SIGTERM)
         interrupted = interrupted or self._stop.is_set() or not self.context.ok()
+        self._state = 'interrupted' if interrupted else 'done'
         self._finish(counts, self._done, time.monotonic() - started, interrupted)
         return counts
 
@@ -306,6 +336,7 @@ class ReplayNode(Node):
                 self._publishers_by_topic[topic].publish(raw)
                 counts[self.output_topics[topic]] += 1
                 self._done += 1
+                self._bag_time_ns = stamp
                 in_iteration += 1
                 now = time.monotonic()
                 if now - last_progress >= PROGRESS_PERIOD_S:
@@ -339,6 +370,7 @@ class ReplayNode(Node):
                     pub.wait_for_all_acked(Duration(seconds=FINAL_ACK_TIMEOUT_S))
                 except Exception:  # context shut down by a signal meanwhile
                     break
+            self.diagnostics.publish(wait_s=1.0)  # the last status: done (or the read error)
         per_topic = ', '.join(f'{t}: {counts.get(t, 0)}' for t in self.output_topics.values())
         word = word or ('interrupted' if interrupted else 'done')
         final_log(self, 'info', f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})')  # also after a signal

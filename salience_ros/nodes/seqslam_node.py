@@ -1,4 +1,7 @@
-"""SeqSLAM node: processed frames in, matched template indices out on /place_match.
+"""SeqSLAM node: processed frames in (``salience/frame``), matched template indices out on ``place_match``.
+
+Every name is relative (``-r __ns:=/robot1`` moves them all, ``-r place_match:=...`` one), the
+service is private (``~/save_map``); health goes to ``/diagnostics`` every second.
 
 Output contract (geometry_msgs/msg/PointStamped, one message per query frame):
 
@@ -9,8 +12,8 @@ Output contract (geometry_msgs/msg/PointStamped, one message per query frame):
   off the start of the map, a far winner right after the local search fell back to the full one);
 * ``point.z``: query frame index (0-based, counting the frames this node matched).
 
-``/place_match`` carries the accepted matches (a full sequence and score >= ``match_threshold``:
-never a NaN ``point.y``), ``/place_match/candidates`` every query frame's best candidate,
+``place_match`` carries the accepted matches (a full sequence and score >= ``match_threshold``:
+never a NaN ``point.y``), ``place_match/candidates`` every query frame's best candidate,
 accepted or not (a partial one with its best-guess template and ``point.y`` NaN).
 
 Input that is not a frame of this node's map is skipped, counted and logged with its reason
@@ -52,7 +55,8 @@ from ..io.parameters import CHOICES, SettingsError, mask_from_file, seqslam_opti
 from ..io.positions import stamp_ns
 from . import declarations
 from .match_outputs import MatchOutputs
-from .toolkit import LATCHED, RELIABLE, ThrottledWarnings, ValidatedParameters, final_log, mask_message, match_message, run
+from .toolkit import (LATCHED, RELIABLE, NodeDiagnostics, ThrottledWarnings, ValidatedParameters, final_log,
+                      mask_message, match_message, run)
 
 NAME = "seqslam_node"
 #: A kind of skipped frame / stamp warning is logged at most once per this many seconds.
@@ -78,19 +82,23 @@ class SeqSLAMNode(Node):
         values = self._parameter_guard.declare({**declarations.seqslam_node(), **declarations.seqslam_node_outputs()})
         self._settings = values
         self._mask = self._mask_from(values["mask"], values["mask_file"], values["mask_rows"], values["mask_cols"])
-        self._match_publisher = self.create_publisher(PointStamped, "/place_match", RELIABLE)
-        self._candidate_publisher = self.create_publisher(PointStamped, "/place_match/candidates", RELIABLE)
-        self._mask_publisher = self.create_publisher(Float32MultiArray, "/salience/mask", LATCHED)
+        self._mask_source = 'mask_file' if values['mask_file'] else 'mask'
+        self._match_publisher = self.create_publisher(PointStamped, 'place_match', RELIABLE)
+        self._candidate_publisher = self.create_publisher(PointStamped, 'place_match/candidates', RELIABLE)
+        self._mask_publisher = self.create_publisher(Float32MultiArray, 'salience/mask', LATCHED)
         self._outputs = MatchOutputs(self, values)
         self._load_map(values["map_path"], values["map_load_failure"])
         self._publish_mask()
         self.create_service(Trigger, "~/save_map", self._on_save_map)
-        self.create_subscription(Image, values["frame_topic"], self._on_frame, RELIABLE)
+        frames = self.create_subscription(Image, values["frame_topic"], self._on_frame, RELIABLE)
+        self.diagnostics = NodeDiagnostics(self, expects='frames', timeout_s=values['input_timeout'],
+                                           values=self._figures)
         self.create_timer(10.0, self._log_statistics)
         if values["map_save_period"] > 0:
             self.create_timer(values["map_save_period"], self._periodic_save)
         self.get_logger().info(
-            f"ready: {values['frame_topic']} -> /place_match, mode {values['mode']}, ds {values['ds']}, "
+            f'ready: {frames.topic_name} -> {self._match_publisher.topic_name}, '
+            f"{self._candidate_publisher.topic_name}, mode {values['mode']}, ds {values['ds']}, "
             f"{self.template_count} templates, reference_frames {values['reference_frames']}, "
             f"mask {values['mask_rows']}x{values['mask_cols']}")
 
@@ -138,6 +146,7 @@ class SeqSLAMNode(Node):
         if "mask" in changes or "mask_file" in changes:
             mask_file = self.get_parameter("mask_file").value
             source = "mask" if "mask" in changes else "mask_file"
+            self._mask_source = f'{source} (set at {self.get_clock().now().nanoseconds / 1e9:.1f} s)'
             self._mask = self._mask_from(self.get_parameter("mask").value, mask_file if source == "mask_file" else "",
                                          self._settings["mask_rows"], self._settings["mask_cols"])
             if self._matcher is not None:
@@ -222,7 +231,16 @@ class SeqSLAMNode(Node):
         self._mask_publisher.publish(mask_message(self._mask.astype(np.float32).tolist(),
                                                   rows=self._settings["mask_rows"], cols=self._settings["mask_cols"]))
 
+    def _figures(self) -> dict:
+        ms = 1000.0 * self._match_seconds / max(self._queries, 1)
+        return {'templates': self.template_count, 'queries': self._queries, 'accepted': self._accepted,
+                'duplicate_stamps': self._stamp_warnings.counts['duplicate'],
+                'out_of_order_stamps': self._stamp_warnings.counts['out of order'],
+                'ms_per_query': f'{ms:.2f}', 'mask': np.round(self._mask, 3).tolist(),
+                'mask_source': self._mask_source, 'mode': self._settings['mode']}
+
     def _on_frame(self, message: Image) -> None:
+        self.diagnostics.received()
         try:
             frame = mono8_frame(message)
             if self._matcher is None:
@@ -233,6 +251,7 @@ class SeqSLAMNode(Node):
                                      f"{grid.width}x{grid.height}")
         except ValueError as error:  # ImageMessageError (one class per kind) or the core's reason
             skipped = self._skipped
+            self.diagnostics.skip(ThrottledWarnings.kind_of(error))
             skipped.warn_error(error, lambda count, error=error: f"skipped frame ({skipped.total} so far, {count} like it): "
                                                     f"{error}")
             return
@@ -247,6 +266,7 @@ class SeqSLAMNode(Node):
         self._frames += 1
         if self._settings["mode"] == "localise" and self._frames <= self._settings["reference_frames"]:
             self._store(frame, stamp)
+            self.diagnostics.sent(stamp)
             return
         start = time.perf_counter()
         exclude = self._settings["exclude_recent"] if self._settings["mode"] == "map" else 0
@@ -264,6 +284,7 @@ class SeqSLAMNode(Node):
                 self._outputs.matched(message.header, frame, match, self._matcher)
         if self._settings["mode"] == "map":
             self._store(frame, stamp)
+        self.diagnostics.sent(stamp)
 
     def _store(self, frame: np.ndarray, stamp: int) -> None:
         index, created = self._matcher.learn_template(frame)

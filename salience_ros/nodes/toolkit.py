@@ -1,5 +1,9 @@
-"""What every node of the package shares: QoS profiles, message builders, parameter descriptors,
-declaration and validation, throttled warnings keyed by kind, main()."""
+"""What every node of the package shares: QoS profiles, sensor subscriptions, /diagnostics, message
+builders, parameter descriptors, declaration and validation, throttled warnings keyed by kind, main().
+
+Over 400 lines on purpose: what every node shares in one import, so that the nodes stay thin and
+behave alike (names, QoS, health, parameters, start and stop).
+"""
 from __future__ import annotations
 
 import os
@@ -11,15 +15,19 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException, NameValidationException,
                                ParameterException)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from std_msgs.msg import Float32MultiArray, MultiArrayDimension
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from std_msgs.msg import Float32MultiArray, Header, MultiArrayDimension
 
 from ..io.parameter_files import SettingsError, Setting, addresses, read_parameter_file, setting_from_override
 from ..io.parameters import unknown_parameter
@@ -42,6 +50,127 @@ def sensor_qos(depth: int = 10) -> QoSProfile:
     """Sensor data: best effort, volatile, keep-last ``depth`` (what camera drivers publish with)."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=qos_profile_sensor_data.reliability,
                       durability=qos_profile_sensor_data.durability)
+
+
+#: Where every node's health goes (absolute: diagnostic aggregators listen there, whatever the
+#: namespace; the status name is the node's fully qualified name).
+DIAGNOSTICS_TOPIC = '/diagnostics'
+DIAGNOSTICS_PERIOD_S = 1.0
+#: Parameters rclpy declares for a subscription made with qos_overrides enabled.
+QOS_OVERRIDES = 'qos_overrides.'
+
+
+def sensor_subscription(node: Node, message_type, topic: str, callback, *, depth: int):
+    """Subscribe to sensor data: best effort, volatile, keep-last ``depth`` by default.
+
+    A best-effort subscription hears reliable and best-effort publishers alike. Its
+    reliability, history and depth can be set at start with rclpy's parameters
+    ``qos_overrides.<resolved topic>.subscription.<policy>`` (``salience-ros run`` makes the
+    replayed inputs reliable so that no frame is lost).
+    """
+    return node.create_subscription(
+        message_type, topic, callback, sensor_qos(depth),
+        qos_overriding_options=QoSOverridingOptions.with_default_policies())
+
+
+def qos_text(endpoint) -> str:
+    """Return an endpoint's reliability and depth in words: ``best effort, depth 10``."""
+    profile = endpoint.qos_profile
+    word = 'reliable' if profile.reliability == ReliabilityPolicy.RELIABLE else 'best effort'
+    return f'{word}, depth {profile.depth}'
+
+
+class NodeDiagnostics:
+    """A node's health on ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``) every second.
+
+    The timer runs on the steady clock, so the status keeps coming when the node clock stops
+    (sim time without ``/clock``, a paused bag): that is when it matters. The header stamp is the
+    node clock's. One ``DiagnosticStatus``: ``name`` the node's fully qualified name,
+    ``hardware_id`` empty, ``values`` the keys of :meth:`values` and the node's own.
+
+    Levels: ERROR when the node expects input (``expects``) and none came for ``timeout_s``
+    seconds after some had come (0 = never); WARN when inputs were skipped in the last period or
+    none has come yet; else OK. ``state()`` of the node may return a worse (level, message).
+    """
+
+    def __init__(self, node: Node, *, expects: str = '', timeout_s: float = 0.0,
+                 values: Callable[[], dict] = dict,
+                 state: Callable[[], tuple[int, str] | None] = lambda: None) -> None:
+        self._node = node
+        self._expects = expects
+        self._timeout_ns = int(timeout_s * 1e9)
+        self._values = values
+        self._state = state
+        self.frames_in = self.frames_out = 0
+        self.skipped: Counter[str] = Counter()
+        self._skipped_before = 0
+        self._latency = [0.0, 0]
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_input_ns: int | None = None
+        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
+        node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish, clock=self._steady)
+
+    def received(self) -> None:
+        """Count one input (a frame)."""
+        self.frames_in += 1
+        self._last_input_ns = self._steady.now().nanoseconds
+
+    def sent(self, stamp_ns: int | None = None) -> None:
+        """Count one output; ``stamp_ns``: its input's stamp, for the latency (node clock)."""
+        self.frames_out += 1
+        if stamp_ns is not None:
+            self._latency[0] += (self._node.get_clock().now().nanoseconds - stamp_ns) / 1e6
+            self._latency[1] += 1
+
+    def skip(self, reason: str) -> None:
+        """Count one input skipped for ``reason`` (a short kind: ``wrong size``)."""
+        self.skipped[reason] += 1
+
+    def values(self) -> dict:
+        """Return the common keys (and empties the last period's figures)."""
+        total = sum(self.skipped.values())
+        since = ('' if self._last_input_ns is None
+                 else f'{(self._steady.now().nanoseconds - self._last_input_ns) / 1e9:.1f}')
+        latency = f'{self._latency[0] / self._latency[1]:.1f}' if self._latency[1] else ''
+        result = {'frames_in': self.frames_in, 'frames_out': self.frames_out, 'skipped': total,
+                  'skipped_last_period': total - self._skipped_before, 'latency_ms': latency,
+                  'seconds_since_input': since}
+        result.update({f'skipped {reason}': count for reason, count in sorted(self.skipped.items())})
+        self._skipped_before, self._latency = total, [0.0, 0]
+        return result
+
+    def status(self) -> DiagnosticStatus:
+        """Return the node's status now (see the class doc for the levels)."""
+        values = self.values()
+        level, message = DiagnosticStatus.OK, 'running'
+        if self._expects and self._last_input_ns is None:
+            level, message = DiagnosticStatus.WARN, f'no {self._expects} yet'
+        elif (self._expects and self._timeout_ns > 0
+              and self._steady.now().nanoseconds - self._last_input_ns > self._timeout_ns):
+            level = DiagnosticStatus.ERROR
+            message = f'no {self._expects} for {values["seconds_since_input"]} s'
+        elif values['skipped_last_period']:
+            level = DiagnosticStatus.WARN
+            message = f'{values["skipped_last_period"]} skipped in the last period'
+        worse = self._state()
+        if worse is not None and worse[0] >= level:
+            level, message = worse
+        values.update(self._values())
+        return DiagnosticStatus(
+            level=level, name=self._node.get_fully_qualified_name(), message=message,
+            hardware_id='', values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+
+    def publish(self, *, wait_s: float = 0.0) -> None:
+        """Publish the status now (the timer calls it every second); ``wait_s``: then wait as long
+        for the subscribers to have it (a last status before the process ends)."""
+        try:
+            header = Header(stamp=self._node.get_clock().now().to_msg())
+            self._publisher.publish(DiagnosticArray(header=header, status=[self.status()]))
+            if wait_s > 0:
+                self._publisher.wait_for_all_acked(Duration(seconds=wait_s))
+        except Exception:  # noqa: BLE001 - the context went down (a stop signal) under the call
+            if self._node.context.ok():
+                raise
 
 
 def match_message(header, *, template_index: int, score: float, query_index: int) -> PointStamped:
@@ -148,7 +277,8 @@ def declare_parameters(node: Node, specification: dict[str, tuple[object, Parame
     fqn = node.get_fully_qualified_name()
     unknown = {}
     for setting in _start_up:
-        if addresses(setting.section, fqn) and not setting.wildcard and not node.has_parameter(setting.name):
+        if (addresses(setting.section, fqn) and not setting.wildcard and not node.has_parameter(setting.name)
+                and not setting.name.startswith(QOS_OVERRIDES)):  # declared with the subscriptions
             where = "" if setting.source == "-p" else f"--params-file {setting.source}: section {setting.section!r}: "
             unknown.setdefault(setting.name, where + unknown_parameter(node.get_name(), setting.name, specification))
     if unknown:

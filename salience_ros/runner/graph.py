@@ -2,8 +2,9 @@
 
 Each :class:`GraphNode` names a node, how it is started (``python -m`` module, ``ros2 run``
 executable), its parameter file in ``config/``, the parameters set on top of that file, the
-topics it publishes and subscribes (the shipped defaults), and whether it runs only with the
-learner. Plain data: no rclpy, no launch package (the launch file imports this module).
+topics it publishes and subscribes (resolved in the root namespace, where ``run`` starts the
+graph: the nodes' names are relative, a namespace moves them all), and whether it runs only with
+the learner. Plain data: no rclpy, no launch package (the launch file imports this module).
 
 replay -> ``/camera/image_raw`` -> camera_node -> ``/salience/frame`` -> seqslam_node ->
 ``/place_match``, ``/place_match/candidates``, ``/salience/mask``, ``/place_match/pose``,
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from ..io.share import PACKAGE_NAME as PACKAGE  # noqa: F401 - the launch file reads it here
 
+#: The bags' topics (recorded absolute; the replay lands them in its namespace).
 IMAGE_TOPIC = "/camera/image_raw"
 GROUND_TRUTH_TOPIC = "/ground_truth/pose"
 CLOCK_TOPIC = "/clock"
@@ -30,13 +32,16 @@ LEARNED_MASK_TOPIC = "/salience/learned_mask"
 MATCH_POSE_TOPIC = '/place_match/pose'
 MATCH_IMAGE_TOPIC = '/place_match/image'
 MATCH_MARKERS_TOPIC = '/place_match/markers'
+#: Every node's health (absolute: the status names tell the nodes apart).
+DIAGNOSTICS_TOPIC = '/diagnostics'
 
 #: What the runner records to ``OUT/place_match``: topic -> message type.
 RECORDED = {MATCH_TOPIC: "geometry_msgs/msg/PointStamped",
             CANDIDATES_TOPIC: "geometry_msgs/msg/PointStamped",
             MASK_TOPIC: "std_msgs/msg/Float32MultiArray",
             MATCH_POSE_TOPIC: 'geometry_msgs/msg/PoseWithCovarianceStamped',
-            MATCH_MARKERS_TOPIC: 'visualization_msgs/msg/MarkerArray'}
+            MATCH_MARKERS_TOPIC: 'visualization_msgs/msg/MarkerArray',
+            DIAGNOSTICS_TOPIC: 'diagnostic_msgs/msg/DiagnosticArray'}
 
 
 @dataclass(frozen=True)
@@ -67,26 +72,43 @@ class GraphNode:
         return self.name.removesuffix("_node")
 
 
-SIM_TIME = {"use_sim_time": True}
+
+def relative(topic: str) -> str:
+    """Return ``topic`` as a node parameter names it: relative (``/camera/image_raw`` -> ``camera/image_raw``)."""
+    return topic.lstrip('/')
+
+
+def reliable_input(topic: str) -> str:
+    """Return the parameter that makes a sensor input on ``topic`` (resolved) reliable: ``run`` sets it,
+    so that the replay loses no frame (the nodes' default is best effort)."""
+    return f'qos_overrides.{topic}.subscription.reliability'
+
+
+SIM_TIME = {'use_sim_time': 'use_sim_time'}  #: parameter -> launch argument
 
 CAMERA = GraphNode(
     name="camera_node", module="salience_ros.nodes.camera_node", executable="camera_node",
-    params_file="camera_node.yaml", publishes=(FRAME_TOPIC,), subscribes=(IMAGE_TOPIC,), fixed=SIM_TIME)
+    params_file="camera_node.yaml", publishes=(FRAME_TOPIC, DIAGNOSTICS_TOPIC), subscribes=(IMAGE_TOPIC,),
+    fixed={'input_topic': relative(IMAGE_TOPIC)}, per_run=('use_sim_time', reliable_input(IMAGE_TOPIC)),
+    launch_arguments=SIM_TIME)
 SEQSLAM = GraphNode(
     name="seqslam_node", module="salience_ros.nodes.seqslam_node", executable="seqslam_node",
     params_file="seqslam_node.yaml",
-    publishes=(MATCH_TOPIC, CANDIDATES_TOPIC, MASK_TOPIC, MATCH_POSE_TOPIC, MATCH_IMAGE_TOPIC, MATCH_MARKERS_TOPIC),
-    subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC), fixed={**SIM_TIME, 'pose_topic': GROUND_TRUTH_TOPIC},
-    per_run=("reference_frames", "map_path"),
-    launch_arguments={"reference_frames": "reference_frames"})
+    publishes=(MATCH_TOPIC, CANDIDATES_TOPIC, MASK_TOPIC, MATCH_POSE_TOPIC, MATCH_IMAGE_TOPIC, MATCH_MARKERS_TOPIC,
+               DIAGNOSTICS_TOPIC),
+    subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC), fixed={'pose_topic': relative(GROUND_TRUTH_TOPIC)},
+    per_run=("reference_frames", "map_path", 'use_sim_time', reliable_input(GROUND_TRUTH_TOPIC)),
+    launch_arguments={"reference_frames": "reference_frames", **SIM_TIME})
 LEARNER = GraphNode(
     name="learner_node", module="salience_ros.nodes.learner_node", executable="learner_node",
-    params_file="learner_node.yaml", publishes=(LEARNED_MASK_TOPIC,), subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC),
-    fixed=SIM_TIME, per_run=("reference_frames", "match_tolerance_m", "update_period"),
-    launch_arguments={"reference_frames": "reference_frames"}, learner_only=True)
+    params_file="learner_node.yaml", publishes=(LEARNED_MASK_TOPIC, DIAGNOSTICS_TOPIC), subscribes=(FRAME_TOPIC, GROUND_TRUTH_TOPIC),
+    per_run=("reference_frames", "match_tolerance_m", "update_period", 'use_sim_time',
+             reliable_input(GROUND_TRUTH_TOPIC)),
+    launch_arguments={"reference_frames": "reference_frames", **SIM_TIME}, learner_only=True)
 REPLAY = GraphNode(
     name="replay_node", module="salience_ros.nodes.replay_node", executable="replay_node",
-    params_file="replay_node.yaml", publishes=(IMAGE_TOPIC, GROUND_TRUTH_TOPIC, CLOCK_TOPIC), subscribes=(),
+    params_file="replay_node.yaml", publishes=(IMAGE_TOPIC, GROUND_TRUTH_TOPIC, CLOCK_TOPIC, DIAGNOSTICS_TOPIC),
+    subscribes=(),
     fixed={"wait_for_subscribers": 30.0, "publish_clock": True}, per_run=("bag_path", "rate", "topics"),
     launch_arguments={"bag_path": "bag", "rate": "rate"}, replay=True)
 
@@ -100,6 +122,8 @@ LAUNCH_ARGUMENTS = {
     "reference_frames": ("0", "the first N frames become the map (localise mode)"),
     "rate": ("1.0", "replay speed factor"),
     "learn": ("false", "also run the UCS learner node"),
+    "use_sim_time": ("false", "the nodes follow /clock: set true with bag:=PATH (the replay publishes /clock); "
+                              "without a /clock publisher their timers never fire"),
 }
 
 

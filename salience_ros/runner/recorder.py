@@ -218,6 +218,7 @@ class Recorder:
 
     def record(self) -> None:
         """Subscribe to the recorded topics and ``/clock`` (once)."""
+        from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PointStamped, PoseWithCovarianceStamped
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float32MultiArray
@@ -232,7 +233,8 @@ class Recorder:
                                  (graph.CANDIDATES_TOPIC, queue, PointStamped),
                                  (graph.MASK_TOPIC, LATCHED, Float32MultiArray),
                                  (graph.MATCH_POSE_TOPIC, queue, PoseWithCovarianceStamped),
-                                 (graph.MATCH_MARKERS_TOPIC, LATCHED, MarkerArray)):
+                                 (graph.MATCH_MARKERS_TOPIC, LATCHED, MarkerArray),
+                                 (graph.DIAGNOSTICS_TOPIC, queue, DiagnosticArray)):
             self._subscriptions[topic] = self.node.create_subscription(
                 kind, topic, lambda raw, t=topic: self.recording.add(t, raw), qos, raw=True)
         self.node.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, reliable(10))

@@ -163,6 +163,9 @@ def _echo(name: str, line: str) -> None:
 def start_nodes(processes: ProcessManager, plan: RunPlan, *, learn_period: float, tolerance_m: float,
                 templates: Path) -> dict[str, ManagedProcess]:
     """Start the pipeline nodes of :func:`graph.pipeline` with this run's parameters: node name -> process."""
+    # bag time, and the replayed sensor inputs reliable (best effort by default): no frame lost
+    common = {'use_sim_time': True, graph.reliable_input(graph.IMAGE_TOPIC): 'reliable',
+              graph.reliable_input(graph.GROUND_TRUTH_TOPIC): 'reliable'}
     per_run = {
         graph.SEQSLAM.name: {"reference_frames": plan.reference_frames, "map_path": str(templates)},
         graph.CAMERA.name: {},
@@ -171,7 +174,8 @@ def start_nodes(processes: ProcessManager, plan: RunPlan, *, learn_period: float
     }
     started = {}
     for node in graph.pipeline(learn=learn_period > 0):
-        arguments = graph.ros_arguments(node, config=config_dir(), values=per_run[node.name],
+        values = per_run[node.name] | {name: value for name, value in common.items() if name in node.per_run}
+        arguments = graph.ros_arguments(node, config=config_dir(), values=values,
                                         params_files=plan.params_files,
                                         overrides=plan.overrides if node is graph.SEQSLAM else ())
         started[node.name] = processes.start(python_module(node.module, *arguments), name=node.label)

@@ -64,7 +64,7 @@ def test_camera_node_skips_every_kind_of_bad_image_and_keeps_the_good(rclpy_cont
     camera = _camera(processes, ros_env, "-p", "max_pixels:=100000")
     probe = Probe(rclpy_context)
     frames = probe.record(Image, "/salience/frame")
-    publisher = probe.node.create_publisher(Image, "/camera/image_raw", RELIABLE)
+    publisher = probe.node.create_publisher(Image, "/image_raw", RELIABLE)
     probe.connected(publisher, "/salience/frame")
     rng = np.random.default_rng(5)
     messages, good = [], []

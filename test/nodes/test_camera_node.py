@@ -38,7 +38,7 @@ class Camera(Probe):
 
     def __init__(self, context, message_type):
         super().__init__(context, "camera_probe")
-        self.input = self.node.create_publisher(message_type, "/camera/image_raw", RELIABLE)
+        self.input = self.node.create_publisher(message_type, "/image_raw", RELIABLE)
         self.frames = self.record(Image, "/salience/frame")
 
     def send(self, messages):

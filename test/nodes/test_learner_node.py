@@ -165,7 +165,7 @@ def _set(probe: Probe, name: str, value, kind) -> object:
 
 def _status(array: DiagnosticArray) -> dict | None:
     for status in array.status:
-        if status.name == "learner_node":
+        if status.name == "/learner_node":
             return {"message": status.message, **{kv.key: kv.value for kv in status.values}}
     return None
 

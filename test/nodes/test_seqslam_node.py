@@ -79,7 +79,7 @@ def test_frames_in_matches_out_with_the_query_stamps(rclpy_context, ros_env, pro
         [sys.executable, "-m", "salience_ros.nodes.camera_node", "--ros-args", "--params-file",
          "config/camera_node.yaml", "-p", "input_depth:=200"], env=ros_env, ready="ready:", timeout=60, name="camera")
     _seqslam(processes, ros_env)
-    probe = GraphProbe(rclpy_context, "/camera/image_raw")
+    probe = GraphProbe(rclpy_context, "/image_raw")
     probe.wait_connected()
     places = place_images(PLACES, seed=63, height=128, width=256)
     probe.send(places, first_stamp=0)

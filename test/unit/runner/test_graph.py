@@ -26,17 +26,22 @@ def test_each_node_matches_its_module_and_parameter_file(node):
     assert node.executable == node.name and node.module.endswith("." + node.name)
     parameters = _section(node)
     for name in [*node.per_run, *node.fixed, *node.launch_arguments]:
-        assert name == "use_sim_time" or name in parameters, (node.name, name)
+        assert name == "use_sim_time" or name.startswith("qos_overrides.") or name in parameters, (node.name, name)
     assert set(node.launch_arguments.values()) <= set(graph.LAUNCH_ARGUMENTS)
 
 
 def test_topics_are_the_parameter_files_topics_and_connect():
     camera, seqslam, learner = (_section(n) for n in (graph.CAMERA, graph.SEQSLAM, graph.LEARNER))
-    assert graph.CAMERA.subscribes == (camera["input_topic"],) == (graph.IMAGE_TOPIC,)
-    assert graph.CAMERA.publishes == (camera["output_topic"],) == (graph.FRAME_TOPIC,)
-    assert graph.SEQSLAM.subscribes == (seqslam["frame_topic"], graph.SEQSLAM.fixed["pose_topic"])
-    assert graph.SEQSLAM.fixed["pose_topic"] == graph.GROUND_TRUTH_TOPIC  # template poses in a run
-    assert graph.LEARNER.subscribes == (learner["frame_topic"], learner["ground_truth_topic"])
+    # the nodes' names are relative; the graph's are resolved in / (where run starts it)
+    assert camera["input_topic"] == "image_raw"  # the conventional camera input, remapped by the graph
+    assert graph.CAMERA.subscribes == ("/" + graph.CAMERA.fixed["input_topic"],) == (graph.IMAGE_TOPIC,)
+    assert graph.CAMERA.publishes == ("/" + camera["output_topic"], graph.DIAGNOSTICS_TOPIC)
+    assert graph.CAMERA.publishes[0] == graph.FRAME_TOPIC
+    assert graph.SEQSLAM.subscribes == ("/" + seqslam["frame_topic"], "/" + graph.SEQSLAM.fixed["pose_topic"])
+    assert "/" + graph.SEQSLAM.fixed["pose_topic"] == graph.GROUND_TRUTH_TOPIC  # template poses in a run
+    assert graph.LEARNER.subscribes == ("/" + learner["frame_topic"], "/" + learner["ground_truth_topic"])
+    for section in (camera, seqslam, learner):
+        assert not any(str(v).startswith("/") for k, v in section.items() if k.endswith(("_topic", "_node")))
     assert set(graph.RECORDED) <= set(graph.SEQSLAM.publishes)
     published = {topic for node in graph.NODES for topic in node.publishes}
     for node in graph.NODES:
@@ -55,8 +60,7 @@ def test_ros_arguments_follow_the_description(tmp_path):
     assert graph.ros_arguments(graph.SEQSLAM, config=config, values={"reference_frames": 300},
                                params_files=[extra], overrides=["ds:=10"]) == [
         "--ros-args", "--params-file", str(config / "seqslam_node.yaml"), "--params-file", str(extra),
-        "-p", "reference_frames:=300", "-p", "use_sim_time:=true", "-p", "pose_topic:=/ground_truth/pose",
-        "-p", "ds:=10"]
+        "-p", "reference_frames:=300", "-p", "pose_topic:=ground_truth/pose", "-p", "ds:=10"]
     assert graph.ros_arguments(graph.REPLAY, config=config, values={
         "bag_path": Path("/b"), "rate": 5.0, "topics": [graph.IMAGE_TOPIC]}) == [
         "--ros-args", "--params-file", str(config / "replay_node.yaml"), "-p", "bag_path:=/b", "-p", "rate:=5.0",
