@@ -34,6 +34,8 @@ TEST_COMMAND = "scripts/venv-run python -m pytest -q test"
 #: What rclpy gives every node (named in the README's text, not in the tables): name -> read-only.
 RCLPY_PARAMETERS = {"use_sim_time": False, "start_type_description_service": True}
 RCLPY_TOPICS = ("/rosout", "/parameter_events")
+#: rclpy declares these for a subscription with qos_overrides (named in the README's text).
+QOS_OVERRIDES = "qos_overrides."
 #: Start-up values the test must give; their defaults are compared with config/<node>.yaml.
 OVERRIDES = {"replay_node": {"bag_path": str(REPO_ROOT / "bags" / "demo_route")},
              "seqslam_node": {"pose_topic": "/ground_truth/pose"}}  # its subscription exists when set
@@ -215,8 +217,11 @@ def compare_parameters(node: str, rows: list[dict], declared: dict[str, dict]) -
                             f"{'read-only' if read_only else 'live'}: {declared[name]}")
         if name not in tables_text:
             problems.append(f"{node}: the README's tables part does not mention rclpy's {name}")
+    overridable = sorted(n for n in declared if n.startswith(QOS_OVERRIDES))
+    if overridable and QOS_OVERRIDES not in tables_text:
+        problems.append(f"{node}: the README's tables part does not mention {overridable}")
     table = {code(row["parameter"]): row for row in rows}
-    ours = {n: d for n, d in declared.items() if n not in RCLPY_PARAMETERS}
+    ours = {n: d for n, d in declared.items() if n not in RCLPY_PARAMETERS and not n.startswith(QOS_OVERRIDES)}
     for name in sorted(set(ours) - set(table)):
         problems.append(f"{node}: parameter {name} is declared but has no README row")
     for name in sorted(set(table) - set(ours)):
