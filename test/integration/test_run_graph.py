@@ -56,6 +56,13 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
         accepted = bag.topics["/place_match"].count if "/place_match" in bag.topics else 0
         poses = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/pose"])]
         markers = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/place_match/markers"])]
+        health = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(["/diagnostics"])]
+    # every node's health recorded (once a second: the last second of frames may come after it)
+    names = {status.name for array in health for status in array.status}
+    assert {"/camera_node", "/seqslam_node", "/replay_node"} <= names, names
+    camera = [int({kv.key: kv.value for kv in s.values}["frames_out"]) for array in health for s in array.status
+              if s.name == "/camera_node"]
+    assert camera == sorted(camera) and 0 < camera[-1] <= 600
     assert len(poses) == accepted and {p.header.frame_id for p in poses} == {"map"}  # the bag's poses' frame
     assert markers and {m.ns for m in markers[-1].markers} >= {"trajectory", "matches"}
     assert [int(c.point.z) for c in candidates] == list(range(300))
