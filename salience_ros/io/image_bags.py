@@ -10,6 +10,10 @@ Topics
 ``/ground_truth/pose`` geometry_msgs/msg/PoseStamped, ``frame_id`` "map",
 position in metres, yaw about +z; same stamps as the images.
 
+The names are absolute, as a camera driver in the ``/camera`` namespace records them; a
+namespaced replay publishes them in its namespace (``/robot1/camera/image_raw``), and the graph's
+camera node reads ``camera/image_raw`` (its own default is ``image_raw``).
+
 A bag of several traverses of one route says where each begins in its metadata's
 ``custom_data`` (:func:`traverse_info`), so ``salience-ros run`` knows where the reference
 pass ends.
