@@ -15,6 +15,8 @@ import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseStamped
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 from std_msgs.msg import Header
@@ -133,3 +135,10 @@ def test_two_graphs_in_namespaces_qos_and_diagnostics(rclpy_context, ros_env, pr
     assert stopped['frames_out'] == '5' and float(stopped['seconds_since_input']) > 1.0
     # with input_timeout 0 a stopped input is no error
     assert _latest(statuses, '/seqslam_node')['level'] != DiagnosticStatus.ERROR
+
+    # the frame size is fixed while running (the maps hold frames of one size): refused, kept
+    request = SetParameters.Request(
+        parameters=[Parameter('frame_width', Parameter.Type.INTEGER, 48).to_parameter_msg()])
+    result = probe.call(SetParameters, '/robot1/camera_node/set_parameters', request).results[0]
+    assert not result.successful and 'read-only' in result.reason.lower(), result.reason
+    assert probe.spin_until(lambda: _latest(statuses, '/robot1/camera_node')['frame_size'] == '64x32', 3)
