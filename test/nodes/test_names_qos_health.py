@@ -60,22 +60,24 @@ def _latest(statuses: list[DiagnosticArray], name: str) -> dict | None:
 def test_two_graphs_in_namespaces_qos_and_diagnostics(rclpy_context, ros_env, processes, tmp_path):
     bag = demo_slice(tmp_path / 'six', 0, 6, poses=False)
     ns = ('-r', '__ns:=/robot1')
-    camera = _node(processes, ros_env, 'camera_node', '-p', 'input_timeout:=1.0', name='camera')
-    robot_camera = _node(processes, ros_env, 'camera_node', *ns, '-p', 'input_topic:=camera/image_raw',
-                         name='robot1_camera')
+    camera = _node(processes, ros_env, 'camera_node', '-p', 'input_timeout:=1.0',
+                   name='camera')
+    robot_camera = _node(processes, ros_env, 'camera_node', *ns,
+                         '-p', 'input_topic:=camera/image_raw', name='robot1_camera')
     seqslam = _node(processes, ros_env, 'seqslam_node', *SEQSLAM, name='seqslam')
-    robot_seqslam = _node(processes, ros_env, 'seqslam_node', *ns, *SEQSLAM, name='robot1_seqslam')
+    robot_seqslam = _node(processes, ros_env, 'seqslam_node', *ns, *SEQSLAM,
+                          name='robot1_seqslam')
     learner = _node(processes, ros_env, 'learner_node', '-p', 'update_period:=0.0',
                     '-p', 'training_rate:=0.0', name='learner')
     # the logs name what the nodes resolved
     assert 'ready: /image_raw (Image, best effort, depth 100) -> /salience/frame' in camera.output
-    assert ('ready: /robot1/camera/image_raw (Image, best effort, depth 100) -> /robot1/salience/frame'
-            in robot_camera.output)
+    assert ('ready: /robot1/camera/image_raw (Image, best effort, depth 100) -> '
+            '/robot1/salience/frame' in robot_camera.output)
     assert 'ready: /salience/frame -> /place_match, /place_match/candidates' in seqslam.output
-    assert ('ready: /robot1/salience/frame -> /robot1/place_match, /robot1/place_match/candidates'
-            in robot_seqslam.output)
-    assert ('/salience/frame + /ground_truth/pose (pose, best effort, depth 1000) -> guarded mask of '
-            '/seqslam_node' in learner.output)
+    assert ('ready: /robot1/salience/frame -> /robot1/place_match, '
+            '/robot1/place_match/candidates' in robot_seqslam.output)
+    assert ('/salience/frame + /ground_truth/pose (pose, best effort, depth 1000) -> '
+            'guarded mask of /seqslam_node' in learner.output)
 
     probe = Probe(rclpy_context)
     candidates = probe.record(PointStamped, '/place_match/candidates')
@@ -125,11 +127,13 @@ def test_two_graphs_in_namespaces_qos_and_diagnostics(rclpy_context, ros_env, pr
     assert robot['frames_in'] == '6' and robot['queries'] == '3' and robot['templates'] == '3'
     assert robot['mask_source'] == 'mask' and robot['level'] == DiagnosticStatus.OK
     # the learner heard every pose of the best-effort publisher
-    assert probe.spin_until(lambda: _latest(statuses, '/learner_node')['ground_truth_in'] == '5', 5)
+    assert probe.spin_until(
+        lambda: _latest(statuses, '/learner_node')['ground_truth_in'] == '5', 5)
     assert _latest(statuses, '/learner_node')['frames_in'] == '5'
 
     # the plain camera's images stopped more than input_timeout (1 s) ago: ERROR
-    assert probe.spin_until(lambda: _latest(statuses, '/camera_node')['level'] == DiagnosticStatus.ERROR, 5)
+    assert probe.spin_until(
+        lambda: _latest(statuses, '/camera_node')['level'] == DiagnosticStatus.ERROR, 5)
     stopped = _latest(statuses, '/camera_node')
     assert stopped['message'].startswith('no images for') and stopped['frames_in'] == '5'
     assert stopped['frames_out'] == '5' and float(stopped['seconds_since_input']) > 1.0
@@ -141,4 +145,5 @@ def test_two_graphs_in_namespaces_qos_and_diagnostics(rclpy_context, ros_env, pr
         parameters=[Parameter('frame_width', Parameter.Type.INTEGER, 48).to_parameter_msg()])
     result = probe.call(SetParameters, '/robot1/camera_node/set_parameters', request).results[0]
     assert not result.successful and 'read-only' in result.reason.lower(), result.reason
-    assert probe.spin_until(lambda: _latest(statuses, '/robot1/camera_node')['frame_size'] == '64x32', 3)
+    assert probe.spin_until(
+        lambda: _latest(statuses, '/robot1/camera_node')['frame_size'] == '64x32', 3)
