@@ -1,4 +1,19 @@
-"""Place recognition metrics and the two ways a run is scored.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Place recognition metrics and the two ways a run is scored.
 
 Every query frame contributes its best candidate match with a score (higher is
 more confident) and whether that candidate is correct by ground truth. A
@@ -17,11 +32,12 @@ Offline (:func:`evaluate`): the online matcher over frame arrays, correct within
 tolerance in frames of the true template index. Over DDS (:func:`evaluate_by_position`):
 the candidates a run received, correct within a tolerance in metres of the query's position.
 """
+
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
+import time
 
 import numpy as np
 
@@ -39,36 +55,41 @@ class PrecisionRecall:
 
 
 def correct_by_index(matched, truth, *, tolerance: int) -> np.ndarray:
-    """True where a matched template index is within ``tolerance`` frames of the true one.
+    """
+    Return True where a matched template index is within ``tolerance`` frames of the true one.
 
     A negative true index means the query has no true match: never correct.
     """
     matched = np.asarray(matched, dtype=np.int64)
     truth = np.asarray(truth, dtype=np.int64)
     if matched.shape != truth.shape:
-        raise ValueError(f"matched {matched.shape} and truth {truth.shape} differ in shape")
+        raise ValueError(f'matched {matched.shape} and truth {truth.shape} differ in shape')
     if tolerance < 0:
-        raise ValueError(f"tolerance must be >= 0 frames, got {tolerance}")
+        raise ValueError(f'tolerance must be >= 0 frames, got {tolerance}')
     return (truth >= 0) & (np.abs(matched - truth) <= tolerance)
 
 
 def correct_by_distance(matched_positions, query_positions, *, tolerance_m: float) -> np.ndarray:
-    """True where the matched template lies within ``tolerance_m`` metres of the query position.
+    """
+    Return True where the matched template lies within ``tolerance_m`` metres of the query.
 
     Positions are (n, d) arrays in metres; rows with NaN are never correct.
     """
     a = np.asarray(matched_positions, dtype=np.float64)
     b = np.asarray(query_positions, dtype=np.float64)
     if a.shape != b.shape or a.ndim != 2:
-        raise ValueError(f"positions must be two (n, d) arrays of one shape, got {a.shape} and {b.shape}")
+        raise ValueError(
+            f'positions must be two (n, d) arrays of one shape, got {a.shape} and {b.shape}'
+        )
     if not tolerance_m >= 0:
-        raise ValueError(f"tolerance_m must be >= 0 metres, got {tolerance_m}")
+        raise ValueError(f'tolerance_m must be >= 0 metres, got {tolerance_m}')
     distance = np.linalg.norm(a - b, axis=1)
     return np.isfinite(distance) & (distance <= tolerance_m)
 
 
 def answered(scores) -> np.ndarray:
-    """True where a query has an answer: its score is a number (inf included), not NaN.
+    """
+    Return True where a query has an answer: its score is a number (inf included), not NaN.
 
     NaN = no answer yet (a partial sequence): never accepted, a miss for recall@1.
     """
@@ -76,7 +97,8 @@ def answered(scores) -> np.ndarray:
 
 
 def precision_recall(scores, correct, *, positives: int | None = None) -> PrecisionRecall:
-    """Precision and recall at every distinct threshold of ``scores`` (higher is better).
+    """
+    Precision and recall at every distinct threshold of ``scores`` (higher is better).
 
     ``correct``: whether each query's candidate is right. ``positives``: queries
     that have a true match (default: all, those with a NaN score included). Tied
@@ -85,16 +107,18 @@ def precision_recall(scores, correct, *, positives: int | None = None) -> Precis
     scores = np.asarray(scores, dtype=np.float64)
     correct = np.asarray(correct, dtype=bool)
     if scores.shape != correct.shape or scores.ndim != 1:
-        raise ValueError(f"scores {scores.shape} and correct {correct.shape} must be 1-D of one length")
+        raise ValueError(
+            f'scores {scores.shape} and correct {correct.shape} must be 1-D of one length'
+        )
     positives = scores.size if positives is None else int(positives)
     if positives <= 0:
-        raise ValueError(f"positives must be > 0, got {positives}")
+        raise ValueError(f'positives must be > 0, got {positives}')
     kept = answered(scores)
     scores, correct = scores[kept], correct[kept]
     if scores.size == 0:
         empty = np.zeros(0)
         return PrecisionRecall(empty, empty, empty)
-    order = np.argsort(-scores, kind="stable")
+    order = np.argsort(-scores, kind='stable')
     ranked, hits = scores[order], correct[order]
     true_positives = np.cumsum(hits)
     accepted = np.arange(1, ranked.size + 1)
@@ -113,7 +137,8 @@ def recall_at_full_precision(curve: PrecisionRecall) -> float:
 
 
 def pr_auc(curve: PrecisionRecall) -> float:
-    """Area under the precision-recall curve as average precision (0..1, higher is better).
+    """
+    Area under the precision-recall curve as average precision (0..1, higher is better).
 
     The sum over thresholds of precision times the recall gained there.
     """
@@ -124,18 +149,21 @@ def pr_auc(curve: PrecisionRecall) -> float:
 
 
 def recall_at_1(correct, *, scores=None, positives: int | None = None) -> float:
-    """Fraction of queries with a true match whose best candidate is correct (no threshold).
+    """
+    Fraction of queries with a true match whose best candidate is correct (no threshold).
 
     With ``scores``, a query whose score is NaN (no answer yet) is a miss.
     """
     correct = np.asarray(correct, dtype=bool)
     if scores is not None:
         if np.shape(scores) != correct.shape:
-            raise ValueError(f"scores {np.shape(scores)} and correct {correct.shape} differ in shape")
+            raise ValueError(
+                f'scores {np.shape(scores)} and correct {correct.shape} differ in shape'
+            )
         correct = correct & answered(scores)
     positives = correct.size if positives is None else int(positives)
     if positives <= 0:
-        raise ValueError(f"positives must be > 0, got {positives}")
+        raise ValueError(f'positives must be > 0, got {positives}')
     return float(correct.sum() / positives)
 
 
@@ -149,29 +177,46 @@ class Summary:
     queries: int
 
     @classmethod
-    def of(cls, scores, correct, *, positives: int | None = None) -> "Summary":
-        return cls.from_curve(precision_recall(scores, correct, positives=positives), correct, scores=scores,
-                              positives=positives)
+    def of(cls, scores, correct, *, positives: int | None = None) -> 'Summary':
+        return cls.from_curve(
+            precision_recall(scores, correct, positives=positives),
+            correct,
+            scores=scores,
+            positives=positives,
+        )
 
     @classmethod
-    def from_curve(cls, curve: PrecisionRecall, correct, *, scores, positives: int | None = None) -> "Summary":
-        """The figures of an already computed ``curve`` (of the same ``scores``, ``correct`` and
-        ``positives``); ``queries`` counts every query, NaN scores included."""
-        return cls(recall_at_full_precision(curve), pr_auc(curve),
-                   recall_at_1(correct, scores=scores, positives=positives), int(np.asarray(correct).size))
+    def from_curve(
+        cls, curve: PrecisionRecall, correct, *, scores, positives: int | None = None
+    ) -> 'Summary':
+        """
+        Return the figures of an already computed ``curve``.
+
+        The curve is of the same ``scores``, ``correct`` and ``positives``; ``queries`` counts
+        every query, NaN scores included.
+        """
+        return cls(
+            recall_at_full_precision(curve),
+            pr_auc(curve),
+            recall_at_1(correct, scores=scores, positives=positives),
+            int(np.asarray(correct).size),
+        )
 
 
 def threshold_at_full_precision(curve: PrecisionRecall) -> float:
     """Lowest score threshold that still gives 100% precision (inf when none does)."""
     perfect = curve.precision >= 1.0
-    return float(curve.thresholds[perfect].min()) if np.any(perfect) else float("inf")
+    return float(curve.thresholds[perfect].min()) if np.any(perfect) else float('inf')
 
 
-# -- offline: the matcher over frame arrays, truth by template index ---------------------------------
+# -- offline: the matcher over frame arrays, truth by template index
+# ---------------------------------
+
 
 @dataclass
 class Evaluation:
-    """The outcome of matching every query frame once.
+    """
+    The outcome of matching every query frame once.
 
     ``matches``: best template per query; ``scores``: its distinctiveness margin
     (higher is better; NaN for a partial sequence: never accepted, a miss for
@@ -192,31 +237,66 @@ class Evaluation:
     difference_matrix: np.ndarray | None
 
     @classmethod
-    def scored(cls, matches, scores, truth, *, tolerance: int, ms_per_frame: float,
-               difference_matrix: np.ndarray | None = None) -> "Evaluation":
+    def scored(
+        cls,
+        matches,
+        scores,
+        truth,
+        *,
+        tolerance: int,
+        ms_per_frame: float,
+        difference_matrix: np.ndarray | None = None,
+    ) -> 'Evaluation':
         """Score candidate ``matches`` against ``truth`` at ``tolerance`` frames."""
         correct = correct_by_index(matches, truth, tolerance=tolerance)
         positives = max(int(np.sum(truth >= 0)), 1)
         curve = precision_recall(scores, correct, positives=positives)
-        return cls(matches, scores, truth, correct, tolerance,
-                   Summary.from_curve(curve, correct, scores=scores, positives=positives), curve, ms_per_frame,
-                   difference_matrix)
+        return cls(
+            matches,
+            scores,
+            truth,
+            correct,
+            tolerance,
+            Summary.from_curve(curve, correct, scores=scores, positives=positives),
+            curve,
+            ms_per_frame,
+            difference_matrix,
+        )
 
-    def at_tolerance(self, tolerance: int) -> "Evaluation":
-        """The same matches scored at another tolerance (no difference matrix)."""
-        return Evaluation.scored(self.matches, self.scores, self.truth, tolerance=tolerance,
-                                 ms_per_frame=self.ms_per_frame)
+    def at_tolerance(self, tolerance: int) -> 'Evaluation':
+        """Return the same matches scored at another tolerance (no difference matrix)."""
+        return Evaluation.scored(
+            self.matches,
+            self.scores,
+            self.truth,
+            tolerance=tolerance,
+            ms_per_frame=self.ms_per_frame,
+        )
 
     def figures(self) -> dict:
-        """The headline figures as plain numbers (the ``--json`` document)."""
-        return {"recall_at_100p": self.summary.recall_at_100p, "auc": self.summary.auc,
-                "recall_at_1": self.summary.recall_at_1, "tolerance": self.tolerance,
-                "frames": int(self.matches.size), "ms_per_frame": self.ms_per_frame}
+        """Return the headline figures as plain numbers (the ``--json`` document)."""
+        return {
+            'recall_at_100p': self.summary.recall_at_100p,
+            'auc': self.summary.auc,
+            'recall_at_1': self.summary.recall_at_1,
+            'tolerance': self.tolerance,
+            'frames': int(self.matches.size),
+            'ms_per_frame': self.ms_per_frame,
+        }
 
 
-def run_matcher(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, options: SeqSLAMOptions,
-                mask=None, keep_matrix: bool = True, progress: Callable[[], object] | None = None):
-    """Match every query online against ``templates``.
+def run_matcher(
+    templates: np.ndarray,
+    queries: np.ndarray,
+    *,
+    grid: RegionGrid,
+    options: SeqSLAMOptions,
+    mask=None,
+    keep_matrix: bool = True,
+    progress: Callable[[], object] | None = None,
+):
+    """
+    Match every query online against ``templates``.
 
     ``progress``: called after each query frame. Returns (matches, scores, ms per frame,
     difference matrix or None).
@@ -239,51 +319,92 @@ def run_matcher(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid,
     return matches, scores, 1000.0 * elapsed / max(len(queries), 1), matrix
 
 
-def evaluate(templates: np.ndarray, queries: np.ndarray, *, grid: RegionGrid, options: SeqSLAMOptions,
-             mask=None, truth=None, tolerance: int = 2, keep_matrix: bool = True,
-             progress: Callable[[], object] | None = None) -> Evaluation:
+def evaluate(
+    templates: np.ndarray,
+    queries: np.ndarray,
+    *,
+    grid: RegionGrid,
+    options: SeqSLAMOptions,
+    mask=None,
+    truth=None,
+    tolerance: int = 2,
+    keep_matrix: bool = True,
+    progress: Callable[[], object] | None = None,
+) -> Evaluation:
     """Run the online matcher and score it; ``truth`` defaults to same index = same place."""
     truth = np.arange(len(queries)) if truth is None else np.asarray(truth, dtype=np.int64)
     if truth.shape != (len(queries),):
-        raise ValueError(f"truth must hold one template index per query ({len(queries)}), got shape {truth.shape}")
-    matches, scores, ms, matrix = run_matcher(templates, queries, grid=grid, options=options, mask=mask,
-                                              keep_matrix=keep_matrix, progress=progress)
-    return Evaluation.scored(matches, scores, truth, tolerance=tolerance, ms_per_frame=ms, difference_matrix=matrix)
+        raise ValueError(
+            f'truth must hold one template index per query ({len(queries)}), got shape '
+            f'{truth.shape}'
+        )
+    matches, scores, ms, matrix = run_matcher(
+        templates,
+        queries,
+        grid=grid,
+        options=options,
+        mask=mask,
+        keep_matrix=keep_matrix,
+        progress=progress,
+    )
+    return Evaluation.scored(
+        matches, scores, truth, tolerance=tolerance, ms_per_frame=ms, difference_matrix=matrix
+    )
 
 
-# -- over DDS: received candidates, truth by position -----------------------------------------------
+# -- over DDS: received candidates, truth by position
+# -----------------------------------------------
+
 
 def count_positives(reference: np.ndarray, queries: np.ndarray, *, tolerance_m: float) -> int:
-    """Query positions with some reference position within ``tolerance_m`` metres (NaN never counts).
+    """
+    Return the query positions with some reference position within ``tolerance_m`` metres.
+
+    NaN never counts.
 
     ``reference`` (m, d) and ``queries`` (n, d): positions in metres.
     """
     reference = np.asarray(reference, dtype=np.float64)
     queries = np.asarray(queries, dtype=np.float64)
     if reference.ndim != 2 or queries.ndim != 2 or reference.shape[1] != queries.shape[1]:
-        raise ValueError(f"positions must be (m, d) and (n, d) arrays, got {reference.shape} and {queries.shape}")
+        raise ValueError(
+            f'positions must be (m, d) and (n, d) arrays, got {reference.shape} and '
+            f'{queries.shape}'
+        )
     if not tolerance_m >= 0:
-        raise ValueError(f"tolerance_m must be >= 0 metres, got {tolerance_m}")
+        raise ValueError(f'tolerance_m must be >= 0 metres, got {tolerance_m}')
     count = 0
     for start in range(0, queries.shape[0], 512):
         block = queries[start:start + 512]
         distance = np.linalg.norm(block[:, None, :] - reference[None, :, :], axis=2)
-        count += int(np.sum(np.nanmin(np.where(np.isfinite(distance), distance, np.inf), axis=1) <= tolerance_m))
+        count += int(
+            np.sum(
+                np.nanmin(np.where(np.isfinite(distance), distance, np.inf), axis=1) <= tolerance_m
+            )
+        )
     return count
 
 
-def evaluate_by_position(*, matches, scores, query_stamps_ns, frame_stamps_ns, frame_positions,
-                         reference_frames: int, tolerance_m: float) -> tuple[Summary, PrecisionRecall] | None:
-    """Score the candidates a run received against the frames' positions.
+def evaluate_by_position(
+    *,
+    matches,
+    scores,
+    query_stamps_ns,
+    frame_stamps_ns,
+    frame_positions,
+    reference_frames: int,
+    tolerance_m: float,
+) -> tuple[Summary, PrecisionRecall] | None:
+    """
+    Score the candidates a run received against the frames' positions.
 
     ``matches``, ``scores``, ``query_stamps_ns``: per received candidate, the matched template
-    index, its score (higher is better; NaN: a partial sequence, never accepted, a miss for recall@1)
-    and the query frame's stamp (ns). ``frame_stamps_ns`` (n,) and ``frame_positions`` (n, d >= 2,
-    metres, NaN = unknown): every frame in replay order; the first ``reference_frames`` are the
-    templates, the rest the queries. A candidate is correct
-    when its template lies within ``tolerance_m`` metres (x, y) of its query's position;
-    ``positives`` are the queries with some template that close. None when no frame has a
-    position or nothing was received.
+    index, its score (higher is better; NaN: a partial sequence, never accepted, a miss for
+    recall@1) and the query frame's stamp (ns). ``frame_stamps_ns`` (n,) and ``frame_positions``
+    (n, d >= 2, metres, NaN = unknown): every frame in replay order; the first ``reference_frames``
+    are the templates, the rest the queries. A candidate is correct when its template lies within
+    ``tolerance_m`` metres (x, y) of its query's position; ``positives`` are the queries with some
+    template that close. None when no frame has a position or nothing was received.
     """
     matches = np.asarray(matches, dtype=np.int64)
     scores = np.asarray(scores, dtype=np.float64)
@@ -291,13 +412,19 @@ def evaluate_by_position(*, matches, scores, query_stamps_ns, frame_stamps_ns, f
     frame_stamps = np.asarray(frame_stamps_ns, dtype=np.int64)
     positions = np.asarray(frame_positions, dtype=np.float64)
     if not matches.shape == scores.shape == stamps.shape or matches.ndim != 1:
-        raise ValueError(f"matches {matches.shape}, scores {scores.shape} and query stamps {stamps.shape} "
-                         "must be 1-D of one length")
+        raise ValueError(
+            f'matches {matches.shape}, scores {scores.shape} and query stamps {stamps.shape} '
+            'must be 1-D of one length'
+        )
     if positions.ndim != 2 or positions.shape[1] < 2 or frame_stamps.shape != positions.shape[:1]:
-        raise ValueError(f"frame positions must be (n, d >= 2) with n frame stamps, got {positions.shape} and "
-                         f"{frame_stamps.shape}")
+        raise ValueError(
+            f'frame positions must be (n, d >= 2) with n frame stamps, got {positions.shape} and '
+            f'{frame_stamps.shape}'
+        )
     if not 0 <= reference_frames <= frame_stamps.size:
-        raise ValueError(f"reference_frames must be in 0..{frame_stamps.size}, got {reference_frames}")
+        raise ValueError(
+            f'reference_frames must be in 0..{frame_stamps.size}, got {reference_frames}'
+        )
     if not np.isfinite(positions[:, :2]).any() or not matches.size:
         return None
     reference = positions[:reference_frames]
@@ -310,6 +437,8 @@ def evaluate_by_position(*, matches, scores, query_stamps_ns, frame_stamps_ns, f
     query_xy = np.full((matches.size, positions.shape[1]), np.nan)
     query_xy[where >= 0] = query_positions[where[where >= 0]]
     correct = correct_by_distance(matched_xy[:, :2], query_xy[:, :2], tolerance_m=tolerance_m)
-    positives = max(count_positives(reference[:, :2], query_positions[:, :2], tolerance_m=tolerance_m), 1)
+    positives = max(
+        count_positives(reference[:, :2], query_positions[:, :2], tolerance_m=tolerance_m), 1
+    )
     curve = precision_recall(scores, correct, positives=positives)
     return Summary.from_curve(curve, correct, scores=scores, positives=positives), curve

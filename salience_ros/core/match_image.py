@@ -1,4 +1,19 @@
-"""The match image: a query frame and its matched template side by side, the region mask overlaid.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The match image: a query frame and its matched template side by side, the region mask overlaid.
 
 Layout of :func:`match_image` (``rgb8``, rows x columns x 3)::
 
@@ -13,6 +28,7 @@ Layout of :func:`match_image` (``rgb8``, rows x columns x 3)::
   colour red (255, 0, 0) at weight 0 shading to green (0, 255, 0) at the mask's largest weight
   (linear in weight / largest weight), and the region borders are 1 px yellow lines.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,7 +60,8 @@ def _panel(frame: np.ndarray, tint: np.ndarray, border: np.ndarray, scale: int) 
 
 
 def match_image(query, template, *, grid: RegionGrid, mask) -> np.ndarray:
-    """Draw ``query`` and ``template`` (processed uint8 frames of ``grid``'s size) with ``mask``.
+    """
+    Draw ``query`` and ``template`` (processed uint8 frames of ``grid``'s size) with ``mask``.
 
     Returns the ``rgb8`` image of the module's layout; ValueError for frames of another size or
     dtype, or an invalid mask.
@@ -53,8 +70,10 @@ def match_image(query, template, *, grid: RegionGrid, mask) -> np.ndarray:
     for name, frame in (('query', query), ('template', template)):
         frame = np.asarray(frame)
         if frame.dtype != np.uint8 or frame.shape != (grid.height, grid.width):
-            raise ValueError(f'{name} must be a ({grid.height}, {grid.width}) uint8 frame, got '
-                             f'{frame.shape} {frame.dtype}')
+            raise ValueError(
+                f'{name} must be a ({grid.height}, {grid.width}) uint8 frame, got '
+                f'{frame.shape} {frame.dtype}'
+            )
         frames.append(frame)
     weights = validate_mask(mask, regions=grid.size).astype(np.float32)
     share = weights / float(weights.max())
@@ -67,4 +86,6 @@ def match_image(query, template, *, grid: RegionGrid, mask) -> np.ndarray:
     border[1:, :] |= labels[1:, :] != labels[:-1, :]
     panels = [_panel(frame, tint, border, scale) for frame in frames]
     gap = np.full((panels[0].shape[0], GAP_PX, 3), 255.0, dtype=np.float32)
-    return np.clip(np.concatenate([panels[0], gap, panels[1]], axis=1) + 0.5, 0, 255).astype(np.uint8)
+    return np.clip(np.concatenate([panels[0], gap, panels[1]], axis=1) + 0.5, 0, 255).astype(
+        np.uint8
+    )

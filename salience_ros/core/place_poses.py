@@ -1,4 +1,21 @@
-"""Poses of the stored templates and the pose of a place match, with its covariance (numpy, no ROS).
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Poses of the stored templates and the pose of a place match, with its covariance.
+
+numpy, no ROS.
 
 A pose is seven floats ``(x, y, z, qx, qy, qz, qw)``: a position in metres and a unit quaternion,
 in the frame its source gave (a frame id kept beside it). A template whose pose is unknown has a
@@ -17,6 +34,7 @@ A template-level match places the robot only to about one template's spacing alo
 (the spread: how far the route moves per query frame over the matched sequence), and a weak
 score (distinctiveness margin, higher is better) widens that.
 """
+
 from __future__ import annotations
 
 import math
@@ -44,7 +62,11 @@ def validate_pose(pose) -> np.ndarray:
 
 
 class TemplatePoses:
-    """The pose of each stored template (NaN rows where unknown) and its frame id, in template order."""
+    """
+    The pose of each stored template and its frame id, in template order.
+
+    NaN rows where unknown.
+    """
 
     def __init__(self, poses=None, frame_ids=()) -> None:
         poses = np.empty((0, 7)) if poses is None else np.array(poses, dtype=np.float64)
@@ -54,7 +76,9 @@ class TemplatePoses:
         if len(frame_ids) != poses.shape[0]:
             raise ValueError(f'{len(frame_ids)} frame ids for {poses.shape[0]} poses')
         known = ~np.all(np.isnan(poses), axis=1)
-        self._rows: list[np.ndarray | None] = [validate_pose(row) if k else None for row, k in zip(poses, known)]
+        self._rows: list[np.ndarray | None] = [
+            validate_pose(row) if k else None for row, k in zip(poses, known)
+        ]
         self._frames = [f if k else '' for f, k in zip(frame_ids, known)]
 
     @property
@@ -81,7 +105,7 @@ class TemplatePoses:
         self._frames.append('')
         return self.count - 1
 
-    def set(self, index: int, pose, frame_id: str) -> None:
+    def set(self, index: int, pose, frame_id: str) -> None:  # noqa: A003
         """Record template ``index``'s pose (validated) in ``frame_id``."""
         if not 0 <= index < self.count:
             raise ValueError(f'template {index} outside 0..{self.count - 1}')
@@ -97,13 +121,16 @@ class TemplatePoses:
 
 
 def sequence_templates(end: int, *, velocity: float, frames: int) -> np.ndarray:
-    """Return the templates of a straight sequence path, newest first.
+    """
+    Return the templates of a straight sequence path, newest first.
 
     The path ends at template ``end`` with slope ``velocity`` (templates per query frame) over
     ``frames`` query frames; indices before the first template are left out.
     """
     if end < 0 or frames < 1 or not math.isfinite(velocity):
-        raise ValueError(f'need end >= 0, frames >= 1, a finite velocity; got {end}, {frames}, {velocity}')
+        raise ValueError(
+            f'need end >= 0, frames >= 1, a finite velocity; got {end}, {frames}, {velocity}'
+        )
     back = np.rint(end - velocity * np.arange(frames)).astype(np.int64)
     return back[back >= 0]
 
@@ -117,8 +144,9 @@ def sequence_spread(positions) -> float:
     return float(np.mean(np.linalg.norm(np.diff(positions, axis=0), axis=1)))
 
 
-def match_covariance(*, score: float, spread: float, min_sigma_m: float,
-                     angle_sigma_rad: float = ANGLE_SIGMA_RAD) -> np.ndarray:
+def match_covariance(
+    *, score: float, spread: float, min_sigma_m: float, angle_sigma_rad: float = ANGLE_SIGMA_RAD
+) -> np.ndarray:
     """Return the (6, 6) covariance of a match's pose; the formula is the module's."""
     if math.isnan(score) or score < 0:
         raise ValueError(f'score must be >= 0 (a full sequence), got {score}')
@@ -131,4 +159,4 @@ def match_covariance(*, score: float, spread: float, min_sigma_m: float,
     k = 1.0 + 1.0 / max(score, SCORE_FLOOR)
     sigma_p = k * max(spread, min_sigma_m)
     sigma_a = k * angle_sigma_rad
-    return np.diag([sigma_p ** 2] * 3 + [sigma_a ** 2] * 3)
+    return np.diag([sigma_p**2] * 3 + [sigma_a**2] * 3)

@@ -1,6 +1,21 @@
-"""Replay node: a rosbag2 bag (mcap or sqlite3) published as its recorded CDR bytes.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-    python -m salience_ros.nodes.replay_node --ros-args -p bag_path:=/data/run1 \\
+r"""
+Replay node: a rosbag2 bag (mcap or sqlite3) published as its recorded CDR bytes.
+
+    python -m salience_ros.nodes.replay_node --ros-args -p bag_path:=/data/run1 \
         -p rate:=2.0 -p "topics:=['/camera/image_raw']" -p "remap:=['/camera/image_raw:=/image']"
 
 (``salience-ros replay BAG --rate 2 ...`` translates its options into these parameters.)
@@ -18,36 +33,38 @@ replay (``-r __ns:=/robot1``) publishes them in its namespace (``/robot1/camera/
 ``remap`` target as given; ``/clock`` stays global. ``/diagnostics``: progress every second.
 
 Timing: message *i* is published at ``t0 + (stamp_i - stamp_0) / rate`` on a monotonic clock
-(absolute deadlines, so lateness never accumulates).
-Exit codes: 0 done (or interrupted), 2 bad parameters / unreadable bag (one error line).  A bag that
-becomes unreadable part-way (damaged chunk or page) is a partial replay: every message before the
-damage is published and acknowledged, then one error line and exit 2. An mcap file cut short (no
-valid footer: a killed recording) is replayed the same way up to the cut (a warning at the start
-says how many complete messages survived); cut before its first complete message, it is refused.
+(absolute deadlines, so lateness never accumulates). Exit codes: 0 done (or interrupted), 2 bad
+parameters / unreadable bag (one error line).  A bag that becomes unreadable part-way (damaged
+chunk or page) is a partial replay: every message before the damage is published and acknowledged,
+then one error line and exit 2. An mcap file cut short (no valid footer: a killed recording) is
+replayed the same way up to the cut (a warning at the start says how many complete messages
+survived); cut before its first complete message, it is refused.
 """
+
 from __future__ import annotations
 
-from .stopping import quiet_imports  # first: a Ctrl-C during the imports below ends the process quietly
+# First: a Ctrl-C during the imports below ends the process quietly.
+from .stopping import quiet_imports
+
 quiet_imports(__name__)
 
-import importlib
-import sys
-import threading
-import time
-from collections import Counter
-from collections.abc import Sequence
-from typing import Any
+from collections import Counter  # noqa: E402, I100
+from collections.abc import Sequence  # noqa: E402
+import importlib  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from typing import Any  # noqa: E402
 
-from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
+from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
+from rclpy.duration import Duration  # noqa: E402
+from rclpy.executors import ExternalShutdownException  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
 
-from ..io.bags import BagError, BagReader
-from . import declarations
-from diagnostic_msgs.msg import DiagnosticStatus
-
-from .toolkit import NodeDiagnostics, declare_parameters, final_log, reliable, run
+from . import declarations  # noqa: E402
+from .toolkit import declare_parameters, final_log, NodeDiagnostics, reliable, run  # noqa: E402
+from ..io.bags import BagError, BagReader  # noqa: E402
 
 NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -62,7 +79,8 @@ class ReplayError(ValueError):
 
 
 def import_message_class(msgtype: str) -> Any:
-    """Return the Python class of ``pkg/msg/Name`` (also ``pkg/srv/Name_Event`` etc.).
+    """
+    Return the Python class of ``pkg/msg/Name`` (also ``pkg/srv/Name_Event`` etc.).
 
     :raises ReplayError: if the name is malformed or the package is not installed.
     """
@@ -80,7 +98,8 @@ def import_message_class(msgtype: str) -> Any:
 
 
 def parse_remaps(entries: Sequence[str]) -> dict[str, str]:
-    """Parse ``['from:=to', ...]`` into a dict.
+    """
+    Parse ``['from:=to', ...]`` into a dict.
 
     :raises ReplayError: on a malformed entry or a duplicated source.
     """
@@ -99,7 +118,8 @@ def parse_remaps(entries: Sequence[str]) -> dict[str, str]:
 
 
 class ReplayNode(Node):
-    """Publish the messages of a bag with their recorded timing.
+    """
+    Publish the messages of a bag with their recorded timing.
 
     Construction declares the parameters, opens the bag and creates one publisher per played
     topic (plus /clock); :meth:`play` then blocks until the bag is done (forever with ``loop``)
@@ -127,7 +147,9 @@ class ReplayNode(Node):
 
     # -- setup ---------------------------------------------------------------
     def _read_parameters(self) -> None:
-        values = declare_parameters(self, declarations.replay_node())  # ranges: rate > 0, offsets >= 0, depth >= 1
+        values = declare_parameters(
+            self, declarations.replay_node()
+        )  # ranges: rate > 0, offsets >= 0, depth >= 1
         self.bag_path: str = (values['bag_path'] or '').strip()
         if not self.bag_path:
             raise ReplayError('parameter bag_path is empty; set -p bag_path:=<bag>')
@@ -145,23 +167,29 @@ class ReplayNode(Node):
         bag = self._bag
         for part, count in bag.salvaged_files:
             self.get_logger().warning(
-                f'{part} was cut short (no valid mcap footer, e.g. a recording that was killed): replaying '
-                f'the {count} complete messages read before the cut')
+                f'{part} was cut short (no valid mcap footer, e.g. a recording that was killed): '
+                'replaying '
+                f'the {count} complete messages read before the cut'
+            )
         if bag.reindexed_files:
             self.get_logger().warning(
                 f'{self.bag_path} has no metadata.yaml: reading its storage files directly as '
-                f'one bag ({", ".join(p.name for p in bag.reindexed_files)})')
+                f'one bag ({", ".join(p.name for p in bag.reindexed_files)})'
+            )
         self.get_logger().info(
             f'opened bag {self.bag_path} ({bag.storage}): {bag.message_count} messages, '
-            f'{len(bag.topics)} topics, {bag.duration_ns / 1e9:.3f} s')
+            f'{len(bag.topics)} topics, {bag.duration_ns / 1e9:.3f} s'
+        )
         for name, info in bag.topics.items():
             self.get_logger().info(f'  {name} [{info.msgtype}]: {info.count} messages')
 
         if self.topic_filter:
             missing = sorted(set(self.topic_filter) - set(bag.topics))
             if missing:
-                raise ReplayError(f'topics not in bag {self.bag_path}: {", ".join(missing)} '
-                                  f'(bag has: {", ".join(bag.topics) or "none"})')
+                raise ReplayError(
+                    f'topics not in bag {self.bag_path}: {", ".join(missing)} '
+                    f'(bag has: {", ".join(bag.topics) or "none"})'
+                )
             selected = [t for t in bag.topics if t in set(self.topic_filter)]
         else:
             selected = list(bag.topics)
@@ -171,7 +199,10 @@ class ReplayNode(Node):
         self.selected_topics: list[str] = selected
         bag_end_s = bag.duration_ns / 1e9
         if self.start_offset_s > 0 and bag.message_count and self.start_offset_s > bag_end_s:
-            raise ReplayError(f'start_offset {self.start_offset_s} s is beyond the end of the bag ({bag_end_s:.3f} s)')
+            raise ReplayError(
+                f'start_offset {self.start_offset_s} s is beyond the end of the bag '
+                f'({bag_end_s:.3f} s)'
+            )
 
     def _create_publishers(self) -> None:
         qos = reliable(self.qos_depth)
@@ -183,7 +214,9 @@ class ReplayNode(Node):
             msgtype = self._bag.topics[topic].msgtype
             out = self.remaps.get(topic, self.in_namespace(topic))
             if out in outputs_seen:
-                raise ReplayError(f'topics {outputs_seen[out]} and {topic} would both be published on {out}')
+                raise ReplayError(
+                    f'topics {outputs_seen[out]} and {topic} would both be published on {out}'
+                )
             outputs_seen[out] = topic
             try:
                 msg_class = import_message_class(msgtype)
@@ -196,35 +229,53 @@ class ReplayNode(Node):
             except Exception as exc:  # invalid topic name etc.
                 if not self.context.ok():
                     raise  # shut down by a signal during start-up
-                raise ReplayError(f'cannot publish {topic} on {out!r}: {" ".join(str(exc).split())}') from None
+                raise ReplayError(
+                    f'cannot publish {topic} on {out!r}: {" ".join(str(exc).split())}'
+                ) from None
             self._publishers_by_topic[topic] = pub
             self.output_topics[topic] = pub.topic_name
-            note = f' -> {pub.topic_name}' if pub.topic_name != '/' + topic.removeprefix('/') else ''
+            note = (
+                f' -> {pub.topic_name}' if pub.topic_name != '/' + topic.removeprefix('/') else ''
+            )
             self.get_logger().info(f'publishing {topic}{note} [{msgtype}]')
         if self.selected_topics and not self._publishers_by_topic:
-            raise ReplayError(f'bag {self.bag_path!r}: none of its topics can be published here '
-                              f'(message types not installed): {", ".join(skipped)}')
+            raise ReplayError(
+                f'bag {self.bag_path!r}: none of its topics can be published here '
+                f'(message types not installed): {", ".join(skipped)}'
+            )
         self._clock_pub = None
         if self.publish_clock:
             self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, reliable(10))
         self.total_messages = sum(self._bag.topics[t].count for t in self._publishers_by_topic)
 
     def in_namespace(self, topic: str) -> str:
-        """Return ``topic`` as published: as recorded in ``/``, else inside the node's namespace."""
+        """Return ``topic`` as published: as recorded in ``/``, else in the node's namespace."""
         return topic if self.get_namespace() == '/' else topic.lstrip('/')
 
     def _figures(self) -> dict:
         bag = self._bag
         if bag is None:
             return {'state': self._state}
-        time_s = '' if self._bag_time_ns is None else f'{(self._bag_time_ns - bag.start_ns) / 1e9:.2f}'
+        time_s = ''
+        if self._bag_time_ns is not None:
+            time_s = f'{(self._bag_time_ns - bag.start_ns) / 1e9:.2f}'
         done, total = getattr(self, '_done', 0), self.total_messages
-        return {'state': self._state, 'messages_published': done, 'messages_total': total,
-                'progress_percent': f'{100.0 * done / total if total else 100.0:.1f}', 'bag_time_s': time_s,
-                'bag_duration_s': f'{bag.duration_ns / 1e9:.2f}', 'rate': self.rate, 'loop': self.loop}
+        return {
+            'state': self._state,
+            'messages_published': done,
+            'messages_total': total,
+            'progress_percent': f'{100.0 * done / total if total else 100.0:.1f}',
+            'bag_time_s': time_s,
+            'bag_duration_s': f'{bag.duration_ns / 1e9:.2f}',
+            'rate': self.rate,
+            'loop': self.loop,
+        }
 
     def _status(self) -> tuple[int, str]:
-        levels = {'read error': DiagnosticStatus.ERROR, 'waiting for subscribers': DiagnosticStatus.WARN}
+        levels = {
+            'read error': DiagnosticStatus.ERROR,
+            'waiting for subscribers': DiagnosticStatus.WARN,
+        }
         return levels.get(self._state, DiagnosticStatus.OK), self._state
 
     # -- playback ------------------------------------------------------------
@@ -253,17 +304,22 @@ class ReplayNode(Node):
                 self.get_logger().info('all topics have subscribers')
                 return True
             if time.monotonic() >= deadline:
-                self.get_logger().warning(f'no subscriber on {", ".join(lacking)} after {timeout:.1f} s; '
-                                          'starting anyway')
+                self.get_logger().warning(
+                    f'no subscriber on {", ".join(lacking)} after {timeout:.1f} s; starting anyway'
+                )
                 return False
             time.sleep(0.01)
         return False
 
-    def _sleep_until(self, target_ns: int, clock_origin: tuple[int, int], next_stamp_ns: int) -> None:
+    def _sleep_until(
+        self, target_ns: int, clock_origin: tuple[int, int], next_stamp_ns: int
+    ) -> None:
         """Sleep until ``target_ns`` (monotonic) publishing /clock every 10 ms."""
         real0, bag0 = clock_origin
         period_ns = int(CLOCK_PERIOD_S * 1e9)
-        while not self._stop.is_set() and self.context.ok():  # a signal's shutdown ends the wait too
+        while (
+            not self._stop.is_set() and self.context.ok()
+        ):  # a signal's shutdown ends the wait too
             now = time.monotonic_ns()
             remaining = target_ns - now
             if remaining <= 0:
@@ -277,7 +333,8 @@ class ReplayNode(Node):
             self._stop.wait(min(remaining / 1e9, 0.1))
 
     def play(self) -> Counter[str]:
-        """Play the bag (forever if ``loop``); return messages published per output topic.
+        """
+        Play the bag (forever if ``loop``); return messages published per output topic.
 
         Returns early (after logging the summary) when :meth:`stop` is called
         or the context is shut down (SIGINT / SIGTERM).
@@ -301,8 +358,13 @@ class ReplayNode(Node):
             self._state = 'read error'
             # a damaged bag: what was published so far is delivered (acked), then the error
             # line and exit 2 (main); a clean partial replay, never a traceback
-            self._finish(counts, self._done, time.monotonic() - started, False,
-                         word='stopped by a read error after')
+            self._finish(
+                counts,
+                self._done,
+                time.monotonic() - started,
+                False,
+                word='stopped by a read error after',
+            )
             raise
         except Exception:
             if self.context.ok() and not self._stop.is_set():
@@ -350,8 +412,9 @@ class ReplayNode(Node):
                 return
             self.get_logger().info(f'loop {iteration} done ({in_iteration} messages); restarting')
 
-    def _log_progress(self, iteration: int, in_iteration: int, stamp_ns: int, first_stamp_ns: int,
-                      real_s: float) -> None:
+    def _log_progress(
+        self, iteration: int, in_iteration: int, stamp_ns: int, first_stamp_ns: int, real_s: float
+    ) -> None:
         total = self.total_messages
         rtf = ((stamp_ns - first_stamp_ns) / 1e9) / real_s if real_s > 0 else 0.0
         of = f'/{total}' if not self.start_offset_s else f' (of <= {total})'
@@ -359,10 +422,17 @@ class ReplayNode(Node):
         self.get_logger().info(
             f'progress: {loop}{in_iteration}{of} messages, bag time '
             f'{(stamp_ns - self._bag.start_ns) / 1e9:.2f}/{self._bag.duration_ns / 1e9:.2f} s, '
-            f'real-time factor {rtf:.2f}')
+            f'real-time factor {rtf:.2f}'
+        )
 
-    def _finish(self, counts: Counter[str], done: int, elapsed: float, interrupted: bool,
-                word: str | None = None) -> None:
+    def _finish(
+        self,
+        counts: Counter[str],
+        done: int,
+        elapsed: float,
+        interrupted: bool,
+        word: str | None = None,
+    ) -> None:
         if not interrupted:
             # let reliable subscribers receive everything before the publishers go away
             for pub in self._publishers_by_topic.values():
@@ -373,7 +443,9 @@ class ReplayNode(Node):
             self.diagnostics.publish(wait_s=1.0)  # the last status: done (or the read error)
         per_topic = ', '.join(f'{t}: {counts.get(t, 0)}' for t in self.output_topics.values())
         word = word or ('interrupted' if interrupted else 'done')
-        final_log(self, 'info', f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})')  # also after a signal
+        final_log(
+            self, 'info', f'{word}: {done} messages in {elapsed:.2f} s ({per_topic})'
+        )  # also after a signal
 
     # -- teardown ------------------------------------------------------------
     def _close_bag(self) -> None:
@@ -391,8 +463,12 @@ class ReplayNode(Node):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the replay node (``argv`` like ``sys.argv``, with ``--ros-args``); the exit code: 0 when done
-    or interrupted, 2 on a bad parameter or unreadable bag (one error line, no traceback)."""
+    """
+    Run the replay node (``argv`` like ``sys.argv``, with ``--ros-args``).
+
+    The exit code: 0 when done or interrupted, 2 on a bad parameter or unreadable bag (one error
+    line, no traceback).
+    """
     return run(ReplayNode, argv, name=NAME, work=ReplayNode.play, prefix='')
 
 

@@ -1,4 +1,19 @@
-"""SIGINT and SIGTERM end a node process quietly at any moment: never a traceback.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+SIGINT and SIGTERM end a node process quietly at any moment: never a traceback.
 
 One handler, three phases (``salience_ros.nodes.toolkit.run`` moves between them):
 
@@ -20,6 +35,7 @@ One handler, three phases (``salience_ros.nodes.toolkit.run`` moves between them
 
 Imports nothing heavy: the node modules import it before rclpy, numpy and OpenCV.
 """
+
 from __future__ import annotations
 
 import os
@@ -27,37 +43,44 @@ import signal
 
 #: The signals that stop a node.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-PHASES = ("starting", "running", "stopping")
+PHASES = ('starting', 'running', 'stopping')
 
-_phase = "starting"
+_phase = 'starting'
 #: Every stop signal received, in order.
 received: list[int] = []
 
 
 def _handle(signum, frame) -> None:
     received.append(signum)
-    if _phase == "starting":
+    if _phase == 'starting':
         os._exit(128 + signum)
     # running: rclpy's handler has shut the context down; stopping: the clean-up goes on
 
 
 def phase() -> str:
-    """The phase in force (one of :data:`PHASES`)."""
+    """Return the phase in force (one of :data:`PHASES`)."""
     return _phase
 
 
 def set_phase(name: str) -> None:
-    """Enter phase ``name`` (one of :data:`PHASES`); the handler must be installed (:func:`install`)."""
+    """
+    Enter phase ``name`` (one of :data:`PHASES`).
+
+    The handler must be installed (:func:`install`).
+    """
     global _phase
     if name not in PHASES:
-        raise ValueError(f"phase must be one of {', '.join(PHASES)}, got {name!r}")
+        raise ValueError(f'phase must be one of {", ".join(PHASES)}, got {name!r}')
     _phase = name
 
 
 def install(name: str) -> dict:
-    """Enter phase ``name`` with this module's handler for :data:`STOP_SIGNALS` (main thread only;
-    before ``rclpy.init``, which puts its handler in front). Returns the handlers it replaced, for
-    :func:`restore` (empty when it was installed already)."""
+    """
+    Enter phase ``name`` with this module's handler for :data:`STOP_SIGNALS`.
+
+    Main thread only; before ``rclpy.init``, which puts its handler in front. Returns the handlers
+    it replaced, for :func:`restore` (empty when it was installed already).
+    """
     set_phase(name)
     previous = {}
     for signum in STOP_SIGNALS:
@@ -69,18 +92,26 @@ def install(name: str) -> dict:
 
 
 def reinstall() -> None:
-    """This module's handler again (phase unchanged), after rclpy's shutdown took its own away: rclpy
-    puts back the default action, so a late SIGTERM would kill the process in its last instants."""
+    """
+    Install this module's handler again (phase unchanged), after rclpy's shutdown took it away.
+
+    Rclpy puts back the default action, so a late SIGTERM would kill the process in its last
+    instants.
+    """
     for signum in STOP_SIGNALS:
         signal.signal(signum, _handle)
 
 
 def restore(previous: dict) -> None:
-    """Put back the handlers :func:`install` replaced. With none (a node process that installed it at
-    its imports: its work is done) ignore the signals until the process has exited: Python's
-    finalisation puts back the default action of every handler it knows, and DDS takes a moment
-    to close, so a late SIGTERM would still end a clean stop as killed."""
-    set_phase("stopping")
+    """
+    Put back the handlers :func:`install` replaced.
+
+    With none (a node process that installed it at its imports: its work is done) ignore the
+    signals until the process has exited: Python's finalisation puts back the default action of
+    every handler it knows, and DDS takes a moment to close, so a late SIGTERM would still end a
+    clean stop as killed.
+    """
+    set_phase('stopping')
     for signum, handler in previous.items():
         signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
     if not previous:
@@ -89,7 +120,10 @@ def restore(previous: dict) -> None:
 
 
 def quiet_imports(module_name: str) -> None:
-    """In a node module run as a program (``module_name == "__main__"``): a stop signal during the
-    imports that follow ends the process quietly (``starting``)."""
-    if module_name == "__main__":
-        install("starting")
+    """
+    In a node module run as a program (``module_name == "__main__"``).
+
+    A stop signal during the imports that follow ends the process quietly (``starting``).
+    """
+    if module_name == '__main__':
+        install('starting')

@@ -1,55 +1,108 @@
-"""What every node of the package shares: QoS profiles, sensor subscriptions, /diagnostics, message
-builders, parameter descriptors, declaration and validation, throttled warnings keyed by kind, main().
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
-Over 400 lines on purpose: what every node shares in one import, so that the nodes stay thin and
+"""
+What every node of the package shares.
+
+QoS profiles, sensor subscriptions, /diagnostics, message builders, parameter descriptors,
+declaration and validation, throttled warnings keyed by kind, main().
+
+Over 600 lines on purpose: what every node shares in one import, so that the nodes stay thin and
 behave alike (names, QoS, health, parameters, start and stop).
 """
+
 from __future__ import annotations
 
+from collections import Counter
+from collections.abc import Callable, Sequence
 import os
 import sys
 import tempfile
 import threading
 import time
-from collections import Counter
-from collections.abc import Callable, Sequence
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException, NameValidationException,
-                               ParameterException)
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    NameValidationException,
+    ParameterException,
+)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    qos_profile_sensor_data,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from std_msgs.msg import Float32MultiArray, Header, MultiArrayDimension
 
-from ..io.parameter_files import SettingsError, Setting, addresses, read_parameter_file, setting_from_override
-from ..io.parameters import unknown_parameter
 from . import stopping
+from ..io.parameter_files import (
+    addresses,
+    read_parameter_file,
+    Setting,
+    setting_from_override,
+    SettingsError,
+)
+from ..io.parameters import unknown_parameter
 
 
 def reliable(depth: int = 100) -> QoSProfile:
     """Reliable, volatile, keep-last ``depth``: frames and matches between the package's nodes."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE
+    )
 
 
 #: Frames and matches between the package's nodes.
 RELIABLE = reliable()
 #: The last value stays for late subscribers (the mask in force).
-LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+LATCHED = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 
 
 def sensor_qos(depth: int = 10) -> QoSProfile:
-    """Sensor data: best effort, volatile, keep-last ``depth`` (what camera drivers publish with)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=qos_profile_sensor_data.reliability,
-                      durability=qos_profile_sensor_data.durability)
+    """
+    Return the sensor data QoS: best effort, volatile, keep-last ``depth``.
+
+    What camera drivers publish with.
+    """
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=qos_profile_sensor_data.reliability,
+        durability=qos_profile_sensor_data.durability,
+    )
 
 
 #: Where every node's health goes (absolute: diagnostic aggregators listen there, whatever the
@@ -61,7 +114,8 @@ QOS_OVERRIDES = 'qos_overrides.'
 
 
 def sensor_subscription(node: Node, message_type, topic: str, callback, *, depth: int):
-    """Subscribe to sensor data: best effort, volatile, keep-last ``depth`` by default.
+    """
+    Subscribe to sensor data: best effort, volatile, keep-last ``depth`` by default.
 
     A best-effort subscription hears reliable and best-effort publishers alike. Its
     reliability, history and depth can be set at start with rclpy's parameters
@@ -69,8 +123,12 @@ def sensor_subscription(node: Node, message_type, topic: str, callback, *, depth
     replayed inputs reliable so that no frame is lost).
     """
     return node.create_subscription(
-        message_type, topic, callback, sensor_qos(depth),
-        qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        message_type,
+        topic,
+        callback,
+        sensor_qos(depth),
+        qos_overriding_options=QoSOverridingOptions.with_default_policies(),
+    )
 
 
 def qos_text(endpoint) -> str:
@@ -81,7 +139,8 @@ def qos_text(endpoint) -> str:
 
 
 class NodeDiagnostics:
-    """A node's health on ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``) every second.
+    """
+    A node's health on ``/diagnostics`` (``diagnostic_msgs/DiagnosticArray``) every second.
 
     The timer runs on the steady clock, so the status keeps coming when the node clock stops
     (sim time without ``/clock``, a paused bag): that is when it matters. The header stamp is the
@@ -93,9 +152,15 @@ class NodeDiagnostics:
     none has come yet; else OK. ``state()`` of the node may return a worse (level, message).
     """
 
-    def __init__(self, node: Node, *, expects: str = '', timeout_s: float = 0.0,
-                 values: Callable[[], dict] = dict,
-                 state: Callable[[], tuple[int, str] | None] = lambda: None) -> None:
+    def __init__(
+        self,
+        node: Node,
+        *,
+        expects: str = '',
+        timeout_s: float = 0.0,
+        values: Callable[[], dict] = dict,
+        state: Callable[[], tuple[int, str] | None] = lambda: None,
+    ) -> None:
         self._node = node
         self._expects = expects
         self._timeout_ns = int(timeout_s * 1e9)
@@ -127,15 +192,21 @@ class NodeDiagnostics:
         self.skipped[reason] += 1
 
     def values(self) -> dict:
-        """Return the common keys (and empties the last period's figures)."""
+        """Return the common keys (and start the next period's figures)."""
         total = sum(self.skipped.values())
-        since = ('' if self._last_input_ns is None
-                 else f'{(self._steady.now().nanoseconds - self._last_input_ns) / 1e9:.1f}')
+        since = ''
+        if self._last_input_ns is not None:
+            since = f'{(self._steady.now().nanoseconds - self._last_input_ns) / 1e9:.1f}'
         latency = f'{self._latency[0] / self._latency[1]:.1f}' if self._latency[1] else ''
-        result = {'frames_in': self.frames_in, 'frames_out': self.frames_out, 'skipped': total,
-                  'skipped_last_period': total - self._skipped_before, 'latency_ms': latency,
-                  'seconds_since_input': since}
-        result.update({f'skipped {reason}': count for reason, count in sorted(self.skipped.items())})
+        result = {
+            'frames_in': self.frames_in,
+            'frames_out': self.frames_out,
+            'skipped': total,
+            'skipped_last_period': total - self._skipped_before,
+            'latency_ms': latency,
+            'seconds_since_input': since,
+        }
+        result.update({f'skipped {kind}': count for kind, count in sorted(self.skipped.items())})
         self._skipped_before, self._latency = total, [0.0, 0]
         return result
 
@@ -145,8 +216,11 @@ class NodeDiagnostics:
         level, message = DiagnosticStatus.OK, 'running'
         if self._expects and self._last_input_ns is None:
             level, message = DiagnosticStatus.WARN, f'no {self._expects} yet'
-        elif (self._expects and self._timeout_ns > 0
-              and self._steady.now().nanoseconds - self._last_input_ns > self._timeout_ns):
+        elif (
+            self._expects
+            and self._timeout_ns > 0
+            and self._steady.now().nanoseconds - self._last_input_ns > self._timeout_ns
+        ):
             level = DiagnosticStatus.ERROR
             message = f'no {self._expects} for {values["seconds_since_input"]} s'
         elif values['skipped_last_period']:
@@ -157,12 +231,20 @@ class NodeDiagnostics:
             level, message = worse
         values.update(self._values())
         return DiagnosticStatus(
-            level=level, name=self._node.get_fully_qualified_name(), message=message,
-            hardware_id='', values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+            level=level,
+            name=self._node.get_fully_qualified_name(),
+            message=message,
+            hardware_id='',
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()],
+        )
 
     def publish(self, *, wait_s: float = 0.0) -> None:
-        """Publish the status now (the timer calls it every second); ``wait_s``: then wait as long
-        for the subscribers to have it (a last status before the process ends)."""
+        """
+        Publish the status now (the timer calls it every second).
+
+        ``wait_s``: then wait as long for the subscribers to have it (a last status before the
+        process ends).
+        """
         try:
             header = Header(stamp=self._node.get_clock().now().to_msg())
             self._publisher.publish(DiagnosticArray(header=header, status=[self.status()]))
@@ -174,10 +256,13 @@ class NodeDiagnostics:
 
 
 def match_message(header, *, template_index: int, score: float, query_index: int) -> PointStamped:
-    """A place match as ``PointStamped``: the query frame's ``header``; ``point.x`` the matched template
-    index (0-based), ``point.y`` the score (distinctiveness margin, >= 0, higher is better; NaN for a
-    partial sequence, fewer than ds frames), ``point.z``
-    the query frame index (0-based)."""
+    """
+    Return a place match as ``PointStamped``: the query frame's ``header``.
+
+    ``point.x`` the matched template index (0-based), ``point.y`` the score (distinctiveness
+    margin, >= 0, higher is better; NaN for a partial sequence, fewer than ds frames), ``point.z``
+    the query frame index (0-based).
+    """
     message = PointStamped()
     message.header = header
     message.point.x = float(template_index)
@@ -187,17 +272,25 @@ def match_message(header, *, template_index: int, score: float, query_index: int
 
 
 def mask_message(weights, *, rows: int, cols: int) -> Float32MultiArray:
-    """A region mask as ``Float32MultiArray``: dim ``rows`` (stride rows*cols), ``cols`` (stride cols),
-    the weights row-major."""
+    """
+    Return a region mask as ``Float32MultiArray``.
+
+    Dim ``rows`` (stride rows*cols), ``cols`` (stride cols), the weights row-major.
+    """
     message = Float32MultiArray()
-    message.layout.dim = [MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
-                          MultiArrayDimension(label="cols", size=cols, stride=cols)]
+    message.layout.dim = [
+        MultiArrayDimension(label='rows', size=rows, stride=rows * cols),
+        MultiArrayDimension(label='cols', size=cols, stride=cols),
+    ]
     message.data = [float(w) for w in weights]
     return message
 
 
 class ThrottledWarnings:
-    """Warnings counted per kind and logged at most once per ``interval_s`` per kind (the first always).
+    """
+    Warnings counted per kind and logged at most once per ``interval_s`` per kind.
+
+    The first always.
 
     The kind of an error is its class's ``kind`` attribute (the ImageMessageError subclasses have
     one), else the class name. ``counts`` holds every warning, logged or not.
@@ -215,11 +308,15 @@ class ThrottledWarnings:
 
     @staticmethod
     def kind_of(error: BaseException) -> str:
-        return getattr(type(error), "kind", type(error).__name__)
+        return getattr(type(error), 'kind', type(error).__name__)
 
     def warn(self, kind: str, text: Callable[[int], str]) -> bool:
-        """Count one ``kind``; log ``text(count of kind)`` unless one was logged within the interval.
-        Returns whether it was logged."""
+        """
+        Count one ``kind``.
+
+        Log ``text(count of kind)`` unless one was logged within the interval. Returns whether it
+        was logged.
+        """
         self.counts[kind] += 1
         now = time.monotonic()
         if now - self._last.get(kind, -self._interval_s) < self._interval_s:
@@ -235,67 +332,101 @@ class ThrottledWarnings:
 
 #: How a parameter of each type is written, for the error on a value of another type.
 _TYPE_TEXT = {
-    Parameter.Type.BOOL: "a bool (true/false)", Parameter.Type.INTEGER: "an integer",
-    Parameter.Type.DOUBLE: "a double (e.g. 2.0)", Parameter.Type.STRING: "a string",
+    Parameter.Type.BOOL: 'a bool (true/false)',
+    Parameter.Type.INTEGER: 'an integer',
+    Parameter.Type.DOUBLE: 'a double (e.g. 2.0)',
+    Parameter.Type.STRING: 'a string',
     Parameter.Type.STRING_ARRAY: "a string array (e.g. \"['/a', '/b']\")",
-    Parameter.Type.INTEGER_ARRAY: "an integer array (e.g. [0, 0, 10, 10])",
-    Parameter.Type.DOUBLE_ARRAY: "a double array (e.g. [1.0, 2.0])",
+    Parameter.Type.INTEGER_ARRAY: 'an integer array (e.g. [0, 0, 10, 10])',
+    Parameter.Type.DOUBLE_ARRAY: 'a double array (e.g. [1.0, 2.0])',
 }
 
 
-#: What this process's ROS arguments set at start (``--params-file`` files, ``-p``), as rcl reads them
-#: (recorded by :func:`ros_argument_problem`; rclpy has no public view of a node's overrides).
+#: What this process's ROS arguments set at start (``--params-file`` files, ``-p``), as rcl reads
+#: them (recorded by :func:`ros_argument_problem`; rclpy has no public view of a node's overrides).
 _start_up: list[Setting] = []
 
 
 def _refusal(error: Exception, name: str) -> str:
-    """rclpy's text for a refused value, without its boilerplate: the reason only."""
-    text = " ".join(str(error).split())
-    if "Reason: " in text:
-        text = text.split("Reason: ", 1)[1]
-    return text.removesuffix(f": {name}")
+    """Rclpy's text for a refused value, without its boilerplate: the reason only."""
+    text = ' '.join(str(error).split())
+    if 'Reason: ' in text:
+        text = text.split('Reason: ', 1)[1]
+    return text.removesuffix(f': {name}')
 
 
-def declare_parameters(node: Node, specification: dict[str, tuple[object, ParameterDescriptor]]) -> dict:
-    """Declare ``{name: (default, descriptor)}`` on ``node``; return the values in force.
+def declare_parameters(
+    node: Node, specification: dict[str, tuple[object, ParameterDescriptor]]
+) -> dict:
+    """
+    Declare ``{name: (default, descriptor)}`` on ``node``; return the values in force.
 
     A start-up value (params file, ``-p``) of the wrong type or refused (range, on-set callback)
     raises ValueError ``parameter NAME must be KIND: ...`` / ``parameter NAME: reason``, one line.
     So does a start-up value for a parameter the node does not have (``-p no_such:=3``, ``dss:`` in
-    a section of a params file that addresses this node: rclpy keeps such overrides and ignores them),
-    except a name of a wildcard (``/**``, ``/*``) section, which is meant for several nodes.
+    a section of a params file that addresses this node: rclpy keeps such overrides and ignores
+    them), except a name of a wildcard (``/**``, ``/*``) section, which is meant for several nodes.
     """
     for name, (default, info) in specification.items():
         try:
             node.declare_parameter(name, default, info)
         except InvalidParameterTypeException as error:
             kind = Parameter.Type.from_parameter_value(default)
-            raise ValueError(f"parameter {name} must be {_TYPE_TEXT.get(kind, kind.name.lower())}: "
-                             f"{_refusal(error, name)}") from None
+            raise ValueError(
+                f'parameter {name} must be {_TYPE_TEXT.get(kind, kind.name.lower())}: '
+                f'{_refusal(error, name)}'
+            ) from None
         except (InvalidParameterValueException, ParameterException) as error:
-            raise ValueError(f"parameter {name}: {_refusal(error, name)}") from None
+            raise ValueError(f'parameter {name}: {_refusal(error, name)}') from None
     fqn = node.get_fully_qualified_name()
     unknown = {}
     for setting in _start_up:
-        if (addresses(setting.section, fqn) and not setting.wildcard and not node.has_parameter(setting.name)
-                and not setting.name.startswith(QOS_OVERRIDES)):  # declared with the subscriptions
-            where = "" if setting.source == "-p" else f"--params-file {setting.source}: section {setting.section!r}: "
-            unknown.setdefault(setting.name, where + unknown_parameter(node.get_name(), setting.name, specification))
+        if (
+            addresses(setting.section, fqn)
+            and not setting.wildcard
+            and not node.has_parameter(setting.name)
+            and not setting.name.startswith(QOS_OVERRIDES)  # declared with the subscriptions
+        ):
+            where = (
+                ''
+                if setting.source == '-p'
+                else f'--params-file {setting.source}: section {setting.section!r}: '
+            )
+            unknown.setdefault(
+                setting.name,
+                where + unknown_parameter(node.get_name(), setting.name, specification),
+            )
     if unknown:
-        raise ValueError("; ".join(unknown.values()))
+        raise ValueError('; '.join(unknown.values()))
     return {name: node.get_parameter(name).value for name in specification}
 
 
-def descriptor(description: str, *, read_only: bool = False, floating: tuple[float, float] | None = None,
-               integer: tuple[int, int] | None = None, constraints: str = "") -> ParameterDescriptor:
-    """A ParameterDescriptor with a description, optional numeric range and constraint text."""
-    result = ParameterDescriptor(description=description, read_only=read_only,
-                                 additional_constraints=constraints)
+def descriptor(
+    description: str,
+    *,
+    read_only: bool = False,
+    floating: tuple[float, float] | None = None,
+    integer: tuple[int, int] | None = None,
+    constraints: str = '',
+) -> ParameterDescriptor:
+    """
+    Return a ParameterDescriptor with a description, numeric range and constraint text.
+
+    The range and constraint text are optional.
+    """
+    result = ParameterDescriptor(
+        description=description, read_only=read_only, additional_constraints=constraints
+    )
     if floating is not None:
-        result.floating_point_range = [FloatingPointRange(from_value=float(floating[0]),
-                                                          to_value=float(floating[1]), step=0.0)]
+        result.floating_point_range = [
+            FloatingPointRange(
+                from_value=float(floating[0]), to_value=float(floating[1]), step=0.0
+            )
+        ]
     if integer is not None:
-        result.integer_range = [IntegerRange(from_value=int(integer[0]), to_value=int(integer[1]), step=1)]
+        result.integer_range = [
+            IntegerRange(from_value=int(integer[0]), to_value=int(integer[1]), step=1)
+        ]
     return result
 
 
@@ -305,7 +436,8 @@ def fixed(description: str, **ranges) -> ParameterDescriptor:
 
 
 class ValidatedParameters:
-    """Declares a node's parameters with validation that also covers the start-up values.
+    """
+    Declares a node's parameters with validation that also covers the start-up values.
 
     ``validate(changes: dict[name, value]) -> str | None`` returns the reason to
     reject (the old values stay), ``apply(changes)`` runs after acceptance. The
@@ -313,7 +445,9 @@ class ValidatedParameters:
     params file or ``-p`` override is refused at start with its reason.
     """
 
-    def __init__(self, node: Node, *, validate: Callable[[dict], str | None], apply: Callable[[dict], None]):
+    def __init__(
+        self, node: Node, *, validate: Callable[[dict], str | None], apply: Callable[[dict], None]
+    ):
         self._node = node
         self._validate = validate
         self._apply = apply
@@ -323,7 +457,7 @@ class ValidatedParameters:
 
     @property
     def declaring(self) -> bool:
-        """True while the start-up values are checked (there is no old value to keep yet)."""
+        """Return True while the start-up values are checked (no old value to keep yet)."""
         return self._declaring
 
     def declare(self, specification: dict[str, tuple[object, ParameterDescriptor]]) -> dict:
@@ -340,7 +474,7 @@ class ValidatedParameters:
             reason = str(error)
         if reason:
             if not self._declaring:
-                self._node.get_logger().warning(f"rejected {', '.join(changes)}: {reason}")
+                self._node.get_logger().warning(f'rejected {", ".join(changes)}: {reason}')
             return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
@@ -350,19 +484,27 @@ class ValidatedParameters:
 
 
 def final_log(node: Node, level: str, text: str) -> None:
-    """Log at shutdown: through the node while its context lives, else to stderr (rosout is gone, or
-    goes while logging: after a stop signal or in the clean-up, rclpy may shut it down under the call)."""
-    if node.context.ok() and not stopping.received and stopping.phase() != "stopping":
+    """
+    Log at shutdown.
+
+    Through the node while its context lives, else to stderr (rosout is gone, or goes while
+    logging: after a stop signal or in the clean-up, rclpy may shut it down under the call).
+    """
+    if node.context.ok() and not stopping.received and stopping.phase() != 'stopping':
         try:
             getattr(node.get_logger(), level)(text)
             return
         except Exception:  # noqa: BLE001 - the context went down under the call
             pass
-    print(f"[{level.upper()}] [{node.get_name()}]: {text}", file=sys.stderr, flush=True)
+    print(f'[{level.upper()}] [{node.get_name()}]: {text}', file=sys.stderr, flush=True)
 
 
 def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threading.Thread:
-    """Serve the node's callbacks (services, parameters) in a thread while the main thread works."""
+    """
+    Serve the node's callbacks in a thread while the main thread works.
+
+    Services, parameters.
+    """
     executor.add_node(node)
 
     def spin() -> None:
@@ -374,45 +516,56 @@ def _spin_in_background(executor: SingleThreadedExecutor, node: Node) -> threadi
             if node.context.ok():
                 raise
 
-    thread = threading.Thread(target=spin, name=f"{node.get_name()}_executor", daemon=True)
+    thread = threading.Thread(target=spin, name=f'{node.get_name()}_executor', daemon=True)
     thread.start()
     return thread
 
 
 def ros_argument_problem(arguments: Sequence[str]) -> str | None:
-    """What rcl would refuse in ``arguments`` (after ``--ros-args``), said in one line naming it, or None:
-    a ``--params-file`` that is missing, not a parameter file (rclpy's parser) or holds a value rcl
-    refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set for :func:`declare_parameters`."""
+    """
+    Return what rcl would refuse in ``arguments`` (after ``--ros-args``), or None.
+
+    Said in one line naming it: a ``--params-file`` that is missing, not a parameter file (rclpy's
+    parser) or holds a value rcl refuses, a ``-p`` / ``-r`` without ``:=``. Records what they set
+    for :func:`declare_parameters`.
+    """
     settings = []
     inside, items, k = False, list(arguments), 0
     while k < len(items):
         item = items[k]
-        if item == "--ros-args":
+        if item == '--ros-args':
             inside = True
-        elif item == "--":
+        elif item == '--':
             inside = False
-        elif inside and item in ("--params-file", "-p", "--param", "-r", "--remap"):
+        elif inside and item in ('--params-file', '-p', '--param', '-r', '--remap'):
             if k + 1 >= len(items):
-                return f"{item} needs a value"
+                return f'{item} needs a value'
             value = items[k + 1]
             k += 1
             try:
-                if item == "--params-file":
+                if item == '--params-file':
                     settings += read_parameter_file(value)
-                elif ":=" not in value or not value.split(":=", 1)[0].strip():
-                    return f"{item} {value}: expected {'NAME:=VALUE' if item in ('-p', '--param') else 'FROM:=TO'}"
-                elif item in ("-p", "--param"):
+                elif ':=' not in value or not value.split(':=', 1)[0].strip():
+                    return (
+                        f'{item} {value}: expected '
+                        f'{"NAME:=VALUE" if item in ("-p", "--param") else "FROM:=TO"}'
+                    )
+                elif item in ('-p', '--param'):
                     settings.append(setting_from_override(value))
             except SettingsError as error:
-                return f"--params-file {error}" if item == "--params-file" else str(error)
+                return f'--params-file {error}' if item == '--params-file' else str(error)
         k += 1
     _start_up[:] = settings
     return None
 
 
 def _init_rclpy(arguments: list[str]) -> None:
-    """``rclpy.init(args=arguments)``; what rcl prints while refusing them (its own error lines) is
-    dropped, so the refusal is the one line of :func:`run`."""
+    """
+    ``rclpy.init(args=arguments)``.
+
+    What rcl prints while refusing them (its own error lines) is dropped, so the refusal is the one
+    line of :func:`run`.
+    """
     sys.stderr.flush()
     saved = os.dup(2)
     failed = True
@@ -437,7 +590,7 @@ class _Running:
         self.closed = False
 
     def close(self) -> None:
-        stopping.set_phase("stopping")  # a further signal no longer interrupts the clean-up
+        stopping.set_phase('stopping')  # a further signal no longer interrupts the clean-up
         if self.closed:
             return
         self.closed = True
@@ -453,26 +606,38 @@ class _Running:
             if rclpy.ok():
                 raise
         finally:
-            stopping.reinstall()  # rclpy's shutdown left the default action (a late SIGTERM: killed)
+            # rclpy's shutdown left the default action (a late SIGTERM: killed).
+            stopping.reinstall()
 
 
-def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, name: str,
-        work: Callable[[Node], object] | None = None, prefix: str = "cannot start: ") -> int:
-    """The Jazzy main idiom around ``make_node`` (``argv`` like ``sys.argv``, with ``--ros-args``).
+def run(
+    make_node: Callable[[], Node],
+    argv: Sequence[str] | None = None,
+    *,
+    name: str,
+    work: Callable[[Node], object] | None = None,
+    prefix: str = 'cannot start: ',
+) -> int:
+    """
+    Run the Jazzy main idiom around ``make_node``.
+
+    ``argv`` like ``sys.argv``, with ``--ros-args``.
 
     Without ``work`` the node spins until shutdown; with it, ``work(node)`` runs in the main thread
-    while a background executor serves the node, and its return ends the process. A ValueError
-    (bad start-up parameter, or one ``work`` raises) is one error line, ``prefix`` + its text, exit 2;
+    while a background executor serves the node, and its return ends the process. A ValueError (bad
+    start-up parameter, or one ``work`` raises) is one error line, ``prefix`` + its text, exit 2;
     arguments rcl refuses (a missing params file, ``-p garbage``) are one line too, before rclpy
     starts. SIGINT/SIGTERM at any moment: a clean stop without a traceback, exit 0 (the phases of
     :mod:`salience_ros.nodes.stopping`).
     """
-    previous = stopping.install("running")
+    previous = stopping.install('running')
     running = _Running()
     code = 0
     try:
         try:
-            code = _run(running, make_node, list(sys.argv if argv is None else argv), name, work, prefix)
+            code = _run(
+                running, make_node, list(sys.argv if argv is None else argv), name, work, prefix
+            )
         finally:
             running.close()
     except KeyboardInterrupt:  # a signal in the instant before the clean-up began: it has run now
@@ -485,18 +650,22 @@ def run(make_node: Callable[[], Node], argv: Sequence[str] | None = None, *, nam
 def _run(running: _Running, make_node, arguments: list[str], name: str, work, prefix: str) -> int:
     problem = ros_argument_problem(arguments)
     if problem:
-        print(f"[ERROR] [{name}]: cannot start: {problem}", file=sys.stderr, flush=True)
+        print(f'[ERROR] [{name}]: cannot start: {problem}', file=sys.stderr, flush=True)
         return 2
     try:
         _init_rclpy(arguments)
     except Exception as error:  # noqa: BLE001 - malformed --ros-args: one line, no traceback
-        print(f"[ERROR] [{name}]: cannot start: {' '.join(str(error).split())}", file=sys.stderr, flush=True)
+        print(
+            f'[ERROR] [{name}]: cannot start: {" ".join(str(error).split())}',
+            file=sys.stderr,
+            flush=True,
+        )
         return 2
     try:
         if not stopping.received:  # (a signal before rclpy's handler was there shut nothing down)
-            # The executor exists before the node logs "ready:": a stop signal from then on finds it
-            # whole (built after a shutdown, its guard conditions would fail half-made, and their
-            # __del__ print tracebacks).
+            # The executor exists before the node logs "ready:": a stop signal from then on finds
+            # it whole (built after a shutdown, its guard conditions would fail half-made, and
+            # their __del__ print tracebacks).
             running.executor = SingleThreadedExecutor()
             running.node = make_node()
         if stopping.received:
@@ -511,13 +680,15 @@ def _run(running: _Running, make_node, arguments: list[str], name: str, work, pr
         pass
     except (ValueError, InvalidParameterValueException, NameValidationException) as error:
         # a bad start-up value, or a node name, namespace or topic rcl refuses
-        if rclpy.ok() and not stopping.received:  # else a signal made the call fail: a stop, not a mistake
-            rclpy.logging.get_logger(name).error(f"{prefix}{' '.join(str(error).split())}")
+        if (
+            rclpy.ok() and not stopping.received
+        ):  # else a signal made the call fail: a stop, not a mistake
+            rclpy.logging.get_logger(name).error(f'{prefix}{" ".join(str(error).split())}')
             return 2
     except Exception:
         if rclpy.ok() and not stopping.received:
             raise  # a bug: show the traceback
         # else SIGINT/SIGTERM shut the context down under the call
     if running.node is None:
-        print(f"[INFO] [{name}]: stopped by a signal while starting", file=sys.stderr, flush=True)
+        print(f'[INFO] [{name}]: stopped by a signal while starting', file=sys.stderr, flush=True)
     return 0

@@ -1,4 +1,19 @@
-"""Keep DDS traffic on this machine.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Keep DDS traffic on this machine.
 
 Every process of this project that talks ROS should run with the environment
 returned by :func:`localhost_environment` (child processes) or after
@@ -22,15 +37,15 @@ beside them, :func:`claim_holder`; see :mod:`.domains`).
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 import fcntl
 import itertools
 import os
+from pathlib import Path
 import tempfile
 import threading
 import time
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
-from pathlib import Path
 
 from ..io.share import config_dir
 
@@ -41,8 +56,8 @@ DOMAIN_ID_MAX = 101
 
 #: Variables that, if inherited, could undo the localhost setup; removed.
 _CONFLICTING = (
-    'ROS_LOCALHOST_ONLY',          # deprecated in Jazzy, overrides the range
-    'ROS_STATIC_PEERS',            # would add non-local peers
+    'ROS_LOCALHOST_ONLY',  # deprecated in Jazzy, overrides the range
+    'ROS_STATIC_PEERS',  # would add non-local peers
     'FASTDDS_DEFAULT_PROFILES_FILE',  # Fast DDS 3 name; avoid two profiles
     'RMW_FASTRTPS_USE_QOS_FROM_XML',
     'FASTDDS_BUILTIN_TRANSPORTS',
@@ -50,18 +65,22 @@ _CONFLICTING = (
 
 
 def profile_path() -> Path:
-    """Return the absolute path of ``fastdds_localhost.xml`` in the package's config folder.
+    """
+    Return the absolute path of ``fastdds_localhost.xml`` in the package's config folder.
 
     :raises FileNotFoundError: if it is missing there.
     """
     candidate = config_dir() / PROFILE_FILENAME
     if not candidate.is_file():
-        raise FileNotFoundError(f'Fast DDS profile {PROFILE_FILENAME} not found in {candidate.parent}')
+        raise FileNotFoundError(
+            f'Fast DDS profile {PROFILE_FILENAME} not found in {candidate.parent}'
+        )
     return candidate.resolve()
 
 
 def validate_domain_id(domain_id: int) -> int:
-    """Return ``domain_id`` as int if it is an integer in 0..101.
+    """
+    Return ``domain_id`` as int if it is an integer in 0..101.
 
     :raises ValueError: with the reason otherwise.
     """
@@ -71,18 +90,20 @@ def validate_domain_id(domain_id: int) -> int:
         except ValueError:
             raise ValueError(
                 f'ROS domain id must be an integer in {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX}, '
-                f'got {domain_id!r}') from None
+                f'got {domain_id!r}'
+            ) from None
         domain_id = as_int
     if not DOMAIN_ID_MIN <= domain_id <= DOMAIN_ID_MAX:
         raise ValueError(
             f'ROS domain id must be in {DOMAIN_ID_MIN}..{DOMAIN_ID_MAX} '
-            f'(the range Fast DDS maps to valid UDP ports on Linux), got {domain_id}')
+            f'(the range Fast DDS maps to valid UDP ports on Linux), got {domain_id}'
+        )
     return domain_id
 
 
-def localhost_environment(domain_id: int,
-                          base: Mapping[str, str] | None = None) -> dict[str, str]:
-    """Return a copy of an environment set up for machine-local DDS.
+def localhost_environment(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:
+    """
+    Return a copy of an environment set up for machine-local DDS.
 
     :param domain_id: ROS domain id, 0..101.
     :param base: environment to copy (default ``os.environ``); not modified.
@@ -106,12 +127,17 @@ def localhost_environment(domain_id: int,
 
 
 #: The variables :func:`localhost_environment` sets.
-LOCALHOST_VARIABLES = ('ROS_DOMAIN_ID', 'FASTRTPS_DEFAULT_PROFILES_FILE', 'RMW_IMPLEMENTATION',
-                       'ROS_AUTOMATIC_DISCOVERY_RANGE')
+LOCALHOST_VARIABLES = (
+    'ROS_DOMAIN_ID',
+    'FASTRTPS_DEFAULT_PROFILES_FILE',
+    'RMW_IMPLEMENTATION',
+    'ROS_AUTOMATIC_DISCOVERY_RANGE',
+)
 
 
 def apply_localhost_environment(domain_id: int) -> dict[str, str | None]:
-    """Set up ``os.environ`` of this process for machine-local DDS.
+    """
+    Set up ``os.environ`` of this process for machine-local DDS.
 
     Must be called before ``rclpy.init`` (the rmw reads the variables when the
     context / participant is created).
@@ -141,7 +167,8 @@ def restore_environment(previous: Mapping[str, str | None]) -> None:
             os.environ[name] = value
 
 
-#: Domain ids handed out by :func:`reserve_domain_id` and claimed by checkouts (0 is ROS's default).
+#: Domain ids handed out by :func:`reserve_domain_id` and claimed by checkouts (0 is ROS's
+#: default).
 RESERVED_DOMAIN_IDS = range(1, DOMAIN_ID_MAX + 1)
 #: The lock files of the ids in use and the claims of the checkouts.
 LOCK_DIR = Path(tempfile.gettempdir()) / 'salience_ros_domains'
@@ -183,7 +210,11 @@ def _unlock(domain_id: int, kind: str) -> None:
 
 
 def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
-    """The pid written in the lock file of ``domain_id`` (None when absent or unreadable)."""
+    """
+    Return the pid written in the lock file of ``domain_id``.
+
+    None when absent or unreadable.
+    """
     try:
         return int(_lock_path(domain_id, kind).read_text().split()[0])
     except (OSError, ValueError, IndexError):
@@ -191,14 +222,15 @@ def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
 
 
 def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
-    """Reserve a ROS domain id (1..101) that no other holder on this machine has.
+    """
+    Reserve a ROS domain id (1..101) that no other holder on this machine has.
 
     Holders are the test processes, runs and benches of this package: each id is reserved with a
-    non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock``
-    (released by :func:`release_domain_id` or when the process exits). ``run``: the id must also
-    be free of a ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`),
-    which is then taken too. An id a checkout claimed (:func:`.domains.checkout_domain_id`) is never handed
-    out: a user's graph may be on it. Candidates start at ``(counter + pid * 37) % 101`` so parallel
+    non-blocking ``flock`` on ``$TMPDIR/salience_ros_domains/<id>.lock`` (released by
+    :func:`release_domain_id` or when the process exits). ``run``: the id must also be free of a
+    ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`), which is then
+    taken too. An id a checkout claimed (:func:`.domains.checkout_domain_id`) is never handed out:
+    a user's graph may be on it. Candidates start at ``(counter + pid * 37) % 101`` so parallel
     processes start far apart.
 
     :raises RuntimeError: if every id stays locked for ``timeout`` seconds.
@@ -212,7 +244,9 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
                 candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
                 if (candidate, 'id') in _held_locks or not _try_lock(candidate, 'id'):
                     continue
-                if claim_holder(candidate) is not None:  # checked after the lock (see domains.checkout_domain_id)
+                if (
+                    claim_holder(candidate) is not None
+                ):  # checked after the lock (see domains.checkout_domain_id)
                     _unlock(candidate, 'id')
                     continue
                 if not run or _try_lock(candidate, 'run'):
@@ -224,7 +258,8 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
 
 
 def lock_run_domain(domain_id: int) -> int:
-    """Mark ``domain_id`` (an exported ``ROS_DOMAIN_ID``) as used by this process's run graph.
+    """
+    Mark ``domain_id`` (an exported ``ROS_DOMAIN_ID``) as used by this process's run graph.
 
     Takes ``<id>.run.lock`` (whoever handed the id out may hold ``<id>.lock``: that is how an id
     is given). Released by :func:`release_domain_id` or when the process exits.
@@ -236,24 +271,35 @@ def lock_run_domain(domain_id: int) -> int:
         if (domain_id, 'run') in _held_locks or _try_lock(domain_id, 'run'):
             return domain_id
     holder = lock_holder(domain_id, 'run')
-    raise DomainBusyError(f'ROS domain {domain_id} is in use by another salience-ros run'
-                          f'{f" (pid {holder})" if holder else ""}')
+    raise DomainBusyError(
+        f'ROS domain {domain_id} is in use by another salience-ros run'
+        f'{f" (pid {holder})" if holder else ""}'
+    )
 
 
 def unlock_run_domain(domain_id: int) -> None:
-    """Release the ``<id>.run.lock`` of :func:`lock_run_domain` (an ``<id>.lock`` held stays held)."""
+    """
+    Release the ``<id>.run.lock`` of :func:`lock_run_domain`.
+
+    An ``<id>.lock`` held stays held.
+    """
     with _lock_guard:
         _unlock(domain_id, 'run')
 
 
 def release_domain_id(domain_id: int) -> None:
-    """Release a domain id reserved by :func:`reserve_domain_id` or locked by :func:`lock_run_domain`."""
+    """
+    Release a domain id reserved or locked here.
+
+    Reserved by :func:`reserve_domain_id` or locked by :func:`lock_run_domain`.
+    """
     with _lock_guard:
         for kind in _LOCK_SUFFIX:
             _unlock(domain_id, kind)
 
 
-#: The file in a venv holding its checkout's ROS domain id (read by ``scripts/venv-run`` and the CLI).
+#: The file in a venv holding its checkout's ROS domain id (read by ``scripts/venv-run`` and the
+#: CLI).
 DOMAIN_FILE = 'ros_domain_id'
 
 
@@ -263,7 +309,7 @@ def claim_path(domain_id: int) -> Path:
 
 
 def read_domain_file(path: Path) -> int | None:
-    """The valid domain id in the file ``path``, else None."""
+    """Return the valid domain id in the file ``path``, else None."""
     try:
         return validate_domain_id(path.read_text().strip())
     except (OSError, ValueError):
@@ -271,8 +317,11 @@ def read_domain_file(path: Path) -> int | None:
 
 
 def claim_holder(domain_id: int) -> Path | None:
-    """The venv whose checkout claimed ``domain_id`` (``<id>.claim`` names it), None when unclaimed or
-    stale: that venv is gone, or its ``ros_domain_id`` names another id."""
+    """
+    Return the venv whose checkout claimed ``domain_id`` (``<id>.claim`` names it).
+
+    None when unclaimed or stale: that venv is gone, or its ``ros_domain_id`` names another id.
+    """
     try:
         prefix = Path(claim_path(domain_id).read_text().strip())
     except OSError:
@@ -283,7 +332,11 @@ def claim_holder(domain_id: int) -> Path | None:
 
 
 def held_now(domain_id: int) -> bool:
-    """Whether a test, run or bench holds ``domain_id`` now (one of its lock files is locked)."""
+    """
+    Return whether a test, run or bench holds ``domain_id`` now.
+
+    One of its lock files is locked.
+    """
     for kind in _LOCK_SUFFIX:
         if (domain_id, kind) in _held_locks:
             return True

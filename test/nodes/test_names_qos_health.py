@@ -1,4 +1,19 @@
-"""Two graphs on one domain, one in /robot1, over DDS: relative names, sensor QoS, /diagnostics.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Two graphs on one domain, one in /robot1, over DDS: relative names, sensor QoS, /diagnostics.
 
 One set of processes for every assertion (cheap): in ``/`` a camera (frames from this test), a
 seqslam node and a learner (ground truth from a best-effort publisher); in ``/robot1`` a camera,
@@ -6,25 +21,25 @@ a seqslam node and a replay of a six-frame bag. Each seqslam answers only its ow
 every node's status on /diagnostics carries the documented keys; the camera's status turns ERROR
 when its images stop.
 """
+
 from __future__ import annotations
 
 import sys
 
-import numpy as np
-import pytest
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseStamped
+import numpy as np
+import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import Image
-from std_msgs.msg import Header
-
 from salience_ros.io.bags import open_bag
 from salience_ros.io.image_messages import mono8_message
-from support.run_bags import demo_slice
+from sensor_msgs.msg import Image
+from std_msgs.msg import Header
 from support.ros import Probe
+from support.run_bags import demo_slice
 
 pytestmark = pytest.mark.ros
 BEST_EFFORT = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)

@@ -1,4 +1,19 @@
-"""Helpers shared by the tests; conftest.py holds the fixtures.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Helpers shared by the tests; conftest.py holds the fixtures.
 
 ``paths``
     ``REPO_ROOT``, ``shared_data(*parts)`` (the real data under ``<repo>/../shared/data``) and
@@ -16,10 +31,11 @@
 Importing the package puts the repository root first on ``sys.path``, so ``salience_ros`` is
 this checkout (also in child processes started as ``python test/.../test_x.py``).
 """
+
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+import sys
 
 _REPO_ROOT = str(Path(__file__).resolve().parents[2])
 if _REPO_ROOT not in sys.path:

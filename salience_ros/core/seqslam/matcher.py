@@ -1,4 +1,19 @@
-"""Online SeqSLAM: the matcher over a template store and a backend, its options and its matches.
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Online SeqSLAM: the matcher over a template store and a backend, its options and its matches.
 
 Units and directions used throughout:
 
@@ -21,6 +36,7 @@ Units and directions used throughout:
   threshold (``NaN >= t`` is false), so a partial match is never accepted nor
   keeps the robot localised. Its template index is still the best guess.
 """
+
 from __future__ import annotations
 
 from collections import deque
@@ -28,15 +44,16 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..regions import RegionGrid, uniform_mask, validate_mask
 from .backends import Backend, resolve_backend
 from .scoring import distinctiveness, offset_table
 from .store import TemplateStore
+from ..regions import RegionGrid, uniform_mask, validate_mask
 
 
 @dataclass(frozen=True)
 class SeqSLAMOptions:
-    """Parameters of the online matcher.
+    """
+    Parameters of the online matcher.
 
     ``ds``: sequence length in query frames (the current frame and ds - 1 before).
     ``vmin``, ``vmax``: range of route speed ratios searched, in templates per
@@ -72,28 +89,39 @@ class SeqSLAMOptions:
 
     def __post_init__(self) -> None:
         if self.ds < 1:
-            raise ValueError(f"ds must be >= 1 frame, got {self.ds}")
+            raise ValueError(f'ds must be >= 1 frame, got {self.ds}')
         if not (0 < self.vmin <= self.vmax) or not np.isfinite(self.vmax):
-            raise ValueError(f"need 0 < vmin <= vmax, got vmin={self.vmin}, vmax={self.vmax}")
+            raise ValueError(f'need 0 < vmin <= vmax, got vmin={self.vmin}, vmax={self.vmax}')
         if self.contrast_window < 0:
-            raise ValueError(f"contrast_window must be >= 0 templates, got {self.contrast_window}")
+            raise ValueError(f'contrast_window must be >= 0 templates, got {self.contrast_window}')
         if not (0 <= self.contrast_std_floor < np.inf):
-            raise ValueError(f"contrast_std_floor must be finite and >= 0, got {self.contrast_std_floor}")
+            raise ValueError(
+                f'contrast_std_floor must be finite and >= 0, got {self.contrast_std_floor}'
+            )
         if self.exclusion_radius < 0:
-            raise ValueError(f"exclusion_radius must be >= 0 templates, got {self.exclusion_radius}")
+            raise ValueError(
+                f'exclusion_radius must be >= 0 templates, got {self.exclusion_radius}'
+            )
         if len(self.offsets) == 0:
-            raise ValueError("offsets needs at least one horizontal shift (use (0,))")
+            raise ValueError('offsets needs at least one horizontal shift (use (0,))')
         if not (0 <= self.novelty_threshold < np.inf):
-            raise ValueError(f"novelty_threshold must be finite and >= 0, got {self.novelty_threshold}")
+            raise ValueError(
+                f'novelty_threshold must be finite and >= 0, got {self.novelty_threshold}'
+            )
         if self.search_radius < 0:
-            raise ValueError(f"search_radius must be >= 0 templates (0 = full search), got {self.search_radius}")
+            raise ValueError(
+                f'search_radius must be >= 0 templates (0 = full search), got {self.search_radius}'
+            )
         if not (0 <= self.track_threshold < np.inf):
-            raise ValueError(f"track_threshold must be finite and >= 0, got {self.track_threshold}")
+            raise ValueError(
+                f'track_threshold must be finite and >= 0, got {self.track_threshold}'
+            )
 
 
 @dataclass(frozen=True)
 class Match:
-    """The best sequence ending at one query frame.
+    """
+    The best sequence ending at one query frame.
 
     ``query_index``: 0-based index of the query frame. ``template_index``: the
     template the best sequence ends at (the best guess, partial or not).
@@ -119,20 +147,25 @@ class Match:
 
     @property
     def partial(self) -> bool:
-        """True when fewer than ``ds`` frames back the match: its score is NaN, it is never accepted."""
+        """
+        Return True when fewer than ``ds`` frames back the match.
+
+        Its score is NaN, it is never accepted.
+        """
         return self.frames < self.ds
 
 
 @dataclass
 class _WindowFrame:
-    start: int                # first template compared (0 unless the search was local)
-    templates: int            # templates the frame was matched against
-    difference: np.ndarray    # (templates,) float32 masked mean absolute difference
-    enhanced: np.ndarray      # (templates,) float32
+    start: int  # first template compared (0 unless the search was local)
+    templates: int  # templates the frame was matched against
+    difference: np.ndarray  # (templates,) float32 masked mean absolute difference
+    enhanced: np.ndarray  # (templates,) float32
 
 
 class SeqSLAMMatcher:
-    """Online sequence matcher over a :class:`~salience_ros.core.seqslam.store.TemplateStore`.
+    """
+    Online sequence matcher over a :class:`~salience_ros.core.seqslam.store.TemplateStore`.
 
     Frames are processed ``uint8`` images of the grid's size (see
     :func:`salience_ros.core.preprocess.preprocess`). A query costs one pass over the
@@ -143,33 +176,49 @@ class SeqSLAMMatcher:
     ``options.offsets`` on this grid; its backend is the matcher's.
     """
 
-    def __init__(self, grid: RegionGrid, *, options: SeqSLAMOptions = SeqSLAMOptions(), mask=None,
-                 backend: Backend | str | None = None, store: TemplateStore | None = None) -> None:
+    def __init__(
+        self,
+        grid: RegionGrid,
+        *,
+        options: SeqSLAMOptions = SeqSLAMOptions(),
+        mask=None,
+        backend: Backend | str | None = None,
+        store: TemplateStore | None = None,
+    ) -> None:
         if store is None:
             store = TemplateStore(grid, offsets=options.offsets, backend=resolve_backend(backend))
         elif store.grid != grid or store.offsets != tuple(int(s) for s in options.offsets):
-            raise ValueError(f"the store's grid and offsets {store.offsets} must be the matcher's {options.offsets}")
+            raise ValueError(
+                f"the store's grid and offsets {store.offsets} must be the matcher's "
+                f'{options.offsets}'
+            )
         elif backend is not None and resolve_backend(backend) is not store.backend:
             raise ValueError("backend must be the store's (or None)")
         self.grid = grid
         self.options = options
         self.backend = store.backend
         self._store = store
-        self._mask = uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
-        self._weights: np.ndarray | None = None  # the store's factors for the mask, made on first use
+        self._mask = (
+            uniform_mask(grid.size) if mask is None else validate_mask(mask, regions=grid.size)
+        )
+        self._weights: np.ndarray | None = (
+            None  # the store's factors for the mask, made on first use
+        )
         self._window: deque[_WindowFrame] = deque(maxlen=options.ds)
         self._queries = 0
-        self._predicted: int | None = None  # where the next frame's match should end, when localised
+        self._predicted: int | None = (
+            None  # where the next frame's match should end, when localised
+        )
 
     # -- templates -------------------------------------------------------
     @property
     def template_count(self) -> int:
-        """Number of stored templates."""
+        """Return the number of stored templates."""
         return self._store.template_count
 
     @property
     def mask(self) -> np.ndarray:
-        """Current region weights (``float32``, row-major)."""
+        """Return the current region weights (``float32``, row-major)."""
         return self._mask.copy()
 
     @property
@@ -183,7 +232,7 @@ class SeqSLAMMatcher:
         return self._store.stored_bytes
 
     def templates(self) -> np.ndarray:
-        """Stored templates as (count, height, width) ``uint8`` images (a copy)."""
+        """Return the stored templates as (count, height, width) ``uint8`` images (a copy)."""
         return self._store.templates()
 
     def template(self, index: int) -> np.ndarray:
@@ -192,7 +241,8 @@ class SeqSLAMMatcher:
 
     @property
     def last_difference(self) -> np.ndarray | None:
-        """Difference column of the latest matched frame (patch-std units, lower is more similar).
+        """
+        Difference column of the latest matched frame (patch-std units, lower is more similar).
 
         A copy; NaN for templates a local search did not compare.
         """
@@ -210,7 +260,8 @@ class SeqSLAMMatcher:
         return self._store.add_template(frame)
 
     def learn_template(self, frame) -> tuple[int, bool]:
-        """Template learning (paper, stage 1): store ``frame`` only if it is novel.
+        """
+        Template learning (paper, stage 1): store ``frame`` only if it is novel.
 
         Returns ``(index, created)``: the new template, or the nearest existing one
         when its unmasked difference is within ``options.novelty_threshold``.
@@ -224,7 +275,11 @@ class SeqSLAMMatcher:
         return self._store.add_template(frame), True
 
     def load_templates(self, frames: np.ndarray) -> None:
-        """Replace the store with ``frames`` ((count, height, width) ``uint8``) and reset the window."""
+        """
+        Replace the store with ``frames`` and reset the window.
+
+        ``frames``: (count, height, width) ``uint8``.
+        """
         self._store.load_templates(frames)
         self.reset_sequence()
 
@@ -235,20 +290,26 @@ class SeqSLAMMatcher:
 
     @property
     def localised(self) -> bool:
-        """True when the next frame will be searched near the predicted place only."""
+        """Return True when the next frame will be searched near the predicted place only."""
         return self.options.search_radius > 0 and self._predicted is not None
 
     # -- differences -----------------------------------------------------
     def difference_column(self, frame, *, templates: int | None = None) -> np.ndarray:
-        """Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
+        """
+        Masked mean absolute difference of ``frame`` to the first ``templates`` templates.
 
         Patch-std units, ``float32`` (templates,), lower is more similar; the
         minimum over ``options.offsets`` (eq. 1-2) under the current mask.
         """
-        return self._store.difference_column(frame, weights=self._mask_weights(), templates=templates)
+        return self._store.difference_column(
+            frame, weights=self._mask_weights(), templates=templates
+        )
 
-    def region_differences(self, frame, *, templates: int | None = None, per_offset: bool = False) -> np.ndarray:
-        """Unmasked mean absolute difference of ``frame`` to each template, region by region.
+    def region_differences(
+        self, frame, *, templates: int | None = None, per_offset: bool = False
+    ) -> np.ndarray:
+        """
+        Unmasked mean absolute difference of ``frame`` to each template, region by region.
 
         Patch-std units, ``float32`` (templates, regions), lower is more similar,
         at the first of ``options.offsets`` (0 px by default); with
@@ -264,7 +325,8 @@ class SeqSLAMMatcher:
 
     # -- matching --------------------------------------------------------
     def set_mask(self, mask) -> None:
-        """Validate and apply a new region mask from the next frame on.
+        """
+        Validate and apply a new region mask from the next frame on.
 
         Raises ValueError (and keeps the old mask) when the mask is invalid. Frames
         already in the sequence window keep their enhanced columns (each a local
@@ -274,7 +336,8 @@ class SeqSLAMMatcher:
         self._mask, self._weights = validate_mask(mask, regions=self.grid.size), None
 
     def match(self, frame, *, exclude_recent: int = 0) -> Match | None:
-        """Match one query frame; the decision uses it and the ds - 1 frames before.
+        """
+        Match one query frame; the decision uses it and the ds - 1 frames before.
 
         ``exclude_recent``: the most recent templates not to compare against
         (loop closure in map mode). Returns None when no template is available; a
@@ -282,7 +345,7 @@ class SeqSLAMMatcher:
         """
         frame = self._store.validate_frame(frame)
         if exclude_recent < 0:
-            raise ValueError(f"exclude_recent must be >= 0, got {exclude_recent}")
+            raise ValueError(f'exclude_recent must be >= 0, got {exclude_recent}')
         count = self._store.template_count - exclude_recent
         query_index = self._queries
         self._queries += 1
@@ -292,43 +355,86 @@ class SeqSLAMMatcher:
         lo, hi = 0, count
         if self.localised:
             radius = self.options.search_radius
-            lo, hi = max(0, min(self._predicted, count - 1) - radius), min(count, self._predicted + radius + 1)
-        spent = self._window[0] if len(self._window) == self._window.maxlen else None  # leaves on append
+            lo, hi = (
+                max(0, min(self._predicted, count - 1) - radius),
+                min(count, self._predicted + radius + 1),
+            )
+        spent = (
+            self._window[0] if len(self._window) == self._window.maxlen else None
+        )  # leaves on append
         size = hi - lo
-        reuse = spent is not None and spent.difference.shape == (size,)  # no fresh pages to fault in
+        reuse = spent is not None and spent.difference.shape == (
+            size,
+        )  # no fresh pages to fault in
         difference = spent.difference if reuse else np.empty(size, dtype=np.float32)
         enhanced = spent.enhanced if reuse else np.empty(size, dtype=np.float32)
         older = list(self._window)[1:] if spent is not None else list(self._window)
         options, store = self.options, self._store
         enhanced, scores, velocities = self.backend.match_frame(
-            store.stored_rows(lo, hi), store.offset_queries(frame), store.bounds, self._mask_weights(),
-            older=[r.enhanced for r in older], starts=[r.start for r in older], lo=lo, vmin=options.vmin,
-            vmax=options.vmax, window=options.contrast_window, std_floor=options.contrast_std_floor,
-            difference=difference, enhanced=enhanced)
+            store.stored_rows(lo, hi),
+            store.offset_queries(frame),
+            store.bounds,
+            self._mask_weights(),
+            older=[r.enhanced for r in older],
+            starts=[r.start for r in older],
+            lo=lo,
+            vmin=options.vmin,
+            vmax=options.vmax,
+            window=options.contrast_window,
+            std_floor=options.contrast_std_floor,
+            difference=difference,
+            enhanced=enhanced,
+        )
         self._window.append(_WindowFrame(lo, count, difference, enhanced))
         best, margin = distinctiveness(scores, exclusion_radius=options.exclusion_radius)
         velocity = float(velocities[best])
         frames = self._evidence(lo + best, velocity)
-        score = margin if frames >= options.ds else float("nan")  # partial: no score yet
+        score = margin if frames >= options.ds else float('nan')  # partial: no score yet
         if options.search_radius > 0:
             tracked = score >= options.track_threshold  # NaN: a partial match never localises
             self._predicted = lo + best + max(int(round(velocity)), 1) if tracked else None
-        return Match(query_index=query_index, template_index=lo + best, score=score,
-                     sequence_difference=float(scores[best]), velocity=velocity, frames=frames, ds=options.ds)
+        return Match(
+            query_index=query_index,
+            template_index=lo + best,
+            score=score,
+            sequence_difference=float(scores[best]),
+            velocity=velocity,
+            frames=frames,
+            ds=options.ds,
+        )
 
     def _evidence(self, end: int, velocity: float) -> int:
-        """Frames of the window whose column has an entry on the straight path of slope ``velocity``
-        (templates per frame, as the search reports it) ending at template ``end``: O(ds)."""
+        """
+        Return the frames of the window on a straight path ending at template ``end``: O(ds).
+
+        Those whose column has an entry on the straight path of slope ``velocity`` (templates per
+        frame, as the search reports it) ending at template ``end``.
+        """
         window = self._window
         span = len(window) - 1
         slopes = offset_table(len(window), self.options.vmin, self.options.vmax)
-        row = int(round(velocity * span)) - int(slopes[0, 0]) if span else 0  # row k: slopes[0, 0] + k templates
-        row = min(max(row, 0), slopes.shape[0] - 1)  # always one of them (the search reports its slopes)
-        return sum(1 for record, back in zip(window, slopes[row])
-                   if record.start <= end - int(back) < record.start + record.difference.size)
+        row = (
+            int(round(velocity * span)) - int(slopes[0, 0]) if span else 0
+        )  # row k: slopes[0, 0] + k templates
+        row = min(
+            max(row, 0), slopes.shape[0] - 1
+        )  # always one of them (the search reports its slopes)
+        return sum(
+            1
+            for record, back in zip(window, slopes[row])
+            if record.start <= end - int(back) < record.start + record.difference.size
+        )
 
-    def with_options(self, **changes) -> "SeqSLAMMatcher":
-        """A new matcher with changed options, the same templates (copied), mask and backend, and an empty window."""
+    def with_options(self, **changes) -> 'SeqSLAMMatcher':
+        """
+        Return a new matcher with changed options and an empty window.
+
+        The same templates (copied), mask and backend.
+        """
         options = replace(self.options, **changes)
-        return SeqSLAMMatcher(self.grid, options=options, mask=self._mask,
-                              store=self._store.copy(offsets=options.offsets))
+        return SeqSLAMMatcher(
+            self.grid,
+            options=options,
+            mask=self._mask,
+            store=self._store.copy(offsets=options.offsets),
+        )
