@@ -169,6 +169,20 @@ REPLAY = GraphNode(
     replay=True,
 )
 
+#: What ``run`` sets on each node that has it: bag time, and the replayed sensor inputs reliable
+#: (the nodes' default is best effort), so that no frame is lost.
+RUN_VALUES = {
+    'use_sim_time': True,
+    reliable_input(IMAGE_TOPIC): 'reliable',
+    reliable_input(GROUND_TRUTH_TOPIC): 'reliable',
+}
+
+
+def run_values(node: GraphNode) -> dict:
+    """Return the :data:`RUN_VALUES` of ``node``'s per-run parameters."""
+    return {name: value for name, value in RUN_VALUES.items() if name in node.per_run}
+
+
 #: Every node, in start order.
 NODES = (CAMERA, SEQSLAM, LEARNER, REPLAY)
 

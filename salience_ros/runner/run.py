@@ -279,12 +279,6 @@ def start_nodes(
 
     Returns node name -> process.
     """
-    # bag time, and the replayed sensor inputs reliable (best effort by default): no frame lost
-    common = {
-        'use_sim_time': True,
-        graph.reliable_input(graph.IMAGE_TOPIC): 'reliable',
-        graph.reliable_input(graph.GROUND_TRUTH_TOPIC): 'reliable',
-    }
     per_run = {
         graph.SEQSLAM.name: {
             'reference_frames': plan.reference_frames,
@@ -299,9 +293,7 @@ def start_nodes(
     }
     started = {}
     for node in graph.pipeline(learn=learn_period > 0):
-        values = per_run[node.name] | {
-            name: value for name, value in common.items() if name in node.per_run
-        }
+        values = per_run[node.name] | graph.run_values(node)
         arguments = graph.ros_arguments(
             node,
             config=config_dir(),
