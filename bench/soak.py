@@ -166,6 +166,9 @@ def soak(args) -> dict:
     processes = ProcessManager(env=env, cwd=REPO)
     children = {}
 
+    def fixed(node) -> list[str]:
+        return [text for name, value in node.fixed.items() for text in ('-p', f'{name}:={value}')]
+
     def start(name: str, cmd: list[str], **wait):
         children[name] = processes.start(cmd, name=name, log=log_dir / f'{name}.log', **wait)
 
@@ -185,6 +188,9 @@ def soak(args) -> dict:
                 f'config/{graph.CAMERA.params_file}',
                 '-p',
                 'input_depth:=30',
+                *fixed(graph.CAMERA),  # as run starts it: its input topic, reliable (no frame lost)
+                '-p',
+                f'{graph.reliable_input(graph.IMAGE_TOPIC)}:=reliable',
             ],
         )
         start(
@@ -200,6 +206,7 @@ def soak(args) -> dict:
                 'mode:=localise',
                 '-p',
                 f'reference_frames:={args.places}',
+                *fixed(graph.SEQSLAM),  # as run starts it: the graph expects its pose subscription
             ],
         )
         wait_for_nodes(node, (graph.CAMERA, graph.SEQSLAM), children, timeout=60.0)

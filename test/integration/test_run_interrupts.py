@@ -46,7 +46,7 @@ from support.run_bags import demo_slice
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 SEED = 12
-TRIES = 10
+TRIES = 8  # every phase with both signals once (the fifth phase repeats the query replay)
 FRAMES = 30
 #: Lines no process may print.
 CRASHES = (
