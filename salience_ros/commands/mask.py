@@ -48,7 +48,9 @@ def add_arguments(parser) -> None:
         description="Print the node's mask as a YAML list of rows (top row first).",
     )
     getter.add_argument(
-        'node_name', metavar='NODE', help='name of the SeqSLAM node, e.g. /seqslam_node'
+        'node_name',
+        metavar='NODE',
+        help='name of the SeqSLAM node, e.g. /seqslam_node or /robot1/seqslam_node',
     )
     add_node_timeout(getter)
     setter = verbs.add_parser(
@@ -58,7 +60,9 @@ def add_arguments(parser) -> None:
         'the node as doubles; the node keeps its old mask when it refuses.',
     )
     setter.add_argument(
-        'node_name', metavar='NODE', help='name of the SeqSLAM node, e.g. /seqslam_node'
+        'node_name',
+        metavar='NODE',
+        help='name of the SeqSLAM node, e.g. /seqslam_node or /robot1/seqslam_node',
     )
     source = setter.add_mutually_exclusive_group(required=True)
     source.add_argument(

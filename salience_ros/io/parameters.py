@@ -59,6 +59,7 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
         'frame_height': (2, 1024),
         'patch_side': (0, 256),
         'max_pixels': (1, _BIG),
+        'input_timeout': (0.0, 86400.0),
     },
     'seqslam_node': {
         'reference_frames': (0, _BIG),
@@ -78,6 +79,7 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
         'map_save_period': (0.0, 86400.0),
         'pose_tolerance': (0.0, 60.0),
         'pose_sigma_floor': (0.001, 1e6),
+        'input_timeout': (0.0, 86400.0),
     },
     'learner_node': {
         'pairing_tolerance': (0.0, 60.0),
@@ -96,6 +98,7 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
         'settle_change': (0.0, 1.0),
         'max_mask_step': (0.001, 1.0),
         'niceness': (0, 19),
+        'input_timeout': (0.0, 86400.0),
     },
     'replay_node': {
         'rate': (0.001, 1000.0),

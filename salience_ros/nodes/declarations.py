@@ -35,7 +35,12 @@ def camera_node() -> dict:
     d = default_parameters('camera_node')
     r = RANGES['camera_node']
     return {
-        'input_topic': (d['input_topic'], descriptor('camera topic to subscribe', read_only=True)),
+        'input_topic': (
+            d['input_topic'],
+            descriptor(
+                "camera topic to subscribe (relative: in the node's namespace)", read_only=True
+            ),
+        ),
         'input_type': (
             d['input_type'],
             descriptor(
@@ -51,18 +56,20 @@ def camera_node() -> dict:
         'input_depth': (
             int(d.get('input_depth', 10)),
             descriptor(
-                'queue depth of the sensor-data (best effort) subscription',
+                'queue depth of the camera subscription (best effort; qos_overrides may change '
+                'it)',
                 read_only=True,
                 integer=r['input_depth'],
             ),
         ),
+        # fixed: seqslam_node's map holds frames of one size (a change would skip every frame)
         'frame_width': (
             int(d['frame_width']),
-            descriptor('processed frame width in pixels', integer=r['frame_width']),
+            fixed('processed frame width in pixels', integer=r['frame_width']),
         ),
         'frame_height': (
             int(d['frame_height']),
-            descriptor('processed frame height in pixels', integer=r['frame_height']),
+            fixed('processed frame height in pixels', integer=r['frame_height']),
         ),
         'patch_side': (
             int(d['patch_side']),
@@ -84,6 +91,21 @@ def camera_node() -> dict:
                 'input images larger than this many pixels are refused', integer=r['max_pixels']
             ),
         ),
+        **input_timeout('camera_node', 'images'),
+    }
+
+
+def input_timeout(node: str, what: str) -> dict:
+    """Return ``node``'s ``input_timeout`` parameter (its /diagnostics status's ERROR rule)."""
+    return {
+        'input_timeout': (
+            float(default_parameters(node)['input_timeout']),
+            fixed(
+                f'/diagnostics: ERROR when no {what} came for this many seconds (steady clock) '
+                'after some had come; 0 = never',
+                floating=RANGES[node]['input_timeout'],
+            ),
+        )
     }
 
 
@@ -94,6 +116,7 @@ def seqslam_node() -> dict:
 
     return {
         'frame_topic': (d['frame_topic'], fixed('processed frames (mono8) to match')),
+        **input_timeout('seqslam_node', 'frames'),
         'mode': (
             d['mode'],
             fixed(
@@ -295,7 +318,11 @@ def learner_node() -> dict:
 
     return {
         'frame_topic': (d['frame_topic'], fixed('processed frames (mono8)')),
-        'ground_truth_topic': (d['ground_truth_topic'], fixed('ground-truth positions')),
+        **input_timeout('learner_node', 'frames'),
+        'ground_truth_topic': (
+            d['ground_truth_topic'],
+            fixed('ground-truth positions (best effort unless qos_overrides say otherwise)'),
+        ),
         'ground_truth_type': (
             d['ground_truth_type'],
             fixed(
@@ -315,7 +342,8 @@ def learner_node() -> dict:
         'ground_truth_wait': (
             float(d['ground_truth_wait']),
             fixed(
-                'seconds a frame waits for its ground truth before it is dropped from learning',
+                'seconds (node clock) a frame waits for its ground truth before it is dropped '
+                'from learning',
                 floating=r['ground_truth_wait'],
             ),
         ),
@@ -382,9 +410,8 @@ def learner_node() -> dict:
         'target_node': (
             d['target_node'],
             fixed(
-                "node whose 'mask' parameter receives the guarded mask; its SeqSLAM parameters "
-                '(ds, vmin, ...) are '
-                "the validation's"
+                "node whose 'mask' parameter receives the guarded mask (relative: in this node's "
+                "namespace); its SeqSLAM parameters (ds, vmin, ...) are the validation's"
             ),
         ),
         'mask_topic': (

@@ -52,7 +52,7 @@ from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .toolkit import LATCHED, RELIABLE, reliable, sensor_qos, ThrottledWarnings
+from .toolkit import LATCHED, RELIABLE, reliable, sensor_subscription, ThrottledWarnings
 from ..core.match_image import match_image
 from ..core.place_poses import (
     match_covariance,
@@ -181,11 +181,12 @@ class MatchOutputs:
         self._image_publisher = node.create_publisher(Image, IMAGE_TOPIC, reliable(1))
         self._markers_publisher = node.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
         if settings['pose_topic']:
-            subscription = node.create_subscription(
+            subscription = sensor_subscription(
+                node,
                 POSE_TYPES[settings['pose_type']],
                 settings['pose_topic'],
                 self._on_pose,
-                sensor_qos(POSE_DEPTH),
+                depth=POSE_DEPTH,
             )
             node.get_logger().info(
                 f'template poses: {subscription.topic_name} ({settings["pose_type"]}) -> '

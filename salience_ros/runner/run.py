@@ -293,10 +293,11 @@ def start_nodes(
     }
     started = {}
     for node in graph.pipeline(learn=learn_period > 0):
+        values = per_run[node.name] | graph.run_values(node)
         arguments = graph.ros_arguments(
             node,
             config=config_dir(),
-            values=per_run[node.name],
+            values=values,
             params_files=plan.params_files,
             overrides=plan.overrides if node is graph.SEQSLAM else (),
         )

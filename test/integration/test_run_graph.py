@@ -103,6 +103,19 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
             store.deserialize_cdr(raw, t)
             for _, t, _, raw in bag.messages(['/place_match/markers'])
         ]
+        health = [
+            store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(['/diagnostics'])
+        ]
+    # every node's health recorded (once a second: the last second of frames may come after it)
+    names = {status.name for array in health for status in array.status}
+    assert {'/camera_node', '/seqslam_node', '/replay_node'} <= names, names
+    camera = [
+        int({kv.key: kv.value for kv in s.values}['frames_out'])
+        for array in health
+        for s in array.status
+        if s.name == '/camera_node'
+    ]
+    assert camera == sorted(camera) and 0 < camera[-1] <= 600
     assert len(poses) == accepted and {p.header.frame_id for p in poses} == {
         'map'
     }  # the bag's poses' frame

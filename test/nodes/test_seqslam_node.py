@@ -115,7 +115,7 @@ def test_frames_in_matches_out_with_the_query_stamps(rclpy_context, ros_env, pro
         name='camera',
     )
     _seqslam(processes, ros_env)
-    probe = GraphProbe(rclpy_context, '/camera/image_raw')
+    probe = GraphProbe(rclpy_context, '/image_raw')
     probe.wait_connected()
     places = place_images(PLACES, seed=63, height=128, width=256)
     probe.send(places, first_stamp=0)

@@ -46,17 +46,28 @@ def test_each_node_matches_its_module_and_parameter_file(node):
     assert node.executable == node.name and node.module.endswith('.' + node.name)
     parameters = _section(node)
     for name in [*node.per_run, *node.fixed, *node.launch_arguments]:
-        assert name == 'use_sim_time' or name in parameters, (node.name, name)
+        assert (
+            name == 'use_sim_time' or name.startswith('qos_overrides.') or name in parameters
+        ), (node.name, name)
     assert set(node.launch_arguments.values()) <= set(graph.LAUNCH_ARGUMENTS)
 
 
 def test_topics_are_the_parameter_files_topics_and_connect():
     camera, seqslam, learner = (_section(n) for n in (graph.CAMERA, graph.SEQSLAM, graph.LEARNER))
-    assert graph.CAMERA.subscribes == (camera['input_topic'],) == (graph.IMAGE_TOPIC,)
-    assert graph.CAMERA.publishes == (camera['output_topic'],) == (graph.FRAME_TOPIC,)
-    assert graph.SEQSLAM.subscribes == (seqslam['frame_topic'], graph.SEQSLAM.fixed['pose_topic'])
-    assert graph.SEQSLAM.fixed['pose_topic'] == graph.GROUND_TRUTH_TOPIC  # template poses in a run
-    assert graph.LEARNER.subscribes == (learner['frame_topic'], learner['ground_truth_topic'])
+    # the nodes' names are relative; the graph's are resolved in / (where run starts it)
+    assert camera['input_topic'] == 'image_raw'  # the conventional input, remapped by the graph
+    camera_input = '/' + graph.CAMERA.fixed['input_topic']
+    assert graph.CAMERA.subscribes == (camera_input,) == (graph.IMAGE_TOPIC,)
+    assert graph.CAMERA.publishes == ('/' + camera['output_topic'], graph.DIAGNOSTICS_TOPIC)
+    assert graph.CAMERA.publishes[0] == graph.FRAME_TOPIC
+    pose_topic = '/' + graph.SEQSLAM.fixed['pose_topic']
+    assert graph.SEQSLAM.subscribes == ('/' + seqslam['frame_topic'], pose_topic)
+    assert pose_topic == graph.GROUND_TRUTH_TOPIC  # template poses in a run
+    truth = '/' + learner['ground_truth_topic']
+    assert graph.LEARNER.subscribes == ('/' + learner['frame_topic'], truth)
+    for section in (camera, seqslam, learner):
+        names = [v for k, v in section.items() if k.endswith(('_topic', '_node'))]
+        assert not any(str(v).startswith('/') for v in names)
     assert set(graph.RECORDED) <= set(graph.SEQSLAM.publishes)
     published = {topic for node in graph.NODES for topic in node.publishes}
     for node in graph.NODES:
@@ -87,9 +98,7 @@ def test_ros_arguments_follow_the_description(tmp_path):
         '-p',
         'reference_frames:=300',
         '-p',
-        'use_sim_time:=true',
-        '-p',
-        'pose_topic:=/ground_truth/pose',
+        'pose_topic:=ground_truth/pose',
         '-p',
         'ds:=10',
     ]
