@@ -188,7 +188,8 @@ def soak(args) -> dict:
                 f'config/{graph.CAMERA.params_file}',
                 '-p',
                 'input_depth:=30',
-                *fixed(graph.CAMERA),  # as run starts it: its input topic, reliable (no frame lost)
+                # As run starts it: its input topic, reliable (no frame lost).
+                *fixed(graph.CAMERA),
                 '-p',
                 f'{graph.reliable_input(graph.IMAGE_TOPIC)}:=reliable',
             ],

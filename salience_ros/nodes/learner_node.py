@@ -518,9 +518,7 @@ class LearnerNode(Node):
             )
         else:
             self._rejected += 1
-            self.get_logger().warning(
-                f'mask push rejected by {self._target}: {result.reason}'
-            )
+            self.get_logger().warning(f'mask push rejected by {self._target}: {result.reason}')
 
     def destroy_node(self) -> None:
         try:

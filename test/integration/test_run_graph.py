@@ -103,9 +103,7 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
             store.deserialize_cdr(raw, t)
             for _, t, _, raw in bag.messages(['/place_match/markers'])
         ]
-        health = [
-            store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(['/diagnostics'])
-        ]
+        health = [store.deserialize_cdr(raw, t) for _, t, _, raw in bag.messages(['/diagnostics'])]
     # every node's health recorded (once a second: the last second of frames may come after it)
     names = {status.name for array in health for status in array.status}
     assert {'/camera_node', '/seqslam_node', '/replay_node'} <= names, names

@@ -46,9 +46,10 @@ def test_each_node_matches_its_module_and_parameter_file(node):
     assert node.executable == node.name and node.module.endswith('.' + node.name)
     parameters = _section(node)
     for name in [*node.per_run, *node.fixed, *node.launch_arguments]:
-        assert (
-            name == 'use_sim_time' or name.startswith('qos_overrides.') or name in parameters
-        ), (node.name, name)
+        assert name == 'use_sim_time' or name.startswith('qos_overrides.') or name in parameters, (
+            node.name,
+            name,
+        )
     assert set(node.launch_arguments.values()) <= set(graph.LAUNCH_ARGUMENTS)
 
 
