@@ -58,6 +58,7 @@ def test_guarded_pushes_reach_seqslam_while_frames_flow(tmp_path, ros_env):
         'learner_node:\n  ros__parameters:\n    validation_frames: 60\n    min_training_frames: '
         '50\n'
         '    guard_margin: 0.0\n'
+        '    settle_change: 1.0\n'  # no warm-up: the guard runs within the short bag
     )
     result = _run(
         [
