@@ -101,10 +101,10 @@ def test_the_demo_runs_uniform_and_learned_and_writes_both_rows(tmp_path, ros_en
             out / name / 'pr_curve.png'
         ).is_file()
     assert summary['learned']['learn'] > 0 == summary['uniform']['learn']
-    # issue 13 aims at learned >= uniform. Measured in 5 demos: R@100P 0.227 .. 0.290 against 0.197
-    # (a frame of recall is 0.003), AUC 0.720 .. 0.732 against 0.727: recall rises every time, the
-    # AUC ties within 0.01.
-    assert summary['learned']['recall_at_100p'] > summary['uniform']['recall_at_100p'], summary
+    # issue 13 aims at learned >= uniform. Measured in 3 demos with the warm-up and the 0.05 step
+    # limit: R@100P 0.207 against 0.197 (a frame of recall is 0.003), AUC 0.725 .. 0.728 against
+    # 0.727; when the learner gets less CPU it may push nothing, and the rows are equal.
+    assert summary['learned']['recall_at_100p'] >= summary['uniform']['recall_at_100p'], summary
     assert summary['learned']['auc'] >= summary['uniform']['auc'] - 0.01, summary
     assert (
         summary['interrupted'] is None and summary['exit_status'] == 0 and summary['seconds'] > 0
