@@ -136,6 +136,7 @@ def rclpy_context(ros_domain_id: int) -> Iterator[object]:
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+        context.destroy()  # the participant goes now, not at garbage collection
         apply_localhost_environment(SESSION_DOMAIN_ID)
 
 

@@ -14,7 +14,9 @@
 
 """The ament_python template's flake8 test: ament_flake8 with ROS's configuration."""
 
-from ament_flake8.main import main_with_errors
+import subprocess
+import sys
+
 import pytest
 from support.paths import REPO_ROOT
 
@@ -25,7 +27,11 @@ PATHS = ['salience_ros', 'test', 'launch', 'bench', 'tools', 'setup.py']
 
 @pytest.mark.flake8
 @pytest.mark.linter
-def test_flake8(monkeypatch):
-    monkeypatch.chdir(REPO_ROOT)
-    rc, errors = main_with_errors(argv=PATHS)
-    assert rc == 0, f'Found {len(errors)} code style errors / warnings:\n' + '\n'.join(errors)
+def test_flake8():
+    # A child process: flake8 forks its workers, and a fork of this process (which may hold an
+    # rclpy context's DDS threads from earlier tests) can crash in the child and hang the pool.
+    done = subprocess.run(
+        [sys.executable, '-m', 'ament_flake8.main', *PATHS], cwd=REPO_ROOT,
+        capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, 'ament_flake8 found code style errors / warnings:\n' + (
+        done.stdout + done.stderr)

@@ -178,6 +178,9 @@ _lock_guard = threading.Lock()
 #: Lock kinds: ``id`` (``<id>.lock``: the id is handed out, to a test, a bench or a private run)
 #: and ``run`` (``<id>.run.lock``: a ``salience-ros run`` graph is on that domain).
 _LOCK_SUFFIX = {'id': '.lock', 'run': '.run.lock'}
+#: Seconds an id rests after :func:`release_domain_id` before it is handed out again: a
+#: participant of its last holder can outlive the lock for a moment (its goodbye, a lease).
+COOL_DOWN_S = 10.0
 
 
 class DomainBusyError(RuntimeError):
@@ -202,11 +205,21 @@ def _try_lock(domain_id: int, kind: str = 'id') -> bool:
     return True
 
 
-def _unlock(domain_id: int, kind: str) -> None:
+def _unlock(domain_id: int, kind: str, *, released: bool = False) -> None:
     fd = _held_locks.pop((domain_id, kind), None)
     if fd is not None:
+        if released:
+            os.utime(fd)  # the lock file's mtime tells reserve_domain_id when the id was let go
         fcntl.flock(fd, fcntl.LOCK_UN)
         os.close(fd)
+
+
+def _resting(domain_id: int) -> bool:
+    try:
+        released = _lock_path(domain_id, 'id').stat().st_mtime
+    except OSError:
+        return False
+    return 0.0 <= time.time() - released < COOL_DOWN_S
 
 
 def lock_holder(domain_id: int, kind: str = 'run') -> int | None:
@@ -230,7 +243,8 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
     :func:`release_domain_id` or when the process exits). ``run``: the id must also be free of a
     ``salience-ros run`` graph (``<id>.run.lock``, see :func:`lock_run_domain`), which is then
     taken too. An id a checkout claimed (:func:`.domains.checkout_domain_id`) is never handed out:
-    a user's graph may be on it. Candidates start at ``(counter + pid * 37) % 101`` so parallel
+    a user's graph may be on it, nor one released less than :data:`COOL_DOWN_S` ago while
+    another is free. Candidates start at ``(counter + pid * 37) % 101`` so parallel
     processes start far apart.
 
     :raises RuntimeError: if every id stays locked for ``timeout`` seconds.
@@ -238,11 +252,14 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
     deadline = time.monotonic() + timeout
     size = len(RESERVED_DOMAIN_IDS)
     with _lock_guard:
+        rest = True
         while True:
             start = next(_counter) + os.getpid() * 37
             for step in range(size):
                 candidate = RESERVED_DOMAIN_IDS[(start + step) % size]
-                if (candidate, 'id') in _held_locks or not _try_lock(candidate, 'id'):
+                if (candidate, 'id') in _held_locks or (rest and _resting(candidate)):
+                    continue
+                if not _try_lock(candidate, 'id'):
                     continue
                 if (
                     claim_holder(candidate) is not None
@@ -252,6 +269,9 @@ def reserve_domain_id(timeout: float = 30.0, *, run: bool = False) -> int:
                 if not run or _try_lock(candidate, 'run'):
                     return candidate
                 _unlock(candidate, 'id')
+            if rest:
+                rest = False  # every free id was resting: take one of those
+                continue
             if time.monotonic() > deadline:
                 raise RuntimeError(f'no free ROS domain id in 1..{DOMAIN_ID_MAX} (all locked)')
             time.sleep(0.1)
@@ -295,7 +315,7 @@ def release_domain_id(domain_id: int) -> None:
     """
     with _lock_guard:
         for kind in _LOCK_SUFFIX:
-            _unlock(domain_id, kind)
+            _unlock(domain_id, kind, released=kind == 'id')
 
 
 #: The file in a venv holding its checkout's ROS domain id (read by ``scripts/venv-run`` and the

@@ -60,21 +60,14 @@ def _masks(bag):
 
 
 def _demo(arguments, env, timeout=600):
-    for attempt in range(2):
-        result = subprocess.run(
-            [sys.executable, '-m', 'salience_ros.cli', 'demo', *arguments],
-            cwd=REPO_ROOT,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=timeout,
-        )
-        # A participant of an earlier test can outlive its domain lock for a moment; run refuses
-        # a domain with other nodes (rightly), so such a refusal is tried once more.
-        if attempt or result.returncode != 2 or 'already has nodes' not in result.stderr:
-            return result
-        time.sleep(5.0)
-    return result
+    return subprocess.run(
+        [sys.executable, '-m', 'salience_ros.cli', 'demo', *arguments],
+        cwd=REPO_ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 @pytest.mark.slow

@@ -204,3 +204,21 @@ def test_a_domain_another_run_holds_is_refused_naming_it_and_skipped_by_reservat
         holder.wait(timeout=30)
     assert lock_run_domain(domain) == domain
     release_domain_id(domain)
+
+
+def test_a_released_id_rests_while_another_is_free_and_is_taken_when_none_is(monkeypatch):
+    first = reserve_domain_id()
+    release_domain_id(first)
+    second = reserve_domain_id()
+    try:
+        with monkeypatch.context() as patch:
+            others = [i for i in range(1, 102) if i not in (first, second)][:5]
+            patch.setattr(dds, 'RESERVED_DOMAIN_IDS', [first, *others])
+            other = reserve_domain_id(timeout=0.0)
+            assert other != first  # just released: it rests while another id is free
+            release_domain_id(other)
+            patch.setattr(dds, 'RESERVED_DOMAIN_IDS', [first])
+            assert reserve_domain_id(timeout=0.0) == first  # the only free id is handed out
+            release_domain_id(first)
+    finally:
+        release_domain_id(second)
