@@ -55,7 +55,15 @@ setup(
             define_macros=[('SALIENCE_PYTHON_MODULE', '1')],
             extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno'],
             optional=True,
-        )
+        ),
+        Extension(
+            'salience_ros.core.ucs._kernels',
+            ['salience_ros/core/ucs/_kernels.c', 'salience_ros/core/ucs/_matching.c'],
+            define_macros=[('SALIENCE_PYTHON_MODULE', '1')],
+            extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno'],
+            libraries=['m'],
+            optional=True,
+        ),
     ],
     install_requires=['setuptools'],
     zip_safe=False,

@@ -22,7 +22,10 @@ against the 2400 summer templates, ``--epochs`` passes in a seeded random order,
 ``salience-ros experiment`` trains (there on the first half of the route only). Prints the
 time of the two parts measured in the same run: the template store's per-region differences of
 each frame to every template (the learner's input) and the UCS updates, their total
-against the 60 s target (lower is better), and the learned mask's best and worst region.
+against the 60 s target (lower is better), and the learned mask's best and worst region. The
+training runs twice in the same run, on the UCS C kernels and on the numpy reference path (same
+seed and frame order; both must learn the same mask, which is checked), and the C path's time is
+shown against the numpy path's (issue 16: at most half).
 
 Then, in the same run, what ``learner_node`` pays for its guard (issue 13): a validation window of
 the node's default ``validation_frames`` consecutive winter frames (their per-region differences
@@ -55,6 +58,7 @@ from salience_ros.core.guard import choose_mask, validation_summary, ValidationS
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.salience import SalienceLearner  # noqa: E402
 from salience_ros.core.seqslam import TemplateStore  # noqa: E402
+from salience_ros.core.ucs import kernels_available  # noqa: E402
 from salience_ros.io import parameters as settings  # noqa: E402
 from salience_ros.io.images import load_frames  # noqa: E402
 
@@ -99,26 +103,17 @@ def main(argv=None) -> int:
     queries = load_frames(args.nordland / 'winter', options=options, progress=False)[: args.frames]
     count = min(len(templates), len(queries))
 
-    start = time.perf_counter()
     store = TemplateStore(
         grid, offsets=settings.seqslam_options(seqslam, width=options.width).offsets
     )
     store.load_templates(templates[:count])
-    learner = SalienceLearner(grid, seed=args.seed)
-    order = np.random.default_rng(args.seed)
     index = np.arange(count)
-    differences_seconds = ucs_seconds = 0.0
-    cpu_start = time.process_time()
-    for _ in range(args.epochs):
-        for i in order.permutation(count).tolist():
-            began = time.perf_counter()
-            region_differences = store.region_differences(queries[i])
-            middle = time.perf_counter()
-            learner.train(region_differences, np.abs(index - i) <= args.tolerance)
-            differences_seconds += middle - began
-            ucs_seconds += time.perf_counter() - middle
-    total = time.perf_counter() - start
-    training_cpu = time.process_time() - cpu_start
+    runs = {}
+    for backend in ('c', 'numpy') if kernels_available() == '' else ('numpy',):
+        runs[backend] = train(store, queries, index, grid, backend=backend, args=args)
+    learner, differences_seconds, ucs_seconds, total, training_cpu = runs[
+        'c' if 'c' in runs else 'numpy'
+    ]
     weights = learner.region_weights()
     guard = guard_cost(
         store,
@@ -135,13 +130,22 @@ def main(argv=None) -> int:
         f'salience learner on Nordland summer -> winter: {count} frames x {args.epochs} epochs, '
         f'{learner.iterations} UCS iterations, grid {grid.rows}x{grid.cols}'
     )
-    print(f'{"part":<28} {"seconds":>8}')
-    print(f'{"region differences (SAD)":<28} {differences_seconds:>8.2f}')
-    print(f'{"UCS updates":<28} {ucs_seconds:>8.2f}')
-    print(
-        f'{"total":<28} {total:>8.2f}   {total / TARGET_SECONDS:.3f}x the {TARGET_SECONDS:.0f} s '
-        'target'
-    )
+    print(f'{"part":<28} ' + ' '.join(f'{b + " s":>9}' for b in runs))
+    for label, column in (('region differences (SAD)', 1), ('UCS updates', 2), ('total', 3)):
+        print(f'{label:<28} ' + ' '.join(f'{run[column]:>9.2f}' for run in runs.values()))
+    print(f'total: {total / TARGET_SECONDS:.3f}x the {TARGET_SECONDS:.0f} s target')
+    if 'c' in runs:
+        same = np.array_equal(
+            runs['c'][0].region_weights(), runs['numpy'][0].region_weights()
+        ) and all(
+            np.array_equal(a, b)
+            for a, b in zip(runs['c'][0].state().values(), runs['numpy'][0].state().values())
+        )
+        print(
+            f'C kernels / numpy path, same run: total {runs["c"][3] / runs["numpy"][3]:.2f}x, '
+            f'UCS updates {runs["c"][2] / runs["numpy"][2]:.2f}x (lower is better); '
+            f'learners identical: {"yes" if same else "NO"}'
+        )
     print(
         f'learned mask: best region {int(np.argmax(weights))} ({weights.max():.2f}), '
         f'worst region {int(np.argmin(weights))} ({weights.min():.2f})'
@@ -166,6 +170,29 @@ def main(argv=None) -> int:
     print(f'{label:<44} {1000.0 * guard["push_s"]:>9.1f} {1000.0 * guard["push_cpu_s"]:>9.1f}')
     print(f'guard decision (cost only: these frames were trained on): {guard["reason"]}')
     return 0
+
+
+def train(store, queries, index, grid, *, backend, args):
+    """
+    Train one learner on ``backend``; return it with its seconds.
+
+    (learner, differences seconds, UCS seconds, total seconds, CPU seconds).
+    """
+    start = time.perf_counter()
+    learner = SalienceLearner(grid, seed=args.seed, backend=backend)
+    order = np.random.default_rng(args.seed)
+    differences_seconds = ucs_seconds = 0.0
+    cpu_start = time.process_time()
+    for _ in range(args.epochs):
+        for i in order.permutation(index.size).tolist():
+            began = time.perf_counter()
+            region_differences = store.region_differences(queries[i])
+            middle = time.perf_counter()
+            learner.train(region_differences, np.abs(index - i) <= args.tolerance)
+            differences_seconds += middle - began
+            ucs_seconds += time.perf_counter() - middle
+    total = time.perf_counter() - start
+    return learner, differences_seconds, ucs_seconds, total, time.process_time() - cpu_start
 
 
 def guard_cost(

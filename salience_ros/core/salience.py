@@ -72,7 +72,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .regions import RegionGrid
-from .ucs import ACC, ClassifierPopulation, EXP, FIT, pack_bits, UCSParameters, unpack_bits
+from .ucs import _binding
+from .ucs.population import (
+    ACC,
+    ClassifierPopulation,
+    EXP,
+    FIT,
+    pack_bits,
+    UCSParameters,
+    unpack_bits,
+)
 
 __all__ = ['SalienceParameters', 'SalienceLearner']
 
@@ -140,10 +149,22 @@ class SalienceParameters:
 
 
 class SalienceLearner(ClassifierPopulation):
-    """Learns which regions of ``grid`` recognise places (see the module docstring)."""
+    """
+    Learns which regions of ``grid`` recognise places (see the module docstring).
+
+    ``backend``: the UCS steps' backend, "auto" (the C kernels when built), "c" or "numpy";
+    both give the same learner for the same seed.
+    """
+
+    _kernel_repair = True
 
     def __init__(
-        self, grid: RegionGrid, *, parameters: SalienceParameters = SalienceParameters(), seed=0
+        self,
+        grid: RegionGrid,
+        *,
+        parameters: SalienceParameters = SalienceParameters(),
+        seed=0,
+        backend: str = 'auto',
     ) -> None:
         if not isinstance(grid, RegionGrid):
             raise ValueError(f'grid must be a RegionGrid, got {type(grid).__name__}')
@@ -151,7 +172,7 @@ class SalienceLearner(ClassifierPopulation):
             raise ValueError(
                 f'parameters must be SalienceParameters, got {type(parameters).__name__}'
             )
-        super().__init__(grid.size, 1, parameters=parameters.ucs, seed=seed)
+        super().__init__(grid.size, 1, parameters=parameters.ucs, seed=seed, backend=backend)
         self.grid = grid
         self.salience_parameters = parameters
         self._counts = grid.pixel_counts.astype(np.float32)
@@ -182,7 +203,29 @@ class SalienceLearner(ClassifierPopulation):
         mean = weighted.mean(axis=0)
         centred = weighted - mean
         covariance = (centred.T @ centred) / weighted.shape[0]
-        return weighted, mean, covariance
+        return weighted, mean, covariance, np.ascontiguousarray(weighted.T, dtype=np.float64)
+
+    def _best_templates(self, terms: tuple, conditions: np.ndarray) -> tuple:
+        """
+        Return each condition's best template and its pixel-weighted difference sum.
+
+        ``conditions``: bool (n, regions). The sums are float64 over the float32 weighted
+        differences, exact in any order, so the C kernel and numpy agree to the bit; ties go
+        to the first template.
+        """
+        region_major = terms[3]
+        if self._kernel is not None:
+            care = np.ascontiguousarray(pack_bits(conditions, self._words))
+            best = np.empty(conditions.shape[0], dtype=np.int64)
+            best_sum = np.empty(conditions.shape[0], dtype=np.float64)
+            _binding.library().salience_best_templates(
+                region_major.ctypes.data, region_major.shape[1], region_major.shape[0],
+                care.ctypes.data, care.shape[0], self._words, best.ctypes.data,
+                best_sum.ctypes.data)
+            return best, best_sum
+        sums = conditions.astype(np.float64) @ region_major  # (n, templates)
+        best = np.argmin(sums, axis=1)
+        return best, sums[np.arange(conditions.shape[0]), best]
 
     def _evaluate(
         self, terms: tuple, conditions: np.ndarray, correct: np.ndarray
@@ -192,16 +235,14 @@ class SalienceLearner(ClassifierPopulation):
 
         ``conditions``: bool (n, regions).
         """
-        weighted, mean, covariance = terms
+        weighted, mean, covariance, _ = terms
         p = self.salience_parameters
         cond = conditions.astype(np.float32)
         pixels = cond @ self._counts
-        sums = weighted @ cond.T  # (templates, n) pixel-weighted difference sums
-        best = np.argmin(sums, axis=0)
-        best_sum = sums[best, np.arange(cond.shape[0])]
+        best, best_sum = self._best_templates(terms, conditions)
         mean_sum = cond @ mean
         if p.threshold_mode == 'zscore':
-            std_sum = np.sqrt(np.maximum(np.einsum('ij,jk,ik->i', cond, covariance, cond), 1e-12))
+            std_sum = np.sqrt(np.maximum(np.sum((cond @ covariance) * cond, axis=1), 1e-12))
             matches = (mean_sum - best_sum) >= p.threshold * std_sum
         elif p.threshold_mode == 'relative':
             matches = best_sum <= p.threshold * mean_sum
@@ -275,17 +316,18 @@ class SalienceLearner(ClassifierPopulation):
 
         Per row: (mean sum - best correct sum) / std sum over templates (higher = better).
         """
-        weighted, mean, covariance = terms
+        weighted, mean, covariance, _ = terms
         cond = conditions.astype(np.float32)
         sums = weighted[correct] @ cond.T
-        spread = np.sqrt(np.maximum(np.einsum('ij,jk,ik->i', cond, covariance, cond), 1e-12))
+        spread = np.sqrt(np.maximum(np.sum((cond @ covariance) * cond, axis=1), 1e-12))
         return (cond @ mean - sums.min(axis=0)) / spread
 
     def _cover(self, terms, correct) -> tuple[int, bool, bool]:
         k = int(self.salience_parameters.cover_candidates)
         candidates = self._rng.random((k, self.n_bits)) >= self.parameters.p_hash
         empty = ~candidates.any(axis=1)
-        candidates[empty, self._rng.integers(0, self.n_bits, size=int(empty.sum()))] = True
+        picks = (self._rng.random(int(empty.sum())) * self.n_bits).astype(np.int64)
+        candidates[empty, picks] = True
         matches, right = self._evaluate(terms, candidates, correct)
         good = matches & right
         pick = (
@@ -304,7 +346,7 @@ class SalienceLearner(ClassifierPopulation):
         for k in range(care.shape[0]):
             if not care[k].any():
                 care[k] = pack_bits(
-                    np.arange(self.n_bits) == self._rng.integers(self.n_bits), self._words
+                    np.arange(self.n_bits) == int(self._rng.random() * self.n_bits), self._words
                 )
 
     # -- results ---------------------------------------------------------------
@@ -355,14 +397,16 @@ class SalienceLearner(ClassifierPopulation):
 
     @classmethod
     def from_state(
-        cls, state, *, parameters: SalienceParameters = SalienceParameters()
+        cls, state, *, parameters: SalienceParameters = SalienceParameters(), backend: str = 'auto'
     ) -> 'SalienceLearner':
         """Rebuild a learner saved with :meth:`state` (same ``parameters`` as when saved)."""
         try:
             height, width, rows, cols = (int(v) for v in np.asarray(state['grid']))
         except (KeyError, ValueError, TypeError) as error:
             raise ValueError(f'not a salience learner state: {error}') from error
-        learner = cls(RegionGrid(height, width, rows=rows, cols=cols), parameters=parameters)
+        learner = cls(
+            RegionGrid(height, width, rows=rows, cols=cols), parameters=parameters, backend=backend
+        )
         learner._load_core_state(state)
         learner._frames_matched = int(state['frames_matched'])
         if 'salience' in state:  # states saved before the running mean have none: it starts afresh

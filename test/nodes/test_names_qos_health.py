@@ -208,8 +208,12 @@ def test_two_graphs_in_namespaces_qos_and_diagnostics(rclpy_context, ros_env, pr
     if replayed:
         assert replayed['state'] == 'done' and replayed['messages_published'] == '6'
         assert replayed['messages_total'] == '6' and replayed['progress_percent'] == '100.0'
+    # all six frames were matched (the candidates came): the 1 Hz status says so within a period
+    assert probe.spin_until(
+        lambda: _latest(statuses, '/robot1/seqslam_node')['frames_in'] == '6', 5
+    ), _latest(statuses, '/robot1/seqslam_node')
     robot = _latest(statuses, '/robot1/seqslam_node')
-    assert robot['frames_in'] == '6' and robot['queries'] == '3' and robot['templates'] == '3'
+    assert robot['queries'] == '3' and robot['templates'] == '3'
     assert robot['mask_source'] == 'mask' and robot['level'] == DiagnosticStatus.OK
     # the learner heard every pose of the best-effort publisher
     assert probe.spin_until(

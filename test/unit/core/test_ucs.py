@@ -29,19 +29,14 @@ import time
 import numpy as np
 import pytest
 from salience_ros.core.ucs import (
-    ACC,
-    CORRECT,
-    CS,
-    EXP,
-    FIT,
     multiplexer,
     multiplexer_labels,
-    NUM,
     pack_bits,
     UCS,
     UCSParameters,
     unpack_bits,
 )
+from salience_ros.core.ucs.population import ACC, CORRECT, CS, EXP, FIT, NUM
 
 
 def _all_11mux():

@@ -13,60 +13,26 @@
 # limitations under the License.
 
 """
-UCS: the supervised, accuracy-based Michigan learning classifier system.
+The UCS population and its steps: parameter update, subsumption, GA and deletion.
 
-Over 600 lines on purpose: the classifier system is one algorithm whose steps (match, covering,
-updates, GA, subsumption, deletion) share the population arrays; split, each piece would need
-the others' internals.
-
-Implemented from the descriptions in
-
-* [BG03] E. Bernadó-Mansilla and J. M. Garrell-Guiu, "Accuracy-based learning
-  classifier systems: models, analysis and applications to classification
-  tasks", Evolutionary Computation 11(3), 2003;
-* [OB08] A. Orriols-Puig and E. Bernadó-Mansilla, "Revisiting UCS: description,
-  fitness sharing, and comparison with XCS", IWLCS 2007 (LNAI 4998), 2008;
-* [BW01] M. V. Butz and S. W. Wilson, "An algorithmic description of XCS",
-  Soft Computing 6, 2002 (deletion, subsumption, niche mutation, N for the
-  multiplexers); [BSG03] Butz, Sastry and Goldberg, "Tournament selection in
-  XCS", GECCO 2003 (tournament of a fraction tau of the set);
-* the salience paper's section 2.5 (eq. 3-6) and Algorithm 1.
-
-One training iteration (:meth:`UCS.train`): build the match set [M] of every
-classifier whose condition matches the input; [C] = those of [M] predicting the
-true class; cover when [C] is empty; update experience, accuracy (eq. 3), the
-correct-set size estimate and the shared fitness (eq. 4-6) of [M]; correct-set
-subsumption; the GA on [C] when the numerosity-weighted mean time since its last
-GA exceeds theta_GA; finally delete until the numerosity sum is <= N.
-
-The population is a struct of arrays, fixed capacity N + 3 (one covering
-classifier and two children can exceed N until the deletions at the end of the
-iteration). Conditions are ternary strings over binary inputs packed into
-``uint64`` words: ``care`` (1 = the bit is specified) and ``value`` (the
-specified bit, 0 where not cared). Matching is ``((x ^ value) & care) == 0`` for
-all classifiers in one numpy step.
-
-The same machinery (:class:`ClassifierPopulation`) serves the region-salience
-learner (:mod:`salience_ros.core.salience`), which supplies its own matching and
-covering and uses the care bits as "region used" flags.
+:class:`ClassifierPopulation` holds the struct of arrays and runs the steps shared by
+:class:`~.classifier.UCS` and the salience learner, on the ``numpy`` reference or the ``c``
+kernels (see the package docstring). Every random decision reads the next uniform of the
+generator's ``random()`` stream; sums run left to right (``np.cumsum``) and powers through libm
+(``math.pow``, a table for the tournament), so the kernels can repeat them bit for bit.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-__all__ = [
-    'UCSParameters',
-    'UCS',
-    'ClassifierPopulation',
-    'PopulationArrays',
-    'pack_bits',
-    'unpack_bits',
-    'multiplexer',
-    'multiplexer_labels',
-]
+from . import _binding
+
+#: Backends of :class:`ClassifierPopulation`: "auto" (c when built), "c", "numpy".
+BACKENDS = ('auto', 'c', 'numpy')
 
 # Columns of the float64 statistics matrix (one gather/scatter updates a whole set).
 EXP, CORRECT, ACC, FIT, NUM, CS, TS = range(7)
@@ -199,7 +165,23 @@ class ClassifierPopulation:
     and deletion. Subclasses decide matching and covering.
     """
 
-    def __init__(self, n_bits: int, n_classes: int, *, parameters: UCSParameters, seed) -> None:
+    #: The C learning step repairs GA children as the salience learner does (no values, one
+    #: region at least); UCS children need nothing.
+    _kernel_repair = False
+
+    def __init__(
+        self,
+        n_bits: int,
+        n_classes: int,
+        *,
+        parameters: UCSParameters,
+        seed,
+        backend: str = 'auto',
+    ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f'backend must be one of {", ".join(BACKENDS)}, got {backend!r}')
+        if backend == 'c' and _binding.library() is None:
+            raise ValueError(f'backend "c": the UCS kernels are missing: {_binding.load_error()}')
         if not isinstance(parameters, UCSParameters):
             raise ValueError(f'parameters must be UCSParameters, got {type(parameters).__name__}')
         if int(n_bits) != n_bits or n_bits < 1:
@@ -223,6 +205,62 @@ class ClassifierPopulation:
         # Two-point crossover segment masks: bits [0, k) for k = 0..n_bits.
         prefix = np.arange(self.n_bits + 1)[:, None] > np.arange(self.n_bits)[None, :]
         self._prefix_masks = pack_bits(prefix, self._words)
+        # P(a macro-classifier of numerosity k enters the tournament) = 1 - (1 - tau)**k.
+        tau = parameters.tournament_fraction
+        self._entry = np.array([1.0 - math.pow(1.0 - tau, k) for k in range(capacity + 1)])
+        self._kernel = None
+        if backend == 'c' or (backend == 'auto' and _binding.library() is not None):
+            self._kernel = self._make_kernel()
+
+    # -- the C backend -----------------------------------------------------------
+    def _make_kernel(self) -> _binding.Population:
+        p, capacity, words = self.parameters, self._care.shape[0], self._words
+        self._real = np.array(
+            [p.acc0, p.nu, p.beta, p.theta_ga, p.crossover_probability, p.mutation_probability,
+             p.theta_sub, p.theta_del, p.delta, p.p_hash, p.initial_fitness], dtype=np.float64)
+        self._flags = np.array(
+            [p.crossover == 'two_point', p.mutate_class, p.ga_subsumption,
+             p.correct_set_subsumption, p.mam, self._kernel_repair], dtype=np.int64)
+        self._counters = np.zeros(3, dtype=np.int64)
+        self._scratch_rows = np.zeros((2, capacity), dtype=np.int64)
+        self._scratch_flags = np.zeros((2, capacity), dtype=np.uint8)
+        self._scratch_real = np.zeros(capacity, dtype=np.float64)
+        self._scratch_child = np.zeros(4 * words, dtype=np.uint64)
+        a = _binding.address
+        record = _binding.Population(
+            a(self._care), a(self._value), a(self._class), a(self._stats), a(self._counters),
+            capacity, words, self.n_bits, self.n_classes, int(p.population_size),
+            a(self._real), a(self._flags), a(self._entry), a(self._prefix_masks), None, 0, 0,
+            a(self._scratch_rows[0]), a(self._scratch_rows[1]), a(self._scratch_flags[0]),
+            a(self._scratch_flags[1]), a(self._scratch_real), a(self._scratch_child))
+        self._uniform_bound = int(_binding.library().salience_ucs_uniform_bound(
+            self.n_bits, capacity))
+        return record
+
+    @property
+    def backend(self) -> str:
+        """Return the backend in use: "c" or "numpy"."""
+        return 'numpy' if self._kernel is None else 'c'
+
+    def _run_kernel(self, step, minimum: int) -> int:
+        """
+        Call ``step(record)`` with a stream of at least ``minimum`` uniforms; return its result.
+
+        The generator is set back by the uniforms ``step`` left unread, so the next draw
+        (numpy or C) reads the very next uniform of the stream.
+        """
+        uniforms = self._rng.random(max(minimum, self._uniform_bound))
+        record = self._kernel
+        record.uniforms, record.uniform_count, record.uniform_pos = (
+            uniforms.ctypes.data, uniforms.size, 0)
+        self._counters[:] = (self._size, self._micro, self._iterations)
+        result = step(record)
+        self._size, self._micro, self._iterations = (int(v) for v in self._counters)
+        unread = uniforms.size - record.uniform_pos
+        if unread:
+            self._rng.bit_generator.advance((1 << 128) - unread)
+        record.uniforms, record.uniform_count = None, 0
+        return result
 
     # -- views -------------------------------------------------------------
     @property
@@ -335,10 +373,11 @@ class ClassifierPopulation:
         s[:, CORRECT] += in_correct
         accuracy = s[:, CORRECT] / s[:, EXP]
         s[:, ACC] = accuracy
-        kappa = np.where(accuracy > p.acc0, 1.0, (accuracy / p.acc0) ** p.nu)
-        kappa *= in_correct
+        kappa = in_correct.astype(np.float64)
+        for j in np.flatnonzero(in_correct & (accuracy <= p.acc0)).tolist():
+            kappa[j] = math.pow(accuracy[j] / p.acc0, p.nu)  # libm, as the kernels
         kappa *= s[:, NUM]
-        total = kappa.sum()
+        total = float(np.cumsum(kappa)[-1]) if kappa.size else 0.0
         if total > 0.0:
             kappa /= total
         s[:, FIT] += p.beta * (kappa - s[:, FIT])
@@ -397,7 +436,7 @@ class ClassifierPopulation:
     def _run_ga_if_due(self, correct_rows: np.ndarray, x_packed: np.ndarray) -> None:
         s = self._stats[correct_rows]
         num = s[:, NUM]
-        mean_stamp = float(s[:, TS] @ num) / float(num.sum())
+        mean_stamp = float(np.cumsum(s[:, TS] * num)[-1]) / float(num.sum())
         if self._iterations - mean_stamp <= self.parameters.theta_ga:
             return
         self._stats[correct_rows, TS] = self._iterations
@@ -410,10 +449,9 @@ class ClassifierPopulation:
         Best fitness wins.
         """
         s = self._stats[rows]
-        tau = self.parameters.tournament_fraction
-        entered = self._rng.random(rows.size) < 1.0 - (1.0 - tau) ** s[:, NUM]
+        entered = self._rng.random(rows.size) < self._entry[s[:, NUM].astype(np.int64)]
         if not entered.any():
-            return int(rows[self._rng.integers(rows.size)])
+            return int(rows[int(self._rng.random() * rows.size)])
         fitness = np.where(entered, s[:, FIT], -np.inf)
         return int(rows[np.argmax(fitness)])
 
@@ -425,7 +463,7 @@ class ClassifierPopulation:
         klass = [int(self._class[a]), int(self._class[b])]
         if rng.random() < p.crossover_probability:
             if p.crossover == 'two_point':
-                i, j = sorted(rng.integers(0, self.n_bits + 1, size=2))
+                i, j = sorted((rng.random(2) * (self.n_bits + 1)).astype(np.int64).tolist())
                 segment = self._prefix_masks[j] & ~self._prefix_masks[i]
             else:
                 segment = pack_bits(rng.random(self.n_bits) < 0.5, self._words)
@@ -440,7 +478,8 @@ class ClassifierPopulation:
         if p.mutate_class and self.n_classes > 1:
             for k in range(2):
                 if rng.random() < p.mutation_probability:
-                    klass[k] = int((klass[k] + rng.integers(1, self.n_classes)) % self.n_classes)
+                    other = 1 + int(rng.random() * (self.n_classes - 1))
+                    klass[k] = (klass[k] + other) % self.n_classes
         self._repair_children(care, value)
         for k in range(2):
             self._insert_child(care[k], value[k], klass[k], (a, b))
@@ -472,7 +511,7 @@ class ClassifierPopulation:
         while self._micro > limit:
             s = self._stats[: self._size]
             num, fitness = s[:, NUM], s[:, FIT]
-            mean = fitness.sum() / self._micro
+            mean = float(np.cumsum(fitness)[-1]) / self._micro
             per_micro = fitness / num
             vote = s[:, CS] * num
             weak = (s[:, EXP] > p.theta_del) & (per_micro < p.delta * mean)
@@ -492,6 +531,15 @@ class ClassifierPopulation:
     # -- one iteration given [M] ------------------------------------------------
     def _learn(self, match: np.ndarray, in_correct: np.ndarray, x_packed: np.ndarray) -> None:
         """Update, subsume, GA and delete for one instance whose [M]/[C] are known."""
+        if self._kernel is not None:
+            rows = np.ascontiguousarray(match, dtype=np.int64)
+            flags = np.ascontiguousarray(in_correct, dtype=np.uint8)
+            x = np.ascontiguousarray(x_packed, dtype=np.uint64)
+            self._run_kernel(
+                lambda record: _binding.library().salience_ucs_learn(
+                    record, rows.ctypes.data, flags.ctypes.data, rows.size, x.ctypes.data),
+                self._uniform_bound)
+            return
         self._iterations += 1
         correct_rows = self._update(match, in_correct)
         if correct_rows.size:
@@ -541,177 +589,6 @@ def _set_rng_state(rng: np.random.Generator, words: np.ndarray) -> None:
     }
 
 
-class UCS(ClassifierPopulation):
-    """
-    UCS over ``n_inputs`` binary inputs and ``n_classes`` classes (labels 0..n_classes-1).
-
-    ``train(x, label)`` is one explore iteration; ``fit`` runs many;
-    ``predict`` is test mode (no learning): the class with the largest sum of
-    F**vote_exponent over [M]; an input no classifier matches gets the most
-    frequent training label.
-    """
-
-    def __init__(
-        self, n_inputs: int, n_classes: int, *, parameters: UCSParameters = UCSParameters(), seed=0
-    ) -> None:
-        super().__init__(n_inputs, n_classes, parameters=parameters, seed=seed)
-        if self.n_classes < 2:
-            raise ValueError(f'UCS needs at least 2 classes, got {n_classes}')
-        self._label_counts = np.zeros(self.n_classes, dtype=np.int64)
-
-    @property
-    def n_inputs(self) -> int:
-        return self.n_bits
-
-    # -- input checks ----------------------------------------------------------
-    def _pack_inputs(self, X, *, name: str = 'X') -> np.ndarray:
-        X = np.asarray(X)
-        if X.ndim != 2 or X.shape[1] != self.n_bits:
-            raise ValueError(
-                f'{name} must be (samples, {self.n_bits}) binary, got shape {X.shape}'
-            )
-        if X.dtype != bool:
-            if not np.all((X == 0) | (X == 1)):
-                raise ValueError(f'{name} must hold only 0/1 or bools')
-            X = X.astype(bool)
-        return pack_bits(X, self._words)
-
-    def _check_labels(self, y, count: int) -> np.ndarray:
-        y = np.asarray(y)
-        if y.shape != (count,):
-            raise ValueError(f'y must be ({count},) labels, got shape {y.shape}')
-        if not np.issubdtype(y.dtype, np.integer):
-            if not np.all(np.equal(np.mod(y, 1), 0)):
-                raise ValueError('labels must be integers')
-        y = y.astype(np.int64)
-        if count and (y.min() < 0 or y.max() >= self.n_classes):
-            raise ValueError(
-                f'labels must be in 0..{self.n_classes - 1}, got {y.min()}..{y.max()}'
-            )
-        return y
-
-    # -- matching / covering -----------------------------------------------------
-    def _match_rows(self, x_packed: np.ndarray) -> np.ndarray:
-        n = self._size
-        if self._words == 1:
-            mismatch = (self._value[:n, 0] ^ x_packed[0]) & self._care[:n, 0]
-            return np.flatnonzero(mismatch == 0)
-        mismatch = (self._value[:n] ^ x_packed) & self._care[:n]
-        return np.flatnonzero(~mismatch.any(axis=1))
-
-    def _current_correct_rows(self, x_packed: np.ndarray) -> np.ndarray:
-        rows = self._match_rows(x_packed)
-        return rows[self._class[rows] == self._label]
-
-    def _cover(self, x_packed: np.ndarray, label: int) -> int:
-        care = pack_bits(self._rng.random(self.n_bits) >= self.parameters.p_hash, self._words)
-        return self._add(care, x_packed & care, label, self.parameters.initial_fitness)
-
-    def _train_packed(self, x_packed: np.ndarray, label: int) -> None:
-        self._label = label
-        self._label_counts[label] += 1
-        match = self._match_rows(x_packed)
-        in_correct = self._class[match] == label
-        if not in_correct.any():
-            match = np.append(match, self._cover(x_packed, label))
-            in_correct = np.append(in_correct, True)
-        self._learn(match, in_correct, x_packed)
-
-    # -- public API --------------------------------------------------------------
-    def train(self, x, label: int) -> None:
-        """
-        Run one explore iteration on input ``x`` with its class ``label``.
-
-        ``x``: n_inputs bools or 0/1.
-        """
-        x_packed = self._pack_inputs(np.asarray(x).reshape(1, -1), name='x')[0]
-        self._train_packed(x_packed, int(self._check_labels(np.asarray([label]), 1)[0]))
-
-    def fit(self, X, y, *, iterations: int, order: str = 'random') -> 'UCS':
-        """
-        Run ``iterations`` explore iterations over the instances ``X`` with labels ``y``.
-
-        ``order``: "random" draws an instance uniformly each iteration (the
-        multiplexer protocol); "cycle" goes through them in order, repeatedly.
-        """
-        packed = self._pack_inputs(X)
-        labels = self._check_labels(y, packed.shape[0])
-        if int(iterations) != iterations or iterations < 0:
-            raise ValueError(f'iterations must be an integer >= 0, got {iterations}')
-        if packed.shape[0] == 0:
-            raise ValueError('X has no instances')
-        if order == 'random':
-            picks = self._rng.integers(0, packed.shape[0], size=int(iterations))
-        elif order == 'cycle':
-            picks = np.arange(int(iterations)) % packed.shape[0]
-        else:
-            raise ValueError(f"order must be 'random' or 'cycle', got {order!r}")
-        label_list = labels.tolist()
-        for k in picks.tolist():
-            self._train_packed(packed[k], label_list[k])
-        return self
-
-    def class_votes(self, X, *, chunk: int = 4096) -> np.ndarray:
-        """Test-mode votes, (samples, n_classes) sums of F**vote_exponent over [M]."""
-        packed = self._pack_inputs(X)
-        n = self._size
-        weight = self._stats[:n, FIT] ** self.parameters.vote_exponent
-        onehot = np.zeros((n, self.n_classes))
-        onehot[np.arange(n), self._class[:n]] = weight
-        votes = np.zeros((packed.shape[0], self.n_classes))
-        care, value = self._care[:n], self._value[:n]
-        for start in range(0, packed.shape[0], chunk):
-            block = packed[start:start + chunk]
-            mismatch = (block[:, None, :] ^ value[None]) & care[None]
-            matched = ~mismatch.any(axis=2)
-            votes[start:start + chunk] = matched @ onehot
-        return votes
-
-    def predict(self, X) -> np.ndarray:
-        """Test mode: the most voted class of each row of ``X`` (int64)."""
-        votes = self.class_votes(X)
-        labels = np.argmax(votes, axis=1)
-        unmatched = ~np.any(votes > 0, axis=1)
-        labels[unmatched] = int(np.argmax(self._label_counts))
-        return labels.astype(np.int64)
-
-    def state(self) -> dict:
-        """
-        Return the population, counters and generator state as numpy arrays.
-
-        np.savez-safe, no pickle.
-        """
-        document = self._core_state()
-        document['label_counts'] = self._label_counts.copy()
-        document['shape'] = np.array([self.n_bits, self.n_classes], dtype=np.int64)
-        return document
-
-    @classmethod
-    def from_state(cls, state, *, parameters: UCSParameters = UCSParameters()) -> 'UCS':
-        n_bits, n_classes = (int(v) for v in np.asarray(state['shape']))
-        model = cls(n_bits, n_classes, parameters=parameters)
-        model._load_core_state(state)
-        model._label_counts = np.asarray(state['label_counts'], dtype=np.int64).copy()
-        return model
-
-
-def multiplexer(address_bits: int, count: int, *, seed) -> tuple[np.ndarray, np.ndarray]:
-    """
-    ``count`` random instances of the (k + 2**k)-bit multiplexer: (X bool, y int64).
-
-    The first k bits address one of the 2**k data bits; the class is that bit.
-    """
-    k = int(address_bits)
-    if k < 1:
-        raise ValueError(f'address_bits must be >= 1, got {address_bits}')
-    rng = np.random.default_rng(seed)
-    X = rng.random((int(count), k + 2**k)) < 0.5
-    return X, multiplexer_labels(X, k)
-
-
-def multiplexer_labels(X: np.ndarray, address_bits: int) -> np.ndarray:
-    """Classes of multiplexer inputs ``X`` (first bit of the address most significant)."""
-    k = int(address_bits)
-    X = np.asarray(X, dtype=bool)
-    address = X[:, :k].astype(np.int64) @ (1 << np.arange(k - 1, -1, -1))
-    return X[np.arange(X.shape[0]), k + address].astype(np.int64)
+def kernels_available() -> str:
+    """Return "" when the UCS kernels are built and load, else why not."""
+    return _binding.load_error()

@@ -1,0 +1,125 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ctypes binding of ``_kernels.c``: loading, the population record, the raw calls.
+
+The shared object is built by ``pip install`` as the optional extension
+``salience_ros.core.ucs._kernels`` (no Python API; loaded with ctypes), as the SeqSLAM kernels
+are. :class:`Population` mirrors the C struct: pointers into the arrays a
+:class:`~.population.ClassifierPopulation` owns (fixed capacity, never reallocated), its
+parameters, and the stream of uniforms of the current call.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from pathlib import Path
+import threading
+
+import numpy as np
+
+_pointer = ctypes.c_void_p
+_i64 = ctypes.c_int64
+
+
+class Population(ctypes.Structure):
+    """The C ``Population``: field for field, in order."""
+
+    _fields_ = [
+        ('care', _pointer),
+        ('value', _pointer),
+        ('klass', _pointer),
+        ('stats', _pointer),
+        ('counters', _pointer),
+        ('capacity', _i64),
+        ('words', _i64),
+        ('n_bits', _i64),
+        ('n_classes', _i64),
+        ('limit', _i64),
+        ('real', _pointer),
+        ('flag', _pointer),
+        ('entry', _pointer),
+        ('prefix', _pointer),
+        ('uniforms', _pointer),
+        ('uniform_count', _i64),
+        ('uniform_pos', _i64),
+        ('rows', _pointer),
+        ('correct_rows', _pointer),
+        ('in_correct', _pointer),
+        ('gone', _pointer),
+        ('scratch', _pointer),
+        ('child', _pointer),
+    ]
+
+
+_SIGNATURES = {
+    'salience_ucs_uniform_bound': ([_i64, _i64], _i64),
+    'salience_ucs_learn': (
+        [ctypes.POINTER(Population), _pointer, _pointer, _i64, _pointer],
+        ctypes.c_int32,
+    ),
+    'salience_best_templates': (
+        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer],
+        None,
+    ),
+    'salience_ucs_fit': (
+        [ctypes.POINTER(Population), _pointer, _pointer, _pointer, _i64, _pointer],
+        _i64,
+    ),
+}
+
+_loaded: tuple[ctypes.CDLL | None, str] | None = None
+_lock = threading.Lock()
+
+
+def _load() -> tuple[ctypes.CDLL | None, str]:
+    folder = Path(__file__).parent
+    reasons = []
+    for path in sorted(folder.glob('_kernels*.so')):
+        try:
+            library = ctypes.CDLL(str(path))
+            for name, (arguments, result) in _SIGNATURES.items():
+                function = getattr(library, name)
+                function.argtypes, function.restype = arguments, result
+        except (OSError, AttributeError) as error:  # not loadable, or a stale build
+            reasons.append(f'{path.name} cannot be used ({error})')
+            continue
+        return library, ''
+    if not reasons:
+        reasons.append(f'no _kernels*.so in {folder} (not built: pip install needs a C compiler)')
+    return None, '; '.join(reasons)
+
+
+def library() -> ctypes.CDLL | None:
+    """Return the loaded kernels (loaded on first use), or None when they are missing."""
+    global _loaded
+    if _loaded is None:
+        with _lock:
+            if _loaded is None:
+                _loaded = _load()
+    return _loaded[0]
+
+
+def load_error() -> str:
+    """Why :func:`library` is None ("" when it loaded)."""
+    library()
+    return _loaded[1]
+
+
+def address(array: np.ndarray) -> int:
+    """Return the data pointer of a C-contiguous array (ValueError otherwise)."""
+    if not array.flags.c_contiguous:
+        raise ValueError('the kernels need C-contiguous arrays')
+    return array.ctypes.data
