@@ -30,7 +30,7 @@ inputs of the 11-multiplexer, 2000 random ones of the 20-multiplexer. Reported p
 iterations/s over the whole budget (training time only, higher is better), held-out accuracy
 at the budget, and the iterations at which held-out accuracy first reached 100 % (lower is
 better), so "faster" is read at equal accuracy. Ratios are ours / theirs per seed, in the same
-run; a seed's ratio counts only if both reached 100 %.
+run; a seed's ratio counts only if both are at 100 % at the budget.
 
 How each learner is driven (its best configuration on these problems):
 
@@ -264,10 +264,11 @@ def main(argv=None) -> int:
                     rows = f'could not run here: {type(error).__name__}: {error}'
                     break
                 rows.append(row)
-                rate, accuracy, first, _ = row
+                rate, accuracy, first, curve = row
+                reached = f'100 % first at {first or "-"}' if curve else 'no learning curve'
                 print(
                     f'  {bits}-mux {name:<16} seed {seed}: {rate:8.0f} it/s, held-out accuracy '
-                    f'{accuracy:.4f} at {budget}, 100 % first at {first or "-"}',
+                    f'{accuracy:.4f} at {budget}, {reached}',
                     flush=True,
                 )
             results[(bits, name)] = rows
@@ -293,7 +294,10 @@ def main(argv=None) -> int:
             )
             ratio = ''
             if isinstance(ours, list) and name != 'ours (C)':
-                ratio = _range([o[0] / r[0] for o, r in zip(ours, rows)], 2) + 'x'
+                both = [o[0] / r[0] for o, r in zip(ours, rows) if o[1] == 1.0 and r[1] == 1.0]
+                ratio = _range(both, 2) + 'x' if both else 'no seed at 100 %'
+                if both and len(both) < len(rows):
+                    ratio += f' ({len(both)} seeds)'
             print(
                 f'{bits}-mux   {name:<16} {budget:>7} {_range(rates):>17} {accuracy:>20} '
                 f'{firsts:>22} {ratio:>16}'

@@ -41,6 +41,7 @@ COMMANDS = {
     'make-demo-bag': 'make_demo_bag',
     'bag-from-images': 'bag_from_images',
     'experiment': 'experiment',
+    'advise-fov': 'advise_fov',
     'bag': 'bag',
     'demo': 'demo',
     'nordland': 'nordland',

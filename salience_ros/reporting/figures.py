@@ -307,3 +307,51 @@ def plot_demo(
     fig.savefig(path)
     plt.close(fig)
     return Path(path)
+
+
+def plot_windows(image, document: dict, path, *, best: int = 5) -> Path:
+    """
+    Write the camera windows of ``salience-ros advise-fov`` over ``image`` (a PNG).
+
+    ``image``: a raw camera frame (greyscale or RGB, input pixels). The recommended window's roi
+    is drawn thick with its held-out figures, the ``best`` next windows by held-out matching thin,
+    the worst dashed.
+    """
+    image = np.asarray(image, dtype=np.float64)
+    low, high = float(image.min()), float(image.max())  # stretched for the eye (dark frames)
+    shown = np.sqrt((image - low) / max(high - low, 1e-9))
+    fig, ax = plt.subplots(figsize=(9, 9 * image.shape[0] / image.shape[1] + 0.9), dpi=110)
+    ax.imshow(shown, cmap='gray' if image.ndim == 2 else None, interpolation='nearest')
+
+    def box(entry, color, width, style, label):
+        x, y, w, h = entry['roi']
+        ax.add_patch(
+            plt.Rectangle((x, y), w, h, fill=False, ec=color, lw=width, ls=style, label=label)
+        )
+
+    recommended = document['recommended']
+    others = [w for w in document['windows'] if w['regions'] != recommended['regions']][:best]
+    for k, entry in enumerate(others):
+        box(entry, 'deepskyblue', 1.2, '-', f'next best ({best} by held-out)' if k == 0 else None)
+    worst = document['worst']
+    box(worst, 'red', 1.5, '--', f'worst: AUC {worst["auc"]:.2f}')
+    box(
+        recommended,
+        'yellow',
+        3.0,
+        '-',
+        f'recommended {recommended["shape"]}: R@100P {recommended["recall_at_100p"]:.2f}, '
+        f'AUC {recommended["auc"]:.2f}',
+    )
+    whole = document['whole_view']['held_out']
+    ax.set_title(
+        f'camera windows, held-out matching (whole view: R@100P {whole["recall_at_100p"]:.2f}, '
+        f'AUC {whole["auc"]:.2f})'
+    )
+    ax.legend(loc='lower right', fontsize=8)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return Path(path)

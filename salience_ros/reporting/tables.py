@@ -186,3 +186,37 @@ def format_bag_info(info: dict) -> str:
                 f'{topic["count"]:>{count_width}} messages'
             )
     return '\n'.join(lines)
+
+
+def format_windows_table(document: dict, *, rows: int = 10) -> str:
+    """Return the best windows of ``salience-ros advise-fov`` and the recommendation, as text."""
+    whole = document['whole_view']['held_out']
+    lines = [
+        f'{"window":<8} {"regions":<30} {"roi (x, y, w, h)":<18} {"R@100P":>7} {"AUC":>6} '
+        f'{"learn AUC":>9} {"salience":>8}'
+    ]
+
+    def line(label, entry):
+        regions = ','.join(str(r) for r in entry['regions'])
+        roi = ', '.join(str(v) for v in entry['roi'])
+        return (
+            f'{label:<8} {regions:<30} {roi:<18} {entry["recall_at_100p"]:>7.3f} '
+            f'{entry["auc"]:>6.3f} {entry["learning_part"]["auc"]:>9.3f} '
+            f'{entry["salience"]:>8.2f}'
+        )
+
+    for entry in document['windows'][:rows]:
+        lines.append(line(entry['shape'], entry))
+    lines.append(line('worst', document['worst']))
+    recommended = document['recommended']
+    lines.append(
+        f'whole view: R@100P {whole["recall_at_100p"]:.3f}, AUC {whole["auc"]:.3f} '
+        f'({document["held_out_frames"]} held-out frames)'
+    )
+    lines.append(
+        f'recommended: camera_node roi [{", ".join(str(v) for v in recommended["roi"])}] '
+        f'(regions {",".join(str(r) for r in recommended["regions"])}, {recommended["shape"]}): '
+        f'held-out R@100P {recommended["recall_at_100p"]:.3f}, AUC {recommended["auc"]:.3f}; '
+        f'{recommended["reason"]}'
+    )
+    return '\n'.join(lines)

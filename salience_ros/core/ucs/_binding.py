@@ -71,8 +71,8 @@ _SIGNATURES = {
         ctypes.c_int32,
     ),
     'salience_best_templates': (
-        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer],
-        None,
+        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer, _pointer, _pointer],
+        ctypes.c_int32,
     ),
     'salience_ucs_fit': (
         [ctypes.POINTER(Population), _pointer, _pointer, _pointer, _i64, _pointer],

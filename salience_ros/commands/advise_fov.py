@@ -1,0 +1,299 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``salience-ros advise-fov``: where to point a camera with a limited field of view (paper 5.1).
+
+Protocol:
+
+1. Load both folders (shipped camera / seqslam defaults); frame ``i`` of the query folder shows
+   the place of frame ``i`` of the reference folder.
+2. The first ``--learn-fraction`` of the route is the learning part, the rest is held out.
+3. The salience learner (ground truth: templates within ``--tolerance`` frames) learns on the
+   learning part, ``--epochs`` passes, seed ``--seed``.
+4. Every window of whole regions with at most ``--max-regions`` regions is matched with only its
+   regions (its binary mask) on the learning part and on the held-out part.
+5. The recommended window is the best on the learning part (PR AUC, the guard's objective; ties
+   to the higher learned salience), so its held-out figures are what to expect; it is given as a
+   camera_node ``roi`` in input pixels.
+
+The JSON document lists the ``windows`` best first by held-out matching (recall at 100%
+precision, then AUC), each with its ``regions``, ``roi``, ``recall_at_100p``, ``auc``,
+``recall_at_1``, its learning-part figures and learned ``salience``; and ``recommended``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import time
+
+import numpy as np
+
+from .experiment import learn_salience
+from .options import frames as frame_count, read_folder
+from ..core.field_of_view import region_windows, score_windows, window_roi, window_salience
+from ..core.guard import objective, ValidationSet
+from ..core.regions import RegionGrid
+from ..core.seqslam import TemplateStore
+from ..io import parameters as settings
+
+HELP = 'recommend a limited field of view: rank camera windows of whole regions by matching'
+DESCRIPTION = (
+    'Learn region salience on the first part of the route (reference images as templates, query '
+    'images with ground truth: same index = same place within --tolerance frames), match with '
+    'only each window of whole regions (1 region, 1x2, 2x2, a row, ...) on the learning part and '
+    'on the held-out rest, and recommend the best window on the learning part as a camera_node '
+    'roi, with its held-out recall.'
+)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument('--reference', required=True, metavar='DIR')
+    parser.add_argument('--query', required=True, metavar='DIR')
+    parser.add_argument(
+        '--max-regions',
+        type=int,
+        metavar='K',
+        help='largest window, in regions (default: up to the whole grid)',
+    )
+    parser.add_argument(
+        '--learn-fraction',
+        type=float,
+        default=0.5,
+        metavar='F',
+        help='share of the route (its start) to learn and choose on; the rest is held out '
+        '(default 0.5)',
+    )
+    parser.add_argument(
+        '--tolerance', type=frame_count, default=2, metavar='FRAMES', help='default 2'
+    )
+    parser.add_argument(
+        '--epochs', type=int, default=2, help='passes over the learning frames (default 2)'
+    )
+    parser.add_argument('--seed', type=int, default=0, help="the learner's seed (default 0)")
+    parser.add_argument(
+        '--out', metavar='DIR', help='output folder (default out/advise-fov-<date>-<time>)'
+    )
+    parser.add_argument('--json', metavar='PATH', help='also write the document here')
+    parser.add_argument('--quiet', action='store_true', help='no progress bars')
+
+
+def check_arguments(*, max_regions, learn_fraction: float, epochs: int, seed: int) -> None:
+    """Raise ValueError naming the first argument that cannot be used."""
+    if max_regions is not None and max_regions < 1:
+        raise ValueError(f'--max-regions must be an integer >= 1, got {max_regions}')
+    if not 0.0 < learn_fraction < 1.0:
+        raise ValueError(f'--learn-fraction must be in (0, 1), got {learn_fraction}')
+    if int(epochs) != epochs or epochs < 1:
+        raise ValueError(f'--epochs must be an integer >= 1, got {epochs}')
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f'--seed must be an integer >= 0, got {seed}')
+
+
+def main(args) -> int:
+    from ..io.files import check_writable
+    from ..io.images import list_images
+
+    check_arguments(
+        max_regions=args.max_regions,
+        learn_fraction=args.learn_fraction,
+        epochs=args.epochs,
+        seed=args.seed,
+    )
+    out = Path(args.out) if args.out else Path('out') / time.strftime('advise-fov-%Y%m%d-%H%M%S')
+    check_writable(out, what='--out', folder=True)
+    if args.json:
+        check_writable(args.json, what='--json')
+    files = list_images(args.reference), list_images(args.query)
+    document = advise(
+        files[0],
+        files[1],
+        max_regions=args.max_regions,
+        learn_fraction=args.learn_fraction,
+        tolerance=args.tolerance,
+        epochs=args.epochs,
+        seed=args.seed,
+        progress=not args.quiet,
+    )
+    from ..reporting.figures import plot_windows
+    from ..reporting.outputs import write_json
+    from ..reporting.tables import format_windows_table
+
+    write_json(document, out / 'advise_fov.json')
+    if args.json:
+        write_json(document, args.json)
+    from ..io.images import read_image
+
+    plot_windows(read_image(files[0][len(files[0]) // 2]), document, out / 'windows.png')
+    print(format_windows_table(document))
+    print(
+        f'wrote {out}/ (advise_fov.json, windows.png)' + (f' and {args.json}' if args.json else '')
+    )
+    return 0
+
+
+def _summary(summary) -> dict:
+    return {
+        'recall_at_100p': float(summary.recall_at_100p),
+        'auc': float(summary.auc),
+        'recall_at_1': float(summary.recall_at_1),
+    }
+
+
+def _validation(reference, query, rows, *, grid, options, tolerance, progress) -> ValidationSet:
+    store = TemplateStore(grid, offsets=options.offsets)
+    store.load_templates(reference[rows])
+    differences = []
+    for i in rows:
+        differences.append(store.region_differences(query[i]))
+        progress()
+    return ValidationSet(np.stack(differences), np.abs(rows[:, None] - rows[None, :]) <= tolerance)
+
+
+def advise(
+    reference_files,
+    query_files,
+    *,
+    max_regions: int | None = None,
+    learn_fraction: float = 0.5,
+    tolerance: int = 2,
+    epochs: int = 2,
+    seed: int = 0,
+    progress: bool = False,
+    frames: tuple | None = None,
+) -> dict:
+    """
+    Return the document of the module docstring.
+
+    ``reference_files`` / ``query_files``: the folders' images, in order (their first image's
+    size is the camera's); ``frames``: optional already preprocessed (reference, query) arrays
+    instead of reading the files.
+    """
+    from ..io.images import read_image
+    from ..reporting.progress import Progress
+
+    check_arguments(
+        max_regions=max_regions, learn_fraction=learn_fraction, epochs=epochs, seed=seed
+    )
+    camera = settings.default_parameters('camera_node')
+    seqslam = settings.default_parameters('seqslam_node')
+    pre = settings.preprocess_options(camera)
+    grid = RegionGrid(
+        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
+    )
+    options = settings.seqslam_options(seqslam, width=pre.width)
+    count = min(len(reference_files), len(query_files))
+    split = int(round(learn_fraction * count))
+    if split <= options.ds or count - split <= options.ds:
+        raise ValueError(
+            f'{count} frames with --learn-fraction {learn_fraction} leave {split} learning and '
+            f'{count - split} held-out frames; each part needs more than ds={options.ds}'
+        )
+    windows = region_windows(grid, max_regions=max_regions)
+    image = read_image(reference_files[0])
+    input_size = (int(image.shape[1]), int(image.shape[0]))
+    if frames is None:
+        reference = read_folder(
+            Path(reference_files[0]).parent,
+            options=pre,
+            progress=progress,
+            files=list(reference_files[:count]),
+        )
+        query = read_folder(
+            Path(query_files[0]).parent,
+            options=pre,
+            progress=progress,
+            files=list(query_files[:count]),
+        )
+    else:
+        reference, query = (np.asarray(f)[:count] for f in frames)
+    learn, held_out = np.arange(split), np.arange(split, count)
+    bar = Progress(
+        epochs * learn.size + count + 2 * len(windows),
+        label='advise-fov',
+        unit='steps',
+        enabled=progress,
+    )
+    bar.stage('learning salience')
+    learner = learn_salience(
+        reference[learn],
+        query[learn],
+        grid=grid,
+        tolerance=tolerance,
+        epochs=epochs,
+        seed=seed,
+        options=options,
+        progress=bar.update,
+    )
+    weights = learner.region_weights()
+    bar.stage('region differences')
+    parts = {
+        name: _validation(
+            reference, query, rows, grid=grid, options=options, tolerance=tolerance,
+            progress=bar.update,
+        )
+        for name, rows in (('learning', learn), ('held_out', held_out))
+    }
+    bar.stage('matching each window')
+    scored = {}
+    for name, validation in parts.items():
+        scored[name] = score_windows(windows, validation, grid=grid, options=options)
+        bar.update(len(windows))
+    bar.close()
+    uniform = {
+        name: _summary(score_windows(region_windows(grid)[-1:], v, grid=grid, options=options)[0])
+        for name, v in parts.items()
+    }
+    entries = []
+    for k, window in enumerate(windows):
+        entries.append(
+            {
+                'regions': window.regions(grid),
+                'shape': window.shape,
+                'roi': list(window_roi(window, grid, input_size=input_size, roi=pre.roi)),
+                **_summary(scored['held_out'][k]),
+                'learning_part': _summary(scored['learning'][k]),
+                'salience': window_salience(window, weights, grid),
+                'area_fraction': float(grid.pixel_counts[window.regions(grid)].sum() / grid.height
+                                       / grid.width),
+            }
+        )
+    chosen = max(
+        range(len(windows)),
+        key=lambda k: (objective(scored['learning'][k]), entries[k]['salience'], -k),
+    )
+    recommended = dict(entries[chosen])
+    recommended['reason'] = (
+        f'best PR AUC on the learning part ({scored["learning"][chosen].auc:.3f}) of '
+        f'{len(windows)} windows'
+    )
+    ranked = sorted(entries, key=lambda e: (-e['recall_at_100p'], -e['auc']))
+    worst = min(entries, key=lambda e: e['auc'])
+    return {
+        'frames': count,
+        'learning_frames': int(learn.size),
+        'held_out_frames': int(held_out.size),
+        'grid': [grid.rows, grid.cols],
+        'input_size': list(input_size),
+        'camera_roi': None if pre.roi is None else [int(v) for v in pre.roi],
+        'max_regions': max_regions,
+        'tolerance': int(tolerance),
+        'epochs': int(epochs),
+        'seed': int(seed),
+        'salience': [float(w) for w in weights],
+        'whole_view': uniform,
+        'windows': ranked,
+        'recommended': recommended,
+        'worst': worst,
+    }
