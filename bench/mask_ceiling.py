@@ -51,7 +51,6 @@ sys.path.insert(0, str(ROOT))
 from salience_ros.commands.experiment import plan_folds  # noqa: E402
 from salience_ros.commands.options import read_folder  # noqa: E402
 from salience_ros.core.guard import validation_summary, ValidationSet  # noqa: E402
-from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import TemplateStore  # noqa: E402
 from salience_ros.io import parameters as settings  # noqa: E402
 from salience_ros.io.images import list_images  # noqa: E402
@@ -117,15 +116,8 @@ def main(argv=None) -> int:
     if not levels or min(levels) < 0 or max(levels) <= 0:
         print('mask_ceiling: error: --levels must be >= 0 with one > 0', file=sys.stderr)
         return 2
-    camera, seqslam = (
-        settings.default_parameters('camera_node'),
-        settings.default_parameters('seqslam_node'),
-    )
-    pre = settings.preprocess_options(camera)
-    grid = RegionGrid(
-        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
-    )
-    options = settings.seqslam_options(seqslam, width=pre.width)
+    shipped = settings.shipped_matcher()
+    pre, grid, options = shipped.preprocess, shipped.grid, shipped.options
 
     def figures(validation, mask) -> tuple[float, float]:
         summary = validation_summary(validation, mask, grid=grid, options=options)

@@ -40,11 +40,10 @@ import time
 
 import numpy as np
 
-from .experiment import learn_salience
-from .options import frames as frame_count, read_folder
+from .options import add_learning_arguments, read_folder
 from ..core.field_of_view import region_windows, score_windows, window_roi, window_salience
 from ..core.guard import objective, ValidationSet
-from ..core.regions import RegionGrid
+from ..core.salience import learn_salience
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
 
@@ -75,18 +74,8 @@ def add_arguments(parser) -> None:
         help='share of the route (its start) to learn and choose on; the rest is held out '
         '(default 0.5)',
     )
-    parser.add_argument(
-        '--tolerance', type=frame_count, default=2, metavar='FRAMES', help='default 2'
-    )
-    parser.add_argument(
-        '--epochs', type=int, default=2, help='passes over the learning frames (default 2)'
-    )
     parser.add_argument('--seed', type=int, default=0, help="the learner's seed (default 0)")
-    parser.add_argument(
-        '--out', metavar='DIR', help='output folder (default out/advise-fov-<date>-<time>)'
-    )
-    parser.add_argument('--json', metavar='PATH', help='also write the document here')
-    parser.add_argument('--quiet', action='store_true', help='no progress bars')
+    add_learning_arguments(parser, epochs=2, out='advise-fov')
 
 
 def check_arguments(*, max_regions, learn_fraction: float, epochs: int, seed: int) -> None:
@@ -186,13 +175,8 @@ def advise(
     check_arguments(
         max_regions=max_regions, learn_fraction=learn_fraction, epochs=epochs, seed=seed
     )
-    camera = settings.default_parameters('camera_node')
-    seqslam = settings.default_parameters('seqslam_node')
-    pre = settings.preprocess_options(camera)
-    grid = RegionGrid(
-        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
-    )
-    options = settings.seqslam_options(seqslam, width=pre.width)
+    shipped = settings.shipped_matcher()
+    pre, grid, options = shipped.preprocess, shipped.grid, shipped.options
     count = min(len(reference_files), len(query_files))
     split = int(round(learn_fraction * count))
     if split <= options.ds or count - split <= options.ds:

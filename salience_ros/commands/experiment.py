@@ -45,7 +45,7 @@ import time
 
 import numpy as np
 
-from .options import frames as frame_count, read_folder
+from .options import add_learning_arguments, read_folder
 from ..core.evaluation import evaluate, Evaluation
 from ..core.guard import (
     BLEND_STEPS,
@@ -55,8 +55,9 @@ from ..core.guard import (
     validation_summary,
     ValidationSet,
 )
+from ..core.loop_closure import loop_closure_places
 from ..core.regions import paper_mask, PAPER_MASKS, RegionGrid
-from ..core.salience import SalienceLearner, SalienceParameters
+from ..core.salience import learn_salience, SalienceParameters
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
 from ..reporting.tables import EXPERIMENT_MASKS
@@ -78,6 +79,7 @@ MASKS = (
     EXPERIMENT_MASKS  # ("uniform", "ucs", "ucs_raw", "discriminability", the paper's other four)
 )
 FIGURES = ('recall_at_100p', 'auc', 'recall_at_1')
+SUPERVISIONS = ('ground-truth', 'loop-closure')
 
 
 def add_arguments(parser) -> None:
@@ -106,18 +108,14 @@ def add_arguments(parser) -> None:
         '(default 0.25)',
     )
     parser.add_argument(
-        '--tolerance', type=frame_count, default=2, metavar='FRAMES', help='default 2'
+        '--supervision',
+        choices=SUPERVISIONS,
+        default='ground-truth',
+        help='what tells the learner the correct templates: the ground truth (same index), or '
+        "the matcher's own confident loop closures on the learning part (uniform mask; the "
+        'ground truth then only scores); default ground-truth',
     )
-    parser.add_argument(
-        '--epochs', type=int, default=4, help='passes over the training frames (default 4)'
-    )
-    parser.add_argument(
-        '--out', metavar='DIR', help='output folder (default out/experiment-<date>-<time>)'
-    )
-    parser.add_argument(
-        '--json', metavar='PATH', help='also write the document (experiment.json) here'
-    )
-    parser.add_argument('--quiet', action='store_true', help='no progress bars')
+    add_learning_arguments(parser, epochs=4, out='experiment')
 
 
 def main(args) -> int:
@@ -150,8 +148,14 @@ def main(args) -> int:
         out_dir=out,
         json_path=args.json,
         progress=not args.quiet,
+        supervision=args.supervision,
     )
     print(format_experiment_table(document))
+    for fold in document.get('loop_closures', []):
+        print(
+            f'fold {fold["fold"] + 1}: {fold["confident"]} of {fold["learning_frames"]} learning '
+            f'frames had a confident loop closure, {fold["right"]} of them right by ground truth'
+        )
     print(
         f'wrote {out}/ (experiment.png, runs.png, salience.png, mask.npy, masks.npz, '
         'experiment.json)' + (f' and {args.json}' if args.json else '')
@@ -216,61 +220,6 @@ def plan_folds(
     return plans
 
 
-def learn_salience(
-    templates: np.ndarray,
-    queries: np.ndarray,
-    *,
-    grid: RegionGrid,
-    tolerance: int = 2,
-    epochs: int = 2,
-    seed: int = 0,
-    parameters: SalienceParameters = SalienceParameters(),
-    options=None,
-    template_index=None,
-    query_index=None,
-    progress=None,
-) -> SalienceLearner:
-    """
-    Train a :class:`SalienceLearner` on query frames against templates.
-
-    A template is correct for a query when their places (``template_index`` / ``query_index``,
-    default the array positions: same index = same place) are within ``tolerance`` frames.
-    ``progress()`` is called after each UCS iteration.
-    """
-    if len(queries) == 0 or len(templates) == 0:
-        raise ValueError(
-            f'need templates and query frames, got {len(templates)} and {len(queries)}'
-        )
-    if int(epochs) != epochs or epochs < 1:
-        raise ValueError(f'epochs must be an integer >= 1, got {epochs}')
-    if tolerance < 0:
-        raise ValueError(f'tolerance must be >= 0 frames, got {tolerance}')
-    places = np.arange(len(templates)) if template_index is None else np.asarray(template_index)
-    where = np.arange(len(queries)) if query_index is None else np.asarray(query_index)
-    if places.shape != (len(templates),) or where.shape != (len(queries),):
-        raise ValueError(
-            'template_index and query_index must give one place per template and per query'
-        )
-    store = (
-        TemplateStore(grid) if options is None else TemplateStore(grid, offsets=options.offsets)
-    )
-    store.load_templates(np.asarray(templates))
-    learner = SalienceLearner(grid, parameters=parameters, seed=seed)
-    order_rng = np.random.default_rng(seed)
-    inputs = [None] * len(queries)
-    for _ in range(int(epochs)):
-        for i in order_rng.permutation(len(queries)).tolist():
-            if inputs[i] is None:  # the differences do not change between epochs
-                inputs[i] = (
-                    store.region_differences(queries[i]),
-                    np.abs(places - where[i]) <= tolerance,
-                )
-            learner.train(*inputs[i])
-            if progress is not None:
-                progress()
-    return learner
-
-
 def _steps(plans: list[dict], *, seeds: int, epochs: int) -> int:
     """
     Return the experiment's work in steps, for its progress bar.
@@ -329,6 +278,7 @@ def run_experiment(
     json_path=None,
     progress: bool = False,
     frames: tuple | None = None,
+    supervision: str = 'ground-truth',
 ) -> dict:
     """
     Return the experiment of the module docstring; returns its JSON document.
@@ -337,9 +287,18 @@ def run_experiment(
     folders. ``out_dir``: writes ``experiment.png`` (fold 0, first seed: PR curves and
     masks), ``runs.png`` (every run's figures per mask), ``salience.png``, ``mask.npy``
     (the deployed mask of fold 0, first seed: usable as ``--mask-file``), ``masks.npz``
-    (every run's raw and deployed masks) and ``experiment.json``.
+    (every run's raw and deployed masks) and ``experiment.json``. ``supervision``
+    "loop-closure": the learner and the guard get, instead of the ground truth, the places of the
+    learning part's confident loop closures (:mod:`salience_ros.core.loop_closure`) found by the
+    matcher with the uniform mask; queries without one are not trained on and have no correct
+    template in validation.
     """
     from ..reporting.outputs import write_experiment, write_json
+
+    if supervision not in SUPERVISIONS:
+        raise ValueError(
+            f'--supervision must be one of {", ".join(SUPERVISIONS)}, got {supervision!r}'
+        )
     from ..reporting.progress import Progress
 
     check_arguments(
@@ -350,13 +309,10 @@ def run_experiment(
         epochs=epochs,
         validation_fraction=validation_fraction,
     )
-    camera = settings.default_parameters('camera_node')
-    seqslam = settings.default_parameters('seqslam_node')
-    pre = settings.preprocess_options(camera)
-    grid = RegionGrid(
-        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
+    shipped = settings.shipped_matcher()
+    pre, grid, options, seqslam = (
+        shipped.preprocess, shipped.grid, shipped.options, shipped.seqslam
     )
-    options = settings.seqslam_options(seqslam, width=pre.width)
     if frames is None:
         from ..io.images import list_images
 
@@ -391,15 +347,32 @@ def run_experiment(
             progress=bar.update,
         )
 
-    runs, first = [], None
+    runs, first, closures = [], None, []
     for plan in plans:
         train, learn = plan['train'], plan['learn']
         where = f'fold {plan["fold"] + 1}/{len(plans)}'
+        places = np.arange(count)  # the ground truth: query i shows place i
+        if supervision == 'loop-closure':
+            bar.stage(f'{where}: loop closures')
+            places, confident = loop_closure_places(
+                reference, query, learn, grid=grid, options=options,
+                threshold=float(seqslam['match_threshold']),
+            )
+            closures.append(
+                {
+                    'fold': plan['fold'],
+                    'learning_frames': int(learn.size),
+                    'confident': int(confident.sum()),
+                    'right': int(np.sum(np.abs(places[learn] - learn)[confident] <= tolerance)),
+                }
+            )
+        skipped = int(np.sum(places[train] < 0))
+        train = train[places[train] >= 0]
         bar.stage(f'{where}: region differences')
         store = TemplateStore(grid, offsets=options.offsets)
         store.load_templates(reference[learn])
         gaps = [
-            region_gap(store.region_differences(query[i]), np.abs(learn - i) <= tolerance)
+            region_gap(store.region_differences(query[i]), np.abs(learn - places[i]) <= tolerance)
             for i in train
         ]
         gaps = np.array([g for g in gaps if g is not None])
@@ -407,12 +380,13 @@ def run_experiment(
         validation = [
             ValidationSet(
                 np.stack([store.region_differences(query[i]) for i in stretch]),
-                np.abs(stretch[:, None] - learn[None, :]) <= tolerance,
+                (np.abs(places[stretch][:, None] - learn[None, :]) <= tolerance)
+                & (places[stretch] >= 0)[:, None],
             )
             for stretch in plan['validation']
         ]
         validation_frames = sum(v.size for v in plan['validation'])
-        bar.update(train.size + validation_frames)
+        bar.update(train.size + validation_frames + skipped * (1 + epochs * len(seed_list)))
         bar.stage(f'{where}: matching uniform, discriminability')
         fold_tests = {'uniform': test(plan, None), 'discriminability': test(plan, d_prime)}
         for run_seed in seed_list:
@@ -428,7 +402,7 @@ def run_experiment(
                 parameters=parameters,
                 options=options,
                 template_index=learn,
-                query_index=train,
+                query_index=places[train],
                 progress=bar.update,
             )
             training_seconds = time.perf_counter() - start
@@ -526,8 +500,11 @@ def run_experiment(
             'validation_fraction': float(validation_fraction),
             'frames': int(count),
             'threshold': {'mode': parameters.threshold_mode, 'value': parameters.threshold},
+            'supervision': supervision,
         }
     )
+    if closures:
+        document['loop_closures'] = closures
     if out_dir is not None:
         plan = first['plan']
         document['written'] = [

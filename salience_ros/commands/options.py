@@ -71,6 +71,33 @@ def frames(text: str) -> int:
     return value
 
 
+def add_learning_arguments(parser: argparse.ArgumentParser, *, epochs: int, out: str) -> None:
+    """
+    Add the options of the commands that learn salience offline and write a document.
+
+    ``--tolerance``, ``--epochs`` (default ``epochs``), ``--out`` (default
+    ``out/<out>-<date>-<time>``), ``--json``, ``--quiet``.
+    """
+    parser.add_argument(
+        '--tolerance',
+        type=frames,
+        default=2,
+        metavar='FRAMES',
+        help='a template within this many frames of the query is correct (default 2)',
+    )
+    parser.add_argument(
+        '--epochs',
+        type=int,
+        default=epochs,
+        help=f'passes over the training frames (default {epochs})',
+    )
+    parser.add_argument(
+        '--out', metavar='DIR', help=f'output folder (default out/{out}-<date>-<time>)'
+    )
+    parser.add_argument('--json', metavar='PATH', help='also write the JSON document here')
+    parser.add_argument('--quiet', action='store_true', help='no progress bars')
+
+
 def add_matcher_arguments(parser: argparse.ArgumentParser) -> None:
     """
     Add the matcher options as one argument group.

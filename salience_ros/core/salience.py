@@ -72,6 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .regions import RegionGrid
+from .seqslam import TemplateStore
 from .ucs import _binding
 from .ucs.population import (
     ACC,
@@ -83,7 +84,7 @@ from .ucs.population import (
     unpack_bits,
 )
 
-__all__ = ['SalienceParameters', 'SalienceLearner']
+__all__ = ['SalienceParameters', 'SalienceLearner', 'learn_salience']
 
 
 def _default_ucs() -> UCSParameters:
@@ -424,3 +425,58 @@ class SalienceLearner(ClassifierPopulation):
             learner._salience = salience.copy()
             learner._salience_samples = int(state['salience_samples'])
         return learner
+
+
+def learn_salience(
+    templates: np.ndarray,
+    queries: np.ndarray,
+    *,
+    grid: RegionGrid,
+    tolerance: int = 2,
+    epochs: int = 2,
+    seed: int = 0,
+    parameters: SalienceParameters = SalienceParameters(),
+    options=None,
+    template_index=None,
+    query_index=None,
+    progress=None,
+) -> SalienceLearner:
+    """
+    Train a :class:`SalienceLearner` on query frames against templates.
+
+    A template is correct for a query when their places (``template_index`` / ``query_index``,
+    default the array positions: same index = same place) are within ``tolerance`` frames.
+    ``progress()`` is called after each UCS iteration.
+    """
+    if len(queries) == 0 or len(templates) == 0:
+        raise ValueError(
+            f'need templates and query frames, got {len(templates)} and {len(queries)}'
+        )
+    if int(epochs) != epochs or epochs < 1:
+        raise ValueError(f'epochs must be an integer >= 1, got {epochs}')
+    if tolerance < 0:
+        raise ValueError(f'tolerance must be >= 0 frames, got {tolerance}')
+    places = np.arange(len(templates)) if template_index is None else np.asarray(template_index)
+    where = np.arange(len(queries)) if query_index is None else np.asarray(query_index)
+    if places.shape != (len(templates),) or where.shape != (len(queries),):
+        raise ValueError(
+            'template_index and query_index must give one place per template and per query'
+        )
+    store = (
+        TemplateStore(grid) if options is None else TemplateStore(grid, offsets=options.offsets)
+    )
+    store.load_templates(np.asarray(templates))
+    learner = SalienceLearner(grid, parameters=parameters, seed=seed)
+    order_rng = np.random.default_rng(seed)
+    inputs = [None] * len(queries)
+    for _ in range(int(epochs)):
+        for i in order_rng.permutation(len(queries)).tolist():
+            if inputs[i] is None:  # the differences do not change between epochs
+                inputs[i] = (
+                    store.region_differences(queries[i]),
+                    np.abs(places - where[i]) <= tolerance,
+                )
+            learner.train(*inputs[i])
+            if progress is not None:
+                progress()
+    return learner

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 import copy
+from dataclasses import dataclass
 import difflib
 import functools
 import math
@@ -48,6 +49,7 @@ from .parameter_files import (
 )
 from .share import config_dir
 from ..core.preprocess import PreprocessOptions
+from ..core.regions import RegionGrid
 from ..core.seqslam import SeqSLAMOptions
 
 _BIG = 2**31 - 1
@@ -337,6 +339,31 @@ def seqslam_options(parameters: dict, *, width: int) -> SeqSLAMOptions:
         search_radius=int(parameters.get('search_radius', 0)),
         track_threshold=float(parameters.get('track_threshold', 0.3)),
     )
+
+
+@dataclass(frozen=True)
+class ShippedMatcher:
+    """
+    The shipped camera_node and seqslam_node defaults, as the offline commands match.
+
+    ``preprocess``: camera_node's options; ``grid``: seqslam_node's region grid on that frame;
+    ``options``: its matcher options; ``seqslam``: its parameters (``match_threshold``, ...).
+    """
+
+    preprocess: PreprocessOptions
+    grid: RegionGrid
+    options: SeqSLAMOptions
+    seqslam: dict
+
+
+def shipped_matcher() -> ShippedMatcher:
+    """Return the :class:`ShippedMatcher` of config/camera_node.yaml and seqslam_node.yaml."""
+    seqslam = default_parameters('seqslam_node')
+    pre = preprocess_options(default_parameters('camera_node'))
+    grid = RegionGrid(
+        pre.height, pre.width, rows=int(seqslam['mask_rows']), cols=int(seqslam['mask_cols'])
+    )
+    return ShippedMatcher(pre, grid, seqslam_options(seqslam, width=pre.width), seqslam)
 
 
 def mask_from_file(path, *, rows: int | None = None, cols: int | None = None) -> np.ndarray:

@@ -227,7 +227,8 @@ def test_two_graphs_in_namespaces_qos_and_diagnostics(rclpy_context, ros_env, pr
     )
     stopped = _latest(statuses, '/camera_node')
     assert stopped['message'].startswith('no images for') and stopped['frames_in'] == '5'
-    assert stopped['frames_out'] == '5' and float(stopped['seconds_since_input']) > 1.0
+    # seconds since input are shown to 0.1 s: just past the timeout reads 1.0
+    assert stopped['frames_out'] == '5' and float(stopped['seconds_since_input']) >= 1.0
     # with input_timeout 0 a stopped input is no error
     assert _latest(statuses, '/seqslam_node')['level'] != DiagnosticStatus.ERROR
 

@@ -32,6 +32,8 @@ import threading
 
 import numpy as np
 
+from ..kernel_library import KernelLibrary
+
 #: Bytes readable past a query's pixels, required by the AVX2 region kernel.
 QUERY_PADDING = 32
 
@@ -55,50 +57,17 @@ _SIGNATURES = {
     'salience_enhance': ([_pointer, _i64, _i32, _f64, _i64, _pointer, _pointer], _i32),
 }
 
-_loaded: tuple[ctypes.CDLL | None, str] | None = None
-_lock = threading.Lock()
-
-
-def _load() -> tuple[ctypes.CDLL | None, str]:
-    folder = Path(__file__).parent
-    reasons = []
-    for path in sorted(folder.glob('_kernels*.so')):
-        try:
-            library = ctypes.CDLL(str(path))
-        except OSError as error:
-            reasons.append(f'{path.name} does not load ({error})')
-            continue
-        try:
-            for name, (arguments, result) in _SIGNATURES.items():
-                function = getattr(library, name)
-                function.argtypes, function.restype = arguments, result
-        except AttributeError as error:  # a stale build from an older source
-            reasons.append(f'{path.name} is a stale build ({error})')
-            continue
-        return library, ''
-    if not reasons:
-        reasons.append(f'no _kernels*.so in {folder} (not built: pip install needs a C compiler)')
-    return None, '; '.join(reasons)
+_kernels = KernelLibrary(Path(__file__).parent, _SIGNATURES)
 
 
 def library() -> ctypes.CDLL | None:
-    """
-    Return the loaded kernels (loaded on first use), or None when they are missing.
-
-    See :func:`load_error`.
-    """
-    global _loaded
-    if _loaded is None:
-        with _lock:
-            if _loaded is None:
-                _loaded = _load()
-    return _loaded[0]
+    """Return the loaded kernels (loaded on first use), or None when they are missing."""
+    return _kernels.library()
 
 
 def load_error() -> str:
     """Why :func:`library` is None ("" when it loaded)."""
-    library()
-    return _loaded[1]
+    return _kernels.load_error()
 
 
 def require(array: np.ndarray, dtype, ndim: int, name: str) -> None:

@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import ctypes
 from pathlib import Path
-import threading
 
 import numpy as np
+
+from ..kernel_library import KernelLibrary
 
 _pointer = ctypes.c_void_p
 _i64 = ctypes.c_int64
@@ -80,42 +81,17 @@ _SIGNATURES = {
     ),
 }
 
-_loaded: tuple[ctypes.CDLL | None, str] | None = None
-_lock = threading.Lock()
-
-
-def _load() -> tuple[ctypes.CDLL | None, str]:
-    folder = Path(__file__).parent
-    reasons = []
-    for path in sorted(folder.glob('_kernels*.so')):
-        try:
-            library = ctypes.CDLL(str(path))
-            for name, (arguments, result) in _SIGNATURES.items():
-                function = getattr(library, name)
-                function.argtypes, function.restype = arguments, result
-        except (OSError, AttributeError) as error:  # not loadable, or a stale build
-            reasons.append(f'{path.name} cannot be used ({error})')
-            continue
-        return library, ''
-    if not reasons:
-        reasons.append(f'no _kernels*.so in {folder} (not built: pip install needs a C compiler)')
-    return None, '; '.join(reasons)
+_kernels = KernelLibrary(Path(__file__).parent, _SIGNATURES)
 
 
 def library() -> ctypes.CDLL | None:
     """Return the loaded kernels (loaded on first use), or None when they are missing."""
-    global _loaded
-    if _loaded is None:
-        with _lock:
-            if _loaded is None:
-                _loaded = _load()
-    return _loaded[0]
+    return _kernels.library()
 
 
 def load_error() -> str:
     """Why :func:`library` is None ("" when it loaded)."""
-    library()
-    return _loaded[1]
+    return _kernels.load_error()
 
 
 def address(array: np.ndarray) -> int:

@@ -184,3 +184,27 @@ def test_nordland_experiment_over_folds_and_seeds(tmp_path, capsys):
 
 def _no_constant(name):
     raise AssertionError(f'not strict JSON: {name}')
+
+
+@pytest.mark.slow
+@needs_shared_data('nordland/summer', 'nordland/winter')
+def test_nordland_experiment_learns_from_its_own_loop_closures(capsys):
+    options = settings.preprocess_options(settings.default_parameters('camera_node'))
+    frames = tuple(
+        load_frames(NORDLAND / season, options=options, progress=False)[:1200]
+        for season in ('summer', 'winter')
+    )
+    document = run_experiment(
+        None, None, frames=frames, folds=2, seeds=1, epochs=2, progress=True,
+        supervision='loop-closure',
+    )
+    lines = capsys.readouterr().err.splitlines()
+    assert re.fullmatch(r'experiment: 100%\s*(\d+)/\1 \[.* steps/s\]', lines[-1]), lines[-1]
+    assert document['supervision'] == 'loop-closure'
+    for fold in document['loop_closures']:
+        # most learning frames close a loop, and (Nordland: time-aligned runs) all rightly
+        assert fold['confident'] > 0.5 * fold['learning_frames']
+        assert fold['right'] == fold['confident']
+    for run in document['runs']:
+        assert run['training_frames'] < 600  # only the confident ones of the training frames
+        assert run['ucs']['recall_at_100p'] >= run['uniform']['recall_at_100p'] - 0.01
