@@ -24,9 +24,10 @@ Protocol:
    learning part, ``--epochs`` passes, seed ``--seed``.
 4. Every window of whole regions with at most ``--max-regions`` regions is matched with only its
    regions (its binary mask) on the learning part and on the held-out part.
-5. The recommended window is the best on the learning part (PR AUC, the guard's objective; ties
-   to the higher learned salience), so its held-out figures are what to expect; it is given as a
-   camera_node ``roi`` in input pixels.
+5. The recommended window is chosen on the learning part: of the windows whose PR AUC there (the
+   guard's objective) is within ``TIE_MARGIN`` of the best, the smallest (then the higher learned
+   salience). Its held-out figures are what to expect; it is given as a camera_node ``roi`` in
+   input pixels.
 
 The JSON document lists the ``windows`` best first by held-out matching (recall at 100%
 precision, then AUC), each with its ``regions``, ``roi``, ``recall_at_100p``, ``auc``,
@@ -40,12 +41,18 @@ import time
 
 import numpy as np
 
+from .experiment import SUPERVISIONS
 from .options import add_learning_arguments, read_folder
 from ..core.field_of_view import region_windows, score_windows, window_roi, window_salience
 from ..core.guard import objective, ValidationSet
+from ..core.loop_closure import loop_closure_places
 from ..core.salience import learn_salience
 from ..core.seqslam import TemplateStore
 from ..io import parameters as settings
+
+#: PR AUC differences on the learning part below this are ties (its noise between neighbouring
+#: windows); a smaller window that ties is the better advice for a limited field of view.
+TIE_MARGIN = 0.01
 
 HELP = 'recommend a limited field of view: rank camera windows of whole regions by matching'
 DESCRIPTION = (
@@ -75,6 +82,14 @@ def add_arguments(parser) -> None:
         '(default 0.5)',
     )
     parser.add_argument('--seed', type=int, default=0, help="the learner's seed (default 0)")
+    parser.add_argument(
+        '--supervision',
+        choices=SUPERVISIONS,
+        default='ground-truth',
+        help='what tells the learner and the choice the correct templates on the learning part: '
+        "the ground truth (same index), or the matcher's own confident loop closures (the "
+        'ground truth then only scores the held-out part); default ground-truth',
+    )
     add_learning_arguments(parser, epochs=2, out='advise-fov')
 
 
@@ -114,6 +129,7 @@ def main(args) -> int:
         epochs=args.epochs,
         seed=args.seed,
         progress=not args.quiet,
+        supervision=args.supervision,
     )
     from ..reporting.figures import plot_windows
     from ..reporting.outputs import write_json
@@ -140,14 +156,19 @@ def _summary(summary) -> dict:
     }
 
 
-def _validation(reference, query, rows, *, grid, options, tolerance, progress) -> ValidationSet:
+def _validation(
+    reference, query, rows, places, *, grid, options, tolerance, progress
+) -> ValidationSet:
+    """Return the part ``rows`` as a ValidationSet; ``places``: each query's place, -1 unknown."""
     store = TemplateStore(grid, offsets=options.offsets)
     store.load_templates(reference[rows])
     differences = []
     for i in rows:
         differences.append(store.region_differences(query[i]))
         progress()
-    return ValidationSet(np.stack(differences), np.abs(rows[:, None] - rows[None, :]) <= tolerance)
+    known = places[rows] >= 0
+    correct = (np.abs(places[rows][:, None] - rows[None, :]) <= tolerance) & known[:, None]
+    return ValidationSet(np.stack(differences), correct)
 
 
 def advise(
@@ -161,9 +182,14 @@ def advise(
     seed: int = 0,
     progress: bool = False,
     frames: tuple | None = None,
+    supervision: str = 'ground-truth',
 ) -> dict:
     """
     Return the document of the module docstring.
+
+    ``supervision`` "loop-closure": the learning part's places come from its confident loop
+    closures (:func:`~salience_ros.core.loop_closure.loop_closure_places`) for the learner and
+    the choice; the held-out part is scored by the ground truth.
 
     ``reference_files`` / ``query_files``: the folders' images, in order (their first image's
     size is the camera's); ``frames``: optional already preprocessed (reference, query) arrays
@@ -175,6 +201,10 @@ def advise(
     check_arguments(
         max_regions=max_regions, learn_fraction=learn_fraction, epochs=epochs, seed=seed
     )
+    if supervision not in SUPERVISIONS:
+        raise ValueError(
+            f'--supervision must be one of {", ".join(SUPERVISIONS)}, got {supervision!r}'
+        )
     shipped = settings.shipped_matcher()
     pre, grid, options = shipped.preprocess, shipped.grid, shipped.options
     count = min(len(reference_files), len(query_files))
@@ -209,22 +239,35 @@ def advise(
         unit='steps',
         enabled=progress,
     )
+    truth = np.arange(count)  # the ground truth: query i shows place i
+    places = truth
+    if supervision == 'loop-closure':
+        bar.stage('loop closures')
+        places, _ = loop_closure_places(
+            reference, query, learn, grid=grid, options=options,
+            threshold=float(shipped.seqslam['match_threshold']),
+        )
+        places[held_out] = truth[held_out]
+    trained = learn[places[learn] >= 0]
     bar.stage('learning salience')
     learner = learn_salience(
         reference[learn],
-        query[learn],
+        query[trained],
         grid=grid,
         tolerance=tolerance,
         epochs=epochs,
         seed=seed,
         options=options,
+        template_index=learn,
+        query_index=places[trained],
         progress=bar.update,
     )
+    bar.update(epochs * (learn.size - trained.size))
     weights = learner.region_weights()
     bar.stage('region differences')
     parts = {
         name: _validation(
-            reference, query, rows, grid=grid, options=options, tolerance=tolerance,
+            reference, query, rows, places, grid=grid, options=options, tolerance=tolerance,
             progress=bar.update,
         )
         for name, rows in (('learning', learn), ('held_out', held_out))
@@ -253,14 +296,13 @@ def advise(
                                        / grid.width),
             }
         )
-    chosen = max(
-        range(len(windows)),
-        key=lambda k: (objective(scored['learning'][k]), entries[k]['salience'], -k),
-    )
+    learned = [objective(summary) for summary in scored['learning']]
+    near = [k for k in range(len(windows)) if learned[k] >= max(learned) - TIE_MARGIN]
+    chosen = min(near, key=lambda k: (len(windows[k].regions(grid)), -entries[k]['salience'], k))
     recommended = dict(entries[chosen])
     recommended['reason'] = (
-        f'best PR AUC on the learning part ({scored["learning"][chosen].auc:.3f}) of '
-        f'{len(windows)} windows'
+        f'the smallest of the {len(near)} windows within {TIE_MARGIN} of the best PR AUC on the '
+        f'learning part ({max(learned):.3f}; this one {learned[chosen]:.3f}), of {len(windows)}'
     )
     ranked = sorted(entries, key=lambda e: (-e['recall_at_100p'], -e['auc']))
     worst = min(entries, key=lambda e: e['auc'])
@@ -275,6 +317,8 @@ def advise(
         'tolerance': int(tolerance),
         'epochs': int(epochs),
         'seed': int(seed),
+        'supervision': supervision,
+        'learning_frames_trained': int(trained.size),
         'salience': [float(w) for w in weights],
         'whole_view': uniform,
         'windows': ranked,

@@ -55,7 +55,8 @@ def _cli(arguments):
 
 
 @pytest.mark.slow
-def test_the_band_holding_the_place_information_is_recommended(tmp_path):
+@pytest.mark.parametrize('supervision', ['ground-truth', 'loop-closure'])
+def test_the_band_holding_the_place_information_is_recommended(tmp_path, supervision):
     _route(tmp_path / 'summer', traverse=0)
     _route(tmp_path / 'winter', traverse=1)
     out, document_path = tmp_path / 'fov', tmp_path / 'fov.json'
@@ -63,11 +64,15 @@ def test_the_band_holding_the_place_information_is_recommended(tmp_path):
         [
             'advise-fov', '--reference', str(tmp_path / 'summer'), '--query',
             str(tmp_path / 'winter'), '--max-regions', '6', '--out', str(out), '--json',
-            str(document_path), '--quiet',
+            str(document_path), '--quiet', '--supervision', supervision,
         ]
     )
     assert result.returncode == 0, result.stdout + result.stderr
     document = json.loads(document_path.read_text())
+    assert document['supervision'] == supervision
+    # without ground truth only the learning frames with a confident loop closure are trained on
+    trained = document['learning_frames_trained']
+    assert (trained == 55) if supervision == 'ground-truth' else (10 < trained < 55)
     assert document == json.loads((out / 'advise_fov.json').read_text())
     assert (out / 'windows.png').stat().st_size > 10_000
     recommended = document['recommended']
