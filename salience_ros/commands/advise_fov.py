@@ -41,9 +41,14 @@ import time
 
 import numpy as np
 
-from .experiment import SUPERVISIONS
-from .options import add_learning_arguments, read_folder
-from ..core.field_of_view import region_windows, score_windows, window_roi, window_salience
+from .options import add_learning_arguments, check_supervision, read_folder, SUPERVISIONS
+from ..core.field_of_view import (
+    region_windows,
+    score_windows,
+    Window,
+    window_roi,
+    window_salience,
+)
 from ..core.guard import objective, ValidationSet
 from ..core.loop_closure import loop_closure_places
 from ..core.salience import learn_salience
@@ -201,10 +206,7 @@ def advise(
     check_arguments(
         max_regions=max_regions, learn_fraction=learn_fraction, epochs=epochs, seed=seed
     )
-    if supervision not in SUPERVISIONS:
-        raise ValueError(
-            f'--supervision must be one of {", ".join(SUPERVISIONS)}, got {supervision!r}'
-        )
+    check_supervision(supervision)
     shipped = settings.shipped_matcher()
     pre, grid, options = shipped.preprocess, shipped.grid, shipped.options
     count = min(len(reference_files), len(query_files))
@@ -278,8 +280,9 @@ def advise(
         scored[name] = score_windows(windows, validation, grid=grid, options=options)
         bar.update(len(windows))
     bar.close()
+    whole = [Window(0, 0, grid.rows, grid.cols)]
     uniform = {
-        name: _summary(score_windows(region_windows(grid)[-1:], v, grid=grid, options=options)[0])
+        name: _summary(score_windows(whole, v, grid=grid, options=options)[0])
         for name, v in parts.items()
     }
     entries = []

@@ -45,7 +45,7 @@ import time
 
 import numpy as np
 
-from .options import add_learning_arguments, read_folder
+from .options import add_learning_arguments, check_supervision, read_folder, SUPERVISIONS
 from ..core.evaluation import evaluate, Evaluation
 from ..core.guard import (
     BLEND_STEPS,
@@ -79,7 +79,6 @@ MASKS = (
     EXPERIMENT_MASKS  # ("uniform", "ucs", "ucs_raw", "discriminability", the paper's other four)
 )
 FIGURES = ('recall_at_100p', 'auc', 'recall_at_1')
-SUPERVISIONS = ('ground-truth', 'loop-closure')
 
 
 def add_arguments(parser) -> None:
@@ -294,12 +293,9 @@ def run_experiment(
     template in validation.
     """
     from ..reporting.outputs import write_experiment, write_json
-
-    if supervision not in SUPERVISIONS:
-        raise ValueError(
-            f'--supervision must be one of {", ".join(SUPERVISIONS)}, got {supervision!r}'
-        )
     from ..reporting.progress import Progress
+
+    check_supervision(supervision)
 
     check_arguments(
         folds=folds,

@@ -181,7 +181,7 @@ class SalienceLearner(ClassifierPopulation):
         self._frames_matched = 0
         self._salience = np.zeros(grid.size, dtype=np.float64)
         self._salience_samples = 0
-        self._tables = None  # the C matching step's per-frame lookup tables
+        self._tables = None  # the C matching step's scratch, reused frame to frame
 
     # -- per-frame evaluation ----------------------------------------------------
     def _check(self, region_differences, correct_templates) -> tuple[np.ndarray, np.ndarray]:
@@ -216,19 +216,11 @@ class SalienceLearner(ClassifierPopulation):
         to the first template.
         """
         region_major = terms[3]
-        regions, templates = region_major.shape
-        if self._kernel is not None and regions <= 24:
+        if self._kernel is not None and region_major.shape[0] <= _binding.BEST_TEMPLATE_REGIONS:
             care = np.ascontiguousarray(pack_bits(conditions, self._words))
-            best = np.empty(conditions.shape[0], dtype=np.int64)
-            best_sum = np.empty(conditions.shape[0], dtype=np.float64)
-            rows = (-(-regions // 6)) * 64 + 1
-            if self._tables is None or self._tables.shape[0] != rows:
-                self._tables = np.empty((rows, 256), dtype=np.float64)
-            state = np.empty((conditions.shape[0], 16), dtype=np.float64)
-            _binding.library().salience_best_templates(
-                region_major.ctypes.data, templates, regions, care.ctypes.data, care.shape[0],
-                self._words, self._tables.ctypes.data, state.ctypes.data, best.ctypes.data,
-                best_sum.ctypes.data)
+            best, best_sum, self._tables = _binding.best_templates(
+                region_major, care, self._tables
+            )
             return best, best_sum
         sums = conditions.astype(np.float64) @ region_major  # (n, templates)
         best = np.argmin(sums, axis=1)

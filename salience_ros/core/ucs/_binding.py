@@ -94,6 +94,39 @@ def load_error() -> str:
     return _kernels.load_error()
 
 
+#: Scratch layout of ``salience_best_templates`` (``_matching.c``): regions per lookup table
+#: (GROUP, 64 rows each), templates per tile (TILE), lanes of the running minimum (LANES).
+_GROUP, _TILE, _LANES = 6, 256, 8
+#: The most regions the best-template kernel takes (four tables).
+BEST_TEMPLATE_REGIONS = 4 * _GROUP
+
+
+def best_templates(region_major: np.ndarray, care: np.ndarray, tables=None) -> tuple:
+    """
+    Return each condition's best template and its sum, by the C kernel, and the tables used.
+
+    ``region_major``: (regions, templates) float64 C-contiguous; ``care``: (conditions, words)
+    uint64 condition bits. ``tables``: scratch of an earlier call to reuse (None: made here).
+    Returns (best int64, best_sum float64, tables); the numpy twin is
+    ``SalienceLearner._best_templates``' own path.
+    """
+    regions, templates = region_major.shape
+    if regions > BEST_TEMPLATE_REGIONS:
+        raise ValueError(f'the best-template kernel takes at most {BEST_TEMPLATE_REGIONS} '
+                         f'regions, got {regions}')
+    rows = -(-regions // _GROUP) * 64 + 1
+    if tables is None or tables.shape != (rows, _TILE):
+        tables = np.empty((rows, _TILE), dtype=np.float64)
+    conditions, words = care.shape
+    state = np.empty((conditions, 2 * _LANES), dtype=np.float64)
+    best = np.empty(conditions, dtype=np.int64)
+    best_sum = np.empty(conditions, dtype=np.float64)
+    library().salience_best_templates(
+        address(region_major), templates, regions, address(care), conditions, words,
+        address(tables), address(state), address(best), address(best_sum))
+    return best, best_sum, tables
+
+
 def address(array: np.ndarray) -> int:
     """Return the data pointer of a C-contiguous array (ValueError otherwise)."""
     if not array.flags.c_contiguous:
