@@ -45,8 +45,10 @@ import sys
 import threading
 import time
 
-#: ``echo(name, line)``: called for every output line (from a reader thread).
+#: ``echo(name, line)``: called for every output line (from a reader thread; one call at a time
+#: across all children, so lines an echo prints never interleave).
 Echo = Callable[[str, str], None]
+_ECHO_LOCK = threading.Lock()
 
 
 class ManagedProcess:
@@ -106,7 +108,8 @@ class ManagedProcess:
                     self._log.flush()
                 self._cond.notify_all()
             if self._echo is not None:
-                self._echo(self.name, line)
+                with _ECHO_LOCK:
+                    self._echo(self.name, line)
         stream.close()
         with self._cond:
             self._closed_streams += 1
