@@ -84,6 +84,7 @@ from .toolkit import (  # noqa: E402
     final_log,
     LATCHED,
     mask_message,
+    node_time_ns,
     NodeDiagnostics,
     qos_text,
     reliable,
@@ -281,14 +282,15 @@ class LearnerNode(Node):
             self.diagnostics.skip(getattr(type(error), 'kind', 'bad frame'))
             self.get_logger().warning(f'skipped frame: {error}', throttle_duration_sec=5.0)
             return
-        stamp = stamp_ns(message.header)
-        self._lateness.frame(self.get_clock().now().nanoseconds - stamp, time.monotonic())
+        stamp, now = stamp_ns(message.header), node_time_ns(self)
+        if now is not None:
+            self._lateness.frame(now - stamp, time.monotonic())
         if (
             self._pending or self._positions.lookup(stamp) is None
         ):  # behind the frames still waiting
             if len(self._pending) == self._pending.maxlen:
                 self._dropped += 1  # the oldest waiting frame makes room
-            self._pending.append((stamp, frame, self.get_clock().now().nanoseconds))
+            self._pending.append((stamp, frame, stamp if now is None else now))
             self._drain()
             return
         self._take(frame, self._positions.lookup(stamp), stamp)
@@ -314,9 +316,11 @@ class LearnerNode(Node):
     def _housekeeping(self) -> None:
         limit = self.get_clock().now().nanoseconds - int(self._settings['ground_truth_wait'] * 1e9)
         expired = 0
-        while self._pending and self._pending[0][2] < limit:
+        self._drain()
+        while self._pending and self._pending[0][2] < limit:  # the head has none: it goes
             self._pending.popleft()
             expired += 1
+            self._drain()  # the frames behind it that have theirs are taken
         if expired:
             self._dropped += expired
             self.get_logger().warning(
@@ -324,7 +328,6 @@ class LearnerNode(Node):
                 f'{self._settings["ground_truth_wait"]} s: not learned from '
                 f'({self._dropped} so far)'
             )
-            self._drain()
         self._request_options()
 
     # -- training (experience replay) and the guard, a slice at a time ---

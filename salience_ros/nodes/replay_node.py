@@ -25,7 +25,8 @@ storage file or the parts ``<name>_N`` of one split bag, read as ``ros2 bag rein
 ``rate`` (speed factor), ``topics`` (empty = all), ``remap`` (``from:=to``), ``start_offset`` (s
 skipped), ``loop``, ``publish_clock`` (rosgraph_msgs/Clock on /clock with the bag time, at every
 message and at 100 Hz wall time in between), ``wait_for_subscribers`` (s to wait before the first
-message until every data topic has a subscriber; 0 = no wait), ``qos_depth`` (publishers are
+message until every data topic has a subscriber, then 0.5 s of /clock at the bag's start for the
+subscribers' side of the match; 0 = no wait), ``qos_depth`` (publishers are
 reliable, keep-last, volatile).
 
 Namespaces: in ``/`` the topics are published as recorded (``/camera/image_raw``); a namespaced
@@ -70,6 +71,8 @@ NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
 CLOCK_PERIOD_S = 0.01  #: Wall-clock period of /clock messages between bag messages (s): 100 Hz.
 PROGRESS_PERIOD_S = 1.0  #: Minimum wall time between progress lines (s).
+#: Seconds played as /clock alone once every topic has a subscriber, before the first message.
+MATCH_SETTLE_S = 0.5
 #: How long to wait at the end for reliable subscribers to acknowledge (s).
 FINAL_ACK_TIMEOUT_S = 5.0
 
@@ -302,6 +305,7 @@ class ReplayNode(Node):
             lacking = [p.topic_name for p in pubs.values() if p.get_subscription_count() < 1]
             if not lacking:
                 self.get_logger().info('all topics have subscribers')
+                self._settle()
                 return True
             if time.monotonic() >= deadline:
                 self.get_logger().warning(
@@ -310,6 +314,19 @@ class ReplayNode(Node):
                 return False
             time.sleep(0.01)
         return False
+
+    def _settle(self) -> None:
+        """
+        Wait MATCH_SETTLE_S more, /clock at the bag's start every 10 ms.
+
+        A subscriber's side of a match lags the publisher's: a volatile reader loses what comes in
+        between (seen: a learner's first three poses), and a sim-time node reads 0 until /clock.
+        """
+        start = self._bag.start_ns + int(round(self.start_offset_s * 1e9))
+        deadline = time.monotonic() + MATCH_SETTLE_S
+        while time.monotonic() < deadline and not self._stop.is_set() and self.context.ok():
+            self._publish_clock(start)
+            self._stop.wait(CLOCK_PERIOD_S)
 
     def _sleep_until(
         self, target_ns: int, clock_origin: tuple[int, int], next_stamp_ns: int

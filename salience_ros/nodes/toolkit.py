@@ -113,6 +113,17 @@ DIAGNOSTICS_PERIOD_S = 1.0
 QOS_OVERRIDES = 'qos_overrides.'
 
 
+def node_time_ns(node: Node) -> int | None:
+    """
+    Return the node clock's time (ns), None while it has not started.
+
+    Under ``use_sim_time`` it reads 0 until the first /clock message: a frame taken then is
+    dated by its own stamp, not measured against 0.
+    """
+    now = node.get_clock().now().nanoseconds
+    return now if now > 0 else None
+
+
 def sensor_subscription(node: Node, message_type, topic: str, callback, *, depth: int):
     """
     Subscribe to sensor data: best effort, volatile, keep-last ``depth`` by default.
@@ -183,8 +194,9 @@ class NodeDiagnostics:
     def sent(self, stamp_ns: int | None = None) -> None:
         """Count one output; ``stamp_ns``: its input's stamp, for the latency (node clock)."""
         self.frames_out += 1
-        if stamp_ns is not None:
-            self._latency[0] += (self._node.get_clock().now().nanoseconds - stamp_ns) / 1e6
+        now = node_time_ns(self._node)
+        if stamp_ns is not None and now is not None:
+            self._latency[0] += (now - stamp_ns) / 1e6
             self._latency[1] += 1
 
     def skip(self, reason: str) -> None:

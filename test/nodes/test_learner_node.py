@@ -39,6 +39,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 from salience_ros.io.image_messages import mono8_message
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Float32MultiArray, Header
@@ -221,6 +222,53 @@ def test_frames_without_ground_truth_are_dropped_and_learning_goes_on(
         '10',
         '10',
     )  # learning went on: 10 in replay
+
+
+def test_a_frame_without_ground_truth_does_not_take_the_frames_behind_it_along(
+    rclpy_context, ros_env, processes
+):
+    # Frames are paired in arrival order: the ten behind a frame whose ground truth never comes
+    # wait for it, then are taken when it is given up (they were dropped with it).
+    learner = _start(
+        processes, ros_env, '-p', 'ground_truth_wait:=0.5', '-p', 'validation_frames:=5'
+    )
+    feeder = Feeder(rclpy_context)
+    feeder.wait_connected()
+    templates, queries = _route()
+    feeder.send(templates, 0)
+    feeder.send(queries[:1], PLACES, with_truth=False)
+    feeder.send(queries[1:11], PLACES + 1)
+    learner.wait_for_line(r'frames had no ground truth within 0\.5 s', timeout=10)
+    time.sleep(1.5)
+    assert learner.stop(timeout=10) == 0
+    assert _final_line(learner.output).group(1, 6) == ('40', '1'), learner.output
+
+
+def test_frames_before_the_first_clock_are_learned_from_under_sim_time(
+    rclpy_context, ros_env, processes
+):
+    # Under use_sim_time the node clock reads 0 until /clock comes: frames taken then were measured
+    # against 0 (40 years behind: training paused for the lateness memory's 30 s; waiting frames
+    # expired at once). Now they are dated by their stamps.
+    learner = _start(
+        processes, ros_env, '-p', 'use_sim_time:=true', '-p', 'validation_frames:=5'
+    )
+    feeder = Feeder(rclpy_context)
+    feeder.wait_connected()
+    clock = feeder.node.create_publisher(Clock, '/clock', RELIABLE)
+    templates, queries = _route()
+    first = 1_000
+    feeder.send(templates, first)
+    feeder.send(queries[:15], first + PLACES)  # no /clock yet: the learner's clock reads 0
+    for k in range(PLACES + 15, PLACES + 75):  # then bag time, frames flowing at 20 Hz for 3 s
+        clock.publish(Clock(clock=Time(sec=first + k)))
+        feeder.send([queries[k % PLACES]], first + k)
+        time.sleep(0.05)
+    assert learner.stop(timeout=10) == 0
+    final = _final_line(learner.output)
+    assert final.group(1, 2, 3, 4, 6) == ('105', '30', '5', '70', '0'), learner.output
+    assert int(final.group(5)) >= 100, learner.output  # 100 iterations/s while they flowed
+    assert 'no ground truth' not in learner.output
 
 
 def test_bad_ground_truth_type_is_refused(ros_env, processes):
