@@ -4,6 +4,10 @@ learner_node:
   ros__parameters:
     frame_topic: salience/frame
     input_timeout: 5.0               # s (steady): /diagnostics ERROR when no frames came for this long (0 = never)
+    supervision: ground_truth        # ground_truth | loop_closure (the target's own confident matches, no ground truth)
+    candidates_topic: place_match/candidates   # loop_closure: the target's candidate per query frame
+    confident_neighbours: 5          # loop_closure: accepted neighbours each side on one line make a match confident
+    loop_closure_tolerance: 2.0      # loop_closure: a template this close (in templates) to the confident match is correct
     ground_truth_topic: ground_truth/pose
     ground_truth_type: pose          # pose | odometry | navsatfix
     pairing_tolerance: 0.05          # s between a frame's stamp and its ground truth's

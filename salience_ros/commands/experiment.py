@@ -52,10 +52,11 @@ from ..core.guard import (
     choose_mask,
     discriminability_mask,
     region_gap,
+    validation_matches,
     validation_summary,
     ValidationSet,
 )
-from ..core.loop_closure import loop_closure_places
+from ..core.loop_closure import closure_score, loop_closure_places
 from ..core.regions import paper_mask, PAPER_MASKS, RegionGrid
 from ..core.salience import learn_salience, SalienceParameters
 from ..core.seqslam import TemplateStore
@@ -160,6 +161,13 @@ def main(args) -> int:
         'experiment.json)' + (f' and {args.json}' if args.json else '')
     )
     return 0
+
+
+def _validation_figures(figures) -> dict:
+    """Return the guard's figures of a mask: R@100P, AUC, recall@1, or loop-closure counts."""
+    if hasattr(figures, 'confident'):
+        return {n: getattr(figures, n) for n in ('confident', 'contradicted', 'frames')}
+    return {n: float(getattr(figures, n)) for n in FIGURES}
 
 
 def check_arguments(
@@ -418,10 +426,25 @@ def run_experiment(
             def score(mask):
                 scored.append(validation_frames)
                 bar.update(validation_frames)
+                if supervision == 'loop-closure':  # no truth: more confident closures, none lost
+                    return closure_score(
+                        validation_matches(validation, mask, grid=grid, options=options),
+                        [np.where(places[v] >= 0, places[v], np.nan) for v in plan['validation']],
+                        template_places=learn,
+                        threshold=float(seqslam['match_threshold']),
+                        tolerance=tolerance,
+                        speeds=(options.vmin, options.vmax),
+                    )
                 return validation_summary(validation, mask, grid=grid, options=options)
 
             start = time.perf_counter()
-            decision = choose_mask(raw, score, positives=sum(v.positives for v in validation))
+            decision = choose_mask(
+                raw,
+                score,
+                positives=validation_frames
+                if supervision == 'loop-closure'
+                else sum(v.positives for v in validation),
+            )
             guard_seconds = time.perf_counter() - start
             bar.update(
                 validation_frames * (1 + len(BLEND_STEPS)) - sum(scored)
@@ -461,12 +484,8 @@ def run_experiment(
                     'guard': {
                         'alpha': decision.alpha,
                         'reason': decision.reason,
-                        'validation_uniform': {
-                            n: float(getattr(decision.baseline, n)) for n in FIGURES
-                        },
-                        'validation_chosen': {
-                            n: float(getattr(decision.chosen, n)) for n in FIGURES
-                        },
+                        'validation_uniform': _validation_figures(decision.baseline),
+                        'validation_chosen': _validation_figures(decision.chosen),
                         'seconds': guard_seconds,
                     },
                     'training_frames': int(train.size),

@@ -49,6 +49,8 @@ EPILOG = (
 
 
 def add_arguments(parser) -> None:
+    from .options import SUPERVISIONS
+
     parser.epilog = EPILOG
     parser.add_argument(
         '--bag', metavar='BAG', help='bag to replay (default: the bundled bags/demo_route)'
@@ -94,6 +96,13 @@ def add_arguments(parser) -> None:
         metavar='SECONDS',
         help='also run the UCS learner node, pushing its mask to seqslam_node every SECONDS '
         'of bag time (default 0: no learner)',
+    )
+    parser.add_argument(
+        '--supervision',
+        choices=SUPERVISIONS,
+        default='ground-truth',
+        help="the learner's correct templates: the bag's ground truth, or seqslam_node's own "
+        'confident loop closures (no ground truth given to the learner; it still scores the run)',
     )
     parser.add_argument(
         '--out', metavar='DIR', help='output folder (default out/run-<date>-<time>)'
@@ -152,6 +161,7 @@ def main(args) -> int:
                 overrides=args.param,
                 out_dir=out if args.out else out.parent,
                 json_path=Path(args.json) if args.json else None,
+                supervision=args.supervision,
             )
             interruption.check()
             result = run_graph(

@@ -50,10 +50,12 @@ __all__ = [
     'choose_mask',
     'decide',
     'discriminability_mask',
+    'figures_text',
     'mask_step',
     'objective',
     'region_gap',
     'step_limited_alpha',
+    'validation_matches',
     'validation_summary',
     'WarmUp',
     'WeightDrift',
@@ -169,13 +171,31 @@ def validation_summary(
         raise ValueError(
             f"validation regions do not match the grid's {getattr(grid, 'size', '?')}"
         )
+    answers = validation_matches(stretches, mask, grid=grid, options=options, backend=backend)
+    scores = np.concatenate([a[1] for a in answers])
+    correct = np.concatenate(
+        [v.correct[np.arange(v.frames), best] for v, (best, _) in zip(stretches, answers)]
+    )
+    return Summary.of(scores, correct, positives=max(sum(v.positives for v in stretches), 1))
+
+
+def validation_matches(
+    stretches: Sequence[ValidationSet],
+    mask,
+    *,
+    grid: RegionGrid,
+    options: SeqSLAMOptions,
+    backend=None,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """
+    Return per stretch (best template per frame, its score) under ``mask``, matched in order.
+
+    Scores: the distinctiveness margin, higher = better, NaN for the first ds - 1 (partial).
+    """
     weights = validate_mask(mask, regions=grid.size).astype(np.float64) * grid.pixel_counts
     weights = (weights / weights.sum()).astype(np.float32)
     backend = select_backend('auto') if backend is None else backend
-    answers = [_answers(v, weights, options, backend) for v in stretches]
-    scores = np.concatenate([a[0] for a in answers])
-    correct = np.concatenate([a[1] for a in answers])
-    return Summary.of(scores, correct, positives=max(sum(v.positives for v in stretches), 1))
+    return [_answers(v, weights, options, backend) for v in stretches]
 
 
 def _answers(
@@ -186,7 +206,7 @@ def _answers(
     columns = D @ weights  # (frames, templates): the masked differences
     window: list[np.ndarray] = []
     scores = np.empty(D.shape[0])
-    correct = np.zeros(D.shape[0], dtype=bool)
+    matched = np.zeros(D.shape[0], dtype=np.int64)
     for k in range(D.shape[0]):
         window.append(
             backend.enhance(
@@ -199,20 +219,30 @@ def _answers(
         sequence, _ = backend.path_scores(window, templates, vmin=options.vmin, vmax=options.vmax)
         best, margin = distinctiveness(sequence, exclusion_radius=options.exclusion_radius)
         scores[k] = margin if len(window) >= options.ds else np.nan
-        correct[k] = validation.correct[k, best]
-    return scores, correct
+        matched[k] = best
+    return matched, scores
 
 
-def objective(summary: Summary) -> float:
+def objective(summary) -> float:
     """
     Return the guard's validation score: the PR AUC (0..1, higher is better).
+
+    Figures with an ``objective`` of their own (a
+    :class:`~salience_ros.core.loop_closure.ClosureScore`) give that.
 
     Recall at 100% precision is reported, not chosen on: it hinges on the single
     highest-scoring false match, and between neighbouring blends it jumped by tenths on
     synthetic routes and by several hundredths on Nordland validation frames; the AUC
     summarises the whole curve.
     """
-    return float(summary.auc)
+    own = getattr(summary, 'objective', None)
+    return float(summary.auc if own is None else own)
+
+
+def figures_text(summary) -> str:
+    """Return validation figures for a log line (their own ``text()`` when they have one)."""
+    own = getattr(summary, 'text', None)
+    return own() if own else f'R@100P {summary.recall_at_100p:.3f} AUC {summary.auc:.3f}'
 
 
 @dataclass(frozen=True)
@@ -366,12 +396,11 @@ def decide(
         if best_alpha > 0
         else np.asarray(base_mask, np.float32)
     )
-    base_text = f'R@100P {baseline.recall_at_100p:.3f} AUC {baseline.auc:.3f}'
+    base_text = figures_text(baseline)
     if best_alpha > 0:
-        chosen = dict(tried)[best_alpha]
         reason = (
-            f'blend {best_alpha:.3g} wins on validation: R@100P {chosen.recall_at_100p:.3f} AUC '
-            f'{chosen.auc:.3f} against {base_text}'
+            f'blend {best_alpha:.3g} wins on validation: '
+            f'{figures_text(dict(tried)[best_alpha])} against {base_text}'
         )
         if limited:
             reason += (

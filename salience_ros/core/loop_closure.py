@@ -20,17 +20,34 @@ least the accept threshold, unitless margin, higher = more distinct) and its nei
 the ``neighbours`` queries before and after it were accepted too and their templates lie on one
 straight line through it, of a slope (template frames per query frame) within ``speeds``, each
 at most ``max_jump`` frames off. One wrong match rarely has accepted neighbours on its line;
-a run of correct ones always has. :func:`confident_matches` applies the rule;
-:func:`pseudo_places` turns confident matches into the places the learner trains on.
+a run of correct ones always has. :func:`confident_matches` applies the rule to a whole run;
+:class:`ConfidenceWindow` applies it online, one candidate at a time (a decision ``neighbours``
+candidates later); :func:`pseudo_places` turns confident matches into the places the learner
+trains on.
 """
 
 from __future__ import annotations
+
+from collections import deque
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from .evaluation import run_matcher
 
-__all__ = ['confident_matches', 'pseudo_places', 'loop_closure_places']
+__all__ = [
+    'CONTRADICTION_COST',
+    'ClosureScore',
+    'ConfidenceWindow',
+    'closure_score',
+    'confident_matches',
+    'loop_closure_places',
+    'pseudo_places',
+]
+
+#: A confident loop closure that names another place than a frame's label costs as many agreeing.
+CONTRADICTION_COST = 5
 
 
 def confident_matches(
@@ -78,6 +95,79 @@ def confident_matches(
     return confident
 
 
+class ConfidenceWindow:
+    """
+    :func:`confident_matches` online: a query's candidate is decided ``neighbours`` queries later.
+
+    :meth:`add` takes the candidates in query order (a key, the matched template index, its score:
+    higher = better, NaN partial) and returns the decisions it can make: (key, template index or
+    None when not confident). The first ``neighbours`` queries after a start (or a break in the
+    query indices) are never confident, as in the offline rule; decisions equal it query for
+    query.
+    """
+
+    def __init__(
+        self,
+        *,
+        threshold: float,
+        neighbours: int = 5,
+        max_jump: float = 2.0,
+        speeds: tuple[float, float] = (0.8, 1.25),
+    ) -> None:
+        confident_matches(  # checks the options
+            np.zeros(1),
+            np.zeros(1),
+            threshold=threshold,
+            neighbours=neighbours,
+            max_jump=max_jump,
+            speeds=speeds,
+        )
+        self.threshold, self.neighbours = float(threshold), int(neighbours)
+        self.max_jump, self.speeds = float(max_jump), (float(speeds[0]), float(speeds[1]))
+        self._window: deque[tuple[Hashable, int, float]] = deque(maxlen=2 * self.neighbours + 1)
+        self._seen = 0  # candidates since the last start
+        self._last_query: int | None = None
+
+    def add(
+        self, key: Hashable, template: int, score: float, *, query: int | None = None
+    ) -> list[tuple[Hashable, int | None]]:
+        """
+        Take one candidate; return the decisions made now, oldest first.
+
+        ``query``: its query index; one that does not follow the last starts a new run (the
+        undecided candidates are decided not confident).
+        """
+        decided: list[tuple[Hashable, int | None]] = []
+        if query is not None and self._last_query is not None and query != self._last_query + 1:
+            decided = self.flush()
+        self._last_query = query
+        self._window.append((key, int(template), float(score)))
+        self._seen += 1
+        k = self.neighbours
+        if self._seen <= k:  # no k queries before it: never confident
+            decided.append((key, None))
+        elif len(self._window) == 2 * k + 1:
+            middle_key, middle_template, _ = self._window[k]
+            confident = confident_matches(
+                [t for _, t, _ in self._window],
+                [s for _, _, s in self._window],
+                threshold=self.threshold,
+                neighbours=k,
+                max_jump=self.max_jump,
+                speeds=self.speeds,
+            )[k]
+            decided.append((middle_key, middle_template if confident else None))
+        return decided
+
+    def flush(self) -> list[tuple[Hashable, int | None]]:
+        """Decide the undecided candidates not confident (a break, the end); start again."""
+        k, window = self.neighbours, list(self._window)
+        undecided = window[k + (len(window) == 2 * k + 1):]  # the last k, or all from the k-th
+        self._window.clear()
+        self._seen, self._last_query = 0, None
+        return [(key, None) for key, _, _ in undecided]
+
+
 def pseudo_places(matches, confident, template_places) -> np.ndarray:
     """
     Return each query's place by its confident match: the matched template's place, or -1.
@@ -113,3 +203,69 @@ def loop_closure_places(reference, query, learn, *, grid, options, threshold) ->
     places = np.full(len(query), -1, dtype=np.int64)
     places[learn] = pseudo_places(matches, confident, learn)
     return places, confident
+
+
+@dataclass(frozen=True)
+class ClosureScore:
+    """
+    A mask's confident loop closures on validation frames: the guard's figures without truth.
+
+    ``confident``: frames whose match under the mask is a confident loop closure agreeing with the
+    frame's label (the mask in force's confident closure), or of a frame without one (found anew);
+    ``contradicted``: confident ones naming a place further than the tolerance from the label;
+    ``frames``: validation frames. The mask in force's own closures all agree, so a blend beats it
+    only by finding more without contradicting it: no reward for agreeing with itself.
+    """
+
+    confident: int
+    contradicted: int
+    frames: int
+
+    @property
+    def objective(self) -> float:
+        """``(confident - CONTRADICTION_COST * contradicted) / frames``, higher = better (<= 1)."""
+        return (self.confident - CONTRADICTION_COST * self.contradicted) / max(self.frames, 1)
+
+    def text(self) -> str:
+        return (
+            f'{self.confident}/{self.frames} confident loop closures, '
+            f'{self.contradicted} contradicting'
+        )
+
+
+def closure_score(
+    answers: Sequence[tuple[np.ndarray, np.ndarray]],
+    labels: Sequence[np.ndarray],
+    *,
+    template_places,
+    threshold: float,
+    tolerance: float,
+    neighbours: int = 5,
+    speeds: tuple[float, float] = (0.8, 1.25),
+) -> ClosureScore:
+    """
+    Return the :class:`ClosureScore` of a mask's validation answers.
+
+    ``answers``: per stretch (best template index per frame, its score: higher = better, NaN
+    partial), from :func:`~salience_ros.core.guard.validation_matches`; ``labels``: per stretch,
+    frame's place by the mask in force's confident closures (NaN: none); ``template_places``:
+    each template's place, in the labels' units; ``tolerance``: in those units.
+    """
+    places = np.asarray(template_places, dtype=np.float64)
+    if len(answers) != len(labels):
+        raise ValueError(f'{len(answers)} stretches of answers but {len(labels)} of labels')
+    confident = contradicted = frames = 0
+    for (best, scores), label in zip(answers, labels):
+        label = np.asarray(label, dtype=np.float64)
+        if label.shape != np.shape(best):
+            raise ValueError(
+                f'labels must be one per frame, got {label.shape} for {np.shape(best)}'
+            )
+        sure = confident_matches(
+            best, scores, threshold=threshold, neighbours=neighbours, speeds=speeds
+        )
+        wrong = sure & np.isfinite(label) & (np.abs(places[best] - label) > tolerance)
+        confident += int(np.count_nonzero(sure & ~wrong))
+        contradicted += int(np.count_nonzero(wrong))
+        frames += label.size
+    return ClosureScore(confident, contradicted, frames)

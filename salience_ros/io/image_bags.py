@@ -61,6 +61,7 @@ __all__ = [
     'check_bag_output',
     'open_writer',
     'period_ns',
+    'second_traverse_start',
     'traverse_info',
 ]
 
@@ -381,3 +382,16 @@ def bag_from_images(
                 x, y, h = gt[i]
                 writer.write(pose_conn, stamp, msgs.pose(x, y, 0.0 if h is None else h, stamp))
     return out_dir
+
+
+def second_traverse_start(bag) -> int | None:
+    """
+    Return the first frame index of a demo bag's second traverse, from its metadata.
+
+    None when absent (no metadata.yaml, a single file, unreadable metadata: not a demo bag).
+    """
+    try:
+        first = traverse_info(bag)['traverse_first_index']
+    except Exception:  # noqa: BLE001
+        return None
+    return first[1] if len(first) > 1 else None

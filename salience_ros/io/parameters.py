@@ -85,6 +85,8 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
     },
     'learner_node': {
         'pairing_tolerance': (0.0, 60.0),
+        'confident_neighbours': (1, 100),
+        'loop_closure_tolerance': (0.0, 1e6),
         'ground_truth_wait': (0.0, 600.0),
         'reference_frames': (0, _BIG),
         'match_tolerance_m': (0.0, 1e6),
@@ -117,7 +119,10 @@ CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         'map_load_failure': ('refuse', 'empty'),
         'pose_type': ('pose', 'odometry', 'navsatfix'),
     },
-    'learner_node': {'ground_truth_type': ('pose', 'odometry', 'navsatfix')},
+    'learner_node': {
+        'ground_truth_type': ('pose', 'odometry', 'navsatfix'),
+        'supervision': ('ground_truth', 'loop_closure'),
+    },
 }
 #: Declared by rclpy on every node (the parameter files may set them), with a value of their type.
 ROS_PARAMETERS = {'use_sim_time': False, 'start_type_description_service': True}

@@ -319,6 +319,34 @@ def learner_node() -> dict:
     return {
         'frame_topic': (d['frame_topic'], fixed('processed frames (mono8)')),
         **input_timeout('learner_node', 'frames'),
+        'supervision': (
+            d['supervision'],
+            fixed(
+                "ground_truth (positions on ground_truth_topic) or loop_closure (the target's own "
+                'confident loop closures on candidates_topic, no ground truth; localise mode)',
+                constraints='ground_truth or loop_closure',
+            ),
+        ),
+        'candidates_topic': (
+            d['candidates_topic'],
+            fixed("loop_closure: the target's best candidate per query frame (PointStamped)"),
+        ),
+        'confident_neighbours': (
+            int(d['confident_neighbours']),
+            fixed(
+                'loop_closure: an accepted match is confident when this many queries each side '
+                'were accepted on one line through it at the matcher speeds',
+                integer=r['confident_neighbours'],
+            ),
+        ),
+        'loop_closure_tolerance': (
+            float(d['loop_closure_tolerance']),
+            descriptor(
+                'loop_closure: a template within this many templates of the confident match is '
+                'correct (training and validation)',
+                floating=r['loop_closure_tolerance'],
+            ),
+        ),
         'ground_truth_topic': (
             d['ground_truth_topic'],
             fixed('ground-truth positions (best effort unless qos_overrides say otherwise)'),

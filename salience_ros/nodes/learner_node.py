@@ -37,6 +37,9 @@ it, a rejection is logged. Each evaluation is one log line; the node's status on
 learned weights go to ``salience/learned_mask``. Names are relative (the target node too: in this
 node's namespace); the ground truth is a sensor subscription (best effort unless
 ``qos_overrides`` say otherwise). A frame waits ``ground_truth_wait`` s of the node clock.
+With ``supervision: loop_closure`` there is no ground truth: positions come from the target's own
+confident loop closures on ``candidates_topic`` (:mod:`.supervision`; template units,
+``loop_closure_tolerance`` templates for a correct match; localise mode).
 Training and guard share one steady-clock timer with rests (no second thread to fight for the
 GIL): a CPU budget of wall-clock time, not a period of the graph.
 """
@@ -60,7 +63,7 @@ import sys  # noqa: E402 - after the BLAS setting
 import time  # noqa: E402
 
 from diagnostic_msgs.msg import DiagnosticStatus  # noqa: E402
-from geometry_msgs.msg import PoseStamped  # noqa: E402
+from geometry_msgs.msg import PointStamped, PoseStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 import numpy as np  # noqa: E402
 from rcl_interfaces.srv import GetParameters, SetParameters  # noqa: E402
@@ -80,6 +83,7 @@ from .learning import (  # noqa: E402
     save_population,
     target_options,
 )
+from .supervision import LoopClosureLabels  # noqa: E402
 from .toolkit import (  # noqa: E402
     final_log,
     LATCHED,
@@ -96,7 +100,7 @@ from ..core.guard import GuardDecision, WarmUp  # noqa: E402
 from ..core.regions import uniform_mask, validate_mask  # noqa: E402
 from ..core.seqslam import select_backend  # noqa: E402
 from ..io.image_messages import ImageMessageError, mono8_frame  # noqa: E402
-from ..io.parameters import seqslam_options  # noqa: E402
+from ..io.parameters import CHOICES, seqslam_options  # noqa: E402
 from ..io.positions import LocalProjection, position_of, PositionBuffer, stamp_ns  # noqa: E402
 
 NAME = 'learner_node'
@@ -125,6 +129,8 @@ SEQSLAM_OPTIONS = (
     'contrast_std_floor',
     'exclusion_radius',
 )
+#: And, for loop-closure supervision, the target's accept threshold and mode.
+LOOP_CLOSURE_OPTIONS = ('match_threshold', 'mode')
 
 
 class LearnerNode(Node):
@@ -144,6 +150,13 @@ class LearnerNode(Node):
         if v['niceness'] > 0:
             os.nice(v['niceness'])
         self._positions = PositionBuffer(tolerance_ns=int(v['pairing_tolerance'] * 1e9))
+        self._labels = (
+            LoopClosureLabels(
+                reference_frames=v['reference_frames'], neighbours=v['confident_neighbours']
+            )
+            if v['supervision'] == 'loop_closure'
+            else None
+        )
         self._projection = LocalProjection()
         self._pending: deque[tuple[int, np.ndarray, float]] = deque(maxlen=INPUT_DEPTH)
         self._experience = Experience(
@@ -165,11 +178,8 @@ class LearnerNode(Node):
         self._guard_backend = select_backend('auto')
         self._job: GuardJob | None = None
         self._job_started, self._rest_until, self._lateness = 0.0, 0.0, Lateness()
-        self._shares = [
-            0.0,
-            0.0,
-            False,
-        ]  # while a guard runs: its work seconds, training's, training idle
+        # while a guard runs: its work seconds, training's, training idle
+        self._shares = [0.0, 0.0, False]
         self._mask_publisher = self.create_publisher(
             Float32MultiArray, 'salience/learned_mask', LATCHED
         )
@@ -188,13 +198,20 @@ class LearnerNode(Node):
         frames = self.create_subscription(
             Image, v['frame_topic'], self._on_frame, reliable(INPUT_DEPTH)
         )
-        truth = sensor_subscription(
-            self,
-            GROUND_TRUTH_TYPES[v['ground_truth_type']],
-            v['ground_truth_topic'],
-            self._on_ground_truth,
-            depth=INPUT_DEPTH,
-        )
+        if self._labels is None:
+            truth = sensor_subscription(
+                self,
+                GROUND_TRUTH_TYPES[v['ground_truth_type']],
+                v['ground_truth_topic'],
+                self._on_ground_truth,
+                depth=INPUT_DEPTH,
+            )
+            said = f'{truth.topic_name} ({v["ground_truth_type"]}, {qos_text(truth)})'
+        else:
+            truth = self.create_subscription(
+                PointStamped, v['candidates_topic'], self._on_candidate, reliable(INPUT_DEPTH)
+            )
+            said = f'{truth.topic_name} (confident loop closures)'
         self.ground_truth_count = 0
         self.create_subscription(
             Float32MultiArray, v['mask_topic'], self._on_mask_in_force, LATCHED
@@ -205,23 +222,20 @@ class LearnerNode(Node):
         self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
-            f'ready: {frames.topic_name} + {truth.topic_name} ({v["ground_truth_type"]}, '
-            f'{qos_text(truth)}) -> guarded mask of '
+            f'ready: {frames.topic_name} + {said} -> guarded mask of '
             f'{self._target} every {v["update_period"]} s; {v["reference_frames"]} reference '
-            'frames, tolerance '
-            f'{v["match_tolerance_m"]} m, validation window {v["validation_frames"]} frames, '
+            f'frames, tolerance {self._tolerance():g} '
+            f'{"m" if self._labels is None else "templates"}, validation window '
+            f'{v["validation_frames"]} frames, '
             'replay '
             f'{v["replay_capacity"]} frames at {v["training_rate"]:g} iterations/s'
         )
 
     # -- parameters ------------------------------------------------------
     def _validate(self, changes: dict) -> str | None:
-        kind = changes.get('ground_truth_type')
-        if kind is not None and kind not in GROUND_TRUTH_TYPES:
-            return (
-                f'ground_truth_type must be one of {", ".join(GROUND_TRUTH_TYPES)}, got {kind!r}'
-            )
-        # The ranges are the descriptors' (rclpy refuses a value outside them with the reason).
+        for name, allowed in CHOICES[NAME].items():  # the ranges are the descriptors'
+            if name in changes and changes[name] not in allowed:
+                return f'{name} must be one of {", ".join(allowed)}, got {changes[name]!r}'
         return None
 
     def _apply(self, changes: dict) -> None:
@@ -264,15 +278,37 @@ class LearnerNode(Node):
             return
         self._drain()
 
+    def _on_candidate(self, message: PointStamped) -> None:
+        p, stamp = message.point, stamp_ns(message.header)
+        self._labels.candidate(stamp, template=int(p.x), score=p.y, query=int(p.z))
+        self._drain()
+
+    def _tolerance(self) -> float:
+        """Return a correct template's distance: metres, or templates (loop closures)."""
+        v = self._settings
+        return v['match_tolerance_m'] if self._labels is None else v['loop_closure_tolerance']
+
+    def _ready(self, stamp: int) -> bool:
+        """Whether the frame's position is known (or, from loop closures, that it has none)."""
+        if self._labels is not None:
+            return self._labels.peek(stamp)
+        return self._positions.lookup(stamp) is not None
+
     def _drain(self) -> None:
         """
-        Take the waiting frames whose ground truth has come, in arrival order.
+        Take the waiting frames whose position is known, in arrival order.
 
-        The window is a sequence.
+        The window is a sequence. A frame whose loop closure was not confident is given up.
         """
-        while self._pending and self._positions.lookup(self._pending[0][0]) is not None:
+        while self._pending and self._ready(self._pending[0][0]):
             stamp, frame, _ = self._pending.popleft()
+            self._take_placed(frame, stamp)
+
+    def _take_placed(self, frame: np.ndarray, stamp: int) -> None:
+        if self._labels is None:
             self._take(frame, self._positions.lookup(stamp), stamp)
+        else:  # not confident: None, validation only
+            self._take(frame, self._labels.decision(stamp)[1], stamp)
 
     def _on_frame(self, message: Image) -> None:
         self.diagnostics.received()
@@ -285,15 +321,15 @@ class LearnerNode(Node):
         stamp, now = stamp_ns(message.header), node_time_ns(self)
         if now is not None:
             self._lateness.frame(now - stamp, time.monotonic())
-        if (
-            self._pending or self._positions.lookup(stamp) is None
-        ):  # behind the frames still waiting
+        if self._labels is not None:
+            self._labels.frame(stamp)
+        if self._pending or not self._ready(stamp):  # behind the frames still waiting
             if len(self._pending) == self._pending.maxlen:
                 self._dropped += 1  # the oldest waiting frame makes room
             self._pending.append((stamp, frame, stamp if now is None else now))
             self._drain()
             return
-        self._take(frame, self._positions.lookup(stamp), stamp)
+        self._take_placed(frame, stamp)
 
     def _take(self, frame: np.ndarray, position: np.ndarray, stamp: int) -> None:
         if self._experience.take(frame, position, stamp) != 'wrong size':
@@ -324,7 +360,8 @@ class LearnerNode(Node):
         if expired:
             self._dropped += expired
             self.get_logger().warning(
-                f'{expired} frames had no ground truth within '
+                f'{expired} frames had no '
+                f'{"ground truth" if self._labels is None else "loop-closure candidate"} within '
                 f'{self._settings["ground_truth_wait"]} s: not learned from '
                 f'({self._dropped} so far)'
             )
@@ -352,7 +389,7 @@ class LearnerNode(Node):
             done = self._experience.train(
                 rate=self._settings['training_rate'],
                 slice_seconds=TRAINING_SLICE_S,
-                tolerance_m=self._settings['match_tolerance_m'],
+                tolerance_m=self._tolerance(),
                 backlog_seconds=TRAINING_BACKLOG_S,
             )
             self._shares[2] = done == 0
@@ -371,7 +408,7 @@ class LearnerNode(Node):
             return
         self._options_in_flight = True
         future = self._options_client.call_async(
-            GetParameters.Request(names=list(SEQSLAM_OPTIONS))
+            GetParameters.Request(names=[*SEQSLAM_OPTIONS, *LOOP_CLOSURE_OPTIONS])
         )
         future.add_done_callback(self._options_read)
 
@@ -385,7 +422,12 @@ class LearnerNode(Node):
                 throttle_duration_sec=10.0,
             )
             return
-        self._seqslam, missing = target_options(dict(zip(SEQSLAM_OPTIONS, values)))
+        names = (*SEQSLAM_OPTIONS, *LOOP_CLOSURE_OPTIONS)
+        self._seqslam, missing = target_options(dict(zip(names, values)))
+        missing = [name for name in missing if name in SEQSLAM_OPTIONS]
+        if self._labels is not None:
+            level, said = self._labels.configure_from(self._seqslam, target=self._target)
+            getattr(self.get_logger(), level)(said)
         said = ', '.join(f'{name} {self._seqslam[name]}' for name in SEQSLAM_OPTIONS)
         self.get_logger().info(
             f"validation matches with {self._target}'s SeqSLAM parameters: "
@@ -441,10 +483,11 @@ class LearnerNode(Node):
             weights,
             base=base,
             options=options,
-            tolerance_m=self._settings['match_tolerance_m'],
+            tolerance_m=self._tolerance(),
             margin=self._settings['guard_margin'],
             max_step=self._max_step(),
             backend=self._guard_backend,
+            closures=None if self._labels is None else self._labels.criterion(),
         )
 
     def _max_step(self) -> float | None:
@@ -480,6 +523,9 @@ class LearnerNode(Node):
             'ground_truth_in': self.ground_truth_count,
             'waiting_for_ground_truth': len(self._pending),
         }
+        if self._labels is not None:
+            values['confident_loop_closures'] = self._labels.confident
+            values['not_confident'] = self._labels.not_confident
         if self._last is not None:
             values.update(self._last.figures())
         return values
@@ -535,7 +581,13 @@ class LearnerNode(Node):
             f'({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms '
             f'CPU each), {self._pushes} pushes, {self._dropped} without ground truth, '
             f'{self._experience.gaps} gaps '
-            'in the validation sequence',
+            'in the validation sequence'
+            + (
+                ''
+                if self._labels is None
+                else f'; loop closures: {self._labels.confident} confident, '
+                f'{self._labels.not_confident} not'
+            ),
         )
         super().destroy_node()
 

@@ -40,11 +40,14 @@ from ..core.guard import (
     BLEND_STEPS,
     candidate_masks,
     decide,
+    figures_text,
     GuardDecision,
     objective,
+    validation_matches,
     validation_summary,
     ValidationSet,
 )
+from ..core.loop_closure import closure_score, ClosureScore
 from ..core.regions import RegionGrid, validate_mask
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
@@ -217,7 +220,7 @@ class Experience:
         self.replay = ReplayStore(replay_capacity)
         self.learner = learner
         self.store: TemplateStore | None = None
-        self.frames = 0  # frames taken (with a position)
+        self.frames = 0  # frames taken (templates, validating)
         self.trained = 0  # training iterations of this run
         self.train_cpu_seconds = 0.0
         self._grid_shape = grid_shape
@@ -253,9 +256,12 @@ class Experience:
             )
         return self._templates_at
 
-    def take(self, frame: np.ndarray, position: np.ndarray, stamp_ns: int | None = None) -> str:
+    def take(self, frame: np.ndarray, position, stamp_ns: int | None = None) -> str:
         """
         Return a frame (processed uint8) with its position and stamp.
+
+        A query frame without a position (None: no confident loop closure) only validates: it
+        never joins the replay store.
 
         ``"template"``, ``"validating"`` (the oldest frame of a full window moves to the replay
         store), ``"no templates"`` (reference_frames 0) or ``"wrong size"`` (not the templates'
@@ -271,7 +277,7 @@ class Experience:
             self.store = TemplateStore(self.learner.grid)
         if frame.shape != (self.store.grid.height, self.store.grid.width):
             return 'wrong size'
-        position = np.asarray(position[:2], dtype=np.float64)
+        position = np.full(2, np.nan) if position is None else np.asarray(position[:2], float)
         if self.store.template_count < self.reference_frames:
             self.store.add_template(frame)
             self._template_positions.append(position)
@@ -284,9 +290,12 @@ class Experience:
         frame = frame.copy()
         self._window.append(_Validating(frame, position, self.store.region_differences(frame)))
         while len(self._window) > self.validation_frames:
-            leaving = self._window.popleft()
-            self.replay.add(leaving.frame, leaving.position)
+            self._retire(self._window.popleft())
         return 'validating'
+
+    def _retire(self, leaving: _Validating) -> None:
+        if np.all(np.isfinite(leaving.position)):
+            self.replay.add(leaving.frame, leaving.position)
 
     def _check_sequence(self, stamp: int) -> None:
         if self._last_stamp is not None:
@@ -296,8 +305,7 @@ class Experience:
             ):
                 self.gaps += 1
                 while self._window:
-                    leaving = self._window.popleft()
-                    self.replay.add(leaving.frame, leaving.position)
+                    self._retire(self._window.popleft())
             else:
                 self._steps.append(step)
         self._last_stamp = stamp
@@ -379,6 +387,7 @@ class Experience:
         margin: float,
         max_step: float | None = None,
         backend=None,
+        closures: dict | None = None,
     ) -> 'GuardJob':
         """Return a :class:`GuardJob` on the validation window as it is now."""
         window = list(self._window)
@@ -394,6 +403,7 @@ class Experience:
             margin=margin,
             max_step=max_step,
             backend=backend,
+            closures=closures,
         )
 
 
@@ -408,6 +418,10 @@ class GuardJob:
     :func:`decide` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
     the steps (the thread's, so a busy machine's preemptions do not count). ``max_step``: the
     largest mean change per region a push may make (:func:`decide`; None = no limit).
+
+    ``closures`` (loop-closure supervision: ``threshold``, ``neighbours``, ``speeds`` of
+    :func:`closure_score`): a mask is scored by its confident loop closures on the window (the
+    positions along x are template indices, NaN none) instead of recall and AUC.
     """
 
     def __init__(
@@ -424,6 +438,7 @@ class GuardJob:
         margin: float,
         max_step: float | None = None,
         backend=None,
+        closures: dict | None = None,
     ) -> None:
         self.weights = validate_mask(weights, regions=grid.size)
         self.base, self._candidates = candidate_masks(
@@ -443,6 +458,18 @@ class GuardJob:
         self._score = lambda validation, mask: validation_summary(
             validation, mask, grid=grid, options=options, backend=backend
         )
+        if closures is not None:
+            labels, places = self._inputs[1][:, 0], self._inputs[2][:, 0]
+
+            def score(validation, mask):
+                answers = validation_matches(
+                    [validation], mask, grid=grid, options=options, backend=backend
+                )
+                return closure_score(
+                    answers, [labels], template_places=places, tolerance=tolerance_m, **closures
+                )
+
+            self._score = score
         self._validation: ValidationSet | None = None
         self._masks = [self.base] + [mask for _, mask in self._candidates]
         self._summaries: list[Summary] = []
@@ -506,11 +533,21 @@ class GuardResult:
         """
         decision = self.decision
         alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else self.best
+        if isinstance(chosen, ClosureScore):
+            validation = {
+                'in_force_confident_closures': str(decision.baseline.confident),
+                'candidate_confident_closures': str(chosen.confident),
+                'candidate_contradicting': str(chosen.contradicted),
+            }
+        else:
+            validation = {
+                'in_force_recall_at_100p': f'{decision.baseline.recall_at_100p:.4f}',
+                'in_force_auc': f'{decision.baseline.auc:.4f}',
+                'candidate_recall_at_100p': f'{chosen.recall_at_100p:.4f}',
+                'candidate_auc': f'{chosen.auc:.4f}',
+            }
         return {
-            'in_force_recall_at_100p': f'{decision.baseline.recall_at_100p:.4f}',
-            'in_force_auc': f'{decision.baseline.auc:.4f}',
-            'candidate_recall_at_100p': f'{chosen.recall_at_100p:.4f}',
-            'candidate_auc': f'{chosen.auc:.4f}',
+            **validation,
             'candidate_alpha': f'{alpha:.4g}',
             'alpha': f'{decision.alpha:.4g}',
             'decision': 'push' if decision.changed else 'kept',
@@ -528,10 +565,8 @@ class GuardResult:
             else f'kept the mask in force (no blend beats it by {margin:g})'
         )
         return (
-            f'mask push guard on {self.frames} validation frames: in force R@100P '
-            f'{base.recall_at_100p:.3f} '
-            f'AUC {base.auc:.3f}, best blend {alpha:.3g} R@100P {best.recall_at_100p:.3f} AUC '
-            f'{best.auc:.3f} -> '
+            f'mask push guard on {self.frames} validation frames: in force '
+            f'{figures_text(base)}, best blend {alpha:.3g} {figures_text(best)} -> '
             f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in '
             f'{1000.0 * self.elapsed_seconds:.0f} ms, '
             f'{iterations} training iterations)'

@@ -33,7 +33,7 @@ parameter.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..io.share import PACKAGE_NAME as PACKAGE  # noqa: F401 - the launch file reads it here
@@ -150,6 +150,7 @@ LEARNER = GraphNode(
         'reference_frames',
         'match_tolerance_m',
         'update_period',
+        'supervision',
         'use_sim_time',
         reliable_input(GROUND_TRUTH_TOPIC),
     ),
@@ -201,9 +202,14 @@ LAUNCH_ARGUMENTS = {
 }
 
 
-def pipeline(*, learn: bool) -> tuple[GraphNode, ...]:
+#: The learner under loop-closure supervision: seqslam_node's candidates instead of ground truth.
+LOOP_CLOSURE_LEARNER = replace(LEARNER, subscribes=(FRAME_TOPIC, CANDIDATES_TOPIC))
+
+
+def pipeline(*, learn: bool, supervision: str = 'ground_truth') -> tuple[GraphNode, ...]:
     """Return the nodes that run for the whole graph run (not the replay), seqslam first."""
-    return tuple(n for n in (SEQSLAM, CAMERA, LEARNER) if learn or not n.learner_only)
+    learner = LOOP_CLOSURE_LEARNER if supervision == 'loop_closure' else LEARNER
+    return tuple(n for n in (SEQSLAM, CAMERA, learner) if learn or not n.learner_only)
 
 
 def parameter_text(value) -> str:

@@ -124,26 +124,11 @@ class RunPlan:
     params_files: list[Path] = field(default_factory=list)
     overrides: list[str] = field(default_factory=list)
     seqslam: dict = field(default_factory=dict)
+    supervision: str = 'ground_truth'  #: the learner's: ground_truth or loop_closure
 
     @property
     def frames(self) -> int:
         return sum(b.images for b in self.bags)
-
-
-def reference_frames_of(bag) -> int | None:
-    """
-    Return the first frame index of the second traverse, from a demo bag's metadata.
-
-    None if absent.
-    """
-    from ..io.image_bags import traverse_info
-
-    try:
-        first = traverse_info(bag)['traverse_first_index']
-    # No metadata.yaml, a single file, unreadable metadata: not a demo bag.
-    except Exception:  # noqa: BLE001
-        return None
-    return first[1] if len(first) > 1 else None
 
 
 def plan_run(
@@ -158,11 +143,14 @@ def plan_run(
     overrides=(),
     out_dir: Path | None = None,
     json_path: Path | None = None,
+    supervision: str = 'ground-truth',
 ) -> RunPlan:
     """
     Check every argument and file of a run, open the bags once.
 
-    ``json_path``: the ``--json`` file. Raises RunRefused naming the mistake.
+    ``json_path``: the ``--json`` file; ``supervision``: the learner's (``--supervision``:
+    ground-truth or loop-closure, which needs no ground truth in the bag). Raises RunRefused
+    naming the mistake.
     """
     try:
         check_number('--rate', rate, strict=True)
@@ -174,8 +162,17 @@ def plan_run(
             check_output_folder(out_dir)
         if json_path is not None:
             check_output_file(json_path, what='--json', out=out_dir)
+        if supervision not in ('ground-truth', 'loop-closure'):
+            raise RunArgumentError(
+                f'--supervision must be ground-truth or loop-closure, got {supervision!r}'
+            )
         learn = learn_period > 0
-        topics = (graph.IMAGE_TOPIC,) + ((graph.GROUND_TRUTH_TOPIC,) if learn else ())
+        if supervision == 'loop-closure' and not learn:
+            raise RunArgumentError(
+                '--supervision loop-closure: supervises the learner; give --learn SECONDS too'
+            )
+        needs_truth = learn and supervision == 'ground-truth'
+        topics = (graph.IMAGE_TOPIC,) + ((graph.GROUND_TRUTH_TOPIC,) if needs_truth else ())
         bags = []
         for option, path in ([('--reference-bag', reference_bag)] if reference_bag else []) + [
             ('--bag', bag)
@@ -189,7 +186,9 @@ def plan_run(
                 )
             reference_frames = bags[0].images
         elif reference_frames is None:
-            reference_frames = reference_frames_of(bag)
+            from ..io.image_bags import second_traverse_start
+
+            reference_frames = second_traverse_start(bag)
             if reference_frames is None:
                 raise RunArgumentError(
                     f'--bag {bag}: say where the reference pass ends (--reference-frames N or '
@@ -215,6 +214,7 @@ def plan_run(
         [Path(p) for p in params_files],
         list(overrides),
         seqslam,
+        supervision.replace('-', '_'),
     )
 
 
@@ -227,11 +227,7 @@ def choose_domain() -> tuple[int, str]:
     """
     try:
         domain, source = command_domain()
-    except (
-        ValueError,
-        RuntimeError,
-        OSError,
-    ) as error:  # a bad ROS_DOMAIN_ID, no id left to claim
+    except (ValueError, RuntimeError, OSError) as error:  # a bad ROS_DOMAIN_ID, no id left
         raise RunRefused(str(error)) from None
     try:
         return lock_run_domain(domain), source
@@ -289,10 +285,11 @@ def start_nodes(
             'reference_frames': plan.reference_frames,
             'match_tolerance_m': float(tolerance_m),
             'update_period': float(learn_period),
+            'supervision': plan.supervision,
         },
     }
     started = {}
-    for node in graph.pipeline(learn=learn_period > 0):
+    for node in graph.pipeline(learn=learn_period > 0, supervision=plan.supervision):
         values = per_run[node.name] | graph.run_values(node)
         arguments = graph.ros_arguments(
             node,
@@ -505,7 +502,7 @@ def _run_on_domain(
         )
         try:
             recorder.wait_for_nodes(
-                graph.pipeline(learn=learn),
+                graph.pipeline(learn=learn, supervision=plan.supervision),
                 nodes,
                 timeout=NODE_START_TIMEOUT,
                 check=interruption.check,

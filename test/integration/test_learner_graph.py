@@ -23,6 +23,7 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via `
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -101,3 +102,57 @@ def test_guarded_pushes_reach_seqslam_while_frames_flow(tmp_path, ros_env):
     assert len(masks) == 1 + len(pushes), (masks, pushes)
     if pushes:
         assert np.allclose(masks[-1], _weights(learner[pushes[-1]]), atol=1e-3)
+
+
+def test_loop_closure_supervision_runs_without_ground_truth_for_the_learner(tmp_path, ros_env):
+    # The learner is given no ground truth: its positions are seqslam_node's confident loop
+    # closures. The run still scores with the bag's ground truth.
+    params = tmp_path / 'learner.yaml'
+    params.write_text(
+        'learner_node:\n  ros__parameters:\n    validation_frames: 60\n'
+        '    min_training_frames: 50\n    settle_change: 1.0\n'
+    )
+    result = _run(
+        [
+            'run',
+            '--out',
+            str(tmp_path / 'out'),
+            '--rate',
+            '5',
+            '--learn',
+            '2',
+            '--supervision',
+            'loop-closure',
+            '--params-file',
+            str(params),
+            '--quiet',
+            '--json',
+            str(tmp_path / 'run.json'),
+        ],
+        ros_env | {'SALIENCE_ROS_DEBUG_ECHO': '1'},
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert '300/300 query frames answered over DDS (0 lost)' in result.stdout
+    assert '/place_match/candidates (confident loop closures)' in result.stderr
+    final = [line for line in result.stderr.splitlines() if '; loop closures: ' in line]
+    assert final, result.stderr
+    confident, _, not_confident = final[-1].split('; loop closures: ')[1].split()[:3]
+    # every query but the last 5 decided (the demo's accepted matches come in short runs: about
+    # 20 are confident)
+    assert int(confident) >= 5 and int(confident) + int(not_confident) == 295, final[-1]
+    assert 'no ground truth' not in result.stderr and 'Traceback' not in result.stderr
+    assert 0.0 <= json.loads((tmp_path / 'run.json').read_text())['recall_at_100p'] <= 1.0
+
+
+def test_loop_closure_supervision_without_the_learner_is_refused_before_any_node(
+    tmp_path, ros_env
+):
+    result = _run(
+        ['run', '--out', str(tmp_path / 'out'), '--supervision', 'loop-closure'], ros_env
+    )
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        'salience-ros run: error: --supervision loop-closure: supervises the learner; give '
+        '--learn SECONDS too'
+    ]
+    assert not (tmp_path / 'out').exists()

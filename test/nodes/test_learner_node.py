@@ -420,8 +420,8 @@ def test_the_guard_decides_every_push_and_reports_on_diagnostics(
     assert np.mean(weights[:6]) > np.mean(
         weights[6:]
     )  # the top row, the one that tells places apart
-    assert probe.spin_until(
-        lambda: any((_status(a) or {}).get('pushes') == '1' for a in diagnostics), 10
+    assert probe.spin_until(  # at least 1: pushes every 0.4 s may outpace the 1 Hz status
+        lambda: any(int((_status(a) or {}).get('pushes', 0)) >= 1 for a in diagnostics), 10
     )
     pushes = [line for line in learner.output.splitlines() if 'mask pushed' in line]
     decided = [line for line in learner.output.splitlines() if '-> pushing blend' in line]
@@ -491,3 +491,75 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(
         learner.output
     )
     assert '1 gaps in the validation sequence' in learner.output
+
+
+# -- supervision: loop_closure (no ground truth) ------------------------------------------------
+
+
+def test_loop_closure_supervision_learns_from_the_matchers_confident_matches(
+    rclpy_context, ros_env, processes
+):
+    seqslam = processes.start(
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.seqslam_node',
+            '--ros-args',
+            '--params-file',
+            'config/seqslam_node.yaml',
+            '-p',
+            f'reference_frames:={PLACES}',
+            '-p',
+            'ds:=5',
+            '-p',
+            'exclusion_radius:=3',
+        ],
+        env=ros_env,
+        ready='ready:',
+        timeout=60,
+        name='seqslam',
+    )
+    learner = _start(
+        processes,
+        ros_env,
+        '-p',
+        'supervision:=loop_closure',
+        '-p',
+        'confident_neighbours:=3',
+        '-p',
+        'validation_frames:=10',
+        '-p',
+        'update_period:=0.0',
+    )
+    assert '/place_match/candidates (confident loop closures)' in learner.output
+    feeder = Feeder(rclpy_context)
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and feeder.frames.get_subscription_count() < 2:
+        feeder.executor.spin_once(timeout_sec=0.05)
+    templates, queries = _route()
+    feeder.send(templates, 0, with_truth=False)
+    learner.wait_for_line(
+        r'loop closures: accepted at [\d.]+, confident with 3 accepted neighbours', timeout=10
+    )
+    passes = 3
+    for k in range(passes):
+        feeder.send(queries, PLACES * (1 + k), with_truth=False)
+    time.sleep(2.0)
+    assert feeder.truth.get_subscription_count() == 0  # no ground truth asked for
+    assert learner.stop(timeout=10) == 0 and seqslam.stop(timeout=10) == 0
+    final = re.search(
+        r'(\d+) frames with ground truth \((\d+) templates, (\d+) validating, (\d+) in replay\), '
+        r'trained (\d+) iterations .*; loop closures: (\d+) confident, (\d+) not',
+        learner.output,
+    )
+    assert final, learner.output
+    placed, kept, validating, replayed, trained, confident, not_confident = (
+        int(v) for v in final.groups()
+    )
+    # every query but the last 3 (still waiting for their later neighbours) is decided
+    assert confident + not_confident == passes * PLACES - 3, learner.output
+    assert confident >= PLACES, learner.output  # most revisits are confident loop closures
+    # every decided frame is taken: the confident ones train, the others only validate
+    assert (placed, kept, validating) == (PLACES + confident + not_confident, PLACES, 10)
+    assert confident - 10 <= replayed <= confident and trained > 0
+    assert 'no ground truth' not in learner.output and 'Traceback' not in learner.output

@@ -25,10 +25,12 @@ import pytest
 from salience_ros.core.guard import (
     BLEND_STEPS,
     choose_mask,
+    validation_matches,
     validation_summary,
     ValidationSet,
     WeightDrift,
 )
+from salience_ros.core.loop_closure import closure_score
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
 from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
@@ -172,3 +174,55 @@ def test_weight_drift_is_the_change_over_the_last_window_of_iterations():
     assert drift.drift() is None
     with pytest.raises(ValueError, match='window'):
         WeightDrift(0)
+
+
+def test_without_ground_truth_unplaced_frames_only_validate_and_the_guard_counts_closures():
+    templates, queries = route_pair(PLACES, seed=81)
+    grid = RegionGrid(32, 64, rows=3, cols=6)
+    experience = Experience(
+        reference_frames=PLACES,
+        validation_frames=PLACES,
+        replay_capacity=100,
+        grid_shape=(3, 6),
+        seed=0,
+    )
+    for k, frame in enumerate(templates):
+        experience.take(frame, np.array([float(k), 0.0, 0.0]))
+    labels = np.where(np.arange(2 * PLACES) % 3 == 0, np.nan, np.arange(2 * PLACES) % PLACES)
+    for k, frame in enumerate(np.concatenate([queries, queries])):
+        experience.take(frame, None if np.isnan(labels[k]) else np.array([labels[k], 0.0, 0.0]))
+    # the first pass left the window: only its placed frames joined the replay store
+    assert experience.validating == PLACES and len(experience.replay) == 20
+    options = seqslam_options(
+        dict(default_parameters('seqslam_node'), ds=5, exclusion_radius=3), width=64
+    )
+    criterion = {'threshold': 0.1, 'neighbours': 3, 'speeds': (0.8, 1.25)}
+    job = experience.guard_job(
+        np.linspace(0.2, 1.0, 18),
+        base=np.ones(18),
+        options=options,
+        tolerance_m=1.0,
+        margin=0.005,
+        closures=criterion,
+    )
+    while not job.step():
+        pass
+    window = ValidationSet(
+        np.stack([experience.store.region_differences(q) for q in queries]),
+        np.zeros((PLACES, PLACES), bool),
+    )
+    direct = closure_score(
+        validation_matches([window], np.ones(18), grid=grid, options=options),
+        [labels[PLACES:]],
+        template_places=np.arange(PLACES),
+        tolerance=1.0,
+        **criterion,
+    )
+    assert job.decision.baseline == direct and direct.confident > PLACES // 2
+    figures = GuardResult(job.decision, job.frames, job.work_seconds, 0.1).figures()
+    assert figures['in_force_confident_closures'] == str(direct.confident)
+    assert 'in_force_auc' not in figures
+    line = GuardResult(job.decision, job.frames, job.work_seconds, 0.1).line(
+        margin=0.005, iterations=0
+    )
+    assert f'in force {direct.confident}/{PLACES} confident loop closures' in line

@@ -16,7 +16,13 @@
 
 import numpy as np
 import pytest
-from salience_ros.core.loop_closure import confident_matches, pseudo_places
+from salience_ros.core.loop_closure import (
+    closure_score,
+    ConfidenceWindow,
+    confident_matches,
+    CONTRADICTION_COST,
+    pseudo_places,
+)
 
 
 def _route(count=60, speed=1.0):
@@ -57,3 +63,73 @@ def test_pseudo_places_are_the_confident_matches_places():
         pseudo_places(np.array([9]), np.array([True]), places)
     with pytest.raises(ValueError, match='one per query'):
         confident_matches(np.zeros(3), np.zeros(4), threshold=0.3)
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_the_online_window_decides_every_query_as_the_offline_rule_does(seed):
+    rng = np.random.default_rng(seed)
+    matches, scores = _route(count=120)
+    wrong = rng.choice(np.arange(20, 120), size=12, replace=False)
+    matches[wrong] = rng.integers(0, 200, size=wrong.size)  # lone wrong matches
+    scores[rng.choice(np.arange(20, 120), size=6, replace=False)] = 0.1  # weak ones
+    offline = confident_matches(matches, scores, threshold=0.3, neighbours=4)
+    window = ConfidenceWindow(threshold=0.3, neighbours=4)
+    decided = {}
+    for query, (template, score) in enumerate(zip(matches, scores)):
+        decided.update(window.add(query, template, score, query=query))
+    assert len(decided) == 120 - 4  # the last 4 wait for their neighbours
+    decided.update(window.flush())
+    assert sorted(decided) == list(range(120))
+    assert [decided[q] is not None for q in range(120)] == offline.tolist()
+    assert all(decided[q] in (None, matches[q]) for q in range(120))
+
+
+def test_a_break_in_the_query_indices_starts_the_window_again():
+    matches, scores = _route(count=60)
+    window = ConfidenceWindow(threshold=0.3, neighbours=5)
+    decided = {}
+    for query in range(40):
+        decided.update(window.add(query, matches[query], scores[query], query=query))
+    assert decided[30] == matches[30] and 35 not in decided
+    # queries 40..44 were lost: 35..39 can never have their later neighbours
+    for query in range(45, 60):
+        decided.update(window.add(query, matches[query], scores[query], query=query))
+    assert [decided[q] for q in range(35, 40)] == [None] * 5
+    assert all(decided[q] is None for q in range(45, 50))  # the new run's first 5
+    assert decided[50] == matches[50] and 55 not in decided
+    with pytest.raises(ValueError, match='neighbours'):
+        ConfidenceWindow(threshold=0.3, neighbours=0)
+
+
+def test_the_closure_score_counts_new_and_agreeing_closures_and_charges_contradictions():
+    matches, scores = _route(count=60)  # confident at 24..54
+    labels = np.full(60, np.nan)
+    labels[24:40] = matches[24:40]  # the mask in force's own closures: agree
+    labels[41] = matches[41] + 10  # the mask in force put frame 41 elsewhere: a contradiction
+    figures = closure_score(
+        [(matches, scores)],
+        [labels],
+        template_places=np.arange(200),
+        threshold=0.3,
+        tolerance=2,
+    )
+    assert (figures.confident, figures.contradicted, figures.frames) == (30, 1, 60)
+    assert figures.objective == pytest.approx((30 - CONTRADICTION_COST) / 60)
+    assert figures.text() == '30/60 confident loop closures, 1 contradicting'
+    # the labels' own matches score what they found, no more: a blend must find more to win
+    own = closure_score(
+        [(matches, scores)],
+        [np.where(np.isnan(labels), np.nan, matches)],
+        template_places=np.arange(200),
+        threshold=0.3,
+        tolerance=2,
+    )
+    assert (own.confident, own.contradicted) == (31, 0)
+    with pytest.raises(ValueError, match='one per frame'):
+        closure_score(
+            [(matches, scores)],
+            [labels[:10]],
+            template_places=np.arange(200),
+            threshold=0.3,
+            tolerance=2,
+        )

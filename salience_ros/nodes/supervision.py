@@ -1,0 +1,117 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The learner node's ``loop_closure`` supervision, without ROS: positions from the matcher.
+
+Positions are in template units. The target's templates are the first ``reference_frames``
+frames (localise mode): template *i* is at (i, 0, 0). A query frame is at its match's template
+when seqslam_node's candidate for it (``place_match/candidates``, the frame's stamp) is a
+confident loop closure (:class:`~salience_ros.core.loop_closure.ConfidenceWindow`: accepted, with
+``neighbours`` accepted neighbours each side on one line at the matcher's speeds), decided
+``neighbours`` candidates later; a frame whose candidate is not confident validates only (no
+position: never trained on), and the guard counts a mask's confident loop closures on the window
+(:func:`~salience_ros.core.loop_closure.closure_score`) instead of recall against positions.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+
+from ..core.loop_closure import ConfidenceWindow
+
+__all__ = ['LoopClosureLabels']
+
+#: Decisions kept for frames not yet come (a frame arrives before its candidate as a rule).
+DECISION_MEMORY = 5000
+
+
+class LoopClosureLabels:
+    """Template positions on arrival, query positions from confident candidates."""
+
+    def __init__(self, *, reference_frames: int, neighbours: int) -> None:
+        self.reference_frames, self.neighbours = int(reference_frames), int(neighbours)
+        self._window: ConfidenceWindow | None = None  # until the target's threshold is read
+        self._frames = 0
+        self._decided: OrderedDict[int, np.ndarray | None] = OrderedDict()  # stamp -> position
+        self.confident = self.not_confident = 0
+
+    def configure(self, *, threshold: float, speeds: tuple[float, float]) -> None:
+        """Take the target's ``match_threshold`` and (vmin, vmax): decisions can start."""
+        self._window = ConfidenceWindow(
+            threshold=threshold, neighbours=self.neighbours, speeds=speeds
+        )
+
+    def configure_from(self, options: dict, *, target: str) -> tuple[str, str]:
+        """
+        Configure from the target's parameters (``match_threshold``, ``mode``, ``vmin``, ``vmax``).
+
+        Returns (log level, line). A target in map mode: nothing is decided confident.
+        """
+        threshold, mode = float(options['match_threshold']), options['mode']
+        if mode != 'localise':
+            return 'warning', (
+                f'{target} is in {mode} mode: loop-closure supervision learns in localise mode '
+                'only, no frame is learned from'
+            )
+        self.configure(threshold=threshold, speeds=(options['vmin'], options['vmax']))
+        return 'info', (
+            f'loop closures: accepted at {threshold:g}, confident with {self.neighbours} accepted '
+            'neighbours each side on one line'
+        )
+
+    def criterion(self) -> dict:
+        """Return the guard's :func:`~salience_ros.core.loop_closure.closure_score` options."""
+        window = self._window
+        threshold = window.threshold if window else float('inf')  # nothing confident
+        return {
+            'threshold': threshold,
+            'neighbours': self.neighbours,
+            'speeds': window.speeds if window else (0.8, 1.25),
+        }
+
+    def frame(self, stamp: int) -> None:
+        """Count a frame: one of the first ``reference_frames`` is a template, placed at once."""
+        if self._frames < self.reference_frames:
+            self._keep(stamp, np.array([float(self._frames), 0.0, 0.0]))
+        self._frames += 1
+
+    def candidate(self, stamp: int, *, template: int, score: float, query: int) -> None:
+        """Take seqslam_node's candidate for the frame stamped ``stamp`` (score NaN: partial)."""
+        if self._window is None:
+            self._keep(stamp, None)
+            self.not_confident += 1
+            return
+        for key, matched in self._window.add(stamp, template, score, query=query):
+            position = None if matched is None else np.array([float(matched), 0.0, 0.0])
+            self.confident += position is not None
+            self.not_confident += position is None
+            self._keep(key, position)
+
+    def decision(self, stamp: int) -> tuple[bool, np.ndarray | None]:
+        """Return (decided, position) for a frame; a decision is handed out once."""
+        if stamp not in self._decided:
+            return False, None
+        return True, self._decided.pop(stamp)
+
+    def peek(self, stamp: int) -> bool:
+        """Return whether the frame stamped ``stamp`` has been decided."""
+        return stamp in self._decided
+
+    def _keep(self, stamp: int, position: np.ndarray | None) -> None:
+        self._decided[stamp] = position
+        while len(self._decided) > DECISION_MEMORY:
+            self._decided.popitem(last=False)
