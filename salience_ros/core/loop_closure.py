@@ -159,6 +159,10 @@ class ConfidenceWindow:
             decided.append((middle_key, middle_template if confident else None))
         return decided
 
+    def keys(self) -> list[Hashable]:
+        """Return the keys of the candidates in the window (some undecided yet)."""
+        return [key for key, _, _ in self._window]
+
     def flush(self) -> list[tuple[Hashable, int | None]]:
         """Decide the undecided candidates not confident (a break, the end); start again."""
         k, window = self.neighbours, list(self._window)

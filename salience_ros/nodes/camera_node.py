@@ -35,9 +35,9 @@ from sensor_msgs.msg import CompressedImage, Image  # noqa: E402
 from . import declarations  # noqa: E402
 from .toolkit import (  # noqa: E402
     final_log,
+    FRAMES,
     NodeDiagnostics,
     qos_text,
-    RELIABLE,
     run,
     sensor_subscription,
     ThrottledWarnings,
@@ -67,7 +67,7 @@ class CameraNode(Node):
         self._options = self._options_from(values)
         self._max_pixels = values['max_pixels']
         self._input_type = values['input_type']
-        self._publisher = self.create_publisher(Image, values['output_topic'], RELIABLE)
+        self._publisher = self.create_publisher(Image, values['output_topic'], FRAMES)
         message_type = CompressedImage if self._input_type == 'compressed' else Image
         self._subscription = sensor_subscription(
             self, message_type, values['input_topic'], self._on_image, depth=values['input_depth']

@@ -291,7 +291,7 @@ class LearnerNode(Node):
     def _ready(self, stamp: int) -> bool:
         """Whether the frame's position is known (or, from loop closures, that it has none)."""
         if self._labels is not None:
-            return self._labels.peek(stamp)
+            return self._labels.ready(stamp)
         return self._positions.lookup(stamp) is not None
 
     def _drain(self) -> None:
@@ -308,7 +308,7 @@ class LearnerNode(Node):
         if self._labels is None:
             self._take(frame, self._positions.lookup(stamp), stamp)
         else:  # not confident: None, validation only
-            self._take(frame, self._labels.decision(stamp)[1], stamp)
+            self._take(frame, self._labels.decision(stamp), stamp)
 
     def _on_frame(self, message: Image) -> None:
         self.diagnostics.received()
@@ -351,6 +351,7 @@ class LearnerNode(Node):
 
     def _housekeeping(self) -> None:
         limit = self.get_clock().now().nanoseconds - int(self._settings['ground_truth_wait'] * 1e9)
+        limit = limit if self._labels is None else 0  # a candidate is waited for (INPUT_DEPTH)
         expired = 0
         self._drain()
         while self._pending and self._pending[0][2] < limit:  # the head has none: it goes
@@ -360,8 +361,7 @@ class LearnerNode(Node):
         if expired:
             self._dropped += expired
             self.get_logger().warning(
-                f'{expired} frames had no '
-                f'{"ground truth" if self._labels is None else "loop-closure candidate"} within '
+                f'{expired} frames had no ground truth within '
                 f'{self._settings["ground_truth_wait"]} s: not learned from '
                 f'({self._dropped} so far)'
             )
@@ -586,7 +586,7 @@ class LearnerNode(Node):
                 ''
                 if self._labels is None
                 else f'; loop closures: {self._labels.confident} confident, '
-                f'{self._labels.not_confident} not'
+                f'{self._labels.not_confident} not, {self._labels.lost} lost'
             ),
         )
         super().destroy_node()

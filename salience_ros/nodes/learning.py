@@ -342,7 +342,7 @@ class Experience:
     def summary(self) -> str:
         """Return the frames and training of the run, for the node's last log line."""
         return (
-            f'{self.frames} frames with ground truth ({self.templates} templates, '
+            f'{self.frames} frames taken ({self.templates} templates, '
             f'{self.validating} validating, '
             f'{len(self.replay)} in replay), trained {self.trained} iterations '
             f'({self.ms_per_iteration:.1f} ms '

@@ -71,6 +71,7 @@ from . import declarations  # noqa: E402
 from .match_outputs import MatchOutputs  # noqa: E402
 from .toolkit import (  # noqa: E402
     final_log,
+    FRAMES,
     LATCHED,
     mask_message,
     match_message,
@@ -131,7 +132,7 @@ class SeqSLAMNode(Node):
         self._load_map(values['map_path'], values['map_load_failure'])
         self._publish_mask()
         self.create_service(Trigger, '~/save_map', self._on_save_map)
-        frames = self.create_subscription(Image, values['frame_topic'], self._on_frame, RELIABLE)
+        frames = self.create_subscription(Image, values['frame_topic'], self._on_frame, FRAMES)
         self.diagnostics = NodeDiagnostics(
             self, expects='frames', timeout_s=values['input_timeout'], values=self._figures
         )

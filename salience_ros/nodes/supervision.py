@@ -47,7 +47,8 @@ class LoopClosureLabels:
         self._window: ConfidenceWindow | None = None  # until the target's threshold is read
         self._frames = 0
         self._decided: OrderedDict[int, np.ndarray | None] = OrderedDict()  # stamp -> position
-        self.confident = self.not_confident = 0
+        self._newest: int | None = None  # the newest candidate's stamp
+        self.confident = self.not_confident = self.lost = 0
 
     def configure(self, *, threshold: float, speeds: tuple[float, float]) -> None:
         """Take the target's ``match_threshold`` and (vmin, vmax): decisions can start."""
@@ -91,6 +92,7 @@ class LoopClosureLabels:
 
     def candidate(self, stamp: int, *, template: int, score: float, query: int) -> None:
         """Take seqslam_node's candidate for the frame stamped ``stamp`` (score NaN: partial)."""
+        self._newest = stamp if self._newest is None else max(self._newest, stamp)
         if self._window is None:
             self._keep(stamp, None)
             self.not_confident += 1
@@ -101,15 +103,23 @@ class LoopClosureLabels:
             self.not_confident += position is None
             self._keep(key, position)
 
-    def decision(self, stamp: int) -> tuple[bool, np.ndarray | None]:
-        """Return (decided, position) for a frame; a decision is handed out once."""
-        if stamp not in self._decided:
-            return False, None
-        return True, self._decided.pop(stamp)
+    def decision(self, stamp: int) -> np.ndarray | None:
+        """Return a ready frame's position (None: not confident, or its candidate was lost)."""
+        if stamp in self._decided:
+            return self._decided.pop(stamp)
+        self.lost += 1
+        return None
 
-    def peek(self, stamp: int) -> bool:
-        """Return whether the frame stamped ``stamp`` has been decided."""
-        return stamp in self._decided
+    def ready(self, stamp: int) -> bool:
+        """
+        Return whether the frame stamped ``stamp`` is decided, or will never be.
+
+        Candidates come in frame order: a later frame's came, this one's did not (lost).
+        """
+        if stamp in self._decided:
+            return True
+        waiting = self._window is not None and any(key == stamp for key in self._window.keys())
+        return self._newest is not None and stamp < self._newest and not waiting
 
     def _keep(self, stamp: int, position: np.ndarray | None) -> None:
         self._decided[stamp] = position

@@ -82,6 +82,9 @@ def reliable(depth: int = 100) -> QoSProfile:
 
 #: Frames and matches between the package's nodes.
 RELIABLE = reliable()
+#: Processed frames (/salience/frame): 10 s at 100 Hz queue, so a node stalled for a moment on a
+#: busy machine loses none (seen with 100: one frame in a Nordland 10x run while a guard ran).
+FRAMES = reliable(1000)
 #: The last value stays for late subscribers (the mask in force).
 LATCHED = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

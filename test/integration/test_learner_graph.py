@@ -24,6 +24,7 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT) and a domain id of their own via `
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -136,10 +137,11 @@ def test_loop_closure_supervision_runs_without_ground_truth_for_the_learner(tmp_
     assert '/place_match/candidates (confident loop closures)' in result.stderr
     final = [line for line in result.stderr.splitlines() if '; loop closures: ' in line]
     assert final, result.stderr
-    confident, _, not_confident = final[-1].split('; loop closures: ')[1].split()[:3]
+    counts = re.search(r'loop closures: (\d+) confident, (\d+) not, (\d+) lost', final[-1])
+    confident, not_confident, lost = (int(v) for v in counts.groups())
     # every query but the last 5 decided (the demo's accepted matches come in short runs: about
-    # 20 are confident)
-    assert int(confident) >= 5 and int(confident) + int(not_confident) == 295, final[-1]
+    # 20 are confident), none lost
+    assert confident >= 5 and (confident + not_confident, lost) == (295, 0), result.stderr
     assert 'no ground truth' not in result.stderr and 'Traceback' not in result.stderr
     assert 0.0 <= json.loads((tmp_path / 'run.json').read_text())['recall_at_100p'] <= 1.0
 

@@ -134,7 +134,7 @@ def _aliased_route(passes: int = 3):
 
 def _final_line(output: str) -> re.Match:
     found = re.search(
-        r'(\d+) frames with ground truth \((\d+) templates, (\d+) validating, (\d+) in replay\), '
+        r'(\d+) frames taken \((\d+) templates, (\d+) validating, (\d+) in replay\), '
         r'trained (\d+) iterations .*?(\d+) without ground truth',
         output,
     )
@@ -548,7 +548,7 @@ def test_loop_closure_supervision_learns_from_the_matchers_confident_matches(
     assert feeder.truth.get_subscription_count() == 0  # no ground truth asked for
     assert learner.stop(timeout=10) == 0 and seqslam.stop(timeout=10) == 0
     final = re.search(
-        r'(\d+) frames with ground truth \((\d+) templates, (\d+) validating, (\d+) in replay\), '
+        r'(\d+) frames taken \((\d+) templates, (\d+) validating, (\d+) in replay\), '
         r'trained (\d+) iterations .*; loop closures: (\d+) confident, (\d+) not',
         learner.output,
     )

@@ -34,6 +34,7 @@ from salience_ros.core.loop_closure import closure_score
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
 from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
+from salience_ros.nodes.supervision import LoopClosureLabels
 from support.images import place_images, processed, revisit, route_pair
 
 PLACES = 30
@@ -226,3 +227,26 @@ def test_without_ground_truth_unplaced_frames_only_validate_and_the_guard_counts
         margin=0.005, iterations=0
     )
     assert f'in force {direct.confident}/{PLACES} confident loop closures' in line
+
+
+def test_loop_closure_labels_place_templates_then_decide_queries_in_order():
+    labels = LoopClosureLabels(reference_frames=3, neighbours=2)
+    for stamp in range(3):
+        labels.frame(stamp)
+        assert labels.ready(stamp) and labels.decision(stamp).tolist() == [stamp, 0.0, 0.0]
+    labels.candidate(3, template=0, score=0.9, query=0)  # before the threshold is known
+    assert labels.ready(3) and labels.decision(3) is None
+    labels.configure(threshold=0.5, speeds=(0.8, 1.25))
+    for query, stamp in enumerate(range(10, 20)):
+        labels.frame(stamp)
+        if stamp != 15:  # frame 15's candidate is lost
+            labels.candidate(stamp, template=query, score=0.9, query=query)
+    assert not labels.ready(18) and not labels.ready(19)  # waiting for 2 later candidates
+    assert labels.ready(15) and labels.decision(15) is None and labels.lost == 1
+    # the break at query 5 restarts the window: 10, 11 and 16, 17 are the runs' first two
+    assert [labels.ready(s) for s in (10, 11, 16, 17)] == [True] * 4
+    assert all(labels.decision(s) is None for s in (10, 11, 16, 17))
+    # on one line: the first run's middle query is confident, its last two end with the break
+    assert labels.decision(12).tolist() == [2.0, 0.0, 0.0]
+    assert labels.decision(13) is None and labels.decision(14) is None and labels.lost == 1
+    assert (labels.confident, labels.not_confident) == (1, 7)  # 3, and 10, 11, 13, 14, 16, 17
