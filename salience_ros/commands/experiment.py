@@ -166,7 +166,8 @@ def main(args) -> int:
 def _validation_figures(figures) -> dict:
     """Return the guard's figures of a mask: R@100P, AUC, recall@1, or loop-closure counts."""
     if hasattr(figures, 'confident'):
-        return {n: getattr(figures, n) for n in ('confident', 'contradicted', 'frames')}
+        names = ('confident', 'contradicted', 'isolated', 'frames')
+        return {n: getattr(figures, n) for n in names}
     return {n: float(getattr(figures, n)) for n in FIGURES}
 
 

@@ -38,6 +38,7 @@ from .evaluation import run_matcher
 
 __all__ = [
     'CONTRADICTION_COST',
+    'ISOLATION_COST',
     'ClosureScore',
     'ConfidenceWindow',
     'closure_score',
@@ -48,6 +49,9 @@ __all__ = [
 
 #: A confident loop closure that names another place than a frame's label costs as many agreeing.
 CONTRADICTION_COST = 5
+#: An accepted match with its neighbours around it but not on its line (a likely false match) costs
+#: this many agreeing closures.
+ISOLATION_COST = 1
 
 
 def confident_matches(
@@ -217,23 +221,28 @@ class ClosureScore:
     ``confident``: frames whose match under the mask is a confident loop closure agreeing with the
     frame's label (the mask in force's confident closure), or of a frame without one (found anew);
     ``contradicted``: confident ones naming a place further than the tolerance from the label;
-    ``frames``: validation frames. The mask in force's own closures all agree, so a blend beats it
-    only by finding more without contradicting it: no reward for agreeing with itself.
+    ``isolated``: accepted matches that are not confident though ``neighbours`` full sequences
+    lie each side of them in the stretch (a false match rarely has neighbours on its line: a
+    proxy for the precision no ground truth measures); ``frames``: validation frames. The mask in
+    force's own closures all agree, so a blend beats it only by finding more without
+    contradicting it or adding isolated matches: no reward for agreeing with itself.
     """
 
     confident: int
     contradicted: int
+    isolated: int
     frames: int
 
     @property
     def objective(self) -> float:
-        """``(confident - CONTRADICTION_COST * contradicted) / frames``, higher = better (<= 1)."""
-        return (self.confident - CONTRADICTION_COST * self.contradicted) / max(self.frames, 1)
+        """Return the confident closures less the costs, per frame: higher = better (<= 1)."""
+        costs = CONTRADICTION_COST * self.contradicted + ISOLATION_COST * self.isolated
+        return (self.confident - costs) / max(self.frames, 1)
 
     def text(self) -> str:
         return (
             f'{self.confident}/{self.frames} confident loop closures, '
-            f'{self.contradicted} contradicting'
+            f'{self.contradicted} contradicting, {self.isolated} isolated'
         )
 
 
@@ -258,7 +267,7 @@ def closure_score(
     places = np.asarray(template_places, dtype=np.float64)
     if len(answers) != len(labels):
         raise ValueError(f'{len(answers)} stretches of answers but {len(labels)} of labels')
-    confident = contradicted = frames = 0
+    confident = contradicted = isolated = frames = 0
     for (best, scores), label in zip(answers, labels):
         label = np.asarray(label, dtype=np.float64)
         if label.shape != np.shape(best):
@@ -271,5 +280,9 @@ def closure_score(
         wrong = sure & np.isfinite(label) & (np.abs(places[best] - label) > tolerance)
         confident += int(np.count_nonzero(sure & ~wrong))
         contradicted += int(np.count_nonzero(wrong))
+        scores = np.asarray(scores, np.float64)
+        accepted = np.nan_to_num(scores, nan=-np.inf) >= threshold
+        partial = np.convolve(np.isnan(scores), np.ones(2 * neighbours + 1), mode='same') > 0
+        isolated += int(np.count_nonzero((accepted & ~sure & ~partial)[neighbours:-neighbours]))
         frames += label.size
-    return ClosureScore(confident, contradicted, frames)
+    return ClosureScore(confident, contradicted, isolated, frames)

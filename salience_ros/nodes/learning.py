@@ -538,6 +538,7 @@ class GuardResult:
                 'in_force_confident_closures': str(decision.baseline.confident),
                 'candidate_confident_closures': str(chosen.confident),
                 'candidate_contradicting': str(chosen.contradicted),
+                'candidate_isolated': str(chosen.isolated),
             }
         else:
             validation = {

@@ -592,6 +592,12 @@ NODES = [
         ['-p', 'ground_truth_type:=gps'],
         r'ground_truth_type must be one of',
     ),
+    (
+        'learner-supervision',
+        'learner_node',
+        ['-p', 'supervision:=loop-closure'],
+        r"supervision must be one of ground_truth, loop_closure, got 'loop-closure'",
+    ),
     ('bad-node-name', 'camera_node', ['-r', '__node:=1bad'], r'cannot start: .*__node:=1bad'),
 ]
 

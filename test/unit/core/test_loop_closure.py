@@ -21,6 +21,7 @@ from salience_ros.core.loop_closure import (
     ConfidenceWindow,
     confident_matches,
     CONTRADICTION_COST,
+    ISOLATION_COST,
     pseudo_places,
 )
 
@@ -113,9 +114,17 @@ def test_the_closure_score_counts_new_and_agreeing_closures_and_charges_contradi
         threshold=0.3,
         tolerance=2,
     )
-    assert (figures.confident, figures.contradicted, figures.frames) == (30, 1, 60)
+    assert (figures.confident, figures.contradicted, figures.isolated) == (30, 1, 0)
     assert figures.objective == pytest.approx((30 - CONTRADICTION_COST) / 60)
-    assert figures.text() == '30/60 confident loop closures, 1 contradicting'
+    assert figures.text() == '30/60 confident loop closures, 1 contradicting, 0 isolated'
+    # a false match amid full sequences: it and its neighbours lose confidence, it is isolated
+    wrong = matches.copy()
+    wrong[45] = 150
+    figures = closure_score(
+        [(wrong, scores)], [labels], template_places=np.arange(200), threshold=0.3, tolerance=2
+    )
+    assert (figures.confident, figures.contradicted, figures.isolated) == (20, 0, 11)  # 40..50
+    assert figures.objective == pytest.approx((20 - ISOLATION_COST * 11) / 60)
     # the labels' own matches score what they found, no more: a blend must find more to win
     own = closure_score(
         [(matches, scores)],

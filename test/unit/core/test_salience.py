@@ -189,9 +189,11 @@ def _no_constant(name):
 @pytest.mark.slow
 @needs_shared_data('nordland/summer', 'nordland/winter')
 def test_nordland_experiment_learns_from_its_own_loop_closures(capsys):
+    # the whole route, as issue 17's bar is set (on its first half, 150 validation frames, one
+    # fold's deployed mask lost 0.012 where the learned weights themselves lost 0.013)
     options = settings.preprocess_options(settings.default_parameters('camera_node'))
     frames = tuple(
-        load_frames(NORDLAND / season, options=options, progress=False)[:1200]
+        load_frames(NORDLAND / season, options=options, progress=False)
         for season in ('summer', 'winter')
     )
     document = run_experiment(
@@ -206,5 +208,5 @@ def test_nordland_experiment_learns_from_its_own_loop_closures(capsys):
         assert fold['confident'] > 0.5 * fold['learning_frames']
         assert fold['right'] == fold['confident']
     for run in document['runs']:
-        assert run['training_frames'] < 600  # only the confident ones of the training frames
+        assert run['training_frames'] < 900  # only the confident ones of the training frames
         assert run['ucs']['recall_at_100p'] >= run['uniform']['recall_at_100p'] - 0.01
