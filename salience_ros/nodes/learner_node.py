@@ -298,7 +298,7 @@ class LearnerNode(Node):
         """
         Take the waiting frames whose position is known, in arrival order.
 
-        The window is a sequence. A frame whose loop closure was not confident is given up.
+        The window is a sequence. A frame without a confident loop closure validates only.
         """
         while self._pending and self._ready(self._pending[0][0]):
             stamp, frame, _ = self._pending.popleft()

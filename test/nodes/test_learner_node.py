@@ -76,6 +76,30 @@ def _start(processes, ros_env, *extra):
     )
 
 
+def _start_seqslam(processes, ros_env):
+    """Start a real seqslam_node on the learner's templates (ds 5: the short routes here)."""
+    return processes.start(
+        [
+            sys.executable,
+            '-m',
+            'salience_ros.nodes.seqslam_node',
+            '--ros-args',
+            '--params-file',
+            'config/seqslam_node.yaml',
+            '-p',
+            f'reference_frames:={PLACES}',
+            '-p',
+            'ds:=5',
+            '-p',
+            'exclusion_radius:=3',
+        ],
+        env=ros_env,
+        ready='ready:',
+        timeout=60,
+        name='seqslam',
+    )
+
+
 class Feeder:
     """Sends frames and ground truth to the learner node."""
 
@@ -323,26 +347,7 @@ def _status(array: DiagnosticArray) -> dict | None:
 def test_the_guard_decides_every_push_and_reports_on_diagnostics(
     rclpy_context, ros_env, processes
 ):
-    seqslam = processes.start(
-        [
-            sys.executable,
-            '-m',
-            'salience_ros.nodes.seqslam_node',
-            '--ros-args',
-            '--params-file',
-            'config/seqslam_node.yaml',
-            '-p',
-            f'reference_frames:={PLACES}',
-            '-p',
-            'ds:=5',
-            '-p',
-            'exclusion_radius:=3',
-        ],
-        env=ros_env,
-        ready='ready:',
-        timeout=60,
-        name='seqslam',
-    )
+    seqslam = _start_seqslam(processes, ros_env)
     learner = _start(
         processes,
         ros_env,
@@ -499,26 +504,7 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(
 def test_loop_closure_supervision_learns_from_the_matchers_confident_matches(
     rclpy_context, ros_env, processes
 ):
-    seqslam = processes.start(
-        [
-            sys.executable,
-            '-m',
-            'salience_ros.nodes.seqslam_node',
-            '--ros-args',
-            '--params-file',
-            'config/seqslam_node.yaml',
-            '-p',
-            f'reference_frames:={PLACES}',
-            '-p',
-            'ds:=5',
-            '-p',
-            'exclusion_radius:=3',
-        ],
-        env=ros_env,
-        ready='ready:',
-        timeout=60,
-        name='seqslam',
-    )
+    seqslam = _start_seqslam(processes, ros_env)
     learner = _start(
         processes,
         ros_env,

@@ -119,16 +119,21 @@ def _aliased_route():
     return processed(views), seen
 
 
-def test_the_guard_in_steps_decides_as_choose_mask_does():
-    templates, queries = _aliased_route()
-    grid = RegionGrid(32, 64, rows=3, cols=6)
-    experience = Experience(
+def _experience() -> Experience:
+    """Return the templates of PLACES places and a window as long (replay 100)."""
+    return Experience(
         reference_frames=PLACES,
         validation_frames=PLACES,
         replay_capacity=100,
         grid_shape=(3, 6),
         seed=0,
     )
+
+
+def test_the_guard_in_steps_decides_as_choose_mask_does():
+    templates, queries = _aliased_route()
+    grid = RegionGrid(32, 64, rows=3, cols=6)
+    experience = _experience()
     for k, frame in enumerate(np.concatenate([templates, queries])):
         experience.take(frame, np.array([float(k % PLACES), 0.0]))
     options = seqslam_options(
@@ -180,13 +185,7 @@ def test_weight_drift_is_the_change_over_the_last_window_of_iterations():
 def test_without_ground_truth_unplaced_frames_only_validate_and_the_guard_counts_closures():
     templates, queries = route_pair(PLACES, seed=81)
     grid = RegionGrid(32, 64, rows=3, cols=6)
-    experience = Experience(
-        reference_frames=PLACES,
-        validation_frames=PLACES,
-        replay_capacity=100,
-        grid_shape=(3, 6),
-        seed=0,
-    )
+    experience = _experience()
     for k, frame in enumerate(templates):
         experience.take(frame, np.array([float(k), 0.0, 0.0]))
     labels = np.where(np.arange(2 * PLACES) % 3 == 0, np.nan, np.arange(2 * PLACES) % PLACES)
