@@ -41,7 +41,7 @@ import time
 
 import numpy as np
 
-from .options import add_learning_arguments, check_supervision, read_folder, SUPERVISIONS
+from .options import add_learning_arguments, read_folder
 from ..core.field_of_view import (
     region_windows,
     score_windows,
@@ -89,7 +89,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--seed', type=int, default=0, help="the learner's seed (default 0)")
     parser.add_argument(
         '--supervision',
-        choices=SUPERVISIONS,
+        choices=settings.SUPERVISIONS,
         default='ground-truth',
         help='what tells the learner and the choice the correct templates on the learning part: '
         "the ground truth (same index), or the matcher's own confident loop closures (the "
@@ -206,7 +206,7 @@ def advise(
     check_arguments(
         max_regions=max_regions, learn_fraction=learn_fraction, epochs=epochs, seed=seed
     )
-    check_supervision(supervision)
+    settings.check_supervision(supervision)
     shipped = settings.shipped_matcher()
     pre, grid, options = shipped.preprocess, shipped.grid, shipped.options
     count = min(len(reference_files), len(query_files))

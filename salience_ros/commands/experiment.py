@@ -39,13 +39,14 @@ and worst run, and every run in ``runs``.
 
 from __future__ import annotations
 
+from dataclasses import asdict
 import itertools
 from pathlib import Path
 import time
 
 import numpy as np
 
-from .options import add_learning_arguments, check_supervision, read_folder, SUPERVISIONS
+from .options import add_learning_arguments, read_folder
 from ..core.evaluation import evaluate, Evaluation
 from ..core.guard import (
     BLEND_STEPS,
@@ -56,7 +57,7 @@ from ..core.guard import (
     validation_summary,
     ValidationSet,
 )
-from ..core.loop_closure import closure_score, loop_closure_places
+from ..core.loop_closure import closure_score, ClosureScore, loop_closure_places
 from ..core.regions import paper_mask, PAPER_MASKS, RegionGrid
 from ..core.salience import learn_salience, SalienceParameters
 from ..core.seqslam import TemplateStore
@@ -109,7 +110,7 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument(
         '--supervision',
-        choices=SUPERVISIONS,
+        choices=settings.SUPERVISIONS,
         default='ground-truth',
         help='what tells the learner the correct templates: the ground truth (same index), or '
         "the matcher's own confident loop closures on the learning part (uniform mask; the "
@@ -165,9 +166,8 @@ def main(args) -> int:
 
 def _validation_figures(figures) -> dict:
     """Return the guard's figures of a mask: R@100P, AUC, recall@1, or loop-closure counts."""
-    if hasattr(figures, 'confident'):
-        names = ('confident', 'contradicted', 'isolated', 'frames')
-        return {n: getattr(figures, n) for n in names}
+    if isinstance(figures, ClosureScore):
+        return asdict(figures)
     return {n: float(getattr(figures, n)) for n in FIGURES}
 
 
@@ -304,7 +304,7 @@ def run_experiment(
     from ..reporting.outputs import write_experiment, write_json
     from ..reporting.progress import Progress
 
-    check_supervision(supervision)
+    settings.check_supervision(supervision)
 
     check_arguments(
         folds=folds,
@@ -391,6 +391,8 @@ def run_experiment(
             for stretch in plan['validation']
         ]
         validation_frames = sum(v.size for v in plan['validation'])
+        # loop closures: each validation frame's place by uniform's confident closures (NaN none)
+        labels = [np.where(places[v] >= 0, places[v], np.nan) for v in plan['validation']]
         bar.update(train.size + validation_frames + skipped * (1 + epochs * len(seed_list)))
         bar.stage(f'{where}: matching uniform, discriminability')
         fold_tests = {'uniform': test(plan, None), 'discriminability': test(plan, d_prime)}
@@ -430,7 +432,7 @@ def run_experiment(
                 if supervision == 'loop-closure':  # no truth: more confident closures, none lost
                     return closure_score(
                         validation_matches(validation, mask, grid=grid, options=options),
-                        [np.where(places[v] >= 0, places[v], np.nan) for v in plan['validation']],
+                        labels,
                         template_places=learn,
                         threshold=float(seqslam['match_threshold']),
                         tolerance=tolerance,

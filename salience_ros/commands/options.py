@@ -71,19 +71,6 @@ def frames(text: str) -> int:
     return value
 
 
-#: What tells an offline learner the correct templates (``--supervision``): the ground truth
-#: (same index = same place), or the matcher's own confident loop closures.
-SUPERVISIONS = ('ground-truth', 'loop-closure')
-
-
-def check_supervision(supervision: str) -> None:
-    """Raise ValueError unless ``supervision`` is one of :data:`SUPERVISIONS`."""
-    if supervision not in SUPERVISIONS:
-        raise ValueError(
-            f'--supervision must be one of {", ".join(SUPERVISIONS)}, got {supervision!r}'
-        )
-
-
 def add_learning_arguments(parser: argparse.ArgumentParser, *, epochs: int, out: str) -> None:
     """
     Add the options of the commands that learn salience offline and write a document.

@@ -49,7 +49,7 @@ EPILOG = (
 
 
 def add_arguments(parser) -> None:
-    from .options import SUPERVISIONS
+    from ..io.parameters import SUPERVISIONS
 
     parser.epilog = EPILOG
     parser.add_argument(

@@ -124,6 +124,8 @@ CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
         'supervision': ('ground_truth', 'loop_closure'),
     },
 }
+#: ``--supervision`` of the commands that learn: the learner node's ``supervision``, dashed.
+SUPERVISIONS = tuple(choice.replace('_', '-') for choice in CHOICES['learner_node']['supervision'])
 #: Declared by rclpy on every node (the parameter files may set them), with a value of their type.
 ROS_PARAMETERS = {'use_sim_time': False, 'start_type_description_service': True}
 
@@ -186,6 +188,14 @@ def unknown_parameter(node: str, name: str, known) -> str:
     return f'{name} is not a parameter of {node}' + (
         f' (did you mean {" or ".join(close)}?)' if close else ''
     )
+
+
+def check_supervision(supervision: str) -> None:
+    """Raise ValueError unless ``supervision`` is one of :data:`SUPERVISIONS`."""
+    if supervision not in SUPERVISIONS:
+        raise ValueError(
+            f'--supervision must be one of {", ".join(SUPERVISIONS)}, got {supervision!r}'
+        )
 
 
 def value_problem(node: str, name: str, value) -> str | None:

@@ -76,12 +76,13 @@ class LoopClosureLabels:
 
     def criterion(self) -> dict:
         """Return the guard's :func:`~salience_ros.core.loop_closure.closure_score` options."""
+        if self._window is None:  # the target's threshold not read yet: nothing confident
+            return {'threshold': float('inf'), 'neighbours': self.neighbours}
         window = self._window
-        threshold = window.threshold if window else float('inf')  # nothing confident
         return {
-            'threshold': threshold,
+            'threshold': window.threshold,
             'neighbours': self.neighbours,
-            'speeds': window.speeds if window else (0.8, 1.25),
+            'speeds': window.speeds,
         }
 
     def frame(self, stamp: int) -> None:

@@ -73,6 +73,7 @@ from .supervisor import (
     ProcessManager,
     python_module,
 )
+from ..io.parameters import check_supervision
 from ..io.share import config_dir
 
 #: Seconds the replay waits for its subscribers; the pipeline nodes get as long to come up.
@@ -162,10 +163,10 @@ def plan_run(
             check_output_folder(out_dir)
         if json_path is not None:
             check_output_file(json_path, what='--json', out=out_dir)
-        if supervision not in ('ground-truth', 'loop-closure'):
-            raise RunArgumentError(
-                f'--supervision must be ground-truth or loop-closure, got {supervision!r}'
-            )
+        try:
+            check_supervision(supervision)
+        except ValueError as error:
+            raise RunArgumentError(str(error)) from None
         learn = learn_period > 0
         if supervision == 'loop-closure' and not learn:
             raise RunArgumentError(

@@ -45,6 +45,7 @@ from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Float32MultiArray, Header
 from support.images import place_images, processed, revisit, route_pair
 from support.ros import Probe
+from support.seqslam_route import start_seqslam
 
 pytestmark = pytest.mark.ros
 RELIABLE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
@@ -73,30 +74,6 @@ def _start(processes, ros_env, *extra):
         ready='ready:',
         timeout=60,
         name='learner',
-    )
-
-
-def _start_seqslam(processes, ros_env):
-    """Start a real seqslam_node on the learner's templates (ds 5: the short routes here)."""
-    return processes.start(
-        [
-            sys.executable,
-            '-m',
-            'salience_ros.nodes.seqslam_node',
-            '--ros-args',
-            '--params-file',
-            'config/seqslam_node.yaml',
-            '-p',
-            f'reference_frames:={PLACES}',
-            '-p',
-            'ds:=5',
-            '-p',
-            'exclusion_radius:=3',
-        ],
-        env=ros_env,
-        ready='ready:',
-        timeout=60,
-        name='seqslam',
     )
 
 
@@ -347,7 +324,9 @@ def _status(array: DiagnosticArray) -> dict | None:
 def test_the_guard_decides_every_push_and_reports_on_diagnostics(
     rclpy_context, ros_env, processes
 ):
-    seqslam = _start_seqslam(processes, ros_env)
+    seqslam = start_seqslam(
+        processes, ros_env, '-p', f'reference_frames:={PLACES}', '-p', 'exclusion_radius:=3'
+    )
     learner = _start(
         processes,
         ros_env,
@@ -504,7 +483,9 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(
 def test_loop_closure_supervision_learns_from_the_matchers_confident_matches(
     rclpy_context, ros_env, processes
 ):
-    seqslam = _start_seqslam(processes, ros_env)
+    seqslam = start_seqslam(
+        processes, ros_env, '-p', f'reference_frames:={PLACES}', '-p', 'exclusion_radius:=3'
+    )
     learner = _start(
         processes,
         ros_env,
