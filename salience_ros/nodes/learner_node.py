@@ -39,7 +39,7 @@ node's namespace); the ground truth is a sensor subscription (best effort unless
 ``qos_overrides`` say otherwise). A frame waits ``ground_truth_wait`` s of the node clock.
 With ``supervision: loop_closure`` there is no ground truth: positions come from the target's own
 confident loop closures on ``candidates_topic`` (:mod:`.supervision`; template units,
-``loop_closure_tolerance`` templates for a correct match; localise mode).
+``loop_closure_tolerance`` templates for a correct match; localise or map mode).
 Training and guard share one steady-clock timer with rests (no second thread to fight for the
 GIL): a CPU budget of wall-clock time, not a period of the graph.
 """
@@ -112,9 +112,8 @@ GROUND_TRUTH_TYPES = {'pose': PoseStamped, 'odometry': Odometry, 'navsatfix': Na
 WORK_PERIOD_S = 0.01
 TRAINING_SLICE_S = 0.01
 WORK_DUTY = 0.6
-TRAINING_BACKLOG_S = (
-    0.5  # training owed beyond this many seconds' worth of training_rate is forgiven
-)
+#: Training owed beyond this many seconds' worth of training_rate is forgiven.
+TRAINING_BACKLOG_S = 0.5
 #: Frames coming this much later than usual (node clock): the queued ones are taken before any
 #: work.
 BEHIND_S = 1.0
@@ -129,8 +128,8 @@ SEQSLAM_OPTIONS = (
     'contrast_std_floor',
     'exclusion_radius',
 )
-#: And, for loop-closure supervision, the target's accept threshold and mode.
-LOOP_CLOSURE_OPTIONS = ('match_threshold', 'mode')
+#: And, for loop-closure supervision, the target's accept threshold, mode and map-mode options.
+LOOP_CLOSURE_OPTIONS = ('match_threshold', 'mode', 'exclude_recent', 'template_learning')
 
 
 class LearnerNode(Node):
@@ -222,13 +221,11 @@ class LearnerNode(Node):
         self.create_timer(WORK_PERIOD_S, self._work, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._housekeeping)
         self.get_logger().info(
-            f'ready: {frames.topic_name} + {said} -> guarded mask of '
-            f'{self._target} every {v["update_period"]} s; {v["reference_frames"]} reference '
-            f'frames, tolerance {self._tolerance():g} '
-            f'{"m" if self._labels is None else "templates"}, validation window '
-            f'{v["validation_frames"]} frames, '
-            'replay '
-            f'{v["replay_capacity"]} frames at {v["training_rate"]:g} iterations/s'
+            f'ready: {frames.topic_name} + {said} -> guarded mask of {self._target} every '
+            f'{v["update_period"]} s; {v["reference_frames"]} reference frames, tolerance '
+            f'{self._tolerance():g} {"m" if self._labels is None else "templates"}, validation '
+            f'window {v["validation_frames"]} frames, replay {v["replay_capacity"]} frames at '
+            f'{v["training_rate"]:g} iterations/s'
         )
 
     # -- parameters ------------------------------------------------------
@@ -307,8 +304,10 @@ class LearnerNode(Node):
     def _take_placed(self, frame: np.ndarray, stamp: int) -> None:
         if self._labels is None:
             self._take(frame, self._positions.lookup(stamp), stamp)
-        else:  # not confident: None, validation only
-            self._take(frame, self._labels.decision(stamp), stamp)
+        else:  # not confident: None, validation only; else at its match's place
+            matched = self._labels.decision(stamp)
+            place = None if matched is None else self._experience.template_place(int(matched[0]))
+            self._take(frame, place, stamp)
 
     def _on_frame(self, message: Image) -> None:
         self.diagnostics.received()
@@ -428,10 +427,17 @@ class LearnerNode(Node):
         if self._labels is not None:
             level, said = self._labels.configure_from(self._seqslam, target=self._target)
             getattr(self.get_logger(), level)(said)
+            if self._labels.exclude_recent is not None:
+                self._experience.use_map(exclude_recent=self._labels.exclude_recent)
+            self._drain()
+        elif self._seqslam['mode'] == 'map':
+            self.get_logger().warning(
+                f'{self._target} is in map mode: ground-truth supervision takes the first '
+                f'{self._settings["reference_frames"]} frames as its templates (localise mode)'
+            )
         said = ', '.join(f'{name} {self._seqslam[name]}' for name in SEQSLAM_OPTIONS)
         self.get_logger().info(
-            f"validation matches with {self._target}'s SeqSLAM parameters: "
-            f'{said}'
+            f"validation matches with {self._target}'s SeqSLAM parameters: {said}"
             + (f' ({", ".join(missing)}: not set there, the defaults)' if missing else '')
         )
 
@@ -472,11 +478,8 @@ class LearnerNode(Node):
         if waiting:
             self._diagnose(DiagnosticStatus.OK, waiting)
             return
-        base = (
-            uniform_mask(self._regions)
-            if self._mask_in_force is None
-            else self._mask_in_force.copy()
-        )
+        in_force = self._mask_in_force
+        base = uniform_mask(self._regions) if in_force is None else in_force.copy()
         options = seqslam_options(self._seqslam, width=self._experience.store.grid.width)
         self._job_started, self._shares = time.perf_counter(), [0.0, 0.0, False]
         self._job = self._experience.guard_job(
@@ -560,9 +563,8 @@ class LearnerNode(Node):
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
             e = self._experience
             self.get_logger().info(
-                f'mask pushed to {self._target} (accepted), blend {alpha:.3g} '
-                f'after {e.iterations} '
-                f'training iterations ({e.ms_per_iteration:.1f} ms CPU each): '
+                f'mask pushed to {self._target} (accepted), blend {alpha:.3g} after '
+                f'{e.iterations} training iterations ({e.ms_per_iteration:.1f} ms CPU each): '
                 f'{np.round(weights, 3).tolist()}'
             )
         else:
@@ -574,20 +576,16 @@ class LearnerNode(Node):
             final_log(self, 'info', self.save())
         except (OSError, ValueError) as error:
             final_log(self, 'error', f'population not saved: {error}')
+        labels = self._labels
         final_log(
             self,
             'info',
             f'{self._experience.summary()}, {self._evaluations} guard runs '
-            f'({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms '
-            f'CPU each), {self._pushes} pushes, {self._dropped} without ground truth, '
-            f'{self._experience.gaps} gaps '
-            'in the validation sequence'
-            + (
-                ''
-                if self._labels is None
-                else f'; loop closures: {self._labels.confident} confident, '
-                f'{self._labels.not_confident} not, {self._labels.lost} lost'
-            ),
+            f'({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms CPU each), '
+            f'{self._pushes} pushes, {self._dropped} without ground truth, '
+            f'{self._experience.gaps} gaps in the validation sequence'
+            + (f'; loop closures: {labels.confident} confident, {labels.not_confident} not, '
+               f'{labels.lost} lost' if labels else ''),
         )
         super().destroy_node()
 

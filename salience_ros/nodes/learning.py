@@ -23,8 +23,8 @@ on, with their per-region differences to the templates computed once, on entry: 
 are fixed) and the replay store (:class:`ReplayStore`: frames that left the window), and trains
 the :class:`~salience_ros.core.salience.SalienceLearner` on frames drawn at random from the
 replay store, at a rate of iterations per second of wall-clock time. :class:`GuardJob` is one
-guard evaluation (:func:`salience_ros.core.guard.choose_mask` on the window) cut into steps short
-enough for a node's executor.
+guard evaluation (:mod:`.guard_steps`) on the window. In map mode (:meth:`Experience.use_map`)
+every frame becomes a template too, and a query meets only the templates its matcher did.
 """
 
 from __future__ import annotations
@@ -35,20 +35,8 @@ import time
 
 import numpy as np
 
-from ..core.evaluation import Summary
-from ..core.guard import (
-    BLEND_STEPS,
-    candidate_masks,
-    decide,
-    figures_text,
-    GuardDecision,
-    objective,
-    validation_matches,
-    validation_summary,
-    ValidationSet,
-)
-from ..core.loop_closure import closure_score, ClosureScore
-from ..core.regions import RegionGrid, validate_mask
+from .guard_steps import GuardJob, GuardResult
+from ..core.regions import RegionGrid
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
 from ..io.files import write_atomically
@@ -140,9 +128,10 @@ def save_population(path, learner: SalienceLearner) -> None:
 
 class ReplayStore:
     """
-    Frames and their positions for experience replay.
+    Frames, their positions and template limits for experience replay.
 
-    At most ``capacity``, the oldest replaced first.
+    At most ``capacity``, the oldest replaced first. A frame's limit: how many of the first
+    templates it is compared with (-1: all).
     """
 
     def __init__(self, capacity: int) -> None:
@@ -151,17 +140,19 @@ class ReplayStore:
         self.capacity = int(capacity)
         self._frames: np.ndarray | None = None
         self._positions: np.ndarray | None = None
+        self._limits = np.empty(0, dtype=np.int64)
         self._count = 0
         self._oldest = 0
 
     def __len__(self) -> int:
         return self._count
 
-    def add(self, frame: np.ndarray, position: np.ndarray) -> None:
+    def add(self, frame: np.ndarray, position: np.ndarray, limit: int = -1) -> None:
         if self._frames is None:
             size = min(self.capacity, 256)
             self._frames = np.empty((size, *frame.shape), dtype=np.uint8)
             self._positions = np.empty((size, position.size), dtype=np.float64)
+            self._limits = np.empty(size, dtype=np.int64)
         if self._count < self.capacity:
             if self._count == self._frames.shape[0]:  # grow (frames are tiny: 2 KB at 64 x 32)
                 extra = min(self.capacity, 2 * self._count) - self._count
@@ -169,6 +160,7 @@ class ReplayStore:
                 self._positions = np.concatenate(
                     [self._positions, np.empty_like(self._positions[:extra])]
                 )
+                self._limits = np.concatenate([self._limits, np.empty_like(self._limits[:extra])])
             slot = self._count
             self._count += 1
         else:
@@ -176,20 +168,22 @@ class ReplayStore:
             self._oldest = (self._oldest + 1) % self.capacity
         self._frames[slot] = frame
         self._positions[slot] = position
+        self._limits[slot] = limit
 
-    def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """Return a stored frame and its position, drawn uniformly."""
+    def sample(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, int]:
+        """Return a stored frame, its position and its limit, drawn uniformly."""
         if not self._count:
             raise ValueError('the replay store is empty')
         k = int(rng.integers(self._count))
-        return self._frames[k], self._positions[k]
+        return self._frames[k], self._positions[k], int(self._limits[k])
 
 
 @dataclass(frozen=True)
 class _Validating:
     frame: np.ndarray
     position: np.ndarray
-    differences: np.ndarray  # (templates, regions) to the fixed templates
+    differences: np.ndarray  # (templates, regions) to the templates it meets
+    limit: int = -1  # map mode: the templates it meets (the first ones); -1: all (fixed)
 
 
 class Experience:
@@ -228,6 +222,7 @@ class Experience:
         self._rng = np.random.default_rng(seed)
         self._template_positions: list[np.ndarray] = []
         self._templates_at: np.ndarray | None = None
+        self.exclude_recent: int | None = None  # map mode: the matcher's; None: localise
         self._window: deque[_Validating] = deque()
         self._last_stamp: int | None = None
         self._steps: deque[int] = deque(maxlen=50)
@@ -248,6 +243,25 @@ class Experience:
     def iterations(self) -> int:
         """Return the population's training iterations, a resumed one's included."""
         return 0 if self.learner is None else self.learner.iterations
+
+    def use_map(self, *, exclude_recent: int) -> None:
+        """
+        Learn as a map-mode matcher matches: every frame is a template, after it is a query.
+
+        A query meets the templates before its ``exclude_recent`` most recent ones, as the matcher
+        does. A template is placed at its own index, or at its match's place when its query had a
+        position (a confident loop closure: the two places merge). Before the first frame only.
+        """
+        if self.frames:
+            raise ValueError('map mode is set before the first frame is taken')
+        if exclude_recent < 0:
+            raise ValueError(f'exclude_recent must be >= 0, got {exclude_recent}')
+        self.exclude_recent = int(exclude_recent)
+
+    def template_place(self, template: int) -> np.ndarray | None:
+        """Return template ``template``'s position (None: no such template)."""
+        positions = self.template_positions()
+        return positions[template].copy() if 0 <= template < len(positions) else None
 
     def template_positions(self) -> np.ndarray:
         if self._templates_at is None:
@@ -278,6 +292,8 @@ class Experience:
         if frame.shape != (self.store.grid.height, self.store.grid.width):
             return 'wrong size'
         position = np.full(2, np.nan) if position is None else np.asarray(position[:2], float)
+        if self.exclude_recent is not None:
+            return self._take_in_map(frame, position, stamp_ns)
         if self.store.template_count < self.reference_frames:
             self.store.add_template(frame)
             self._template_positions.append(position)
@@ -287,15 +303,40 @@ class Experience:
             return 'no templates'
         if stamp_ns is not None:
             self._check_sequence(int(stamp_ns))
-        frame = frame.copy()
-        self._window.append(_Validating(frame, position, self.store.region_differences(frame)))
+        self._validate(frame, position, -1)
+        return 'validating'
+
+    def _take_in_map(self, frame: np.ndarray, position: np.ndarray, stamp_ns: int | None) -> str:
+        index = self.store.template_count
+        limit = index - self.exclude_recent
+        taken = 'template'
+        if limit > 0:
+            if stamp_ns is not None:
+                self._check_sequence(int(stamp_ns))
+            self._validate(frame, position, limit)
+            taken = 'validating'
+        self.store.add_template(frame)
+        self._template_positions.append(
+            position if np.all(np.isfinite(position)) else np.array([float(index), 0.0])
+        )
+        self._templates_at = None
+        return taken
+
+    def _validate(self, frame: np.ndarray, position: np.ndarray, limit: int) -> None:
+        self._window.append(
+            _Validating(
+                frame.copy(),
+                position,
+                self.store.region_differences(frame, templates=limit if limit >= 0 else None),
+                limit,
+            )
+        )
         while len(self._window) > self.validation_frames:
             self._retire(self._window.popleft())
-        return 'validating'
 
     def _retire(self, leaving: _Validating) -> None:
         if np.all(np.isfinite(leaving.position)):
-            self.replay.add(leaving.frame, leaving.position)
+            self.replay.add(leaving.frame, leaving.position, leaving.limit)
 
     def _check_sequence(self, stamp: int) -> None:
         if self._last_stamp is not None:
@@ -328,9 +369,10 @@ class Experience:
         start, cpu = time.perf_counter(), time.thread_time()
         templates, done = self.template_positions(), 0
         while self._owed >= 1.0 and time.perf_counter() - start < slice_seconds:
-            frame, position = self.replay.sample(self._rng)
-            correct = np.linalg.norm(templates - position, axis=1) <= tolerance_m
-            self.learner.train(self.store.region_differences(frame), correct)
+            frame, position, limit = self.replay.sample(self._rng)
+            met = len(templates) if limit < 0 else limit
+            correct = np.linalg.norm(templates[:met] - position, axis=1) <= tolerance_m
+            self.learner.train(self.store.region_differences(frame, templates=met), correct)
             self._owed -= 1.0
             done += 1
         self.trained += done
@@ -389,14 +431,19 @@ class Experience:
         backend=None,
         closures: dict | None = None,
     ) -> 'GuardJob':
-        """Return a :class:`GuardJob` on the validation window as it is now."""
+        """
+        Return a :class:`GuardJob` on the validation window as it is now.
+
+        In map mode the window meets the templates its oldest frame met (one sequence, one map).
+        """
         window = list(self._window)
+        met = min((w.limit for w in window if w.limit >= 0), default=None)
         return GuardJob(
             weights,
             base=base,
-            differences=[w.differences for w in window],
+            differences=[w.differences[:met] for w in window],
             positions=[w.position for w in window],
-            template_positions=self.template_positions(),
+            template_positions=self.template_positions()[:met],
             tolerance_m=tolerance_m,
             grid=self.store.grid,
             options=options,
@@ -404,171 +451,4 @@ class Experience:
             max_step=max_step,
             backend=backend,
             closures=closures,
-        )
-
-
-class GuardJob:
-    """
-    One guard evaluation, done a part at a time so no slice of it blocks a node for long.
-
-    :meth:`step` first builds the :class:`ValidationSet` of the window (``differences``: one
-    (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
-    correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
-    and the blends of :func:`candidate_masks` (``BLEND_STEPS``), in its order; the last call runs
-    :func:`decide` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
-    the steps (the thread's, so a busy machine's preemptions do not count). ``max_step``: the
-    largest mean change per region a push may make (:func:`decide`; None = no limit).
-
-    ``closures`` (loop-closure supervision: ``threshold``, ``neighbours``, ``speeds`` of
-    :func:`closure_score`): a mask is scored by its confident loop closures on the window (the
-    positions along x are template indices, NaN none) instead of recall and AUC.
-    """
-
-    def __init__(
-        self,
-        weights,
-        *,
-        base,
-        differences,
-        positions,
-        template_positions,
-        tolerance_m: float,
-        grid: RegionGrid,
-        options,
-        margin: float,
-        max_step: float | None = None,
-        backend=None,
-        closures: dict | None = None,
-    ) -> None:
-        self.weights = validate_mask(weights, regions=grid.size)
-        self.base, self._candidates = candidate_masks(
-            self.weights, base=base, steps=BLEND_STEPS, max_step=max_step
-        )
-        self.frames = len(differences)
-        self.margin = margin
-        self.max_step = max_step
-        self.decision: GuardDecision | None = None
-        self.work_seconds = 0.0
-        self._inputs = (
-            differences,
-            np.asarray(positions, dtype=np.float64),
-            np.asarray(template_positions),
-            float(tolerance_m),
-        )
-        self._score = lambda validation, mask: validation_summary(
-            validation, mask, grid=grid, options=options, backend=backend
-        )
-        if closures is not None:
-            labels, places = self._inputs[1][:, 0], self._inputs[2][:, 0]
-
-            def score(validation, mask):
-                answers = validation_matches(
-                    [validation], mask, grid=grid, options=options, backend=backend
-                )
-                return closure_score(
-                    answers, [labels], template_places=places, tolerance=tolerance_m, **closures
-                )
-
-            self._score = score
-        self._validation: ValidationSet | None = None
-        self._masks = [self.base] + [mask for _, mask in self._candidates]
-        self._summaries: list[Summary] = []
-
-    def step(self) -> bool:
-        """Do the next part; True once :attr:`decision` is set."""
-        began = time.thread_time()
-        try:
-            if self._validation is None:
-                differences, positions, templates, tolerance = self._inputs
-                distance = np.linalg.norm(positions[:, None, :] - templates[None, :, :], axis=2)
-                self._validation = ValidationSet(np.stack(differences), distance <= tolerance)
-                self._inputs = None
-            elif len(self._summaries) < len(self._masks):
-                self._summaries.append(
-                    self._score(self._validation, self._masks[len(self._summaries)])
-                )
-            else:
-                tried = [
-                    (alpha, summary)
-                    for (alpha, _), summary in zip(self._candidates, self._summaries[1:])
-                ]
-                self.decision = decide(
-                    self.weights,
-                    self.base,
-                    self._summaries[0],
-                    tried,
-                    margin=self.margin,
-                    max_step=self.max_step,
-                )
-                self._validation = None
-        finally:
-            self.work_seconds += time.thread_time() - began
-        return self.decision is not None
-
-
-@dataclass(frozen=True)
-class GuardResult:
-    """A finished evaluation: its decision, window size, CPU and wall seconds."""
-
-    decision: GuardDecision
-    frames: int
-    work_seconds: float
-    elapsed_seconds: float
-
-    @property
-    def best(self) -> tuple[float, Summary]:
-        """
-        Return (alpha, figures) of the blend that scored best on the guard's objective.
-
-        Qualifying or not.
-        """
-        return max(self.decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
-
-    def figures(self) -> dict[str, str]:
-        """
-        Return the evaluation's key/values for ``/diagnostics``.
-
-        The mask in force's validation figures, the candidate's (the pushed blend, else the best
-        one tried), the blend factors.
-        """
-        decision = self.decision
-        alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else self.best
-        if isinstance(chosen, ClosureScore):
-            validation = {
-                'in_force_confident_closures': str(decision.baseline.confident),
-                'candidate_confident_closures': str(chosen.confident),
-                'candidate_contradicting': str(chosen.contradicted),
-                'candidate_isolated': str(chosen.isolated),
-            }
-        else:
-            validation = {
-                'in_force_recall_at_100p': f'{decision.baseline.recall_at_100p:.4f}',
-                'in_force_auc': f'{decision.baseline.auc:.4f}',
-                'candidate_recall_at_100p': f'{chosen.recall_at_100p:.4f}',
-                'candidate_auc': f'{chosen.auc:.4f}',
-            }
-        return {
-            **validation,
-            'candidate_alpha': f'{alpha:.4g}',
-            'alpha': f'{decision.alpha:.4g}',
-            'decision': 'push' if decision.changed else 'kept',
-            'guard_validation_frames': str(self.frames),
-            'guard_ms': f'{1000.0 * self.work_seconds:.1f}',
-            'guard_elapsed_ms': f'{1000.0 * self.elapsed_seconds:.1f}',
-        }
-
-    def line(self, *, margin: float, iterations: int) -> str:
-        """Return the evaluation as one log line."""
-        base, (alpha, best) = self.decision.baseline, self.best
-        verdict = (
-            f'pushing blend {self.decision.alpha:.3g}'
-            if self.decision.changed
-            else f'kept the mask in force (no blend beats it by {margin:g})'
-        )
-        return (
-            f'mask push guard on {self.frames} validation frames: in force '
-            f'{figures_text(base)}, best blend {alpha:.3g} {figures_text(best)} -> '
-            f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in '
-            f'{1000.0 * self.elapsed_seconds:.0f} ms, '
-            f'{iterations} training iterations)'
         )

@@ -26,6 +26,7 @@ is refused with what to use instead.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 from pathlib import Path
 
@@ -167,13 +168,50 @@ def check_run_parameters(params_files, overrides, nodes) -> dict:
 # --------------------------------------------------------------------
 
 
-def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE_TOPIC,)):
+#: Seconds of a stalled consumer that a run's image queues hold (:meth:`BagFrames.queue_depth`).
+QUEUE_STALL_S = 10.0
+#: Most bytes of images one such queue holds.
+QUEUE_BYTES = 256 * 2**20
+
+
+@dataclass(frozen=True)
+class BagFrames:
+    """
+    One bag to replay.
+
+    Its image frames, the mcap files cut short (by name), its time span (ns), its topics, the size
+    of an image message (bytes).
+    """
+
+    path: Path
+    images: int
+    cut_short: list[str]
+    start_ns: int
+    duration_ns: int
+    topics: tuple[str, ...] = ()
+    image_bytes: int = 0
+
+    def queue_depth(self, rate: float) -> int:
+        """
+        Keep-last depth for this bag's images that holds QUEUE_STALL_S of them at ``rate``.
+
+        A consumer stalled that long (a busy machine) loses no frame of a reliable link: the
+        writer keeps what is not yet received. At least 100 (the nodes' default), at most the
+        bag's images and QUEUE_BYTES of them.
+        """
+        played_per_s = self.images / max(self.duration_ns / 1e9, 1e-3) * rate
+        depth = max(100, math.ceil(QUEUE_STALL_S * played_per_s))
+        return max(1, min(depth, self.images, QUEUE_BYTES // max(self.image_bytes, 1)))
+
+
+def check_bag(
+    option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE_TOPIC,)
+) -> BagFrames:
     """
     Open ``path`` as the replay will (metadata.yaml or not, cut short or not).
 
     RunArgumentError naming ``option`` when it cannot be read or lacks one of ``topics``. Returns
-    the open reader's facts: (image count, cut-short file names, start ns, duration ns, topic
-    names).
+    the open reader's facts.
     """
     from ..io.bags import BagError, open_bag
 
@@ -187,12 +225,15 @@ def check_bag(option: str, path: Path, *, topics: tuple[str, ...] = (graph.IMAGE
                     f'{option} {path}: no {", ".join(missing)} topic (has: '
                     f'{", ".join(reader.topics) or "none"})'
                 )
-            return (
+            first_image = next(reader.messages([graph.IMAGE_TOPIC]), None)
+            return BagFrames(
+                path,
                 reader.topics[graph.IMAGE_TOPIC].count,
                 [p.name for p, _ in reader.salvaged_files],
                 int(reader.start_ns),
                 int(reader.duration_ns),
                 tuple(reader.topics),
+                len(first_image[3]) if first_image else 0,
             )
     except BagError as error:
         raise RunArgumentError(f'{option} {path}: {error}') from None

@@ -117,7 +117,7 @@ CAMERA = GraphNode(
     publishes=(FRAME_TOPIC, DIAGNOSTICS_TOPIC),
     subscribes=(IMAGE_TOPIC,),
     fixed={'input_topic': relative(IMAGE_TOPIC)},
-    per_run=('use_sim_time', reliable_input(IMAGE_TOPIC)),
+    per_run=('input_depth', 'use_sim_time', reliable_input(IMAGE_TOPIC)),
     launch_arguments=SIM_TIME,
 )
 SEQSLAM = GraphNode(
@@ -165,7 +165,7 @@ REPLAY = GraphNode(
     publishes=(IMAGE_TOPIC, GROUND_TRUTH_TOPIC, CLOCK_TOPIC, DIAGNOSTICS_TOPIC),
     subscribes=(),
     fixed={'wait_for_subscribers': 30.0, 'publish_clock': True},
-    per_run=('bag_path', 'rate', 'topics'),
+    per_run=('bag_path', 'rate', 'qos_depth', 'topics'),
     launch_arguments={'bag_path': 'bag', 'rate': 'rate'},
     replay=True,
 )

@@ -45,6 +45,7 @@ import time
 
 from . import graph
 from .checks import (
+    BagFrames,
     check_bag,
     check_number,
     check_output_file,
@@ -92,22 +93,6 @@ class RunRefused(RunError):
 
     An argument, a file, a busy domain, a parameter a node refused.
     """
-
-
-@dataclass(frozen=True)
-class BagFrames:
-    """
-    One bag to replay.
-
-    Its image frames, the mcap files cut short (by name), its time span (ns), its topics.
-    """
-
-    path: Path
-    images: int
-    cut_short: list[str]
-    start_ns: int
-    duration_ns: int
-    topics: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -178,7 +163,7 @@ def plan_run(
         for option, path in ([('--reference-bag', reference_bag)] if reference_bag else []) + [
             ('--bag', bag)
         ]:
-            bags.append(BagFrames(Path(path), *check_bag(option, Path(path), topics=topics)))
+            bags.append(check_bag(option, Path(path), topics=topics))
         if reference_bag:
             if reference_frames is not None and reference_frames != bags[0].images:
                 raise RunArgumentError(
@@ -270,6 +255,7 @@ def start_nodes(
     learn_period: float,
     tolerance_m: float,
     templates: Path,
+    rate: float,
 ) -> dict[str, ManagedProcess]:
     """
     Start the pipeline nodes of :func:`graph.pipeline` with this run's parameters.
@@ -281,7 +267,7 @@ def start_nodes(
             'reference_frames': plan.reference_frames,
             'map_path': str(templates),
         },
-        graph.CAMERA.name: {},
+        graph.CAMERA.name: {'input_depth': max(b.queue_depth(rate) for b in plan.bags)},
         graph.LEARNER.name: {
             'reference_frames': plan.reference_frames,
             'match_tolerance_m': float(tolerance_m),
@@ -325,7 +311,9 @@ def replay_bag(
     # Without the learner only the images, the poses (seqslam's template poses) and /clock are
     # played.
     played = [graph.IMAGE_TOPIC] + [t for t in (graph.GROUND_TRUTH_TOPIC,) if t in bag.topics]
-    values = {'bag_path': bag.path, 'rate': float(rate)} | ({} if learn else {'topics': played})
+    values = {'bag_path': bag.path, 'rate': float(rate), 'qos_depth': bag.queue_depth(rate)} | (
+        {} if learn else {'topics': played}
+    )
     recorder.recording.clock_ns = None
     replay = processes.start(
         python_module(
@@ -500,6 +488,7 @@ def _run_on_domain(
             learn_period=learn_period,
             tolerance_m=tolerance_m,
             templates=templates,
+            rate=rate,
         )
         try:
             recorder.wait_for_nodes(

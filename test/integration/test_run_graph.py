@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -57,9 +58,26 @@ def _strict_json(path):
     return json.loads(path.read_text(), parse_constant=refuse)
 
 
+def _node_of(runner: subprocess.Popen, node: str, timeout: float) -> int:
+    """Wait for the runner's child running ``node``; return its pid."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and runner.poll() is None:
+        for pid in children(runner.pid):
+            try:
+                if node in Path(f'/proc/{pid}/cmdline').read_text():
+                    return pid
+            except OSError:
+                continue
+        time.sleep(0.05)
+    raise AssertionError(f'no {node} started by the runner within {timeout} s')
+
+
 def test_bundled_bag_through_the_graph(tmp_path, ros_env):
-    result = _run(
+    runner = subprocess.Popen(
         [
+            sys.executable,
+            '-m',
+            'salience_ros.cli',
             'run',
             '--out',
             str(tmp_path / 'out'),
@@ -69,8 +87,22 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
             '--json',
             str(tmp_path / 'figures' / 'run.json'),
         ],
-        ros_env,
+        cwd=ROOT,
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
+    # a busy machine stalls a node for seconds: the camera frozen for 3 s of the 6 s replay
+    # (about 300 frames at 10x) loses none of them
+    camera = _node_of(runner, 'camera_node', 120)
+    _node_of(runner, 'replay_node', 120)
+    time.sleep(1.5)
+    os.kill(camera, signal.SIGSTOP)
+    time.sleep(3.0)
+    os.kill(camera, signal.SIGCONT)
+    stdout, stderr = runner.communicate(timeout=600)
+    result = subprocess.CompletedProcess(runner.args, runner.returncode, stdout, stderr)
     assert result.returncode == 0, result.stdout + result.stderr
     assert '300/300 query frames answered over DDS (0 lost)' in result.stdout
     document = _strict_json(tmp_path / 'figures' / 'run.json')

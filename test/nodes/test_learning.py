@@ -232,10 +232,12 @@ def test_loop_closure_labels_place_templates_then_decide_queries_in_order():
     labels = LoopClosureLabels(reference_frames=3, neighbours=2)
     for stamp in range(3):
         labels.frame(stamp)
-        assert labels.ready(stamp) and labels.decision(stamp).tolist() == [stamp, 0.0, 0.0]
     labels.candidate(3, template=0, score=0.9, query=0)  # before the threshold is known
-    assert labels.ready(3) and labels.decision(3) is None
+    assert not any(labels.ready(s) for s in range(4))  # until the target's mode is read
     labels.configure(threshold=0.5, speeds=(0.8, 1.25))
+    for stamp in range(3):  # localise mode: the first 3 frames are the templates
+        assert labels.ready(stamp) and labels.decision(stamp).tolist() == [stamp, 0.0, 0.0]
+    assert labels.ready(3) and labels.decision(3) is None
     for query, stamp in enumerate(range(10, 20)):
         labels.frame(stamp)
         if stamp != 15:  # frame 15's candidate is lost
@@ -249,3 +251,56 @@ def test_loop_closure_labels_place_templates_then_decide_queries_in_order():
     assert labels.decision(12).tolist() == [2.0, 0.0, 0.0]
     assert labels.decision(13) is None and labels.decision(14) is None and labels.lost == 1
     assert (labels.confident, labels.not_confident) == (1, 7)  # 3, and 10, 11, 13, 14, 16, 17
+
+
+def test_loop_closure_labels_in_map_mode_place_no_frame_on_arrival():
+    labels = LoopClosureLabels(reference_frames=3, neighbours=1)
+    level, said = labels.configure_from(
+        {**default_parameters('seqslam_node'), 'mode': 'map', 'exclude_recent': 5},
+        target='/seqslam_node',
+    )
+    assert level == 'info' and 'map mode' in said and labels.exclude_recent == 5
+    for stamp in range(6):  # the map too short to match: no candidate
+        labels.frame(stamp)
+    for stamp in range(6, 10):  # a loop closure onto frames 0..3, one template a frame
+        labels.frame(stamp)
+        labels.candidate(stamp, template=stamp - 6, score=0.9, query=stamp)
+    assert all(labels.ready(s) and labels.decision(s) is None for s in range(6))
+    assert labels.lost == 0  # before the first candidate: not lost
+    assert labels.decision(7).tolist() == [1.0, 0.0, 0.0]  # accepted neighbours each side
+    learning = {**default_parameters('seqslam_node'), 'mode': 'map', 'template_learning': True}
+    level, said = LoopClosureLabels(reference_frames=0, neighbours=1).configure_from(
+        learning, target='/seqslam_node'
+    )
+    assert level == 'warning' and 'template_learning' in said
+
+
+def test_in_map_mode_every_frame_is_a_template_and_a_query_meets_what_its_matcher_met():
+    templates, queries = route_pair(PLACES, seed=81)
+    experience = Experience(
+        reference_frames=0, validation_frames=5, replay_capacity=100, grid_shape=(3, 6), seed=0
+    )
+    experience.use_map(exclude_recent=10)
+    taken = [experience.take(frame, None, stamp_ns=k) for k, frame in enumerate(templates)]
+    # the route again, each frame placed at its loop closure onto the first pass
+    for k, frame in enumerate(queries):
+        place = experience.template_place(k)
+        taken.append(experience.take(frame, place, stamp_ns=PLACES + k))
+    assert taken == ['template'] * 11 + ['validating'] * (2 * PLACES - 11)  # 10 met none
+    assert experience.templates == 2 * PLACES and experience.validating == 5
+    places = experience.template_positions()[:, 0]
+    # the first pass at its own indices, the second merged onto it
+    assert places.tolist() == [float(k) for k in range(PLACES)] * 2
+    assert len(experience.replay) == PLACES - 5  # the placed frames that left the window
+    job = experience.guard_job(
+        np.ones(18),
+        base=np.ones(18),
+        options=seqslam_options(default_parameters('seqslam_node'), width=64),
+        tolerance_m=1.0,
+        margin=0.005,
+    )
+    # the window's oldest frame (index 55) met templates 0..44; all its frames meet those
+    assert [d.shape for d in job._inputs[0]] == [(2 * PLACES - 5 - 10, 18)] * 5
+    assert experience.train(rate=1e6, tolerance_m=1.0, slice_seconds=0.2, backlog_seconds=1.0) > 0
+    with pytest.raises(ValueError, match='before the first frame'):
+        experience.use_map(exclude_recent=10)

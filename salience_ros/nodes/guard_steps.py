@@ -1,0 +1,212 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+One guard evaluation of the learner node, cut into steps short enough for a node's executor.
+
+:class:`GuardJob` scores the mask in force and its blends towards the learned weights on the
+validation window (:func:`salience_ros.core.guard.choose_mask`'s parts, one mask a step);
+:class:`GuardResult` is a finished one, as the node logs and reports it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import time
+
+import numpy as np
+
+from ..core.evaluation import Summary
+from ..core.guard import (
+    BLEND_STEPS,
+    candidate_masks,
+    decide,
+    figures_text,
+    GuardDecision,
+    objective,
+    validation_matches,
+    validation_summary,
+    ValidationSet,
+)
+from ..core.loop_closure import closure_score, ClosureScore
+from ..core.regions import RegionGrid, validate_mask
+
+__all__ = ['GuardJob', 'GuardResult']
+
+
+class GuardJob:
+    """
+    One guard evaluation, done a part at a time so no slice of it blocks a node for long.
+
+    :meth:`step` first builds the :class:`ValidationSet` of the window (``differences``: one
+    (templates, regions) array a frame, ``positions`` (frames, 2), the templates' positions;
+    correct within ``tolerance_m``), then scores one mask a call: the mask in force (``base``)
+    and the blends of :func:`candidate_masks` (``BLEND_STEPS``), in its order; the last call runs
+    :func:`decide` on those scores and sets :attr:`decision`. ``work_seconds``: the CPU time of
+    the steps (the thread's, so a busy machine's preemptions do not count). ``max_step``: the
+    largest mean change per region a push may make (:func:`decide`; None = no limit).
+
+    ``closures`` (loop-closure supervision: ``threshold``, ``neighbours``, ``speeds`` of
+    :func:`closure_score`): a mask is scored by its confident loop closures on the window (the
+    positions along x are template indices, NaN none) instead of recall and AUC.
+    """
+
+    def __init__(
+        self,
+        weights,
+        *,
+        base,
+        differences,
+        positions,
+        template_positions,
+        tolerance_m: float,
+        grid: RegionGrid,
+        options,
+        margin: float,
+        max_step: float | None = None,
+        backend=None,
+        closures: dict | None = None,
+    ) -> None:
+        self.weights = validate_mask(weights, regions=grid.size)
+        self.base, self._candidates = candidate_masks(
+            self.weights, base=base, steps=BLEND_STEPS, max_step=max_step
+        )
+        self.frames = len(differences)
+        self.margin = margin
+        self.max_step = max_step
+        self.decision: GuardDecision | None = None
+        self.work_seconds = 0.0
+        self._inputs = (
+            differences,
+            np.asarray(positions, dtype=np.float64),
+            np.asarray(template_positions),
+            float(tolerance_m),
+        )
+        self._score = lambda validation, mask: validation_summary(
+            validation, mask, grid=grid, options=options, backend=backend
+        )
+        if closures is not None:
+            labels, places = self._inputs[1][:, 0], self._inputs[2][:, 0]
+
+            def score(validation, mask):
+                answers = validation_matches(
+                    [validation], mask, grid=grid, options=options, backend=backend
+                )
+                return closure_score(
+                    answers, [labels], template_places=places, tolerance=tolerance_m, **closures
+                )
+
+            self._score = score
+        self._validation: ValidationSet | None = None
+        self._masks = [self.base] + [mask for _, mask in self._candidates]
+        self._summaries: list[Summary] = []
+
+    def step(self) -> bool:
+        """Do the next part; True once :attr:`decision` is set."""
+        began = time.thread_time()
+        try:
+            if self._validation is None:
+                differences, positions, templates, tolerance = self._inputs
+                distance = np.linalg.norm(positions[:, None, :] - templates[None, :, :], axis=2)
+                self._validation = ValidationSet(np.stack(differences), distance <= tolerance)
+                self._inputs = None
+            elif len(self._summaries) < len(self._masks):
+                self._summaries.append(
+                    self._score(self._validation, self._masks[len(self._summaries)])
+                )
+            else:
+                tried = [
+                    (alpha, summary)
+                    for (alpha, _), summary in zip(self._candidates, self._summaries[1:])
+                ]
+                self.decision = decide(
+                    self.weights,
+                    self.base,
+                    self._summaries[0],
+                    tried,
+                    margin=self.margin,
+                    max_step=self.max_step,
+                )
+                self._validation = None
+        finally:
+            self.work_seconds += time.thread_time() - began
+        return self.decision is not None
+
+
+@dataclass(frozen=True)
+class GuardResult:
+    """A finished evaluation: its decision, window size, CPU and wall seconds."""
+
+    decision: GuardDecision
+    frames: int
+    work_seconds: float
+    elapsed_seconds: float
+
+    @property
+    def best(self) -> tuple[float, Summary]:
+        """
+        Return (alpha, figures) of the blend that scored best on the guard's objective.
+
+        Qualifying or not.
+        """
+        return max(self.decision.tried, key=lambda tried: (objective(tried[1]), -tried[0]))
+
+    def figures(self) -> dict[str, str]:
+        """
+        Return the evaluation's key/values for ``/diagnostics``.
+
+        The mask in force's validation figures, the candidate's (the pushed blend, else the best
+        one tried), the blend factors.
+        """
+        decision = self.decision
+        alpha, chosen = (decision.alpha, decision.chosen) if decision.changed else self.best
+        if isinstance(chosen, ClosureScore):
+            validation = {
+                'in_force_confident_closures': str(decision.baseline.confident),
+                'candidate_confident_closures': str(chosen.confident),
+                'candidate_contradicting': str(chosen.contradicted),
+                'candidate_isolated': str(chosen.isolated),
+            }
+        else:
+            validation = {
+                'in_force_recall_at_100p': f'{decision.baseline.recall_at_100p:.4f}',
+                'in_force_auc': f'{decision.baseline.auc:.4f}',
+                'candidate_recall_at_100p': f'{chosen.recall_at_100p:.4f}',
+                'candidate_auc': f'{chosen.auc:.4f}',
+            }
+        return {
+            **validation,
+            'candidate_alpha': f'{alpha:.4g}',
+            'alpha': f'{decision.alpha:.4g}',
+            'decision': 'push' if decision.changed else 'kept',
+            'guard_validation_frames': str(self.frames),
+            'guard_ms': f'{1000.0 * self.work_seconds:.1f}',
+            'guard_elapsed_ms': f'{1000.0 * self.elapsed_seconds:.1f}',
+        }
+
+    def line(self, *, margin: float, iterations: int) -> str:
+        """Return the evaluation as one log line."""
+        base, (alpha, best) = self.decision.baseline, self.best
+        verdict = (
+            f'pushing blend {self.decision.alpha:.3g}'
+            if self.decision.changed
+            else f'kept the mask in force (no blend beats it by {margin:g})'
+        )
+        return (
+            f'mask push guard on {self.frames} validation frames: in force '
+            f'{figures_text(base)}, best blend {alpha:.3g} {figures_text(best)} -> '
+            f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in '
+            f'{1000.0 * self.elapsed_seconds:.0f} ms, '
+            f'{iterations} training iterations)'
+        )
