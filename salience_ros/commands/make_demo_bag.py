@@ -39,6 +39,13 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         '--frames', type=int, default=300, help='frames per traverse, >= 2 (default 300)'
     )
+    parser.add_argument(
+        '--second-traverse',
+        choices=('changed', 'same-day'),
+        default='changed',
+        help='the second traverse on another day (default, the bundled bag) or the same day (the '
+        'route driven again in one session: a loop for map mode)',
+    )
     parser.add_argument('--overwrite', action='store_true', help='replace an existing bag')
 
 
@@ -51,7 +58,11 @@ def main(args) -> int:
         raise ValueError(f'--seed must be >= 0, got {args.seed}')
     # make_demo_bag checks the output folder (and its arguments again) before it renders anything
     path = make_demo_bag(
-        Path(args.out), seed=args.seed, frames_per_traverse=args.frames, overwrite=args.overwrite
+        Path(args.out),
+        seed=args.seed,
+        frames_per_traverse=args.frames,
+        overwrite=args.overwrite,
+        second_traverse=args.second_traverse,
     )
     print(f'wrote {path}')
     return 0

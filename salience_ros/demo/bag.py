@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .world import render_route, RouteWorld
+from .world import render_route, RouteWorld, second_traverse_conditions
 from ..io.image_bags import (
     bag_output,
     BAG_START_NS,
@@ -67,6 +67,7 @@ def make_demo_bag(
     pause_s: float = 2.0,
     start_ns: int = DEMO_START_NS,
     overwrite: bool = False,
+    second_traverse: str = 'changed',
 ) -> Path:
     """
     Write the synthetic two-traverse demo route as a rosbag2 bag.
@@ -90,6 +91,9 @@ def make_demo_bag(
         of traverse 2.
     :param start_ns: bag time (ns since the epoch) of the first frame.
     :param overwrite: replace an existing bag directory.
+    :param second_traverse: ``"changed"`` (another day: the bundled bag) or ``"same-day"``
+        (the route driven again in one session, a loop for map mode; see
+        :func:`salience_ros.demo.world.second_traverse_conditions`).
 
     Messages: ``/camera/image_raw`` (sensor_msgs/Image, rgb8, frame_id
     "camera") and ``/ground_truth/pose`` (geometry_msgs/PoseStamped,
@@ -116,10 +120,19 @@ def make_demo_bag(
         raise ValueError(f'pause must be >= 0 s, got {pause_s}')
     if storage.lower() not in ('mcap', 'sqlite3'):
         raise ValueError(f"storage must be 'mcap' or 'sqlite3', got {storage!r}")
+    conditions = {1: None, 2: second_traverse_conditions(second_traverse)}
     out_dir = check_bag_output(out_dir, overwrite=overwrite)
     world = RouteWorld(seed)
     traverses = [
-        render_route(seed=seed, frames=n, width=width, height=height, traverse=t, world=world)
+        render_route(
+            seed=seed,
+            frames=n,
+            width=width,
+            height=height,
+            traverse=t,
+            world=world,
+            conditions=conditions[t],
+        )
         for t in (1, 2)
     ]
     t2_start = start_ns + (n - 1) * period + int(round(pause_s * 1e9)) + period
@@ -139,6 +152,7 @@ def make_demo_bag(
             height=height,
             rate_hz=rate_hz,
             pause_s=pause_s,
+            second_traverse=second_traverse,
         )
     return out_dir
 
@@ -156,6 +170,7 @@ def _write(
     height: int,
     rate_hz: float,
     pause_s: float,
+    second_traverse: str,
 ) -> None:
     writer.set_custom_data(KEY_TRAVERSE_FIRST_INDEX, f'0,{n}')
     writer.set_custom_data(KEY_TRAVERSE_START_NS, ','.join(str(s) for s in starts))
@@ -163,7 +178,8 @@ def _write(
         KEY_GENERATOR,
         f'salience_ros.demo.world seed={seed} frames_per_traverse={n} width={width} '
         f'height={height} '
-        f'rate_hz={rate_hz:g} pause_s={pause_s:g}',
+        f'rate_hz={rate_hz:g} pause_s={pause_s:g}'
+        + ('' if second_traverse == 'changed' else f' second_traverse={second_traverse}'),
     )
     with writer:
         img_conn = writer.add_connection(IMAGE_TOPIC, 'sensor_msgs/msg/Image', typestore=msgs.ts)

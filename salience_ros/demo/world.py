@@ -62,7 +62,10 @@ __all__ = [
     'RouteTraverse',
     'RouteWorld',
     'default_conditions',
+    'DAY_FIELDS',
     'render_route',
+    'SECOND_TRAVERSES',
+    'second_traverse_conditions',
 ]
 
 #: Camera height above the road (m).
@@ -163,6 +166,32 @@ def default_conditions(traverse: int) -> Conditions:
         oncoming_per_km=16.0,
         speed_ratio=(0.8, 1.25),
     )
+
+
+#: The appearance fields of a day (light, colour, haze, fog, drizzle): what a second traverse of
+#: the same session keeps from the first.
+DAY_FIELDS = ('gain', 'gamma', 'cast', 'haze', 'haze_rgb', 'fog_visibility_m', 'speckle')
+#: Second-traverse conditions by name: another day (the bundled bag), or the same day.
+SECOND_TRAVERSES = ('changed', 'same-day')
+
+
+def second_traverse_conditions(kind: str) -> Conditions:
+    """
+    Return the conditions of a second traverse: ``changed`` or ``same-day``.
+
+    ``same-day``: the route driven again in one session (a loop in map mode): traverse 1's light
+    and weather (:data:`DAY_FIELDS`), but other clouds, traffic, lane position, wobble and speed
+    profile, as in ``changed``.
+    """
+    if kind not in SECOND_TRAVERSES:
+        raise ValueError(
+            f'second traverse must be one of {", ".join(SECOND_TRAVERSES)}, got {kind!r}'
+        )
+    changed = default_conditions(2)
+    if kind == 'changed':
+        return changed
+    first = Conditions()
+    return replace(changed, **{name: getattr(first, name) for name in DAY_FIELDS})
 
 
 class Frame(NamedTuple):

@@ -13,35 +13,27 @@
 # limitations under the License.
 
 """
-Learner node: UCS learns region salience from ground truth.
-
-A guard pushes only masks that win on validation.
+Learner node: UCS learns region salience from ground truth; a guard pushes only masks that win.
 
 Frames with a ground-truth position (paired by stamp) are the templates (the first
 ``reference_frames``), then the validation window (the most recent ``validation_frames``, never
 trained on), then the replay store (``replay_capacity``): :class:`~.learning.Experience`. UCS
-trains on frames drawn at random from the replay store, ``training_rate`` iterations per second of
-wall-clock time (a template within ``match_tolerance_m`` is correct, Algorithm 1 of the paper),
-whatever the frame rate. Every ``update_period`` s (node clock: bag time under ``use_sim_time``),
-once the population has ``min_training_frames`` iterations, its learned weights have settled
-(warm-up: they moved at most ``settle_change`` per region over the last ``min_training_frames``
-iterations) and the window has more than ``ds`` frames, the guard
-(:func:`salience_ros.core.guard.choose_mask`) scores blends from the mask in force on
-``target_node`` (its latched ``mask_topic``; uniform until heard) towards the learned weights on
-the window, with SeqSLAM's sequence matching and the target's own ds, vmin, vmax, contrast and
-exclusion parameters (read from it). A push moves the mask by at most ``max_mask_step`` per region
-(a larger winner is approached in steps, each no worse on validation). Only a clear winner is
-pushed to the target's ``mask`` through ``set_parameters``, asynchronously; the target validates
-it, a rejection is logged. Each evaluation is one log line; the node's status on ``/diagnostics``
-(every second, the toolkit's rules) carries the latest evaluation's figures and reason; the raw
-learned weights go to ``salience/learned_mask``. Names are relative (the target node too: in this
-node's namespace); the ground truth is a sensor subscription (best effort unless
-``qos_overrides`` say otherwise). A frame waits ``ground_truth_wait`` s of the node clock.
-With ``supervision: loop_closure`` there is no ground truth: positions come from the target's own
-confident loop closures on ``candidates_topic`` (:mod:`.supervision`; template units,
-``loop_closure_tolerance`` templates for a correct match; localise or map mode).
-Training and guard share one steady-clock timer with rests (no second thread to fight for the
-GIL): a CPU budget of wall-clock time, not a period of the graph.
+trains on replayed frames, ``training_rate`` iterations per second of wall-clock time (a template
+within ``match_tolerance_m`` is correct, Algorithm 1 of the paper). Every ``update_period`` s
+(node clock: bag time under ``use_sim_time``), once the population has ``min_training_frames``
+iterations, its weights moved at most ``settle_change`` per region over as many (warm-up) and
+the window has more than ``ds`` frames, the guard (:func:`salience_ros.core.guard.choose_mask`)
+scores blends from the mask in force on ``target_node`` (its latched ``mask_topic``; uniform
+until heard) towards the learned weights on the window, with the target's own SeqSLAM parameters
+(read from it). A push moves the mask by at most ``max_mask_step`` per region; only a clear
+winner is pushed to the target's ``mask`` (``set_parameters``, asynchronously; the target
+validates it). Each evaluation is one log line and its figures go to ``/diagnostics``; the raw
+learned weights to ``salience/learned_mask``. Names are relative (the target node too); the ground
+truth is a sensor subscription (best effort unless ``qos_overrides`` say otherwise); a frame waits
+``ground_truth_wait`` s of the node clock. With ``supervision: loop_closure`` positions come from
+the target's own confident loop closures on ``candidates_topic`` (:mod:`.supervision`; template
+units, ``loop_closure_tolerance`` templates for a correct match; localise or map mode). Training
+and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
 
 from __future__ import annotations
@@ -119,6 +111,9 @@ TRAINING_BACKLOG_S = 0.5
 BEHIND_S = 1.0
 #: Frames and ground truth queue this deep while training or the guard runs (10 s at 100 Hz).
 INPUT_DEPTH = 1000
+#: Seconds a call to the target waits for its reply: then options are asked again, a push is given
+#: up (a reply can be lost while the service's two sides still match; the mask topic tells).
+REPLY_WAIT_S = 5.0
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
 SEQSLAM_OPTIONS = (
     'ds',
@@ -168,10 +163,10 @@ class LearnerNode(Node):
         )
         self._dropped = self._pushes = self._rejected = self._evaluations = 0
         self._regions = v['mask_rows'] * v['mask_cols']
-        self._guard_seconds, self._push_in_flight = 0.0, False
+        self._guard_seconds, self._push_sent = 0.0, None  # monotonic time of the push in flight
         self._mask_in_force: np.ndarray | None = None  # None: not heard yet (uniform assumed)
         self._seqslam: dict | None = None  # the target's SeqSLAM options, once read
-        self._options_in_flight = False
+        self._options_asked: tuple[float, object] | None = None  # (monotonic time, future)
         self._last: GuardResult | None = None
         self._warm_up = WarmUp(v['min_training_frames'], v['settle_change'])
         self._guard_backend = select_backend('auto')
@@ -304,9 +299,10 @@ class LearnerNode(Node):
     def _take_placed(self, frame: np.ndarray, stamp: int) -> None:
         if self._labels is None:
             self._take(frame, self._positions.lookup(stamp), stamp)
-        else:  # not confident: None, validation only; else at its match's place
-            matched = self._labels.decision(stamp)
-            place = None if matched is None else self._experience.template_place(int(matched[0]))
+        else:  # not confident: None, validation only; in map mode at its match's (merged) place
+            place = self._labels.decision(stamp)
+            if place is not None and self._labels.exclude_recent is not None:
+                place = self._experience.template_place(int(place[0]))
             self._take(frame, place, stamp)
 
     def _on_frame(self, message: Image) -> None:
@@ -399,20 +395,23 @@ class LearnerNode(Node):
     # -- the guard -------------------------------------------------------
     def _request_options(self) -> None:
         """Read the target's SeqSLAM options once (the validation matches as the target does)."""
-        if (
-            self._seqslam is not None
-            or self._options_in_flight
-            or not self._options_client.service_is_ready()
-        ):
+        asked = self._options_asked
+        if self._seqslam is not None or not self._options_client.service_is_ready():
             return
-        self._options_in_flight = True
+        if asked is not None:
+            if time.monotonic() - asked[0] < REPLY_WAIT_S:
+                return
+            self._options_client.remove_pending_request(asked[1])  # no reply: ask again
         future = self._options_client.call_async(
             GetParameters.Request(names=[*SEQSLAM_OPTIONS, *LOOP_CLOSURE_OPTIONS])
         )
+        self._options_asked = (time.monotonic(), future)
         future.add_done_callback(self._options_read)
 
     def _options_read(self, future) -> None:
-        self._options_in_flight = False
+        self._options_asked = None
+        if self._seqslam is not None:
+            return
         try:
             values = [parameter_value_to_python(v) for v in future.result().values]
         except Exception as error:  # noqa: BLE001 - asked again at the next housekeeping tick
@@ -472,7 +471,10 @@ class LearnerNode(Node):
                 weights, rows=self._settings['mask_rows'], cols=self._settings['mask_cols']
             )
         )
-        if self._job is not None or self._push_in_flight:
+        if self._push_sent is not None and time.monotonic() - self._push_sent > REPLY_WAIT_S:
+            self._push_sent = None
+            self.get_logger().warning(f'no reply from {self._target} to the mask push: given up')
+        if self._job is not None or self._push_sent is not None:
             return  # one evaluation (and its push) at a time
         waiting = self._waiting_for()
         if waiting:
@@ -545,14 +547,14 @@ class LearnerNode(Node):
         request = SetParameters.Request(
             parameters=[Parameter('mask', Parameter.Type.DOUBLE_ARRAY, weights).to_parameter_msg()]
         )
-        self._push_in_flight = True
+        self._push_sent = time.monotonic()
         future = self._client.call_async(request)
         future.add_done_callback(
             lambda done, w=weights, a=decision.alpha: self._pushed(done, w, a)
         )
 
     def _pushed(self, future, weights, alpha) -> None:
-        self._push_in_flight = False
+        self._push_sent = None
         try:
             result = future.result().results[0]
         except Exception as error:  # noqa: BLE001 - a failed call is logged, learning goes on

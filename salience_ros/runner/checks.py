@@ -60,9 +60,6 @@ RUN_OWNED = {
     'seqslam_node directly)',
     'use_sim_time': 'run replays with /clock and sets it to true',
     'frame_topic': "run wires the graph's topics",
-    'mode': 'run matches a query pass against a reference pass (localise); for map mode start '
-    'seqslam_node '
-    'yourself',
 }
 #: The run output files: a folder holding one of them has a previous recording.
 OUTPUTS = ('place_match', 'templates.npz', 'pr_curve.png')

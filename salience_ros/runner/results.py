@@ -172,4 +172,5 @@ def score(
         template_learning=bool(plan.seqslam.get('template_learning', False)),
         tolerance_m=tolerance_m,
         interrupted=interrupted,
+        map_mode=plan.map_mode,
     )

@@ -116,6 +116,18 @@ class RunPlan:
     def frames(self) -> int:
         return sum(b.images for b in self.bags)
 
+    @property
+    def map_mode(self) -> bool:
+        """Return whether seqslam_node maps: every frame matched against the map, then stored."""
+        return self.seqslam.get('mode') == 'map'
+
+    @property
+    def candidates(self) -> int:
+        """Return the candidates seqslam_node publishes: one a query frame (map mode: a frame)."""
+        if not self.map_mode:
+            return self.queries
+        return max(0, self.frames - int(self.seqslam.get('exclude_recent', 0)) - 1)
+
 
 def plan_run(
     *,
@@ -226,13 +238,14 @@ def choose_domain() -> tuple[int, str]:
         ) from None
 
 
-#: A node's output line holding one of these is shown (warnings, errors, readiness, a crash's first
-#: line).
+#: A node's output line holding one of these is shown (warnings, errors, readiness, the learner's
+#: summary, a crash's first line).
 ECHOED = (
     '[WARN]',
     '[ERROR]',
     'ready:',
     'done:',
+    'frames taken (',
     'mask pushed',
     'mask push',
     'mask updated',
@@ -518,11 +531,11 @@ def _run_on_domain(
                 frames,
                 rate=rate,
                 learn=learn,
-                queries=plan.queries,
+                queries=plan.candidates,
                 progress=progress,
                 interruption=interruption,
             )
-        drain(recorder.recording, plan.queries, interruption=interruption)
+        drain(recorder.recording, plan.candidates, interruption=interruption)
         replay_seconds = time.monotonic() - replay_start
         if keep_alive is not None:
             unsaved = recorder.call_trigger(

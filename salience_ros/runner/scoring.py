@@ -66,7 +66,8 @@ class RunScore:
     reference pass, those up to the last one stored: the rest were never played); ``absorbed``:
     query frames that became templates; ``scored_queries``: the query frames the figures cover
     (all, or up to the last answered one of an interrupted run); ``summary``/``curve``: None
-    without ground truth or answers.
+    without ground truth or answers. In map mode ``first_pass``: reference frames answered (matched
+    against the map as it grew), ``first_pass_accepted``: of them, accepted; not scored.
     """
 
     queries: int
@@ -79,6 +80,8 @@ class RunScore:
     absorbed: int = 0
     unknown_templates: int = 0
     scored_queries: int = 0
+    first_pass: int = 0
+    first_pass_accepted: int = 0
     summary: Summary | None = None
     curve: PrecisionRecall | None = None
     matches: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
@@ -152,8 +155,15 @@ def score_run(
     template_learning: bool,
     tolerance_m: float,
     interrupted: bool = False,
+    map_mode: bool = False,
 ) -> RunScore:
-    """Count and score a run's candidates against its frames (see the module doc)."""
+    """
+    Count and score a run's candidates against its frames (see the module doc).
+
+    ``map_mode``: every frame became a template after it was matched; the query frames (the
+    second pass) are scored against the reference frames' templates as in localise mode (a match
+    to a query frame's template is never correct), the first pass's answers only counted.
+    """
     stamps = np.asarray(frames.stamps_ns, dtype=np.int64)
     query_stamps = stamps[reference_frames:]
     queries = query_stamps.size
@@ -162,20 +172,35 @@ def score_run(
     placed = None if template_stamps is None else place_templates(template_stamps, stamps)
     absorbed = (
         np.zeros(0, np.int64)
-        if placed is None
+        if placed is None or map_mode
         else placed[placed >= reference_frames] - reference_frames
     )
-    assigned = assign_candidates(candidate_stamps, query_stamps, skip=absorbed)
+    first_pass = first_accepted = 0
+    if map_mode:  # answers in frame order, the first pass's first
+        frame_of = place_templates(candidate_stamps, stamps)
+        accepted_at = place_templates(accepted_stamps, stamps)
+        first_pass = int(np.count_nonzero((frame_of >= 0) & (frame_of < reference_frames)))
+        first_accepted = int(
+            np.count_nonzero((accepted_at >= 0) & (accepted_at < reference_frames))
+        )
+        assigned = np.where(frame_of >= reference_frames, frame_of - reference_frames, -1)
+        foreign = int(np.count_nonzero(frame_of < 0))
+        accepted = int(np.count_nonzero(accepted_at >= reference_frames))
+    else:
+        assigned = assign_candidates(candidate_stamps, query_stamps, skip=absorbed)
+        accepted = int(
+            np.count_nonzero(assign_candidates(accepted_stamps, query_stamps, skip=absorbed) >= 0)
+        )
+        foreign = int(np.count_nonzero(assigned < 0))
     mine = assigned >= 0
-    accepted = int(
-        np.count_nonzero(assign_candidates(accepted_stamps, query_stamps, skip=absorbed) >= 0)
-    )
     result = RunScore(
         queries=queries,
         answered=int(np.count_nonzero(mine)),
         accepted=accepted,
-        foreign=int(np.count_nonzero(~mine)),
+        foreign=foreign,
         absorbed=int(absorbed.size),
+        first_pass=first_pass,
+        first_pass_accepted=first_accepted,
         matches=matches[mine],
         scores=scores[mine],
         query_indices=assigned[mine],
@@ -268,6 +293,11 @@ def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:
             f'{result.unknown_templates} templates have a stamp of none of the replayed frames '
             '(another '
             "graph's frames on this domain?): a match to them is never correct"
+        )
+    if result.first_pass:
+        lines.append(
+            f'map mode: {result.first_pass} reference frames matched against the map as it grew, '
+            f'{result.first_pass_accepted} accepted (not scored: the query frames are)'
         )
     if result.foreign:
         lines.append(

@@ -146,6 +146,42 @@ def test_loop_closure_supervision_runs_without_ground_truth_for_the_learner(tmp_
     assert 0.0 <= json.loads((tmp_path / 'run.json').read_text())['recall_at_100p'] <= 1.0
 
 
+def test_in_map_mode_every_frame_is_a_template_and_loop_closures_supervise(tmp_path, ros_env):
+    # seqslam_node in map mode: the bundled route driven twice is one growing map, its second
+    # pass closes loops onto the first; the learner mirrors the map (a template a frame)
+    result = _run(
+        [
+            'run',
+            '--out',
+            str(tmp_path / 'out'),
+            '--rate',
+            '10',
+            '-p',
+            'mode:=map',
+            '--learn',
+            '2',
+            '--supervision',
+            'loop-closure',
+            '--quiet',
+        ],
+        ros_env | {'SALIENCE_ROS_DEBUG_ECHO': '1'},
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert '300/300 query frames answered over DDS (0 lost)' in result.stdout
+    # exclude_recent 50: frames 51.. are matched, the first pass's 249 counted apart
+    assert 'map mode: 249 reference frames matched against the map as it grew' in result.stdout
+    assert 'map mode: every frame a template, the 50 most recent never met' in result.stderr
+    final = [line for line in result.stderr.splitlines() if '; loop closures: ' in line][-1]
+    taken = re.search(r'(\d+) frames taken \((\d+) templates', final)
+    counts = re.search(r'loop closures: (\d+) confident, (\d+) not, (\d+) lost', final)
+    # all but the last 5 frames (waiting for their later neighbours) taken, each a template;
+    # decided: every matched frame but those 5
+    assert taken and int(taken[1]) == int(taken[2]) == 595, final
+    confident, not_confident, lost = (int(v) for v in counts.groups())
+    assert (confident + not_confident, lost) == (600 - 51 - 5, 0), final
+    assert 'Traceback' not in result.stderr
+
+
 def test_loop_closure_supervision_without_the_learner_is_refused_before_any_node(
     tmp_path, ros_env
 ):

@@ -78,7 +78,7 @@ def bags(tmp_path_factory) -> dict[str, Path]:
         'broken.yaml': 'seqslam_node: [\n',
         'foo.yaml': 'foo_node:\n  ros__parameters:\n    ds: 3\n',
         'flat.yaml': 'seqslam_node:\n  ds: 3\n',
-        'mode.yaml': '/**:\n  ros__parameters:\n    mode: map\n',
+        'owned.yaml': '/**:\n  ros__parameters:\n    frame_topic: frames\n',
         'good.yaml': 'seqslam_node:\n  ros__parameters:\n    ds: 10\n',
         'wild.yaml': '/**:\n  ros__parameters:\n    ds: 10\n    frame_width: 48\n',
         'nope.yaml': '/**:\n  ros__parameters:\n    ds: 10\n    nope: 3\n',
@@ -192,7 +192,7 @@ BEFORE_START = [
         ['-p', 'reference_frames:=5'],
         ['reference_frames', '--reference-frames'],
     ),
-    ('p-mode-map', ['-p', 'mode:=map'], ['mode']),
+    ('p-mode-unknown', ['-p', 'mode:=mapping'], ['mode', 'localise, map']),
     (
         'params-file-missing',
         ['--params-file', '{root}/missing.yaml'],
@@ -203,7 +203,7 @@ BEFORE_START = [
     ('params-file-broken-yaml', ['--params-file', '{broken_yaml}'], ['broken.yaml']),
     ('params-file-unknown-node', ['--params-file', '{foo_yaml}'], ['foo.yaml', 'foo_node']),
     ('params-file-no-ros-parameters', ['--params-file', '{flat_yaml}'], ['flat.yaml']),
-    ('params-file-run-owned', ['--params-file', '{mode_yaml}'], ['mode.yaml', 'mode']),
+    ('params-file-run-owned', ['--params-file', '{owned_yaml}'], ['owned.yaml', 'frame_topic']),
     (
         'params-file-wildcard-unknown',
         ['--params-file', '{nope_yaml}'],

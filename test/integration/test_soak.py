@@ -13,15 +13,15 @@
 # limitations under the License.
 
 """
-A 60-second version of ``bench/soak.py`` for CI.
+A 40-second version of ``bench/soak.py`` for CI.
 
 Publisher -> camera_node -> seqslam_node at 30 Hz with 640 x 480 rgb8 frames, localise mode on a
 fixed map.
 
 The soak runs as a child process on this test's ``ros_domain_id`` (``ros_env``: the localhost
-Fast DDS profile); it samples each node's VmRSS every 10 s.  Asserted: no query frame lost (one
+Fast DDS profile); it samples each node's VmRSS every 5 s.  Asserted: no query frame lost (one
 candidate each), no duplicate, and each node's resident memory within 5 % of its value after a
-20 s warm-up (the full 30-minute run uses the same 5 % bound after a 60 s warm-up), latency p95
+15 s warm-up (the full 30-minute run uses the same 5 % bound after a 60 s warm-up), latency p95
 bounded (a generous 250 ms: the point is that frames are not queueing up).
 """
 
@@ -35,20 +35,21 @@ import pytest
 from support.paths import REPO_ROOT as REPO
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
+SECONDS = 40  #: the soak's length (the suite's time)
 
 
-def test_soak_60_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_path):
+def test_soak_40_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_path):
     out = tmp_path / 'soak.json'
     done = subprocess.run(
         [
             sys.executable,
             str(REPO / 'bench' / 'soak.py'),
             '--minutes',
-            '1',
+            str(SECONDS / 60),
             '--sample-period',
-            '10',
+            '5',
             '--warmup',
-            '20',
+            '15',
             '--domain-id',
             str(ros_domain_id),
             '--log-dir',
@@ -64,7 +65,7 @@ def test_soak_60_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_pat
     )
     assert out.is_file(), done.stdout + done.stderr
     result = json.loads(out.read_text())
-    assert result['published'] >= 0.95 * 60 * 30, done.stdout
+    assert result['published'] >= 0.95 * SECONDS * 30, done.stdout
     assert result['lost'] == 0 and result['duplicates'] == 0, done.stdout
     assert result['answered'] == result['queries'] == result['published'] - result['places']
     for name, memory in result['memory'].items():

@@ -292,3 +292,21 @@ def test_bag_from_nordland_frames(tmp_path, shared_data_dir):
     assert [m.pose.position.x for _, m in poses] == [float(i) for i in range(50)]
     first = cv2.imread(str(sorted(summer.glob('*.png'))[0]), cv2.IMREAD_GRAYSCALE)
     assert np.array_equal(_image_array(imgs[0][1]), first)
+
+
+def test_a_same_day_second_traverse_keeps_the_light_and_changes_the_rest():
+    from salience_ros.demo.world import (
+        Conditions,
+        DAY_FIELDS,
+        default_conditions,
+        second_traverse_conditions,
+    )
+
+    same, changed = second_traverse_conditions('same-day'), second_traverse_conditions('changed')
+    assert changed == default_conditions(2)
+    for name in DAY_FIELDS:
+        assert getattr(same, name) == getattr(Conditions(), name)
+    for name in ('lateral_offset_m', 'speed_ratio', 'oncoming_per_km', 'cloud_drift_px'):
+        assert getattr(same, name) == getattr(changed, name) != getattr(Conditions(), name)
+    with pytest.raises(ValueError, match='second traverse must be one of changed, same-day'):
+        second_traverse_conditions('night')

@@ -132,7 +132,7 @@ def test_a_runs_parameter_files_are_held_to_its_nodes(tmp_path):
             'rate is not a parameter of any node of the run',
         ),
         ('camera_node:\n  ros__parameters:\n    frame_width: 2\n', r'4\.\.1024'),
-        ('/**:\n  ros__parameters:\n    mode: map\n', "section '/\\*\\*': mode: run matches"),
+        ('/**:\n  ros__parameters:\n    mode: mapping\n', 'mode must be one of localise, map'),
         (
             '/*:\n  ros__parameters:\n    use_sim_time: false\n',
             'use_sim_time: run replays with /clock',

@@ -173,3 +173,23 @@ def test_a_run_interrupted_in_its_reference_pass_calls_only_gaps_lost():
     )
     # not interrupted, the same templates: all 4 missing reference frames were lost
     assert _score([], [], template_stamps=templates).reference_lost == 4
+
+
+def test_in_map_mode_the_query_pass_is_scored_and_the_first_passs_answers_only_counted():
+    # every frame became a template; the first pass's frames 5..9 were matched too (to 0..4, a
+    # false loop closure each, 2 accepted), then each query frame at its place
+    first = STAMPS[5:10]
+    candidates = np.r_[first, STAMPS[10:]]
+    matches = np.r_[np.arange(5), np.arange(10)]
+    result = _score(
+        candidates, matches, template_stamps=STAMPS, accepted=first[:2], map_mode=True
+    )
+    assert (result.answered, result.queries, result.foreign, result.absorbed) == (10, 10, 0, 0)
+    assert (result.first_pass, result.first_pass_accepted, result.reference_lost) == (5, 2, 0)
+    assert result.summary.recall_at_1 == 1.0  # the query pass only
+    assert 'map mode: 5 reference frames matched against the map as it grew, 2 accepted' in (
+        report_lines(result, reference_frames=10)[0]
+    )
+    # a match to a query frame's own pass is never right, though it is a template
+    wrong = _score(STAMPS[10:], np.r_[np.arange(10, 20)], template_stamps=STAMPS, map_mode=True)
+    assert wrong.summary.recall_at_1 == 0.0
