@@ -36,8 +36,13 @@ from support.paths import REPO_ROOT
 
 @pytest.fixture
 def registry(tmp_path, monkeypatch) -> Path:
-    """Return a registry of its own, and ids 1..3 only (so a few claims fill it)."""
+    """
+    Return a registry of its own, and ids 1..3 only (so a few claims fill it).
+
+    None of its ids is held by this process (the session's own reservations are in the real one).
+    """
     monkeypatch.setattr(dds, 'LOCK_DIR', tmp_path / 'registry')
+    monkeypatch.setattr(dds, '_held_locks', {})
     monkeypatch.setattr(dds, 'RESERVED_DOMAIN_IDS', range(1, 4))
     monkeypatch.setattr(domains, 'RESERVED_DOMAIN_IDS', range(1, 4))
     return tmp_path / 'registry'
