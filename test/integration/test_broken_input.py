@@ -269,12 +269,23 @@ def test_malformed_bag_replayed_into_camera_nodes(
     bag, good_raw, good_compressed, images = _malformed_mixed_bag(
         MALFORMED / name, tmp_path / 'mixed'
     )
-    raw_camera = _camera(processes, ros_env, '-p', 'input_topic:=/camera/image_raw')
+    # reliable inputs, as run makes them: best effort may drop a 900 KB frame on a busy machine,
+    # and this test is about which frames are skipped, not about the link
+    raw_camera = _camera(
+        processes,
+        ros_env,
+        '-p',
+        'input_topic:=/camera/image_raw',
+        '-p',
+        'qos_overrides./camera/image_raw.subscription.reliability:=reliable',
+    )
     compressed_camera = _camera(
         processes,
         ros_env,
         '-p',
         'input_topic:=/camera/compressed',
+        '-p',
+        'qos_overrides./camera/compressed.subscription.reliability:=reliable',
         '-p',
         'input_type:=compressed',
         '-p',
