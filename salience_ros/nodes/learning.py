@@ -220,8 +220,8 @@ class Experience:
         self._grid_shape = grid_shape
         self._seed = int(seed)
         self._rng = np.random.default_rng(seed)
-        self._template_positions: list[np.ndarray] = []
-        self._templates_at: np.ndarray | None = None
+        self._places = np.empty((0, 2))  # template positions, grown by doubling
+        self._place_count = 0
         self.exclude_recent: int | None = None  # map mode: the matcher's; None: localise
         self._window: deque[_Validating] = deque()
         self._last_stamp: int | None = None
@@ -264,11 +264,15 @@ class Experience:
         return positions[template].copy() if 0 <= template < len(positions) else None
 
     def template_positions(self) -> np.ndarray:
-        if self._templates_at is None:
-            self._templates_at = np.asarray(self._template_positions, dtype=np.float64).reshape(
-                -1, 2
-            )
-        return self._templates_at
+        """Return the templates' positions, (templates, 2) (a view: read only)."""
+        return self._places[: self._place_count]
+
+    def _add_place(self, position: np.ndarray) -> None:
+        if self._place_count == len(self._places):  # map mode adds one a frame: no copy each
+            extra = np.empty((max(256, self._place_count), 2))
+            self._places = np.concatenate([self._places, extra])
+        self._places[self._place_count] = position
+        self._place_count += 1
 
     def take(self, frame: np.ndarray, position, stamp_ns: int | None = None) -> str:
         """
@@ -296,8 +300,7 @@ class Experience:
             return self._take_in_map(frame, position, stamp_ns)
         if self.store.template_count < self.reference_frames:
             self.store.add_template(frame)
-            self._template_positions.append(position)
-            self._templates_at = None
+            self._add_place(position)
             return 'template'
         if self.store.template_count == 0:
             return 'no templates'
@@ -316,10 +319,9 @@ class Experience:
             self._validate(frame, position, limit)
             taken = 'validating'
         self.store.add_template(frame)
-        self._template_positions.append(
+        self._add_place(
             position if np.all(np.isfinite(position)) else np.array([float(index), 0.0])
         )
-        self._templates_at = None
         return taken
 
     def _validate(self, frame: np.ndarray, position: np.ndarray, limit: int) -> None:

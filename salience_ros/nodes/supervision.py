@@ -170,7 +170,7 @@ class LoopClosureLabels:
             return False
         if stamp in self._decided:
             return True
-        waiting = self._window is not None and any(key == stamp for key in self._window.keys())
+        waiting = any(key == stamp for key in self._window.keys())
         return self._newest is not None and stamp < self._newest and not waiting
 
     def _keep(self, stamp: int, position: np.ndarray | None) -> None:
