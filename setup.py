@@ -58,7 +58,11 @@ setup(
         ),
         Extension(
             'salience_ros.core.ucs._kernels',
-            ['salience_ros/core/ucs/_kernels.c', 'salience_ros/core/ucs/_matching.c'],
+            [
+                'salience_ros/core/ucs/_kernels.c',
+                'salience_ros/core/ucs/_matching.c',
+                'salience_ros/core/ucs/_salience_steps.c',
+            ],
             define_macros=[('SALIENCE_PYTHON_MODULE', '1')],
             extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno'],
             libraries=['m'],

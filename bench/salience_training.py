@@ -19,9 +19,10 @@ Issue 5: all 2400 frames, < 60 s.
 
 The paper's learner (UCS over the 3x6 regions, section 3.3) sees every winter frame
 against the 2400 summer templates, ``--epochs`` passes in a seeded random order, as
-``salience-ros experiment`` trains (there on the first half of the route only). Prints the
-time of the two parts measured in the same run: the template store's per-region differences of
-each frame to every template (the learner's input) and the UCS updates, their total
+``salience-ros experiment`` trains (there on the first half of the route only; a frame's
+differences are computed once and kept for the later epochs, as ``learn_salience`` does).
+Prints the time of the two parts measured in the same run: the template store's per-region
+differences of each frame to every template (the learner's input) and the UCS updates, their total
 against the 60 s target (lower is better), and the learned mask's best and worst region. The
 training runs twice in the same run, on the UCS C kernels and on the numpy reference path (same
 seed and frame order; both must learn the same mask, which is checked), and the C path's time is
@@ -183,12 +184,14 @@ def train(store, queries, index, grid, *, backend, args):
     order = np.random.default_rng(args.seed)
     differences_seconds = ucs_seconds = 0.0
     cpu_start = time.process_time()
+    inputs = [None] * index.size
     for _ in range(args.epochs):
         for i in order.permutation(index.size).tolist():
             began = time.perf_counter()
-            region_differences = store.region_differences(queries[i])
+            if inputs[i] is None:  # as learn_salience: a frame's differences do not change
+                inputs[i] = store.region_differences(queries[i])
             middle = time.perf_counter()
-            learner.train(region_differences, np.abs(index - i) <= args.tolerance)
+            learner.train(inputs[i], np.abs(index - i) <= args.tolerance)
             differences_seconds += middle - began
             ucs_seconds += time.perf_counter() - middle
     total = time.perf_counter() - start

@@ -38,8 +38,10 @@ frame's own mean is unit-free and asks the same question of every mask: "is the
 best template distinctly better than a typical one?". (``threshold_mode =
 "absolute"`` keeps the paper's fixed value in patch-std units.) [C] = the
 classifiers of [M] whose best template is a correct one (within the ground
-truth tolerance): Algorithm 1, lines 3-16. All of [M] for one frame is
-evaluated in one matrix product ``D_weighted @ conditions.T``.
+truth tolerance): Algorithm 1, lines 3-16. The pixel-weighted sums are scaled by a power of
+two per frame and rounded to whole numbers below 2**24, so every condition's sum is exact in
+float32 and the C kernel (a running minimum over lookup tables) and numpy (one matrix product
+``conditions @ sums.T``) pick the same template.
 
 *Covering.* When [M] has fewer than ``min_match_set`` classifiers, up to
 ``cover_candidates`` random masks (each region used with probability 1 - P#)
@@ -68,6 +70,8 @@ context of the rules that get frames right. The GA runs more often than UCS's de
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -85,6 +89,45 @@ from .ucs.population import (
 )
 
 __all__ = ['SalienceParameters', 'SalienceLearner', 'learn_salience']
+
+#: Region differences above this (patch-std units; real ones are below 10) are refused: their
+#: pixel-weighted sums could overflow float32.
+_LARGEST_DIFFERENCE = 1e30
+
+
+class _FrameTerms(NamedTuple):
+    """
+    One training frame's terms.
+
+    ``region_major``: (regions, templates) float32 whole numbers, the pixel-weighted region
+    differences times ``scale`` (a power of two chosen per frame; lower = more similar);
+    ``S``: (regions,) each region's sum over the templates; ``G``: (regions, regions) their
+    Gram matrix over the templates (float64, exact).
+    """
+
+    region_major: np.ndarray
+    S: np.ndarray
+    G: np.ndarray
+    scale: float
+
+
+def _limit_log2(templates: int) -> int:
+    """
+    Return the log2 bound on a frame's scaled template totals.
+
+    A template's rounded total is at most 2**limit (1 + 2**-24) + regions / 2: below 2**24, so
+    every condition's float32 sum is exact, and small enough that S and G (at most template
+    count x total**2) stay below 2**53, exact in float64.
+    """
+    return min(23, (52 - (int(templates) - 1).bit_length()) // 2)
+
+
+def _exponent(largest: float, limit_log2: int) -> int:
+    """Return the e with largest x 2**e <= 2**limit_log2, at most 127; 0 for 0 (C's twin)."""
+    if not largest > 0.0:
+        return 0
+    mantissa, power = math.frexp(largest)
+    return min(limit_log2 - power + (1 if mantissa == 0.5 else 0), 127)
 
 
 def _default_ucs() -> UCSParameters:
@@ -181,74 +224,104 @@ class SalienceLearner(ClassifierPopulation):
         self._frames_matched = 0
         self._salience = np.zeros(grid.size, dtype=np.float64)
         self._salience_samples = 0
-        self._tables = None  # the C matching step's scratch, reused frame to frame
+        # The C steps of a frame (frame terms, matching, contributions), with the C backend.
+        self._steps = (
+            _binding.SalienceKernels(self._counts)
+            if self._kernel is not None and grid.size <= _binding.BEST_TEMPLATE_REGIONS
+            else None
+        )
 
     # -- per-frame evaluation ----------------------------------------------------
-    def _check(self, region_differences, correct_templates) -> tuple[np.ndarray, np.ndarray]:
-        D = np.asarray(region_differences, dtype=np.float32)
+    def _check(self, region_differences, correct_templates) -> tuple:
+        """Return the validated (differences, correct templates, largest difference)."""
+        D = np.ascontiguousarray(region_differences, dtype=np.float32)
         if D.ndim != 2 or D.shape[1] != self.grid.size or D.shape[0] < 1:
             raise ValueError(
                 f'region_differences must be (templates, {self.grid.size}), got shape {D.shape}'
             )
-        if not np.all(np.isfinite(D)) or np.any(D < 0):
-            raise ValueError('region_differences must be finite and >= 0')
+        largest = float(D.max())
+        if not (D.min() >= 0.0 and largest <= _LARGEST_DIFFERENCE):  # NaN fails both
+            raise ValueError(
+                f'region_differences must be finite, >= 0 and at most {_LARGEST_DIFFERENCE:g}'
+            )
         correct = np.asarray(correct_templates)
         if correct.shape != (D.shape[0],) or correct.dtype != bool:
             raise ValueError(
                 f'correct_templates must be ({D.shape[0]},) bool, got {correct.shape} '
                 f'{correct.dtype}'
             )
-        return D, correct
+        return D, correct, largest
 
-    def _frame_terms(self, D: np.ndarray) -> tuple:
-        weighted = D * self._counts  # pixel-weighted per-region sums
-        mean = weighted.mean(axis=0)
-        centred = weighted - mean
-        covariance = (centred.T @ centred) / weighted.shape[0]
-        return weighted, mean, covariance, np.ascontiguousarray(weighted.T, dtype=np.float64)
-
-    def _best_templates(self, terms: tuple, conditions: np.ndarray) -> tuple:
-        """
-        Return each condition's best template and its pixel-weighted difference sum.
-
-        ``conditions``: bool (n, regions). The sums are float64 over the float32 weighted
-        differences, exact in any order, so the C kernel and numpy agree to the bit; ties go
-        to the first template.
-        """
-        region_major = terms[3]
-        if self._kernel is not None and region_major.shape[0] <= _binding.BEST_TEMPLATE_REGIONS:
-            care = np.ascontiguousarray(pack_bits(conditions, self._words))
-            best, best_sum, self._tables = _binding.best_templates(
-                region_major, care, self._tables
+    def _frame_terms(self, D: np.ndarray, largest_difference: float) -> _FrameTerms:
+        templates, regions = D.shape
+        limit = _limit_log2(templates)
+        # Bounds every template's pixel-weighted total (rounding included: see _limit_log2).
+        largest = largest_difference * float(self._counts.max()) * regions
+        if self._steps is not None:
+            region_major, S, G, exponent = self._steps.frame_terms(
+                D, largest=largest, limit_log2=limit
             )
-            return best, best_sum
-        sums = conditions.astype(np.float64) @ region_major  # (n, templates)
+            return _FrameTerms(region_major, S, G, 2.0**exponent)
+        exponent = _exponent(largest, limit)
+        weighted = D * self._counts  # pixel-weighted per-region sums
+        weighted *= np.float32(2.0**exponent)
+        region_major = np.ascontiguousarray(np.rint(weighted, out=weighted).T)
+        S = region_major.sum(axis=1, dtype=np.float64)  # whole numbers below 2**53: exact
+        exact = region_major.astype(np.float64)
+        return _FrameTerms(region_major, S, exact @ exact.T, 2.0**exponent)
+
+    def _best_templates(self, terms: _FrameTerms, conditions: np.ndarray) -> tuple:
+        """
+        Return each condition's best template and its sum (``terms.sums`` units), by numpy.
+
+        ``conditions``: bool (n, regions). The sums are whole numbers below 2**24 in float32,
+        exact in any order, so this and the C kernel agree to the bit; ties go to the first
+        template.
+        """
+        sums = conditions.astype(np.float32) @ terms.region_major  # (n, templates)
         best = np.argmin(sums, axis=1)
-        return best, sums[np.arange(conditions.shape[0]), best]
+        return best, sums[np.arange(conditions.shape[0]), best].astype(np.float64)
+
+    @staticmethod
+    def _mean_and_std(terms: _FrameTerms, conditions: np.ndarray) -> tuple:
+        """
+        Each condition's mean and standard deviation of its sum over the templates.
+
+        c.S and c.G.c are exact; the rest rounds once an operation, as the C kernel does. The
+        variance is at least 1 (one unit of the rounded sums).
+        """
+        cond = conditions.astype(np.float64)
+        templates = terms.region_major.shape[1]
+        mean = (cond @ terms.S) / templates
+        variance = np.sum((cond @ terms.G) * cond, axis=1) / templates - mean * mean
+        return mean, np.sqrt(np.maximum(variance, 1.0))
 
     def _evaluate(
-        self, terms: tuple, conditions: np.ndarray, correct: np.ndarray
+        self, terms: _FrameTerms, care: np.ndarray, correct: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """
-        Return the (matches, correct) flags of each row of ``conditions`` for one frame.
+        Return the (matches, correct) flags of each condition for one frame.
 
-        ``conditions``: bool (n, regions).
+        ``care``: (n, words) uint64 packed conditions (bit r = region r used).
         """
-        weighted, mean, covariance, _ = terms
         p = self.salience_parameters
-        cond = conditions.astype(np.float32)
-        pixels = cond @ self._counts
+        if self._steps is not None:
+            best, matches = self._steps.evaluate(
+                terms, np.ascontiguousarray(care), mode=p.threshold_mode, threshold=p.threshold
+            )
+            return matches.copy(), correct[best]
+        conditions = unpack_bits(care, self.n_bits)
         best, best_sum = self._best_templates(terms, conditions)
-        mean_sum = cond @ mean
+        pixels = conditions.astype(np.float64) @ self._counts.astype(np.float64)
         if p.threshold_mode == 'zscore':
-            std_sum = np.sqrt(np.maximum(np.sum((cond @ covariance) * cond, axis=1), 1e-12))
-            matches = (mean_sum - best_sum) >= p.threshold * std_sum
+            mean, std = self._mean_and_std(terms, conditions)
+            matches = (mean - best_sum) >= p.threshold * std
         elif p.threshold_mode == 'relative':
-            matches = best_sum <= p.threshold * mean_sum
+            mean = (conditions.astype(np.float64) @ terms.S) / terms.region_major.shape[1]
+            matches = best_sum <= p.threshold * mean
         else:
-            matches = best_sum <= p.threshold * pixels
-        matches &= pixels > 0
-        return matches, correct[best]
+            matches = best_sum <= p.threshold * pixels * terms.scale
+        return matches & (pixels > 0), correct[best]
 
     def train(self, region_differences, correct_templates) -> None:
         """
@@ -258,11 +331,10 @@ class SalienceLearner(ClassifierPopulation):
         the frame to each template (patch-std units). ``correct_templates``:
         (templates,) bool, True for the templates of the frame's true place.
         """
-        D, correct = self._check(region_differences, correct_templates)
-        terms = self._frame_terms(D)
+        D, correct, largest = self._check(region_differences, correct_templates)
+        terms = self._frame_terms(D, largest)
         n = self._size
-        conditions = unpack_bits(self._care[:n], self.n_bits)
-        matches, right = self._evaluate(terms, conditions, correct)
+        matches, right = self._evaluate(terms, self._care[:n], correct)
         match = np.flatnonzero(matches)
         in_correct = right[match]
         if match.size < self.salience_parameters.min_match_set:
@@ -288,6 +360,25 @@ class SalienceLearner(ClassifierPopulation):
         rules, weight = rows[keep], fitness[keep]
         if weight.sum() <= 0.0:
             return
+        if self._steps is not None:
+            gain = self._steps.contributions(terms, np.flatnonzero(correct), self._care[rules])
+        else:
+            gain = self._contributions(terms, correct, rules)
+        contribution = (weight @ gain) / weight.sum()
+        self._salience_samples += 1
+        rate = max(
+            2.0 / (self._salience_samples + 1), 1.0 / self.salience_parameters.weight_horizon
+        )
+        self._salience += min(rate, 1.0) * (contribution - self._salience)
+
+    def _contributions(
+        self, terms: _FrameTerms, correct: np.ndarray, rules: np.ndarray
+    ) -> np.ndarray:
+        """
+        Return (rules, regions): each rule's separation with each region less without it.
+
+        0 where the rule without the region has none left (a rule of one region alone).
+        """
         n, regions = rules.size, self.n_bits
         base = unpack_bits(self._care[rules], regions)
         every = np.arange(regions)
@@ -298,28 +389,20 @@ class SalienceLearner(ClassifierPopulation):
         variants = np.concatenate((with_region.reshape(-1, regions), without.reshape(-1, regions)))
         separation = self._separation(terms, correct, variants)
         gain = separation[: n * regions] - separation[n * regions:]
-        usable = without.reshape(-1, regions).any(
-            axis=1
-        )  # a rule of the one region alone has no "without"
-        gain = np.where(usable, gain, 0.0).reshape(n, regions)
-        contribution = (weight @ gain) / weight.sum()
-        self._salience_samples += 1
-        rate = max(
-            2.0 / (self._salience_samples + 1), 1.0 / self.salience_parameters.weight_horizon
-        )
-        self._salience += min(rate, 1.0) * (contribution - self._salience)
+        usable = without.reshape(-1, regions).any(axis=1)
+        return np.where(usable, gain, 0.0).reshape(n, regions)
 
-    def _separation(self, terms: tuple, correct: np.ndarray, conditions: np.ndarray) -> np.ndarray:
+    def _separation(
+        self, terms: _FrameTerms, correct: np.ndarray, conditions: np.ndarray
+    ) -> np.ndarray:
         """
         Return the score of each row of ``conditions``.
 
         Per row: (mean sum - best correct sum) / std sum over templates (higher = better).
         """
-        weighted, mean, covariance, _ = terms
-        cond = conditions.astype(np.float32)
-        sums = weighted[correct] @ cond.T
-        spread = np.sqrt(np.maximum(np.sum((cond @ covariance) * cond, axis=1), 1e-12))
-        return (cond @ mean - sums.min(axis=0)) / spread
+        sums = terms.region_major[:, correct].T @ conditions.astype(np.float32).T
+        mean, std = self._mean_and_std(terms, conditions)
+        return (mean - sums.min(axis=0)) / std
 
     def _cover(self, terms, correct) -> tuple[int, bool, bool]:
         k = int(self.salience_parameters.cover_candidates)
@@ -327,7 +410,7 @@ class SalienceLearner(ClassifierPopulation):
         empty = ~candidates.any(axis=1)
         picks = (self._rng.random(int(empty.sum())) * self.n_bits).astype(np.int64)
         candidates[empty, picks] = True
-        matches, right = self._evaluate(terms, candidates, correct)
+        matches, right = self._evaluate(terms, pack_bits(candidates, self._words), correct)
         good = matches & right
         pick = (
             int(np.argmax(good)) if good.any() else int(np.argmax(matches)) if matches.any() else 0

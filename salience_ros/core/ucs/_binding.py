@@ -72,7 +72,23 @@ _SIGNATURES = {
         ctypes.c_int32,
     ),
     'salience_best_templates': (
-        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer, _pointer, _pointer],
+        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer, _pointer],
+        ctypes.c_int32,
+    ),
+    'salience_frame_terms': (
+        [_pointer, _pointer, _i64, _i64, ctypes.c_double, ctypes.c_int32, _pointer, _pointer,
+         _pointer, _pointer],
+        ctypes.c_int32,
+    ),
+    'salience_evaluate': (
+        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer, _pointer,
+         ctypes.c_double, ctypes.c_int32, ctypes.c_double, _pointer, _pointer, _pointer,
+         _pointer],
+        ctypes.c_int32,
+    ),
+    'salience_contributions': (
+        [_pointer, _i64, _i64, _pointer, _i64, _pointer, _i64, _i64, _pointer, _pointer,
+         _pointer],
         ctypes.c_int32,
     ),
     'salience_ucs_fit': (
@@ -95,36 +111,151 @@ def load_error() -> str:
 
 
 #: Scratch layout of ``salience_best_templates`` (``_matching.c``): regions per lookup table
-#: (GROUP, 64 rows each), templates per tile (TILE), lanes of the running minimum (LANES).
-_GROUP, _TILE, _LANES = 6, 256, 8
+#: (GROUP, 64 rows each), templates per tile (TILE).
+_GROUP, _TILE = 6, 512
+#: Templates per block of ``salience_frame_terms``' Gram matrix.
+_GRAM_BLOCK = 256
 #: The most regions the best-template kernel takes (four tables).
 BEST_TEMPLATE_REGIONS = 4 * _GROUP
+#: Every condition's sum must stay below this for the float32 sums to be exact.
+EXACT_SUM_LIMIT = 2.0 ** 24
 
 
 def best_templates(region_major: np.ndarray, care: np.ndarray, tables=None) -> tuple:
     """
     Return each condition's best template and its sum, by the C kernel, and the tables used.
 
-    ``region_major``: (regions, templates) float64 C-contiguous; ``care``: (conditions, words)
-    uint64 condition bits. ``tables``: scratch of an earlier call to reuse (None: made here).
-    Returns (best int64, best_sum float64, tables); the numpy twin is
+    ``region_major``: (regions, templates) float32 C-contiguous whole numbers whose row sums
+    add up to less than :data:`EXACT_SUM_LIMIT` per template (every sum is then exact);
+    ``care``: (conditions, words) uint64 condition bits. ``tables``: scratch of an earlier call
+    to reuse (None: made here). Returns (best int64, best_sum float64, tables); the numpy twin is
     ``SalienceLearner._best_templates``' own path.
     """
     regions, templates = region_major.shape
     if regions > BEST_TEMPLATE_REGIONS:
         raise ValueError(f'the best-template kernel takes at most {BEST_TEMPLATE_REGIONS} '
                          f'regions, got {regions}')
+    if region_major.dtype != np.float32:
+        raise ValueError(f'region_major must be float32, got {region_major.dtype}')
     rows = -(-regions // _GROUP) * 64 + 1
     if tables is None or tables.shape != (rows, _TILE):
-        tables = np.empty((rows, _TILE), dtype=np.float64)
+        tables = np.empty((rows, _TILE), dtype=np.float32)
     conditions, words = care.shape
-    state = np.empty((conditions, 2 * _LANES), dtype=np.float64)
     best = np.empty(conditions, dtype=np.int64)
     best_sum = np.empty(conditions, dtype=np.float64)
     library().salience_best_templates(
         address(region_major), templates, regions, address(care), conditions, words,
-        address(tables), address(state), address(best), address(best_sum))
+        address(tables), address(best), address(best_sum))
     return best, best_sum, tables
+
+
+#: ``salience_evaluate``'s threshold modes.
+EVALUATE_MODES = {'zscore': 0, 'relative': 1, 'absolute': 2}
+
+
+class SalienceKernels:
+    """
+    The salience learner's C steps (``_salience_steps.c``, ``_matching.c``) and their buffers.
+
+    Reused frame to frame.
+
+    ``counts``: pixels per region (at most :data:`BEST_TEMPLATE_REGIONS` regions). What a call
+    returns is a view of these buffers: valid until the next call of the same step. The numpy
+    twins are ``SalienceLearner._frame_terms``, ``._evaluate`` and ``._contributions``.
+    """
+
+    def __init__(self, counts: np.ndarray) -> None:
+        regions = int(np.size(counts))
+        if regions > BEST_TEMPLATE_REGIONS:
+            raise ValueError(f'the salience kernels take at most {BEST_TEMPLATE_REGIONS} '
+                             f'regions, got {regions}')
+        self.regions = regions
+        self._library = library()
+        self._counts = np.ascontiguousarray(counts, dtype=np.float32)
+        self._tables = np.empty((-(-regions // _GROUP) * 64 + 1, _TILE), dtype=np.float32)
+        self._rows = np.empty((-(-regions // 3) * 3 + regions // 2 + 1, _GRAM_BLOCK), np.float64)
+        self._S = np.empty(regions, dtype=np.float64)
+        self._G = np.empty((regions, regions), dtype=np.float64)
+        self._at = {name: address(getattr(self, '_' + name))
+                    for name in ('counts', 'tables', 'rows', 'S', 'G')}
+        self._region_major = np.empty((regions, 0), dtype=np.float32)
+        self._grow(0)
+
+    def _grow(self, conditions: int) -> None:
+        size = max(64, 2 * conditions)
+        self._best = np.empty(size, dtype=np.int64)
+        self._best_sum = np.empty(size, dtype=np.float64)
+        self._matches = np.empty(size, dtype=np.bool_)
+        self._gain = np.empty(size * self.regions, dtype=np.float64)
+        self._at.update({name: address(getattr(self, '_' + name))
+                         for name in ('best', 'best_sum', 'matches', 'gain')})
+
+    def frame_terms(self, differences: np.ndarray, *, largest: float, limit_log2: int) -> tuple:
+        """
+        Return one frame's rounded region-major sums, S, G and the exponent of their scale.
+
+        ``differences``: (templates, regions) float32 C-contiguous, finite and >= 0;
+        ``largest``: a bound on every template's pixel-weighted total.
+        """
+        templates = differences.shape[0]
+        if self._region_major.shape[1] != templates:
+            self._region_major = np.empty((self.regions, templates), dtype=np.float32)
+            self._at['region_major'] = address(self._region_major)
+        at = self._at
+        exponent = self._library.salience_frame_terms(
+            address(differences), at['counts'], templates, self.regions, float(largest),
+            int(limit_log2), at['region_major'], at['S'], at['G'], at['rows'])
+        return self._region_major, self._S, self._G, int(exponent)
+
+    def _terms_at(self, terms) -> tuple:
+        """Return the addresses of a frame's (region_major, S, G): cached for these buffers."""
+        region_major, S, G = terms.region_major, terms.S, terms.G
+        if region_major is self._region_major and S is self._S and G is self._G:
+            return self._at['region_major'], self._at['S'], self._at['G']
+        regions = self.regions
+        if (region_major.dtype != np.float32 or region_major.shape[0] != regions
+                or S.shape != (regions,) or G.shape != (regions, regions)
+                or S.dtype != np.float64 or G.dtype != np.float64):
+            raise ValueError('terms do not fit these kernels')
+        return address(region_major), address(S), address(G)
+
+    def evaluate(self, terms, care: np.ndarray, *, mode: str, threshold: float) -> tuple:
+        """
+        Return each condition's best template and whether it matches.
+
+        ``terms``: a frame's (``region_major``, ``S``, ``G``, ``scale``), as :meth:`frame_terms`
+        gives them; ``care``: (conditions, words) uint64 C-contiguous condition bits.
+        """
+        conditions, words = care.shape
+        if conditions > self._best.size:
+            self._grow(conditions)
+        at = self._at
+        region_major, S, G = self._terms_at(terms)
+        self._library.salience_evaluate(
+            region_major, terms.region_major.shape[1], self.regions, address(care),
+            conditions, words, S, G, at['counts'], float(terms.scale),
+            EVALUATE_MODES[mode], float(threshold), at['tables'], at['best'], at['best_sum'],
+            at['matches'])
+        return self._best[:conditions], self._matches[:conditions]
+
+    def contributions(self, terms, correct: np.ndarray, care: np.ndarray) -> np.ndarray:
+        """
+        Return (rules, regions): each rule's separation with each region less without it.
+
+        ``terms`` as :meth:`evaluate`; ``correct``: int64 indices of the frame's correct
+        templates; ``care``: (rules, words) uint64 condition bits.
+        """
+        correct = np.ascontiguousarray(correct, dtype=np.int64)
+        care = np.ascontiguousarray(care, dtype=np.uint64)
+        rules, words = care.shape
+        if rules > self._best.size:
+            self._grow(rules)
+        at = self._at
+        region_major, S, G = self._terms_at(terms)
+        self._library.salience_contributions(
+            region_major, terms.region_major.shape[1], self.regions, address(correct),
+            correct.size, address(care), rules, words, S, G, at['gain'])
+        return self._gain[: rules * self.regions].reshape(rules, self.regions)
 
 
 def address(array: np.ndarray) -> int:

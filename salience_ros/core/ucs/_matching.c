@@ -14,11 +14,13 @@
 
 /* The salience learner's matching step (salience.SalienceLearner._best_templates): for each
  * condition (a set of regions), the template whose summed region differences over the set are
- * least. Part of the ucs kernels' shared object. Sums are float64 over float32 inputs, so they
- * are exact in any order (unless the inputs span more than 2**24 in magnitude) and equal numpy's
- * matrix product; ties go to the first template, as numpy's argmin. Each condition's sum is
- * three lookups per template: the partial sums of its regions in each group of six, tabled per
- * frame for the groups' masks in use. */
+ * least. Part of the ucs kernels' shared object. The inputs are whole numbers in float32 and
+ * every condition's sum is below 2**24 (the learner scales them so), so every sum is exact in
+ * any order and equals numpy's float32 matrix product; ties go to the first template, as
+ * numpy's argmin. Each condition's sum is at most four lookups per template: the partial sums of
+ * its regions in each group of six, tabled per tile of templates for the groups' masks in use.
+ * A tile's least sum is found first; only a tile that beats the condition's best so far is
+ * scanned again for the first template that has it. */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -31,132 +33,152 @@
 #define SALIENCE_CLONES
 #endif
 
-#define LANES 8
 #define GROUP 6    /* regions per lookup table: 64 rows of partial sums */
-#define TILE 256   /* templates per tile: a tile's tables stay in the L2 cache */
+#define TILE 512   /* templates per tile: a tile's tables stay in the L2 cache */
 
 /* Row m of a group's table over one tile (the sum of its regions in m): row m without its
  * highest bit plus that region, each row one pass of adds, built once per tile. */
 SALIENCE_CLONES
-static const double *build_row(double *table, const double *weighted, int64_t templates,
-                               int64_t width, uint64_t m, uint8_t *built, const double *zero) {
-    double *row = table + (int64_t)m * TILE;
+static const float *build_row(float *table, const float *region_major, int64_t templates,
+                              int64_t width, uint64_t m, uint8_t *built, const float *zero) {
+    float *row = table + (int64_t)m * TILE;
     if (built[m]) return row;
     int high = 63 - __builtin_clzll(m);
     uint64_t rest = m & ~((uint64_t)1 << high);
-    const double *base =
-        rest ? build_row(table, weighted, templates, width, rest, built, zero) : zero;
-    const double *w = weighted + (int64_t)high * templates;
+    const float *base =
+        rest ? build_row(table, region_major, templates, width, rest, built, zero) : zero;
+    const float *w = region_major + (int64_t)high * templates;
     for (int64_t t = 0; t < width; t++) row[t] = base[t] + w[t];
     built[m] = 1;
     return row;
 }
 
-/* Lane-parallel running minimum of a[t] + b[t] + c[t] + d[t] over one tile's whole lanes;
- * arguments kept as doubles so the compare and both blends vectorise together. */
-static void tile_minimum_portable(const double *a, const double *b, const double *c,
-                                  const double *d, int64_t width, double offset,
-                                  double *lane_min, double *lane_arg) {
-    for (int64_t t = 0; t + LANES <= width; t += LANES)
-        for (int l = 0; l < LANES; l++) {
-            double s = ((a[t + l] + b[t + l]) + c[t + l]) + d[t + l];
-            if (s < lane_min[l]) { lane_min[l] = s; lane_arg[l] = offset + (double)(t + l); }
-        }
+static float tile_least_portable(const float *a, const float *b, const float *c,
+                                 const float *d, int64_t width) {
+    float least = INFINITY;
+    for (int64_t t = 0; t < width; t++) {
+        float s = ((a[t] + b[t]) + c[t]) + (d ? d[t] : 0.0f);
+        least = s < least ? s : least;
+    }
+    return least;
+}
+
+static int64_t first_equal_portable(const float *a, const float *b, const float *c,
+                                    const float *d, int64_t width, float value) {
+    for (int64_t t = 0; t < width; t++)
+        if (((a[t] + b[t]) + c[t]) + (d ? d[t] : 0.0f) == value) return t;
+    return 0;
 }
 
 #if defined(SALIENCE_X86)
+#define SUM8(t) (d ? _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(a + (t)), \
+    _mm256_loadu_ps(b + (t))), _mm256_loadu_ps(c + (t))), _mm256_loadu_ps(d + (t))) \
+    : _mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(a + (t)), _mm256_loadu_ps(b + (t))), \
+    _mm256_loadu_ps(c + (t))))
+
+/* Four independent running minima of eight lanes each, then the rest one by one. */
 __attribute__((target("avx2")))
-static void tile_minimum_avx2(const double *a, const double *b, const double *c,
-                              const double *d, int64_t width, double offset,
-                              double *lane_min, double *lane_arg) {
-    __m256d low0 = _mm256_loadu_pd(lane_min), low1 = _mm256_loadu_pd(lane_min + 4);
-    __m256d at0 = _mm256_loadu_pd(lane_arg), at1 = _mm256_loadu_pd(lane_arg + 4);
-    __m256d here0 = _mm256_setr_pd(offset, offset + 1.0, offset + 2.0, offset + 3.0);
-    __m256d four = _mm256_set1_pd(4.0), eight = _mm256_set1_pd(8.0);
-    __m256d here1 = _mm256_add_pd(here0, four);
-    for (int64_t t = 0; t + LANES <= width; t += LANES) {
-        __m256d s0 = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(_mm256_loadu_pd(a + t),
-            _mm256_loadu_pd(b + t)), _mm256_loadu_pd(c + t)), _mm256_loadu_pd(d + t));
-        __m256d s1 = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(_mm256_loadu_pd(a + t + 4),
-            _mm256_loadu_pd(b + t + 4)), _mm256_loadu_pd(c + t + 4)), _mm256_loadu_pd(d + t + 4));
-        __m256d less0 = _mm256_cmp_pd(s0, low0, _CMP_LT_OQ);
-        __m256d less1 = _mm256_cmp_pd(s1, low1, _CMP_LT_OQ);
-        low0 = _mm256_blendv_pd(low0, s0, less0);
-        low1 = _mm256_blendv_pd(low1, s1, less1);
-        at0 = _mm256_blendv_pd(at0, here0, less0);
-        at1 = _mm256_blendv_pd(at1, here1, less1);
-        here0 = _mm256_add_pd(here0, eight);
-        here1 = _mm256_add_pd(here1, eight);
+static float tile_least_avx2(const float *a, const float *b, const float *c, const float *d,
+                             int64_t width) {
+    __m256 m0 = _mm256_set1_ps(INFINITY), m1 = m0, m2 = m0, m3 = m0;
+    int64_t t = 0;
+    for (; t + 32 <= width; t += 32) {
+        m0 = _mm256_min_ps(m0, SUM8(t));
+        m1 = _mm256_min_ps(m1, SUM8(t + 8));
+        m2 = _mm256_min_ps(m2, SUM8(t + 16));
+        m3 = _mm256_min_ps(m3, SUM8(t + 24));
     }
-    _mm256_storeu_pd(lane_min, low0); _mm256_storeu_pd(lane_min + 4, low1);
-    _mm256_storeu_pd(lane_arg, at0); _mm256_storeu_pd(lane_arg + 4, at1);
+    for (; t + 8 <= width; t += 8) m0 = _mm256_min_ps(m0, SUM8(t));
+    __m256 m = _mm256_min_ps(_mm256_min_ps(m0, m1), _mm256_min_ps(m2, m3));
+    __m128 h = _mm_min_ps(_mm256_castps256_ps128(m), _mm256_extractf128_ps(m, 1));
+    h = _mm_min_ps(h, _mm_movehl_ps(h, h));
+    h = _mm_min_ss(h, _mm_shuffle_ps(h, h, 1));
+    float least = _mm_cvtss_f32(h);
+    for (; t < width; t++) {
+        float s = ((a[t] + b[t]) + c[t]) + (d ? d[t] : 0.0f);
+        least = s < least ? s : least;
+    }
+    return least;
 }
+
+__attribute__((target("avx2")))
+static int64_t first_equal_avx2(const float *a, const float *b, const float *c, const float *d,
+                                int64_t width, float value) {
+    __m256 v = _mm256_set1_ps(value);
+    int64_t t = 0;
+    for (; t + 8 <= width; t += 8) {
+        int hits = _mm256_movemask_ps(_mm256_cmp_ps(SUM8(t), v, _CMP_EQ_OQ));
+        if (hits) return t + __builtin_ctz((unsigned)hits);
+    }
+    for (; t < width; t++)
+        if (((a[t] + b[t]) + c[t]) + (d ? d[t] : 0.0f) == value) return t;
+    return 0;
+}
+
 #endif
 
-/* Lane-parallel running minimum of a[t] + b[t] + c[t] + d[t] over one tile's whole lanes
- * (lane l sees templates l, l + 8, ...; the first of equal sums stays). */
-static void tile_minimum(const double *a, const double *b, const double *c, const double *d,
-                         int64_t width, double offset, double *lane_min, double *lane_arg) {
+/* 1 when this processor runs AVX2 (AVX-512 was slower here: measured). */
+static int avx2_in_use(void) {
 #if defined(SALIENCE_X86)
     static int avx2 = -1;
     if (avx2 < 0) avx2 = __builtin_cpu_supports("avx2") ? 1 : 0;
-    if (avx2) { tile_minimum_avx2(a, b, c, d, width, offset, lane_min, lane_arg); return; }
+    return avx2;
+#else
+    return 0;
 #endif
-    tile_minimum_portable(a, b, c, d, width, offset, lane_min, lane_arg);
 }
 
-/* weighted: regions x templates (row r = region r's differences to every template);
- * care: conditions x words bits (bit r = region r used); best, best_sum: per condition.
- * tables: (ceil(regions / 6) * 64 + 1) x 256 scratch (a tile's tables, the last row zeros);
- * state: conditions x 16 scratch (lane minima and their templates). At most 24 regions (four
- * groups); returns 0, or -1 when there are more. */
-int32_t salience_best_templates(const double *weighted, int64_t templates, int64_t regions,
+/* The least of a[t] + b[t] + c[t] + d[t] over one tile. */
+static float tile_least(const float *a, const float *b, const float *c, const float *d,
+                        int64_t width) {
+#if defined(SALIENCE_X86)
+    if (avx2_in_use()) return tile_least_avx2(a, b, c, d, width);
+#endif
+    return tile_least_portable(a, b, c, d, width);
+}
+
+/* The first t of one tile whose a[t] + b[t] + c[t] + d[t] is value. */
+static int64_t first_equal(const float *a, const float *b, const float *c, const float *d,
+                           int64_t width, float value) {
+#if defined(SALIENCE_X86)
+    if (avx2_in_use()) return first_equal_avx2(a, b, c, d, width, value);
+#endif
+    return first_equal_portable(a, b, c, d, width, value);
+}
+
+/* region_major: regions x templates whole numbers (row r = region r's differences to every
+ * template), each condition's sum below 2**24; care: conditions x words bits (bit r = region r
+ * used); best, best_sum: per condition (the first least template and its sum). tables:
+ * (ceil(regions / 6) * 64 + 1) x 512 floats of scratch (a tile's tables, the last row zeros).
+ * At most 24 regions (four groups); returns 0, or -1 when there are more. */
+int32_t salience_best_templates(const float *region_major, int64_t templates, int64_t regions,
                                 const uint64_t *care, int64_t conditions, int64_t words,
-                                double *tables, double *state, int64_t *best, double *best_sum) {
+                                float *tables, int64_t *best, double *best_sum) {
     int64_t groups = (regions + GROUP - 1) / GROUP;
     if (groups > 4) return -1;
-    double *zero = tables + groups * 64 * TILE;
-    for (int64_t t = 0; t < TILE; t++) zero[t] = 0.0;
-    for (int64_t i = 0; i < conditions; i++)
-        for (int l = 0; l < LANES; l++) { state[i * 2 * LANES + l] = INFINITY; state[i * 2 * LANES + LANES + l] = -1.0; }
-    for (int64_t i = 0; i < conditions; i++) { best[i] = -1; best_sum[i] = INFINITY; }
-    int64_t whole = templates - templates % LANES;  /* the rest is scanned one by one */
-    for (int64_t start = 0; start < whole; start += TILE) {
-        int64_t width = whole - start < TILE ? whole - start : TILE;
+    float *zero = tables + groups * 64 * TILE;
+    for (int64_t t = 0; t < TILE; t++) zero[t] = 0.0f;
+    for (int64_t i = 0; i < conditions; i++) { best[i] = 0; best_sum[i] = INFINITY; }
+    for (int64_t start = 0; start < templates; start += TILE) {
+        int64_t width = templates - start < TILE ? templates - start : TILE;
         uint8_t built[4][64];
         memset(built, 0, sizeof(built));
         for (int64_t i = 0; i < conditions; i++) {
-            const double *rows[4] = {zero, zero, zero, zero};
+            const float *rows[4] = {zero, zero, zero, groups > 3 ? zero : NULL};
+            uint64_t used = care[i * words] & ((~(uint64_t)0) >> (64 - regions));  /* <= 24 */
             for (int64_t g = 0; g < groups; g++) {
-                int64_t first = g * GROUP, bits = regions - first < GROUP ? regions - first : GROUP;
-                uint64_t m = 0;
-                for (int64_t k = 0; k < bits; k++) {
-                    int64_t r = first + k;
-                    m |= ((care[i * words + (r >> 6)] >> (r & 63)) & 1) << k;
-                }
-                if (m) rows[g] = build_row(tables + g * 64 * TILE, weighted + first * templates + start,
+                uint64_t m = (used >> (g * GROUP)) & 63;
+                if (m) rows[g] = build_row(tables + g * 64 * TILE,
+                                           region_major + g * GROUP * templates + start,
                                            templates, width, m, built[g], zero);
             }
-            double *lane = state + i * 2 * LANES;
-            tile_minimum(rows[0], rows[1], rows[2], rows[3], width, (double)start, lane, lane + LANES);
-        }
-    }
-    for (int64_t i = 0; i < conditions; i++) {
-        const double *lane_min = state + i * 2 * LANES, *lane_arg = lane_min + LANES;
-        double minimum = INFINITY, arg = -1.0;
-        for (int l = 0; l < LANES; l++)
-            if (lane_arg[l] >= 0.0 && (lane_min[l] < minimum || (lane_min[l] == minimum && lane_arg[l] < arg))) {
-                minimum = lane_min[l];
-                arg = lane_arg[l];
+            float least = tile_least(rows[0], rows[1], rows[2], rows[3], width);
+            if ((double)least < best_sum[i]) {  /* strictly: an earlier tile keeps a tie */
+                int64_t at = first_equal(rows[0], rows[1], rows[2], rows[3], width, least);
+                best[i] = start + at;
+                best_sum[i] = (double)least;
             }
-        for (int64_t t = whole; t < templates; t++) {  /* later than every lane's: strictly less */
-            double sum = 0.0;
-            for (int64_t r = 0; r < regions; r++)
-                if ((care[i * words + (r >> 6)] >> (r & 63)) & 1) sum += weighted[r * templates + t];
-            if (sum < minimum) { minimum = sum; arg = (double)t; }
         }
-        best[i] = arg < 0.0 ? 0 : (int64_t)arg;
-        best_sum[i] = minimum;
     }
     return 0;
 }

@@ -19,6 +19,7 @@ import pytest
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.salience import SalienceLearner, SalienceParameters
 from salience_ros.core.ucs import kernels_available, multiplexer, UCS, UCSParameters
+from salience_ros.core.ucs.population import pack_bits
 
 pytestmark = pytest.mark.skipif(
     bool(kernels_available()), reason=f'UCS kernels not built: {kernels_available()}'
@@ -119,3 +120,70 @@ def test_the_salience_learner_learns_the_same_on_either_backend(mode, threshold)
 def test_an_unknown_backend_is_refused_naming_the_choices():
     with pytest.raises(ValueError, match="backend must be one of auto, c, numpy, got 'fast'"):
         UCS(11, 2, backend='fast')
+
+
+def _learner_pair(grid, **parameters):
+    return [
+        SalienceLearner(grid, parameters=SalienceParameters(**parameters), seed=3, backend=b)
+        for b in ('numpy', 'c')
+    ]
+
+
+@pytest.mark.parametrize(
+    'rows, cols, templates, magnitude',
+    [
+        (3, 6, 1031, 1.0),  # tiles and lanes with remainders
+        (4, 6, 7, 1.0),  # 24 regions: four lookup tables; fewer templates than a lane
+        (1, 5, 600, 1e-30),  # one table; tiny differences: the scale is large
+        (3, 6, 1, 1e25),  # one template; huge differences: the scale is small
+    ],
+)
+def test_the_salience_frame_steps_agree_with_their_numpy_twins_to_the_bit(
+    rows, cols, templates, magnitude
+):
+    grid = RegionGrid(30, 60, rows=rows, cols=cols)
+    rng = np.random.default_rng(templates)
+    D = (rng.random((templates, grid.size)) * magnitude).astype(np.float32)
+    D[templates // 2] = D[0]  # a tie: the first of equal templates wins
+    D[:, 0] = 0.0  # a region that never differs
+    correct = np.zeros(templates, dtype=bool)
+    correct[templates // 3:templates // 3 + 3] = True
+    care = rng.random((300, grid.size)) < 0.5
+    care[0] = False  # a condition of no region
+    care[1] = True
+    reference, fast = _learner_pair(grid)
+    assert fast._steps is not None and reference._steps is None
+    largest = float(D.max())
+    numpy_terms, c_terms = (learner._frame_terms(D, largest) for learner in (reference, fast))
+    for a, b in zip(numpy_terms, c_terms):
+        assert np.array_equal(a, b)
+    assert c_terms.region_major.max() < 2**24 and np.all(c_terms.region_major % 1 == 0)
+    packed = pack_bits(care, reference._words)
+    numpy_flags, c_flags = (
+        learner._evaluate(terms, packed, correct)
+        for learner, terms in ((reference, numpy_terms), (fast, c_terms))
+    )
+    for numpy_flag, c_flag in zip(numpy_flags, c_flags):
+        assert np.array_equal(numpy_flag, c_flag)
+    assert not c_flags[0][0]
+    for mode, threshold in (('relative', 0.9), ('absolute', 0.5 * magnitude)):
+        pair = _learner_pair(grid, threshold_mode=mode, threshold=threshold)
+        flags = [learner._evaluate(pair[0]._frame_terms(D, largest), packed, correct)
+                 for learner in pair]
+        assert np.array_equal(flags[0][0], flags[1][0]), mode
+    fast._care[: len(care)] = reference._care[: len(care)] = packed[: fast._care.shape[0]]
+    rules = np.arange(8)
+    np.testing.assert_array_equal(
+        reference._contributions(numpy_terms, correct, rules),
+        fast._steps.contributions(c_terms, np.flatnonzero(correct), fast._care[rules]),
+    )
+
+
+def test_the_salience_learner_refuses_differences_that_could_overflow():
+    learner = SalienceLearner(RegionGrid(30, 60, rows=3, cols=6))
+    correct = np.ones(4, dtype=bool)
+    for bad in (np.inf, np.nan, 1e31, -1.0):
+        D = np.ones((4, 18), dtype=np.float32)
+        D[2, 5] = bad
+        with pytest.raises(ValueError, match='finite, >= 0 and at most 1e'):
+            learner.train(D, correct)
