@@ -52,6 +52,7 @@ setup(
         Extension(
             'salience_ros.core.seqslam._kernels',
             ['salience_ros/core/seqslam/_kernels.c'],
+            depends=['salience_ros/core/_simd.h'],
             define_macros=[('SALIENCE_PYTHON_MODULE', '1')],
             extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno'],
             optional=True,
@@ -63,6 +64,7 @@ setup(
                 'salience_ros/core/ucs/_matching.c',
                 'salience_ros/core/ucs/_salience_steps.c',
             ],
+            depends=['salience_ros/core/_simd.h'],
             define_macros=[('SALIENCE_PYTHON_MODULE', '1')],
             extra_compile_args=['-O3', '-ffp-contract=off', '-fno-math-errno'],
             libraries=['m'],

@@ -252,7 +252,8 @@ class GuardDecision:
 
     ``mask``: the deployed mask (float32, max 1); ``alpha``: its blend factor (0 = the mask
     in force kept); ``baseline``: the in-force mask's validation figures; ``tried``: (alpha,
-    figures) of every blend; ``reason``: one line for the log.
+    figures) of every blend; ``reason``: one line for the log; ``winner``: the blend that won on
+    validation (0: none); ``alpha`` is smaller when ``max_step`` held the push back.
     """
 
     mask: np.ndarray
@@ -260,6 +261,7 @@ class GuardDecision:
     baseline: Summary
     tried: tuple[tuple[float, Summary], ...]
     reason: str
+    winner: float = 0.0
 
     @property
     def changed(self) -> bool:
@@ -417,7 +419,9 @@ def decide(
         reason = (
             f'no blend beats the mask in force by {required:.3g} on validation ({base_text}): kept'
         )
-    return GuardDecision(mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason)
+    return GuardDecision(
+        mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason, winner=winner
+    )
 
 
 # -- the plain baseline ------------------------------------------------------------------------

@@ -198,11 +198,16 @@ class GuardResult:
     def line(self, *, margin: float, iterations: int) -> str:
         """Return the evaluation as one log line."""
         base, (alpha, best) = self.decision.baseline, self.best
-        verdict = (
-            f'pushing blend {self.decision.alpha:.3g}'
-            if self.decision.changed
-            else f'kept the mask in force (no blend beats it by {margin:g})'
-        )
+        if self.decision.changed:
+            verdict = f'pushing blend {self.decision.alpha:.3g}'
+        elif self.decision.winner > 0.0:
+            verdict = (
+                f'kept the mask in force (blend {self.decision.winner:.3g} wins but moves it '
+                'further than max_mask_step, and no smaller step is as good)'
+            )
+        else:
+            verdict = f'kept the mask in force (no blend beats it by {margin:g})'
+
         return (
             f'mask push guard on {self.frames} validation frames: in force '
             f'{figures_text(base)}, best blend {alpha:.3g} {figures_text(best)} -> '

@@ -42,6 +42,7 @@ latest accepted query, lifetime forever, one id per namespace (each array replac
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from collections import deque
 
 from geometry_msgs.msg import Point, PoseStamped, PoseWithCovarianceStamped
@@ -172,6 +173,7 @@ class MatchOutputs:
         )  # (template, stamp) without a pose
         self._lines: deque[tuple[int, int]] = deque(maxlen=MATCH_LINES)  # (query stamp, template)
         self._latest: tuple[object, int] | None = None  # (query stamp, template)
+        self._unplaced: list[int] = []  # sorted query stamps drawn as pins when last published
         self._changed = False
         self.published = {'pose': 0, 'image': 0, 'markers': 0}
         self._bad_poses = ThrottledWarnings(node.get_logger())
@@ -239,8 +241,12 @@ class MatchOutputs:
                 lambda count, error=error: f'skipped pose message ({count} so far): {error}',
             )
             return
-        self._buffer.add_pose(stamp_ns(message.header), pose, frame_id)
+        stamp = stamp_ns(message.header)
+        self._buffer.add_pose(stamp, pose, frame_id)
         newest, tolerance = self._buffer.newest, self._buffer.tolerance_ns
+        k = bisect_left(self._unplaced, stamp - tolerance)
+        if k < len(self._unplaced) and self._unplaced[k] <= stamp + tolerance:
+            self._changed = True  # a query's pose came after its match: draw its segment
         waiting = [
             (i, s) for i, s in self._pending if not self._pair(i, s) and s + tolerance >= newest
         ]
@@ -280,12 +286,15 @@ class MatchOutputs:
         frame_id = frame_ids[int(np.argmax(known))]
         positions = self.poses.poses()[:, :3]
         positions[np.array([f != frame_id for f in frame_ids], dtype=bool)] = np.nan
-        lines = []
+        lines, self._unplaced = [], []
         for query_stamp, template in self._lines:
             query = self._buffer.lookup_pose(query_stamp)
             lines.append(
                 (query[0][:3] if query is not None and query[1] == frame_id else None, template)
             )
+            if query is None:
+                self._unplaced.append(query_stamp)
+        self._unplaced.sort()
         stamp, latest = self._latest if self._latest is not None else (Header().stamp, None)
         self._markers_publisher.publish(
             markers_message(positions, lines, frame_id=frame_id, stamp=stamp, latest=latest)

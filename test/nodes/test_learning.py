@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from salience_ros.core.evaluation import Summary
 from salience_ros.core.guard import (
     BLEND_STEPS,
     choose_mask,
@@ -304,3 +305,22 @@ def test_in_map_mode_every_frame_is_a_template_and_a_query_meets_what_its_matche
     assert experience.train(rate=1e6, tolerance_m=1.0, slice_seconds=0.2, backlog_seconds=1.0) > 0
     with pytest.raises(ValueError, match='before the first frame'):
         experience.use_map(exclude_recent=10)
+
+
+def test_the_guard_line_says_when_the_step_limit_kept_a_winning_blend_back():
+    learned = np.linspace(0.0, 1.0, 18).astype(np.float32)
+
+    def far_only(mask):  # only the far blend gains; the steps within the limit lose
+        moved = 1.0 - float(mask[0])
+        return Summary(0.5, 0.9 if moved > 0.5 else 0.69 if moved > 0 else 0.7, 0.8, 100)
+
+    held_back = choose_mask(learned, far_only, max_step=0.05)
+    line = GuardResult(held_back, 200, 0.1, 0.2).line(margin=0.005, iterations=10)
+    assert not held_back.changed and held_back.winner > 0.5
+    assert (
+        f'kept the mask in force (blend {held_back.winner:.3g} wins but moves it further than '
+        'max_mask_step' in line
+    )
+    nothing = choose_mask(learned, lambda mask: Summary(0.5, 0.7, 0.8, 100), max_step=0.05)
+    line = GuardResult(nothing, 200, 0.1, 0.2).line(margin=0.005, iterations=10)
+    assert 'kept the mask in force (no blend beats it by 0.005)' in line

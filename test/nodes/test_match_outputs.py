@@ -184,14 +184,22 @@ def test_template_poses_give_match_poses_image_and_markers_and_survive_the_map(
         found = [m for m in array.markers if m.ns == 'matches']
         return found[0] if found else None
 
-    assert probe.spin_until(
-        lambda: (
-            markers
-            and matches_marker(markers[-1]) is not None
-            and len(matches_marker(markers[-1]).points) == 2 * len(with_pose)
-        ),
-        5.0,
-    )
+    expected = []
+    for match in with_pose:
+        query, template = int(match.point.z), int(match.point.x)
+        expected += [_query_position(query), _template_pose(template)[:3]]
+
+    def drawn(array):
+        found = matches_marker(array)
+        return [(p.x, p.y, p.z) for p in found.points] if found is not None else []
+
+    # A query's pose comes after its frame here: its segment is a pin until the pose arrives,
+    # and the markers are drawn again then.
+    def settled():
+        points = drawn(markers[-1]) if markers else []
+        return len(points) == len(expected) and np.allclose(points, expected, atol=1e-6)
+
+    assert probe.spin_until(settled, 5.0), (drawn(markers[-1]) if markers else None, expected)
     latest = {m.ns: m for m in markers[-1].markers}
     assert sorted(latest) == ['match', 'matches', 'trajectory']
     assert {(m.id, m.header.frame_id, m.action) for m in latest.values()} == {

@@ -24,13 +24,7 @@
  */
 #include <stdint.h>
 
-#if defined(__GNUC__) && defined(__x86_64__)
-#include <immintrin.h>
-#define SALIENCE_X86 1
-#define SALIENCE_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SALIENCE_CLONES
-#endif
+#include "../_simd.h"
 
 /* Weighted total of one template's region sums, in a fixed order shared by all paths. */
 static inline float weigh(const int32_t *sums, const float *weights, int32_t regions) {

@@ -207,6 +207,12 @@ class SalienceKernels:
             int(limit_log2), at['region_major'], at['S'], at['G'], at['rows'])
         return self._region_major, self._S, self._G, int(exponent)
 
+    def _prepare(self, terms, rows: int) -> tuple:
+        """Make room for ``rows`` results; return (templates, region_major, S, G addresses)."""
+        if rows > self._best.size:
+            self._grow(rows)
+        return (terms.region_major.shape[1], *self._terms_at(terms))
+
     def _terms_at(self, terms) -> tuple:
         """Return the addresses of a frame's (region_major, S, G): cached for these buffers."""
         region_major, S, G = terms.region_major, terms.S, terms.G
@@ -227,12 +233,10 @@ class SalienceKernels:
         gives them; ``care``: (conditions, words) uint64 C-contiguous condition bits.
         """
         conditions, words = care.shape
-        if conditions > self._best.size:
-            self._grow(conditions)
+        templates, region_major, S, G = self._prepare(terms, conditions)
         at = self._at
-        region_major, S, G = self._terms_at(terms)
         self._library.salience_evaluate(
-            region_major, terms.region_major.shape[1], self.regions, address(care),
+            region_major, templates, self.regions, address(care),
             conditions, words, S, G, at['counts'], float(terms.scale),
             EVALUATE_MODES[mode], float(threshold), at['tables'], at['best'], at['best_sum'],
             at['matches'])
@@ -248,13 +252,10 @@ class SalienceKernels:
         correct = np.ascontiguousarray(correct, dtype=np.int64)
         care = np.ascontiguousarray(care, dtype=np.uint64)
         rules, words = care.shape
-        if rules > self._best.size:
-            self._grow(rules)
-        at = self._at
-        region_major, S, G = self._terms_at(terms)
+        templates, region_major, S, G = self._prepare(terms, rules)
         self._library.salience_contributions(
-            region_major, terms.region_major.shape[1], self.regions, address(correct),
-            correct.size, address(care), rules, words, S, G, at['gain'])
+            region_major, templates, self.regions, address(correct), correct.size,
+            address(care), rules, words, S, G, self._at['gain'])
         return self._gain[: rules * self.regions].reshape(rules, self.regions)
 
 

@@ -25,13 +25,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#if defined(__GNUC__) && defined(__x86_64__)
-#include <immintrin.h>
-#define SALIENCE_X86 1
-#define SALIENCE_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SALIENCE_CLONES
-#endif
+#include "../_simd.h"
 
 #define GROUP 6    /* regions per lookup table: 64 rows of partial sums */
 #define TILE 512   /* templates per tile: a tile's tables stay in the L2 cache */

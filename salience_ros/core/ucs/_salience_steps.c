@@ -21,13 +21,7 @@
 #include <math.h>
 #include <stdint.h>
 
-#if defined(__GNUC__) && defined(__x86_64__)
-#include <immintrin.h>
-#define SALIENCE_X86 1
-#define SALIENCE_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SALIENCE_CLONES
-#endif
+#include "../_simd.h"
 
 int32_t salience_best_templates(const float *region_major, int64_t templates, int64_t regions,
                                 const uint64_t *care, int64_t conditions, int64_t words,

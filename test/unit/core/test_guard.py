@@ -167,6 +167,8 @@ def test_a_step_limit_bounds_the_change_of_every_push():
 
     kept = choose_mask(learned, worse, max_step=0.05)
     assert not kept.changed and 'no smaller step' in kept.reason
+    assert kept.winner > 0.5 and free.winner == 1.0 and limited.winner == 1.0
+    assert choose_mask(learned, lambda mask: Summary(0.5, 0.7, 0.8, 100)).winner == 0.0
 
 
 def test_discriminability_weights_a_pure_noise_region_down():
