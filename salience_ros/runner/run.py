@@ -40,6 +40,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
+import shutil
 import sys
 import time
 
@@ -437,15 +438,8 @@ def run_graph(
             raise RunRefused(str(error)) from None
         try:
             return _run_on_domain(
-                plan,
-                domain,
-                source,
-                rate=rate,
-                out_dir=out_dir,
-                tolerance_m=tolerance_m,
-                learn_period=learn_period,
-                progress=progress,
-                interruption=interruption,
+                plan, domain, source, rate=rate, out_dir=out_dir, tolerance_m=tolerance_m,
+                learn_period=learn_period, progress=progress, interruption=interruption,
                 keep_alive=keep_alive,
             )
         finally:
@@ -483,7 +477,7 @@ def _run_on_domain(
             f'cannot start the recorder on ROS domain {domain}: {" ".join(str(error).split())}'
         ) from None
     processes = ProcessManager(env=env, echo=_echo)
-    replay_seconds, kept = 0.0, None
+    replay_seconds, kept, refused = 0.0, None, None
     try:
         others = recorder.other_nodes(settle=DISCOVERY_SETTLE, check=interruption.check)
         if others:
@@ -512,7 +506,8 @@ def _run_on_domain(
             )
         except NodeExited as error:
             if error.code == 2 and error.reason:
-                raise RunRefused(f'{error.label}_node refused to start: {error.reason}') from None
+                refused = f'{error.label}_node refused to start: {error.reason}'
+                raise RunRefused(refused) from None
             raise RunError(str(error)) from None
         except GraphError as error:
             raise RunError(str(error)) from None
@@ -559,6 +554,8 @@ def _run_on_domain(
     finally:
         processes.stop_all(timeout=10.0)
         written = recorder.close()
+        if written and refused:  # what the other nodes said before one refused: not a run
+            shutil.rmtree(output_bag, ignore_errors=True)
     if kept is not None:
         print(
             f'{interruption.name or "stopped"}: the nodes are stopped; recording finalised: '

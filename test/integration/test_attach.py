@@ -248,7 +248,9 @@ def test_without_ros_domain_id_a_run_is_on_its_checkouts_domain(
             timeout=60,
         )
 
-    assert cli('param', 'get', '/seqslam_node', 'mask_rows').stdout == 'Integer value is: 3\n'
+    # --timeout 10: discovery takes longer than ros2cli's 2 s on a loaded machine
+    got = cli('param', 'get', '/seqslam_node', 'mask_rows', '--timeout', '10')
+    assert got.stdout == 'Integer value is: 3\n', got.stdout + got.stderr
     second = cli(*arguments, '--out', str(tmp_path / 'second'))
     assert second.returncode == 2 and not (tmp_path / 'second').exists(), (
         second.stdout + second.stderr
