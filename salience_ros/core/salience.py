@@ -272,7 +272,7 @@ class SalienceLearner(ClassifierPopulation):
 
     def _best_templates(self, terms: _FrameTerms, conditions: np.ndarray) -> tuple:
         """
-        Return each condition's best template and its sum (``terms.sums`` units), by numpy.
+        Return each condition's best template and its sum (``terms.region_major`` units), by numpy.
 
         ``conditions``: bool (n, regions). The sums are whole numbers below 2**24 in float32,
         exact in any order, so this and the C kernel agree to the bit; ties go to the first
@@ -317,7 +317,7 @@ class SalienceLearner(ClassifierPopulation):
             mean, std = self._mean_and_std(terms, conditions)
             matches = (mean - best_sum) >= p.threshold * std
         elif p.threshold_mode == 'relative':
-            mean = (conditions.astype(np.float64) @ terms.S) / terms.region_major.shape[1]
+            mean, _ = self._mean_and_std(terms, conditions)
             matches = best_sum <= p.threshold * mean
         else:
             matches = best_sum <= p.threshold * pixels * terms.scale

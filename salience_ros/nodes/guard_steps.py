@@ -207,7 +207,6 @@ class GuardResult:
             )
         else:
             verdict = f'kept the mask in force (no blend beats it by {margin:g})'
-
         return (
             f'mask push guard on {self.frames} validation frames: in force '
             f'{figures_text(base)}, best blend {alpha:.3g} {figures_text(best)} -> '

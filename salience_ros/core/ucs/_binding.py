@@ -71,10 +71,6 @@ _SIGNATURES = {
         [ctypes.POINTER(Population), _pointer, _pointer, _i64, _pointer],
         ctypes.c_int32,
     ),
-    'salience_best_templates': (
-        [_pointer, _i64, _i64, _pointer, _i64, _i64, _pointer, _pointer, _pointer],
-        ctypes.c_int32,
-    ),
     'salience_frame_terms': (
         [_pointer, _pointer, _i64, _i64, ctypes.c_double, ctypes.c_int32, _pointer, _pointer,
          _pointer, _pointer],
@@ -110,43 +106,13 @@ def load_error() -> str:
     return _kernels.load_error()
 
 
-#: Scratch layout of ``salience_best_templates`` (``_matching.c``): regions per lookup table
-#: (GROUP, 64 rows each), templates per tile (TILE).
+#: Scratch layout of ``salience_best_templates`` (``_matching.c``, called by
+#: ``salience_evaluate``): regions per lookup table (GROUP, 64 rows each), templates per tile.
 _GROUP, _TILE = 6, 512
 #: Templates per block of ``salience_frame_terms``' Gram matrix.
 _GRAM_BLOCK = 256
 #: The most regions the best-template kernel takes (four tables).
 BEST_TEMPLATE_REGIONS = 4 * _GROUP
-#: Every condition's sum must stay below this for the float32 sums to be exact.
-EXACT_SUM_LIMIT = 2.0 ** 24
-
-
-def best_templates(region_major: np.ndarray, care: np.ndarray, tables=None) -> tuple:
-    """
-    Return each condition's best template and its sum, by the C kernel, and the tables used.
-
-    ``region_major``: (regions, templates) float32 C-contiguous whole numbers whose row sums
-    add up to less than :data:`EXACT_SUM_LIMIT` per template (every sum is then exact);
-    ``care``: (conditions, words) uint64 condition bits. ``tables``: scratch of an earlier call
-    to reuse (None: made here). Returns (best int64, best_sum float64, tables); the numpy twin is
-    ``SalienceLearner._best_templates``' own path.
-    """
-    regions, templates = region_major.shape
-    if regions > BEST_TEMPLATE_REGIONS:
-        raise ValueError(f'the best-template kernel takes at most {BEST_TEMPLATE_REGIONS} '
-                         f'regions, got {regions}')
-    if region_major.dtype != np.float32:
-        raise ValueError(f'region_major must be float32, got {region_major.dtype}')
-    rows = -(-regions // _GROUP) * 64 + 1
-    if tables is None or tables.shape != (rows, _TILE):
-        tables = np.empty((rows, _TILE), dtype=np.float32)
-    conditions, words = care.shape
-    best = np.empty(conditions, dtype=np.int64)
-    best_sum = np.empty(conditions, dtype=np.float64)
-    library().salience_best_templates(
-        address(region_major), templates, regions, address(care), conditions, words,
-        address(tables), address(best), address(best_sum))
-    return best, best_sum, tables
 
 
 #: ``salience_evaluate``'s threshold modes.
@@ -155,9 +121,7 @@ EVALUATE_MODES = {'zscore': 0, 'relative': 1, 'absolute': 2}
 
 class SalienceKernels:
     """
-    The salience learner's C steps (``_salience_steps.c``, ``_matching.c``) and their buffers.
-
-    Reused frame to frame.
+    The salience learner's C steps (``_salience_steps.c``, ``_matching.c``), buffers reused.
 
     ``counts``: pixels per region (at most :data:`BEST_TEMPLATE_REGIONS` regions). What a call
     returns is a view of these buffers: valid until the next call of the same step. The numpy

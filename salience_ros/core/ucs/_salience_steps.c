@@ -46,7 +46,8 @@ static void gram_block_portable(const double *rows, int64_t regions, int64_t wid
     for (int64_t r = 0; r < regions; r++)
         for (int64_t s = 0; s <= r; s++) {
             double dot = 0.0;
-            for (int64_t t = 0; t < width; t++) dot += rows[r * GRAM_BLOCK + t] * rows[s * GRAM_BLOCK + t];
+            for (int64_t t = 0; t < width; t++)
+                dot += rows[r * GRAM_BLOCK + t] * rows[s * GRAM_BLOCK + t];
             G[r * regions + s] += dot;
         }
 }
@@ -99,12 +100,6 @@ static void gram_block(const double *rows, int64_t regions, int64_t width, doubl
     gram_block_portable(rows, regions, width, G);
 }
 
-/* One training frame's terms: D (templates x regions, finite, >= 0) times counts (pixels per
- * region), scaled by 2**e so that largest (a bound on every template's total) is at most
- * 2**limit_log2, rounded to whole numbers: region_major (regions x templates); S: each region's
- * sum over templates; G: the regions' Gram matrix over templates. With limit_log2 set
- * as the learner sets it, S and G are exact. rows: (ceil(regions / 3) * 3 + regions / 2 + 1) x
- * 256 float64 scratch (the block as float64, then as float32). Returns e. */
 /* rint(D * count * scale) of one block of templates into region_major and rows (the block as
  * float64, region by region), and S[r] += each row's sum. The block is rounded in D's order
  * into block (its templates x regions floats), then read across; cloned so that rintf is one
@@ -128,10 +123,17 @@ static void quantise_block(const float *D, const float *counts, float scale, int
         for (; t + 8 <= width; t += 8)
             for (int l = 0; l < 8; l++) lane[l] += exact[t + l];
         for (; t < width; t++) lane[0] += exact[t];
-        S[r] += ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+        S[r] += ((lane[0] + lane[1]) + (lane[2] + lane[3]))
+                + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
     }
 }
 
+/* One training frame's terms: D (templates x regions, finite, >= 0) times counts (pixels per
+ * region), scaled by 2**e so that largest (a bound on every template's total) is at most
+ * 2**limit_log2, rounded to whole numbers: region_major (regions x templates); S: each region's
+ * sum over templates; G: the regions' Gram matrix over templates. With limit_log2 set
+ * as the learner sets it, S and G are exact. rows: (ceil(regions / 3) * 3 + regions / 2 + 1) x
+ * 256 float64 scratch (the block as float64, then as float32). Returns e. */
 int32_t salience_frame_terms(const float *D, const float *counts, int64_t templates,
                              int64_t regions, double largest, int32_t limit_log2,
                              float *region_major, double *S, double *G, double *rows) {
@@ -153,12 +155,6 @@ int32_t salience_frame_terms(const float *D, const float *counts, int64_t templa
     return e;
 }
 
-/* Each condition's best template and sum (salience_best_templates), then whether it matches:
- * mode 0 "zscore": mean - best >= threshold * std, mode 1 "relative": best <= threshold * mean,
- * mode 2 "absolute": best <= threshold * pixels * scale; a condition of no region never matches.
- * mean = c.S / templates, var = c.G.c / templates - mean * mean (at least 1: a unit of the
- * rounded sums); all of them exact or rounded once, as SalienceLearner._decide. Returns as
- * salience_best_templates. */
 /* The regions of condition bits (at most 64 of them); returns how many. */
 static int regions_of(const uint64_t *care, int64_t regions, int *list) {
     int k = 0;
@@ -201,7 +197,8 @@ int32_t salience_contributions(const float *region_major, int64_t templates, int
                 double least = INFINITY;
                 for (int64_t j = 0; j < correct_count; j++) {
                     float sum = 0.0f;
-                    for (int x = 0; x < k; x++) sum += region_major[list[x] * templates + correct[j]];
+                    for (int x = 0; x < k; x++)
+                        sum += region_major[list[x] * templates + correct[j]];
                     least = (double)sum < least ? (double)sum : least;
                 }
                 score[variant] = (mean - least) / std;
@@ -211,6 +208,12 @@ int32_t salience_contributions(const float *region_major, int64_t templates, int
     return 0;
 }
 
+/* Each condition's best template and sum (salience_best_templates), then whether it matches:
+ * mode 0 "zscore": mean - best >= threshold * std, mode 1 "relative": best <= threshold * mean,
+ * mode 2 "absolute": best <= threshold * pixels * scale; a condition of no region never matches.
+ * mean = c.S / templates, var = c.G.c / templates - mean * mean (at least 1: a unit of the
+ * rounded sums); all of them exact or rounded once, as SalienceLearner._evaluate. Returns as
+ * salience_best_templates. */
 int32_t salience_evaluate(const float *region_major, int64_t templates, int64_t regions,
                           const uint64_t *care, int64_t conditions, int64_t words,
                           const double *S, const double *G, const float *counts, double scale,
