@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-A 30-second version of ``bench/soak.py`` for CI.
+A 40-second version of ``bench/soak.py`` for CI.
 
 Publisher -> camera_node -> seqslam_node at 30 Hz with 640 x 480 rgb8 frames, localise mode on a
 fixed map.
@@ -35,10 +35,10 @@ import pytest
 from support.paths import REPO_ROOT as REPO
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
-SECONDS = 30  #: the soak's length (the suite's time)
+SECONDS = 40  #: the soak's length (the suite's time)
 
 
-def test_soak_30_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_path):
+def test_soak_40_s_no_frame_lost_and_memory_flat(ros_env, ros_domain_id, tmp_path):
     out = tmp_path / 'soak.json'
     done = subprocess.run(
         [
