@@ -24,9 +24,12 @@ differences are computed once and kept for the later epochs, as ``learn_salience
 Prints the time of the two parts measured in the same run: the template store's per-region
 differences of each frame to every template (the learner's input) and the UCS updates, their total
 against the 60 s target (lower is better), and the learned mask's best and worst region. The
-training runs twice in the same run, on the UCS C kernels and on the numpy reference path (same
-seed and frame order; both must learn the same mask, which is checked), and the C path's time is
-shown against the numpy path's (issue 16: at most half).
+training runs ``--rounds`` times on the UCS C kernels and as often on the numpy reference path, in
+the same run, in alternating order (C first, then numpy first, ...), after an untimed pass that
+computes every frame's differences once (so that the first training does not pay alone for
+faulting in the memory of the cached differences); same seed and frame order, and both
+must learn the same mask, which is checked. The C path's median time is shown against the numpy
+path's (issue 16: at most half), and every round's ratio.
 
 Then, in the same run, what ``learner_node`` pays for its guard (issue 13): a validation window of
 the node's default ``validation_frames`` consecutive winter frames (their per-region differences
@@ -37,7 +40,7 @@ the training cost per iteration (differences + UCS update). At ``--rate 10`` wit
 the node evaluates once per wall-clock second: the guard's share of a core is its ms / 1000.
 
     scripts/venv-run python bench/salience_training.py [--nordland DIR] [--frames 2400] [--epochs
-    2] [--repeats 3]
+    2] [--repeats 3] [--rounds 3]
 """
 
 from __future__ import annotations
@@ -82,7 +85,15 @@ def main(argv=None) -> int:
     parser.add_argument(
         '--repeats', type=int, default=3, help='guard evaluations timed (the median is shown)'
     )
+    parser.add_argument(
+        '--rounds',
+        type=int,
+        default=3,
+        help='trainings per backend, in alternating order (the median is shown; default 3)',
+    )
     args = parser.parse_args(argv)
+    if args.rounds < 1 or args.epochs < 1 or args.frames < 1:
+        parser.error('--rounds, --epochs and --frames must be at least 1')
     if not (args.nordland / 'summer').is_dir() or not (args.nordland / 'winter').is_dir():
         print(f'skipped: no Nordland frames at {args.nordland} (expected summer/ and winter/)')
         return 0
@@ -109,9 +120,14 @@ def main(argv=None) -> int:
     )
     store.load_templates(templates[:count])
     index = np.arange(count)
-    runs = {}
-    for backend in ('c', 'numpy') if kernels_available() == '' else ('numpy',):
-        runs[backend] = train(store, queries, index, grid, backend=backend, args=args)
+    backends = ('c', 'numpy') if kernels_available() == '' else ('numpy',)
+    warm_up = [store.region_differences(query) for query in queries[:count]]  # untimed
+    del warm_up
+    rounds = {backend: [] for backend in backends}
+    for number in range(args.rounds):  # the order alternates: neither backend always runs first
+        for backend in backends[::-1] if number % 2 else backends:
+            rounds[backend].append(train(store, queries, index, grid, backend=backend, args=args))
+    runs = {backend: median_run(results) for backend, results in rounds.items()}
     learner, differences_seconds, ucs_seconds, total, training_cpu = runs[
         'c' if 'c' in runs else 'numpy'
     ]
@@ -143,10 +159,18 @@ def main(argv=None) -> int:
             for a, b in zip(runs['c'][0].state().values(), runs['numpy'][0].state().values())
         )
         print(
-            f'C kernels / numpy path, same run: total {runs["c"][3] / runs["numpy"][3]:.2f}x, '
-            f'UCS updates {runs["c"][2] / runs["numpy"][2]:.2f}x (lower is better); '
+            f'C kernels / numpy path, same run (medians of {args.rounds} rounds): total '
+            f'{runs["c"][3] / runs["numpy"][3]:.2f}x, UCS updates '
+            f'{runs["c"][2] / runs["numpy"][2]:.2f}x (lower is better); '
             f'learners identical: {"yes" if same else "NO"}'
         )
+        for number, (c_run, numpy_run) in enumerate(zip(rounds['c'], rounds['numpy']), 1):
+            first = 'numpy' if number % 2 == 0 else 'c'
+            print(
+                f'  round {number} ({first} first): total {c_run[3]:.2f} / {numpy_run[3]:.2f} s '
+                f'= {c_run[3] / numpy_run[3]:.2f}x, UCS updates {c_run[2]:.2f} / '
+                f'{numpy_run[2]:.2f} s = {c_run[2] / numpy_run[2]:.2f}x'
+            )
     print(
         f'learned mask: best region {int(np.argmax(weights))} ({weights.max():.2f}), '
         f'worst region {int(np.argmin(weights))} ({weights.min():.2f})'
@@ -196,6 +220,12 @@ def train(store, queries, index, grid, *, backend, args):
             ucs_seconds += time.perf_counter() - middle
     total = time.perf_counter() - start
     return learner, differences_seconds, ucs_seconds, total, time.process_time() - cpu_start
+
+
+def median_run(results: list) -> tuple:
+    """Return the run of ``results`` (as :func:`train` returns them) with the median total."""
+    ordered = sorted(results, key=lambda run: run[3])
+    return ordered[(len(ordered) - 1) // 2]
 
 
 def guard_cost(

@@ -230,6 +230,11 @@ class SalienceLearner(ClassifierPopulation):
             if self._kernel is not None and grid.size <= _binding.BEST_TEMPLATE_REGIONS
             else None
         )
+        if self._steps is not None:
+            self._steps.bind_training(
+                capacity=self._care.shape[0], zero=self._zero, mode=parameters.threshold_mode,
+                threshold=parameters.threshold, min_match_set=parameters.min_match_set,
+                contribution_rules=parameters.contribution_rules)
 
     # -- per-frame evaluation ----------------------------------------------------
     def _check(self, region_differences, correct_templates) -> tuple:
@@ -332,11 +337,15 @@ class SalienceLearner(ClassifierPopulation):
         (templates,) bool, True for the templates of the frame's true place.
         """
         D, correct, largest = self._check(region_differences, correct_templates)
-        terms = self._frame_terms(D, largest)
-        n = self._size
-        matches, right = self._evaluate(terms, self._care[:n], correct)
-        match = np.flatnonzero(matches)
-        in_correct = right[match]
+        if self._steps is not None:
+            match, in_correct, terms = self._train_in_c(D, correct, largest)
+            if match is None:
+                return
+        else:
+            terms = self._frame_terms(D, largest)
+            matches, right = self._evaluate(terms, self._care[: self._size], correct)
+            match = np.flatnonzero(matches)
+            in_correct = right[match]
         if match.size < self.salience_parameters.min_match_set:
             row, joined, was_right = self._cover(terms, correct)
             if joined:
@@ -349,6 +358,30 @@ class SalienceLearner(ClassifierPopulation):
         else:
             self._iterations += 1
             self._delete_excess()
+
+    def _train_in_c(self, D: np.ndarray, correct: np.ndarray, largest: float) -> tuple:
+        """
+        Train on the frame in one C call (evaluate, contributions, UCS step) if [M] is big enough.
+
+        Returns (None, None, None) when done, else (nothing changed) the frame's [M] (rows,
+        correct flags) and terms, to cover from.
+        """
+        templates, regions = D.shape
+        limit = _limit_log2(templates)
+        bound = largest * float(self._counts.max()) * regions  # as _frame_terms
+        correct = np.ascontiguousarray(correct)
+        status = self._run_kernel(
+            lambda record: self._steps.train_frame(
+                record, D, correct, largest=bound, limit_log2=limit),
+            self._uniform_bound)
+        if status == 1:
+            self._frames_matched += 1
+            self._update_salience(*self._steps.learned())
+            return None, None, None
+        if status != 0:
+            raise ValueError('the salience kernels refused the frame')  # pragma: no cover
+        (region_major, S, G, exponent), match, in_correct = self._steps.fallback()
+        return match, in_correct, _FrameTerms(region_major, S, G, 2.0**exponent)
 
     def _observe_contributions(self, terms: tuple, correct: np.ndarray, rows: np.ndarray) -> None:
         if rows.size == 0 or correct.all() or not correct.any():
@@ -364,6 +397,12 @@ class SalienceLearner(ClassifierPopulation):
             gain = self._steps.contributions(terms, np.flatnonzero(correct), self._care[rules])
         else:
             gain = self._contributions(terms, correct, rules)
+        self._update_salience(weight, gain)
+
+    def _update_salience(self, weight: np.ndarray, gain: np.ndarray) -> None:
+        """Move the salience towards the rules' fitness-weighted contributions (one frame)."""
+        if weight.size == 0 or weight.sum() <= 0.0:
+            return
         contribution = (weight @ gain) / weight.sum()
         self._salience_samples += 1
         rate = max(

@@ -65,6 +65,25 @@ class Population(ctypes.Structure):
     ]
 
 
+class SalienceFrame(ctypes.Structure):
+    """The C ``SalienceFrame`` (``_salience_steps.c``): field for field, in order."""
+
+    _fields_ = [
+        *((name, _pointer) for name in (
+            'counts', 'region_major', 'tables', 'S', 'G', 'rows', 'best_sum', 'weights', 'gain',
+            'best', 'match_rows', 'correct_index', 'rules', 'matches', 'match_flags',
+            'rule_care', 'zero')),
+        ('regions', _i64),
+        ('mode', ctypes.c_int32),
+        ('threshold', ctypes.c_double),
+        ('min_match_set', _i64),
+        ('contribution_rules', _i64),
+        ('exponent', _i64),
+        ('match_count', _i64),
+        ('rule_count', _i64),
+    ]
+
+
 _SIGNATURES = {
     'salience_ucs_uniform_bound': ([_i64, _i64], _i64),
     'salience_ucs_learn': (
@@ -85,6 +104,11 @@ _SIGNATURES = {
     'salience_contributions': (
         [_pointer, _i64, _i64, _pointer, _i64, _pointer, _i64, _i64, _pointer, _pointer,
          _pointer],
+        ctypes.c_int32,
+    ),
+    'salience_train_frame': (
+        [ctypes.POINTER(Population), ctypes.POINTER(SalienceFrame), _pointer, _pointer, _i64,
+         ctypes.c_double, ctypes.c_int32],
         ctypes.c_int32,
     ),
     'salience_ucs_fit': (
@@ -121,7 +145,9 @@ EVALUATE_MODES = {'zscore': 0, 'relative': 1, 'absolute': 2}
 
 class SalienceKernels:
     """
-    The salience learner's C steps (``_salience_steps.c``, ``_matching.c``), buffers reused.
+    The salience learner's C steps, buffers reused.
+
+    ``_frame_terms.c``, ``_salience_steps.c`` and ``_matching.c``.
 
     ``counts``: pixels per region (at most :data:`BEST_TEMPLATE_REGIONS` regions). What a call
     returns is a view of these buffers: valid until the next call of the same step. The numpy
@@ -143,6 +169,10 @@ class SalienceKernels:
         self._at = {name: address(getattr(self, '_' + name))
                     for name in ('counts', 'tables', 'rows', 'S', 'G')}
         self._region_major = np.empty((regions, 0), dtype=np.float32)
+        self._correct_index = np.empty(0, dtype=np.int64)
+        self._at.update(region_major=address(self._region_major),
+                        correct_index=address(self._correct_index))
+        self._frame = None
         self._grow(0)
 
     def _grow(self, conditions: int) -> None:
@@ -150,9 +180,79 @@ class SalienceKernels:
         self._best = np.empty(size, dtype=np.int64)
         self._best_sum = np.empty(size, dtype=np.float64)
         self._matches = np.empty(size, dtype=np.bool_)
-        self._gain = np.empty(size * self.regions, dtype=np.float64)
-        self._at.update({name: address(getattr(self, '_' + name))
-                         for name in ('best', 'best_sum', 'matches', 'gain')})
+        rules = self._frame.contribution_rules if self._frame is not None else 0
+        self._gain = np.empty(max(size, rules) * self.regions, dtype=np.float64)
+        self._match_rows = np.empty(size, dtype=np.int64)
+        self._match_flags = np.empty(size, dtype=np.bool_)
+        self._at.update({name: address(getattr(self, '_' + name)) for name in (
+            'best', 'best_sum', 'matches', 'gain', 'match_rows', 'match_flags')})
+        self._bind_frame()
+
+    def _fit_templates(self, templates: int) -> None:
+        if self._region_major.shape[1] != templates:
+            self._region_major = np.empty((self.regions, templates), dtype=np.float32)
+            self._correct_index = np.empty(templates, dtype=np.int64)
+            self._at['region_major'] = address(self._region_major)
+            self._at['correct_index'] = address(self._correct_index)
+            self._bind_frame()
+
+    def _bind_frame(self) -> None:
+        """Point the training frame's record at the buffers (once bound, see bind_training)."""
+        frame = self._frame
+        if frame is not None:
+            for name in ('counts', 'region_major', 'tables', 'S', 'G', 'rows', 'best_sum',
+                         'gain', 'best', 'match_rows', 'correct_index', 'matches',
+                         'match_flags'):
+                setattr(frame, name, self._at[name])
+
+    def bind_training(self, *, capacity: int, zero: np.ndarray, mode: str, threshold: float,
+                      min_match_set: int, contribution_rules: int) -> None:
+        """
+        Set up :meth:`train_frame` for a population of ``capacity`` rows and these settings.
+
+        ``zero``: the learner's input bits (uint64, none set), kept by reference.
+        """
+        rules = max(1, min(int(contribution_rules), int(capacity)))
+        if self._best.size < capacity:
+            self._grow(capacity)
+        self._zero = np.ascontiguousarray(zero, dtype=np.uint64)
+        self._rules = np.empty(rules, dtype=np.int64)
+        self._weights = np.empty(rules, dtype=np.float64)
+        self._rule_care = np.empty((rules, self._zero.size), dtype=np.uint64)
+        self._gain = np.empty(max(self._gain.size, rules * self.regions), dtype=np.float64)
+        self._at['gain'] = address(self._gain)
+        self._frame = SalienceFrame(
+            rules=address(self._rules), weights=address(self._weights),
+            rule_care=address(self._rule_care), zero=address(self._zero), regions=self.regions,
+            mode=EVALUATE_MODES[mode], threshold=float(threshold),
+            min_match_set=int(min_match_set), contribution_rules=rules)
+        self._bind_frame()
+
+    def train_frame(self, record, differences: np.ndarray, correct: np.ndarray, *,
+                    largest: float, limit_log2: int) -> int:
+        """
+        One training frame in C (``salience_train_frame``); return its status.
+
+        1: learned (see :meth:`learned`); 0: [M] too small, nothing changed (see
+        :meth:`fallback`); -1: refused. ``differences`` as :meth:`frame_terms`; ``correct``:
+        (templates,) bool C-contiguous.
+        """
+        templates = differences.shape[0]
+        self._fit_templates(templates)
+        return self._library.salience_train_frame(
+            record, self._frame, address(differences), address(correct), templates,
+            float(largest), int(limit_log2))
+
+    def learned(self) -> tuple:
+        """After a learned frame: the measured rules' (weights, gains), weights before the step."""
+        k = self._frame.rule_count
+        return self._weights[:k], self._gain[: k * self.regions].reshape(k, self.regions)
+
+    def fallback(self) -> tuple:
+        """After status 0: the frame's (region_major, S, G, exponent) and [M]'s (rows, correct)."""
+        frame, n = self._frame, self._frame.match_count
+        terms = (self._region_major, self._S, self._G, int(frame.exponent))
+        return terms, self._match_rows[:n].copy(), self._match_flags[:n].copy()
 
     def frame_terms(self, differences: np.ndarray, *, largest: float, limit_log2: int) -> tuple:
         """
@@ -162,9 +262,7 @@ class SalienceKernels:
         ``largest``: a bound on every template's pixel-weighted total.
         """
         templates = differences.shape[0]
-        if self._region_major.shape[1] != templates:
-            self._region_major = np.empty((self.regions, templates), dtype=np.float32)
-            self._at['region_major'] = address(self._region_major)
+        self._fit_templates(templates)
         at = self._at
         exponent = self._library.salience_frame_terms(
             address(differences), at['counts'], templates, self.regions, float(largest),

@@ -23,29 +23,7 @@
 #include <stdint.h>
 #include <string.h>
 
-enum { EXP, CORRECT, ACC, FIT, NUM, CS, TS, NSTAT };
-enum { SIZE, MICRO, ITERATIONS };
-enum { ACC0, NU, BETA, THETA_GA, CHI, MU, THETA_SUB, THETA_DEL, DELTA, P_HASH, F_INIT };
-enum { TWO_POINT, MUTATE_CLASS, GA_SUBSUMPTION, SET_SUBSUMPTION, MAM, REPAIR };
-
-/* The population and everything a step needs; mirrored by _binding.Population. */
-typedef struct {
-    uint64_t *care, *value;   /* capacity x words */
-    int64_t *klass;           /* capacity */
-    double *stats;            /* capacity x NSTAT */
-    int64_t *counters;        /* size, micro, iterations */
-    int64_t capacity, words, n_bits, n_classes, limit;
-    const double *real;       /* ACC0 .. F_INIT */
-    const int64_t *flag;      /* TWO_POINT .. REPAIR */
-    const double *entry;      /* tournament entry probability by numerosity, capacity + 1 */
-    const uint64_t *prefix;   /* (n_bits + 1) x words: bits [0, k) */
-    const double *uniforms;   /* the stream, read from uniform_pos */
-    int64_t uniform_count, uniform_pos;
-    int64_t *rows, *correct_rows; /* scratch, capacity each */
-    uint8_t *in_correct, *gone;   /* scratch, capacity each */
-    double *scratch;              /* capacity */
-    uint64_t *child;              /* 4 x words: care 0, care 1, value 0, value 1 */
-} Population;
+#include "_population.h"
 
 static inline double draw(Population *p) { return p->uniforms[p->uniform_pos++]; }
 static inline double *row(Population *p, int64_t i) { return p->stats + i * NSTAT; }

@@ -31,17 +31,18 @@
 #define TILE 512   /* templates per tile: a tile's tables stay in the L2 cache */
 
 /* Row m of a group's table over one tile (the sum of its regions in m): row m without its
- * highest bit plus that region, each row one pass of adds, built once per tile. */
+ * highest bit plus that region, each row one pass of adds, built once per tile; a row of one
+ * region is that region's own. */
 SALIENCE_CLONES
 static const float *build_row(float *table, const float *region_major, int64_t templates,
-                              int64_t width, uint64_t m, uint8_t *built, const float *zero) {
+                              int64_t width, uint64_t m, uint8_t *built) {
+    int high = 63 - __builtin_clzll(m);
+    const float *w = region_major + (int64_t)high * templates;
+    uint64_t rest = m & ~((uint64_t)1 << high);
+    if (!rest) return w;
     float *row = table + (int64_t)m * TILE;
     if (built[m]) return row;
-    int high = 63 - __builtin_clzll(m);
-    uint64_t rest = m & ~((uint64_t)1 << high);
-    const float *base =
-        rest ? build_row(table, region_major, templates, width, rest, built, zero) : zero;
-    const float *w = region_major + (int64_t)high * templates;
+    const float *base = build_row(table, region_major, templates, width, rest, built);
     for (int64_t t = 0; t < width; t++) row[t] = base[t] + w[t];
     built[m] = 1;
     return row;
@@ -164,7 +165,7 @@ int32_t salience_best_templates(const float *region_major, int64_t templates, in
                 uint64_t m = (used >> (g * GROUP)) & 63;
                 if (m) rows[g] = build_row(tables + g * 64 * TILE,
                                            region_major + g * GROUP * templates + start,
-                                           templates, width, m, built[g], zero);
+                                           templates, width, m, built[g]);
             }
             float least = tile_least(rows[0], rows[1], rows[2], rows[3], width);
             if ((double)least < best_sum[i]) {  /* strictly: an earlier tile keeps a tie */

@@ -101,10 +101,20 @@ def _frames(count, templates, seed):
         yield differences, correct
 
 
-@pytest.mark.parametrize('mode, threshold', [('zscore', 3.0), ('relative', 0.8)])
-def test_the_salience_learner_learns_the_same_on_either_backend(mode, threshold):
+@pytest.mark.parametrize(
+    'mode, threshold, settings',
+    [
+        ('zscore', 3.0, {}),
+        ('relative', 0.8, {}),
+        ('absolute', 0.5, {}),
+        # few rules measured (ties in fitness decide), a small [M] enough to skip covering
+        ('zscore', 3.0, {'contribution_rules': 2, 'min_match_set': 3}),
+    ],
+)
+def test_the_salience_learner_learns_the_same_on_either_backend(mode, threshold, settings):
+    # The C learner trains a frame in one call once [M] is large enough, and covers in Python.
     grid = RegionGrid(32, 64, rows=3, cols=6)
-    parameters = SalienceParameters(threshold_mode=mode, threshold=threshold)
+    parameters = SalienceParameters(threshold_mode=mode, threshold=threshold, **settings)
     learners = [
         SalienceLearner(grid, parameters=parameters, seed=2, backend=backend)
         for backend in ('numpy', 'c')
