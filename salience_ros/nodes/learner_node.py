@@ -82,6 +82,7 @@ from .toolkit import (  # noqa: E402
     mask_message,
     node_time_ns,
     NodeDiagnostics,
+    plural,
     qos_text,
     reliable,
     run,
@@ -116,13 +117,7 @@ INPUT_DEPTH = 1000
 REPLY_WAIT_S = 5.0
 #: The target's parameters the validation's sequence matching uses (seqslam_node's names).
 SEQSLAM_OPTIONS = (
-    'ds',
-    'vmin',
-    'vmax',
-    'contrast_window',
-    'contrast_std_floor',
-    'exclusion_radius',
-)
+    'ds', 'vmin', 'vmax', 'contrast_window', 'contrast_std_floor', 'exclusion_radius')
 #: And, for loop-closure supervision, the target's accept threshold, mode and map-mode options.
 LOOP_CLOSURE_OPTIONS = ('match_threshold', 'mode', 'exclude_recent', 'template_learning')
 
@@ -177,7 +172,9 @@ class LearnerNode(Node):
         self._mask_publisher = self.create_publisher(
             Float32MultiArray, 'salience/learned_mask', LATCHED
         )
-        self._guard_state = (DiagnosticStatus.OK, 'waiting for frames with ground truth')
+        self._waiting_text = 'waiting for frames with ' + (
+            'ground truth' if self._labels is None else 'confident loop closures')
+        self._guard_state = (DiagnosticStatus.OK, self._waiting_text)
         self.diagnostics = NodeDiagnostics(
             self,
             expects='frames',
@@ -206,7 +203,7 @@ class LearnerNode(Node):
                 PointStamped, v['candidates_topic'], self._on_candidate, reliable(INPUT_DEPTH)
             )
             said = f'{truth.topic_name} (confident loop closures)'
-        self.ground_truth_count = 0
+        self._labels_in = 0  # ground truth messages, or candidates (loop closures)
         self.create_subscription(
             Float32MultiArray, v['mask_topic'], self._on_mask_in_force, LATCHED
         )
@@ -262,7 +259,7 @@ class LearnerNode(Node):
 
     # -- messages --------------------------------------------------------
     def _on_ground_truth(self, message) -> None:
-        self.ground_truth_count += 1
+        self._labels_in += 1
         try:
             self._positions.add(stamp_ns(message.header), position_of(message, self._projection))
         except ValueError as error:
@@ -271,7 +268,7 @@ class LearnerNode(Node):
         self._drain()
 
     def _on_candidate(self, message: PointStamped) -> None:
-        p, stamp = message.point, stamp_ns(message.header)
+        p, stamp, self._labels_in = message.point, stamp_ns(message.header), self._labels_in + 1
         self._labels.candidate(stamp, template=int(p.x), score=p.y, query=int(p.z))
         self._drain()
 
@@ -453,16 +450,13 @@ class LearnerNode(Node):
         if (said := self._warm_up.announcement()) is not None:
             self.get_logger().info(f'{said} ({done} training iterations)')
         frames, ds = self._experience.validating, int(self._seqslam['ds'])
-        return (
-            f'validation window: {frames} frames, needs more than ds {ds}'
-            if frames <= ds
-            else None
-        )
+        said = f'validation window: {frames} frames, needs more than ds {ds}'
+        return said if frames <= ds else None
 
     def _update(self) -> None:
         learner = self._experience.learner
         if learner is None or self._experience.store is None:
-            self._diagnose(DiagnosticStatus.OK, 'waiting for frames with ground truth')
+            self._diagnose(DiagnosticStatus.OK, self._waiting_text)
             return
         weights = learner.region_weights()
         self._warm_up.drift.record(learner.iterations, weights)
@@ -518,15 +512,17 @@ class LearnerNode(Node):
         self._guard_state = (level, message)
 
     def _figures(self) -> dict:
+        label, given = ('ground_truth', 'ground_truth') if self._labels is None else (
+            'loop_closure_decision', 'candidates')  # what a frame waits for, what comes in
         values = {
             'state': 'validated' if self._last is not None else 'waiting',
             **self._experience.figures(),
             'pushes': self._pushes,
             'pushes_rejected': self._rejected,
             'guard_runs': self._evaluations,
-            'frames_without_ground_truth': self._dropped,
-            'ground_truth_in': self.ground_truth_count,
-            'waiting_for_ground_truth': len(self._pending),
+            f'frames_without_{label}': self._dropped,
+            f'{given}_in': self._labels_in,
+            f'waiting_for_{label}': len(self._pending),
         }
         if self._labels is not None:
             values['confident_loop_closures'] = self._labels.confident
@@ -584,8 +580,9 @@ class LearnerNode(Node):
             'info',
             f'{self._experience.summary()}, {self._evaluations} guard runs '
             f'({1000.0 * self._guard_seconds / max(self._evaluations, 1):.0f} ms CPU each), '
-            f'{self._pushes} pushes, {self._dropped} without ground truth, '
-            f'{self._experience.gaps} gaps in the validation sequence'
+            f'{plural(self._pushes, "push")}, {self._dropped} without '
+            f'{"ground truth" if labels is None else "a loop-closure decision"}, '
+            f'{plural(self._experience.gaps, "gap")} in the validation sequence'
             + (f'; loop closures: {labels.confident} confident, {labels.not_confident} not, '
                f'{labels.lost} lost' if labels else ''),
         )

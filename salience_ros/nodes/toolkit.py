@@ -145,6 +145,12 @@ def sensor_subscription(node: Node, message_type, topic: str, callback, *, depth
     )
 
 
+def plural(count: int, noun: str) -> str:
+    """Return "1 push", "2 pushes", "0 gaps": the count and the noun, plural unless 1."""
+    ending = 'es' if noun.endswith(('s', 'sh', 'ch', 'x')) else 's'
+    return f'{count} {noun}' if count == 1 else f'{count} {noun}{ending}'
+
+
 def qos_text(endpoint) -> str:
     """Return an endpoint's reliability and depth in words: ``best effort, depth 10``."""
     profile = endpoint.qos_profile

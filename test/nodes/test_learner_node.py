@@ -474,7 +474,7 @@ def test_learner_expires_frames_when_ground_truth_stops_and_learns_again(
     assert _final_line(learner.output).group(1, 2, 3, 4, 6) == ('16', '5', '6', '5', '8'), (
         learner.output
     )
-    assert '1 gaps in the validation sequence' in learner.output
+    assert '1 gap in the validation sequence' in learner.output
 
 
 # -- supervision: loop_closure (no ground truth) ------------------------------------------------
@@ -530,3 +530,4 @@ def test_loop_closure_supervision_learns_from_the_matchers_confident_matches(
     assert (placed, kept, validating) == (PLACES + confident + not_confident, PLACES, 10)
     assert confident - 10 <= replayed <= confident and trained > 0
     assert 'no ground truth' not in learner.output and 'Traceback' not in learner.output
+    assert re.search(r'\d+ without a loop-closure decision', learner.output), learner.output

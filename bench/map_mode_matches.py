@@ -1,0 +1,122 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Where a map-mode run's recall at 100 % precision is decided: its matches by part of the pass.
+
+For each ``salience-ros run -p mode:=map`` output folder (its ``place_match`` recording and
+``templates.npz``) of a bag driven twice: the second pass's queries in ``--parts`` equal parts,
+each with its correct matches (template within ``--tolerance-m`` of the query, by the bag's
+ground truth), the highest score of a correct one and of a wrong one (scores: unitless margin,
+higher = more distinct; recall at 100 % precision counts the correct matches above the highest
+wrong one), and the run's highest-scoring wrong matches, each to a first-pass template or to one
+of the query's own pass (a frame matched to its own route further back: the pass aliases with
+itself).
+
+    scripts/venv-run python bench/map_mode_matches.py --bag BAG [--reference-frames N] RUN ...
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import sys
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from salience_ros.core.evaluation import correct_by_distance  # noqa: E402
+from salience_ros.io.ground_truth import frame_positions  # noqa: E402
+from salience_ros.runner.scoring import load_template_stamps, place_templates  # noqa: E402
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--bag', type=Path, required=True, help='the bag the runs replayed')
+    parser.add_argument(
+        '--reference-frames', type=int, default=None, help='frames of the first pass (half)'
+    )
+    parser.add_argument('--tolerance-m', type=float, default=5.0)
+    parser.add_argument('--parts', type=int, default=3)
+    parser.add_argument('--wrong', type=int, default=5, help='highest-scoring wrong matches shown')
+    parser.add_argument('runs', type=Path, nargs='+', help='salience-ros run output folders')
+    args = parser.parse_args(argv)
+    for run in args.runs:
+        for needed in ('place_match', 'templates.npz'):
+            if not (run / needed).exists():
+                parser.error(f'{run}: no {needed} (not a salience-ros run output folder)')
+    if args.parts < 1 or args.tolerance_m <= 0.0:
+        parser.error('--parts must be >= 1 and --tolerance-m > 0')
+    frames = frame_positions(args.bag)
+    stamps, positions = np.asarray(frames.stamps_ns), np.asarray(frames.positions)
+    reference = args.reference_frames or stamps.size // 2
+    for run in args.runs:
+        report(run, stamps, positions, reference=reference, args=args)
+    return 0
+
+
+def candidates(folder: Path) -> tuple:
+    """Return the recorded candidates' (stamps ns, template indices, scores)."""
+    from rosbags.highlevel import AnyReader
+
+    rows = []
+    with AnyReader([folder]) as reader:
+        for connection, _, raw in reader.messages():
+            if connection.topic.endswith('/candidates'):
+                message = reader.deserialize(raw, connection.msgtype)
+                stamp = message.header.stamp
+                rows.append((stamp.sec * 10**9 + stamp.nanosec, message.point.x, message.point.y))
+    data = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    return data[:, 0].astype(np.int64), data[:, 1].astype(np.int64), data[:, 2]
+
+
+def report(run: Path, stamps, positions, *, reference: int, args) -> None:
+    stamp, template, score = candidates(run / 'place_match')
+    frame = place_templates(stamp, stamps)
+    placed = place_templates(load_template_stamps(run / 'templates.npz'), stamps)
+    query = frame >= reference
+    index, template, score = frame[query] - reference, template[query], score[query]
+    known = (template >= 0) & (template < placed.size)
+    template_frame = np.where(known, placed[np.clip(template, 0, placed.size - 1)], -1)
+    first_pass = (template_frame >= 0) & (template_frame < reference)
+    matched = np.full((index.size, 2), np.nan)
+    matched[first_pass] = positions[template_frame[first_pass], :2]
+    correct = correct_by_distance(matched, positions[reference + index, :2],
+                                  tolerance_m=args.tolerance_m)
+    finite = np.isfinite(score)
+    print(f'{run}: {index.size} queries, {int(correct.sum())} correct')
+    print(f'  {"queries":<12} {"correct":>8} {"best correct":>13} {"best wrong":>11}')
+    queries = int(stamps.size - reference)
+    for part in range(args.parts):
+        low, high = part * queries // args.parts, (part + 1) * queries // args.parts
+        inside = (index >= low) & (index < high) & finite
+
+        def best(flags):
+            return f'{score[flags].max():.3f}' if flags.any() else '-'
+
+        print(f'  {f"{low}-{high - 1}":<12} {int((inside & correct).sum()):>8} '
+              f'{best(inside & correct):>13} {best(inside & ~correct):>11}')
+    wrong = np.flatnonzero(finite & ~correct)
+    for k in wrong[np.argsort(-score[wrong], kind='stable')][: args.wrong]:
+        kind = 'first pass' if first_pass[k] else (
+            f'its own pass, {index[k] - (template_frame[k] - reference)} frames back'
+            if template_frame[k] >= reference else 'unknown template')
+        print(f'  wrong: query {index[k]} -> frame {template_frame[k]} ({kind}), '
+              f'score {score[k]:.3f}')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
