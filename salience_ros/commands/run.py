@@ -255,6 +255,8 @@ def report(result, *, bag_name: str) -> int:
             bag_name, run.summary, tolerance_m=result.tolerance_m, queries=run.scored_queries
         )
     )
+    if run.highest_wrong is not None:
+        print(run.highest_wrong.text())
     if result.output_bag is not None:
         figure = plot_pr_curves(
             {bag_name: run.curve},
@@ -293,6 +295,7 @@ def run_document(
         'recall_at_100p': figure('recall_at_100p'),
         'auc': figure('auc'),
         'recall_at_1': figure('recall_at_1'),
+        'highest_wrong_match': None if run.highest_wrong is None else vars(run.highest_wrong),
         'unscored': run.why_unscored or None,
         'interrupted': result.interrupted or None,
         'exit_status': exit_status,

@@ -37,7 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.evaluation import evaluate_by_position, PrecisionRecall, Summary
+from ..core.evaluation import (
+    correct_by_distance, evaluate_by_position, PrecisionRecall, Summary)
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,8 @@ class RunScore:
     (all, or up to the last answered one of an interrupted run); ``summary``/``curve``: None
     without ground truth or answers. In map mode ``first_pass``: reference frames answered (matched
     against the map as it grew), ``first_pass_accepted``: of them, accepted; not scored.
+    ``highest_wrong``: the wrong match with the highest score, where recall at 100 % precision
+    stops (None: no wrong match scored).
     """
 
     queries: int
@@ -88,6 +91,38 @@ class RunScore:
     scores: np.ndarray = field(default_factory=lambda: np.zeros(0))
     query_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     why_unscored: str = ''
+    highest_wrong: WrongMatch | None = None
+
+
+@dataclass(frozen=True)
+class WrongMatch:
+    """
+    A query frame's wrong match: its query index, the template's, and the template's frame.
+
+    ``reference_frame``: the template's frame in the reference pass, or ``own_frame``: in the query
+    pass (map mode: the pass matched to itself), the other -1 (both -1: a template of no replayed
+    frame); ``score``: unitless margin, higher = more distinct.
+    """
+
+    query: int
+    template: int
+    reference_frame: int
+    own_frame: int
+    score: float
+
+    def text(self) -> str:
+        """Say where the match went, and that recall at 100 % precision stops below it."""
+        if self.reference_frame >= 0:
+            where = f'reference frame {self.reference_frame}'
+        elif self.own_frame >= 0:
+            where = (f"the query pass's own frame {self.own_frame}, "
+                     f'{self.query - self.own_frame} frames back')
+        else:
+            where = 'a template of no replayed frame'
+        return (
+            f'highest-scoring wrong match (recall@100%P counts the correct ones above it): query '
+            f'{self.query} -> template {self.template} ({where}), score {self.score:.3f}'
+        )
 
 
 def place_templates(template_stamps, frame_stamps) -> np.ndarray:
@@ -257,7 +292,30 @@ def score_run(
     result.scored_queries = scored
     if evaluated is not None:
         result.summary, result.curve = evaluated
+        result.highest_wrong = _highest_wrong(result, template_positions, query_positions,
+                                              placed, reference_frames, tolerance_m=tolerance_m)
     return result
+
+
+def _highest_wrong(result: RunScore, template_positions, query_positions, placed,
+                   reference_frames: int, *, tolerance_m: float) -> WrongMatch | None:
+    """Return the highest-scoring wrong match (as evaluate_by_position judges it), or None."""
+    matches, queries, scores = result.matches, result.query_indices, result.scores
+    known = (matches >= 0) & (matches < template_positions.shape[0]) & (
+        queries < query_positions.shape[0])
+    matched = np.full((matches.size, 2), np.nan)
+    matched[known] = template_positions[matches[known], :2]
+    here = np.full((matches.size, 2), np.nan)
+    here[known] = query_positions[queries[known], :2]
+    wrong = ~correct_by_distance(matched, here, tolerance_m=tolerance_m) & np.isfinite(scores)
+    if not wrong.any():
+        return None
+    k = int(np.flatnonzero(wrong)[np.argmax(scores[wrong])])
+    template = int(matches[k])
+    frame = int(placed[template]) if 0 <= template < placed.size else -1
+    reference = frame if 0 <= frame < reference_frames else -1
+    own = frame - reference_frames if frame >= reference_frames else -1
+    return WrongMatch(int(queries[k]), template, reference, own, float(scores[k]))
 
 
 def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:

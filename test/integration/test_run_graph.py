@@ -120,6 +120,12 @@ def test_bundled_bag_through_the_graph(tmp_path, ros_env):
         document['mask'] == [1.0] * 18 and document['masks_recorded'] == 1
     )  # no learner: the start-up mask
     assert 'recall@100%P' in result.stdout
+    wrong = document['highest_wrong_match']  # recall@100%P 0.197: some match is wrong
+    assert wrong['own_frame'] == -1 and 0 <= wrong['reference_frame'] < 300  # localise mode
+    assert (
+        f"query {wrong['query']} -> template {wrong['template']} (reference frame "
+        f"{wrong['reference_frame']}), score {wrong['score']:.3f}" in result.stdout
+    )
     store = jazzy_typestore()
     with open_bag(tmp_path / 'out' / 'place_match') as bag:
         assert bag.topics['/place_match/candidates'].count == 300

@@ -83,6 +83,7 @@ def test_a_full_run_is_scored_by_position():
         result.absorbed,
     ) == (10, 10, 0, 0, 0)
     assert result.summary.recall_at_1 == 1.0 and report_lines(result, reference_frames=10) == []
+    assert result.highest_wrong is None  # nothing cuts recall@100%P short
 
 
 def test_another_graphs_candidates_are_not_counted_nor_scored():
@@ -193,3 +194,30 @@ def test_in_map_mode_the_query_pass_is_scored_and_the_first_passs_answers_only_c
     # a match to a query frame's own pass is never right, though it is a template
     wrong = _score(STAMPS[10:], np.r_[np.arange(10, 20)], template_stamps=STAMPS, map_mode=True)
     assert wrong.summary.recall_at_1 == 0.0
+
+
+def test_the_highest_scoring_wrong_match_is_named_with_where_it_went():
+    # localise mode: query 3 matched to reference frame 7 (7 m off) above every other wrong one
+    scores = np.r_[0.9, 0.8, 0.7, 0.95, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
+    matches = np.r_[0, 1, 2, 7, 4, 5, 6, 7, 8, 0]  # query 9 -> 0 is wrong too, but scores 0.1
+    result = score_run(
+        candidate_stamps=STAMPS[10:], matches=matches, scores=scores, accepted_stamps=[],
+        frames=FRAMES, reference_frames=10, template_stamps=STAMPS[:10],
+        template_learning=False, tolerance_m=0.5,
+    )
+    assert vars(result.highest_wrong) == {
+        'query': 3, 'template': 7, 'reference_frame': 7, 'own_frame': -1, 'score': 0.95}
+    assert result.highest_wrong.text() == (
+        'highest-scoring wrong match (recall@100%P counts the correct ones above it): query 3 -> '
+        'template 7 (reference frame 7), score 0.950'
+    )
+    assert result.summary.recall_at_100p == 0.0  # above every correct one
+    # map mode: query 9 matched to the query pass's own frame 2
+    own = score_run(
+        candidate_stamps=STAMPS[10:], matches=np.r_[np.arange(9), 12],
+        scores=np.r_[np.ones(9), 0.5], accepted_stamps=[], frames=FRAMES, reference_frames=10,
+        template_stamps=STAMPS, template_learning=False, tolerance_m=0.5, map_mode=True,
+    )
+    assert (own.highest_wrong.reference_frame, own.highest_wrong.own_frame) == (-1, 2)
+    assert "(the query pass's own frame 2, 7 frames back), score 0.500" in own.highest_wrong.text()
+    assert own.summary.recall_at_100p == 0.9
