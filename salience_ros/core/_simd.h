@@ -14,11 +14,12 @@
 
 /* What the C kernels of salience_ros.core share: on x86-64 with GCC or Clang, the AVX2
  * intrinsics, SALIENCE_X86, and SALIENCE_CLONES (a function built for AVX2 and for any x86-64,
- * chosen when the library loads); elsewhere SALIENCE_CLONES is empty. */
+ * chosen when the library loads); elsewhere, or built with -DSALIENCE_PORTABLE (the plain C
+ * paths every other processor runs, testable here), SALIENCE_CLONES is empty. */
 #ifndef SALIENCE_SIMD_H
 #define SALIENCE_SIMD_H
 
-#if defined(__GNUC__) && defined(__x86_64__)
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(SALIENCE_PORTABLE)
 #include <immintrin.h>
 #define SALIENCE_X86 1
 #define SALIENCE_CLONES __attribute__((target_clones("avx2", "default")))
