@@ -20,9 +20,9 @@ For each ``salience-ros run -p mode:=map`` output folder (its ``place_match`` re
 each with its correct matches (template within ``--tolerance-m`` of the query, by the bag's
 ground truth), the highest score of a correct one and of a wrong one (scores: unitless margin,
 higher = more distinct; recall at 100 % precision counts the correct matches above the highest
-wrong one), and the run's highest-scoring wrong matches, each to a first-pass template or to one
-of the query's own pass (a frame matched to its own route further back: the pass aliases with
-itself).
+wrong one), and the run's highest-scoring wrong matches, each to a first-pass frame or to one of
+the query's own pass (a frame matched to its own route further back: the pass aliases with
+itself). Scored as ``salience-ros run`` scores it (``runner.scoring.score_run``).
 
     scripts/venv-run python bench/map_mode_matches.py --bag BAG [--reference-frames N] RUN ...
 """
@@ -38,9 +38,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from salience_ros.core.evaluation import correct_by_distance  # noqa: E402
 from salience_ros.io.ground_truth import frame_positions  # noqa: E402
-from salience_ros.runner.scoring import load_template_stamps, place_templates  # noqa: E402
+from salience_ros.runner.scoring import (  # noqa: E402
+    Frames,
+    load_template_stamps,
+    place_templates,
+    score_run,
+    wrong_matches,
+)
 
 
 def main(argv=None) -> int:
@@ -61,10 +66,9 @@ def main(argv=None) -> int:
     if args.parts < 1 or args.tolerance_m <= 0.0:
         parser.error('--parts must be >= 1 and --tolerance-m > 0')
     frames = frame_positions(args.bag)
-    stamps, positions = np.asarray(frames.stamps_ns), np.asarray(frames.positions)
-    reference = args.reference_frames or stamps.size // 2
+    reference = args.reference_frames or len(frames.stamps_ns) // 2
     for run in args.runs:
-        report(run, stamps, positions, reference=reference, args=args)
+        report(run, Frames(frames.stamps_ns, frames.positions), reference=reference, args=args)
     return 0
 
 
@@ -83,25 +87,23 @@ def candidates(folder: Path) -> tuple:
     return data[:, 0].astype(np.int64), data[:, 1].astype(np.int64), data[:, 2]
 
 
-def report(run: Path, stamps, positions, *, reference: int, args) -> None:
-    stamp, template, score = candidates(run / 'place_match')
-    frame = place_templates(stamp, stamps)
-    placed = place_templates(load_template_stamps(run / 'templates.npz'), stamps)
-    query = frame >= reference
-    index, template, score = frame[query] - reference, template[query], score[query]
-    known = (template >= 0) & (template < placed.size)
-    template_frame = np.where(known, placed[np.clip(template, 0, placed.size - 1)], -1)
-    first_pass = (template_frame >= 0) & (template_frame < reference)
-    matched = np.full((index.size, 2), np.nan)
-    matched[first_pass] = positions[template_frame[first_pass], :2]
-    correct = correct_by_distance(matched, positions[reference + index, :2],
-                                  tolerance_m=args.tolerance_m)
+def report(run: Path, frames: Frames, *, reference: int, args) -> None:
+    stamps, matches, scores = candidates(run / 'place_match')
+    template_stamps = load_template_stamps(run / 'templates.npz')
+    result = score_run(  # as salience-ros run scores it
+        candidate_stamps=stamps, matches=matches, scores=scores, accepted_stamps=[],
+        frames=frames, reference_frames=reference, template_stamps=template_stamps,
+        template_learning=False, tolerance_m=args.tolerance_m, map_mode=True,
+    )
+    if result.correct is None:
+        print(f'{run}: not scored: {result.why_unscored}')
+        return
+    index, score, correct = result.query_indices, result.scores, result.correct
     finite = np.isfinite(score)
-    print(f'{run}: {index.size} queries, {int(correct.sum())} correct')
+    print(f'{run}: {result.queries} queries, {int(correct.sum())} correct')
     print(f'  {"queries":<12} {"correct":>8} {"best correct":>13} {"best wrong":>11}')
-    queries = int(stamps.size - reference)
     for part in range(args.parts):
-        low, high = part * queries // args.parts, (part + 1) * queries // args.parts
+        low, high = part * result.queries // args.parts, (part + 1) * result.queries // args.parts
         inside = (index >= low) & (index < high) & finite
 
         def best(flags):
@@ -109,13 +111,10 @@ def report(run: Path, stamps, positions, *, reference: int, args) -> None:
 
         print(f'  {f"{low}-{high - 1}":<12} {int((inside & correct).sum()):>8} '
               f'{best(inside & correct):>13} {best(inside & ~correct):>11}')
-    wrong = np.flatnonzero(finite & ~correct)
-    for k in wrong[np.argsort(-score[wrong], kind='stable')][: args.wrong]:
-        kind = 'first pass' if first_pass[k] else (
-            f'its own pass, {index[k] - (template_frame[k] - reference)} frames back'
-            if template_frame[k] >= reference else 'unknown template')
-        print(f'  wrong: query {index[k]} -> frame {template_frame[k]} ({kind}), '
-              f'score {score[k]:.3f}')
+    placed = place_templates(template_stamps, frames.stamps_ns)
+    for wrong in wrong_matches(result, placed, reference, most=args.wrong):
+        print(f'  wrong: query {wrong.query} -> template {wrong.template} ({wrong.where()}), '
+              f'score {wrong.score:.3f}')
 
 
 if __name__ == '__main__':

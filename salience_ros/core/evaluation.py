@@ -398,13 +398,51 @@ def evaluate_by_position(
     """
     Score the candidates a run received against the frames' positions.
 
+    As :func:`judge_by_position` judges them; None when it cannot.
+    """
+    judged = judge_by_position(
+        matches=matches,
+        scores=scores,
+        query_stamps_ns=query_stamps_ns,
+        frame_stamps_ns=frame_stamps_ns,
+        frame_positions=frame_positions,
+        reference_frames=reference_frames,
+        tolerance_m=tolerance_m,
+    )
+    if judged is None:
+        return None
+    correct, positives = judged
+    return summarise(scores, correct, positives=positives)
+
+
+def summarise(scores, correct, *, positives: int) -> tuple[Summary, PrecisionRecall]:
+    """Return the :class:`Summary` and precision-recall curve of judged candidates."""
+    scores = np.asarray(scores, dtype=np.float64)
+    curve = precision_recall(scores, correct, positives=positives)
+    return Summary.from_curve(curve, correct, scores=scores, positives=positives), curve
+
+
+def judge_by_position(
+    *,
+    matches,
+    scores,
+    query_stamps_ns,
+    frame_stamps_ns,
+    frame_positions,
+    reference_frames: int,
+    tolerance_m: float,
+) -> tuple[np.ndarray, int] | None:
+    """
+    Judge the candidates a run received against the frames' positions: (correct, positives).
+
     ``matches``, ``scores``, ``query_stamps_ns``: per received candidate, the matched template
     index, its score (higher is better; NaN: a partial sequence, never accepted, a miss for
     recall@1) and the query frame's stamp (ns). ``frame_stamps_ns`` (n,) and ``frame_positions``
     (n, d >= 2, metres, NaN = unknown): every frame in replay order; the first ``reference_frames``
     are the templates, the rest the queries. A candidate is correct when its template lies within
     ``tolerance_m`` metres (x, y) of its query's position; ``positives`` are the queries with some
-    template that close. None when no frame has a position or nothing was received.
+    template that close (at least 1). ``correct``: a bool per candidate. None when no frame has a
+    position or nothing was received.
     """
     matches = np.asarray(matches, dtype=np.int64)
     scores = np.asarray(scores, dtype=np.float64)
@@ -440,5 +478,4 @@ def evaluate_by_position(
     positives = max(
         count_positives(reference[:, :2], query_positions[:, :2], tolerance_m=tolerance_m), 1
     )
-    curve = precision_recall(scores, correct, positives=positives)
-    return Summary.from_curve(curve, correct, scores=scores, positives=positives), curve
+    return correct, positives

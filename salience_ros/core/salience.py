@@ -257,16 +257,15 @@ class SalienceLearner(ClassifierPopulation):
             )
         return D, correct, largest
 
-    def _frame_terms(self, D: np.ndarray, largest_difference: float) -> _FrameTerms:
+    def _scale_bounds(self, D: np.ndarray, largest_difference: float) -> tuple[float, int]:
+        """Return (a bound on every template's pixel-weighted total, the limit's log2)."""
         templates, regions = D.shape
-        limit = _limit_log2(templates)
-        # Bounds every template's pixel-weighted total (rounding included: see _limit_log2).
-        largest = largest_difference * float(self._counts.max()) * regions
-        if self._steps is not None:
-            region_major, S, G, exponent = self._steps.frame_terms(
-                D, largest=largest, limit_log2=limit
-            )
-            return _FrameTerms(region_major, S, G, 2.0**exponent)
+        # rounding included: see _limit_log2
+        return largest_difference * float(self._counts.max()) * regions, _limit_log2(templates)
+
+    def _frame_terms(self, D: np.ndarray, largest_difference: float) -> _FrameTerms:
+        """Return the frame's terms by numpy (the C steps compute them in salience_train_frame)."""
+        largest, limit = self._scale_bounds(D, largest_difference)
         exponent = _exponent(largest, limit)
         weighted = D * self._counts  # pixel-weighted per-region sums
         weighted *= np.float32(2.0**exponent)
@@ -366,9 +365,7 @@ class SalienceLearner(ClassifierPopulation):
         Returns (None, None, None) when done, else (nothing changed) the frame's [M] (rows,
         correct flags) and terms, to cover from.
         """
-        templates, regions = D.shape
-        limit = _limit_log2(templates)
-        bound = largest * float(self._counts.max()) * regions  # as _frame_terms
+        bound, limit = self._scale_bounds(D, largest)
         correct = np.ascontiguousarray(correct)
         status = self._run_kernel(
             lambda record: self._steps.train_frame(

@@ -268,7 +268,8 @@ class LearnerNode(Node):
         self._drain()
 
     def _on_candidate(self, message: PointStamped) -> None:
-        p, stamp, self._labels_in = message.point, stamp_ns(message.header), self._labels_in + 1
+        p, stamp = message.point, stamp_ns(message.header)
+        self._labels_in += 1
         self._labels.candidate(stamp, template=int(p.x), score=p.y, query=int(p.z))
         self._drain()
 

@@ -37,8 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.evaluation import (
-    correct_by_distance, evaluate_by_position, PrecisionRecall, Summary)
+from ..core.evaluation import judge_by_position, PrecisionRecall, summarise, Summary
 
 
 @dataclass(frozen=True)
@@ -69,8 +68,8 @@ class RunScore:
     (all, or up to the last answered one of an interrupted run); ``summary``/``curve``: None
     without ground truth or answers. In map mode ``first_pass``: reference frames answered (matched
     against the map as it grew), ``first_pass_accepted``: of them, accepted; not scored.
-    ``highest_wrong``: the wrong match with the highest score, where recall at 100 % precision
-    stops (None: no wrong match scored).
+    ``correct``: a bool per scored candidate (``matches``); ``highest_wrong``: the wrong match
+    with the highest score, where recall at 100 % precision stops (None: no wrong match scored).
     """
 
     queries: int
@@ -91,6 +90,7 @@ class RunScore:
     scores: np.ndarray = field(default_factory=lambda: np.zeros(0))
     query_indices: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     why_unscored: str = ''
+    correct: np.ndarray | None = None
     highest_wrong: WrongMatch | None = None
 
 
@@ -110,18 +110,20 @@ class WrongMatch:
     own_frame: int
     score: float
 
+    def where(self) -> str:
+        """Say where the match went: a reference frame, or the query pass's own frame."""
+        if self.reference_frame >= 0:
+            return f'reference frame {self.reference_frame}'
+        if self.own_frame >= 0:
+            return (f"the query pass's own frame {self.own_frame}, "
+                    f'{self.query - self.own_frame} frames back')
+        return 'a template of no replayed frame'
+
     def text(self) -> str:
         """Say where the match went, and that recall at 100 % precision stops below it."""
-        if self.reference_frame >= 0:
-            where = f'reference frame {self.reference_frame}'
-        elif self.own_frame >= 0:
-            where = (f"the query pass's own frame {self.own_frame}, "
-                     f'{self.query - self.own_frame} frames back')
-        else:
-            where = 'a template of no replayed frame'
         return (
             f'highest-scoring wrong match (recall@100%P counts the correct ones above it): query '
-            f'{self.query} -> template {self.template} ({where}), score {self.score:.3f}'
+            f'{self.query} -> template {self.template} ({self.where()}), score {self.score:.3f}'
         )
 
 
@@ -280,7 +282,7 @@ def score_run(
                 'no evaluation'
             )
             return result
-    evaluated = evaluate_by_position(
+    judged = judge_by_position(
         matches=result.matches,
         scores=result.scores,
         query_stamps_ns=result.query_indices,
@@ -290,32 +292,32 @@ def score_run(
         tolerance_m=tolerance_m,
     )
     result.scored_queries = scored
-    if evaluated is not None:
-        result.summary, result.curve = evaluated
-        result.highest_wrong = _highest_wrong(result, template_positions, query_positions,
-                                              placed, reference_frames, tolerance_m=tolerance_m)
+    if judged is not None:
+        result.correct, positives = judged
+        result.summary, result.curve = summarise(
+            result.scores, result.correct, positives=positives)
+        result.highest_wrong = next(iter(wrong_matches(result, placed, reference_frames, most=1)),
+                                    None)
     return result
 
 
-def _highest_wrong(result: RunScore, template_positions, query_positions, placed,
-                   reference_frames: int, *, tolerance_m: float) -> WrongMatch | None:
-    """Return the highest-scoring wrong match (as evaluate_by_position judges it), or None."""
-    matches, queries, scores = result.matches, result.query_indices, result.scores
-    known = (matches >= 0) & (matches < template_positions.shape[0]) & (
-        queries < query_positions.shape[0])
-    matched = np.full((matches.size, 2), np.nan)
-    matched[known] = template_positions[matches[known], :2]
-    here = np.full((matches.size, 2), np.nan)
-    here[known] = query_positions[queries[known], :2]
-    wrong = ~correct_by_distance(matched, here, tolerance_m=tolerance_m) & np.isfinite(scores)
-    if not wrong.any():
-        return None
-    k = int(np.flatnonzero(wrong)[np.argmax(scores[wrong])])
-    template = int(matches[k])
-    frame = int(placed[template]) if 0 <= template < placed.size else -1
-    reference = frame if 0 <= frame < reference_frames else -1
-    own = frame - reference_frames if frame >= reference_frames else -1
-    return WrongMatch(int(queries[k]), template, reference, own, float(scores[k]))
+def wrong_matches(result: RunScore, placed, reference_frames: int, *, most: int) -> list:
+    """
+    Return a judged run's ``most`` highest-scoring wrong matches (:class:`WrongMatch`), best first.
+
+    ``placed``: each template's frame in replay order (:func:`place_templates`); ties keep the
+    candidates' order.
+    """
+    wrong = np.flatnonzero(~result.correct & np.isfinite(result.scores))
+    found = []
+    for k in wrong[np.argsort(-result.scores[wrong], kind='stable')][:most]:
+        template = int(result.matches[k])
+        frame = int(placed[template]) if 0 <= template < placed.size else -1
+        reference = frame if 0 <= frame < reference_frames else -1
+        own = frame - reference_frames if frame >= reference_frames else -1
+        found.append(WrongMatch(int(result.query_indices[k]), template, reference, own,
+                                float(result.scores[k])))
+    return found
 
 
 def report_lines(result: RunScore, *, reference_frames: int) -> list[str]:

@@ -40,9 +40,17 @@ static int regions_of(const uint64_t *care, int64_t regions, int *list) {
     return k;
 }
 
-/* A condition's mean and standard deviation over the templates: mean = c.S / templates,
- * var = c.G.c / templates - mean * mean, at least 1 (a unit of the rounded sums). c.G.c is its
- * diagonal plus twice the upper triangle (G is symmetric), in two running sums: exact. */
+/* The mean and standard deviation over the templates of a condition whose c.S is cs and c.G.c
+ * is cgc: mean = c.S / templates, var = c.G.c / templates - mean * mean, at least 1 (a unit of
+ * the rounded sums). */
+static double moments(double cs, double cgc, int64_t templates, double *std) {
+    double mean = cs / (double)templates, var = cgc / (double)templates - mean * mean;
+    *std = sqrt(var > 1.0 ? var : 1.0);
+    return mean;
+}
+
+/* A condition's mean and standard deviation (moments) from its regions. c.G.c is its diagonal
+ * plus twice the upper triangle (G is symmetric), in two running sums: exact. */
 static double mean_and_std(const int *list, int k, int64_t regions, int64_t templates,
                            const double *S, const double *G, double *std) {
     double cs = 0.0, diagonal = 0.0, upper[2] = {0.0, 0.0};
@@ -52,17 +60,13 @@ static double mean_and_std(const int *list, int k, int64_t regions, int64_t temp
         diagonal += g[list[x]];
         for (int y = x + 1; y < k; y++) upper[y & 1] += g[list[y]];
     }
-    double cgc = diagonal + 2.0 * (upper[0] + upper[1]);
-    double mean = cs / (double)templates, var = cgc / (double)templates - mean * mean;
-    *std = sqrt(var > 1.0 ? var : 1.0);
-    return mean;
+    return moments(cs, diagonal + 2.0 * (upper[0] + upper[1]), templates, std);
 }
 
-/* The separation (mean - least) / std of a condition whose c.S is cs and c.G.c is cgc: mean and
- * std as mean_and_std's. */
+/* The separation (mean - least) / std of a condition whose c.S is cs and c.G.c is cgc. */
 static double separation(double cs, double cgc, double least, int64_t templates) {
-    double mean = cs / (double)templates, var = cgc / (double)templates - mean * mean;
-    return (mean - least) / sqrt(var > 1.0 ? var : 1.0);
+    double std, mean = moments(cs, cgc, templates, &std);
+    return (mean - least) / std;
 }
 
 /* gain[i, r]: the separation (mean - least correct sum) / std of rule i with region r, less
@@ -189,15 +193,15 @@ int32_t salience_train_frame(Population *p, SalienceFrame *f, const float *D,
         }
     f->match_count = n;
     if (n < f->min_match_set || n == 0) return 0;
-    for (int64_t t = 0; t < templates; t++)
-        if (correct[t]) f->correct_index[correct_count++] = t;
-    if (in_correct && correct_count > 0 && correct_count < templates) {
+    if (in_correct)
+        for (int64_t t = 0; t < templates; t++)
+            if (correct[t]) f->correct_index[correct_count++] = t;
+    if (correct_count > 0 && correct_count < templates) {  /* in_correct: correct_count > 0 */
         int64_t k = 0, limit = f->contribution_rules;
-        for (int64_t j = 0; j < n; j++) {  /* insertion into the fittest so far */
+        for (int64_t j = 0; j < n; j++) {  /* insertion into the fittest so far (k <= limit) */
             if (!f->match_flags[j]) continue;
-            int64_t rule = f->match_rows[j];
+            int64_t rule = f->match_rows[j], at = k;
             double fitness = p->stats[rule * NSTAT + FIT];
-            int64_t at = k < limit ? k : limit;
             while (at > 0 && f->weights[at - 1] < fitness) at--;
             if (at >= limit) continue;
             for (int64_t m = (k < limit ? k : limit - 1); m > at; m--) {

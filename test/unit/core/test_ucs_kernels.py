@@ -17,7 +17,7 @@
 import numpy as np
 import pytest
 from salience_ros.core.regions import RegionGrid
-from salience_ros.core.salience import SalienceLearner, SalienceParameters
+from salience_ros.core.salience import _FrameTerms, SalienceLearner, SalienceParameters
 from salience_ros.core.ucs import kernels_available, multiplexer, UCS, UCSParameters
 from salience_ros.core.ucs.population import pack_bits
 
@@ -139,6 +139,17 @@ def _learner_pair(grid, **parameters):
     ]
 
 
+def _numpy_frame_terms(learner, D, largest):
+    return learner._frame_terms(D, largest)
+
+
+def _c_frame_terms(learner, D, largest):
+    """Return the C learner's frame terms, as ``salience_train_frame`` computes them first."""
+    bound, limit = learner._scale_bounds(D, largest)
+    region_major, S, G, exponent = learner._steps.frame_terms(D, largest=bound, limit_log2=limit)
+    return _FrameTerms(region_major, S, G, 2.0**exponent)
+
+
 @pytest.mark.parametrize(
     'rows, cols, templates, magnitude',
     [
@@ -164,7 +175,7 @@ def test_the_salience_frame_steps_agree_with_their_numpy_twins_to_the_bit(
     reference, fast = _learner_pair(grid)
     assert fast._steps is not None and reference._steps is None
     largest = float(D.max())
-    numpy_terms, c_terms = (learner._frame_terms(D, largest) for learner in (reference, fast))
+    numpy_terms, c_terms = reference._frame_terms(D, largest), _c_frame_terms(fast, D, largest)
     for a, b in zip(numpy_terms, c_terms):
         assert np.array_equal(a, b)
     assert c_terms.region_major.max() < 2**24 and np.all(c_terms.region_major % 1 == 0)
@@ -178,8 +189,8 @@ def test_the_salience_frame_steps_agree_with_their_numpy_twins_to_the_bit(
     assert not c_flags[0][0]
     for mode, threshold in (('relative', 0.9), ('absolute', 0.5 * magnitude)):
         pair = _learner_pair(grid, threshold_mode=mode, threshold=threshold)
-        flags = [learner._evaluate(pair[0]._frame_terms(D, largest), packed, correct)
-                 for learner in pair]
+        flags = [learner._evaluate(terms(learner, D, largest), packed, correct)
+                 for learner, terms in zip(pair, (_numpy_frame_terms, _c_frame_terms))]
         assert np.array_equal(flags[0][0], flags[1][0]), mode
     fast._care[: len(care)] = reference._care[: len(care)] = packed[: fast._care.shape[0]]
     rules = np.arange(8)
