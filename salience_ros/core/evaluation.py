@@ -29,8 +29,9 @@ could act on it; the query still counts among the ``positives``. So no figure re
 partial match. :func:`answered` is that rule.
 
 Offline (:func:`evaluate`): the online matcher over frame arrays, correct within a
-tolerance in frames of the true template index. Over DDS (:func:`evaluate_by_position`):
-the candidates a run received, correct within a tolerance in metres of the query's position.
+tolerance in frames of the true template index. Over DDS (:func:`judge_by_position`, then
+:func:`summarise`): the candidates a run received, correct within a tolerance in metres of the
+query's position.
 """
 
 from __future__ import annotations
@@ -383,36 +384,6 @@ def count_positives(reference: np.ndarray, queries: np.ndarray, *, tolerance_m: 
             )
         )
     return count
-
-
-def evaluate_by_position(
-    *,
-    matches,
-    scores,
-    query_stamps_ns,
-    frame_stamps_ns,
-    frame_positions,
-    reference_frames: int,
-    tolerance_m: float,
-) -> tuple[Summary, PrecisionRecall] | None:
-    """
-    Score the candidates a run received against the frames' positions.
-
-    As :func:`judge_by_position` judges them; None when it cannot.
-    """
-    judged = judge_by_position(
-        matches=matches,
-        scores=scores,
-        query_stamps_ns=query_stamps_ns,
-        frame_stamps_ns=frame_stamps_ns,
-        frame_positions=frame_positions,
-        reference_frames=reference_frames,
-        tolerance_m=tolerance_m,
-    )
-    if judged is None:
-        return None
-    correct, positives = judged
-    return summarise(scores, correct, positives=positives)
 
 
 def summarise(scores, correct, *, positives: int) -> tuple[Summary, PrecisionRecall]:

@@ -20,12 +20,13 @@ from salience_ros.core.evaluation import (
     correct_by_index,
     count_positives,
     evaluate,
-    evaluate_by_position,
     Evaluation,
+    judge_by_position,
     pr_auc,
     precision_recall,
     recall_at_1,
     recall_at_full_precision,
+    summarise,
     Summary,
     threshold_at_full_precision,
 )
@@ -162,12 +163,18 @@ def test_count_positives_in_metres():
         count_positives(reference, queries[:, :1], tolerance_m=1)
 
 
-def test_evaluate_by_position_pairs_candidates_with_frames_by_stamp():
+def _evaluate_by_position(**candidates):
+    judged = judge_by_position(**candidates)
+    return None if judged is None else summarise(
+        candidates['scores'], judged[0], positives=judged[1])
+
+
+def test_candidates_are_judged_by_position_pairing_them_with_frames_by_stamp():
     # 4 reference frames at x = 0, 10, 20, 30 m, then 4 query frames at the same places (+1 m)
     stamps = np.arange(8) * 100
     positions = np.c_[np.r_[0, 10, 20, 30, 1, 11, 21, 31], np.zeros(8), np.zeros(8)].astype(float)
     # candidates of queries 6, 4, 5 (arrival order), and one of an unknown stamp
-    summary, curve = evaluate_by_position(
+    summary, curve = _evaluate_by_position(
         matches=[2, 0, 3, 1],
         scores=[0.9, 0.8, 0.7, 0.6],
         query_stamps_ns=[600, 400, 500, 999],
@@ -180,7 +187,7 @@ def test_evaluate_by_position_pairs_candidates_with_frames_by_stamp():
     assert curve.recall.tolist() == [0.25, 0.5, 0.5, 0.5]
     assert (summary.recall_at_100p, summary.recall_at_1, summary.queries) == (0.5, 0.5, 4)
     # the same with query 4's candidate partial (NaN): never accepted, a miss for recall@1
-    summary, curve = evaluate_by_position(
+    summary, curve = _evaluate_by_position(
         matches=[2, 0, 3, 1],
         scores=[0.9, NAN, 0.7, 0.6],
         query_stamps_ns=[600, 400, 500, 999],
@@ -197,7 +204,7 @@ def test_evaluate_by_position_pairs_candidates_with_frames_by_stamp():
     assert (summary.recall_at_100p, summary.recall_at_1, summary.queries) == (0.25, 0.25, 4)
     nowhere = np.full((8, 3), np.nan)
     assert (
-        evaluate_by_position(
+        _evaluate_by_position(
             matches=[1],
             scores=[1.0],
             query_stamps_ns=[400],
@@ -209,7 +216,7 @@ def test_evaluate_by_position_pairs_candidates_with_frames_by_stamp():
         is None
     )
     with pytest.raises(ValueError, match='reference_frames must be in 0..8'):
-        evaluate_by_position(
+        _evaluate_by_position(
             matches=[1],
             scores=[1.0],
             query_stamps_ns=[400],
@@ -219,7 +226,7 @@ def test_evaluate_by_position_pairs_candidates_with_frames_by_stamp():
             tolerance_m=2.0,
         )
     with pytest.raises(ValueError, match='1-D of one length'):
-        evaluate_by_position(
+        _evaluate_by_position(
             matches=[1, 2],
             scores=[1.0],
             query_stamps_ns=[400],
