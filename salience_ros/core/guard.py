@@ -51,6 +51,7 @@ __all__ = [
     'decide',
     'discriminability_mask',
     'figures_text',
+    'finds_more',
     'mask_step',
     'objective',
     'region_gap',
@@ -239,6 +240,18 @@ def objective(summary) -> float:
     return float(summary.auc if own is None else own)
 
 
+def finds_more(summary, baseline) -> bool:
+    """
+    Return whether ``summary``'s mask may win over ``baseline``'s at all.
+
+    Figures with a ``finds_more_than`` of their own (a
+    :class:`~salience_ros.core.loop_closure.ClosureScore`: more confident loop closures) answer
+    it; an AUC always may.
+    """
+    own = getattr(summary, 'finds_more_than', None)
+    return True if own is None else bool(own(baseline))
+
+
 def figures_text(summary) -> str:
     """Return validation figures for a log line (their own ``text()`` when they have one)."""
     own = getattr(summary, 'text', None)
@@ -355,7 +368,9 @@ def decide(
 
     A blend qualifies when its :func:`objective` beats the base's by ``margin`` or more, and by
     at least one frame's worth (1 / ``positives``, the validation frames with a true match) when
-    ``positives`` is given, so a gain a lucky frame could make is not a win. Of the qualifying
+    ``positives`` is given, so a gain a lucky frame could make is not a win, and it
+    :func:`finds_more` than the base (without ground truth: more confident loop closures, so a
+    mask that only accepts fewer false-looking matches never wins). Of the qualifying
     blends the smallest step whose objective is within ``margin`` of the best one's is deployed
     (validation figures are noisy: a step further from the mask in force must earn its place);
     none qualifying, the base stays.
@@ -371,7 +386,9 @@ def decide(
     tried = [(float(alpha), summary) for alpha, summary in tried]
     floor = objective(baseline) + required
     qualified = [
-        (alpha, objective(summary)) for alpha, summary in tried if objective(summary) >= floor
+        (alpha, objective(summary))
+        for alpha, summary in tried
+        if objective(summary) >= floor and finds_more(summary, baseline)
     ]
     best_alpha = 0.0
     if (
@@ -414,6 +431,11 @@ def decide(
             f'blend {winner:g} wins on validation but moves the mask more than {max_step:g} per '
             'region and '
             f'no smaller step is as good as the mask in force ({base_text}): kept'
+        )
+    elif not any(finds_more(summary, baseline) for _, summary in tried):
+        reason = (
+            'no blend finds more confident loop closures than the mask in force '
+            f'({base_text}): kept'
         )
     else:
         reason = (

@@ -37,6 +37,7 @@ import numpy as np
 from .evaluation import run_matcher
 
 __all__ = [
+    'CLEAR_GAIN',
     'CONTRADICTION_COST',
     'ISOLATION_COST',
     'ClosureScore',
@@ -52,6 +53,10 @@ CONTRADICTION_COST = 5
 #: An accepted match with its neighbours around it but not on its line (a likely false match) costs
 #: this many agreeing closures.
 ISOLATION_COST = 1
+#: A blend beats the mask in force only with at least this many more confident loop closures on
+#: validation: fewer is what one short straight run of aliased frames adds (a run of
+#: 2 x neighbours + k accepted matches on a line makes k confident closures).
+CLEAR_GAIN = 5
 
 
 def confident_matches(
@@ -238,6 +243,16 @@ class ClosureScore:
         """Return the confident closures less the costs, per frame: higher = better (<= 1)."""
         costs = CONTRADICTION_COST * self.contradicted + ISOLATION_COST * self.isolated
         return (self.confident - costs) / max(self.frames, 1)
+
+    def finds_more_than(self, base: ClosureScore) -> bool:
+        """
+        Return whether this mask has :data:`CLEAR_GAIN` or more confident closures than ``base``.
+
+        The guard's precondition for a win: fewer isolated matches alone is a mask accepting
+        less, not one finding places (a mask that matches nothing has none isolated), and a
+        closure or two more is within what one aliased stretch adds.
+        """
+        return self.confident >= base.confident + CLEAR_GAIN
 
     def text(self) -> str:
         return (

@@ -33,6 +33,7 @@ from ..core.guard import (
     candidate_masks,
     decide,
     figures_text,
+    finds_more,
     GuardDecision,
     objective,
     validation_matches,
@@ -205,6 +206,8 @@ class GuardResult:
                 f'kept the mask in force (blend {self.decision.winner:.3g} wins but moves it '
                 'further than max_mask_step, and no smaller step is as good)'
             )
+        elif not any(finds_more(tried, base) for _, tried in self.decision.tried):
+            verdict = 'kept the mask in force (no blend finds more confident loop closures)'
         else:
             verdict = f'kept the mask in force (no blend beats it by {margin:g})'
         return (

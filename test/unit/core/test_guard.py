@@ -27,12 +27,14 @@ from salience_ros.core.guard import (
     blend,
     choose_mask,
     discriminability_mask,
+    finds_more,
     mask_step,
     region_gap,
     step_limited_alpha,
     validation_summary,
     ValidationSet,
 )
+from salience_ros.core.loop_closure import CLEAR_GAIN, ClosureScore
 from salience_ros.core.regions import RegionGrid
 from salience_ros.core.seqslam import SeqSLAMOptions, TemplateStore
 from support.images import place_images, processed, revisit
@@ -232,3 +234,25 @@ def test_the_guard_keeps_uniform_when_all_regions_are_alike(seed):
     _, decision = _guarded(templates, queries, seed=seed)
     assert not decision.changed, decision.reason
     assert np.array_equal(decision.mask, np.ones(4, np.float32))
+
+
+def test_without_ground_truth_a_blend_must_find_more_confident_loop_closures_to_win():
+    # w8 of the map-mode worlds bench: both 0/50 confident, the blend only fewer isolated
+    base = ClosureScore(confident=0, contradicted=0, isolated=8, frames=50)
+    fewer_isolated = ClosureScore(confident=0, contradicted=0, isolated=1, frames=50)
+    assert fewer_isolated.objective > base.objective + 0.005  # the objective alone would push
+    assert not finds_more(fewer_isolated, base) and finds_more(Summary(0.5, 0.8, 0.8, 50), base)
+    learned = np.r_[0.0, np.ones(17)]
+    kept = choose_mask(learned, lambda mask: base if mask[0] == 1.0 else fewer_isolated)
+    assert not kept.changed and np.array_equal(kept.mask, np.ones(18, np.float32))
+    assert 'no blend finds more confident loop closures' in kept.reason
+    found = ClosureScore(confident=CLEAR_GAIN, contradicted=0, isolated=1, frames=50)
+    pushed = choose_mask(learned, lambda mask: base if mask[0] == 1.0 else found)
+    assert pushed.changed and pushed.chosen == found
+    # a closure fewer is within what one aliased stretch adds; as many costs as closures gained
+    # in isolated matches is no win either
+    for thin in (
+        ClosureScore(confident=CLEAR_GAIN - 1, contradicted=0, isolated=1, frames=50),
+        ClosureScore(confident=CLEAR_GAIN, contradicted=0, isolated=8 + CLEAR_GAIN, frames=50),
+    ):
+        assert not choose_mask(learned, lambda mask: base if mask[0] == 1.0 else thin).changed

@@ -1,0 +1,143 @@
+# Copyright 2026 The salience_ros authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The map-mode loop-closure learner over many demo worlds: the second loop against uniform's.
+
+For each world seed: ``salience-ros make-demo-bag --seed W --second-traverse same-day`` (a route
+driven twice in one session), then ``salience-ros run -p mode:=map`` with the uniform mask and,
+for each learner seed, with ``--learn 1 --supervision loop-closure`` and the map learner's
+settings file: the graph over DDS, no ground truth given to the learner (it only scores the
+second pass). One world is one draw of the route, its clouds and its traffic, so the result is
+the distribution over worlds and learner seeds: per run and in all, the learner's change over
+the uniform run of its world in recall at 100 % precision, PR AUC and recall@1 (higher is
+better), mean, spread (standard deviation) and worst, with the learner's mask pushes.
+
+    scripts/venv-run python bench/map_mode_worlds.py --out DIR [--worlds 3 4 ...] [--seeds 0 1 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+FIGURES = ('recall_at_100p', 'auc', 'recall_at_1')
+LABELS = {'recall_at_100p': 'R@100P', 'auc': 'AUC', 'recall_at_1': 'R@1'}
+
+
+def salience_ros(*arguments, log: Path) -> int:
+    """Run one ``salience-ros`` command with its output in ``log``; return its exit status."""
+    with open(log, 'w') as out:
+        return subprocess.call(
+            [sys.executable, '-m', 'salience_ros.cli', *map(str, arguments)],
+            stdout=out, stderr=subprocess.STDOUT, cwd=ROOT,
+        )
+
+
+def world_bag(out: Path, world: int) -> Path:
+    bag = out / 'bags' / f'world{world}'
+    if not bag.exists():
+        status = salience_ros(
+            'make-demo-bag', '--out', bag, '--seed', world, '--second-traverse', 'same-day',
+            log=out / f'world{world}.make.log',
+        )
+        if status != 0:
+            raise SystemExit(f'make-demo-bag --seed {world} failed: see {out}')
+    return bag
+
+
+def run(out: Path, bag: Path, name: str, *options) -> dict:
+    """One ``salience-ros run`` (its --json document), reused when already done."""
+    document = out / f'{name}.json'
+    if not document.exists():
+        status = salience_ros(
+            'run', '--bag', bag, '--out', out / 'runs' / name, '--json', document,
+            '-p', 'mode:=map', *options, log=out / f'{name}.log',
+        )
+        if status != 0 or not document.exists():
+            raise SystemExit(f'{name}: salience-ros run exited {status}: see {out / name}.log')
+    return json.loads(document.read_text())
+
+
+def learner_run(out: Path, bag: Path, name: str, *, seed: int, rate: float, params: Path) -> dict:
+    seed_file = out / f'seed{seed}.yaml'
+    seed_file.write_text(f'learner_node:\n  ros__parameters:\n    seed: {seed}\n')
+    return run(
+        out, bag, name, '--rate', rate, '--learn', 1, '--supervision', 'loop-closure',
+        '--params-file', params, '--params-file', seed_file,
+    )
+
+
+def spread(values) -> str:
+    values = np.asarray(values, dtype=np.float64)
+    return f'{values.mean():+.3f} ({values.std():.3f}, worst {values.min():+.3f})'
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--out', type=Path, required=True, help='bags, recordings, logs, JSON')
+    parser.add_argument('--worlds', type=int, nargs='+', default=list(range(3, 11)))
+    parser.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2])
+    parser.add_argument('--rate', type=float, default=2.0, help="the learner runs' replay rate")
+    parser.add_argument(
+        '--params-file', type=Path, default=ROOT / 'config' / 'demo_map_learner.yaml',
+        help="the learner's settings (default config/demo_map_learner.yaml)",
+    )
+    args = parser.parse_args(argv)
+    if not args.params_file.is_file():
+        parser.error(f'--params-file {args.params_file}: no such file')
+    if any(world < 0 for world in args.worlds) or any(seed < 0 for seed in args.seeds):
+        parser.error('--worlds and --seeds are >= 0')
+    args.out.mkdir(parents=True, exist_ok=True)
+    changes = {figure: [] for figure in FIGURES}
+    print(f'{"world":>5} {"run":<10} {"R@100P":>7} {"AUC":>6} {"R@1":>6} {"pushes":>6} '
+          f'{"lost":>5}')
+    for world in args.worlds:
+        bag = world_bag(args.out, world)
+        uniform = run(args.out, bag, f'world{world}_uniform', '--rate', 10)
+        rows = [('uniform', uniform)] + [
+            (f'seed {seed}', learner_run(
+                args.out, bag, f'world{world}_seed{seed}', seed=seed, rate=args.rate,
+                params=args.params_file,
+            ))
+            for seed in args.seeds
+        ]
+        for label, document in rows:
+            pushes = '' if label == 'uniform' else max(document['masks_recorded'] - 1, 0)
+            print(f'{world:>5} {label:<10} ' + ' '.join(
+                f'{document[figure]:>{6 if figure != "recall_at_100p" else 7}.3f}'
+                for figure in FIGURES
+            ) + f' {pushes:>6} {document["frames_lost"]:>5}')
+            if label != 'uniform':
+                for figure in FIGURES:
+                    changes[figure].append(document[figure] - uniform[figure])
+    runs = len(changes['auc'])
+    print(f'\nlearner - uniform over {runs} runs ({len(args.worlds)} worlds x '
+          f'{len(args.seeds)} seeds): mean (standard deviation, worst)')
+    for figure in FIGURES:
+        better = sum(change > 0 for change in changes[figure])
+        worse = sum(change < 0 for change in changes[figure])
+        print(f'  {LABELS[figure]:<7} {spread(changes[figure])}; higher in {better}, '
+              f'lower in {worse}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
