@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .evaluation import Summary
+from .loop_closure import CLEAR_GAIN
 from .regions import RegionGrid, uniform_mask, validate_mask
 from .seqslam import distinctiveness, select_backend, SeqSLAMOptions
 
@@ -434,8 +435,8 @@ def decide(
         )
     elif not any(finds_more(summary, baseline) for _, summary in tried):
         reason = (
-            'no blend finds more confident loop closures than the mask in force '
-            f'({base_text}): kept'
+            f'no blend finds {CLEAR_GAIN} or more confident loop closures beyond the mask in '
+            f'force ({base_text}): kept'
         )
     else:
         reason = (

@@ -40,7 +40,7 @@ from ..core.guard import (
     validation_summary,
     ValidationSet,
 )
-from ..core.loop_closure import closure_score, ClosureScore
+from ..core.loop_closure import CLEAR_GAIN, closure_score, ClosureScore
 from ..core.regions import RegionGrid, validate_mask
 
 __all__ = ['GuardJob', 'GuardResult']
@@ -207,7 +207,10 @@ class GuardResult:
                 'further than max_mask_step, and no smaller step is as good)'
             )
         elif not any(finds_more(tried, base) for _, tried in self.decision.tried):
-            verdict = 'kept the mask in force (no blend finds more confident loop closures)'
+            verdict = (
+                f'kept the mask in force (no blend finds {CLEAR_GAIN} or more confident loop '
+                'closures beyond it)'
+            )
         else:
             verdict = f'kept the mask in force (no blend beats it by {margin:g})'
         return (
