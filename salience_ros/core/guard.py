@@ -246,8 +246,8 @@ def finds_more(summary, baseline) -> bool:
     Return whether ``summary``'s mask may win over ``baseline``'s at all.
 
     Figures with a ``finds_more_than`` of their own (a
-    :class:`~salience_ros.core.loop_closure.ClosureScore`: more confident loop closures) answer
-    it; an AUC always may.
+    :class:`~salience_ros.core.loop_closure.ClosureScore`: ``CLEAR_GAIN`` or more confident loop
+    closures beyond the base's) answer it; an AUC always may.
     """
     own = getattr(summary, 'finds_more_than', None)
     return True if own is None else bool(own(baseline))
@@ -370,11 +370,11 @@ def decide(
     A blend qualifies when its :func:`objective` beats the base's by ``margin`` or more, and by
     at least one frame's worth (1 / ``positives``, the validation frames with a true match) when
     ``positives`` is given, so a gain a lucky frame could make is not a win, and it
-    :func:`finds_more` than the base (without ground truth: more confident loop closures, so a
-    mask that only accepts fewer false-looking matches never wins). Of the qualifying
-    blends the smallest step whose objective is within ``margin`` of the best one's is deployed
-    (validation figures are noisy: a step further from the mask in force must earn its place);
-    none qualifying, the base stays.
+    :func:`finds_more` than the base (without ground truth: ``CLEAR_GAIN`` or more confident loop
+    closures, so a mask that only accepts fewer false-looking matches never wins). Of the
+    qualifying blends the smallest step whose objective is within ``margin`` of the best one's is
+    deployed (validation figures are noisy: a step further from the mask in force must earn its
+    place); none qualifying, the base stays.
 
     ``max_step`` (mean change per region, :func:`mask_step`; None = no limit): when the winner
     moves the mask further, the largest tried blend within the limit is deployed instead, if
