@@ -128,6 +128,9 @@ def main(argv=None) -> int:
         parser.error(str(exc))
     if any(at < 0 for at in args.push_at):
         parser.error('--push-at: second-pass queries are >= 0')
+    for bag in args.bags:
+        if not bag.exists():
+            parser.error(f'{bag}: no such bag')
     print(f'{"bag":<12} {"mask":<10} {"push at":>8} {"R@100P":>7} {"AUC":>6} {"R@1":>6}  '
           'highest wrong (query: score)')
     for bag in args.bags:
