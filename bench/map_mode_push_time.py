@@ -40,13 +40,11 @@ sys.path.insert(0, str(ROOT))
 from salience_ros.core.preprocess import preprocess  # noqa: E402
 from salience_ros.core.regions import validate_mask  # noqa: E402
 from salience_ros.core.seqslam.matcher import SeqSLAMMatcher  # noqa: E402
-from salience_ros.io.bags import BagError, jazzy_typestore, open_bag  # noqa: E402
+from salience_ros.io.bags import BagError  # noqa: E402
 from salience_ros.io.ground_truth import frame_positions  # noqa: E402
-from salience_ros.io.image_messages import image_to_array  # noqa: E402
+from salience_ros.io.image_bags import bag_images  # noqa: E402
 from salience_ros.io.parameters import shipped_matcher  # noqa: E402
 from salience_ros.runner.scoring import Frames, score_run  # noqa: E402
-
-IMAGE_TOPIC = '/camera/image_raw'
 
 
 def builtin_masks(rows: int, cols: int) -> dict[str, np.ndarray]:
@@ -58,15 +56,7 @@ def builtin_masks(rows: int, cols: int) -> dict[str, np.ndarray]:
 
 def bag_frames(bag: Path, shipped) -> np.ndarray:
     """Return the bag's camera images as processed frames, in replay order."""
-    typestore = jazzy_typestore()
-    with open_bag(bag) as reader:
-        return np.array([
-            preprocess(
-                image_to_array(typestore.deserialize_cdr(m.rawdata, m.msgtype)),
-                options=shipped.preprocess,
-            )
-            for m in reader.messages([IMAGE_TOPIC])
-        ])
+    return np.array([preprocess(image, options=shipped.preprocess) for image in bag_images(bag)])
 
 
 def map_mode_run(frames: np.ndarray, shipped, *, mask, push_at: int) -> tuple:

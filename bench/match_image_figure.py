@@ -39,10 +39,8 @@ from salience_ros.core.match_image import match_image  # noqa: E402
 from salience_ros.core.preprocess import preprocess, PreprocessOptions  # noqa: E402
 from salience_ros.core.regions import RegionGrid  # noqa: E402
 from salience_ros.core.seqslam import SeqSLAMMatcher  # noqa: E402
-from salience_ros.io.bags import jazzy_typestore, open_bag  # noqa: E402
-from salience_ros.io.image_messages import image_to_array  # noqa: E402
+from salience_ros.io.image_bags import bag_images, second_traverse_start  # noqa: E402
 from salience_ros.io.parameters import default_parameters, seqslam_options  # noqa: E402
-from salience_ros.runner.run import reference_frames_of  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BAG = ROOT / 'bags' / 'demo_route'
@@ -55,14 +53,7 @@ def processed_frames(bag: Path) -> np.ndarray:
     options = PreprocessOptions(
         width=camera['frame_width'], height=camera['frame_height'], patch_side=camera['patch_side']
     )
-    store = jazzy_typestore()
-    with open_bag(bag) as reader:
-        return np.stack(
-            [
-                preprocess(image_to_array(store.deserialize_cdr(raw, kind)), options=options)
-                for _, kind, _, raw in reader.messages([camera['input_topic']])
-            ]
-        )
+    return np.stack([preprocess(image, options=options) for image in bag_images(bag)])
 
 
 def main() -> int:
@@ -70,7 +61,7 @@ def main() -> int:
     parser.add_argument('--out', type=Path, default=ROOT / 'docs' / 'match_image.png')
     out = parser.parse_args().out
     frames = processed_frames(BAG)
-    reference = reference_frames_of(BAG)
+    reference = second_traverse_start(BAG)
     settings = default_parameters('seqslam_node')
     grid = RegionGrid(*frames.shape[1:], rows=settings['mask_rows'], cols=settings['mask_cols'])
     matcher = SeqSLAMMatcher(grid, options=seqslam_options(settings, width=grid.width), mask=MASK)

@@ -15,6 +15,8 @@
 """
 Write rosbag2 bags of camera frames and ground-truth poses (an image folder, or the demo route).
 
+:func:`bag_images` reads a bag's camera images back as arrays.
+
 The writers use ``rosbags`` (no ROS installation needed) with the ROS 2 Jazzy type store and
 rosbag2 metadata version 9 (the Jazzy format).
 
@@ -46,9 +48,10 @@ from typing import Sequence
 
 import numpy as np
 
-from .bags import jazzy_typestore
+from .bags import jazzy_typestore, open_bag
 from .files import check_writable
 from .ground_truth import GroundTruthError, read_positions_csv
+from .image_messages import image_to_array
 from .images import ImageFolderError, list_images, read_image
 
 __all__ = [
@@ -57,6 +60,7 @@ __all__ = [
     'POSE_TOPIC',
     'BagMessages',
     'bag_from_images',
+    'bag_images',
     'bag_output',
     'check_bag_output',
     'open_writer',
@@ -395,3 +399,16 @@ def second_traverse_start(bag) -> int | None:
     except Exception:  # noqa: BLE001
         return None
     return first[1] if len(first) > 1 else None
+
+
+def bag_images(bag, *, topic: str = IMAGE_TOPIC) -> Iterator[np.ndarray]:
+    """
+    Yield the images on ``topic`` of ``bag`` as arrays, in replay order.
+
+    Raises :class:`~salience_ros.io.bags.BagError` for an unreadable bag or a topic it lacks, and
+    :class:`~salience_ros.io.image_messages.ImageMessageError` for an image that cannot be decoded.
+    """
+    typestore = jazzy_typestore()
+    with open_bag(bag) as reader:
+        for message in reader.messages([topic]):
+            yield image_to_array(typestore.deserialize_cdr(message.rawdata, message.msgtype))

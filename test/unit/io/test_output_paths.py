@@ -15,8 +15,8 @@
 """
 Outputs checked before any work, and written without losing the old ones.
 
-Io.files.check_writable, io.image_bags.bag_output / bag_from_images, reporting.outputs.write_json
-(strict JSON).
+Io.files.check_writable, io.image_bags.bag_output / bag_from_images / bag_images,
+reporting.outputs.write_json (strict JSON).
 """
 
 from __future__ import annotations
@@ -28,9 +28,10 @@ import subprocess
 import cv2
 import numpy as np
 import pytest
+from salience_ros.io.bags import BagError
 from salience_ros.io.files import check_writable, OutputError
 from salience_ros.io.ground_truth import GroundTruthError
-from salience_ros.io.image_bags import bag_from_images, bag_output, check_bag_output
+from salience_ros.io.image_bags import bag_from_images, bag_images, bag_output, check_bag_output
 from salience_ros.io.images import ImageFolderError
 from salience_ros.reporting.outputs import write_json
 
@@ -112,6 +113,15 @@ def _folder(tmp_path, count=6):
     for k in range(count):
         cv2.imwrite(str(folder / f'f{k}.png'), np.full((16, 32), 10 * k, np.uint8))
     return folder
+
+
+def test_bag_images_reads_back_the_images_bag_from_images_wrote(tmp_path):
+    bag = bag_from_images(_folder(tmp_path), tmp_path / 'bag')
+    images = list(bag_images(bag))
+    assert [image.shape for image in images] == [(16, 32)] * 6
+    assert [int(image[0, 0]) for image in images] == [0, 10, 20, 30, 40, 50]
+    with pytest.raises(BagError, match='topic'):
+        list(bag_images(bag, topic='/nowhere'))
 
 
 def test_bag_from_images_refuses_a_cut_image_and_keeps_the_bag_it_would_replace(tmp_path):
