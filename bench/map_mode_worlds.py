@@ -43,12 +43,23 @@ LABELS = {'recall_at_100p': 'R@100P', 'auc': 'AUC', 'recall_at_1': 'R@1'}
 
 
 def salience_ros(*arguments, log: Path) -> int:
-    """Run one ``salience-ros`` command with its output in ``log``; return its exit status."""
+    """
+    Run one ``salience-ros`` command with its output in ``log``; return its exit status.
+
+    Ctrl-C reaches the command too (one process group): it is left to finish its recording, then
+    the bench stops with status 130.
+    """
     with open(log, 'w') as out:
-        return subprocess.call(
+        child = subprocess.Popen(
             [sys.executable, '-m', 'salience_ros.cli', *map(str, arguments)],
             stdout=out, stderr=subprocess.STDOUT, cwd=ROOT,
         )
+        try:
+            return child.wait()
+        except KeyboardInterrupt:
+            child.wait()
+            print(f'interrupted: the last command wrote its output to {log}', file=sys.stderr)
+            raise SystemExit(130) from None
 
 
 def world_bag(out: Path, world: int) -> Path:
@@ -66,6 +77,11 @@ def world_bag(out: Path, world: int) -> Path:
 def run(out: Path, bag: Path, name: str, *options) -> dict:
     """One ``salience-ros run`` (its --json document), reused when already done."""
     document = out / f'{name}.json'
+    if document.exists() and json.loads(document.read_text()).get('interrupted'):
+        raise SystemExit(
+            f'{name}: interrupted in an earlier run of this bench ({document}); remove it and '
+            f'{out / "runs" / name} to run it again'
+        )
     if not document.exists():
         status = salience_ros(
             'run', '--bag', bag, '--out', out / 'runs' / name, '--json', document,
