@@ -197,16 +197,28 @@ class GuardResult:
         }
 
     def line(self, *, margin: float, iterations: int) -> str:
-        """Return the evaluation as one log line."""
-        base, (alpha, best) = self.decision.baseline, self.best
-        if self.decision.changed:
-            verdict = f'pushing blend {self.decision.alpha:.3g}'
-        elif self.decision.winner > 0.0:
+        """
+        Return the evaluation as one log line.
+
+        It names the blend best on the objective; on a push the blend that won (it qualified)
+        instead, and the pushed step's own figures when ``max_step`` held the push short of it.
+        """
+        decision = self.decision
+        base, (alpha, best) = decision.baseline, self.best
+        if decision.changed:
+            alpha, best = decision.winner, dict(decision.tried)[decision.winner]
+            verdict = f'pushing blend {decision.alpha:.3g}'
+            if decision.alpha != decision.winner:
+                verdict += (
+                    f' ({figures_text(decision.chosen)}: a step towards the winner within '
+                    'max_mask_step)'
+                )
+        elif decision.winner > 0.0:
             verdict = (
-                f'kept the mask in force (blend {self.decision.winner:.3g} wins but moves it '
+                f'kept the mask in force (blend {decision.winner:.3g} wins but moves it '
                 'further than max_mask_step, and no smaller step is as good)'
             )
-        elif not any(finds_more(tried, base) for _, tried in self.decision.tried):
+        elif not any(finds_more(tried, base) for _, tried in decision.tried):
             verdict = (
                 f'kept the mask in force (no blend finds {CLEAR_GAIN} or more confident loop '
                 'closures beyond it)'
@@ -215,7 +227,8 @@ class GuardResult:
             verdict = f'kept the mask in force (no blend beats it by {margin:g})'
         return (
             f'mask push guard on {self.frames} validation frames: in force '
-            f'{figures_text(base)}, best blend {alpha:.3g} {figures_text(best)} -> '
+            f'{figures_text(base)}, {"winner" if decision.changed else "best blend"} '
+            f'{alpha:.3g} {figures_text(best)} -> '
             f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in '
             f'{1000.0 * self.elapsed_seconds:.0f} ms, '
             f'{iterations} training iterations)'

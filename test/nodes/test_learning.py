@@ -324,3 +324,23 @@ def test_the_guard_line_says_when_the_step_limit_kept_a_winning_blend_back():
     nothing = choose_mask(learned, lambda mask: Summary(0.5, 0.7, 0.8, 100), max_step=0.05)
     line = GuardResult(nothing, 200, 0.1, 0.2).line(margin=0.005, iterations=10)
     assert 'kept the mask in force (no blend beats it by 0.005)' in line
+
+
+def test_the_guard_line_names_the_winner_of_a_push_and_the_step_it_pushed():
+    learned = np.linspace(0.0, 1.0, 18).astype(np.float32)
+
+    def towards(mask):  # the far blend wins; the steps within the limit tie with the mask in force
+        moved = 1.0 - float(mask[0])
+        return Summary(0.5, 0.9 if moved > 0.5 else 0.7, 0.8, 100)
+
+    pushed = choose_mask(learned, towards, max_step=0.05)
+    assert pushed.changed and pushed.alpha < pushed.winner
+    line = GuardResult(pushed, 200, 0.1, 0.2).line(margin=0.005, iterations=10)
+    winner = f'winner {pushed.winner:.3g} R@100P 0.500 AUC 0.900'
+    assert f'{winner} -> pushing blend {pushed.alpha:.3g} (' in line
+    assert '(R@100P 0.500 AUC 0.700: a step towards the winner within max_mask_step)' in line
+    whole = choose_mask(learned, towards)
+    line = GuardResult(whole, 200, 0.1, 0.2).line(margin=0.005, iterations=10)
+    winner = f'winner {whole.winner:.3g} R@100P 0.500 AUC 0.900'
+    assert f'{winner} -> pushing blend {whole.alpha:.3g} (' in line
+    assert 'a step towards' not in line
