@@ -267,7 +267,10 @@ class GuardDecision:
     ``mask``: the deployed mask (float32, max 1); ``alpha``: its blend factor (0 = the mask
     in force kept); ``baseline``: the in-force mask's validation figures; ``tried``: (alpha,
     figures) of every blend; ``reason``: one line for the log; ``winner``: the blend that won on
-    validation (0: none); ``alpha`` is smaller when ``max_step`` held the push back.
+    validation (0: none); ``alpha`` is smaller when ``max_step`` held the push back; ``kept``:
+    why the mask in force stayed, '' on a push: ``'step'`` (a winner further than ``max_step``,
+    no smaller step as good), ``'clear_gain'`` (no blend finds ``CLEAR_GAIN`` or more confident
+    loop closures), ``'margin'`` (no blend beats it by the margin).
     """
 
     mask: np.ndarray
@@ -276,6 +279,7 @@ class GuardDecision:
     tried: tuple[tuple[float, Summary], ...]
     reason: str
     winner: float = 0.0
+    kept: str = ''
 
     @property
     def changed(self) -> bool:
@@ -417,6 +421,7 @@ def decide(
         else np.asarray(base_mask, np.float32)
     )
     base_text = figures_text(baseline)
+    kept = ''
     if best_alpha > 0:
         reason = (
             f'blend {best_alpha:.3g} wins on validation: '
@@ -428,22 +433,31 @@ def decide(
                 'the winner)'
             )
     elif limited:
+        kept = 'step'
         reason = (
             f'blend {winner:g} wins on validation but moves the mask more than {max_step:g} per '
             'region and '
             f'no smaller step is as good as the mask in force ({base_text}): kept'
         )
     elif not any(finds_more(summary, baseline) for _, summary in tried):
+        kept = 'clear_gain'
         reason = (
             f'no blend finds {CLEAR_GAIN} or more confident loop closures beyond the mask in '
             f'force ({base_text}): kept'
         )
     else:
+        kept = 'margin'
         reason = (
             f'no blend beats the mask in force by {required:.3g} on validation ({base_text}): kept'
         )
     return GuardDecision(
-        mask.astype(np.float32), best_alpha, baseline, tuple(tried), reason, winner=winner
+        mask.astype(np.float32),
+        best_alpha,
+        baseline,
+        tuple(tried),
+        reason,
+        winner=winner,
+        kept=kept,
     )
 
 

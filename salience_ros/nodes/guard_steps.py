@@ -33,7 +33,6 @@ from ..core.guard import (
     candidate_masks,
     decide,
     figures_text,
-    finds_more,
     GuardDecision,
     objective,
     validation_matches,
@@ -204,31 +203,30 @@ class GuardResult:
         instead, and the pushed step's own figures when ``max_step`` held the push short of it.
         """
         decision = self.decision
-        base, (alpha, best) = decision.baseline, self.best
         if decision.changed:
-            alpha, best = decision.winner, dict(decision.tried)[decision.winner]
+            alpha, shown = decision.winner, dict(decision.tried)[decision.winner]
             verdict = f'pushing blend {decision.alpha:.3g}'
             if decision.alpha != decision.winner:
                 verdict += (
                     f' ({figures_text(decision.chosen)}: a step towards the winner within '
                     'max_mask_step)'
                 )
-        elif decision.winner > 0.0:
-            verdict = (
-                f'kept the mask in force (blend {decision.winner:.3g} wins but moves it '
-                'further than max_mask_step, and no smaller step is as good)'
-            )
-        elif not any(finds_more(tried, base) for _, tried in decision.tried):
-            verdict = (
-                f'kept the mask in force (no blend finds {CLEAR_GAIN} or more confident loop '
-                'closures beyond it)'
-            )
         else:
-            verdict = f'kept the mask in force (no blend beats it by {margin:g})'
+            alpha, shown = self.best
+            verdict = 'kept the mask in force (' + {
+                'step': (
+                    f'blend {decision.winner:.3g} wins but moves it further than max_mask_step, '
+                    'and no smaller step is as good'
+                ),
+                'clear_gain': (
+                    f'no blend finds {CLEAR_GAIN} or more confident loop closures beyond it'
+                ),
+                'margin': f'no blend beats it by {margin:g}',
+            }[decision.kept] + ')'
+        named = 'winner' if decision.changed else 'best blend'
         return (
             f'mask push guard on {self.frames} validation frames: in force '
-            f'{figures_text(base)}, {"winner" if decision.changed else "best blend"} '
-            f'{alpha:.3g} {figures_text(best)} -> '
+            f'{figures_text(decision.baseline)}, {named} {alpha:.3g} {figures_text(shown)} -> '
             f'{verdict} ({1000.0 * self.work_seconds:.0f} ms CPU in '
             f'{1000.0 * self.elapsed_seconds:.0f} ms, '
             f'{iterations} training iterations)'

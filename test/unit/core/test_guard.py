@@ -246,6 +246,7 @@ def test_without_ground_truth_a_blend_must_find_more_confident_loop_closures_to_
     kept = choose_mask(learned, lambda mask: base if mask[0] == 1.0 else fewer_isolated)
     assert not kept.changed and np.array_equal(kept.mask, np.ones(18, np.float32))
     assert f'no blend finds {CLEAR_GAIN} or more confident loop closures beyond' in kept.reason
+    assert kept.kept == 'clear_gain'
     found = ClosureScore(confident=CLEAR_GAIN, contradicted=0, isolated=1, frames=50)
     pushed = choose_mask(learned, lambda mask: base if mask[0] == 1.0 else found)
     assert pushed.changed and pushed.chosen == found
