@@ -24,7 +24,14 @@ wrong one), and the run's highest-scoring wrong matches, each to a first-pass fr
 the query's own pass (a frame matched to its own route further back: the pass aliases with
 itself). Scored as ``salience-ros run`` scores it (``runner.scoring.score_run``).
 
+``--closures``: also the run's confident loop closures (``core.loop_closure.confident_matches``
+with ``--neighbours`` and the shipped threshold and speeds, what the learner trains on without
+ground truth), right (a second-pass query to a first-pass frame within ``--tolerance-m``) or
+wrong, and the loops they close (frames from the template to the query), with a sum over the
+runs at the end.
+
     scripts/venv-run python bench/map_mode_matches.py --bag BAG [--reference-frames N] RUN ...
+    scripts/venv-run python bench/map_mode_matches.py --bag BAG --closures [--neighbours 3] RUN ...
 """
 
 from __future__ import annotations
@@ -38,7 +45,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from salience_ros.core.loop_closure import confident_matches  # noqa: E402
 from salience_ros.io.ground_truth import frame_positions  # noqa: E402
+from salience_ros.io.parameters import default_parameters  # noqa: E402
 from salience_ros.runner.scoring import (  # noqa: E402
     Frames,
     load_template_stamps,
@@ -57,8 +66,15 @@ def main(argv=None) -> int:
     parser.add_argument('--tolerance-m', type=float, default=5.0)
     parser.add_argument('--parts', type=int, default=3)
     parser.add_argument('--wrong', type=int, default=5, help='highest-scoring wrong matches shown')
+    parser.add_argument(
+        '--closures', action='store_true',
+        help='the confident loop closures instead: right or wrong, and the loops they close',
+    )
+    parser.add_argument('--neighbours', type=int, default=3, help='with --closures')
     parser.add_argument('runs', type=Path, nargs='+', help='salience-ros run output folders')
     args = parser.parse_args(argv)
+    if args.neighbours < 1:
+        parser.error('--neighbours must be >= 1')
     for run in args.runs:
         for needed in ('place_match', 'templates.npz'):
             if not (run / needed).exists():
@@ -67,9 +83,53 @@ def main(argv=None) -> int:
         parser.error('--parts must be >= 1 and --tolerance-m > 0')
     frames = frame_positions(args.bag)
     reference = args.reference_frames or len(frames.stamps_ns) // 2
+    frames = Frames(frames.stamps_ns, frames.positions)
+    if args.closures:
+        right, wrong = [], []
+        for run in args.runs:
+            loops = closure_loops(run, frames, reference=reference, args=args)
+            print(f'{run}: {describe(*loops)}')
+            right.append(loops[0])
+            wrong.append(loops[1])
+        every = describe(np.concatenate(right), np.concatenate(wrong))
+        print(f'all {len(args.runs)} runs: {every}')
+        return 0
     for run in args.runs:
-        report(run, Frames(frames.stamps_ns, frames.positions), reference=reference, args=args)
+        report(run, frames, reference=reference, args=args)
     return 0
+
+
+def closure_loops(run: Path, frames: Frames, *, reference: int, args) -> tuple:
+    """
+    Return the loops (frames) the run's right and its wrong confident loop closures close.
+
+    A closure is right when its query is a second-pass frame and its template a first-pass
+    frame within ``--tolerance-m`` of it.
+    """
+    stamps, matches, scores = candidates(run / 'place_match')
+    shipped = default_parameters('seqslam_node')
+    confident = confident_matches(
+        matches, scores, threshold=shipped['match_threshold'], neighbours=args.neighbours,
+        speeds=(shipped['vmin'], shipped['vmax']),
+    )
+    placed = place_templates(load_template_stamps(run / 'templates.npz'), frames.stamps_ns)
+    query = place_templates(stamps, frames.stamps_ns)  # candidates come in arrival order too
+    known = (matches >= 0) & (matches < placed.size)
+    template = np.where(known, placed[np.clip(matches, 0, placed.size - 1)], -1)
+    confident &= (query >= 0) & (template >= 0)
+    positions = np.asarray(frames.positions, dtype=np.float64)
+    distance = np.linalg.norm(positions[query] - positions[template], axis=1)
+    right = (query >= reference) & (template < reference) & (distance <= args.tolerance_m)
+    loops = query - template
+    return loops[confident & right], loops[confident & ~right]
+
+
+def describe(right, wrong) -> str:
+    def span(loops):
+        return f'loops {loops.min()} .. {loops.max()} frames' if loops.size else 'none'
+
+    return (f'{right.size + wrong.size} confident loop closures, {right.size} right '
+            f'({span(right)}), {wrong.size} wrong ({span(wrong)})')
 
 
 def candidates(folder: Path) -> tuple:

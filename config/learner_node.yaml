@@ -7,6 +7,7 @@ learner_node:
     supervision: ground_truth        # ground_truth | loop_closure (the target's own confident matches, no ground truth)
     candidates_topic: place_match/candidates   # loop_closure: the target's candidate per query frame
     confident_neighbours: 5          # loop_closure: accepted neighbours each side on one line make a match confident
+    min_loop_frames: 0               # loop_closure, map mode: the guard counts closures of loops this long or more (0 = any)
     loop_closure_tolerance: 2.0      # loop_closure: a template this close (in templates) to the confident match is correct
     ground_truth_topic: ground_truth/pose
     ground_truth_type: pose          # pose | odometry | navsatfix

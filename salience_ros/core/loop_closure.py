@@ -20,10 +20,13 @@ least the accept threshold, unitless margin, higher = more distinct) and its nei
 the ``neighbours`` queries before and after it were accepted too and their templates lie on one
 straight line through it, of a slope (template frames per query frame) within ``speeds``, each
 at most ``max_jump`` frames off. One wrong match rarely has accepted neighbours on its line;
-a run of correct ones always has. :func:`confident_matches` applies the rule to a whole run;
-:class:`ConfidenceWindow` applies it online, one candidate at a time (a decision ``neighbours``
-candidates later); :func:`pseudo_places` turns confident matches into the places the learner
-trains on.
+a run of correct ones always has. In map mode a match may also have to close a loop of at least
+``min_loop`` frames (its query's own template index less the matched one): a route aliasing with
+itself, the template just past the matcher's ``exclude_recent`` matched in a smooth stretch,
+makes straight runs of accepted matches too, all short loops. :func:`confident_matches`
+applies the rule to a whole run; :class:`ConfidenceWindow` applies it online, one candidate at
+a time (a decision ``neighbours`` candidates later); :func:`pseudo_places` turns confident
+matches into the places the learner trains on.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ __all__ = [
     'confident_matches',
     'loop_closure_places',
     'pseudo_places',
+    'short_loops_rejected',
 ]
 
 #: A confident loop closure that names another place than a frame's label costs as many agreeing.
@@ -67,13 +71,17 @@ def confident_matches(
     neighbours: int = 5,
     max_jump: float = 2.0,
     speeds: tuple[float, float] = (0.8, 1.25),
+    loops=None,
+    min_loop: int = 0,
 ) -> np.ndarray:
     """
     Return a bool per query: its match is a confident loop closure (see the module docstring).
 
     ``matches``: the matched template index per query, in arrival order; ``scores``: its score
     (higher = better, NaN for a partial sequence, never accepted); ``threshold``: the accept
-    threshold (seqslam_node's ``match_threshold``); ``speeds``: the matcher's slope range.
+    threshold (seqslam_node's ``match_threshold``); ``speeds``: the matcher's slope range;
+    ``loops``: per query, the loop its match closes in frames (None: any loop is long enough);
+    a match closing a loop shorter than ``min_loop`` frames is not accepted.
     """
     matches = np.asarray(matches, dtype=np.float64)
     scores = np.asarray(scores, dtype=np.float64)
@@ -82,6 +90,7 @@ def confident_matches(
             f'matches and scores must be one per query, got shapes {matches.shape} and '
             f'{scores.shape}'
         )
+    scores = short_loops_rejected(scores, loops, min_loop=min_loop)
     if int(neighbours) != neighbours or neighbours < 1:
         raise ValueError(f'neighbours must be an integer >= 1, got {neighbours}')
     if not max_jump >= 0.0:
@@ -104,15 +113,32 @@ def confident_matches(
     return confident
 
 
+def short_loops_rejected(scores, loops, *, min_loop: int) -> np.ndarray:
+    """
+    Return ``scores`` with those of matches closing a loop under ``min_loop`` frames at -inf.
+
+    ``loops``: frames per match (None: all long enough); -inf is below every accept threshold.
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    if int(min_loop) != min_loop or min_loop < 0:
+        raise ValueError(f'min_loop must be an integer >= 0 frames, got {min_loop}')
+    if loops is None or min_loop == 0:
+        return scores
+    loops = np.asarray(loops, dtype=np.float64)
+    if loops.shape != scores.shape:
+        raise ValueError(f'loops must be one per match, got {loops.shape} for {scores.shape}')
+    return np.where(loops < min_loop, -np.inf, scores)
+
+
 class ConfidenceWindow:
     """
     :func:`confident_matches` online: a query's candidate is decided ``neighbours`` queries later.
 
     :meth:`add` takes the candidates in query order (a key, the matched template index, its score:
-    higher = better, NaN partial) and returns the decisions it can make: (key, template index or
-    None when not confident). The first ``neighbours`` queries after a start (or a break in the
-    query indices) are never confident, as in the offline rule; decisions equal it query for
-    query.
+    higher = better, NaN partial; in map mode the loop it closes, frames) and returns the
+    decisions it can make: (key, template index or None when not confident). The first
+    ``neighbours`` queries after a start (or a break in the query indices) are never confident,
+    as in the offline rule; decisions equal it query for query.
     """
 
     def __init__(
@@ -122,6 +148,7 @@ class ConfidenceWindow:
         neighbours: int = 5,
         max_jump: float = 2.0,
         speeds: tuple[float, float] = (0.8, 1.25),
+        min_loop: int = 0,
     ) -> None:
         confident_matches(  # checks the options
             np.zeros(1),
@@ -130,22 +157,33 @@ class ConfidenceWindow:
             neighbours=neighbours,
             max_jump=max_jump,
             speeds=speeds,
+            min_loop=min_loop,
         )
         self.threshold, self.neighbours = float(threshold), int(neighbours)
         self.max_jump, self.speeds = float(max_jump), (float(speeds[0]), float(speeds[1]))
+        self.min_loop = int(min_loop)
         self._window: deque[tuple[Hashable, int, float]] = deque(maxlen=2 * self.neighbours + 1)
         self._seen = 0  # candidates since the last start
         self._last_query: int | None = None
 
     def add(
-        self, key: Hashable, template: int, score: float, *, query: int | None = None
+        self,
+        key: Hashable,
+        template: int,
+        score: float,
+        *,
+        query: int | None = None,
+        loop: int | None = None,
     ) -> list[tuple[Hashable, int | None]]:
         """
         Take one candidate; return the decisions made now, oldest first.
 
         ``query``: its query index; one that does not follow the last starts a new run (the
-        undecided candidates are decided not confident).
+        undecided candidates are decided not confident). ``loop``: the loop it closes in frames
+        (None: long enough); under ``min_loop`` it is not accepted.
         """
+        if loop is not None:
+            score = float(short_loops_rejected([score], [loop], min_loop=self.min_loop)[0])
         decided: list[tuple[Hashable, int | None]] = []
         if query is not None and self._last_query is not None and query != self._last_query + 1:
             decided = self.flush()
@@ -270,6 +308,8 @@ def closure_score(
     tolerance: float,
     neighbours: int = 5,
     speeds: tuple[float, float] = (0.8, 1.25),
+    query_templates: Sequence[np.ndarray] | None = None,
+    min_loop: int = 0,
 ) -> ClosureScore:
     """
     Return the :class:`ClosureScore` of a mask's validation answers.
@@ -277,18 +317,27 @@ def closure_score(
     ``answers``: per stretch (best template index per frame, its score: higher = better, NaN
     partial), from :func:`~salience_ros.core.guard.validation_matches`; ``labels``: per stretch,
     frame's place by the mask in force's confident closures (NaN: none); ``template_places``:
-    each template's place, in the labels' units; ``tolerance``: in those units.
+    each template's place, in the labels' units; ``tolerance``: in those units. Map mode:
+    ``query_templates``, per stretch, each frame's own template index; a match closing a loop
+    shorter than ``min_loop`` frames is not accepted (neither confident nor isolated).
     """
     places = np.asarray(template_places, dtype=np.float64)
     if len(answers) != len(labels):
         raise ValueError(f'{len(answers)} stretches of answers but {len(labels)} of labels')
+    if query_templates is not None and len(query_templates) != len(answers):
+        raise ValueError(
+            f'{len(answers)} stretches of answers but {len(query_templates)} of query templates'
+        )
     confident = contradicted = isolated = frames = 0
-    for (best, scores), label in zip(answers, labels):
+    for stretch, ((best, scores), label) in enumerate(zip(answers, labels)):
         label = np.asarray(label, dtype=np.float64)
         if label.shape != np.shape(best):
             raise ValueError(
                 f'labels must be one per frame, got {label.shape} for {np.shape(best)}'
             )
+        if query_templates is not None:
+            loops = np.asarray(query_templates[stretch], dtype=np.float64) - np.asarray(best)
+            scores = short_loops_rejected(scores, loops, min_loop=min_loop)
         sure = confident_matches(
             best, scores, threshold=threshold, neighbours=neighbours, speeds=speeds
         )

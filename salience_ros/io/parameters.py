@@ -86,6 +86,7 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
     'learner_node': {
         'pairing_tolerance': (0.0, 60.0),
         'confident_neighbours': (1, 100),
+        'min_loop_frames': (0, _BIG),
         'loop_closure_tolerance': (0.0, 1e6),
         'ground_truth_wait': (0.0, 600.0),
         'reference_frames': (0, _BIG),

@@ -339,6 +339,15 @@ def learner_node() -> dict:
                 integer=r['confident_neighbours'],
             ),
         ),
+        'min_loop_frames': (
+            int(d['min_loop_frames']),
+            fixed(
+                'loop_closure, map mode: the guard counts only confident loop closures of at '
+                "least this many frames (its query's frame less the template's); all train "
+                "(0: any the matcher's exclude_recent lets it meet)",
+                integer=r['min_loop_frames'],
+            ),
+        ),
         'loop_closure_tolerance': (
             float(d['loop_closure_tolerance']),
             descriptor(

@@ -57,9 +57,10 @@ class GuardJob:
     the steps (the thread's, so a busy machine's preemptions do not count). ``max_step``: the
     largest mean change per region a push may make (:func:`decide`; None = no limit).
 
-    ``closures`` (loop-closure supervision: ``threshold``, ``neighbours``, ``speeds`` of
-    :func:`closure_score`): a mask is scored by its confident loop closures on the window (the
-    positions along x are template indices, NaN none) instead of recall and AUC.
+    ``closures`` (loop-closure supervision: ``threshold``, ``neighbours``, ``speeds``,
+    ``min_loop`` of :func:`closure_score`): a mask is scored by its confident loop closures on the
+    window (the positions along x are template indices, NaN none) instead of recall and AUC;
+    ``frame_templates``: in map mode, each window frame's own template index.
     """
 
     def __init__(
@@ -77,6 +78,7 @@ class GuardJob:
         max_step: float | None = None,
         backend=None,
         closures: dict | None = None,
+        frame_templates=None,
     ) -> None:
         self.weights = validate_mask(weights, regions=grid.size)
         self.base, self._candidates = candidate_masks(
@@ -98,13 +100,19 @@ class GuardJob:
         )
         if closures is not None:
             labels, places = self._inputs[1][:, 0], self._inputs[2][:, 0]
+            own = None if frame_templates is None else [np.asarray(frame_templates)]
 
             def score(validation, mask):
                 answers = validation_matches(
                     [validation], mask, grid=grid, options=options, backend=backend
                 )
                 return closure_score(
-                    answers, [labels], template_places=places, tolerance=tolerance_m, **closures
+                    answers,
+                    [labels],
+                    template_places=places,
+                    tolerance=tolerance_m,
+                    query_templates=own,
+                    **closures,
                 )
 
             self._score = score

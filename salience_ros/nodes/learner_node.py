@@ -141,7 +141,9 @@ class LearnerNode(Node):
         self._positions = PositionBuffer(tolerance_ns=int(v['pairing_tolerance'] * 1e9))
         self._labels = (
             LoopClosureLabels(
-                reference_frames=v['reference_frames'], neighbours=v['confident_neighbours']
+                reference_frames=v['reference_frames'],
+                neighbours=v['confident_neighbours'],
+                min_loop=v['min_loop_frames'],
             )
             if v['supervision'] == 'loop_closure'
             else None

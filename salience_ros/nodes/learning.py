@@ -436,10 +436,14 @@ class Experience:
         """
         Return a :class:`GuardJob` on the validation window as it is now.
 
-        In map mode the window meets the templates its oldest frame met (one sequence, one map).
+        In map mode the window meets the templates its oldest frame met (one sequence, one map);
+        a frame's own template index is its limit and ``exclude_recent`` more.
         """
         window = list(self._window)
         met = min((w.limit for w in window if w.limit >= 0), default=None)
+        own = None
+        if self.exclude_recent is not None:
+            own = [w.limit + self.exclude_recent for w in window]
         return GuardJob(
             weights,
             base=base,
@@ -453,4 +457,5 @@ class Experience:
             max_step=max_step,
             backend=backend,
             closures=closures,
+            frame_templates=own,
         )

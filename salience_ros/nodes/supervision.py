@@ -24,7 +24,9 @@ arrival. A query frame is at its match's template when seqslam_node's candidate 
 accepted neighbours each side on one line at the matcher's speeds), decided
 ``neighbours`` candidates later; a frame whose candidate is not confident validates only (no
 position: never trained on), and the guard counts a mask's confident loop closures on the window
-(:func:`~salience_ros.core.loop_closure.closure_score`) instead of recall against positions.
+(:func:`~salience_ros.core.loop_closure.closure_score`) instead of recall against positions; in
+map mode only those closing a loop of ``min_loop`` frames or more (the query's own template
+index less the match's).
 Until the target's mode and threshold are read every frame waits.
 """
 
@@ -45,8 +47,9 @@ DECISION_MEMORY = 5000
 class LoopClosureLabels:
     """Template positions on arrival, query positions from confident candidates."""
 
-    def __init__(self, *, reference_frames: int, neighbours: int) -> None:
+    def __init__(self, *, reference_frames: int, neighbours: int, min_loop: int = 0) -> None:
         self.reference_frames, self.neighbours = int(reference_frames), int(neighbours)
+        self.min_loop = int(min_loop)  # map mode, the guard's count only
         self._window: ConfidenceWindow | None = None  # until the target's threshold is read
         self._frames = 0
         self._decided: OrderedDict[int, np.ndarray | None] = OrderedDict()  # stamp -> position
@@ -70,7 +73,9 @@ class LoopClosureLabels:
         """
         self.exclude_recent = None if exclude_recent is None else int(exclude_recent)
         self._window = ConfidenceWindow(
-            threshold=threshold, neighbours=self.neighbours, speeds=speeds
+            threshold=threshold,
+            neighbours=self.neighbours,
+            speeds=speeds,
         )
         early, self._early = self._early, []
         for stamp in early:
@@ -102,6 +107,11 @@ class LoopClosureLabels:
             + (
                 f'; map mode: every frame a template, the {self.exclude_recent} most recent '
                 'never met'
+                + (
+                    f', the guard counting loop closures of {self.min_loop} frames or more'
+                    if self.min_loop > self.exclude_recent
+                    else ''
+                )
                 if in_map
                 else ''
             )
@@ -116,6 +126,7 @@ class LoopClosureLabels:
             'threshold': window.threshold,
             'neighbours': self.neighbours,
             'speeds': window.speeds,
+            'min_loop': 0 if self.exclude_recent is None else self.min_loop,
         }
 
     def frame(self, stamp: int) -> None:
@@ -142,7 +153,8 @@ class LoopClosureLabels:
             self._keep(stamp, None)
             self.not_confident += 1
             return
-        for key, matched in self._window.add(stamp, template, score, query=query):
+        loop = None if self.exclude_recent is None else query - template  # map: own index
+        for key, matched in self._window.add(stamp, template, score, query=query, loop=loop):
             position = None if matched is None else np.array([float(matched), 0.0, 0.0])
             self.confident += position is not None
             self.not_confident += position is None

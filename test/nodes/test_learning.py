@@ -269,6 +269,21 @@ def test_loop_closure_labels_in_map_mode_place_no_frame_on_arrival():
     assert all(labels.ready(s) and labels.decision(s) is None for s in range(6))
     assert labels.lost == 0  # before the first candidate: not lost
     assert labels.decision(7).tolist() == [1.0, 0.0, 0.0]  # accepted neighbours each side
+    # with a shortest loop for the guard: these 6-frame loops still train
+    short = LoopClosureLabels(reference_frames=3, neighbours=1, min_loop=7)
+    level, said = short.configure_from(
+        {**default_parameters('seqslam_node'), 'mode': 'map', 'exclude_recent': 5},
+        target='/seqslam_node',
+    )
+    assert 'the guard counting loop closures of 7 frames or more' in said
+    assert short.criterion()['min_loop'] == 7
+    for stamp in range(6, 10):
+        short.frame(stamp)
+        short.candidate(stamp, template=stamp - 6, score=0.9, query=stamp)
+    assert short.decision(7).tolist() == [1.0, 0.0, 0.0]
+    localise = LoopClosureLabels(reference_frames=3, neighbours=1, min_loop=7)
+    localise.configure(threshold=0.5, speeds=(0.8, 1.25))  # localise: no loop, nothing to check
+    assert localise.criterion()['min_loop'] == 0
     learning = {**default_parameters('seqslam_node'), 'mode': 'map', 'template_learning': True}
     level, said = LoopClosureLabels(reference_frames=0, neighbours=1).configure_from(
         learning, target='/seqslam_node'
@@ -344,3 +359,36 @@ def test_the_guard_line_names_the_winner_of_a_push_and_the_step_it_pushed():
     winner = f'winner {whole.winner:.3g} R@100P 0.500 AUC 0.900'
     assert f'{winner} -> pushing blend {whole.alpha:.3g} (' in line
     assert 'a step towards' not in line
+
+
+def test_in_map_mode_the_guard_counts_only_closures_of_loops_as_long_as_min_loop():
+    templates, queries = route_pair(PLACES, seed=81)
+    experience = Experience(
+        reference_frames=0, validation_frames=20, replay_capacity=100, grid_shape=(3, 6), seed=0
+    )
+    experience.use_map(exclude_recent=10)
+    for k, frame in enumerate(templates):
+        experience.take(frame, None, stamp_ns=k)
+    for k, frame in enumerate(queries):  # the route again: each loop is PLACES frames long
+        experience.take(frame, experience.template_place(k), stamp_ns=PLACES + k)
+    options = seqslam_options(
+        dict(default_parameters('seqslam_node'), ds=5, exclusion_radius=3), width=64
+    )
+
+    def in_force(min_loop):
+        job = experience.guard_job(
+            np.ones(18),
+            base=np.ones(18),
+            options=options,
+            tolerance_m=1.0,
+            margin=0.005,
+            closures={'threshold': 0.1, 'neighbours': 2, 'speeds': (0.8, 1.25),
+                      'min_loop': min_loop},
+        )
+        while not job.step():
+            pass
+        return job.decision.baseline
+
+    assert in_force(0).confident > 10
+    assert in_force(PLACES) == in_force(0)
+    assert in_force(PLACES + 1).confident == 0 and in_force(PLACES + 1).isolated == 0
