@@ -22,7 +22,10 @@ settings file: the graph over DDS, no ground truth given to the learner (it only
 second pass). One world is one draw of the route, its clouds and its traffic, so the result is
 the distribution over worlds and learner seeds: per run and in all, the learner's change over
 the uniform run of its world in recall at 100 % precision, PR AUC and recall@1 (higher is
-better), mean, spread (standard deviation) and worst, with the learner's mask pushes.
+better), mean, spread (standard deviation) and worst, with the learner's mask pushes; then world
+by world (a world's change: the mean over its seeds), in how many worlds the learner is higher
+or lower, and a 95 % interval of the mean over worlds by resampling the worlds (the runs of one
+world are not independent draws).
 
     scripts/venv-run python bench/map_mode_worlds.py --out DIR [--worlds 3 4 ...] [--seeds 0 1 2]
 """
@@ -123,6 +126,7 @@ def main(argv=None) -> int:
         parser.error('--worlds and --seeds are >= 0')
     args.out.mkdir(parents=True, exist_ok=True)
     changes = {figure: [] for figure in FIGURES}
+    by_world = {figure: [] for figure in FIGURES}
     print(f'{"world":>5} {"run":<10} {"R@100P":>7} {"AUC":>6} {"R@1":>6} {"pushes":>6} '
           f'{"lost":>5}')
     for world in args.worlds:
@@ -144,6 +148,8 @@ def main(argv=None) -> int:
             if label != 'uniform':
                 for figure in FIGURES:
                     changes[figure].append(document[figure] - uniform[figure])
+        for figure in FIGURES:
+            by_world[figure].append(np.mean(changes[figure][-len(args.seeds):]))
     runs = len(changes['auc'])
     print(f'\nlearner - uniform over {runs} runs ({len(args.worlds)} worlds x '
           f'{len(args.seeds)} seeds): mean (standard deviation, worst)')
@@ -152,7 +158,23 @@ def main(argv=None) -> int:
         worse = sum(change < 0 for change in changes[figure])
         print(f'  {LABELS[figure]:<7} {spread(changes[figure])}; higher in {better}, '
               f'lower in {worse}')
+    if len(args.worlds) > 1 and args.seeds:
+        print(f'world by world ({len(args.worlds)} worlds, each the mean over its seeds): mean '
+              '(95 % interval resampling worlds, worst world)')
+        for figure in FIGURES:
+            print(f'  {LABELS[figure]:<7} {world_summary(by_world[figure])}')
     return 0
+
+
+def world_summary(values, resamples: int = 10000) -> str:
+    """Return the mean of per-world changes, its bootstrap 95 % interval, higher / lower."""
+    values = np.asarray(values, dtype=np.float64)
+    rng = np.random.default_rng(0)
+    means = values[rng.integers(0, values.size, (resamples, values.size))].mean(axis=1)
+    low, high = np.percentile(means, [2.5, 97.5])
+    higher, lower = int((values > 1e-9).sum()), int((values < -1e-9).sum())
+    return (f'{values.mean():+.3f} ({low:+.3f} to {high:+.3f}, worst {values.min():+.3f}); '
+            f'higher in {higher} worlds, lower in {lower}')
 
 
 if __name__ == '__main__':

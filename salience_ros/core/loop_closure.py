@@ -20,13 +20,13 @@ least the accept threshold, unitless margin, higher = more distinct) and its nei
 the ``neighbours`` queries before and after it were accepted too and their templates lie on one
 straight line through it, of a slope (template frames per query frame) within ``speeds``, each
 at most ``max_jump`` frames off. One wrong match rarely has accepted neighbours on its line;
-a run of correct ones always has. In map mode a match may also have to close a loop of at least
-``min_loop`` frames (its query's own template index less the matched one): a route aliasing with
-itself, the template just past the matcher's ``exclude_recent`` matched in a smooth stretch,
-makes straight runs of accepted matches too, all short loops. :func:`confident_matches`
-applies the rule to a whole run; :class:`ConfidenceWindow` applies it online, one candidate at
-a time (a decision ``neighbours`` candidates later); :func:`pseudo_places` turns confident
-matches into the places the learner trains on.
+a run of correct ones always has. :func:`confident_matches` applies the rule to a whole run;
+:class:`ConfidenceWindow` applies it online, one candidate at a time (a decision ``neighbours``
+candidates later); :func:`pseudo_places` turns confident matches into the places the learner
+trains on. In map mode the guard's :func:`closure_score` may count only closures of a loop of at
+least ``min_loop`` frames (a query's own template index less the matched one): the route
+aliasing with itself, a template just past the matcher's ``exclude_recent`` matched along a
+smooth stretch, makes straight runs of accepted matches too, all short loops.
 """
 
 from __future__ import annotations
@@ -71,17 +71,13 @@ def confident_matches(
     neighbours: int = 5,
     max_jump: float = 2.0,
     speeds: tuple[float, float] = (0.8, 1.25),
-    loops=None,
-    min_loop: int = 0,
 ) -> np.ndarray:
     """
     Return a bool per query: its match is a confident loop closure (see the module docstring).
 
     ``matches``: the matched template index per query, in arrival order; ``scores``: its score
     (higher = better, NaN for a partial sequence, never accepted); ``threshold``: the accept
-    threshold (seqslam_node's ``match_threshold``); ``speeds``: the matcher's slope range;
-    ``loops``: per query, the loop its match closes in frames (None: any loop is long enough);
-    a match closing a loop shorter than ``min_loop`` frames is not accepted.
+    threshold (seqslam_node's ``match_threshold``); ``speeds``: the matcher's slope range.
     """
     matches = np.asarray(matches, dtype=np.float64)
     scores = np.asarray(scores, dtype=np.float64)
@@ -90,7 +86,6 @@ def confident_matches(
             f'matches and scores must be one per query, got shapes {matches.shape} and '
             f'{scores.shape}'
         )
-    scores = short_loops_rejected(scores, loops, min_loop=min_loop)
     if int(neighbours) != neighbours or neighbours < 1:
         raise ValueError(f'neighbours must be an integer >= 1, got {neighbours}')
     if not max_jump >= 0.0:
@@ -135,10 +130,10 @@ class ConfidenceWindow:
     :func:`confident_matches` online: a query's candidate is decided ``neighbours`` queries later.
 
     :meth:`add` takes the candidates in query order (a key, the matched template index, its score:
-    higher = better, NaN partial; in map mode the loop it closes, frames) and returns the
-    decisions it can make: (key, template index or None when not confident). The first
-    ``neighbours`` queries after a start (or a break in the query indices) are never confident,
-    as in the offline rule; decisions equal it query for query.
+    higher = better, NaN partial) and returns the decisions it can make: (key, template index or
+    None when not confident). The first ``neighbours`` queries after a start (or a break in the
+    query indices) are never confident, as in the offline rule; decisions equal it query for
+    query.
     """
 
     def __init__(
@@ -148,7 +143,6 @@ class ConfidenceWindow:
         neighbours: int = 5,
         max_jump: float = 2.0,
         speeds: tuple[float, float] = (0.8, 1.25),
-        min_loop: int = 0,
     ) -> None:
         confident_matches(  # checks the options
             np.zeros(1),
@@ -157,33 +151,22 @@ class ConfidenceWindow:
             neighbours=neighbours,
             max_jump=max_jump,
             speeds=speeds,
-            min_loop=min_loop,
         )
         self.threshold, self.neighbours = float(threshold), int(neighbours)
         self.max_jump, self.speeds = float(max_jump), (float(speeds[0]), float(speeds[1]))
-        self.min_loop = int(min_loop)
         self._window: deque[tuple[Hashable, int, float]] = deque(maxlen=2 * self.neighbours + 1)
         self._seen = 0  # candidates since the last start
         self._last_query: int | None = None
 
     def add(
-        self,
-        key: Hashable,
-        template: int,
-        score: float,
-        *,
-        query: int | None = None,
-        loop: int | None = None,
+        self, key: Hashable, template: int, score: float, *, query: int | None = None
     ) -> list[tuple[Hashable, int | None]]:
         """
         Take one candidate; return the decisions made now, oldest first.
 
         ``query``: its query index; one that does not follow the last starts a new run (the
-        undecided candidates are decided not confident). ``loop``: the loop it closes in frames
-        (None: long enough); under ``min_loop`` it is not accepted.
+        undecided candidates are decided not confident).
         """
-        if loop is not None:
-            score = float(short_loops_rejected([score], [loop], min_loop=self.min_loop)[0])
         decided: list[tuple[Hashable, int | None]] = []
         if query is not None and self._last_query is not None and query != self._last_query + 1:
             decided = self.flush()

@@ -153,8 +153,7 @@ class LoopClosureLabels:
             self._keep(stamp, None)
             self.not_confident += 1
             return
-        loop = None if self.exclude_recent is None else query - template  # map: own index
-        for key, matched in self._window.add(stamp, template, score, query=query, loop=loop):
+        for key, matched in self._window.add(stamp, template, score, query=query):
             position = None if matched is None else np.array([float(matched), 0.0, 0.0])
             self.confident += position is not None
             self.not_confident += position is None

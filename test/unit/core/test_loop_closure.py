@@ -145,49 +145,33 @@ def test_the_closure_score_counts_new_and_agreeing_closures_and_charges_contradi
         )
 
 
-def test_a_match_closing_a_loop_shorter_than_min_loop_is_not_accepted():
+def test_the_closure_score_counts_no_match_closing_a_loop_shorter_than_min_loop():
     matches, scores = _route(count=60)  # confident at 24..54 with 5 neighbours
-    own = np.arange(60) + 200  # each query's own template index (map mode)
-    loops = own - matches
-    long_enough = confident_matches(
-        matches, scores, threshold=0.3, loops=loops, min_loop=int(loops.min())
+    own = np.arange(60) + 200  # each query's own template index (map mode): loops 190 .. 141
+    options = {'template_places': np.arange(300), 'threshold': 0.3, 'tolerance': 2}
+    unlabelled = [np.full(60, np.nan)]
+    every = closure_score([(matches, scores)], unlabelled, **options)
+    assert every.confident == 31
+    long_enough = closure_score(
+        [(matches, scores)], unlabelled, query_templates=[own], min_loop=141, **options
     )
-    assert long_enough.tolist() == confident_matches(matches, scores, threshold=0.3).tolist()
-    # one short loop in the run: it is not accepted, so no line through it is confident
-    loops[40] = 50
-    short = confident_matches(matches, scores, threshold=0.3, loops=loops, min_loop=100)
-    assert not short[35:46].any() and short[24:35].all() and short[46:55].all()
-    # online: the same decisions, from each candidate's loop
-    window = ConfidenceWindow(threshold=0.3, neighbours=5, min_loop=100)
-    decided = {}
-    for query in range(60):
-        decided.update(window.add(
-            query, matches[query], scores[query], query=query, loop=int(loops[query])
-        ))
-    decided.update(window.flush())
-    assert [decided[q] is not None for q in range(60)] == short.tolist()
-    # the guard's count: a short loop is neither a confident closure nor an isolated match
-    figures = closure_score(
-        [(matches, scores)],
-        [np.full(60, np.nan)],
-        template_places=np.arange(300),
-        threshold=0.3,
-        tolerance=2,
-        query_templates=[own],
-        min_loop=250,
+    assert long_enough == every
+    # one short loop in the run: not accepted, so no line through it is confident; it is not
+    # isolated itself, its 10 accepted neighbours are
+    own[40] = matches[40] + 50
+    short = closure_score(
+        [(matches, scores)], unlabelled, query_templates=[own], min_loop=100, **options
     )
-    assert (figures.confident, figures.isolated) == (0, 0)
+    assert (short.confident, short.isolated) == (31 - 11, 10)
+    none = closure_score(
+        [(matches, scores)], unlabelled, query_templates=[own], min_loop=250, **options
+    )
+    assert (none.confident, none.isolated) == (0, 0)
     assert short_loops_rejected([0.5, 0.6], None, min_loop=10).tolist() == [0.5, 0.6]
+    assert short_loops_rejected([0.5, 0.6], [5, 20], min_loop=10).tolist() == [-np.inf, 0.6]
     with pytest.raises(ValueError, match='min_loop'):
         short_loops_rejected([0.5], [3], min_loop=-1)
     with pytest.raises(ValueError, match='loops must be one per match'):
-        confident_matches(matches, scores, threshold=0.3, loops=loops[:5], min_loop=10)
+        short_loops_rejected([0.5, 0.6], [3], min_loop=1)
     with pytest.raises(ValueError, match='query templates'):
-        closure_score(
-            [(matches, scores)],
-            [np.full(60, np.nan)],
-            template_places=np.arange(300),
-            threshold=0.3,
-            tolerance=2,
-            query_templates=[],
-        )
+        closure_score([(matches, scores)], unlabelled, query_templates=[], **options)
