@@ -88,38 +88,57 @@ def main(argv=None) -> int:
         right, wrong = [], []
         for run in args.runs:
             loops = closure_loops(run, frames, reference=reference, args=args)
+            if loops is None:
+                continue
             print(f'{run}: {describe(*loops)}')
             right.append(loops[0])
             wrong.append(loops[1])
-        every = describe(np.concatenate(right), np.concatenate(wrong))
-        print(f'all {len(args.runs)} runs: {every}')
+        if right:
+            every = describe(np.concatenate(right), np.concatenate(wrong))
+            print(f'all {len(right)} scored runs: {every}')
         return 0
     for run in args.runs:
         report(run, frames, reference=reference, args=args)
     return 0
 
 
-def closure_loops(run: Path, frames: Frames, *, reference: int, args) -> tuple:
+def scored_run(run: Path, frames: Frames, *, reference: int, args) -> tuple:
+    """Return the run's candidates (stamps, matches, scores), template stamps and score."""
+    stamps, matches, scores = candidates(run / 'place_match')
+    template_stamps = load_template_stamps(run / 'templates.npz')
+    result = score_run(  # as salience-ros run scores it
+        candidate_stamps=stamps, matches=matches, scores=scores, accepted_stamps=[],
+        frames=frames, reference_frames=reference, template_stamps=template_stamps,
+        template_learning=False, tolerance_m=args.tolerance_m, map_mode=True,
+    )
+    return (stamps, matches, scores), template_stamps, result
+
+
+def closure_loops(run: Path, frames: Frames, *, reference: int, args) -> tuple | None:
     """
     Return the loops (frames) the run's right and its wrong confident loop closures close.
 
-    A closure is right when its query is a second-pass frame and its template a first-pass
-    frame within ``--tolerance-m`` of it.
+    Right as ``salience-ros run`` scores a match (a second-pass query, a first-pass template
+    within ``--tolerance-m``); a first-pass query's closure is wrong. None: not scored.
     """
-    stamps, matches, scores = candidates(run / 'place_match')
+    (stamps, matches, scores), template_stamps, result = scored_run(
+        run, frames, reference=reference, args=args
+    )
+    if result.correct is None:
+        print(f'{run}: not scored: {result.why_unscored}')
+        return None
     shipped = default_parameters('seqslam_node')
     confident = confident_matches(
         matches, scores, threshold=shipped['match_threshold'], neighbours=args.neighbours,
         speeds=(shipped['vmin'], shipped['vmax']),
     )
-    placed = place_templates(load_template_stamps(run / 'templates.npz'), frames.stamps_ns)
     query = place_templates(stamps, frames.stamps_ns)  # candidates come in arrival order too
+    right = np.zeros(query.size, dtype=bool)
+    right[query >= reference] = result.correct  # score_run's answers, in the same order
+    placed = place_templates(template_stamps, frames.stamps_ns)
     known = (matches >= 0) & (matches < placed.size)
     template = np.where(known, placed[np.clip(matches, 0, placed.size - 1)], -1)
     confident &= (query >= 0) & (template >= 0)
-    positions = np.asarray(frames.positions, dtype=np.float64)
-    distance = np.linalg.norm(positions[query] - positions[template], axis=1)
-    right = (query >= reference) & (template < reference) & (distance <= args.tolerance_m)
     loops = query - template
     return loops[confident & right], loops[confident & ~right]
 
@@ -148,13 +167,7 @@ def candidates(folder: Path) -> tuple:
 
 
 def report(run: Path, frames: Frames, *, reference: int, args) -> None:
-    stamps, matches, scores = candidates(run / 'place_match')
-    template_stamps = load_template_stamps(run / 'templates.npz')
-    result = score_run(  # as salience-ros run scores it
-        candidate_stamps=stamps, matches=matches, scores=scores, accepted_stamps=[],
-        frames=frames, reference_frames=reference, template_stamps=template_stamps,
-        template_learning=False, tolerance_m=args.tolerance_m, map_mode=True,
-    )
+    _, template_stamps, result = scored_run(run, frames, reference=reference, args=args)
     if result.correct is None:
         print(f'{run}: not scored: {result.why_unscored}')
         return

@@ -73,9 +73,7 @@ class LoopClosureLabels:
         """
         self.exclude_recent = None if exclude_recent is None else int(exclude_recent)
         self._window = ConfidenceWindow(
-            threshold=threshold,
-            neighbours=self.neighbours,
-            speeds=speeds,
+            threshold=threshold, neighbours=self.neighbours, speeds=speeds
         )
         early, self._early = self._early, []
         for stamp in early:
