@@ -228,7 +228,7 @@ def report(result, *, bag_name: str) -> int:
     from ..reporting.tables import format_run_table
 
     run = result.run
-    lost = run.queries - run.answered
+    lost = run.lost
     if result.interrupted:
         print(
             f'\ninterrupted by {result.interrupted}: the nodes were stopped; summary of the '
@@ -236,9 +236,9 @@ def report(result, *, bag_name: str) -> int:
         )
     recorded = f'recorded to {result.output_bag}' if result.output_bag else 'nothing recorded'
     print(
-        f'\n{run.answered}/{run.queries} query frames answered over DDS ({lost} '
-        f'{"not answered" if result.interrupted else "lost"}), {run.accepted} accepted matches; '
-        f'{recorded}'
+        f'\n{run.answered}/{run.queries} query frames answered over DDS ({lost} lost'
+        f'{f", {run.unreached} not reached before the stop" if result.interrupted else ""}), '
+        f'{run.accepted} accepted matches; {recorded}'
     )
     for note in result.notes:
         print(note)
@@ -289,7 +289,8 @@ def run_document(
         'queries': run.queries,
         'answered': run.answered,
         'accepted': run.accepted,
-        'frames_lost': run.queries - run.answered,
+        'frames_lost': run.lost,
+        'frames_not_reached': run.unreached,
         'reference_frames_lost': run.reference_lost,
         'scored_queries': run.scored_queries if summary is not None else 0,
         'recall_at_100p': figure('recall_at_100p'),

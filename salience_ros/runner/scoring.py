@@ -64,8 +64,11 @@ class RunScore:
     template learning keeps only some by design, or unknown); ``reference_played``: the reference
     frames those are counted among (all of them, or, when the run was interrupted during the
     reference pass, those up to the last one stored: the rest were never played); ``absorbed``:
-    query frames that became templates; ``scored_queries``: the query frames the figures cover
-    (all, or up to the last answered one of an interrupted run); ``summary``/``curve``: None
+    query frames that became templates; ``unreached``: the query frames after the last answered
+    one of an interrupted run (never played, or on their way when it stopped; 0 otherwise), so
+    ``lost`` counts only the frames before it without an answer; ``scored_queries``: the query
+    frames the figures cover (all, or up to the last answered one of an interrupted run);
+    ``summary``/``curve``: None
     without ground truth or answers. In map mode ``first_pass``: reference frames answered (matched
     against the map as it grew), ``first_pass_accepted``: of them, accepted; not scored.
     ``correct``: a bool per scored candidate (``matches``); ``highest_wrong``: the wrong match
@@ -80,6 +83,7 @@ class RunScore:
     reference_lost: int | None = None
     reference_played: int = 0
     absorbed: int = 0
+    unreached: int = 0
     unknown_templates: int = 0
     scored_queries: int = 0
     first_pass: int = 0
@@ -92,6 +96,11 @@ class RunScore:
     why_unscored: str = ''
     correct: np.ndarray | None = None
     highest_wrong: WrongMatch | None = None
+
+    @property
+    def lost(self) -> int:
+        """Return the query frames that got no answer, those never reached left out."""
+        return self.queries - self.unreached - self.answered
 
 
 @dataclass(frozen=True)
@@ -242,6 +251,8 @@ def score_run(
         scores=scores[mine],
         query_indices=assigned[mine],
     )
+    if interrupted:
+        result.unreached = queries - (int(assigned[mine].max()) + 1 if mine.any() else 0)
     if placed is not None:
         result.templates = int(placed.size)
         result.unknown_templates = int(np.count_nonzero(placed < 0))
@@ -268,7 +279,7 @@ def score_run(
             'is unknown: no scores'
         )
         return result
-    scored = queries if not interrupted else int(result.query_indices.max()) + 1
+    scored = queries - result.unreached
     template_positions = np.full((placed.size, frames.positions.shape[1]), np.nan)
     reference = (placed >= 0) & (
         placed < reference_frames

@@ -184,6 +184,11 @@ def test_an_interrupted_run_stops_cleanly_and_keeps_what_it_recorded(
         queries,
         accepted,
     ), where
+    # lost: only the frames before the last answer; the rest were not reached
+    lost = int(re.search(r'answered over DDS \((\d+) lost', output).group(1))
+    unreached = document['frames_not_reached']
+    assert document['frames_lost'] == lost and answered + lost + unreached == queries, where
+    assert unreached == 0 or f'{unreached} not reached before the stop' in output, where
     assert document['exit_status'] == code and document['interrupted'] == (
         signum.name if sent else None
     ), where

@@ -49,7 +49,8 @@ def _scored(recall_at_100p=0.25, auc=float('nan'), recall_at_1=0.5) -> GraphResu
         queries=4,
         answered=3,
         accepted=1,
-        scored_queries=4,
+        unreached=1,
+        scored_queries=3,
         reference_lost=0,
         summary=Summary(recall_at_100p, auc, recall_at_1, 4),
         curve=curve,
@@ -86,8 +87,9 @@ def test_a_run_document_is_strict_json_with_the_figures_and_counts(tmp_path):
         document['queries'],
         document['answered'],
         document['frames_lost'],
+        document['frames_not_reached'],
         document['tolerance_m'],
-    ) == (4, 3, 1, 5.0)
+    ) == (4, 3, 0, 1, 5.0)
     assert (
         document['interrupted'] == 'SIGINT'
         and document['exit_status'] == 130
@@ -119,7 +121,7 @@ def test_the_demo_summary_rows_and_table(tmp_path):
         'recall_at_1': 0.75,
         'queries': 4,
         'answered': 3,
-        'scored_queries': 4,
+        'scored_queries': 3,
         'interrupted': None,
         'folder': 'uniform',
         'run_json': 'uniform/run.json',

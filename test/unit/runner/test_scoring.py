@@ -162,6 +162,13 @@ def test_no_answer_no_template_file_no_ground_truth_each_say_why():
 def test_an_interrupted_run_is_scored_over_the_frames_up_to_its_last_answer():
     result = _score(STAMPS[10:14], np.arange(4), interrupted=True)
     assert (result.answered, result.scored_queries) == (4, 4) and result.summary.recall_at_1 == 1.0
+    # the 6 query frames after the last answer were not reached: none of them counts as lost
+    assert (result.unreached, result.lost) == (6, 0)
+    # query frame 12 lost on the way, 13 the last answered: 1 lost, 6 not reached
+    gap = _score(STAMPS[[10, 11, 13]], np.array([0, 1, 3]), interrupted=True)
+    assert (gap.answered, gap.lost, gap.unreached, gap.scored_queries) == (3, 1, 6, 4)
+    # the same answers in a run that ended normally: all 7 without an answer were lost
+    assert (_score(STAMPS[[10, 11, 13]], np.array([0, 1, 3])).lost, gap.queries) == (7, 10)
 
 
 def test_a_run_interrupted_in_its_reference_pass_calls_only_gaps_lost():
