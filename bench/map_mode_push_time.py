@@ -23,7 +23,14 @@ moment. Scored as ``salience-ros run`` scores a map-mode run (``runner.scoring.s
 second pass against the first, 5 m). Masks: ``uniform``, ``horizon`` (the middle row of the 3x6
 grid alone, a ceiling chosen with the ground truth) and any ``--mask NAME=w1,...,w18``.
 
-    scripts/venv-run python bench/map_mode_push_time.py BAG [BAG ...] [--push-at 0 100 200]
+``--random-masks N``: the noise floor of a push. N masks drawn at random (each weight uniform in
+``[1 - --random-spread, 1]``, the largest set to 1, as a learner's mask is scaled), each pushed
+at each ``--push-at``; per push point the change over uniform in each figure (higher is better):
+mean, lowest and highest, and in how many masks lower / higher. A live run's change smaller
+than that spread is what any mask of that size does, not a finding.
+
+    scripts/venv-run python bench/map_mode_push_time.py BAG [BAG ...] [--push-at 0 100 200] \
+        [--random-masks 20 --random-spread 0.125]
 """
 
 from __future__ import annotations
@@ -109,7 +116,15 @@ def main(argv=None) -> int:
         '--mask', action='append', default=[], metavar='NAME=w1,...,w18',
         help='another mask to push (repeatable); uniform and horizon always run',
     )
+    parser.add_argument('--random-masks', type=int, default=0, metavar='N',
+                        help='also N random masks near uniform (the noise floor of a push)')
+    parser.add_argument('--random-spread', type=float, default=0.125, metavar='S',
+                        help='random weights uniform in [1 - S, 1] (0 < S <= 1)')
     args = parser.parse_args(argv)
+    if args.random_masks < 0:
+        parser.error(f'--random-masks must be >= 0, got {args.random_masks}')
+    if not 0 < args.random_spread <= 1:
+        parser.error(f'--random-spread must be in (0, 1], got {args.random_spread}')
     shipped = shipped_matcher()
     masks = builtin_masks(shipped.grid.rows, shipped.grid.cols)
     try:
@@ -132,6 +147,7 @@ def main(argv=None) -> int:
             return 2
         placed = Frames(positions.stamps_ns, positions.positions)
         reference = len(frames) // 2
+        uniform = None
         for name, mask in masks.items():
             for at in [0] if name == 'uniform' else args.push_at:
                 templates, scores = map_mode_run(
@@ -139,10 +155,45 @@ def main(argv=None) -> int:
                 )
                 result = score(templates, scores, placed, reference=reference)
                 s, wrong = result.summary, result.highest_wrong
+                uniform = uniform or s
                 worst = '-' if wrong is None else f'{wrong.query}: {wrong.score:.3f}'
                 print(f'{bag.name:<12} {name:<10} {at if name != "uniform" else "-":>8} '
                       f'{s.recall_at_100p:>7.3f} {s.auc:>6.3f} {s.recall_at_1:>6.3f}  {worst}')
+        if args.random_masks:
+            noise_floor(bag.name, frames, placed, shipped, uniform, reference=reference,
+                        push_at=args.push_at, count=args.random_masks, spread=args.random_spread)
     return 0
+
+
+FIGURES = ('recall_at_100p', 'auc', 'recall_at_1')
+
+
+def random_masks(count: int, regions: int, *, spread: float, seed: int = 0) -> np.ndarray:
+    """Return ``count`` masks, each weight uniform in [1 - spread, 1], the largest 1."""
+    masks = np.random.default_rng(seed).uniform(1.0 - spread, 1.0, (count, regions))
+    return masks / masks.max(axis=1, keepdims=True)
+
+
+def noise_floor(name, frames, placed, shipped, uniform, *, reference, push_at, count, spread):
+    """Print, per push point, the change random near-uniform masks make over uniform."""
+    masks = random_masks(count, shipped.grid.size, spread=spread)
+    print(f'\n{name}: {count} random masks, weights in [{1 - spread:g}, 1], change over uniform: '
+          'mean (lowest .. highest); masks lower / higher')
+    for at in push_at:
+        changes = np.array([
+            [getattr(summary, f) - getattr(uniform, f) for f in FIGURES]
+            for summary in (
+                score(*map_mode_run(frames, shipped, mask=mask, push_at=reference + at), placed,
+                      reference=reference).summary
+                for mask in masks
+            )
+        ])
+        cells = [
+            f'{label} {c.mean():+.3f} ({c.min():+.3f} .. {c.max():+.3f}); '
+            f'{int((c < -1e-9).sum())} / {int((c > 1e-9).sum())}'
+            for label, c in zip(('R@100P', 'AUC', 'R@1'), changes.T)
+        ]
+        print(f'  push at {at:>3}: ' + '   '.join(cells))
 
 
 if __name__ == '__main__':

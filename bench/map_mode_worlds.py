@@ -27,7 +27,11 @@ by world (a world's change: the mean over its seeds), in how many worlds the lea
 or lower, and a 95 % interval of the mean over worlds by resampling the worlds (the runs of one
 world are not independent draws).
 
-    scripts/venv-run python bench/map_mode_worlds.py --out DIR [--worlds 3 4 ...] [--seeds 0 1 2]
+    scripts/venv-run python bench/map_mode_worlds.py --out DIR [--worlds 3 4 ...] [--seeds 0 1 2] \
+        [--figure PNG]
+
+``--figure``: each world's uniform run (a black bar) and learner runs (a dot each, red when
+lower than uniform), one panel a figure.
 """
 
 from __future__ import annotations
@@ -119,7 +123,12 @@ def main(argv=None) -> int:
         '--params-file', type=Path, default=ROOT / 'config' / 'demo_map_learner.yaml',
         help="the learner's settings (default config/demo_map_learner.yaml)",
     )
+    parser.add_argument(
+        '--figure', type=Path, help="also draw every run against its world's uniform run (PNG)"
+    )
     args = parser.parse_args(argv)
+    if args.figure is not None and (args.figure.is_dir() or args.figure.suffix != '.png'):
+        parser.error(f'--figure {args.figure}: not a .png file path')
     if not args.params_file.is_file():
         parser.error(f'--params-file {args.params_file}: no such file')
     if any(world < 0 for world in args.worlds) or any(seed < 0 for seed in args.seeds):
@@ -127,6 +136,7 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     changes = {figure: [] for figure in FIGURES}
     by_world = {figure: [] for figure in FIGURES}
+    drawn = []
     print(f'{"world":>5} {"run":<10} {"R@100P":>7} {"AUC":>6} {"R@1":>6} {"pushes":>6} '
           f'{"lost":>5}')
     for world in args.worlds:
@@ -150,6 +160,7 @@ def main(argv=None) -> int:
                     changes[figure].append(document[figure] - uniform[figure])
         for figure in FIGURES:
             by_world[figure].append(np.mean(changes[figure][-len(args.seeds):]))
+        drawn.append((world, uniform, [document for _, document in rows[1:]]))
     runs = len(changes['auc'])
     print(f'\nlearner - uniform over {runs} runs ({len(args.worlds)} worlds x '
           f'{len(args.seeds)} seeds): mean (standard deviation, worst)')
@@ -163,7 +174,46 @@ def main(argv=None) -> int:
               '(95 % interval resampling worlds, worst world)')
         for figure in FIGURES:
             print(f'  {LABELS[figure]:<7} {world_summary(by_world[figure])}')
+    if args.figure is not None:
+        print(f'wrote {plot_worlds(drawn, args.figure, params=args.params_file.name)}')
     return 0
+
+
+def plot_worlds(drawn, path: Path, *, params: str) -> Path:
+    """Draw each world's uniform run (a bar) and its learner runs (dots; red: lower than it)."""
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(FIGURES), 1, figsize=(max(6.0, 0.55 * len(drawn) + 2), 7.5),
+                             dpi=120, sharex=True)
+    for ax, figure in zip(axes, FIGURES):
+        for x, (_, uniform, learned) in enumerate(drawn):
+            ax.hlines(uniform[figure], x - 0.35, x + 0.35, color='black', linewidth=2)
+            for k, document in enumerate(learned):
+                lower = document[figure] < uniform[figure] - 1e-9
+                ax.plot(x + (k - (len(learned) - 1) / 2) * 0.5 / max(len(learned), 1),
+                        document[figure], 'o', markersize=4, alpha=0.85,
+                        color='tab:red' if lower else 'tab:blue')
+        highest = max(d[figure] for _, u, learned in drawn for d in [u, *learned])
+        ax.set_ylabel(LABELS[figure])
+        ax.set_ylim(0, min(1.0, 1.2 * highest + 0.02))
+        ax.grid(alpha=0.3, axis='y')
+    axes[-1].set_xticks(range(len(drawn)))
+    axes[-1].set_xticklabels([str(world) for world, _, _ in drawn])
+    axes[-1].set_xlabel('demo world (make-demo-bag --seed, the route driven twice the same day)')
+    axes[0].plot([], [], '_', color='black', markersize=12, label='uniform mask')
+    axes[0].plot([], [], 'o', color='tab:blue', label='learner, a seed (no lower than uniform)')
+    axes[0].plot([], [], 'o', color='tab:red', label='learner, a seed lower than uniform')
+    fig.legend(*axes[0].get_legend_handles_labels(), loc='upper center', ncol=3, fontsize=8,
+               bbox_to_anchor=(0.5, 0.955), frameon=False)
+    fig.suptitle('map mode, second pass: loop-closure learner '
+                 f'({params}) against the uniform mask', fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 def world_summary(values, resamples: int = 10000) -> str:
