@@ -270,7 +270,9 @@ class GuardDecision:
     validation (0: none); ``alpha`` is smaller when ``max_step`` held the push back; ``kept``:
     why the mask in force stayed, '' on a push: ``'step'`` (a winner further than ``max_step``,
     no smaller step as good), ``'clear_gain'`` (no blend finds ``CLEAR_GAIN`` or more confident
-    loop closures), ``'margin'`` (no blend beats it by the margin).
+    loop closures), ``'margin'`` (no blend beats it by the margin), ``'control'`` (the learned
+    weights on other regions do as well, :func:`~salience_ros.core.placement.check_placement`);
+    ``controls``: those controls' figures, when they were scored.
     """
 
     mask: np.ndarray
@@ -280,6 +282,7 @@ class GuardDecision:
     reason: str
     winner: float = 0.0
     kept: str = ''
+    controls: tuple[Summary, ...] = ()
 
     @property
     def changed(self) -> bool:

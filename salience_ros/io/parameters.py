@@ -100,6 +100,7 @@ RANGES: dict[str, dict[str, tuple[float, float]]] = {
         'replay_capacity': (1, 1000000),
         'training_rate': (0.0, 100000.0),
         'guard_margin': (0.0, 0.999),
+        'placement_controls': (0, 64),
         'settle_change': (0.0, 1.0),
         'max_mask_step': (0.001, 1.0),
         'niceness': (0, 19),

@@ -444,6 +444,15 @@ def learner_node() -> dict:
                 floating=r['guard_margin'],
             ),
         ),
+        'placement_controls': (
+            int(d['placement_controls']),
+            fixed(
+                'a push must also beat this many controls, the learned weights on other regions '
+                '(a random permutation each) blended alike, on the validation objective (0 = no '
+                'controls)',
+                integer=r['placement_controls'],
+            ),
+        ),
         'target_node': (
             d['target_node'],
             fixed(

@@ -29,6 +29,7 @@ import numpy as np
 
 from ..core.evaluation import Summary
 from ..core.guard import (
+    blend,
     BLEND_STEPS,
     candidate_masks,
     decide,
@@ -40,6 +41,7 @@ from ..core.guard import (
     ValidationSet,
 )
 from ..core.loop_closure import CLEAR_GAIN, closure_score, ClosureScore
+from ..core.placement import check_placement, placement_controls
 from ..core.regions import RegionGrid, validate_mask
 
 __all__ = ['GuardJob', 'GuardResult']
@@ -61,6 +63,10 @@ class GuardJob:
     ``min_loop`` of :func:`closure_score`): a mask is scored by its confident loop closures on the
     window (the positions along x are template indices, NaN none) instead of recall and AUC;
     ``frame_templates``: in map mode, each window frame's own template index.
+
+    ``controls`` > 0: a push is checked against that many placement controls (the learned weights
+    on other regions, blended as the winner, :func:`~salience_ros.core.placement.check_placement`),
+    one scored a call, drawn with ``control_seed``.
     """
 
     def __init__(
@@ -79,8 +85,16 @@ class GuardJob:
         backend=None,
         closures: dict | None = None,
         frame_templates=None,
+        controls: int = 0,
+        control_seed: int = 0,
     ) -> None:
         self.weights = validate_mask(weights, regions=grid.size)
+        self._controls = placement_controls(
+            self.weights, controls, rng=np.random.default_rng(control_seed)
+        )
+        self._control_masks: list[np.ndarray] = []
+        self._control_summaries: list[Summary] = []
+        self._pending: GuardDecision | None = None
         self.base, self._candidates = candidate_masks(
             self.weights, base=base, steps=BLEND_STEPS, max_step=max_step
         )
@@ -133,18 +147,38 @@ class GuardJob:
                 self._summaries.append(
                     self._score(self._validation, self._masks[len(self._summaries)])
                 )
-            else:
+            elif self._pending is None:
                 tried = [
                     (alpha, summary)
                     for (alpha, _), summary in zip(self._candidates, self._summaries[1:])
                 ]
-                self.decision = decide(
+                self._pending = decide(
                     self.weights,
                     self.base,
                     self._summaries[0],
                     tried,
                     margin=self.margin,
                     max_step=self.max_step,
+                )
+                if self._pending.changed:
+                    self._control_masks = [
+                        blend(control, self._pending.winner, base=self.base)
+                        for control in self._controls
+                    ]
+            elif len(self._control_summaries) < len(self._control_masks):
+                self._control_summaries.append(
+                    self._score(
+                        self._validation, self._control_masks[len(self._control_summaries)]
+                    )
+                )
+            if (
+                self._pending is not None
+                and self.decision is None
+                and len(self._control_summaries) == len(self._control_masks)
+            ):
+                self.decision = check_placement(
+                    self._pending, self._control_summaries, base_mask=self.base,
+                    margin=self.margin,
                 )
                 self._validation = None
         finally:
@@ -214,11 +248,24 @@ class GuardResult:
         if decision.changed:
             alpha, shown = decision.winner, dict(decision.tried)[decision.winner]
             verdict = f'pushing blend {decision.alpha:.3g}'
+            if decision.controls:
+                best = max(decision.controls, key=objective)
+                verdict += (
+                    f' (its weights on other regions: {figures_text(best)} at best, of '
+                    f'{len(decision.controls)})'
+                )
             if decision.alpha != decision.winner:
                 verdict += (
                     f' ({figures_text(decision.chosen)}: a step towards the winner within '
                     'max_mask_step)'
                 )
+        elif decision.kept == 'control':
+            alpha, shown = decision.winner, dict(decision.tried)[decision.winner]
+            verdict = (
+                'kept the mask in force (its weights on other regions do as well: '
+                f'{figures_text(max(decision.controls, key=objective))} at best, of '
+                f'{len(decision.controls)})'
+            )
         else:
             alpha, shown = self.best
             verdict = 'kept the mask in force (' + {
@@ -231,7 +278,7 @@ class GuardResult:
                 ),
                 'margin': f'no blend beats it by {margin:g}',
             }[decision.kept] + ')'
-        named = 'winner' if decision.changed else 'best blend'
+        named = 'winner' if decision.changed or decision.kept == 'control' else 'best blend'
         return (
             f'mask push guard on {self.frames} validation frames: in force '
             f'{figures_text(decision.baseline)}, {named} {alpha:.3g} {figures_text(shown)} -> '

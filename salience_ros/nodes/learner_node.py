@@ -490,11 +490,11 @@ class LearnerNode(Node):
             max_step=self._max_step(),
             backend=self._guard_backend,
             closures=None if self._labels is None else self._labels.criterion(),
+            controls=self._settings['placement_controls'],
         )
 
     def _max_step(self) -> float | None:
-        step = self._settings['max_mask_step']
-        return None if step >= 1.0 else step
+        return None if (step := self._settings['max_mask_step']) >= 1.0 else step
 
     def _decided(self, job: GuardJob) -> None:
         self._evaluations += 1

@@ -220,6 +220,7 @@ class Experience:
         self._grid_shape = grid_shape
         self._seed = int(seed)
         self._rng = np.random.default_rng(seed)
+        self._control_rng = np.random.default_rng([int(seed), 1])  # placement controls' own
         self._places = np.empty((0, 2))  # template positions, grown by doubling
         self._place_count = 0
         self.exclude_recent: int | None = None  # map mode: the matcher's; None: localise
@@ -432,6 +433,7 @@ class Experience:
         max_step: float | None = None,
         backend=None,
         closures: dict | None = None,
+        controls: int = 0,
     ) -> 'GuardJob':
         """
         Return a :class:`GuardJob` on the validation window as it is now.
@@ -458,4 +460,6 @@ class Experience:
             backend=backend,
             closures=closures,
             frame_templates=own,
+            controls=controls,
+            control_seed=int(self._control_rng.integers(2**32)) if controls else 0,
         )

@@ -32,6 +32,7 @@ from salience_ros.core.guard import (
     WeightDrift,
 )
 from salience_ros.core.loop_closure import closure_score
+from salience_ros.core.placement import check_placement
 from salience_ros.core.regions import RegionGrid
 from salience_ros.io.parameters import default_parameters, seqslam_options
 from salience_ros.nodes.learning import Experience, GuardJob, GuardResult, Lateness, ReplayStore
@@ -164,6 +165,47 @@ def test_the_guard_in_steps_decides_as_choose_mask_does():
     figures = GuardResult(job.decision, job.frames, job.work_seconds, 0.1).figures()
     assert figures['decision'] == 'push' and figures['guard_validation_frames'] == str(PLACES)
     assert float(figures['candidate_auc']) >= float(figures['in_force_auc'])
+
+
+def test_a_push_won_by_where_the_weights_lie_stands_against_its_placement_controls():
+    templates, queries = _aliased_route()
+    experience = _experience()
+    for k, frame in enumerate(np.concatenate([templates, queries])):
+        experience.take(frame, np.array([float(k % PLACES), 0.0]))
+    options = seqslam_options(
+        dict(default_parameters('seqslam_node'), ds=5, exclusion_radius=3), width=64
+    )
+    weights = np.r_[np.ones(6), np.full(12, 0.1)]  # the top row tells the place
+    job = experience.guard_job(
+        weights, base=np.ones(18), options=options, tolerance_m=0.5, margin=0.005, controls=4
+    )
+    steps = 1
+    while not job.step():
+        steps += 1
+    assert steps == 1 + 1 + len(BLEND_STEPS) + 1 + 4  # ... the decision, then each control
+    decision = job.decision
+    assert decision.changed and len(decision.controls) == 4
+    # the same weights on other regions leave the lower rows' aliasing in: each control is lower
+    assert all(c.auc + 0.005 <= decision.chosen.auc for c in decision.controls)
+    line = GuardResult(decision, job.frames, job.work_seconds, 0.1).line(
+        margin=0.005, iterations=10
+    )
+    assert f'-> pushing blend {decision.alpha:.3g} (its weights on other regions: R@100P' in line
+    assert 'at best, of 4)' in line
+
+
+def test_the_guard_line_says_when_placement_controls_kept_the_mask():
+    learned = np.linspace(0.0, 1.0, 18).astype(np.float32)
+    pushed = choose_mask(learned, lambda mask: Summary(0.5, 0.7 + 0.2 * (mask[0] < 1), 0.8, 100))
+    assert pushed.changed
+    kept = check_placement(
+        pushed, [Summary(0.5, 0.75, 0.8, 100), Summary(0.6, 0.9, 0.8, 100)],
+        base_mask=np.ones(18), margin=0.005,
+    )
+    line = GuardResult(kept, 200, 0.1, 0.2).line(margin=0.005, iterations=10)
+    assert f'winner {pushed.winner:.3g} R@100P 0.500 AUC 0.900 -> kept the mask in force' in line
+    assert 'weights on other regions do as well: R@100P 0.600 AUC 0.900 at best, of 2)' in line
+    assert GuardResult(kept, 200, 0.1, 0.2).figures()['decision'] == 'kept'
 
 
 def test_weight_drift_is_the_change_over_the_last_window_of_iterations():
