@@ -155,7 +155,8 @@ def main(argv=None) -> int:
                 )
                 result = score(templates, scores, placed, reference=reference)
                 s, wrong = result.summary, result.highest_wrong
-                uniform = uniform or s
+                if name == 'uniform':
+                    uniform = s
                 worst = '-' if wrong is None else f'{wrong.query}: {wrong.score:.3f}'
                 print(f'{bag.name:<12} {name:<10} {at if name != "uniform" else "-":>8} '
                       f'{s.recall_at_100p:>7.3f} {s.auc:>6.3f} {s.recall_at_1:>6.3f}  {worst}')

@@ -68,9 +68,9 @@ class RunScore:
     one of an interrupted run (never played, or on their way when it stopped; 0 otherwise), so
     ``lost`` counts only the frames before it without an answer; ``scored_queries``: the query
     frames the figures cover (all, or up to the last answered one of an interrupted run);
-    ``summary``/``curve``: None
-    without ground truth or answers. In map mode ``first_pass``: reference frames answered (matched
-    against the map as it grew), ``first_pass_accepted``: of them, accepted; not scored.
+    ``summary``/``curve``: None without ground truth or answers. In map mode ``first_pass``:
+    reference frames answered (matched against the map as it grew), ``first_pass_accepted``: of
+    them, accepted; not scored.
     ``correct``: a bool per scored candidate (``matches``); ``highest_wrong``: the wrong match
     with the highest score, where recall at 100 % precision stops (None: no wrong match scored).
     """
