@@ -21,7 +21,10 @@ route driven twice, offline and deterministic, with the uniform mask until a giv
 second pass and another mask from that query on: what a live learner's push does, at a chosen
 moment. Scored as ``salience-ros run`` scores a map-mode run (``runner.scoring.score_run``: the
 second pass against the first, 5 m). Masks: ``uniform``, ``horizon`` (the middle row of the 3x6
-grid alone, a ceiling chosen with the ground truth) and any ``--mask NAME=w1,...,w18``.
+grid alone, a ceiling chosen with the ground truth), ``adjacency`` (what ``learner_node``'s
+``salience_source: adjacency`` learns from the frames before the push, in order, as it does:
+:class:`~salience_ros.core.adjacency.AdjacencySalience`; no ground truth, no loop closure) and any
+``--mask NAME=w1,...,w18``.
 
 ``--random-masks N``: the noise floor of a push. N masks drawn at random (each weight uniform in
 ``[1 - --random-spread, 1]``, the largest set to 1, as a learner's mask is scaled), each pushed
@@ -44,6 +47,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from salience_ros.core.adjacency import AdjacencySalience, ADJACENT_FRAMES  # noqa: E402
 from salience_ros.core.preprocess import preprocess  # noqa: E402
 from salience_ros.core.regions import validate_mask  # noqa: E402
 from salience_ros.core.seqslam.matcher import SeqSLAMMatcher  # noqa: E402
@@ -54,11 +58,15 @@ from salience_ros.io.parameters import shipped_matcher  # noqa: E402
 from salience_ros.runner.scoring import Frames, score_run  # noqa: E402
 
 
-def builtin_masks(rows: int, cols: int) -> dict[str, np.ndarray]:
-    """Return the uniform mask and the middle-row (horizon band) mask of a rows x cols grid."""
+def builtin_masks(rows: int, cols: int) -> dict[str, np.ndarray | None]:
+    """
+    Return the uniform, middle-row (horizon band) and adjacency masks of a rows x cols grid.
+
+    The adjacency mask is None: :func:`map_mode_run` learns it as the frames come.
+    """
     horizon = np.zeros((rows, cols))
     horizon[rows // 2] = 1.0
-    return {'uniform': np.ones(rows * cols), 'horizon': horizon.ravel()}
+    return {'uniform': np.ones(rows * cols), 'horizon': horizon.ravel(), 'adjacency': None}
 
 
 def bag_frames(bag: Path, shipped) -> np.ndarray:
@@ -70,20 +78,29 @@ def map_mode_run(frames: np.ndarray, shipped, *, mask, push_at: int) -> tuple:
     """
     Match every frame in map mode, the uniform mask before frame ``push_at``, ``mask`` after.
 
+    ``mask`` None: the adjacency weights of the frames before ``push_at`` (as learner_node's
+    ``salience_source: adjacency``: each frame against the two before it and the frames it meets).
     Returns per frame (template index, score): score a unitless margin, higher = more distinct,
-    NaN for a partial sequence; (-1, NaN) before any template could be met.
+    NaN for a partial sequence; (-1, NaN) before any template could be met; and the mask pushed.
     """
     matcher = SeqSLAMMatcher(shipped.grid, options=shipped.options)
     exclude = int(shipped.seqslam['exclude_recent'])
+    salience = AdjacencySalience(shipped.grid.size) if mask is None else None
     templates, scores = np.full(len(frames), -1), np.full(len(frames), np.nan)
     for index, frame in enumerate(frames):
         if index == push_at:
+            mask = salience.weights() if salience is not None else mask
             matcher.set_mask(mask)
+        if salience is not None and index < push_at:
+            far = min(index - exclude, index - ADJACENT_FRAMES)
+            if far > 0:
+                differences = matcher.region_differences(frame)
+                salience.add(differences[index - ADJACENT_FRAMES:], differences[:far])
         match = matcher.match(frame, exclude_recent=exclude)
         if match is not None:
             templates[index], scores[index] = match.template_index, match.score
         matcher.add_template(frame)
-    return templates, scores
+    return templates, scores, mask
 
 
 def score(templates, scores, frames: Frames, *, reference: int):
@@ -114,7 +131,7 @@ def main(argv=None) -> int:
     )
     parser.add_argument(
         '--mask', action='append', default=[], metavar='NAME=w1,...,w18',
-        help='another mask to push (repeatable); uniform and horizon always run',
+        help='another mask to push (repeatable); uniform, horizon and adjacency always run',
     )
     parser.add_argument('--random-masks', type=int, default=0, metavar='N',
                         help='also N random masks near uniform (the noise floor of a push)')
@@ -150,7 +167,7 @@ def main(argv=None) -> int:
         uniform = None
         for name, mask in masks.items():
             for at in [0] if name == 'uniform' else args.push_at:
-                templates, scores = map_mode_run(
+                templates, scores, pushed = map_mode_run(
                     frames, shipped, mask=mask, push_at=reference + at
                 )
                 result = score(templates, scores, placed, reference=reference)
@@ -159,7 +176,9 @@ def main(argv=None) -> int:
                     uniform = s
                 worst = '-' if wrong is None else f'{wrong.query}: {wrong.score:.3f}'
                 print(f'{bag.name:<12} {name:<10} {at if name != "uniform" else "-":>8} '
-                      f'{s.recall_at_100p:>7.3f} {s.auc:>6.3f} {s.recall_at_1:>6.3f}  {worst}')
+                      f'{s.recall_at_100p:>7.3f} {s.auc:>6.3f} {s.recall_at_1:>6.3f}  {worst}'
+                      + ('' if mask is not None
+                         else f'  mask {np.round(pushed.astype(float), 2).tolist()}'))
         if args.random_masks:
             noise_floor(bag.name, frames, placed, shipped, uniform, reference=reference,
                         push_at=args.push_at, count=args.random_masks, spread=args.random_spread)
@@ -184,8 +203,8 @@ def noise_floor(name, frames, placed, shipped, uniform, *, reference, push_at, c
         changes = np.array([
             [getattr(summary, f) - getattr(uniform, f) for f in FIGURES]
             for summary in (
-                score(*map_mode_run(frames, shipped, mask=mask, push_at=reference + at), placed,
-                      reference=reference).summary
+                score(*map_mode_run(frames, shipped, mask=mask, push_at=reference + at)[:2],
+                      placed, reference=reference).summary
                 for mask in masks
             )
         ])

@@ -22,6 +22,7 @@ learner_node:
     training_rate: 100.0             # UCS iterations per second of wall-clock time on replayed frames (0 = none)
     update_period: 5.0               # s (node clock) between guard evaluations; a clear winner is pushed (0 = never)
     guard_margin: 0.005              # push a blend only when its validation AUC beats the mask in force by this
+    salience_source: ucs             # ucs | adjacency (loop_closure, map mode: from the frames' order alone)
     placement_controls: 0            # a push must also beat this many masks of its weights on other regions (0 = none)
     target_node: seqslam_node        # receives the mask; its ds, vmin, ... are the validation's
     mask_topic: salience/mask        # the target's mask in force (latched)

@@ -124,6 +124,7 @@ CHOICES: dict[str, dict[str, tuple[str, ...]]] = {
     'learner_node': {
         'ground_truth_type': ('pose', 'odometry', 'navsatfix'),
         'supervision': ('ground_truth', 'loop_closure'),
+        'salience_source': ('ucs', 'adjacency'),
     },
 }
 #: ``--supervision`` of the commands that learn: the learner node's ``supervision``, dashed.

@@ -323,7 +323,8 @@ def learner_node() -> dict:
             d['supervision'],
             fixed(
                 "ground_truth (positions on ground_truth_topic) or loop_closure (the target's own "
-                'confident loop closures on candidates_topic, no ground truth; localise mode)',
+                'confident loop closures on candidates_topic, no ground truth; localise or map '
+                'mode)',
                 constraints='ground_truth or loop_closure',
             ),
         ),
@@ -442,6 +443,15 @@ def learner_node() -> dict:
                 "a blend is pushed only when its validation AUC beats the mask in force's by this "
                 'much',
                 floating=r['guard_margin'],
+            ),
+        ),
+        'salience_source': (
+            d['salience_source'],
+            fixed(
+                'the weights the guard blends towards: ucs (the UCS learner, from the correct '
+                "templates) or adjacency (loop_closure, map mode: from the frames' order alone, "
+                'each frame against the two before it and the frames the target meets)',
+                constraints='ucs or adjacency',
             ),
         ),
         'placement_controls': (

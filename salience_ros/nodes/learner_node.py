@@ -32,7 +32,9 @@ learned weights to ``salience/learned_mask``. Names are relative (the target nod
 truth is a sensor subscription (best effort unless ``qos_overrides`` say otherwise); a frame waits
 ``ground_truth_wait`` s of the node clock. With ``supervision: loop_closure`` positions come from
 the target's own confident loop closures on ``candidates_topic`` (:mod:`.supervision`; template
-units, ``loop_closure_tolerance`` templates for a correct match; localise or map mode). Training
+units, ``loop_closure_tolerance`` templates for a correct match; localise or map mode); in map
+mode ``salience_source: adjacency`` has the guard blend towards the weights the frames' order alone
+gives (:mod:`salience_ros.core.adjacency`) instead of the UCS learner's. Training
 and guard share one steady-clock timer with rests (no second thread to fight for the GIL).
 """
 
@@ -71,8 +73,7 @@ from .learning import (  # noqa: E402
     GuardJob,
     GuardResult,
     Lateness,
-    load_population,
-    save_population,
+    resume_population,
     target_options,
 )
 from .supervision import LoopClosureLabels  # noqa: E402
@@ -157,6 +158,7 @@ class LearnerNode(Node):
             grid_shape=(v['mask_rows'], v['mask_cols']),
             seed=v['seed'],
             learner=self._resume(v['population_path']),
+            adjacency=v['salience_source'] == 'adjacency',
         )
         self._dropped = self._pushes = self._rejected = self._evaluations = 0
         self._regions = v['mask_rows'] * v['mask_cols']
@@ -243,21 +245,13 @@ class LearnerNode(Node):
 
     # -- population ------------------------------------------------------
     def _resume(self, path: str):
-        learner = load_population(path) if path else None
-        if path:
-            self.get_logger().info(
-                f'resumed a population of {learner.iterations} iterations from {path}'
-                if learner
-                else f'no population at {path} yet: learning from scratch'
-            )
+        learner, said = resume_population(path)
+        if said:
+            self.get_logger().info(said)
         return learner
 
     def save(self) -> str:
-        path, learner = self._settings['population_path'], self._experience.learner
-        if not path or learner is None:
-            return 'nothing to save'
-        save_population(path, learner)
-        return f'saved the population ({learner.iterations} iterations) and learned mask to {path}'
+        return self._experience.save(self._settings['population_path'])
 
     # -- messages --------------------------------------------------------
     def _on_ground_truth(self, message) -> None:
@@ -434,6 +428,8 @@ class LearnerNode(Node):
                 f'{self._target} is in map mode: ground-truth supervision takes the first '
                 f'{self._settings["reference_frames"]} frames as its templates (localise mode)'
             )
+        if (unused := self._experience.adjacency_unused()) is not None:
+            self.get_logger().warning(unused)
         said = ', '.join(f'{name} {self._seqslam[name]}' for name in SEQSLAM_OPTIONS)
         self.get_logger().info(
             f"validation matches with {self._target}'s SeqSLAM parameters: {said}"
@@ -444,14 +440,15 @@ class LearnerNode(Node):
         """Why the guard cannot run yet (None: it can)."""
         if self._seqslam is None:
             return f"waiting for {self._target}'s SeqSLAM parameters"
-        needed, done = self._settings['min_training_frames'], self._experience.iterations
+        needed, (_, done, unit) = (
+            self._settings['min_training_frames'], self._experience.candidate())
         if done < needed:
-            return f'training: {done} of {needed} iterations before the first validation'
+            return f'learning: {done} of {needed} {unit} before the first validation'
         waiting = self._warm_up.waiting()
         if waiting:
             return waiting
         if (said := self._warm_up.announcement()) is not None:
-            self.get_logger().info(f'{said} ({done} training iterations)')
+            self.get_logger().info(f'{said} ({done} {unit})')
         frames, ds = self._experience.validating, int(self._seqslam['ds'])
         said = f'validation window: {frames} frames, needs more than ds {ds}'
         return said if frames <= ds else None
@@ -461,8 +458,8 @@ class LearnerNode(Node):
         if learner is None or self._experience.store is None:
             self._diagnose(DiagnosticStatus.OK, self._waiting_text)
             return
-        weights = learner.region_weights()
-        self._warm_up.drift.record(learner.iterations, weights)
+        weights, learned, _ = self._experience.candidate()
+        self._warm_up.drift.record(learned, weights)
         self._mask_publisher.publish(
             mask_message(
                 weights, rows=self._settings['mask_rows'], cols=self._settings['mask_cols']
@@ -562,9 +559,10 @@ class LearnerNode(Node):
         if result.successful:
             self._pushes += 1
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
-            e = self._experience
+            e, (_, learned, unit) = self._experience, self._experience.candidate()
+            source = '' if e.adjacency is None else f'{learned} {unit}, '
             self.get_logger().info(
-                f'mask pushed to {self._target} (accepted), blend {alpha:.3g} after '
+                f'mask pushed to {self._target} (accepted), blend {alpha:.3g} after {source}'
                 f'{e.iterations} training iterations ({e.ms_per_iteration:.1f} ms CPU each): '
                 f'{np.round(weights, 3).tolist()}'
             )

@@ -36,6 +36,7 @@ import time
 import numpy as np
 
 from .guard_steps import GuardJob, GuardResult
+from ..core.adjacency import AdjacencySalience, ADJACENT_FRAMES
 from ..core.regions import RegionGrid
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
@@ -119,6 +120,16 @@ def load_population(path) -> SalienceLearner | None:
     return SalienceLearner.from_state(state)
 
 
+def resume_population(path: str) -> tuple[SalienceLearner | None, str | None]:
+    """Return the population at ``path`` (None: none, or no path) and the line saying which."""
+    if not path:
+        return None, None
+    learner = load_population(path)
+    if learner is None:
+        return None, f'no population at {path} yet: learning from scratch'
+    return learner, f'resumed a population of {learner.iterations} iterations from {path}'
+
+
 def save_population(path, learner: SalienceLearner) -> None:
     """Save the population and its learned mask (``learned_mask``) to ``path``, atomically."""
     state = dict(learner.state())
@@ -178,6 +189,13 @@ class ReplayStore:
         return self._frames[k], self._positions[k], int(self._limits[k])
 
 
+#: learner_node's warning when ``salience_source`` is adjacency but the target is not one it serves
+ADJACENCY_UNUSED = (
+    'salience_source adjacency needs loop_closure supervision of a map-mode target: the guard '
+    'blends towards the UCS weights'
+)
+
+
 @dataclass(frozen=True)
 class _Validating:
     frame: np.ndarray
@@ -208,6 +226,7 @@ class Experience:
         grid_shape: tuple[int, int],
         seed: int,
         learner: SalienceLearner | None = None,
+        adjacency: bool = False,
     ) -> None:
         self.reference_frames = int(reference_frames)
         self.validation_frames = int(validation_frames)
@@ -224,6 +243,8 @@ class Experience:
         self._places = np.empty((0, 2))  # template positions, grown by doubling
         self._place_count = 0
         self.exclude_recent: int | None = None  # map mode: the matcher's; None: localise
+        self.adjacency_wanted = bool(adjacency)
+        self.adjacency: AdjacencySalience | None = None  # made by use_map when wanted
         self._window: deque[_Validating] = deque()
         self._last_stamp: int | None = None
         self._steps: deque[int] = deque(maxlen=50)
@@ -245,19 +266,49 @@ class Experience:
         """Return the population's training iterations, a resumed one's included."""
         return 0 if self.learner is None else self.learner.iterations
 
+    def save(self, path: str) -> str:
+        """Save the population to ``path`` (:func:`save_population`); return what was done."""
+        if not path or self.learner is None:
+            return 'nothing to save'
+        save_population(path, self.learner)
+        return (
+            f'saved the population ({self.learner.iterations} iterations) and learned mask to '
+            f'{path}'
+        )
+
+    def adjacency_unused(self) -> str | None:
+        """Return :data:`ADJACENCY_UNUSED` when adjacency is wanted but map mode never came."""
+        return ADJACENCY_UNUSED if self.adjacency_wanted and self.adjacency is None else None
+
+    def candidate(self) -> tuple[np.ndarray, int, str]:
+        """
+        Return the weights the guard blends towards, how many steps learned them, and the unit.
+
+        The adjacency salience and its frames in map mode with ``adjacency``, else the UCS
+        learner's region weights and its training iterations.
+        """
+        if self.adjacency is not None:
+            return self.adjacency.weights(), self.adjacency.frames, 'frames in order'
+        return self.learner.region_weights(), self.learner.iterations, 'training iterations'
+
     def use_map(self, *, exclude_recent: int) -> None:
         """
         Learn as a map-mode matcher matches: every frame is a template, after it is a query.
 
         A query meets the templates before its ``exclude_recent`` most recent ones, as the matcher
         does. A template is placed at its own index, or at its match's place when its query had a
-        position (a confident loop closure: the two places merge). Before the first frame only.
+        position (a confident loop closure: the two places merge). With ``adjacency`` (the
+        constructor's) every query also adds its gap to :attr:`adjacency`
+        (:class:`AdjacencySalience`: the frames just before it against those it meets). Before the
+        first frame only.
         """
         if self.frames:
             raise ValueError('map mode is set before the first frame is taken')
         if exclude_recent < 0:
             raise ValueError(f'exclude_recent must be >= 0, got {exclude_recent}')
         self.exclude_recent = int(exclude_recent)
+        if self.adjacency_wanted:
+            self.adjacency = AdjacencySalience(self._grid_shape[0] * self._grid_shape[1])
 
     def template_place(self, template: int) -> np.ndarray | None:
         """Return template ``template``'s position (None: no such template)."""
@@ -317,7 +368,13 @@ class Experience:
         if limit > 0:
             if stamp_ns is not None:
                 self._check_sequence(int(stamp_ns))
-            self._validate(frame, position, limit)
+            differences = None
+            if self.adjacency is not None:
+                differences = self.store.region_differences(frame)
+                far = min(limit, index - ADJACENT_FRAMES)
+                if far > 0:
+                    self.adjacency.add(differences[index - ADJACENT_FRAMES:], differences[:far])
+            self._validate(frame, position, limit, differences)
             taken = 'validating'
         self.store.add_template(frame)
         self._add_place(
@@ -325,15 +382,16 @@ class Experience:
         )
         return taken
 
-    def _validate(self, frame: np.ndarray, position: np.ndarray, limit: int) -> None:
-        self._window.append(
-            _Validating(
-                frame.copy(),
-                position,
-                self.store.region_differences(frame, templates=limit if limit >= 0 else None),
-                limit,
+    def _validate(
+        self, frame: np.ndarray, position: np.ndarray, limit: int, differences=None
+    ) -> None:
+        if differences is None:
+            differences = self.store.region_differences(
+                frame, templates=limit if limit >= 0 else None
             )
-        )
+        else:
+            differences = differences[:limit]
+        self._window.append(_Validating(frame.copy(), position, differences, limit))
         while len(self._window) > self.validation_frames:
             self._retire(self._window.popleft())
 
@@ -386,12 +444,16 @@ class Experience:
 
     def summary(self) -> str:
         """Return the frames and training of the run, for the node's last log line."""
+        adjacency = (
+            '' if self.adjacency is None
+            else f', salience from {self.adjacency.frames} frames in order'
+        )
         return (
             f'{self.frames} frames taken ({self.templates} templates, '
             f'{self.validating} validating, '
             f'{len(self.replay)} in replay), trained {self.trained} iterations '
             f'({self.ms_per_iteration:.1f} ms '
-            'CPU each)'
+            f'CPU each){adjacency}'
         )
 
     @property

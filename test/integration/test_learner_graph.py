@@ -148,7 +148,8 @@ def test_loop_closure_supervision_runs_without_ground_truth_for_the_learner(tmp_
 
 def test_in_map_mode_every_frame_is_a_template_and_loop_closures_supervise(tmp_path, ros_env):
     # seqslam_node in map mode: the bundled route driven twice is one growing map, its second
-    # pass closes loops onto the first; the learner mirrors the map (a template a frame)
+    # pass closes loops onto the first; the learner mirrors the map (a template a frame), with the
+    # shipped map-mode settings (3 neighbours a side, salience from the frames' order)
     result = _run(
         [
             'run',
@@ -162,6 +163,8 @@ def test_in_map_mode_every_frame_is_a_template_and_loop_closures_supervise(tmp_p
             '2',
             '--supervision',
             'loop-closure',
+            '--params-file',
+            str(ROOT / 'config' / 'demo_map_learner.yaml'),
             '--quiet',
         ],
         ros_env | {'SALIENCE_ROS_DEBUG_ECHO': '1'},
@@ -174,11 +177,13 @@ def test_in_map_mode_every_frame_is_a_template_and_loop_closures_supervise(tmp_p
     final = [line for line in result.stderr.splitlines() if '; loop closures: ' in line][-1]
     taken = re.search(r'(\d+) frames taken \((\d+) templates', final)
     counts = re.search(r'loop closures: (\d+) confident, (\d+) not, (\d+) lost', final)
-    # all but the last 5 frames (waiting for their later neighbours) taken, each a template;
-    # decided: every matched frame but those 5
-    assert taken and int(taken[1]) == int(taken[2]) == 595, final
+    # all but the last 3 frames (waiting for their later neighbours) taken, each a template;
+    # decided: every matched frame but those 3
+    assert taken and int(taken[1]) == int(taken[2]) == 597, final
     confident, not_confident, lost = (int(v) for v in counts.groups())
-    assert (confident + not_confident, lost) == (600 - 51 - 5, 0), final
+    assert (confident + not_confident, lost) == (600 - 51 - 3, 0), final
+    # every taken frame that met a template beyond the two before it learned the adjacency salience
+    assert 'salience from 546 frames in order' in final, final
     assert 'Traceback' not in result.stderr
 
 

@@ -20,6 +20,7 @@ Replay store, validation window, replay training, the guard in steps.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from salience_ros.core.evaluation import Summary
@@ -434,3 +435,38 @@ def test_in_map_mode_the_guard_counts_only_closures_of_loops_as_long_as_min_loop
     assert in_force(0).confident > 10
     assert in_force(PLACES) == in_force(0)
     assert in_force(PLACES + 1).confident == 0 and in_force(PLACES + 1).isolated == 0
+
+
+def _drive(frames: int, *, seed: int, period: int) -> np.ndarray:
+    """
+    Return a drive along one road, processed: the top row tells the place, the lower rows repeat.
+
+    The top region row (image rows 0..10) is a smooth panorama passing 1 px a frame; the lower
+    rows show the view of ``period`` frames before again (with noise): aliased along the road.
+    """
+    rng = np.random.default_rng(seed)
+    panorama = cv2.GaussianBlur(rng.uniform(0, 255, (32, 64 + frames)), (0, 0), 3)
+    images = np.stack([panorama[:, k:k + 64] for k in range(frames)])
+    for k in range(period, frames):
+        images[k, 11:] = images[k - period, 11:] + rng.normal(0, 2, (21, 64))
+    return processed(np.clip(images, 0, 255).astype(np.uint8))
+
+
+def test_in_map_mode_adjacency_learns_from_the_frames_order_and_the_guard_blends_towards_it():
+    experience = Experience(
+        reference_frames=0, validation_frames=5, replay_capacity=100, grid_shape=(3, 6), seed=0,
+        adjacency=True,
+    )
+    assert experience.adjacency_unused() is not None  # map mode not set yet
+    experience.use_map(exclude_recent=10)
+    drive = _drive(60, seed=5, period=15)
+    for k, frame in enumerate(drive):
+        experience.take(frame, None, stamp_ns=k)
+    weights, frames, unit = experience.candidate()
+    assert experience.adjacency_unused() is None and unit == 'frames in order'
+    assert frames == 60 - 11  # every query from frame 11 on: it meets frame 0, beyond its 10
+    assert weights[:6].min() > 2 * weights[6:].max()
+    assert experience.iterations == 0  # UCS never trained: no frame had a position
+    plain = _experience()
+    plain.take(drive[0], np.zeros(2), stamp_ns=0)
+    assert plain.candidate()[2] == 'training iterations' and plain.adjacency_unused() is None
