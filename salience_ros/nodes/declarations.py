@@ -478,9 +478,8 @@ def learner_node() -> dict:
             int(d['min_training_frames']),
             descriptor(
                 'training iterations of the population (replayed frames, a frame may be drawn '
-                'again; a resumed '
-                "population's count) before the guard first runs; also the window of "
-                'settle_change',
+                "again; a resumed population's count; salience_source adjacency: frames in "
+                'order) before the guard first runs; also the window of settle_change',
                 integer=r['min_training_frames'],
             ),
         ),
