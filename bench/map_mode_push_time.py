@@ -47,7 +47,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from salience_ros.core.adjacency import AdjacencySalience, ADJACENT_FRAMES  # noqa: E402
+from salience_ros.core.adjacency import AdjacencySalience  # noqa: E402
 from salience_ros.core.preprocess import preprocess  # noqa: E402
 from salience_ros.core.regions import validate_mask  # noqa: E402
 from salience_ros.core.seqslam.matcher import SeqSLAMMatcher  # noqa: E402
@@ -91,11 +91,8 @@ def map_mode_run(frames: np.ndarray, shipped, *, mask, push_at: int) -> tuple:
         if index == push_at:
             mask = salience.weights() if salience is not None else mask
             matcher.set_mask(mask)
-        if salience is not None and index < push_at:
-            far = min(index - exclude, index - ADJACENT_FRAMES)
-            if far > 0:
-                differences = matcher.region_differences(frame)
-                salience.add(differences[index - ADJACENT_FRAMES:], differences[:far])
+        if salience is not None and index < push_at and index > exclude:
+            salience.add_frame(matcher.region_differences(frame), exclude_recent=exclude)
         match = matcher.match(frame, exclude_recent=exclude)
         if match is not None:
             templates[index], scores[index] = match.template_index, match.score

@@ -70,6 +70,20 @@ class AdjacencySalience:
         self._gaps.append(gap)
         return gap
 
+    def add_frame(self, differences, *, exclude_recent: int) -> np.ndarray | None:
+        """
+        Add the gap of a map-mode query frame, from its differences to every earlier frame.
+
+        ``differences``: (frames before it, regions), oldest first; the matcher meets all but the
+        ``exclude_recent`` newest. Returns the gap, or None while the frame meets no frame beyond
+        the :data:`ADJACENT_FRAMES` before it (nothing added).
+        """
+        index = len(differences)
+        far = min(index - int(exclude_recent), index - ADJACENT_FRAMES)
+        if far <= 0:
+            return None
+        return self.add(differences[index - ADJACENT_FRAMES:], differences[:far])
+
     def weights(self) -> np.ndarray:
         """Return the salience weights, float32 0..1 a region; uniform before two frames."""
         if len(self._gaps) < 2:

@@ -440,8 +440,7 @@ class LearnerNode(Node):
         """Why the guard cannot run yet (None: it can)."""
         if self._seqslam is None:
             return f"waiting for {self._target}'s SeqSLAM parameters"
-        needed, (_, done, unit) = (
-            self._settings['min_training_frames'], self._experience.candidate())
+        needed, (done, unit) = self._settings['min_training_frames'], self._experience.learned
         if done < needed:
             return f'learning: {done} of {needed} {unit} before the first validation'
         waiting = self._warm_up.waiting()
@@ -458,8 +457,8 @@ class LearnerNode(Node):
         if learner is None or self._experience.store is None:
             self._diagnose(DiagnosticStatus.OK, self._waiting_text)
             return
-        weights, learned, _ = self._experience.candidate()
-        self._warm_up.drift.record(learned, weights)
+        weights = self._experience.candidate()
+        self._warm_up.drift.record(self._experience.learned[0], weights)
         self._mask_publisher.publish(
             mask_message(
                 weights, rows=self._settings['mask_rows'], cols=self._settings['mask_cols']
@@ -559,7 +558,7 @@ class LearnerNode(Node):
         if result.successful:
             self._pushes += 1
             self._mask_in_force = np.asarray(weights, dtype=np.float32)
-            e, (_, learned, unit) = self._experience, self._experience.candidate()
+            e, (learned, unit) = self._experience, self._experience.learned
             source = '' if e.adjacency is None else f'{learned} {unit}, '
             self.get_logger().info(
                 f'mask pushed to {self._target} (accepted), blend {alpha:.3g} after {source}'

@@ -36,7 +36,7 @@ import time
 import numpy as np
 
 from .guard_steps import GuardJob, GuardResult
-from ..core.adjacency import AdjacencySalience, ADJACENT_FRAMES
+from ..core.adjacency import AdjacencySalience
 from ..core.regions import RegionGrid
 from ..core.salience import SalienceLearner
 from ..core.seqslam import TemplateStore
@@ -280,16 +280,23 @@ class Experience:
         """Return :data:`ADJACENCY_UNUSED` when adjacency is wanted but map mode never came."""
         return ADJACENCY_UNUSED if self.adjacency_wanted and self.adjacency is None else None
 
-    def candidate(self) -> tuple[np.ndarray, int, str]:
+    def candidate(self) -> np.ndarray:
         """
-        Return the weights the guard blends towards, how many steps learned them, and the unit.
+        Return the weights the guard blends towards.
 
-        The adjacency salience and its frames in map mode with ``adjacency``, else the UCS
-        learner's region weights and its training iterations.
+        The adjacency salience in map mode with ``adjacency``, else the UCS learner's region
+        weights.
         """
         if self.adjacency is not None:
-            return self.adjacency.weights(), self.adjacency.frames, 'frames in order'
-        return self.learner.region_weights(), self.learner.iterations, 'training iterations'
+            return self.adjacency.weights()
+        return self.learner.region_weights()
+
+    @property
+    def learned(self) -> tuple[int, str]:
+        """Return how many steps learned :meth:`candidate`'s weights, and their unit."""
+        if self.adjacency is not None:
+            return self.adjacency.frames, 'frames in order'
+        return self.iterations, 'training iterations'
 
     def use_map(self, *, exclude_recent: int) -> None:
         """
@@ -371,9 +378,7 @@ class Experience:
             differences = None
             if self.adjacency is not None:
                 differences = self.store.region_differences(frame)
-                far = min(limit, index - ADJACENT_FRAMES)
-                if far > 0:
-                    self.adjacency.add(differences[index - ADJACENT_FRAMES:], differences[:far])
+                self.adjacency.add_frame(differences, exclude_recent=self.exclude_recent)
             self._validate(frame, position, limit, differences)
             taken = 'validating'
         self.store.add_template(frame)

@@ -462,11 +462,12 @@ def test_in_map_mode_adjacency_learns_from_the_frames_order_and_the_guard_blends
     drive = _drive(60, seed=5, period=15)
     for k, frame in enumerate(drive):
         experience.take(frame, None, stamp_ns=k)
-    weights, frames, unit = experience.candidate()
+    weights, (frames, unit) = experience.candidate(), experience.learned
     assert experience.adjacency_unused() is None and unit == 'frames in order'
     assert frames == 60 - 11  # every query from frame 11 on: it meets frame 0, beyond its 10
     assert weights[:6].min() > 2 * weights[6:].max()
     assert experience.iterations == 0  # UCS never trained: no frame had a position
     plain = _experience()
     plain.take(drive[0], np.zeros(2), stamp_ns=0)
-    assert plain.candidate()[2] == 'training iterations' and plain.adjacency_unused() is None
+    assert plain.learned[1] == 'training iterations' and plain.adjacency_unused() is None
+    assert plain.candidate().tolist() == plain.learner.region_weights().tolist()

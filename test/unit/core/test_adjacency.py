@@ -73,3 +73,14 @@ def test_bad_input_is_a_value_error_naming_it():
     with pytest.raises(ValueError, match='regions'):
         AdjacencySalience(0)
     assert salience.frames == 0  # nothing was added
+
+
+def test_a_map_mode_frame_is_split_into_the_two_before_it_and_the_frames_it_meets():
+    rng = np.random.default_rng(5)
+    by_frame, by_parts = AdjacencySalience(3), AdjacencySalience(3)
+    differences = rng.uniform(0, 1, (20, 3))  # a query's differences to its 20 earlier frames
+    assert by_frame.add_frame(differences[:12], exclude_recent=12) is None  # meets none
+    assert by_frame.add_frame(differences[:1], exclude_recent=0) is None  # none beyond the 2
+    gap = by_frame.add_frame(differences, exclude_recent=5)  # meets 0..14, adjacent 18, 19
+    assert gap.tolist() == by_parts.add(differences[18:], differences[:15]).tolist()
+    assert by_frame.frames == 1
